@@ -1,0 +1,1 @@
+"""The bundled demo project that `litsphere edit` opens with no argument."""

@@ -1,0 +1,5 @@
+import sys
+
+from litsphere.cli import main
+
+sys.exit(main())

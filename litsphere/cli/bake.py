@@ -1,0 +1,15 @@
+"""`litsphere bake` (placeholder until its issue lands)."""
+
+from __future__ import annotations
+
+import argparse
+
+from litsphere.errors import LitsphereError
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    return subparsers.add_parser("bake", help="(not implemented yet)")
+
+
+def run(args: argparse.Namespace) -> int:
+    raise LitsphereError("litsphere bake is not implemented yet")

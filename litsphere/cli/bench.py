@@ -1,0 +1,15 @@
+"""`litsphere bench` (placeholder until its issue lands)."""
+
+from __future__ import annotations
+
+import argparse
+
+from litsphere.errors import LitsphereError
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    return subparsers.add_parser("bench", help="(not implemented yet)")
+
+
+def run(args: argparse.Namespace) -> int:
+    raise LitsphereError("litsphere bench is not implemented yet")

@@ -1,0 +1,15 @@
+"""`litsphere edit` (placeholder until its issue lands)."""
+
+from __future__ import annotations
+
+import argparse
+
+from litsphere.errors import LitsphereError
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    return subparsers.add_parser("edit", help="(not implemented yet)")
+
+
+def run(args: argparse.Namespace) -> int:
+    raise LitsphereError("litsphere edit is not implemented yet")

@@ -1,0 +1,29 @@
+"""Every numerical tolerance of litsphere, in one place shared by code and tests."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    #: A normal whose length is below this is "zero" (an error in a project file).
+    zero_normal: float = 1e-12
+    #: A normal with z below -this is back-facing (an error); within it, z is clamped to 0.
+    back_facing_z: float = 1e-6
+    #: A spherical triangle with |det(S0, S1, S2)| below this is degenerate (its vertices lie on
+    #: one great circle, or two coincide / are antipodal) and is skipped with a warning.
+    spherical_det: float = 1e-12
+    #: Twice the area (pixels²) under which a planar triangle is collinear; it still bakes
+    #: (the pieces collapse to a segment, sampled continuously), but the editor warns.
+    planar_area: float = 1e-9
+    #: Barycentric slack when testing whether a normal is inside a spherical piece, so that
+    #: texels on a shared edge are claimed by at least one piece (no cracks).
+    inside_slack: float = 1e-9
+    #: float32 and float64 inputs must bake to the same 8-bit image within this (fraction of 1).
+    dtype_agreement: float = 1.0 / 255.0
+    #: Agreement required between the GPU bake and the numpy bake (fraction of 1).
+    gpu_bake_agreement: float = 1.0 / 255.0
+
+
+TOL = Tolerances()

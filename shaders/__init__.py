@@ -1,0 +1,1 @@
+"""GLSL programs of the renderer, shipped inside the wheel (see litsphere.render.shaders)."""

@@ -1,0 +1,51 @@
+"""Shared fixtures: paths to the shared data, a headless GL context, a display check.
+
+GL and GUI tests skip on a developer machine that lacks them, but *fail* in CI, where
+`.ci/run` sets LITSPHERE_REQUIRE_GL=1 and LITSPHERE_REQUIRE_GUI=1.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared"
+SHARED_DATA = SHARED / "data"
+
+
+def _unavailable(what: str, env: str, reason: str):
+    if os.environ.get(env) == "1":
+        pytest.fail(f"{what} is required here ({env}=1) but cannot run: {reason}", pytrace=False)
+    pytest.skip(f"{what} unavailable: {reason}")
+
+
+@pytest.fixture(scope="session")
+def shared_data() -> Path:
+    if not SHARED_DATA.is_dir():
+        pytest.fail(f"shared data not found at {SHARED_DATA}", pytrace=False)
+    return SHARED_DATA
+
+
+@pytest.fixture(scope="session")
+def gl_ctx():
+    """One headless (EGL) moderngl context for the whole session."""
+    try:
+        import moderngl
+
+        ctx = moderngl.create_standalone_context(backend="egl")
+    except Exception as exc:  # noqa: BLE001
+        _unavailable("OpenGL (EGL)", "LITSPHERE_REQUIRE_GL", f"{type(exc).__name__}: {exc}")
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture(scope="session")
+def display() -> str:
+    """The X display the GUI tests run on (Xvfb in CI)."""
+    name = os.environ.get("DISPLAY")
+    if not name:
+        _unavailable("a display", "LITSPHERE_REQUIRE_GUI", "DISPLAY is not set (run under xvfb-run)")
+    return name
