@@ -1,0 +1,89 @@
+"""Regenerate the bundled demo project, examples/demo/demo.litsphere.json.
+
+Five lit spheres captured from the shared art, one per part of the demo figure
+(tools/make_demo_figure.py): skin from the astronaut's cheeks (a 256² crop of astronaut.png) (two planar triangles instanced
+onto four spherical quadrants, as in the paper's Figure 5), and the rest as fans of planar
+triangles over a roughly spherical patch of each artwork.
+
+    python tools/make_demo_project.py
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+OUT = Path(__file__).resolve().parents[1] / "examples" / "demo" / "demo.litsphere.json"
+
+
+def _fan(prefix: str, image: str, centre, radii, sectors: int, start_deg: float = 90.0):
+    """Planar fan over an ellipse in the art, mapped onto the hemisphere pole -> rim."""
+    cx, cy = centre
+    rx, ry = radii
+    planar, spherical = [], []
+    for k in range(sectors):
+        a0 = math.radians(start_deg + 360.0 * k / sectors)
+        a1 = math.radians(start_deg + 360.0 * (k + 1) / sectors)
+        tid = f"{prefix}{k}"
+        planar.append({
+            "id": tid,
+            "image": image,
+            "points": [[cx, cy],
+                       [round(cx + rx * math.cos(a0), 2), round(cy - ry * math.sin(a0), 2)],
+                       [round(cx + rx * math.cos(a1), 2), round(cy - ry * math.sin(a1), 2)]],
+            "midpoints": [0.5, 0.5, 0.5],
+        })
+        spherical.append({"planar": tid, "normals": [
+            [0.0, 0.0, 1.0],
+            [round(math.cos(a0), 6), round(math.sin(a0), 6), 0.0],
+            [round(math.cos(a1), 6), round(math.sin(a1), 6), 0.0]]})
+    return planar, spherical
+
+
+def _sphere(planar, spherical, blur=1.0):
+    return {"resolution": 512, "blur": blur, "fill": "pull-push",
+            "planar": planar, "spherical": spherical}
+
+
+def build() -> dict:
+    # Skin, as in Figure 5: two planar triangles on the cheeks, each instanced twice.
+    skin_planar = [
+        {"id": "cheek_left", "image": "face",
+         "points": [[106.0, 138.0], [84.0, 118.0], [88.0, 162.0]], "midpoints": [0.5, 0.5, 0.5]},
+        {"id": "cheek_right", "image": "face",
+         "points": [[144.0, 138.0], [166.0, 118.0], [160.0, 162.0]], "midpoints": [0.5, 0.5, 0.5]},
+    ]
+    q = 0.70710678
+    skin_spherical = [
+        {"planar": "cheek_left", "normals": [[0, 0, 1], [-q, q, 0], [-q, -q, 0]]},
+        {"planar": "cheek_right", "normals": [[0, 0, 1], [q, q, 0], [q, -q, 0]]},
+        {"planar": "cheek_left", "normals": [[0, 0, 1], [-q, q, 0], [q, q, 0]]},
+        {"planar": "cheek_right", "normals": [[0, 0, 1], [-q, -q, 0], [q, -q, 0]]},
+    ]
+    spheres = {
+        "skin": _sphere(skin_planar, skin_spherical, blur=2.0),
+        "clothes": _sphere(*_fan("pear", "pear", (172.0, 212.0), (92.0, 92.0), 6)),
+        "hair": _sphere(*_fan("cherry", "cherry", (152.0, 410.0), (120.0, 110.0), 6)),
+        "eyes": _sphere(*_fan("crema", "coffee", (128.0, 126.0), (74.0, 44.0), 6), blur=0.5),
+        "trousers": _sphere(*_fan("apple", "apple", (247.0, 272.0), (178.0, 178.0), 6)),
+    }
+    return {
+        "litsphere": 1,
+        "images": {
+            "face": "art/astronaut_face.png",
+            "pear": "art/green_pear_01.png",
+            "cherry": "art/cherry_jonathan_dietrich_01.png",
+            "coffee": "art/coffee_cup.png",
+            "apple": "art/apple.png",
+        },
+        "spheres": spheres,
+        "meshes": [{"path": "figure.obj", "parts": {
+            "skin": "skin", "eyes": "eyes", "hair": "hair", "clothes": "clothes",
+            "trousers": "trousers", "*": "skin"}}],
+    }
+
+
+if __name__ == "__main__":
+    OUT.write_text(json.dumps(build(), indent=2) + "\n")
+    print(f"wrote {OUT}")
