@@ -1,0 +1,40 @@
+"""The wheel carries what an installed litsphere needs: shaders and the bundled demo."""
+
+from __future__ import annotations
+
+import importlib.resources
+import json
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+from conftest import REPO
+
+
+def test_demo_is_a_package_resource():
+    demo = importlib.resources.files("litsphere.demo")
+    data = json.loads((demo / "demo.litsphere.json").read_text())
+    assert data["litsphere"] == 1
+    for rel in data["images"].values():
+        assert (demo / rel).is_file(), rel
+    for mesh in data["meshes"]:
+        assert (demo / mesh["path"]).is_file(), mesh["path"]
+    assert (demo / "LICENSES.md").is_file()
+
+
+@pytest.mark.slow
+def test_wheel_contains_shaders_and_demo(tmp_path):
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
+         "-w", str(tmp_path), str(REPO)],
+        check=True, capture_output=True,
+    )
+    (wheel,) = tmp_path.glob("litsphere-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    shaders = [n for n in names if n.startswith("litsphere/shaders/") and n.endswith(".glsl")]
+    assert shaders, "no GLSL program in the wheel"
+    for needed in ("litsphere/demo/demo.litsphere.json", "litsphere/demo/figure.obj",
+                   "litsphere/demo/art/apple.png", "litsphere/cli/__init__.py"):
+        assert needed in names, needed
