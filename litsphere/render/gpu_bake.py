@@ -1,0 +1,254 @@
+"""GPU bake of a Sphere (issue 5): moderngl rasterizes the spherical 4-1 pieces into the sphere map.
+
+The result matches ``litsphere.core.bake.bake_sphere`` within ``TOL.gpu_bake_agreement``: the
+GPU does the per-texel work (normal from disk position, which piece holds it, exact gnomonic
+barycentrics, bilinear source sample, compositing in list order); the fill and the blur are the
+core's own numpy functions, run on the read-back coverage and colour.
+
+Geometry per spherical triangle: its three arcs, tessellated and projected onto the disk (the
+projection of an arc is an elliptical arc, not a chord), the convex hull of those points grown
+by a margin that bounds the chord sagitta plus two texels, fan-triangulated. The fragment shader
+decides exactly which texels belong, so the geometry only has to cover the piece.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+
+from litsphere.errors import DegenerateWarning, LitsphereError
+from litsphere.tolerances import TOL
+
+#: Segments per arc when tessellating a spherical triangle's outline.
+ARC_SEGMENTS = 16
+#: Floor of the inside-test slack on the GPU (float32 cannot resolve TOL.inside_slack).
+GPU_SLACK = 1e-6
+_SHADER = "gpu_bake.glsl"
+
+
+# --------------------------------------------------------------------------- geometry (numpy)
+
+
+def edge_planes(piece: np.ndarray) -> np.ndarray:
+    """Unit edge-plane normals of a spherical piece, oriented so the piece is on their + side.
+
+    piece : (3, 3) float64 -- vertices a, b, c (unit).
+    Returns (3, 3) float64 rows b×c, c×a, a×b (normalized, times sign det(a, b, c)); a zero row
+    where an edge has zero length. ``n·row_k`` is then proportional to the gnomonic weight w_k.
+    """
+    a, b, c = np.asarray(piece, dtype=np.float64)
+    e = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)])
+    sign = 1.0 if float(np.dot(a, e[0])) >= 0.0 else -1.0
+    length = np.linalg.norm(e, axis=1, keepdims=True)
+    return np.divide(e * sign, length, out=np.zeros_like(e), where=length > 0)
+
+
+def triangle_outline(normals: np.ndarray, segments: int = ARC_SEGMENTS) -> tuple[np.ndarray, float]:
+    """Disk-space outline of a spherical triangle and a bound on the chord sagitta.
+
+    normals : (3, 3) float64 unit vertices. Returns (points (3*segments, 2) float64, sagitta)
+    where ``sagitta`` bounds how far the projected arcs stray from the polyline.
+    """
+    pts = []
+    worst = 0.0
+    for k in range(3):
+        a, b = normals[k], normals[(k + 1) % 3]
+        theta = float(np.arccos(np.clip(np.dot(a, b), -1.0, 1.0)))
+        worst = max(worst, theta)
+        t = np.arange(segments)[:, None] / segments
+        if theta < 1e-9:
+            arc = np.repeat(a[None], segments, axis=0)
+        else:  # slerp
+            arc = (np.sin((1 - t) * theta) * a + np.sin(t * theta) * b) / np.sin(theta)
+        pts.append(arc[:, :2])
+    # 3D sagitta of a chord over angle theta/segments; projection is 1-Lipschitz.
+    sagitta = 1.0 - np.cos(worst / (2 * segments))
+    return np.concatenate(pts), float(sagitta)
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (Andrew's monotone chain) of (n, 2) points -> (h, 2)."""
+    p = np.unique(np.asarray(points, dtype=np.float64), axis=0)
+    if len(p) < 3:
+        return p
+
+    def half(seq: np.ndarray) -> list[np.ndarray]:
+        out: list[np.ndarray] = []
+        for q in seq:
+            while len(out) >= 2:
+                o, a = out[-2], out[-1]
+                if (a[0] - o[0]) * (q[1] - o[1]) - (a[1] - o[1]) * (q[0] - o[0]) <= 0:
+                    out.pop()
+                else:
+                    break
+            out.append(q)
+        return out
+
+    lower, upper = half(p), half(p[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def covering_fan(normals: np.ndarray, margin: float) -> np.ndarray:
+    """Triangles (m*3, 2) float32 in disk space that cover the triangle's projection + margin.
+
+    The hull is grown by ``margin`` (a Minkowski sum with an octagon around every hull vertex,
+    whose inradius is ``margin``), then fanned from its first vertex.
+    """
+    outline, sagitta = triangle_outline(normals)
+    r = (margin + sagitta) / np.cos(np.pi / 8)
+    ang = np.arange(8) * (np.pi / 4)
+    ring = r * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    hull = convex_hull(convex_hull(outline)[:, None, :].__add__(ring[None]).reshape(-1, 2))
+    fan = np.stack([np.repeat(hull[:1], len(hull) - 2, axis=0), hull[1:-1], hull[2:]], axis=1)
+    return fan.reshape(-1, 2).astype(np.float32)
+
+
+# --------------------------------------------------------------------------- GL
+
+
+def _program_source() -> str:
+    return resources.files("litsphere.shaders").joinpath(_SHADER).read_text(encoding="utf-8")
+
+
+def _build_program(ctx):
+    """Compile shaders/gpu_bake.glsl (through litsphere.render.shaders when it is there)."""
+    try:
+        from litsphere.render import shaders as shader_mod  # the renderer's loader
+    except ImportError:
+        shader_mod = None
+    if shader_mod is not None and hasattr(shader_mod, "load_program"):
+        return shader_mod.load_program(ctx, _SHADER)
+    src = _program_source()
+    head, _, body = src.partition("\n")
+    if not head.startswith("#version"):
+        raise LitsphereError(f"{_SHADER}: first line must be #version, got {head!r}")
+
+    def stage(name: str) -> str:
+        return f"{head}\n#define {name}\n#line 2\n{body}"
+
+    return ctx.program(vertex_shader=stage("VERTEX_SHADER"), fragment_shader=stage("FRAGMENT_SHADER"))
+
+
+@dataclass
+class RasterJob:
+    """Everything the GPU needs for one spherical triangle.
+
+    normals : (3, 3) float64 unit vertices S0, S1, S2 (for the covering geometry);
+    spherical : (4, 3, 3) float64 pieces; planar : (4, 3, 2) float64 pieces (source pixels);
+    image : key into the image list passed to :meth:`GpuBaker.rasterize`.
+    """
+
+    normals: np.ndarray
+    spherical: np.ndarray
+    planar: np.ndarray
+    image: str
+
+
+class GpuBaker:
+    """Holds a program and uploaded source textures for one moderngl context."""
+
+    def __init__(self, ctx):
+        import moderngl
+
+        self.ctx = ctx
+        self._moderngl = moderngl
+        self.program = _build_program(ctx)
+        self._textures: dict[str, tuple[object, object]] = {}
+
+    def release(self) -> None:
+        for tex, _ in self._textures.values():
+            tex.release()
+        self._textures.clear()
+        self.program.release()
+
+    def _texture(self, key: str, rgba: np.ndarray):
+        cached = self._textures.get(key)
+        if cached is not None and cached[1] is rgba:
+            return cached[0]
+        if cached is not None:
+            cached[0].release()
+        h, w = rgba.shape[:2]
+        tex = self.ctx.texture((w, h), 4, np.ascontiguousarray(rgba, dtype=np.float32).tobytes(), dtype="f4")
+        tex.filter = (self._moderngl.NEAREST, self._moderngl.NEAREST)
+        self._textures[key] = (tex, rgba)
+        return tex
+
+    def rasterize(
+        self,
+        jobs: Sequence[RasterJob],
+        sources: Mapping[str, np.ndarray],
+        resolution: int,
+        supersample: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Composite the jobs in order; return (premultiplied rgb (R, R, 3), coverage (R, R)).
+
+        sources : name -> (H, W, 4) float32 (rgb, alpha), row 0 the top of the image.
+        Sub-samples sit on an s×s grid inside each texel; the texel's value is their mean.
+        """
+        ctx, mgl = self.ctx, self._moderngl
+        size = resolution * supersample
+        colour = ctx.texture((size, size), 4, dtype="f4")
+        fbo = ctx.framebuffer(color_attachments=[colour])
+        margin = 2.0 * 2.0 / size
+        try:
+            fbo.use()
+            ctx.viewport = (0, 0, size, size)
+            fbo.clear(0.0, 0.0, 0.0, 0.0)
+            ctx.disable(mgl.DEPTH_TEST | mgl.CULL_FACE)
+            ctx.enable(mgl.BLEND)
+            ctx.blend_func = (mgl.ONE, mgl.ONE_MINUS_SRC_ALPHA)
+            ctx.blend_equation = mgl.FUNC_ADD
+            self.program["u_target_size"].value = (float(size), float(size))
+            self.program["u_slack"].value = GPU_SLACK
+            if "u_source" in self.program:
+                self.program["u_source"].value = 0
+            start = 0
+            while start < len(jobs):  # one draw per run of consecutive jobs on one image
+                stop = start
+                while stop < len(jobs) and jobs[stop].image == jobs[start].image:
+                    stop += 1
+                self._draw(jobs[start:stop], sources, margin)
+                start = stop
+            ctx.finish()
+            raw = np.frombuffer(colour.read(), dtype=np.float32).reshape(size, size, 4)
+        finally:
+            fbo.release()
+            colour.release()
+            ctx.disable(mgl.BLEND)
+        img = raw[::-1].astype(np.float64)  # GL rows run bottom-up; row 0 is the top
+        if supersample > 1:
+            img = img.reshape(resolution, supersample, resolution, supersample, 4).mean(axis=(1, 3))
+        return img[..., :3].astype(np.float32), img[..., 3].astype(np.float32)
+
+    def _draw(self, jobs: Sequence[RasterJob], sources: Mapping[str, np.ndarray], margin: float) -> None:
+        ctx = self.ctx
+        data = np.zeros((len(jobs), 4, 5, 4), dtype=np.float32)
+        verts, tris = [], []
+        for t, job in enumerate(jobs):
+            for k in range(4):
+                data[t, k, :3, :3] = edge_planes(job.spherical[k])
+                data[t, k, 3] = job.planar[k, :2].reshape(4)
+                data[t, k, 4, :2] = job.planar[k, 2]
+            fan = covering_fan(np.asarray(job.normals, dtype=np.float64), margin)
+            verts.append(fan)
+            tris.append(np.full(len(fan), t, dtype=np.int32))
+        src = sources[jobs[0].image]
+        tex = self._texture(jobs[0].image, src)
+        self.program["u_source_size"].value = (int(src.shape[1]), int(src.shape[0]))
+        ssbo = ctx.buffer(data.tobytes())
+        vbo = ctx.buffer(np.concatenate(verts).tobytes())
+        ibo = ctx.buffer(np.concatenate(tris).tobytes())
+        vao = ctx.vertex_array(self.program, [(vbo, "2f", "in_disk"), (ibo, "1i", "in_tri")])
+        try:
+            ssbo.bind_to_storage_buffer(0)
+            tex.use(0)
+            vao.render(self._moderngl.TRIANGLES)
+        finally:
+            vao.release()
+            vbo.release()
+            ibo.release()
+            ssbo.release()

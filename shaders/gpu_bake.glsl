@@ -1,0 +1,90 @@
+#version 430
+// GPU bake (issue 5): rasterize spherical 4-1 pieces into the sphere map.
+//
+// Geometry: per spherical triangle, a fan over the convex hull of its projected, tessellated
+// boundary arcs (disk coordinates, conventions §1), grown by a margin so it covers every texel
+// the triangle claims. The fragment shader rebuilds the texel's view-space normal from its disk
+// position, finds the first of the triangle's four pieces that holds it (three edge planes), takes
+// the exact gnomonic barycentrics w ∝ (n·(b×c), n·(c×a), n·(a×b)), maps them to the planar
+// piece and samples the source bilinearly (4 taps, texelFetch, linear-light float texture).
+// Output is premultiplied (rgb·α, α) and composited "over" in list order by blending.
+//
+// Per-triangle data (std430 SSBO, 20 vec4 per triangle): for each piece k = 0..3
+//   edge[k*5 + 0..2] = edge-plane normals oriented inwards (xyz), w unused
+//   edge[k*5 + 3]    = planar A.xy, B.xy (source pixels, origin top-left, y down)
+//   edge[k*5 + 4]    = planar C.xy, 0, 0
+
+#if defined VERTEX_SHADER
+
+in vec2 in_disk;
+in int in_tri;
+flat out int v_tri;
+
+void main() {
+    v_tri = in_tri;
+    gl_Position = vec4(in_disk, 0.0, 1.0);
+}
+
+#elif defined FRAGMENT_SHADER
+
+flat in int v_tri;
+out vec4 f_colour;
+
+layout(std430, binding = 0) readonly buffer Pieces { vec4 pieces[]; };
+uniform sampler2D u_source;      // rgb (linear or sRGB-encoded, see colour knob) + alpha
+uniform ivec2 u_source_size;     // (W, H)
+uniform vec2 u_target_size;      // framebuffer size in fragments (R * supersample)
+uniform float u_slack;           // inside test slack (TOL.inside_slack, float32 floor)
+
+vec4 tap(ivec2 p) {
+    if (p.x < 0 || p.y < 0 || p.x >= u_source_size.x || p.y >= u_source_size.y) {
+        return vec4(0.0);
+    }
+    // Row 0 of the uploaded texture is the top row of the image.
+    vec4 t = texelFetch(u_source, p, 0);
+    return vec4(t.rgb * t.a, t.a);
+}
+
+// Premultiplied bilinear sample at a point in source pixels (pixel (0,0) centre at (0.5,0.5)).
+vec4 bilinear(vec2 p) {
+    vec2 q = p - 0.5;
+    vec2 f0 = floor(q);
+    vec2 f = q - f0;
+    ivec2 i0 = ivec2(f0);
+    vec4 c00 = tap(i0);
+    vec4 c10 = tap(i0 + ivec2(1, 0));
+    vec4 c01 = tap(i0 + ivec2(0, 1));
+    vec4 c11 = tap(i0 + ivec2(1, 1));
+    return mix(mix(c00, c10, f.x), mix(c01, c11, f.x), f.y);
+}
+
+void main() {
+    vec2 xy = 2.0 * gl_FragCoord.xy / u_target_size - 1.0;
+    float rr = dot(xy, xy);
+    if (rr > 1.0) {
+        discard;
+    }
+    vec3 n = vec3(xy, sqrt(max(0.0, 1.0 - rr)));
+    int base = v_tri * 20;
+    for (int k = 0; k < 4; ++k) {
+        int o = base + k * 5;
+        vec3 w = vec3(dot(n, pieces[o].xyz), dot(n, pieces[o + 1].xyz), dot(n, pieces[o + 2].xyz));
+        if (w.x < -u_slack || w.y < -u_slack || w.z < -u_slack) {
+            continue;
+        }
+        w = max(w, 0.0);
+        float s = w.x + w.y + w.z;
+        if (s <= 0.0) {
+            continue;
+        }
+        w /= s;
+        vec4 ab = pieces[o + 3];
+        vec2 c = pieces[o + 4].xy;
+        vec2 p = w.x * ab.xy + w.y * ab.zw + w.z * c;
+        f_colour = bilinear(p);
+        return;
+    }
+    discard;
+}
+
+#endif
