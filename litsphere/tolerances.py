@@ -24,6 +24,12 @@ class Tolerances:
     dtype_agreement: float = 1.0 / 255.0
     #: Agreement required between the GPU bake and the numpy bake (fraction of 1).
     gpu_bake_agreement: float = 1.0 / 255.0
+    #: Two unit normals closer than this (chord length) coincide; |Si + Sj| below it: antipodal.
+    coincident_chord: float = 1e-12
+    #: Scale-free flatness test of a spherical triangle: |det(S0, S1, S2)| / (longest chord)²
+    #: below this means its vertices lie on one great circle (tiny but well-shaped triangles,
+    #: with edges of 1e-6 rad, stay valid; ``spherical_det`` alone would reject them).
+    spherical_shape: float = 1e-9
 
 
 TOL = Tolerances()
