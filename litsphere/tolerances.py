@@ -24,6 +24,9 @@ class Tolerances:
     dtype_agreement: float = 1.0 / 255.0
     #: Agreement required between the GPU bake and the numpy bake (fraction of 1).
     gpu_bake_agreement: float = 1.0 / 255.0
+    #: A mesh face whose twice-area is below this times the mesh radius squared has zero area;
+    #: the renderer drops it (with a DegenerateWarning) before computing normals.
+    mesh_face_area: float = 1e-14
     #: Two unit normals closer than this (chord length) coincide; |Si + Sj| below it: antipodal.
     coincident_chord: float = 1e-12
     #: Scale-free flatness test of a spherical triangle: |det(S0, S1, S2)| / (longest chord)²
