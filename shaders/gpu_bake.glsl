@@ -9,10 +9,11 @@
 // piece and samples the source bilinearly (4 taps, texelFetch, linear-light float texture).
 // Output is premultiplied (rgb·α, α) and composited "over" in list order by blending.
 //
-// Per-triangle data (std430 SSBO, 20 vec4 per triangle): for each piece k = 0..3
-//   edge[k*5 + 0..2] = edge-plane normals oriented inwards (xyz), w unused
-//   edge[k*5 + 3]    = planar A.xy, B.xy (source pixels, origin top-left, y down)
-//   edge[k*5 + 4]    = planar C.xy, 0, 0
+// Per-triangle data (std430 SSBO, 18 vec4 per triangle), from litsphere.core.capture:
+//   [0..2]  edge planes e0..e2 (inside: n·ek >= -slack for all k), unit length
+//   [3..5]  piece planes g0..g2 (corner piece k when n·gk > 0, else the centre piece 3)
+//   [6 + 3p + c]  column c of the homography H_p of piece p: planar = (n·H0, n·H1) / (n·H2),
+//                 in source pixels (origin top-left, y down)
 
 #if defined VERTEX_SHADER
 
@@ -37,16 +38,17 @@ uniform vec2 u_target_size;      // framebuffer size in fragments (R * supersamp
 uniform float u_slack;           // inside test slack (TOL.inside_slack, float32 floor)
 
 vec4 tap(ivec2 p) {
-    if (p.x < 0 || p.y < 0 || p.x >= u_source_size.x || p.y >= u_source_size.y) {
-        return vec4(0.0);
-    }
-    // Row 0 of the uploaded texture is the top row of the image.
-    vec4 t = texelFetch(u_source, p, 0);
+    // Row 0 of the uploaded texture is the top row of the image; taps clamp to the edge.
+    vec4 t = texelFetch(u_source, clamp(p, ivec2(0), u_source_size - 1), 0);
     return vec4(t.rgb * t.a, t.a);
 }
 
-// Premultiplied bilinear sample at a point in source pixels (pixel (0,0) centre at (0.5,0.5)).
+// Premultiplied bilinear sample at a point in source pixels (pixel (0,0) centre at (0.5,0.5)),
+// as litsphere.core.sampling: a point outside [0, W] x [0, H] samples nothing (a hole).
 vec4 bilinear(vec2 p) {
+    if (!(p.x >= 0.0 && p.y >= 0.0 && p.x <= float(u_source_size.x) && p.y <= float(u_source_size.y))) {
+        return vec4(0.0);
+    }
     vec2 q = p - 0.5;
     vec2 f0 = floor(q);
     vec2 f = q - f0;
@@ -65,26 +67,24 @@ void main() {
         discard;
     }
     vec3 n = vec3(xy, sqrt(max(0.0, 1.0 - rr)));
-    int base = v_tri * 20;
-    for (int k = 0; k < 4; ++k) {
-        int o = base + k * 5;
-        vec3 w = vec3(dot(n, pieces[o].xyz), dot(n, pieces[o + 1].xyz), dot(n, pieces[o + 2].xyz));
-        if (w.x < -u_slack || w.y < -u_slack || w.z < -u_slack) {
-            continue;
-        }
-        w = max(w, 0.0);
-        float s = w.x + w.y + w.z;
-        if (s <= 0.0) {
-            continue;
-        }
-        w /= s;
-        vec4 ab = pieces[o + 3];
-        vec2 c = pieces[o + 4].xy;
-        vec2 p = w.x * ab.xy + w.y * ab.zw + w.z * c;
-        f_colour = bilinear(p);
-        return;
+    int o = v_tri * 18;
+    if (dot(n, pieces[o].xyz) < -u_slack || dot(n, pieces[o + 1].xyz) < -u_slack
+        || dot(n, pieces[o + 2].xyz) < -u_slack) {
+        discard;
     }
-    discard;
+    int piece = 3;
+    for (int k = 2; k >= 0; --k) {
+        if (dot(n, pieces[o + 3 + k].xyz) > 0.0) {
+            piece = k;
+        }
+    }
+    int h = o + 6 + 3 * piece;
+    float hw = dot(n, pieces[h + 2].xyz);
+    if (!(hw > 0.0)) {
+        discard;
+    }
+    vec2 p = vec2(dot(n, pieces[h].xyz), dot(n, pieces[h + 1].xyz)) / hw;
+    f_colour = bilinear(p);
 }
 
 #endif

@@ -33,20 +33,6 @@ _SHADER = "gpu_bake.glsl"
 # --------------------------------------------------------------------------- geometry (numpy)
 
 
-def edge_planes(piece: np.ndarray) -> np.ndarray:
-    """Unit edge-plane normals of a spherical piece, oriented so the piece is on their + side.
-
-    piece : (3, 3) float64 -- vertices a, b, c (unit).
-    Returns (3, 3) float64 rows b×c, c×a, a×b (normalized, times sign det(a, b, c)); a zero row
-    where an edge has zero length. ``n·row_k`` is then proportional to the gnomonic weight w_k.
-    """
-    a, b, c = np.asarray(piece, dtype=np.float64)
-    e = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)])
-    sign = 1.0 if float(np.dot(a, e[0])) >= 0.0 else -1.0
-    length = np.linalg.norm(e, axis=1, keepdims=True)
-    return np.divide(e * sign, length, out=np.zeros_like(e), where=length > 0)
-
-
 def triangle_outline(normals: np.ndarray, segments: int = ARC_SEGMENTS) -> tuple[np.ndarray, float]:
     """Disk-space outline of a spherical triangle and a bound on the chord sagitta.
 
@@ -115,13 +101,13 @@ def _program_source() -> str:
 
 
 def _build_program(ctx):
-    """Compile shaders/gpu_bake.glsl (through litsphere.render.shaders when it is there)."""
+    """Compile shaders/gpu_bake.glsl through the renderer's loader (own fallback without it)."""
     try:
-        from litsphere.render import shaders as shader_mod  # the renderer's loader
+        from litsphere.render.shaders import build_program
     except ImportError:
-        shader_mod = None
-    if shader_mod is not None and hasattr(shader_mod, "load_program"):
-        return shader_mod.load_program(ctx, _SHADER)
+        build_program = None
+    if build_program is not None:
+        return build_program(ctx, _SHADER)
     src = _program_source()
     head, _, body = src.partition("\n")
     if not head.startswith("#version"):
@@ -162,8 +148,7 @@ class GpuBaker:
     def release(self) -> None:
         for tex, _ in self._textures.values():
             tex.release()
-        self._textures.clear()
-        self.program.release()
+        self._textures.clear()  # the program is cached per context by the shader loader
 
     def _texture(self, key: str, rgba: np.ndarray):
         cached = self._textures.get(key)
@@ -226,16 +211,9 @@ class GpuBaker:
 
     def _draw(self, jobs: Sequence[RasterJob], sources: Mapping[str, np.ndarray], margin: float) -> None:
         ctx = self.ctx
-        data = np.zeros((len(jobs), 4, 5, 4), dtype=np.float32)
-        verts, tris = [], []
-        for t, job in enumerate(jobs):
-            for k in range(4):
-                data[t, k, :3, :3] = edge_planes(job.spherical[k])
-                data[t, k, 3] = job.planar[k, :2].reshape(4)
-                data[t, k, 4, :2] = job.planar[k, 2]
-            fan = covering_fan(np.asarray(job.normals, dtype=np.float64), margin)
-            verts.append(fan)
-            tris.append(np.full(len(fan), t, dtype=np.int32))
+        data = np.stack([job_data(job) for job in jobs]).astype(np.float32)
+        verts = [covering_fan(np.asarray(job.normals, dtype=np.float64), margin) for job in jobs]
+        tris = [np.full(len(v), t, dtype=np.int32) for t, v in enumerate(verts)]
         src = sources[jobs[0].image]
         tex = self._texture(jobs[0].image, src)
         self.program["u_source_size"].value = (int(src.shape[1]), int(src.shape[0]))
@@ -252,3 +230,17 @@ class GpuBaker:
             vbo.release()
             ibo.release()
             ssbo.release()
+
+
+def job_data(job: RasterJob) -> np.ndarray:
+    """The 18 vec4 of one triangle in the shader's SSBO layout: (18, 4) float64."""
+    from litsphere.core.capture import classify_planes, piece_homographies
+
+    g = classify_planes(np.asarray(job.normals, dtype=np.float64)).T  # (6, 3)
+    length = np.linalg.norm(g[:3], axis=1, keepdims=True)
+    g[:3] = np.divide(g[:3], length, out=np.zeros_like(g[:3]), where=length > 0)
+    h = piece_homographies(job.spherical, job.planar)  # (4, 3, 3), n @ H
+    out = np.zeros((18, 4), dtype=np.float64)
+    out[:6, :3] = g
+    out[6:, :3] = np.transpose(h, (0, 2, 1)).reshape(12, 3)  # columns of each H
+    return out

@@ -1,0 +1,81 @@
+"""Error and time measurements of the bench: 8-bit errors over the disk and its rim, median times."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Texels whose centre lies at disk radius >= this form the "outer ring" (rim) of the disk.
+#: 0.9 is the last ~26 degrees before the silhouette, where the sphere map is most compressed.
+RIM_RADIUS = 0.9
+
+
+@dataclass(frozen=True)
+class Error:
+    """RMS and maximum error in 8-bit sRGB units over the disk and over its outer ring."""
+
+    rms: float
+    max: float
+    rim_rms: float
+    rim_max: float
+
+
+def _srgb(x: np.ndarray) -> np.ndarray:
+    x = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1.0 / 2.4) - 0.055)
+
+
+def disk_radius(resolution: int) -> np.ndarray:
+    """Disk radius of every texel centre of an R x R sphere map: (R, R) float64."""
+    c = 2.0 * (np.arange(resolution, dtype=np.float64) + 0.5) / resolution - 1.0
+    return np.hypot(c[None, :], c[:, None])
+
+
+def masked_error(diff: np.ndarray, mask: np.ndarray, rim: np.ndarray) -> Error:
+    """Error figures of a per-pixel difference (H, W, C) in 8-bit units over mask and rim."""
+    per = np.sqrt(np.mean(diff**2, axis=-1)) if diff.ndim == 3 else np.abs(diff)
+    peak = np.max(np.abs(diff), axis=-1) if diff.ndim == 3 else np.abs(diff)
+
+    def stats(m: np.ndarray) -> tuple[float, float]:
+        if not np.any(m):
+            return float("nan"), float("nan")
+        return float(np.sqrt(np.mean(per[m] ** 2))), float(np.max(peak[m]))
+
+    rms, mx = stats(mask)
+    rrms, rmx = stats(mask & rim)
+    return Error(rms, mx, rrms, rmx)
+
+
+def map_error(rgb_linear: np.ndarray, truth_linear: np.ndarray) -> Error:
+    """Error of a sphere map (R, R, 3) linear against the truth (R, R, 3) linear, in 8-bit sRGB.
+
+    Only texels whose centre is inside the disk count; the rim is radius >= RIM_RADIUS.
+    """
+    r = disk_radius(rgb_linear.shape[0])
+    diff = 255.0 * (_srgb(rgb_linear) - _srgb(truth_linear))
+    return masked_error(diff, r <= 1.0, r >= RIM_RADIUS)
+
+
+def image_error(img: np.ndarray, ref: np.ndarray, mask: np.ndarray, rim: np.ndarray) -> Error:
+    """Error of an 8-bit (or 0..255 float) image (H, W, 3) against a reference, over masks."""
+    diff = np.asarray(img, dtype=np.float64) - np.asarray(ref, dtype=np.float64)
+    return masked_error(diff, mask, rim)
+
+
+def median_ms(fn: Callable[[], object], repeats: int = 3, warmup: int = 1) -> tuple[float, object]:
+    """Median wall time of ``fn()`` in milliseconds over ``repeats`` runs (after ``warmup``).
+
+    Returns (ms, the last result).
+    """
+    result = None
+    for _ in range(warmup):
+        result = fn()
+    times = []
+    for _ in range(max(1, repeats)):
+        t0 = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+    return 1000.0 * float(np.median(times)), result

@@ -1,0 +1,134 @@
+"""Bench output: the Row record, the Markdown table, the CSV, the error-vs-time plot, a progress bar."""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+
+@dataclass
+class Row:
+    """One measured setting. Errors in 8-bit sRGB units, time in ms (median of repeats).
+
+    ``rel`` is the time relative to the group's default row (filled by :func:`relate`).
+    """
+
+    group: str
+    setting: str
+    default: bool
+    rms: float
+    max: float
+    rim_rms: float
+    rim_max: float
+    ms: float
+    measure: str = ""
+    rel: float = float("nan")
+
+
+def relate(rows: Sequence[Row]) -> None:
+    """Set ``rel`` of every row to its time over the time of its group's default row."""
+    base = {r.group: r.ms for r in rows if r.default}
+    for r in rows:
+        b = base.get(r.group)
+        r.rel = r.ms / b if b else float("nan")
+
+
+def _f(x: float, digits: int = 2) -> str:
+    return "–" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
+
+
+def markdown(rows: Sequence[Row], title: str = "") -> str:
+    """The table: one block of rows per group, the default row in bold."""
+    head = "| knob | setting | RMS | max | rim RMS | rim max | ms | × default | error of |"
+    out = [f"### {title}", ""] if title else []
+    out += [head, "|" + "---|" * 9]
+    for r in rows:
+        s = f"**{r.setting}**" if r.default else r.setting
+        out.append(
+            f"| {r.group} | {s} | {_f(r.rms)} | {_f(r.max, 1)} | {_f(r.rim_rms)} | {_f(r.rim_max, 1)} "
+            f"| {_f(r.ms, 1)} | {_f(r.rel)} | {r.measure} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def write_csv(rows: Sequence[Row], path: Path) -> None:
+    names = [f.name for f in fields(Row)]
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=names)
+        w.writeheader()
+        for r in rows:
+            w.writerow(asdict(r))
+
+
+def pareto(points: Sequence[tuple[float, float]]) -> list[int]:
+    """Indices of the points (time, error) that no other point beats in both, sorted by time."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best = [], math.inf
+    for i in order:
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+def plot(rows: Sequence[Row], path: Path, title: str = "litsphere bench") -> None:
+    """Error (RMS, 8-bit) against time (ms, log) for each group, the Pareto front of the bake
+    rows (groups whose error is of the sphere map) marked, written as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = list(dict.fromkeys(r.group for r in rows))
+    fig, ax = plt.subplots(figsize=(9, 5.5), dpi=110)
+    markers = "osD^v<>pPX*h"
+    for gi, g in enumerate(groups):
+        rs = [r for r in rows if r.group == g and not math.isnan(r.rms) and r.ms > 0]
+        if not rs:
+            continue
+        ax.scatter([r.ms for r in rs], [r.rms for r in rs], marker=markers[gi % len(markers)], label=g, s=36)
+        for r in rs:
+            ax.annotate(r.setting, (r.ms, r.rms), fontsize=6, xytext=(3, 3), textcoords="offset points")
+    pts = [(r.ms, r.rms) for r in rows if r.ms > 0 and not math.isnan(r.rms)]
+    valid = [r for r in rows if r.ms > 0 and not math.isnan(r.rms)]
+    front = [valid[i] for i in pareto(pts)]
+    if front:
+        ax.step([r.ms for r in front], [r.rms for r in front], where="post", color="k", lw=1, alpha=0.6)
+        ax.scatter([r.ms for r in front], [r.rms for r in front], s=120, facecolors="none",
+                   edgecolors="k", label="Pareto front")
+    ax.set_xscale("log")
+    ax.set_yscale("symlog", linthresh=0.1)
+    ax.set_xlabel("time (ms, median; log)")
+    ax.set_ylabel("RMS error (8-bit sRGB units)")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+class Progress:
+    """A one-line progress bar on stderr (a plain line per step when stderr is not a terminal)."""
+
+    def __init__(self, total: int, stream=None, width: int = 30):
+        self.total, self.done, self.width = max(1, total), 0, width
+        self.stream = stream or sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+
+    def step(self, label: str) -> None:
+        self.done += 1
+        fill = int(self.width * self.done / self.total)
+        bar = "#" * fill + "." * (self.width - fill)
+        line = f"[{bar}] {self.done}/{self.total} {label}"
+        if self.tty:
+            self.stream.write("\r" + line[:100].ljust(100))
+            if self.done >= self.total:
+                self.stream.write("\n")
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()

@@ -1,0 +1,74 @@
+"""Bench bookkeeping: metrics on known answers, the Pareto front, relative times, table/CSV."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from litsphere.bench.metrics import RIM_RADIUS, disk_radius, map_error, median_ms
+from litsphere.bench.report import Progress, Row, markdown, pareto, relate, write_csv
+
+
+def test_map_error_known_answer():
+    r = 64
+    truth = np.full((r, r, 3), 0.5, dtype=np.float32)
+    rgb = truth.copy()
+    rad = disk_radius(r)
+    # One channel off by one sRGB step at every rim texel; nothing elsewhere.
+    rim = (rad >= RIM_RADIUS) & (rad <= 1.0)
+    srgb_half = 1.055 * 0.5 ** (1 / 2.4) - 0.055
+    lin = ((srgb_half + 1 / 255 + 0.055) / 1.055) ** 2.4
+    rgb[rim, 0] = lin
+    e = map_error(rgb, truth)
+    assert e.rim_max == pytest.approx(1.0, abs=1e-4)
+    assert e.rim_rms == pytest.approx(1 / math.sqrt(3), abs=1e-4)
+    assert e.max == pytest.approx(1.0, abs=1e-4)
+    frac = rim.sum() / (rad <= 1.0).sum()
+    assert e.rms == pytest.approx(math.sqrt(frac / 3), rel=1e-3)
+    # Texels outside the disk do not count.
+    rgb2 = truth.copy()
+    rgb2[rad > 1.0] = 0.0
+    assert map_error(rgb2, truth).max == 0.0
+
+
+def test_pareto_front():
+    pts = [(1.0, 5.0), (2.0, 3.0), (3.0, 4.0), (4.0, 1.0), (0.5, 9.0), (4.0, 2.0)]
+    assert pareto(pts) == [4, 0, 1, 3]
+    assert pareto([]) == []
+
+
+def test_relate_and_outputs(tmp_path):
+    rows = [
+        Row("res", "256", False, 1.0, 2.0, 1.5, 3.0, 5.0),
+        Row("res", "512", True, 0.5, 1.0, 0.7, 2.0, 20.0),
+        Row("ss", "2", False, 0.4, 1.0, 0.7, 2.0, 30.0),
+        Row("ss", "1", True, 0.5, 1.0, 0.7, 2.0, 10.0),
+    ]
+    relate(rows)
+    assert [r.rel for r in rows] == [0.25, 1.0, 3.0, 1.0]
+    md = markdown(rows)
+    assert md.count("\n|") == 5 and "**512**" in md and "0.25" in md
+    write_csv(rows, tmp_path / "b.csv")
+    with open(tmp_path / "b.csv", encoding="utf-8") as fh:
+        back = list(csv.DictReader(fh))
+    assert [float(b["ms"]) for b in back] == [5.0, 20.0, 30.0, 10.0]
+    assert back[1]["default"] == "True"
+
+
+def test_median_ms_counts_calls():
+    calls = []
+    ms, out = median_ms(lambda: calls.append(1) or len(calls), repeats=3, warmup=1)
+    assert len(calls) == 4 and out == 4 and ms >= 0.0
+
+
+def test_progress_plain_lines(capsys):
+    import io
+
+    s = io.StringIO()
+    p = Progress(2, stream=s)
+    p.step("a")
+    p.step("b")
+    assert s.getvalue().splitlines()[-1].startswith("[" + "#" * 30 + "] 2/2 b")
