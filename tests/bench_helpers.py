@@ -1,0 +1,54 @@
+"""Helpers and hypothesis strategies for the bench, GPU-bake and stability tests."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import strategies as st
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, dtype=np.float64)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+@st.composite
+def front_normals(draw, min_z: float = 0.0) -> np.ndarray:
+    """One unit normal on the front hemisphere (z >= min_z): (3,) float64."""
+    theta = draw(st.floats(0.0, 2 * np.pi, allow_nan=False))
+    z = draw(st.floats(min_z, 1.0, allow_nan=False))
+    r = np.sqrt(max(0.0, 1.0 - z * z))
+    return np.array([r * np.cos(theta), r * np.sin(theta), z])
+
+
+@st.composite
+def spherical_triangles(draw, min_z: float = 0.0, min_det: float = 1e-3) -> np.ndarray:
+    """Three front-facing unit normals that are well away from one great circle: (3, 3)."""
+    from hypothesis import assume
+
+    s = np.stack([draw(front_normals(min_z)) for _ in range(3)])
+    assume(abs(np.linalg.det(s)) > min_det)
+    return s
+
+
+def point_in_triangles(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Which points (n, 2) lie in (inclusive) any of the 2D triangles (m, 3, 2): (n,) bool."""
+    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+
+    def cross(o, u, q):
+        return (u[None, :, 0] - o[None, :, 0]) * (q[:, None, 1] - o[None, :, 1]) - (
+            u[None, :, 1] - o[None, :, 1]
+        ) * (q[:, None, 0] - o[None, :, 0])
+
+    d0, d1, d2 = cross(a, b, p), cross(b, c, p), cross(c, a, p)
+    neg = (d0 < 0) | (d1 < 0) | (d2 < 0)
+    pos = (d0 > 0) | (d1 > 0) | (d2 > 0)
+    return np.any(~(neg & pos), axis=1)
+
+
+def rgba_image(h: int, w: int, seed: int = 0, alpha: bool = False) -> np.ndarray:
+    """A random test image (h, w, 4) float32 with smooth-ish structure, alpha 1 unless asked."""
+    rng = np.random.default_rng(seed)
+    img = np.empty((h, w, 4), dtype=np.float32)
+    img[..., :3] = rng.random((h, w, 3))
+    img[..., 3] = rng.random((h, w)) if alpha else 1.0
+    return img
