@@ -1,15 +1,239 @@
-"""`litsphere render` (placeholder until its issue lands)."""
+"""`litsphere render`: offscreen renders of a project or a mesh with lit spheres (conventions §5)."""
 
 from __future__ import annotations
 
 import argparse
+import re
+import sys
+from pathlib import Path
 
-from litsphere.errors import LitsphereError
+import numpy as np
+
+from litsphere.errors import InputError
+
+DEFAULT_SIZE = (1024, 1024)
+DEFAULT_BACKGROUND = "48,48,54"
+PROJECT_SUFFIXES = (".json",)
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    return subparsers.add_parser("render", help="(not implemented yet)")
+    p = subparsers.add_parser(
+        "render",
+        help="render a project or a mesh with lit spheres, offscreen, to PNG / GIF / APNG",
+        description=(
+            "Render PROJECT (meshes, parts and spheres baked from it) or MESH with --sphere PNG "
+            "(and --part NAME=PNG per part). Runs with no display (EGL)."
+        ),
+    )
+    p.add_argument("input", metavar="PROJECT|MESH", help="a .json project, or a mesh file "
+                   "(.obj .ply .stl .off .gltf .glb)")
+    p.add_argument("--sphere", metavar="PNG", help="lit sphere for every part not given by --part")
+    p.add_argument("--part", metavar="NAME=PNG", action="append", default=[],
+                   help="lit sphere of one part (OBJ group or material, glTF node); repeatable")
+    p.add_argument("-o", "--output", required=True, metavar="PNG",
+                   help="output .png (or .gif / .png animation with --turntable)")
+    p.add_argument("--size", default=f"{DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}", metavar="WxH",
+                   help="image size in pixels (default %(default)s)")
+    p.add_argument("--yaw", type=float, default=0.0, metavar="DEG", help="orbit yaw (default 0: +z side)")
+    p.add_argument("--pitch", type=float, default=0.0, metavar="DEG", help="orbit pitch (90: above)")
+    p.add_argument("--fov", type=float, default=30.0, metavar="DEG",
+                   help="perspective field of view across the shorter side (default 30)")
+    p.add_argument("--ortho", action="store_true", help="orthographic camera")
+    p.add_argument("--lookup", choices=("plain", "perspective"), default="plain",
+                   help="plain: uv from n.xy (the paper); perspective: corrected so that "
+                        "silhouettes meet the rim of the map (default %(default)s)")
+    p.add_argument("--background", default=DEFAULT_BACKGROUND, metavar="COLOUR",
+                   help="R,G,B in 0-255 or #RRGGBB (default %(default)s)")
+    p.add_argument("--msaa", type=int, default=4, metavar="N", help="samples per pixel (default 4)")
+    p.add_argument("--flat", action="store_true", help="facet normals instead of smooth ones")
+    p.add_argument("--turntable", type=int, default=0, metavar="N",
+                   help="write an animation of N frames turning once around (GIF or APNG)")
+    p.add_argument("--frame-ms", type=int, default=40, metavar="MS",
+                   help="turntable frame duration (default 40)")
+    return p
+
+
+# -- argument parsing ----------------------------------------------------------------------------
+def parse_size(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not m:
+        raise InputError(f"--size must look like 1024x768, got {text!r}")
+    w, h = int(m.group(1)), int(m.group(2))
+    if not (1 <= w <= 16384 and 1 <= h <= 16384):
+        raise InputError(f"--size must be between 1x1 and 16384x16384, got {text!r}")
+    return w, h
+
+
+def parse_colour(text: str) -> tuple[float, float, float]:
+    """``R,G,B`` (0-255) or ``#RRGGBB`` -> sRGB-encoded floats in [0, 1]."""
+    s = text.strip()
+    m = re.fullmatch(r"#?([0-9a-fA-F]{6})", s) if s.startswith("#") else None
+    if m:
+        v = [int(m.group(1)[i : i + 2], 16) for i in (0, 2, 4)]
+    else:
+        parts = s.split(",")
+        try:
+            v = [int(p) for p in parts]
+        except ValueError:
+            v = []
+        if len(v) != 3 or any(not 0 <= c <= 255 for c in v):
+            raise InputError(f"--background must be R,G,B in 0-255 or #RRGGBB, got {text!r}")
+    return (v[0] / 255.0, v[1] / 255.0, v[2] / 255.0)
+
+
+def parse_parts(items: list[str]) -> list[tuple[str, str]]:
+    out = []
+    for item in items:
+        name, sep, png = item.partition("=")
+        if not sep or not name or not png:
+            raise InputError(f"--part must be NAME=PNG, got {item!r}")
+        out.append((name, png))
+    return out
+
+
+def load_sphere(path: str | Path) -> np.ndarray:
+    """A MatCap PNG as ``(R, R, 3) float32`` linear (via the core)."""
+    from litsphere.core.images import load_sphere_png
+
+    return load_sphere_png(path)
+
+
+# -- scene set-up ----------------------------------------------------------------------------------
+def build_scene(args: argparse.Namespace, renderer) -> None:
+    """Load meshes and spheres into ``renderer`` from a project or from MESH + --sphere/--part."""
+    from litsphere.render.meshes import load_mesh
+
+    src = Path(args.input)
+    parts = parse_parts(args.part)
+    if src.suffix.lower() in PROJECT_SUFFIXES:
+        from litsphere.core.project import Project
+
+        project = Project.load(src)
+        if not project.meshes:
+            raise InputError("the project has no meshes to render", src)
+        base = src.resolve().parent
+        meshes, needed = [], []
+        for ref in project.meshes:
+            mpath = Path(ref.path)
+            meshes.append(load_mesh(mpath if mpath.is_absolute() else base / mpath, flat=args.flat))
+            needed.extend(ref.parts.values())
+        renderer.set_meshes(meshes)
+        for name in dict.fromkeys(needed):
+            if name not in project.spheres:
+                raise InputError(f"a mesh part refers to sphere {name!r}, which the project lacks", src)
+            renderer.set_sphere(name, project.bake(name))
+        for mi, ref in enumerate(project.meshes):
+            for part, sphere in ref.parts.items():
+                renderer.assign(mi, part, sphere)
+    else:
+        if args.sphere is None and not parts:
+            raise InputError("rendering a mesh needs --sphere PNG (or --part NAME=PNG)", src)
+        mesh = load_mesh(src, flat=args.flat)
+        renderer.set_meshes([mesh])
+        known = {p.name for p in mesh.parts} | {p.material for p in mesh.parts if p.material}
+        for name, _ in parts:
+            if name not in known:
+                raise InputError(
+                    f"--part {name}: no such part (parts: {', '.join(sorted(known))})", src
+                )
+    if args.sphere is not None:
+        renderer.set_sphere("--sphere", load_sphere(args.sphere))
+        renderer.assign(None, "*", "--sphere")
+    for name, png in parts:
+        key = f"--part {name}"
+        renderer.set_sphere(key, load_sphere(png))
+        renderer.assign(None, name, key)
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to a temporary file beside ``path``, then rename it into place."""
+    import os
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.resolve().parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _progress(done: int, total: int, width: int = 30) -> None:
+    filled = int(width * done / total)
+    bar = "#" * filled + "." * (width - filled)
+    sys.stderr.write(f"\rturntable [{bar}] {done}/{total}")
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def save_animation(path: Path, frames: list[np.ndarray], frame_ms: int) -> None:
+    """Frames ``(H, W, 3) uint8`` -> animated GIF or APNG (by suffix), looping forever."""
+    import io
+
+    from PIL import Image
+
+    images = [Image.fromarray(f) for f in frames]
+    buf = io.BytesIO()
+    if path.suffix.lower() == ".gif":
+        images = [im.quantize(colors=255, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+                  for im in images]
+        images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
+                       duration=frame_ms, loop=0, disposal=1)
+    else:
+        images[0].save(buf, format="PNG", save_all=True, append_images=images[1:],
+                       duration=frame_ms, loop=0)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def run(args: argparse.Namespace) -> int:
-    raise LitsphereError("litsphere render is not implemented yet")
+    from PIL import Image
+
+    from litsphere.render.camera import OrbitCamera
+    from litsphere.render.context import create_headless_context
+    from litsphere.render.renderer import SceneRenderer
+
+    size = parse_size(args.size)
+    background = parse_colour(args.background)
+    out = Path(args.output)
+    if not out.parent.resolve().is_dir():
+        raise InputError("output folder does not exist", out.parent)
+    suffix = out.suffix.lower()
+    if args.turntable < 0:
+        raise InputError(f"--turntable must be a positive frame count, got {args.turntable}")
+    if suffix not in ((".png", ".gif") if args.turntable else (".png",)):
+        raise InputError("output must be .png (or .gif / .png with --turntable)", out)
+    if not 0.0 < args.fov < 180.0:
+        raise InputError(f"--fov must be between 0 and 180 degrees, got {args.fov}")
+    if args.msaa < 1:
+        raise InputError(f"--msaa must be at least 1, got {args.msaa}")
+    if not Path(args.input).is_file():
+        raise InputError("no such file", args.input)
+
+    ctx = create_headless_context()
+    renderer = SceneRenderer(ctx)
+    build_scene(args, renderer)
+    camera = OrbitCamera(yaw=args.yaw, pitch=args.pitch, fov=args.fov, ortho=args.ortho)
+    camera.fit(*renderer.bounds())
+
+    def frame(yaw: float) -> np.ndarray:
+        camera.yaw = yaw
+        renderer.render(camera, size, lookup=args.lookup, msaa=args.msaa, background=background)
+        return renderer.read()
+
+    if args.turntable:
+        frames = []
+        for k in range(args.turntable):
+            frames.append(frame(args.yaw + 360.0 * k / args.turntable))
+            _progress(k + 1, args.turntable)
+        save_animation(out, frames, args.frame_ms)
+    else:
+        import io
+
+        buf = io.BytesIO()
+        Image.fromarray(frame(args.yaw)).save(buf, format="PNG")
+        atomic_write_bytes(out, buf.getvalue())
+    print(f"wrote {out}")
+    return 0

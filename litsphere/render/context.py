@@ -1,0 +1,29 @@
+"""A headless OpenGL context (EGL, no display needed) for offscreen rendering and tests."""
+
+from __future__ import annotations
+
+from litsphere.errors import LitsphereError
+
+#: The renderer's programs are GLSL 330 core.
+REQUIRED_VERSION = 330
+
+
+def create_headless_context():
+    """A standalone moderngl context through EGL.
+
+    Raises
+    ------
+    LitsphereError
+        When no OpenGL 3.3 context can be created (no EGL, no driver), with the reason.
+    """
+    try:
+        import moderngl
+
+        ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_VERSION)
+    except Exception as exc:  # noqa: BLE001 - any failure here means "no GL"
+        raise LitsphereError(
+            f"cannot create a headless OpenGL {REQUIRED_VERSION // 100}.{REQUIRED_VERSION % 100 // 10} "
+            f"context through EGL ({type(exc).__name__}: {exc}); install Mesa's EGL "
+            "(libegl1, libgl1-mesa-dri) or run on a machine with a GPU driver"
+        ) from exc
+    return ctx

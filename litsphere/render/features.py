@@ -1,0 +1,149 @@
+"""Which shader features, programs, textures and passes a scene calls for (no GL here).
+
+The renderer never compiles an "uber-shader" with switches: each draw gets the program variant
+made of exactly the features it uses, and a scene's plan lists only the variants, textures and
+passes its draws need. A feature no object uses adds no shader code (the preprocessor drops its
+branches, see :mod:`litsphere.render.shaders`), no pass and no texture.
+
+Features:
+
+- ``perspective``: the perspective-corrected lookup; only under a perspective camera with
+  ``lookup="perspective"`` (with an orthographic camera it equals ``plain`` and is not used);
+- ``flat``: facet normals from screen derivatives (a mesh loaded with ``flat=True``);
+- ``solid``: a part with no lit sphere is drawn in one flat colour (no texture);
+- ``pick``: the integer-id pass, planned only when a pick is asked for;
+- MSAA: a multisample target plus a resolve pass, only when ``msaa > 1``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from litsphere.render.shaders import preprocess
+
+PROGRAM = "matcap.glsl"
+LOOKUPS = ("plain", "perspective")
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One program variant of ``matcap.glsl``: the features one draw needs."""
+
+    perspective: bool = False
+    flat: bool = False
+    solid: bool = False
+    pick: bool = False
+
+    def defines(self) -> dict[str, object]:
+        """The feature defines of this variant (absent features are not defined at all)."""
+        names = {
+            "LOOKUP_PERSPECTIVE": self.perspective and not (self.solid or self.pick),
+            "FLAT_NORMALS": self.flat and not (self.solid or self.pick),
+            "SOLID_COLOUR": self.solid and not self.pick,
+            "PICK_ID": self.pick,
+        }
+        return {k: True for k, on in names.items() if on}
+
+    @property
+    def needs_normals(self) -> bool:
+        """Whether the draw reads the mesh's normal buffer."""
+        return not (self.flat or self.solid or self.pick)
+
+    @property
+    def needs_texture(self) -> bool:
+        """Whether the draw samples a lit sphere."""
+        return not (self.solid or self.pick)
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One draw call: part ``part`` of mesh ``mesh`` with ``variant`` and sphere (None: solid)."""
+
+    mesh: int
+    part: int
+    variant: Variant
+    sphere: str | None
+
+
+@dataclass(frozen=True)
+class ScenePlan:
+    """Everything one frame (or one pick) needs, and nothing else."""
+
+    draws: tuple[Draw, ...]
+    msaa: int
+    pick: bool = False
+
+    @property
+    def variants(self) -> tuple[Variant, ...]:
+        """Distinct program variants, in first-use order."""
+        return tuple(dict.fromkeys(d.variant for d in self.draws))
+
+    @property
+    def textures(self) -> tuple[str, ...]:
+        """Distinct lit spheres sampled, in first-use order."""
+        return tuple(dict.fromkeys(d.sphere for d in self.draws if d.sphere is not None))
+
+    @property
+    def passes(self) -> tuple[str, ...]:
+        """GPU passes of the frame: ``pick``; or ``colour`` then ``resolve`` when multisampled."""
+        if self.pick:
+            return ("pick",)
+        return ("colour", "resolve") if self.msaa > 1 else ("colour",)
+
+    def sources(self) -> dict[Variant, tuple[str, str]]:
+        """(vertex, fragment) GLSL of every variant, as compiled."""
+        return {v: program_sources(v) for v in self.variants}
+
+
+def program_sources(variant: Variant) -> tuple[str, str]:
+    """The preprocessed (vertex, fragment) sources of one variant."""
+    defs = variant.defines()
+    return preprocess(PROGRAM, "VERTEX_SHADER", defs), preprocess(PROGRAM, "FRAGMENT_SHADER", defs)
+
+
+def check_lookup(lookup: str) -> str:
+    if lookup not in LOOKUPS:
+        raise ValueError(f"lookup must be one of {LOOKUPS}, got {lookup!r}")
+    return lookup
+
+
+def plan_scene(
+    meshes: Sequence,
+    sphere_of: Callable[[int, object], str | None],
+    *,
+    lookup: str = "plain",
+    ortho: bool = False,
+    msaa: int = 1,
+    pick: bool = False,
+) -> ScenePlan:
+    """The plan of a frame.
+
+    Parameters
+    ----------
+    meshes : sequence of Mesh
+        Anything with ``.parts`` and ``.flat``.
+    sphere_of : callable (mesh index, part) -> sphere name or None
+        The part's lit sphere after assignment and the ``"*"`` default; None: no sphere.
+    lookup, ortho, msaa
+        As in :meth:`SceneRenderer.render`.
+    pick : bool
+        Plan the id pass instead of the colour pass.
+    """
+    check_lookup(lookup)
+    if int(msaa) < 1:
+        raise ValueError(f"msaa must be >= 1, got {msaa!r}")
+    perspective = lookup == "perspective" and not ortho
+    draws = []
+    for mi, mesh in enumerate(meshes):
+        for pi, part in enumerate(mesh.parts):
+            if pick:
+                draws.append(Draw(mi, pi, Variant(pick=True), None))
+                continue
+            sphere = sphere_of(mi, part)
+            if sphere is None:
+                draws.append(Draw(mi, pi, Variant(solid=True), None))
+            else:
+                variant = Variant(perspective=perspective, flat=bool(mesh.flat))
+                draws.append(Draw(mi, pi, variant, sphere))
+    return ScenePlan(draws=tuple(draws), msaa=1 if pick else int(msaa), pick=pick)

@@ -1,0 +1,258 @@
+"""Meshes for the renderer: loading (OBJ parts, glTF nodes, PLY/STL/OFF), checks, recentring, normals.
+
+Arrays: vertices ``(n, 3) float64`` while loading; a :class:`MeshPart` holds ``positions (n, 3)
+float32`` recentred on the mesh centre (in float64 first, so coordinates offset by 1e6 keep their
+precision), ``normals (n, 3) float32`` unit length and ``indices (m, 3) uint32``.
+
+Parts: OBJ faces are grouped by (group or object, material) -- the part's ``name`` is the group
+(the material when the file has no groups) and ``material`` the material, so a project can name
+either (conventions §4). glTF/GLB parts are the scene's nodes, with their material. PLY, STL and
+OFF give one part named after the file.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from litsphere.errors import DegenerateWarning, InputError
+from litsphere.render.objfile import read_obj
+from litsphere.tolerances import TOL
+
+SUFFIXES = (".obj", ".ply", ".stl", ".off", ".gltf", ".glb")
+
+
+@dataclass
+class MeshPart:
+    """One drawable piece of a mesh, with its own lit sphere.
+
+    name : str
+        Part name (OBJ group, glTF node, or the file stem).
+    positions : (n, 3) float32
+        Vertex positions relative to the owning mesh's ``centre``.
+    normals : (n, 3) float32
+        Unit vertex normals (facet normals, vertices unshared, when the mesh is flat).
+    indices : (m, 3) uint32
+        Triangles, counter-clockwise seen from outside.
+    material : str or None
+        Material name, a second name a project may assign a sphere by.
+    """
+
+    name: str
+    positions: np.ndarray
+    normals: np.ndarray
+    indices: np.ndarray
+    material: str | None = None
+
+    @property
+    def face_count(self) -> int:
+        return int(self.indices.shape[0])
+
+
+@dataclass
+class Mesh:
+    """A loaded mesh: parts around a common centre.
+
+    centre : (3,) float64
+        Middle of the axis-aligned bounds of all vertices in use (model space).
+    radius : float
+        Largest distance of a vertex from ``centre`` (conventions §2).
+    flat : bool
+        Facet shading asked for: the renderer derives normals per fragment.
+    """
+
+    parts: list[MeshPart]
+    centre: np.ndarray
+    radius: float
+    path: Path | None = None
+    flat: bool = False
+
+    @property
+    def face_count(self) -> int:
+        return sum(p.face_count for p in self.parts)
+
+    def part_names(self) -> list[str]:
+        return [p.name for p in self.parts]
+
+
+# -- normals -------------------------------------------------------------------------------------
+def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted face normals ``(m, 3) float64``: the cross product, length = twice the area."""
+    v = vertices[faces]
+    return np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+
+
+def smooth_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Unit vertex normals ``(n, 3) float64``, the area-weighted mean of the adjacent faces.
+
+    One ``np.bincount`` per axis (much faster than ``np.add.at``). A vertex whose faces cancel
+    out, or that no face uses, gets +z rather than NaN.
+    """
+    n = vertices.shape[0]
+    fn = face_normals(vertices, faces)
+    idx = faces.ravel()
+    acc = np.empty((n, 3))
+    for k in range(3):
+        acc[:, k] = np.bincount(idx, weights=np.repeat(fn[:, k], 3), minlength=n)
+    length = np.linalg.norm(acc, axis=1)
+    bad = length <= 0
+    length[bad] = 1.0
+    acc /= length[:, None]
+    acc[bad] = (0.0, 0.0, 1.0)
+    return acc
+
+
+# -- assembling -----------------------------------------------------------------------------------
+def _clean_part(name: str, vertices, faces, path: Path | None) -> tuple[np.ndarray, np.ndarray]:
+    """Checked ``vertices (n, 3) float64`` and ``faces (m, 3) int64`` of one part."""
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces)
+    if v.ndim != 2 or v.shape[1] != 3:
+        raise InputError(f"part {name!r}: vertices must have shape (n, 3), got {v.shape}", path)
+    if f.size == 0:
+        return v, np.zeros((0, 3), np.int64)
+    if f.ndim != 2 or f.shape[1] != 3:
+        raise InputError(f"part {name!r}: faces must be triangles (m, 3), got {f.shape}", path)
+    if not np.issubdtype(f.dtype, np.integer):
+        raise InputError(f"part {name!r}: face indices must be integers, got {f.dtype}", path)
+    f = f.astype(np.int64)
+    if f.min() < 0 or f.max() >= len(v):
+        raise InputError(
+            f"part {name!r}: face index out of range (0..{len(v) - 1}): {f.min()}..{f.max()}", path
+        )
+    used, remapped = np.unique(f, return_inverse=True)
+    v = v[used]  # compact: only the vertices this part uses
+    bad = ~np.all(np.isfinite(v), axis=1)
+    if bad.any():
+        raise InputError(
+            f"part {name!r}: {int(bad.sum())} vertices have NaN or infinite coordinates", path
+        )
+    return v, remapped.reshape(-1, 3).astype(np.int64)
+
+
+def build_mesh(
+    parts: list[tuple[str, np.ndarray, np.ndarray, str | None]],
+    path: str | Path | None = None,
+    *,
+    flat: bool = False,
+) -> Mesh:
+    """A :class:`Mesh` from ``(name, vertices (n, 3), faces (m, 3), material)`` tuples.
+
+    Checks every part (InputError naming ``path``), drops zero-area faces with a
+    :class:`DegenerateWarning`, recentres in float64, then stores float32.
+    """
+    path = None if path is None else Path(path)
+    cleaned = []
+    for name, vertices, faces, material in parts:
+        v, f = _clean_part(name, vertices, faces, path)
+        if len(f):
+            cleaned.append((name, v, f, material))
+    if not cleaned:
+        raise InputError("the mesh has no faces", path)
+    used_pts = np.concatenate([v for _, v, _, _ in cleaned])
+    lo, hi = used_pts.min(axis=0), used_pts.max(axis=0)
+    centre = (lo + hi) / 2.0
+    radius = float(np.sqrt(((used_pts - centre) ** 2).sum(axis=1).max()))
+    if not np.isfinite(radius) or radius <= 0:
+        raise InputError("all vertices coincide (the mesh has no extent)", path)
+
+    out: list[MeshPart] = []
+    dropped = 0
+    for name, v, f, material in cleaned:
+        local = v - centre  # float64: 1e6 offsets cancel here, before float32
+        fn = face_normals(local, f)
+        twice_area = np.linalg.norm(fn, axis=1)
+        keep = twice_area > TOL.mesh_face_area * radius * radius
+        dropped += int((~keep).sum())
+        f = f[keep]
+        if not len(f):
+            continue
+        if flat:
+            pos = local[f].reshape(-1, 3)
+            nrm = np.repeat(fn[keep] / twice_area[keep, None], 3, axis=0)
+            idx = np.arange(len(pos), dtype=np.uint32).reshape(-1, 3)
+        else:
+            used, remapped = np.unique(f, return_inverse=True)
+            pos, f = local[used], remapped.reshape(-1, 3)
+            nrm, idx = smooth_normals(pos, f), f.astype(np.uint32)
+        out.append(
+            MeshPart(
+                name=name,
+                positions=np.ascontiguousarray(pos, dtype=np.float32),
+                normals=np.ascontiguousarray(nrm, dtype=np.float32),
+                indices=np.ascontiguousarray(idx, dtype=np.uint32),
+                material=material,
+            )
+        )
+    if dropped:
+        warnings.warn(
+            f"{path if path is not None else 'mesh'}: skipped {dropped} zero-area faces",
+            DegenerateWarning,
+            stacklevel=2,
+        )
+    if not out:
+        raise InputError("every face of the mesh has zero area", path)
+    return Mesh(parts=out, centre=centre, radius=radius, path=path, flat=flat)
+
+
+# -- loading ---------------------------------------------------------------------------------------
+def _trimesh_parts(path: Path) -> list[tuple[str, np.ndarray, np.ndarray, str | None]]:
+    """Parts of a non-OBJ file through trimesh: scene nodes (glTF) or the one mesh."""
+    import trimesh
+
+    try:
+        loaded = trimesh.load(str(path), process=False, force="scene")
+    except Exception as exc:  # noqa: BLE001 - trimesh raises many kinds on corrupt files
+        raise InputError(f"cannot read the mesh ({type(exc).__name__}: {exc})", path) from exc
+    parts = []
+    graph = loaded.graph
+    for node in graph.nodes_geometry:
+        transform, geom_name = graph[node]
+        geom = loaded.geometry.get(geom_name)
+        if geom is None or not hasattr(geom, "faces"):
+            continue  # point clouds, paths: nothing to shade
+        v = np.asarray(geom.vertices, dtype=np.float64)
+        t = np.asarray(transform, dtype=np.float64)
+        if not np.allclose(t, np.eye(4)):
+            v = v @ t[:3, :3].T + t[:3, 3]
+            if np.linalg.det(t[:3, :3]) < 0:  # mirrored node: keep faces counter-clockwise
+                geom_faces = np.asarray(geom.faces)[:, ::-1]
+            else:
+                geom_faces = np.asarray(geom.faces)
+        else:
+            geom_faces = np.asarray(geom.faces)
+        material = getattr(getattr(geom.visual, "material", None), "name", None)
+        name = path.stem if len(graph.nodes_geometry) == 1 and path.suffix.lower() in (
+            ".ply", ".stl", ".off") else str(node)
+        parts.append((name, v, geom_faces, material))
+    return parts
+
+
+def load_mesh(path: str | Path, *, flat: bool = False) -> Mesh:
+    """Load a mesh file into parts ready for the GPU.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``.obj`` (parts by group and material), ``.gltf``/``.glb`` (parts by node),
+        ``.ply``, ``.stl``, ``.off`` (one part).
+    flat : bool
+        Facet normals instead of smooth ones.
+
+    Raises
+    ------
+    InputError
+        Missing or unreadable file, unknown format, no faces, non-finite coordinates, indices out
+        of range, or only zero-area faces; the message names the file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("no such mesh file", path)
+    suffix = path.suffix.lower()
+    if suffix not in SUFFIXES:
+        raise InputError(f"unknown mesh format {suffix!r} (expected one of {', '.join(SUFFIXES)})", path)
+    parts = read_obj(path) if suffix == ".obj" else _trimesh_parts(path)
+    return build_mesh(parts, path, flat=flat)

@@ -1,0 +1,325 @@
+"""SceneRenderer: meshes shaded by their view-space normals through lit spheres, offscreen or live.
+
+Colour flow: a lit sphere arrives as linear float32, is encoded to sRGB8 once in numpy and
+uploaded as an ``SRGB8_ALPHA8`` texture (the GPU decodes before filtering and mipmapping); the
+fragment shader encodes its linear sample exactly once into a plain RGBA8 target, which the
+editor shows as is (``imgui.image``) and :meth:`SceneRenderer.read` returns as uint8.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from litsphere.render.camera import OrbitCamera
+from litsphere.render.features import PROGRAM, ScenePlan, Variant, check_lookup, plan_scene
+from litsphere.render.meshes import Mesh
+from litsphere.render.shaders import build_program
+
+GL_SRGB8_ALPHA8 = 0x8C43
+GL_LINEAR_MIPMAP_LINEAR = 0x2703
+GL_LINEAR = 0x2601
+#: Colour of parts that have no lit sphere (linear light).
+SOLID_GREY = (0.18, 0.18, 0.18)
+
+
+def encode_srgb8(rgb: np.ndarray) -> np.ndarray:
+    """Linear ``(..., 3) float`` in [0, 1] -> sRGB-encoded ``(..., 3) uint8`` (exact curve)."""
+    c = np.clip(np.asarray(rgb, dtype=np.float64), 0.0, 1.0)
+    enc = np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
+    return np.round(enc * 255.0).astype(np.uint8)
+
+
+@dataclass
+class _Target:
+    """Framebuffers of one (size, samples): the plain colour result, MSAA, and the pick buffer."""
+
+    colour: object
+    depth: object
+    fbo: object
+    ms_fbo: object | None
+    ms_attachments: tuple
+
+
+class SceneRenderer:
+    """Draws meshes with one lit sphere per part.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+        A context (headless from :func:`litsphere.render.context.create_headless_context`, or
+        the editor's window context).
+    """
+
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self.meshes: list[Mesh] = []
+        self._buffers: list[list[tuple[object, object, object]]] = []
+        self._vaos: dict[tuple[int, int, Variant], object] = {}
+        self._spheres: dict[str, object] = {}
+        self._assign: dict[tuple[int | None, str], str] = {}
+        self._targets: dict[tuple[int, int, int], _Target] = {}
+        self._pick_target = None
+        self._last: tuple | None = None  # (view, projection, size, meshes id, target)
+        self._pick_valid = False
+        self.last_plan: ScenePlan | None = None
+
+    # -- scene content ------------------------------------------------------------------------------
+    def set_meshes(self, meshes: list[Mesh]) -> None:
+        """Replace the scene's meshes (uploads their buffers; releases the old ones)."""
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+        for parts in self._buffers:
+            for bufs in parts:
+                for b in bufs:
+                    b.release()
+        self.meshes = list(meshes)
+        self._buffers = [
+            [
+                (
+                    self.ctx.buffer(p.positions.astype(np.float32).tobytes()),
+                    self.ctx.buffer(p.normals.astype(np.float32).tobytes()),
+                    self.ctx.buffer(p.indices.astype(np.uint32).tobytes()),
+                )
+                for p in m.parts
+            ]
+            for m in self.meshes
+        ]
+        self._pick_valid = False
+
+    def set_sphere(self, name: str, rgb_linear: np.ndarray) -> None:
+        """Upload (or replace) lit sphere ``name``: ``rgb_linear (R, R, 3) float32`` in [0, 1].
+
+        Reuses the texture when the resolution is unchanged; builds mipmaps.
+        """
+        rgb = np.asarray(rgb_linear)
+        if rgb.ndim != 3 or rgb.shape[2] not in (3, 4) or rgb.shape[0] != rgb.shape[1]:
+            raise ValueError(f"rgb_linear must have shape (R, R, 3), got {rgb.shape}")
+        if not np.all(np.isfinite(rgb)):
+            raise ValueError(f"rgb_linear of sphere {name!r} holds NaN or infinite values")
+        r = rgb.shape[0]
+        data = np.empty((r, r, 4), np.uint8)
+        data[..., :3] = encode_srgb8(rgb[..., :3])
+        data[..., 3] = 255
+        tex = self._spheres.get(name)
+        if tex is None or tex.size != (r, r):
+            if tex is not None:
+                tex.release()
+            tex = self.ctx.texture((r, r), 4, data.tobytes(), internal_format=GL_SRGB8_ALPHA8)
+            tex.repeat_x = tex.repeat_y = False  # clamp to edge
+            tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
+            self._spheres[name] = tex
+        else:
+            tex.write(data.tobytes())
+        tex.build_mipmaps()
+
+    def sphere_names(self) -> list[str]:
+        return list(self._spheres)
+
+    def assign(self, mesh_index: int | None, part_name: str, sphere_name: str | None) -> None:
+        """Give part ``part_name`` of mesh ``mesh_index`` the lit sphere ``sphere_name``.
+
+        ``part_name`` may be a part's name, its material, or ``"*"`` (the default for parts not
+        named); ``mesh_index=None`` applies to every mesh. ``sphere_name=None`` removes it.
+        """
+        key = (mesh_index, str(part_name))
+        if sphere_name is None:
+            self._assign.pop(key, None)
+        else:
+            self._assign[key] = str(sphere_name)
+
+    def sphere_of(self, mesh_index: int, part) -> str | None:
+        """The lit sphere a part is drawn with (name, material, mesh's ``*``, global ``*``)."""
+        for key in (
+            (mesh_index, part.name),
+            (mesh_index, part.material),
+            (None, part.name),
+            (None, part.material),
+            (mesh_index, "*"),
+            (None, "*"),
+        ):
+            name = self._assign.get(key) if key[1] is not None else None
+            if name is not None and name in self._spheres:
+                return name
+        return None
+
+    def bounds(self) -> tuple[np.ndarray, float]:
+        """Scene centre ``(3,) float64`` (middle of the bounds) and radius (§2)."""
+        if not self.meshes:
+            raise ValueError("no meshes set")
+        pts = [m.centre + p.positions.astype(np.float64) for m in self.meshes for p in m.parts]
+        allp = np.concatenate(pts)
+        centre = (allp.min(axis=0) + allp.max(axis=0)) / 2.0
+        radius = float(np.sqrt(((allp - centre) ** 2).sum(axis=1).max()))
+        return centre, radius
+
+    # -- drawing ------------------------------------------------------------------------------------
+    def plan(self, camera: OrbitCamera, lookup: str = "plain", msaa: int = 4, pick: bool = False):
+        """The :class:`ScenePlan` a frame with these settings uses."""
+        return plan_scene(
+            self.meshes, self.sphere_of, lookup=lookup, ortho=camera.ortho, msaa=msaa, pick=pick
+        )
+
+    def _vao(self, mi: int, pi: int, variant: Variant, program):
+        key = (mi, pi, variant)
+        vao = self._vaos.get(key)
+        if vao is None:
+            pos, nrm, ibo = self._buffers[mi][pi]
+            content = [(pos, "3f", "in_position")]
+            if variant.needs_normals:
+                content.append((nrm, "3f", "in_normal"))
+            vao = self.ctx.vertex_array(program, content, index_buffer=ibo, index_element_size=4)
+            self._vaos[key] = vao
+        return vao
+
+    def _target(self, size: tuple[int, int], samples: int) -> _Target:
+        key = (size[0], size[1], samples)
+        t = self._targets.get(key)
+        if t is None:
+            colour = self.ctx.texture(size, 4)
+            colour.filter = (GL_LINEAR, GL_LINEAR)
+            depth = self.ctx.depth_renderbuffer(size)
+            fbo = self.ctx.framebuffer(color_attachments=[colour], depth_attachment=depth)
+            ms_fbo, att = None, ()
+            if samples > 1:
+                ms_c = self.ctx.renderbuffer(size, 4, samples=samples)
+                ms_d = self.ctx.depth_renderbuffer(size, samples=samples)
+                ms_fbo = self.ctx.framebuffer(color_attachments=[ms_c], depth_attachment=ms_d)
+                att = (ms_c, ms_d)
+            t = _Target(colour, depth, fbo, ms_fbo, att)
+            self._targets[key] = t
+        return t
+
+    def _draw(self, plan: ScenePlan, view: np.ndarray, proj: np.ndarray) -> None:
+        proj32 = proj.astype("f4").T.tobytes()
+        for d in plan.draws:
+            program = build_program(self.ctx, PROGRAM, d.variant.defines())
+            mesh = self.meshes[d.mesh]
+            model = np.eye(4)
+            model[:3, 3] = mesh.centre
+            modelview = view @ model  # float64: large offsets cancel before float32
+            program["u_modelview"].write(modelview.astype("f4").T.tobytes())
+            program["u_projection"].write(proj32)
+            if d.variant.pick:
+                program["u_id"].value = float(self._pick_id(d.mesh, d.part))
+            elif d.variant.solid:
+                program["u_colour"].value = SOLID_GREY
+            else:
+                self._spheres[d.sphere].use(location=0)
+                program["u_sphere"].value = 0
+            self._vao(d.mesh, d.part, d.variant, program).render()
+
+    def render(
+        self,
+        camera: OrbitCamera,
+        size: tuple[int, int] = (512, 512),
+        lookup: str = "plain",
+        msaa: int = 4,
+        background: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ):
+        """Draw the scene; returns the colour ``moderngl.Texture`` (RGBA8, sRGB-encoded values).
+
+        Parameters
+        ----------
+        camera : OrbitCamera
+            Fitted to :meth:`bounds` first if it was never fitted.
+        size : (W, H)
+        lookup : ``"plain"`` or ``"perspective"``
+        msaa : int
+            Samples per pixel (1: no multisampling, no resolve pass); clamped to the driver's max.
+        background : (3,) float
+            sRGB-encoded colour in [0, 1].
+        """
+        check_lookup(lookup)
+        w, h = int(size[0]), int(size[1])
+        if w < 1 or h < 1:
+            raise ValueError(f"size must be positive (W, H), got {size!r}")
+        if camera.centre is None:
+            camera.fit(*self.bounds())
+        samples = max(1, min(int(msaa), int(self.ctx.max_samples)))
+        plan = self.plan(camera, lookup, samples)
+        view, proj = camera.view(), camera.projection(w / h)
+        target = self._target((w, h), samples)
+        fbo = target.ms_fbo if samples > 1 else target.fbo
+        fbo.use()
+        self.ctx.viewport = (0, 0, w, h)
+        fbo.clear(*[float(c) for c in background], 1.0, depth=1.0)
+        self.ctx.enable(self.ctx.DEPTH_TEST)
+        self.ctx.disable(self.ctx.CULL_FACE)
+        self._draw(plan, view, proj)
+        if samples > 1:
+            self.ctx.copy_framebuffer(target.fbo, target.ms_fbo)
+        self.last_plan = plan
+        self._last = (view, proj, (w, h), target)
+        self._pick_valid = False
+        return target.colour
+
+    def read(self) -> np.ndarray:
+        """The last rendered frame, ``(H, W, 3) uint8`` sRGB, row 0 at the top."""
+        if self._last is None:
+            raise ValueError("render() has not been called")
+        _, _, (w, h), target = self._last
+        raw = target.fbo.read(components=3, alignment=1)
+        return np.frombuffer(raw, np.uint8).reshape(h, w, 3)[::-1].copy()
+
+    # -- picking ------------------------------------------------------------------------------------
+    def _pick_id(self, mi: int, pi: int) -> int:
+        return 1 + sum(len(m.parts) for m in self.meshes[:mi]) + pi
+
+    def _pick_lookup(self, pid: int) -> tuple[int, str] | None:
+        k = pid - 1
+        for mi, m in enumerate(self.meshes):
+            if k < len(m.parts):
+                return mi, m.parts[k].name
+            k -= len(m.parts)
+        return None
+
+    def pick(self, x: float, y: float) -> tuple[int, str] | None:
+        """(mesh index, part name) under pixel (x, y) of the last frame (origin top-left), or None.
+
+        Draws an id pass (once per frame, only when asked) at the last frame's size and camera.
+        """
+        if self._last is None:
+            raise ValueError("render() has not been called")
+        view, proj, (w, h), _ = self._last
+        xi, yi = int(x), int(y)
+        if not (0 <= xi < w and 0 <= yi < h):
+            return None
+        if not self._pick_valid:
+            pt = self._pick_target
+            if pt is None or pt[0].size != (w, h):
+                if pt is not None:
+                    for obj in pt:
+                        obj.release()
+                ids = self.ctx.texture((w, h), 1, dtype="f4")
+                depth = self.ctx.depth_renderbuffer((w, h))
+                fbo = self.ctx.framebuffer(color_attachments=[ids], depth_attachment=depth)
+                self._pick_target = pt = (ids, depth, fbo)
+            fbo = pt[2]
+            fbo.use()
+            self.ctx.viewport = (0, 0, w, h)
+            fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+            self.ctx.enable(self.ctx.DEPTH_TEST)
+            self._draw(plan_scene(self.meshes, self.sphere_of, pick=True), view, proj)
+            self._pick_valid = True
+        raw = self._pick_target[2].read(viewport=(xi, h - 1 - yi, 1, 1), components=1, dtype="f4")
+        pid = int(round(float(np.frombuffer(raw, np.float32)[0])))
+        return self._pick_lookup(pid) if pid > 0 else None
+
+    def release(self) -> None:
+        """Free every GL object this renderer made (not the context)."""
+        self.set_meshes([])
+        for tex in self._spheres.values():
+            tex.release()
+        self._spheres.clear()
+        for t in self._targets.values():
+            for obj in (t.colour, t.depth, t.fbo, t.ms_fbo, *t.ms_attachments):
+                if obj is not None:
+                    obj.release()
+        self._targets.clear()
+        if self._pick_target is not None:
+            for obj in self._pick_target:
+                obj.release()
+            self._pick_target = None

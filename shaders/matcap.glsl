@@ -1,0 +1,103 @@
+#version 330 core
+// Lit-sphere ("MatCap") shading of one mesh part: each fragment looks its view-space normal up
+// in the part's sphere map (conventions §1: texel row 0 at the top, +y up, +z to the viewer).
+//
+// Feature defines (chosen per draw by litsphere.render.features; absent ones add no code):
+//   LOOKUP_PERSPECTIVE  view-direction frame per fragment (Blender Workbench / three.js), so
+//                       that under a perspective camera every silhouette meets the rim
+//   FLAT_NORMALS        facet normals from screen derivatives; the mesh needs no normal buffer
+//   SOLID_COLOUR        a bare flat-colour draw (no normal, no texture): parts with no sphere,
+//                       and the benchmark's baseline
+//   PICK_ID             writes the part's integer id (the picking pass)
+
+#if defined(VERTEX_SHADER)
+uniform mat4 u_modelview;   // model (mesh centre offset) then view; rigid, no scale
+uniform mat4 u_projection;
+in vec3 in_position;
+#if !defined(FLAT_NORMALS) && !defined(SOLID_COLOUR) && !defined(PICK_ID)
+in vec3 in_normal;
+out vec3 v_normal;
+#endif
+#if defined(LOOKUP_PERSPECTIVE) || defined(FLAT_NORMALS)
+out vec3 v_position;
+#endif
+
+void main() {
+    vec4 p = u_modelview * vec4(in_position, 1.0);
+#if !defined(FLAT_NORMALS) && !defined(SOLID_COLOUR) && !defined(PICK_ID)
+    v_normal = mat3(u_modelview) * in_normal;
+#endif
+#if defined(LOOKUP_PERSPECTIVE) || defined(FLAT_NORMALS)
+    v_position = p.xyz;
+#endif
+    gl_Position = u_projection * p;
+}
+#endif
+
+#if defined(FRAGMENT_SHADER)
+#if defined(PICK_ID)
+uniform float u_id;  // part id + 1 (exact in float32 up to 2^24); 0 is the background
+out float f_id;
+
+void main() {
+    f_id = u_id;
+}
+
+#elif defined(SOLID_COLOUR)
+#include "common.glsl"
+uniform vec3 u_colour;  // linear light
+out vec4 f_colour;
+
+void main() {
+    f_colour = vec4(encode_srgb(u_colour), 1.0);
+}
+
+#else
+#include "common.glsl"
+uniform sampler2D u_sphere;  // sRGB texture: texture() returns linear light
+#if defined(FLAT_NORMALS)
+in vec3 v_position;
+#else
+in vec3 v_normal;
+#endif
+#if defined(LOOKUP_PERSPECTIVE) && !defined(FLAT_NORMALS)
+in vec3 v_position;
+#endif
+out vec4 f_colour;
+
+#if defined(LOOKUP_PERSPECTIVE)
+// Disk coordinates of normal n seen along I (unit, from the fragment to the eye): n expressed in
+// the rotation-minimal frame that takes +z to I (as Blender's Workbench does), so n ⟂ I maps
+// onto the rim.
+vec2 sphere_xy(vec3 n) {
+    vec3 I = normalize(-v_position);
+    float a = 1.0 / (1.0 + I.z);
+    float b = -I.x * I.y * a;
+    vec3 b1 = vec3(1.0 - I.x * I.x * a, b, -I.x);
+    vec3 b2 = vec3(b, 1.0 - I.y * I.y * a, -I.y);
+    return vec2(dot(b1, n), dot(b2, n));
+}
+#else
+// The paper's lookup: the disk point of a view-space normal is its xy.
+vec2 sphere_xy(vec3 n) {
+    return n.xy;
+}
+#endif
+
+void main() {
+#if defined(FLAT_NORMALS)
+    // Always faces the viewer, whatever the winding: no flip needed.
+    vec3 n = normalize(cross(dFdx(v_position), dFdy(v_position)));
+#else
+    vec3 n = normalize(v_normal);
+    if (!gl_FrontFacing) {
+        n = -n;  // back faces of open meshes show their inside
+    }
+#endif
+    vec2 xy = sphere_xy(n);
+    // Disk (x right, y up) -> texture (s right, t down: row 0 of the image is uploaded first).
+    vec2 uv = vec2(0.5 + 0.5 * xy.x, 0.5 - 0.5 * xy.y);
+    f_colour = vec4(encode_srgb(texture(u_sphere, uv).rgb), 1.0);
+}
+#endif
+#endif
