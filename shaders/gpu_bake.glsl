@@ -34,8 +34,10 @@ out vec4 f_colour;
 layout(std430, binding = 0) readonly buffer Pieces { vec4 pieces[]; };
 uniform sampler2D u_source;      // rgb (linear or sRGB-encoded, see colour knob) + alpha
 uniform ivec2 u_source_size;     // (W, H)
-uniform vec2 u_target_size;      // framebuffer size in fragments (R * supersample)
+uniform vec2 u_target_size;      // framebuffer size in texels (R, R)
+uniform int u_supersample;       // k: k x k sub-samples per texel
 uniform float u_slack;           // inside test slack (TOL.inside_slack, float32 floor)
+uniform int u_nearest;           // 1: nearest-pixel source filter, 0: bilinear
 
 vec4 tap(ivec2 p) {
     // Row 0 of the uploaded texture is the top row of the image; taps clamp to the edge.
@@ -49,6 +51,9 @@ vec4 bilinear(vec2 p) {
     if (!(p.x >= 0.0 && p.y >= 0.0 && p.x <= float(u_source_size.x) && p.y <= float(u_source_size.y))) {
         return vec4(0.0);
     }
+    if (u_nearest != 0) {
+        return tap(ivec2(floor(p)));
+    }
     vec2 q = p - 0.5;
     vec2 f0 = floor(q);
     vec2 f = q - f0;
@@ -60,17 +65,17 @@ vec4 bilinear(vec2 p) {
     return mix(mix(c00, c10, f.x), mix(c01, c11, f.x), f.y);
 }
 
-void main() {
-    vec2 xy = 2.0 * gl_FragCoord.xy / u_target_size - 1.0;
+// Premultiplied sample of triangle v_tri at disk position xy; vec4(0) where it does not claim xy.
+vec4 sample_piece(vec2 xy) {
     float rr = dot(xy, xy);
     if (rr > 1.0) {
-        discard;
+        return vec4(0.0);
     }
     vec3 n = vec3(xy, sqrt(max(0.0, 1.0 - rr)));
     int o = v_tri * 18;
     if (dot(n, pieces[o].xyz) < -u_slack || dot(n, pieces[o + 1].xyz) < -u_slack
         || dot(n, pieces[o + 2].xyz) < -u_slack) {
-        discard;
+        return vec4(0.0);
     }
     int piece = 3;
     for (int k = 2; k >= 0; --k) {
@@ -81,10 +86,28 @@ void main() {
     int h = o + 6 + 3 * piece;
     float hw = dot(n, pieces[h + 2].xyz);
     if (!(hw > 0.0)) {
-        discard;
+        return vec4(0.0);
     }
     vec2 p = vec2(dot(n, pieces[h].xyz), dot(n, pieces[h + 1].xyz)) / hw;
-    f_colour = bilinear(p);
+    return bilinear(p);
+}
+
+// One fragment per texel and triangle: the mean of the k x k sub-samples is this triangle's
+// layer value, composited "over" the earlier triangles by blending (as core.bake does).
+void main() {
+    vec2 corner = gl_FragCoord.xy - 0.5;  // texel's lower-left corner in GL pixels (y up)
+    vec4 acc = vec4(0.0);
+    for (int sy = 0; sy < u_supersample; ++sy) {
+        for (int sx = 0; sx < u_supersample; ++sx) {
+            vec2 at = corner + (vec2(sx, sy) + 0.5) / float(u_supersample);
+            acc += sample_piece(2.0 * at / u_target_size - 1.0);
+        }
+    }
+    acc /= float(u_supersample * u_supersample);
+    if (acc.a <= 0.0 && acc.r <= 0.0 && acc.g <= 0.0 && acc.b <= 0.0) {
+        discard;
+    }
+    f_colour = clamp(acc, 0.0, 1.0);
 }
 
 #endif

@@ -21,7 +21,6 @@ from importlib import resources
 import numpy as np
 
 from litsphere.errors import DegenerateWarning, LitsphereError
-from litsphere.tolerances import TOL
 
 #: Segments per arc when tessellating a spherical triangle's outline.
 ARC_SEGMENTS = 16
@@ -144,11 +143,19 @@ class GpuBaker:
         self._moderngl = moderngl
         self.program = _build_program(ctx)
         self._textures: dict[str, tuple[object, object]] = {}
+        self._rgba: dict[str, tuple[object, np.ndarray]] = {}
 
     def release(self) -> None:
         for tex, _ in self._textures.values():
             tex.release()
         self._textures.clear()  # the program is cached per context by the shader loader
+
+    def cached_rgba(self, key: str, image) -> np.ndarray:
+        """The (H, W, 4) float32 array of a SourceImage, reused while the image object is."""
+        hit = self._rgba.get(key)
+        if hit is None or hit[0] is not image:
+            hit = self._rgba[key] = (image, _rgba(image))
+        return hit[1]
 
     def _texture(self, key: str, rgba: np.ndarray):
         cached = self._textures.get(key)
@@ -168,14 +175,16 @@ class GpuBaker:
         sources: Mapping[str, np.ndarray],
         resolution: int,
         supersample: int = 1,
+        filter: str = "bilinear",
     ) -> tuple[np.ndarray, np.ndarray]:
         """Composite the jobs in order; return (premultiplied rgb (R, R, 3), coverage (R, R)).
 
         sources : name -> (H, W, 4) float32 (rgb, alpha), row 0 the top of the image.
-        Sub-samples sit on an s×s grid inside each texel; the texel's value is their mean.
+        Sub-samples sit on a k×k grid inside each texel; their mean is the triangle's layer value
+        at that texel, composited over the earlier triangles (as ``core.bake.composite``).
         """
         ctx, mgl = self.ctx, self._moderngl
-        size = resolution * supersample
+        size = resolution
         colour = ctx.texture((size, size), 4, dtype="f4")
         fbo = ctx.framebuffer(color_attachments=[colour])
         margin = 2.0 * 2.0 / size
@@ -189,6 +198,8 @@ class GpuBaker:
             ctx.blend_equation = mgl.FUNC_ADD
             self.program["u_target_size"].value = (float(size), float(size))
             self.program["u_slack"].value = GPU_SLACK
+            self.program["u_supersample"].value = int(supersample)
+            self.program["u_nearest"].value = int(filter == "nearest")
             if "u_source" in self.program:
                 self.program["u_source"].value = 0
             start = 0
@@ -204,10 +215,8 @@ class GpuBaker:
             fbo.release()
             colour.release()
             ctx.disable(mgl.BLEND)
-        img = raw[::-1].astype(np.float64)  # GL rows run bottom-up; row 0 is the top
-        if supersample > 1:
-            img = img.reshape(resolution, supersample, resolution, supersample, 4).mean(axis=(1, 3))
-        return img[..., :3].astype(np.float32), img[..., 3].astype(np.float32)
+        img = raw[::-1]  # GL rows run bottom-up; row 0 is the top
+        return np.ascontiguousarray(img[..., :3]), np.ascontiguousarray(img[..., 3])
 
     def _draw(self, jobs: Sequence[RasterJob], sources: Mapping[str, np.ndarray], margin: float) -> None:
         ctx = self.ctx
@@ -244,3 +253,76 @@ def job_data(job: RasterJob) -> np.ndarray:
     out[:6, :3] = g
     out[6:, :3] = np.transpose(h, (0, 2, 1)).reshape(12, 3)  # columns of each H
     return out
+
+
+def _rgba(image) -> np.ndarray:
+    """(H, W, 4) float32 straight rgb + alpha of a SourceImage."""
+    return np.concatenate([image.rgb, image.alpha[..., None]], axis=2).astype(np.float32)
+
+
+_BAKERS: dict[int, GpuBaker] = {}
+
+
+def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
+    """Bake a sphere on the GPU; same contract and result as ``core.bake.bake_sphere``.
+
+    sphere : core.project.Sphere; images : name -> SourceImage; settings : BakeSettings or None
+    (the sphere's own resolution, blur and fill). ctx : a moderngl context (default: a headless
+    one, created once). Returns a ``BakeResult`` (rgb (R, R, 3) float32 linear, coverage (R, R),
+    warnings, skipped). Skipped triangles warn with ``DegenerateWarning`` as in the core.
+    """
+    from litsphere.core import capture
+    from litsphere.core.bake import BakeResult, BakeSettings, _srgb_view, finish, prepare_normals
+
+    st = settings or BakeSettings.for_sphere(sphere)
+    if ctx is None:
+        from litsphere.render.context import create_headless_context
+
+        ctx = _default_context(create_headless_context)
+    baker = _BAKERS.get(id(ctx))
+    if baker is None or baker.ctx is not ctx:
+        baker = _BAKERS[id(ctx)] = GpuBaker(ctx)
+    name = getattr(sphere, "name", "") or "?"
+    msgs: list[str] = []
+    skipped: list[int] = []
+    jobs: list[RasterJob] = []
+    sources: dict[str, np.ndarray] = {}
+    srgb_cache: dict = {}
+    if not sphere.spherical:
+        msgs.append(f"sphere {name!r} has no spherical triangles: the lit sphere is all hole")
+    for index, tri in enumerate(sphere.spherical):
+        planar = sphere.planar_by_id(tri.planar)
+        if planar is None:
+            reason = f"refers to planar triangle {tri.planar!r}, which does not exist"
+        elif planar.image not in images:
+            reason = f"its planar triangle {planar.id!r} uses image {planar.image!r}, which is not loaded"
+        else:
+            reason = capture.spherical_problem(tri.normals)
+        if reason is not None:
+            msg = f"sphere {name!r}: spherical triangle {index} skipped: {reason}"
+            warnings.warn(msg, DegenerateWarning, stacklevel=2)
+            msgs.append(msg)
+            skipped.append(index)
+            continue
+        if planar.image not in sources:
+            image = images[planar.image]
+            if st.colour == "srgb":
+                image = _srgb_view(image, srgb_cache)
+            sources[planar.image] = baker.cached_rgba(planar.image, image)
+        s = prepare_normals(tri.normals)
+        pl = capture.planar_pieces(planar.points, planar.midpoints)
+        jobs.append(RasterJob(s, capture.spherical_pieces(s), pl, planar.image))
+    r = st.resolution
+    premult, coverage = baker.rasterize(jobs, sources, r, st.supersample, st.filter)
+    total = np.concatenate([premult, coverage[..., None]], axis=2)
+    rgb, cov = finish(np.clip(total, 0.0, 1.0), st)
+    return BakeResult(rgb, cov, msgs, skipped)
+
+
+_CONTEXT: list = []
+
+
+def _default_context(factory):
+    if not _CONTEXT:
+        _CONTEXT.append(factory())
+    return _CONTEXT[0]
