@@ -1,15 +1,106 @@
-"""`litsphere bake` (placeholder until its issue lands)."""
+"""`litsphere bake PROJECT [--sphere NAME] [-o PATH]`: write lit-sphere PNGs from a project.
+
+One sphere -> one file (``-o sphere.png``, default ``<project>_<sphere>.png`` next to the
+project); several -> a folder (``-o DIR``, default the project's folder), one ``<sphere>.png``
+each.
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
-from litsphere.errors import LitsphereError
+from litsphere.errors import InputError
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    return subparsers.add_parser("bake", help="(not implemented yet)")
+    p = subparsers.add_parser(
+        "bake",
+        help="bake the lit spheres of a project to PNG files",
+        description="Bake the lit spheres of a project file to sRGB PNG files.",
+    )
+    p.add_argument("project", help="project file (.litsphere.json)")
+    p.add_argument("--sphere", action="append", metavar="NAME", help="bake only this sphere (repeatable)")
+    p.add_argument("-o", "--output", metavar="PATH", help="PNG file (one sphere) or folder (several)")
+    p.add_argument("--bits", type=int, choices=(8, 16), default=8, help="bits per channel (default 8)")
+    p.add_argument("--supersample", type=int, default=1, metavar="K", help="K x K samples per texel (default 1)")
+    p.add_argument("--resolution", type=int, metavar="R", help="override every sphere's resolution")
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    return p
+
+
+def _stem(project: Path) -> str:
+    name = project.name
+    for suffix in (".litsphere.json", ".json"):
+        if name.endswith(suffix):
+            return name[: -len(suffix)]
+    return project.stem
 
 
 def run(args: argparse.Namespace) -> int:
-    raise LitsphereError("litsphere bake is not implemented yet")
+    import warnings
+
+    from litsphere.core.bake import BakeSettings, bake_sphere
+    from litsphere.core.images import save_png
+    from litsphere.core.project import Project
+    from litsphere.errors import DegenerateWarning
+
+    if not 1 <= args.supersample <= 16:
+        raise InputError(f"--supersample must be from 1 to 16, got {args.supersample}")
+    if args.resolution is not None and not 16 <= args.resolution <= 8192:
+        raise InputError(f"--resolution must be from 16 to 8192, got {args.resolution}")
+    project_path = Path(args.project)
+    project = Project.load(project_path)
+    names = args.sphere or list(project.spheres)
+    if not names:
+        raise InputError("the project has no spheres to bake", project_path)
+    single = len(names) == 1  # decided by what was asked for, before empty spheres drop out
+    for n in names:
+        project.sphere(n)  # InputError naming the sphere when it does not exist
+    empty = [n for n in names if not project.spheres[n].spherical]
+    if empty and (args.sphere or len(empty) == len(names)):
+        raise InputError(
+            f"sphere {empty[0]!r} has no spherical triangles, nothing to bake", project_path
+        )
+    for n in empty:  # baking every sphere: leave out the empty ones, say so
+        print(f"warning: {project_path}: sphere {n!r} has no spherical triangles; not baked", file=sys.stderr)
+    names = [n for n in names if n not in empty]
+    if args.output is None:
+        folder = project_path.parent
+        targets = {n: folder / (f"{_stem(project_path)}_{n}.png" if single else f"{n}.png") for n in names}
+    elif single and not Path(args.output).is_dir():
+        out = Path(args.output)
+        if out.suffix.lower() != ".png":
+            raise InputError("output for one sphere must be a .png file (or an existing folder)", out)
+        targets = {names[0]: out}
+    else:
+        folder = Path(args.output)
+        if folder.suffix.lower() == ".png":
+            raise InputError(f"{len(names)} spheres need an output folder, not a .png file", folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        targets = {n: folder / f"{n}.png" for n in names}
+    images = project.source_images()
+    for n in names:
+        sphere = project.spheres[n]
+        settings = BakeSettings(
+            resolution=args.resolution or sphere.resolution, blur=sphere.blur, fill=sphere.fill,
+            supersample=args.supersample,
+        )
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DegenerateWarning)
+            result = bake_sphere(sphere, images, settings)
+        for msg in result.warnings:
+            print(f"warning: {project_path}: {msg}", file=sys.stderr)
+        alpha = result.coverage if sphere.fill == "none" else None
+        rgb = result.rgb
+        if alpha is not None:  # straight colour for a PNG with alpha
+            import numpy as np
+
+            rgb = rgb / np.where(alpha > 0, alpha, 1.0)[..., None]
+        save_png(targets[n], rgb, bits=args.bits, alpha=alpha)
+        if not args.quiet:
+            cov = float((result.coverage > 0).mean())
+            print(f"{n}: {settings.resolution}x{settings.resolution}, {len(sphere.spherical) - len(result.skipped)} triangles, "
+                  f"{cov:.0%} of the square covered -> {targets[n]}")
+    return 0

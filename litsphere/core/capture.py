@@ -1,0 +1,180 @@
+"""The capture model (conventions §3): planar and spherical triangles, their 4-1 subdivisions,
+and the gnomonic (central-projection) barycentric mapping between paired pieces.
+
+Pieces are always in the order corner 0, corner 1, corner 2, centre:
+planar (P0, M01, M20), (M01, P1, M12), (M20, M12, P2), (M01, M12, M20), and the same with the arc
+midpoints Q01 = normalize(S0 + S1), ... on the sphere. Inside a pair, a normal n maps to
+wa·A + wb·B + wc·C with w ∝ (n·(b×c), n·(c×a), n·(a×b)). That map is projective in n, so one
+3 x 3 matrix per piece takes n to homogeneous planar coordinates (see :func:`piece_homographies`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from litsphere.tolerances import TOL
+
+# Piece corner indices into the 6 points (V0, V1, V2, M01, M12, M20).
+PIECE_INDEX = np.array([[0, 3, 5], [3, 1, 4], [5, 4, 2], [3, 4, 5]])
+
+
+@dataclass(eq=False)
+class PlanarTriangle:
+    """A triangle in one source image.
+
+    id : str -- referenced by spherical triangles.
+    image : str -- key into the project's images.
+    points : (3, 2) float64 -- P0, P1, P2 in source pixels (origin top-left, y down).
+    midpoints : (3,) float64 -- t01, t12, t20 in [0, 1].
+    extra : dict -- unknown JSON keys, kept on save.
+    """
+
+    id: str
+    image: str
+    points: np.ndarray
+    midpoints: np.ndarray = field(default_factory=lambda: np.full(3, 0.5))
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.points = np.array(self.points, dtype=np.float64).reshape(3, 2)
+        self.midpoints = np.array(self.midpoints, dtype=np.float64).reshape(3)
+
+
+@dataclass(eq=False)
+class SphericalTriangle:
+    """A triangle on the front hemisphere, an instance of the planar triangle ``planar``.
+
+    planar : str -- id of a PlanarTriangle of the same sphere.
+    normals : (3, 3) float64 -- S0, S1, S2 (normalized when baked; need not be unit here).
+    extra : dict -- unknown JSON keys, kept on save.
+    """
+
+    planar: str
+    normals: np.ndarray
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.normals = np.array(self.normals, dtype=np.float64).reshape(3, 3)
+
+
+def planar_pieces(points: np.ndarray, midpoints: np.ndarray) -> np.ndarray:
+    """The 4-1 subdivision of a planar triangle.
+
+    points : (3, 2), midpoints : (3,) -> (4, 3, 2) float64.
+    """
+    p = np.asarray(points, dtype=np.float64).reshape(3, 2)
+    t = np.asarray(midpoints, dtype=np.float64).reshape(3)
+    m01 = p[0] + t[0] * (p[1] - p[0])
+    m12 = p[1] + t[1] * (p[2] - p[1])
+    m20 = p[2] + t[2] * (p[0] - p[2])
+    six = np.stack([p[0], p[1], p[2], m01, m12, m20])
+    return six[PIECE_INDEX]
+
+
+def normalize_normals(normals: np.ndarray) -> np.ndarray:
+    """(..., 3) -> unit (..., 3) float64; zero vectors stay zero (callers check them first)."""
+    n = np.asarray(normals, dtype=np.float64)
+    length = np.linalg.norm(n, axis=-1, keepdims=True)
+    return n / np.where(length > 0.0, length, 1.0)
+
+
+def spherical_pieces(normals: np.ndarray) -> np.ndarray:
+    """The uniform 4-1 subdivision of a spherical triangle (vertices normalized first).
+
+    normals : (3, 3) -> (4, 3, 3) float64 unit vectors.
+    """
+    s = normalize_normals(np.asarray(normals, dtype=np.float64).reshape(3, 3))
+    q = normalize_normals(np.stack([s[0] + s[1], s[1] + s[2], s[2] + s[0]]))
+    six = np.concatenate([s, q])
+    return six[PIECE_INDEX]
+
+
+def orientation(normals: np.ndarray) -> float:
+    """det(S0, S1, S2) computed as S0 · ((S1 − S0) × (S2 − S0)), accurate for tiny triangles."""
+    s = np.asarray(normals, dtype=np.float64).reshape(3, 3)
+    return float(np.dot(s[0], np.cross(s[1] - s[0], s[2] - s[0])))
+
+
+def spherical_problem(normals: np.ndarray) -> str | None:
+    """Why a spherical triangle cannot be baked, or None when it is fine.
+
+    normals : (3, 3) -- need not be unit length.
+    The reason is a short phrase the editor can show, e.g. "vertices lie on one great circle".
+    """
+    n = np.asarray(normals, dtype=np.float64)
+    if n.shape != (3, 3):
+        return f"needs 3 normals of 3 components, got shape {n.shape}"
+    if not np.all(np.isfinite(n)):
+        return "a normal is not finite"
+    length = np.linalg.norm(n, axis=1)
+    if np.any(length < TOL.zero_normal):
+        return f"normal {int(np.argmin(length))} is zero"
+    s = n / length[:, None]
+    if np.any(s[:, 2] < -TOL.back_facing_z):
+        return f"normal {int(np.argmin(s[:, 2]))} faces away from the viewer (z < 0)"
+    pairs = ((0, 1), (1, 2), (2, 0))
+    for i, j in pairs:
+        if np.linalg.norm(s[i] - s[j]) < TOL.coincident_chord:
+            return f"vertices {i} and {j} coincide"
+        if np.linalg.norm(s[i] + s[j]) < TOL.coincident_chord:
+            return f"vertices {i} and {j} are antipodal"
+    longest = max(np.linalg.norm(s[i] - s[j]) for i, j in pairs)
+    if abs(orientation(s)) < TOL.spherical_shape * longest**2:
+        return "vertices lie on one great circle"
+    return None
+
+
+def gnomonic_weights(n: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Barycentric coordinates of the central projection of n onto the plane of a triangle.
+
+    n : (..., 3), tri : (3, 3) rows a, b, c -> (..., 3) float64, w ∝ (n·(b×c), n·(c×a), n·(a×b)),
+    summing to 1. Where the sum vanishes (n parallel to the plane), returns (1/3, 1/3, 1/3).
+    """
+    t = np.asarray(tri, dtype=np.float64).reshape(3, 3)
+    cross = np.stack([np.cross(t[1], t[2]), np.cross(t[2], t[0]), np.cross(t[0], t[1])], axis=1)
+    raw = np.asarray(n, dtype=np.float64) @ cross
+    total = raw.sum(axis=-1, keepdims=True)
+    ok = np.abs(total) > 1e-300
+    return np.where(ok, raw / np.where(ok, total, 1.0), 1.0 / 3.0)
+
+
+def piece_homographies(spherical: np.ndarray, planar: np.ndarray) -> np.ndarray:
+    """Matrices that take a normal to homogeneous planar coordinates, one per piece pair.
+
+    spherical : (4, 3, 3) from :func:`spherical_pieces`; planar : (4, 3, 2) from
+    :func:`planar_pieces`. Returns H : (4, 3, 3) float64 with ``n @ H[p] = (hx, hy, hw)``; the
+    planar point is (hx, hy) / hw, and hw > 0 for every n on the piece of a non-degenerate,
+    positively or negatively oriented triangle (the sign is folded in so that hw > 0).
+    """
+    h = np.empty((4, 3, 3), dtype=np.float64)
+    for p in range(4):
+        a, b, c = spherical[p]
+        cross = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=1)  # (3, 3)
+        sign = 1.0 if np.dot(a, cross[:, 0]) >= 0.0 else -1.0
+        cross *= sign
+        h[p, :, :2] = cross @ planar[p]
+        h[p, :, 2] = cross.sum(axis=1)
+    return h
+
+
+def classify_planes(normals: np.ndarray) -> np.ndarray:
+    """Planes for the inside test and the choice of piece.
+
+    normals : (3, 3) unit -> G : (3, 6) float64 with columns e0, e1, e2 (edge planes: n is inside
+    the triangle when n·ek >= 0 for all k) and g0, g1, g2 (n is in corner piece k when n·gk > 0;
+    otherwise in the centre piece). All oriented towards the triangle's interior.
+    """
+    s = np.asarray(normals, dtype=np.float64).reshape(3, 3)
+    q = normalize_normals(np.stack([s[0] + s[1], s[1] + s[2], s[2] + s[0]]))
+    e = np.stack([np.cross(s[1], s[2]), np.cross(s[2], s[0]), np.cross(s[0], s[1])])
+    sign = 1.0 if orientation(s) >= 0.0 else -1.0
+    e *= sign
+    # Great circle through Q01 and Q20 separates S0 from the centre, and so on.
+    g = np.stack([np.cross(q[0], q[2]), np.cross(q[1], q[0]), np.cross(q[2], q[1])])
+    for k in range(3):
+        if np.dot(g[k], s[k]) < 0.0:
+            g[k] = -g[k]
+    return np.concatenate([e, g]).T

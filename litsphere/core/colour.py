@@ -1,0 +1,27 @@
+"""sRGB <-> linear-light conversion (the IEC 61966-2-1 curve), used only at the file boundary."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def srgb_to_linear(values: np.ndarray) -> np.ndarray:
+    """sRGB-encoded values in [0, 1] (any shape) -> linear light, float32 (clipped to [0, 1])."""
+    c = np.clip(np.asarray(values, dtype=np.float32), 0.0, 1.0)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)
+
+
+def linear_to_srgb(values: np.ndarray) -> np.ndarray:
+    """Linear light in [0, 1] (any shape) -> sRGB-encoded values, float32 (clipped to [0, 1])."""
+    c = np.clip(np.asarray(values, dtype=np.float32), 0.0, 1.0)
+    return np.where(
+        c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1.0 / 2.4, dtype=np.float32) - 0.055
+    ).astype(np.float32)
+
+
+def srgb8_to_linear(values: np.ndarray) -> np.ndarray:
+    """uint8 sRGB codes (any shape) -> linear float32, through a 256-entry table."""
+    return _SRGB8_TABLE[np.asarray(values, dtype=np.uint8)]
+
+
+_SRGB8_TABLE = srgb_to_linear(np.arange(256, dtype=np.float32) / 255.0)

@@ -1,0 +1,94 @@
+"""Generated source images ("swatches") the editor offers: flat colour, gradient, noise.
+
+A swatch is a small JSON dict, e.g. ``{"swatch": "gradient", "colors": [[1, 0, 0], [0, 0, 1]],
+"size": [256, 256]}``; colours are sRGB in [0, 1]. ``gradient`` runs from the first colour at the
+top to the last at the bottom (evenly spaced stops, mixed in linear light), or left to right with
+``"direction": "horizontal"``; ``radial`` runs from the centre outwards; ``noise`` mixes the first
+two colours with smooth value noise (``"seed"``, ``"scale"`` in pixels).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from litsphere.core.colour import srgb_to_linear
+from litsphere.core.images import SourceImage
+from litsphere.errors import InputError
+
+KINDS = ("flat", "gradient", "radial", "noise")
+
+
+def _colours(spec: dict[str, Any], where: str, path) -> np.ndarray:
+    cols = spec.get("colors", [[1.0, 1.0, 1.0]])
+    try:
+        arr = np.array(cols, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{where}: 'colors' must be a list of [r, g, b] in 0..1", path) from exc
+    if arr.ndim != 2 or arr.shape[1] != 3 or len(arr) < 1 or not np.all(np.isfinite(arr)) or arr.min() < 0 or arr.max() > 1:
+        raise InputError(f"{where}: 'colors' must be a non-empty list of [r, g, b] in 0..1, got {cols!r}", path)
+    return arr
+
+
+def validate_swatch(spec: Any, where: str = "swatch", path=None) -> dict[str, Any]:
+    """Check a swatch spec; returns it unchanged. Raises InputError naming ``where`` and the field."""
+    if not isinstance(spec, dict):
+        raise InputError(f"{where}: must be a file path or a swatch object, got {spec!r}", path)
+    kind = spec.get("swatch")
+    if kind not in KINDS:
+        raise InputError(f"{where}: 'swatch' must be one of {', '.join(KINDS)}, got {kind!r}", path)
+    _colours(spec, where, path)
+    size = spec.get("size", [256, 256])
+    if (
+        not isinstance(size, list) or len(size) != 2
+        or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 8192 for v in size)
+    ):
+        raise InputError(f"{where}: 'size' must be [width, height], integers in 1..8192, got {size!r}", path)
+    if spec.get("direction", "vertical") not in ("vertical", "horizontal"):
+        raise InputError(f"{where}: 'direction' must be 'vertical' or 'horizontal'", path)
+    for key in ("seed", "scale"):
+        if key in spec and (not isinstance(spec[key], (int, float)) or isinstance(spec[key], bool)):
+            raise InputError(f"{where}: {key!r} must be a number", path)
+    return spec
+
+
+def _ramp(t: np.ndarray, stops: np.ndarray) -> np.ndarray:
+    """t (H, W) in [0, 1], stops (m, 3) linear -> (H, W, 3) piecewise-linear ramp."""
+    if len(stops) == 1:
+        return np.broadcast_to(stops[0], t.shape + (3,)).astype(np.float32)
+    pos = np.clip(t, 0.0, 1.0) * (len(stops) - 1)
+    i = np.minimum(np.floor(pos).astype(int), len(stops) - 2)
+    f = (pos - i)[..., None]
+    return (stops[i] * (1 - f) + stops[i + 1] * f).astype(np.float32)
+
+
+def make_swatch(spec: dict[str, Any], name: str = "") -> SourceImage:
+    """Generate the image of a (validated) swatch spec: linear rgb, opaque."""
+    validate_swatch(spec)
+    w, h = spec.get("size", [256, 256])
+    stops = srgb_to_linear(_colours(spec, "swatch", None)).astype(np.float64)
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)
+    u, v = (xx + 0.5) / w, (yy + 0.5) / h
+    kind = spec["swatch"]
+    if kind == "flat":
+        rgb = _ramp(np.zeros((h, w)), stops[:1])
+    elif kind == "gradient":
+        rgb = _ramp(u if spec.get("direction") == "horizontal" else v, stops)
+    elif kind == "radial":
+        rgb = _ramp(np.hypot(2 * u - 1, 2 * v - 1), stops)
+    else:
+        scale = float(spec.get("scale", 32.0))
+        rng = np.random.default_rng(int(spec.get("seed", 0)))
+        gw, gh = int(np.ceil(w / scale)) + 2, int(np.ceil(h / scale)) + 2
+        grid = rng.random((gh, gw))
+        gx, gy = xx / scale, yy / scale
+        x0, y0 = np.floor(gx).astype(int), np.floor(gy).astype(int)
+        fx, fy = gx - x0, gy - y0
+        fx, fy = fx * fx * (3 - 2 * fx), fy * fy * (3 - 2 * fy)
+        t = (grid[y0, x0] * (1 - fx) + grid[y0, x0 + 1] * fx) * (1 - fy) + (
+            grid[y0 + 1, x0] * (1 - fx) + grid[y0 + 1, x0 + 1] * fx
+        ) * fy
+        two = stops if len(stops) > 1 else np.stack([stops[0] * 0.5, stops[0]])
+        rgb = _ramp(t, two[:2])
+    return SourceImage(np.ascontiguousarray(rgb), np.ones((h, w), np.float32), None, name)
