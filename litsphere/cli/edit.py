@@ -1,15 +1,69 @@
-"""`litsphere edit` (placeholder until its issue lands)."""
+"""`litsphere edit [PROJECT]`: the interactive editor; `--screenshot PNG --frames N` for scripts."""
 
 from __future__ import annotations
 
 import argparse
+import os
+import sys
+from pathlib import Path
 
-from litsphere.errors import LitsphereError
+from litsphere.errors import InputError
+
+NO_DISPLAY = ("error: no display to open the editor on: run `litsphere edit` in a desktop "
+              "session, or under a virtual one with `xvfb-run -a litsphere edit`")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    return subparsers.add_parser("edit", help="(not implemented yet)")
+    p = subparsers.add_parser("edit", help="open the interactive editor (the bundled demo by default)",
+                              description="Capture lit spheres from 2D art and preview them live.")
+    p.add_argument("project", nargs="?", help="a .litsphere.json project (default: the bundled demo)")
+    p.add_argument("--new", action="store_true", help="start with an empty project")
+    p.add_argument("--screenshot", metavar="PNG", help="render --frames frames, save the window, exit")
+    p.add_argument("--frames", type=int, default=10, metavar="N", help="frames before the screenshot")
+    p.add_argument("--size", default="1440x900", metavar="WxH", help="window size (default 1440x900)")
+    return p
+
+
+def demo_path() -> Path:
+    from importlib.resources import files
+
+    return Path(str(files("litsphere.demo") / "demo.litsphere.json"))
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+        if w < 200 or h < 150:
+            raise ValueError
+        return w, h
+    except ValueError:
+        raise InputError(f"--size must be WxH with W >= 200 and H >= 150, got {text!r}") from None
+
+
+def has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 def run(args: argparse.Namespace) -> int:
-    raise LitsphereError("litsphere edit is not implemented yet")
+    from litsphere.core.project import Project
+
+    size = _size(args.size)
+    if args.frames < 1:
+        raise InputError(f"--frames must be at least 1, got {args.frames}")
+    if args.new:
+        project = None
+    else:
+        project = Project.load(Path(args.project) if args.project else demo_path())
+    if not has_display():
+        print(NO_DISPLAY, file=sys.stderr)
+        return 2
+    from litsphere.editor.run import run_editor
+
+    try:
+        return run_editor(project, screenshot=Path(args.screenshot) if args.screenshot else None,
+                          frames=args.frames, size=size)
+    except RuntimeError as exc:
+        if "glfwInit" in str(exc) or "glfw" in str(exc).lower():
+            print(NO_DISPLAY, file=sys.stderr)
+            return 2
+        raise

@@ -1,0 +1,401 @@
+"""The editor application: hello_imgui runner, docked windows, the per-frame bake and upload."""
+
+from __future__ import annotations
+
+import os
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+from imgui_bundle import hello_imgui, imgui  # imported before glfw (stack notes)
+
+from litsphere.editor import (
+    dialogs,
+    files,
+    geometry,
+    hemisphere,
+    inspector,
+    menus,
+    preview,
+    source_art,
+    spheres_parts,
+    status_bar,
+    userdirs,
+)
+from litsphere.editor.baking import Baking
+from litsphere.editor.state import EditorState, Tool
+
+WINDOW_TITLE = "litsphere"
+HELP_TITLE = "Walkthrough"
+
+
+class Actions:
+    """Edits that menus, shortcuts and toolbar buttons share."""
+
+    def __init__(self, app: App):
+        self.app = app
+
+    @property
+    def state(self) -> EditorState:
+        return self.app.state
+
+    def toggle_add_tool(self) -> None:
+        s = self.state
+        s.tool = Tool.SELECT if s.tool == Tool.ADD_TRIANGLE else Tool.ADD_TRIANGLE
+        s.pending.clear()
+
+    def add_planar(self, points) -> None:
+        self.state.add_planar(points)
+
+    def instance(self) -> None:
+        self.state.instance()
+
+    def delete(self) -> None:
+        self.state.delete_selected()
+
+    def undo(self) -> None:
+        if not self.state.undo():
+            self.state.info("Nothing to undo")
+
+    def redo(self) -> None:
+        if not self.state.redo():
+            self.state.info("Nothing to redo")
+
+    def cancel(self) -> None:
+        s = self.state
+        if s.tool == Tool.ADD_TRIANGLE:
+            s.tool, s.pending = Tool.SELECT, []
+        else:
+            s.select_planar(None)
+
+
+class App:
+    """Owns the state, the GL objects and the windows of one editor session."""
+
+    def __init__(self, project, *, recover: bool = True, autosave: bool = True):
+        self.state = EditorState(project)
+        self.actions = Actions(self)
+        self.baking = Baking()
+        self.gpu = None
+        self.art_view = geometry.ImageView()
+        self.disk_view = geometry.DiskView()
+        self.dialog = None
+        self.native_dialog = None
+        self.recent = userdirs.recent_files()
+        self.rename_text = ""
+        self.show_help = False
+        self.hover_normal = None
+        self.preview_rect = (0.0, 0.0, 1.0, 1.0)
+        self.frame_count = 0
+        self.frame_times: list[float] = []  # seconds between frames, for the benchmark
+        self.on_frame = None  # optional hook(app) run at the start of every frame (bench, tests)
+        self._frame_seen = -1
+        self._last_frame = None
+        self._images: dict = {}
+        self._images_key = None
+        self._assigned: dict = {}
+        self._problems: dict = {}
+        self.last_autosave = time.time()
+        self.autosaved = None
+        self.autosave_enabled = autosave
+        self.drops: list[list[str]] = []
+        self.window = None
+        if recover:
+            files.offer_recovery(self)
+
+    # ------------------------------------------------------------------ helpers
+    def guard(self, fn, *args):
+        """Run a callback; any exception becomes a status-bar error, never a crash."""
+        try:
+            return fn(*args)
+        except Exception as exc:  # noqa: BLE001
+            self.fail(f"{type(exc).__name__}: {exc}")
+            if os.environ.get("LITSPHERE_DEBUG"):
+                traceback.print_exc()
+            return None
+
+    def fail(self, text: str) -> None:
+        self.state.error(text)
+        self.dialog = dialogs.ErrorDialog(text) if self.dialog is None else self.dialog
+
+    def request_close(self) -> None:
+        files.unsaved_then(self, self._exit, "quit")
+
+    def _exit(self) -> None:
+        self.state.exit_now = True
+        userdirs.clear_recovery()
+        hello_imgui.get_runner_params().app_shall_exit = True
+
+    def reset_views(self) -> None:
+        self.art_view.fitted_for = None
+        self._problems.clear()
+
+    def mesh_paths(self) -> list[Path]:
+        project = self.state.project
+        return [project.resolve(m.path).resolve() for m in project.meshes]
+
+    def planar_problem(self, planar) -> str | None:
+        p = np.asarray(planar.points, dtype=np.float64)
+        area2 = abs((p[1, 0] - p[0, 0]) * (p[2, 1] - p[0, 1]) - (p[1, 1] - p[0, 1]) * (p[2, 0] - p[0, 0]))
+        from litsphere.tolerances import TOL
+
+        return "the points are collinear" if area2 < max(TOL.planar_area, 1e-3) else None
+
+    def spherical_problem(self, spherical) -> str | None:
+        from litsphere.core.capture import spherical_problem
+
+        key = spherical.normals.tobytes()
+        if key not in self._problems:
+            if len(self._problems) > 512:
+                self._problems.clear()
+            self._problems[key] = spherical_problem(spherical.normals)
+        return self._problems[key]
+
+    # ------------------------------------------------------------------ images
+    @property
+    def images(self) -> dict:
+        self._sync_images()
+        return self._images
+
+    def images_cache_put(self, name: str, image) -> None:
+        self._sync_images()
+        new = dict(self._images)
+        new[name] = image
+        self._images = new
+        self._images_key = self._image_key()
+
+    def _image_key(self):
+        project = self.state.project
+        return repr(sorted((k, str(project.resolve(v.path)) if v.path is not None else None,
+                            repr(v.swatch)) for k, v in project.images.items()))
+
+    def _sync_images(self) -> None:
+        key = self._image_key()
+        if key == self._images_key:
+            return
+        from litsphere.core.images import load_image
+        from litsphere.core.swatches import make_swatch
+
+        project = self.state.project
+        old, new = self._images, {}
+        for name, ref in project.images.items():
+            swatch, path = ref.swatch, ref.path
+            have = old.get(name)
+            try:
+                if swatch:
+                    new[name] = have if (have is not None and have.path is None and
+                                         getattr(have, "_spec", None) == swatch) else make_swatch(swatch, name)
+                    new[name]._spec = swatch
+                elif path is not None:
+                    p = project.resolve(path).resolve()
+                    new[name] = have if (have is not None and have.path is not None and
+                                         Path(have.path).resolve() == p) else load_image(p, name)
+            except Exception as exc:  # noqa: BLE001 - a bad image: report, keep going
+                self.state.error(f"image {name!r}: {exc}")
+        self._images = new
+        self._images_key = key
+
+    # ------------------------------------------------------------------ per frame
+    def begin_frame(self) -> None:
+        """Once per frame, before any window: GL setup, drops, bake, uploads, autosave."""
+        frame = imgui.get_frame_count()
+        if frame == self._frame_seen:
+            return
+        self._frame_seen = frame
+        now = time.perf_counter()
+        if self._last_frame is not None:
+            dt = now - self._last_frame
+            self.frame_times.append(dt)
+            del self.frame_times[:-4000]
+            self.state.frame_ms = 0.9 * self.state.frame_ms + 0.1 * dt * 1000.0 if self.state.frame_ms else dt * 1000.0
+        self._last_frame = now
+        self.frame_count += 1
+        if self.on_frame is not None:
+            self.guard(self.on_frame, self)
+        if self.gpu is None:
+            from litsphere.editor.gpu import Gpu
+
+            self.gpu = Gpu()
+            self._install_glfw_callbacks()
+        while self.drops:
+            self.guard(files.handle_drop, self, self.drops.pop(0))
+        files.poll_native(self)
+        self.guard(self._sync_scene)
+        if self.state.close_requested:
+            self.state.close_requested = False
+            self.request_close()
+        if self.autosave_enabled:
+            files.autosave(self)
+
+    def _sync_scene(self) -> None:
+        state, gpu = self.state, self.gpu
+        images = self.images
+        for name in self.baking.update(state, images):
+            rgb = self.baking.rgb(name)
+            if rgb is not None:
+                gpu.upload_sphere(name, rgb)
+        paths = self.mesh_paths()
+        for err in gpu.sync_meshes(paths):
+            state.error(err)
+        r = gpu.renderer
+        wanted = {}
+        for ref, loaded in zip(state.project.meshes, gpu.loaded_index(paths), strict=True):
+            if loaded is not None:
+                wanted.update({(loaded, part): sphere for part, sphere in ref.parts.items()})
+        for key in self._assigned.keys() - wanted.keys():
+            r.assign(key[0], key[1], None)
+        for key, sphere in wanted.items():
+            if self._assigned.get(key) != sphere:
+                r.assign(key[0], key[1], sphere)
+        self._assigned = wanted
+
+    def render_preview(self, w: int, h: int):
+        gpu = self.gpu
+        if gpu is None or not gpu.renderer.meshes:
+            return None
+        v = self.state.view
+        cam = preview.camera(self)
+        tex = gpu.renderer.render(cam, size=(w, h), lookup=v.lookup, msaa=4, background=v.background)
+        gpu.ctx.screen.use()
+        return tex
+
+    def pick_part(self, x: float, y: float) -> None:
+        gpu = self.gpu
+        if gpu is None or not gpu.renderer.meshes:
+            return
+        hit = gpu.renderer.pick(x, y)
+        gpu.ctx.screen.use()
+        if hit is None:
+            return
+        loaded = gpu.loaded_index(self.mesh_paths())
+        mesh_index = loaded.index(hit[0]) if hit[0] in loaded else None
+        if mesh_index is not None and self.state.assign_part(mesh_index, hit[1]):
+            self.state.info(f"Part {hit[1]!r} now wears the lit sphere {self.state.sphere_name!r}")
+
+    def _install_glfw_callbacks(self) -> None:
+        try:
+            import glfw
+            from imgui_bundle import glfw_utils
+
+            win = glfw_utils.glfw_window_hello_imgui()
+
+            def on_drop(_w, paths):
+                self.drops.append([str(p) for p in paths])
+
+            def on_close(w):
+                if self.state.exit_now or not self.state.dirty:
+                    return
+                glfw.set_window_should_close(w, False)
+                self.state.close_requested = True
+
+            self._glfw_callbacks = (on_drop, on_close)  # keep them alive
+            glfw.set_drop_callback(win, on_drop)
+            glfw.set_window_close_callback(win, on_close)
+            self.window = win
+        except Exception as exc:  # noqa: BLE001 - drag-and-drop is a nicety
+            self.state.warn(f"drag-and-drop unavailable: {exc}")
+
+    # ------------------------------------------------------------------ windows
+    def _window(self, module):
+        def gui():
+            self.begin_frame()
+            saved = imgui.internal.ErrorRecoveryState()
+            imgui.internal.error_recovery_store_state(saved)
+            try:
+                module.gui(self)
+            except Exception as exc:  # noqa: BLE001 - never crash in a window
+                imgui.internal.error_recovery_try_to_recover_window_state(saved)
+                self.state.error(f"{module.TITLE}: {type(exc).__name__}: {exc}")
+                if os.environ.get("LITSPHERE_DEBUG"):
+                    traceback.print_exc()
+        return gui
+
+    def _main_gui(self) -> None:
+        self.begin_frame()
+        menus.shortcuts(self)
+        if self.show_help:
+            self._help()
+        dialogs.show(self)
+
+    def _help(self) -> None:
+        imgui.set_next_window_size(imgui.ImVec2(imgui.get_font_size() * 34, 0), imgui.Cond_.appearing)
+        visible, self.show_help = imgui.begin(HELP_TITLE, self.show_help)
+        if visible:
+            for line in WALKTHROUGH:
+                imgui.bullet_text(line) if line else imgui.spacing()
+        imgui.end()
+
+    def runner_params(self, *, size=(1440, 900), ini: bool = True) -> hello_imgui.RunnerParams:
+        rp = hello_imgui.RunnerParams()
+        rp.app_window_params.window_title = WINDOW_TITLE
+        rp.app_window_params.window_geometry.size = size
+        rp.imgui_window_params.default_imgui_window_type = (
+            hello_imgui.DefaultImGuiWindowType.provide_full_screen_dock_space)
+        rp.imgui_window_params.show_menu_bar = True
+        rp.imgui_window_params.show_menu_app = False
+        rp.imgui_window_params.show_menu_view = False
+        rp.imgui_window_params.show_status_bar = True
+        rp.imgui_window_params.show_status_fps = False
+        rp.callbacks.show_menus = lambda: self.guard(menus.show, self)
+        rp.callbacks.show_status = lambda: self.guard(status_bar.gui, self)
+        rp.callbacks.show_gui = lambda: self.guard(self._main_gui)
+        rp.fps_idling.enable_idling = False
+        rp.callbacks.post_init = _post_init
+        rp.docking_params = _layout(self)
+        if ini:
+            rp.ini_folder_type = hello_imgui.IniFolderType.app_user_config_folder
+            rp.ini_filename = "litsphere/editor_layout.ini"
+        else:
+            rp.ini_disable = True
+        return rp
+
+
+def _post_init() -> None:
+    io = imgui.get_io()
+    io.config_error_recovery_enable_assert = False  # a broken window is recovered, not fatal
+
+
+def _layout(app: App) -> hello_imgui.DockingParams:
+    splits = []
+    for initial, new, direction, ratio in (
+        ("MainDockSpace", "Right", imgui.Dir.right, 0.30),
+        ("MainDockSpace", "Middle", imgui.Dir.right, 0.44),
+        ("Right", "RightBottom", imgui.Dir.down, 0.5),
+        ("Middle", "MiddleBottom", imgui.Dir.down, 0.45),
+    ):
+        s = hello_imgui.DockingSplit()
+        s.initial_dock, s.new_dock, s.direction, s.ratio = initial, new, direction, ratio
+        splits.append(s)
+    windows = []
+    for module, space in ((source_art, "MainDockSpace"), (hemisphere, "Middle"),
+                          (preview, "Right"), (spheres_parts, "RightBottom"),
+                          (inspector, "MiddleBottom")):
+        w = hello_imgui.DockableWindow()
+        w.label = module.TITLE
+        w.dock_space_name = space
+        w.gui_function = app._window(module)
+        w.can_be_closed = True
+        windows.append(w)
+    params = hello_imgui.DockingParams()
+    params.docking_splits = splits
+    params.dockable_windows = windows
+    return params
+
+
+WALKTHROUGH = [
+    "1. File > Load image... (or drop a picture on the window). It shows in Source art.",
+    "2. Press T (Add triangle) and click three points around a shaded, roughly spherical patch.",
+    "   A spherical triangle appears on the Hemisphere over normals not yet covered.",
+    "3. Drag the spherical triangle's vertices (or its inside) into place on the Hemisphere.",
+    "4. Press I (Instance) to make another spherical triangle from the same planar one;",
+    "   drag it into place too. The paper builds a hemisphere from two planar triangles this way.",
+    "5. Add a second planar triangle (T, three clicks) and instance it as needed,",
+    "   until the whole hemisphere is covered. Holes are filled (pull-push).",
+    "6. Slide the orange edge midpoints in Source art to even out the seams; add Blur",
+    "   in the Inspector if they still show.",
+    "7. In Preview, click a part of the model to give it the edited lit sphere",
+    "   (or choose per part in Spheres and parts). Drag to orbit, right-drag to pan, wheel to zoom.",
+    "",
+    "Ctrl+Z / Ctrl+Shift+Z undo and redo every edit; a drag is one step. Ctrl+S saves.",
+]

@@ -1,0 +1,72 @@
+"""Keeps every lit sphere of the project baked: incremental re-bakes of what an edit touched."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+
+
+class Baking:
+    """One IncrementalBaker per sphere; a sphere is re-baked only when its JSON or knobs change.
+
+    While the user drags a handle only the edited sphere changes, so only it is re-baked, and
+    of it only the triangle being dragged (the baker keeps the other layers).
+    """
+
+    def __init__(self):
+        self.bakers: dict[str, object] = {}
+        self.keys: dict[str, str] = {}
+        self.results: dict[str, object] = {}
+        self.images_id: int | None = None
+        self.last_ms: dict[str, float] = {}
+
+    def update(self, state, images: dict) -> list[str]:
+        """Bake what changed; returns the names of the spheres whose image changed."""
+        from litsphere.core.bake import BakeSettings, IncrementalBaker
+
+        if id(images) != self.images_id:
+            self.bakers.clear()
+            self.keys.clear()
+            self.images_id = id(images)
+        data = state.project.to_dict().get("spheres", {})
+        knobs = {"supersample": int(state.view.supersample)}
+        changed = []
+        for name, sphere in state.project.spheres.items():
+            key = json.dumps([data.get(name), knobs], sort_keys=True, default=str)
+            if self.keys.get(name) == key and name in self.results:
+                continue
+            baker = self.bakers.get(name)
+            if baker is None:
+                baker = self.bakers[name] = IncrementalBaker(images)
+            t0 = time.perf_counter()
+            try:
+                settings = BakeSettings.for_sphere(sphere, **knobs)
+                import warnings
+
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    result = baker.bake(sphere, settings)
+            except Exception as exc:  # noqa: BLE001 - a bad sphere must not stop the editor
+                state.error(f"lit sphere {name!r} could not be baked: {exc}")
+                self.keys[name] = key
+                continue
+            self.last_ms[name] = (time.perf_counter() - t0) * 1000.0
+            self.keys[name] = key
+            self.results[name] = result
+            state.coverage[name] = result.coverage
+            state.warnings[name] = list(result.warnings)
+            changed.append(name)
+        for name in list(self.results):
+            if name not in state.project.spheres:
+                self.results.pop(name, None)
+                self.bakers.pop(name, None)
+                self.keys.pop(name, None)
+        if changed:
+            state.bake_ms = sum(self.last_ms.get(n, 0.0) for n in changed)
+        return changed
+
+    def rgb(self, name: str) -> np.ndarray | None:
+        result = self.results.get(name)
+        return None if result is None else result.rgb

@@ -1,0 +1,340 @@
+"""File actions: new, open, save, load image/mesh, swatches, exports, drops, recent, recovery."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import time
+from pathlib import Path
+
+from litsphere.editor import userdirs
+from litsphere.editor.dialogs import ConfirmDialog, PathDialog
+from litsphere.errors import LitsphereError
+
+PROJECT_EXT = (".json",)
+IMAGE_EXT = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr")
+MESH_EXT = (".obj", ".ply", ".stl", ".off", ".gltf", ".glb")
+AUTOSAVE_SECONDS = 20.0
+SWATCHES = {
+    "Gradient (light to dark)": {"swatch": "gradient", "colors": [[1.0, 0.95, 0.85], [0.15, 0.1, 0.2]],
+                                 "size": [256, 256]},
+    "Radial (warm)": {"swatch": "radial", "colors": [[1.0, 0.9, 0.7], [0.5, 0.15, 0.1]],
+                      "size": [256, 256]},
+    "Noise (stone)": {"swatch": "noise", "colors": [[0.75, 0.72, 0.68], [0.35, 0.33, 0.3]],
+                      "size": [256, 256], "seed": 1, "scale": 24},
+    "Flat (mid grey)": {"swatch": "flat", "colors": [[0.5, 0.5, 0.5]], "size": [64, 64]},
+}
+
+
+def _project_mod():
+    from litsphere.core import project
+
+    return project
+
+
+def empty_project():
+    """A new project: one empty lit sphere, no images, no meshes."""
+    data = {"litsphere": 1, "images": {},
+            "spheres": {"sphere": {"resolution": 512, "blur": 0.0, "fill": "pull-push",
+                                   "planar": [], "spherical": []}},
+            "meshes": []}
+    return _project_mod().Project.from_dict(data, Path.cwd())
+
+
+def native_dialogs() -> bool:
+    """Whether portable-file-dialogs has a helper to run (zenity, kdialog) and is wanted."""
+    if os.environ.get("LITSPHERE_FILE_DIALOG", "") == "builtin":
+        return False
+    return any(shutil.which(t) for t in ("zenity", "kdialog", "matedialog", "qarma"))
+
+
+def ask_path(app, title: str, on_ok, extensions=(), save: bool = False, default: str = "") -> None:
+    """Ask for a path with the desktop's dialog when there is one, else the in-app dialog."""
+    start = default or (str(app.state.path.parent) + os.sep if app.state.path else "")
+    if native_dialogs():
+        try:
+            from imgui_bundle import portable_file_dialogs as pfd
+
+            filt = ["Files", " ".join("*" + e for e in extensions), "All files", "*"] if extensions else None
+            handle = pfd.save_file(title, start, filt) if save else pfd.open_file(title, start, filt)
+            app.native_dialog = (handle, on_ok, save)
+            return
+        except Exception:  # noqa: BLE001 - fall back to the in-app dialog
+            pass
+    app.dialog = PathDialog(title, on_ok, start, tuple(extensions), save)
+
+
+def poll_native(app) -> None:
+    if app.native_dialog is None:
+        return
+    handle, on_ok, save = app.native_dialog
+    if not handle.ready(0):
+        return
+    app.native_dialog = None
+    result = handle.result()
+    path = result if save else (result[0] if result else "")
+    if path:
+        app.guard(on_ok, Path(path))
+
+
+def unsaved_then(app, action, what: str) -> None:
+    """Run ``action`` now, or after asking what to do with unsaved changes."""
+    if not app.state.dirty:
+        action()
+        return
+
+    def save_then():
+        if save(app):
+            action()
+
+    app.dialog = ConfirmDialog(
+        "Unsaved changes",
+        f"The project has unsaved changes. Save them before you {what}?",
+        [("Save", save_then), ("Discard", action), ("Cancel", None)],
+    )
+
+
+# ---------------------------------------------------------------------- project
+def new(app) -> None:
+    unsaved_then(app, lambda: _set(app, empty_project(), "New project"), "start a new project")
+
+
+def _set(app, project, message: str) -> None:
+    app.state.set_project(project)
+    app.reset_views()
+    app.state.info(message)
+
+
+def open_path(app, path: Path) -> bool:
+    """Open the project at ``path``; on failure the current project stays as it was."""
+    try:
+        project = _project_mod().Project.load(path)
+    except (LitsphereError, OSError, ValueError) as exc:
+        app.fail(f"Could not open {path}: {exc}")
+        return False
+    _set(app, project, f"Opened {path}")
+    app.recent = userdirs.add_recent(path)
+    return True
+
+
+def open_dialog(app) -> None:
+    unsaved_then(app, lambda: ask_path(app, "Open project", lambda p: open_path(app, p), PROJECT_EXT),
+                 "open another project")
+
+
+def open_recent(app, path: Path) -> None:
+    unsaved_then(app, lambda: open_path(app, path), "open another project")
+
+
+def save(app, path: Path | None = None) -> bool:
+    """Save (atomically, through Project.save); with no path yet, ask for one."""
+    state = app.state
+    target = path or state.path
+    if target is None:
+        save_as(app)
+        return False
+    try:
+        state.project.save(target)
+    except (LitsphereError, OSError, ValueError) as exc:
+        app.fail(f"Could not save {target}: {exc}")
+        return False
+    state.project.path = Path(target)
+    state.history.current = state.project.to_dict()
+    state.mark_saved()
+    app.recent = userdirs.add_recent(Path(target))
+    userdirs.clear_recovery()
+    state.info(f"Saved {target}")
+    return True
+
+
+def save_as(app) -> None:
+    ask_path(app, "Save project as", lambda p: save(app, _with_ext(p, ".litsphere.json")),
+             PROJECT_EXT, save=True)
+
+
+def _with_ext(path: Path, ext: str) -> Path:
+    return path if path.suffix.lower() in (".json",) else path.with_name(path.name + ext)
+
+
+# ---------------------------------------------------------------------- images, meshes
+def load_image(app, path: Path) -> str | None:
+    """Add the image at ``path`` to the project and show it; a bad file is reported, not added."""
+    from litsphere.core.images import load_image as core_load
+
+    state = app.state
+    try:
+        image = core_load(path)
+    except (LitsphereError, OSError, ValueError) as exc:
+        app.fail(f"Could not load image {path}: {exc}")
+        return None
+    name = _unique(Path(path).stem or "image", state.project.images)
+    state.project.images[name] = _project_mod().ImageRef(path=Path(path).resolve())
+    app.images_cache_put(name, image)
+    state.image_name = name
+    state.commit(f"Load image {name}")
+    state.info(f"Loaded image {path} as {name!r}")
+    return name
+
+
+def add_swatch(app, label: str) -> str:
+    state = app.state
+    spec = dict(SWATCHES[label])
+    name = _unique(spec["swatch"], state.project.images)
+    state.project.images[name] = _project_mod().ImageRef(path=None, swatch=spec)
+    state.image_name = name
+    state.commit(f"Add swatch {name}")
+    return name
+
+
+def load_mesh(app, path: Path) -> bool:
+    """Add the mesh at ``path``, all its parts wearing the edited lit sphere."""
+    from litsphere.render.meshes import load_mesh as render_load
+
+    state = app.state
+    path = Path(path).resolve()
+    try:
+        mesh = render_load(path)
+    except (LitsphereError, OSError, ValueError) as exc:
+        app.fail(f"Could not load mesh {path}: {exc}")
+        return False
+    if app.gpu is not None:
+        app.gpu.meshes[path] = mesh
+        app.gpu.mesh_errors.pop(path, None)
+    state.project.meshes.append(_project_mod().MeshRef(path=path, parts={"*": state.sphere_name}))
+    state.commit(f"Load mesh {path.name}")
+    state.info(f"Loaded mesh {path} ({mesh.face_count} faces, parts: {', '.join(mesh.part_names())})")
+    return True
+
+
+def remove_mesh(app, index: int) -> None:
+    if 0 <= index < len(app.state.project.meshes):
+        del app.state.project.meshes[index]
+        app.state.commit("Remove mesh")
+
+
+def _unique(base: str, taken) -> str:
+    name, k = base, 2
+    while name in taken:
+        name, k = f"{base}_{k}", k + 1
+    return name
+
+
+# ---------------------------------------------------------------------- exports
+def export_sphere(app, path: Path, name: str | None = None) -> bool:
+    from litsphere.core.images import save_png
+
+    name = name or app.state.sphere_name
+    rgb = app.baking.rgb(name)
+    if rgb is None:
+        app.fail(f"Lit sphere {name!r} is not baked")
+        return False
+    path = _png(path)
+    try:
+        save_png(path, rgb)
+    except (LitsphereError, OSError, ValueError) as exc:
+        app.fail(f"Could not write {path}: {exc}")
+        return False
+    app.state.info(f"Exported lit sphere {name!r} to {path}")
+    return True
+
+
+def export_all(app, folder: Path) -> int:
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        app.fail(f"Could not create {folder}: {exc}")
+        return 0
+    n = sum(export_sphere(app, folder / f"{name}.png", name) for name in app.state.project.spheres)
+    app.state.info(f"Exported {n} lit spheres to {folder}")
+    return n
+
+
+def export_render(app, path: Path, size: tuple[int, int] = (1200, 900)) -> bool:
+    """Render the preview's view at ``size`` and write it as a PNG (on the GUI thread)."""
+    from PIL import Image
+
+    if app.gpu is None or not app.gpu.meshes:
+        app.fail("Nothing to render: load a mesh first")
+        return False
+    path = _png(path)
+    try:
+        app.render_preview(*size)
+        pixels = app.gpu.renderer.read()
+        app.gpu.ctx.screen.use()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp.png")
+        Image.fromarray(pixels).save(tmp)
+        os.replace(tmp, path)
+    except (LitsphereError, OSError, ValueError) as exc:
+        app.fail(f"Could not write {path}: {exc}")
+        return False
+    app.state.info(f"Exported render to {path}")
+    return True
+
+
+def _png(path: Path) -> Path:
+    path = Path(path)
+    return path if path.suffix.lower() == ".png" else path.with_name(path.name + ".png")
+
+
+# ---------------------------------------------------------------------- drops, autosave
+def handle_drop(app, paths: list[str]) -> None:
+    """Files dropped on the window: projects open, images and meshes are added."""
+    for raw in paths:
+        p = Path(raw)
+        low = p.name.lower()
+        if low.endswith(PROJECT_EXT):
+            open_recent(app, p)
+        elif low.endswith(IMAGE_EXT):
+            load_image(app, p)
+        elif low.endswith(MESH_EXT):
+            load_mesh(app, p)
+        else:
+            app.fail(f"{p}: not a project (.json), image ({', '.join(IMAGE_EXT)}) or mesh "
+                     f"({', '.join(MESH_EXT)})")
+
+
+def autosave(app, now: float | None = None) -> None:
+    """Every AUTOSAVE_SECONDS, while there are unsaved changes, write the recovery file."""
+    now = time.time() if now is None else now
+    state = app.state
+    if not state.dirty or now - app.last_autosave < AUTOSAVE_SECONDS:
+        return
+    app.last_autosave = now
+    if state.history.current == app.autosaved:
+        return
+    try:
+        base = state.path.parent if state.path else Path.cwd()
+        userdirs.write_recovery(state.history.current, state.path, base)
+        app.autosaved = state.history.current
+    except OSError as exc:
+        state.warn(f"Autosave failed: {exc}")
+
+
+def offer_recovery(app) -> None:
+    data = userdirs.read_recovery()
+    if data is None:
+        return
+    when = time.strftime("%Y-%m-%d %H:%M", time.localtime(data.get("saved_at", 0)))
+    origin = data.get("project_path") or "an unsaved project"
+
+    def recover():
+        try:
+            project = _project_mod().Project.from_dict(
+                data["project"], Path(data.get("base_dir") or Path.cwd()),
+                source=userdirs.recovery_path())
+        except (LitsphereError, OSError, ValueError) as exc:
+            app.fail(f"The recovery file is damaged: {exc}")
+            return
+        project.path = Path(data["project_path"]) if data.get("project_path") else None
+        app.state.set_project(project)
+        app.state.saved = None  # recovered work is unsaved until saved
+        app.reset_views()
+        app.state.info(f"Recovered unsaved work of {origin} from {when}")
+
+    app.dialog = ConfirmDialog(
+        "Recover unsaved work",
+        f"The editor did not close cleanly. Recover the unsaved work of {origin} ({when})?",
+        [("Recover", recover), ("Discard", userdirs.clear_recovery)],
+    )

@@ -1,0 +1,165 @@
+"""The Hemisphere window: the baked lit sphere, its spherical triangles as great arcs, drag them."""
+
+from __future__ import annotations
+
+import numpy as np
+from imgui_bundle import imgui
+
+from litsphere.editor import draw, geometry
+from litsphere.editor.state import Drag
+
+TITLE = "Hemisphere"
+CANVAS = "sphere_canvas"
+
+
+def gui(app) -> None:
+    state = app.state
+    _toolbar(app)
+    avail = imgui.get_content_region_avail()
+    size = imgui.ImVec2(max(avail.x, 50.0), max(avail.y, 50.0))
+    pos = imgui.get_cursor_screen_pos()
+    view = app.disk_view
+    view.canvas_pos, view.canvas_size = (pos.x, pos.y), (size.x, size.y)
+    imgui.invisible_button(CANVAS, size)
+    active, activated = imgui.is_item_active(), imgui.is_item_activated()
+    deactivated = imgui.is_item_deactivated()
+    dl = imgui.get_window_draw_list()
+    dl.push_clip_rect(pos, imgui.ImVec2(pos.x + size.x, pos.y + size.y), True)
+    x0, y0 = view.image_pos
+    tex = app.gpu.sphere_tex.get(state.sphere_name)
+    if tex is not None:
+        dl.add_image(imgui.ImTextureRef(tex.glo), imgui.ImVec2(x0, y0),
+                     imgui.ImVec2(x0 + view.side, y0 + view.side))
+    ring = view.side * 0.45  # darken the corners: only the disk stands for normals
+    dl.add_circle(draw.vec(view.centre), view.radius + ring / 2.0 + 0.5, draw.OUTSIDE, 128, ring)
+    dl.add_circle(draw.vec(view.centre), view.radius, draw.RIM, 128, 1.5)
+    _draw_triangles(app, dl)
+    dl.pop_clip_rect()
+    mouse = np.array(imgui.get_mouse_pos())
+    if activated:
+        _press(app, mouse)
+    elif active and state.drag is not None and state.drag.kind.startswith("spherical"):
+        _drag(app, mouse)
+    if deactivated and state.drag is not None and state.drag.kind.startswith("spherical"):
+        kind = state.drag.kind
+        state.drag = None
+        state.commit("Move spherical vertex" if kind == "spherical_vertex" else "Move spherical triangle")
+    if imgui.is_item_hovered():
+        n = view.screen_to_normal(mouse)
+        app.hover_normal = n
+
+
+def _toolbar(app) -> None:
+    state = app.state
+    sphere = state.sphere
+    imgui.text(f"{state.sphere_name}" if sphere is not None else "(no lit sphere)")
+    imgui.same_line()
+    n = len(sphere.spherical) if sphere is not None else 0
+    imgui.text_disabled(f"{n} spherical triangle{'s' if n != 1 else ''}")
+    if state.spherical is not None:
+        imgui.same_line()
+        problem = app.spherical_problem(state.spherical)
+        if problem:
+            imgui.text_colored(imgui.ImVec4(1.0, 0.35, 0.3, 1.0), f"degenerate: {problem}")
+    hover = getattr(app, "hover_normal", None)
+    if hover is not None:
+        imgui.same_line()
+        imgui.text_disabled(f"n = ({hover[0]:+.2f}, {hover[1]:+.2f}, {hover[2]:.2f})")
+    app.hover_normal = None
+
+
+def vertex_positions(app, spherical) -> np.ndarray:
+    """Screen positions (3, 2) of the vertices of ``spherical``."""
+    return app.disk_view.normal_to_screen(spherical.normals)
+
+
+def _arcs(view, normals, closed=True) -> list[np.ndarray]:
+    n = np.asarray(normals, dtype=np.float64)
+    return [view.normal_to_screen(geometry.great_arc(n[i], n[(i + 1) % 3]))
+            for i in range(3 if closed else 2)]
+
+
+def _draw_triangles(app, dl) -> None:
+    state, view = app.state, app.disk_view
+    sphere = state.sphere
+    if sphere is None:
+        return
+    for k, sph in enumerate(sphere.spherical):
+        sel = k == state.selected_spherical
+        bad = app.spherical_problem(sph)
+        n = np.asarray(sph.normals, dtype=np.float64)
+        q = np.array([n[0] + n[1], n[1] + n[2], n[2] + n[0]])
+        for arc in _arcs(view, q):  # the uniform 4-1 subdivision, faint
+            draw.polyline(dl, arc, draw.SUBDIVISION_SELECTED if sel else draw.SUBDIVISION, 1.0)
+        col = draw.WARNING if bad else (draw.SELECTED if sel else draw.EDGE)
+        for arc in _arcs(view, n):
+            draw.outlined_polyline(dl, arc, col, 2.5 if sel else 1.5)
+        pts = view.normal_to_screen(n)
+        drag = state.drag if sel else None
+        for i, p in enumerate(pts):
+            on = drag is not None and drag.kind == "spherical_vertex" and drag.index == i
+            draw.vertex_handle(dl, p, col if (sel or bad) else draw.VERTEX, on)
+        centre = view.normal_to_screen(n.sum(axis=0))
+        draw.label(dl, centre - 6, f"{sph.planar}", draw.SELECTED if sel else draw.TEXT)
+        if bad and sel:
+            draw.label(dl, centre + np.array([-6.0, 10.0]), bad, draw.WARNING)
+
+
+def _press(app, mouse: np.ndarray) -> None:
+    state, view = app.state, app.disk_view
+    sphere = state.sphere
+    if sphere is None:
+        return
+    order = list(range(len(sphere.spherical)))
+    if state.selected_spherical is not None and state.selected_spherical in order:
+        order.remove(state.selected_spherical)
+        order.insert(0, state.selected_spherical)
+    for k in order:
+        i = geometry.nearest(vertex_positions(app, sphere.spherical[k]), mouse, draw.GRAB_RADIUS)
+        if i is not None:
+            state.select_spherical(k)
+            state.drag = Drag("spherical_vertex", i)
+            return
+    n = view.screen_to_normal(mouse)
+    for k in reversed(range(len(sphere.spherical))):  # the last drawn is on top
+        if geometry.in_spherical_triangle(sphere.spherical[k].normals, n):
+            state.select_spherical(k)
+            original = np.array(sphere.spherical[k].normals, dtype=np.float64, copy=True)
+            state.drag = Drag("spherical_move", 0, (n, original))
+            return
+    state.select_spherical(None)
+
+
+def _drag(app, mouse: np.ndarray) -> None:
+    state = app.state
+    sph, drag = state.spherical, state.drag
+    if sph is None:
+        state.drag = None
+        return
+    n = app.disk_view.screen_to_normal(mouse)
+    if drag.kind == "spherical_vertex":
+        sph.normals[drag.index] = n
+    else:
+        grab, original = drag.start
+        sph.normals[:] = clamp_hemisphere(original @ rotation(grab, n).T)
+    state.changed()
+
+
+def rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The (3, 3) rotation taking unit a to unit b about their common perpendicular."""
+    v = np.cross(a, b)
+    c = float(np.clip(a @ b, -1.0, 1.0))
+    s = float(np.linalg.norm(v))
+    if s < 1e-12:
+        return np.eye(3)
+    k = v / s
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * kx + (1 - c) * (kx @ kx)
+
+
+def clamp_hemisphere(n: np.ndarray) -> np.ndarray:
+    """n : (..., 3) -> unit normals with z >= 0 (back-facing ones pushed onto the rim)."""
+    n = np.array(n, dtype=np.float64, copy=True)
+    n[..., 2] = np.maximum(n[..., 2], 0.0)
+    length = np.linalg.norm(n, axis=-1, keepdims=True)
+    return np.where(length > 1e-12, n / np.maximum(length, 1e-300), np.array([0.0, 0.0, 1.0]))

@@ -1,0 +1,110 @@
+"""The Inspector window: the edited sphere's settings and exact fields of the selected triangle."""
+
+from __future__ import annotations
+
+import numpy as np
+from imgui_bundle import imgui
+
+TITLE = "Inspector"
+FILLS = ["pull-push", "none", "nearest"]
+SUPERSAMPLES = [1, 2, 3, 4]
+
+
+def gui(app) -> None:
+    state = app.state
+    sphere = state.sphere
+    if sphere is None:
+        imgui.text_disabled("No lit sphere")
+        return
+    imgui.separator_text(f"Lit sphere {state.sphere_name!r}")
+    w = imgui.get_font_size() * 10
+    imgui.set_next_item_width(w)
+    _, res = imgui.input_int("Resolution", int(sphere.resolution), 64, 256)
+    if res != sphere.resolution:
+        state.set_sphere_field("resolution", int(np.clip(res, 16, 8192)))
+    imgui.set_next_item_width(w)
+    _, blur = imgui.slider_float("Blur (sigma, texels)", float(sphere.blur), 0.0, 16.0, "%.2f")
+    if blur != sphere.blur:
+        sphere.blur = max(0.0, float(blur))
+        state.changed()
+    if imgui.is_item_deactivated_after_edit():
+        state.commit("Set blur")
+    imgui.set_next_item_width(w)
+    fi = FILLS.index(sphere.fill) if sphere.fill in FILLS else 0
+    changed, fi = imgui.combo("Fill", fi, FILLS)
+    if changed:
+        state.set_sphere_field("fill", FILLS[fi])
+    imgui.set_next_item_width(w)
+    si = SUPERSAMPLES.index(state.view.supersample) if state.view.supersample in SUPERSAMPLES else 0
+    changed, si = imgui.combo("Supersampling", si, [f"{k} x {k}" for k in SUPERSAMPLES])
+    if changed:
+        state.view.supersample = SUPERSAMPLES[si]
+        state.changed()
+    for line in state.warnings.get(state.sphere_name, [])[:4]:
+        imgui.text_colored(imgui.ImVec4(1.0, 0.7, 0.3, 1.0), line)
+    _planar(app)
+    _spherical(app)
+
+
+def _edited(state, label: str) -> None:
+    state.changed()
+    if not imgui.is_item_active():
+        state.commit(label)
+
+
+def _planar(app) -> None:
+    state = app.state
+    planar = state.planar
+    imgui.separator_text("Planar triangle" + (f" {planar.id!r}" if planar else ""))
+    if planar is None:
+        imgui.text_disabled("Select a triangle in Source art (or add one with T)")
+        return
+    names = list(state.project.images)
+    if planar.image in names:
+        imgui.set_next_item_width(imgui.get_font_size() * 10)
+        changed, k = imgui.combo("Image", names.index(planar.image), names)
+        if changed:
+            planar.image = names[k]
+            state.image_name = planar.image
+            state.commit("Change image")
+    for i in range(3):
+        changed, v = imgui.input_float2(f"P{i} (px)", [float(x) for x in planar.points[i]], "%.2f")
+        if changed:
+            planar.points[i] = v
+            state.changed()
+        if imgui.is_item_deactivated_after_edit():
+            state.commit("Edit point")
+    for i, name in enumerate(("t01", "t12", "t20")):
+        changed, t = imgui.slider_float(f"midpoint {name}", float(planar.midpoints[i]), 0.0, 1.0, "%.3f")
+        if changed:
+            planar.midpoints[i] = float(np.clip(t, 0.0, 1.0))
+            state.changed()
+        if imgui.is_item_deactivated_after_edit():
+            state.commit("Slide midpoint")
+    problem = app.planar_problem(planar)
+    if problem:
+        imgui.text_colored(imgui.ImVec4(1.0, 0.4, 0.35, 1.0), problem)
+
+
+def _spherical(app) -> None:
+    state = app.state
+    sph = state.spherical
+    title = "Spherical triangle" + (f" #{state.selected_spherical}" if sph is not None else "")
+    imgui.separator_text(title)
+    if sph is None:
+        imgui.text_disabled("Select a spherical triangle in the Hemisphere")
+        return
+    for i in range(3):
+        changed, v = imgui.input_float3(f"S{i}", [float(x) for x in sph.normals[i]], "%.4f")
+        if changed:
+            n = np.array(v, dtype=np.float64)
+            n[2] = max(n[2], 0.0)
+            if np.linalg.norm(n) > 1e-9:
+                sph.normals[i] = n / np.linalg.norm(n)
+                state.changed()
+        if imgui.is_item_deactivated_after_edit():
+            state.commit("Edit normal")
+    problem = app.spherical_problem(sph)
+    if problem:
+        imgui.text_colored(imgui.ImVec4(1.0, 0.4, 0.35, 1.0), f"degenerate: {problem}")
+    imgui.text_disabled("Later triangles cover earlier ones where they overlap.")

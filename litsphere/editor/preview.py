@@ -1,0 +1,84 @@
+"""The Preview window: the scene shaded live with one lit sphere per part; orbit, zoom, pan, pick."""
+
+from __future__ import annotations
+
+import numpy as np
+from imgui_bundle import imgui
+
+from litsphere.editor import draw
+
+TITLE = "Preview"
+CANVAS = "preview_canvas"
+LOOKUPS = ["plain", "perspective"]
+
+
+def camera(app):
+    """The OrbitCamera of the preview, fitted to the loaded meshes (conventions §2)."""
+    from litsphere.render.camera import OrbitCamera
+
+    v = app.state.view
+    cam = OrbitCamera(yaw=v.yaw, pitch=v.pitch, fov=30.0, ortho=v.ortho,
+                      distance_scale=v.distance_scale, pan=v.pan)
+    centre, radius = scene_bounds(app)
+    cam.fit(centre, radius)
+    return cam
+
+
+def scene_bounds(app) -> tuple[np.ndarray, float]:
+    """Centre (3,) and radius of all loaded meshes together."""
+    paths = app.mesh_paths()
+    meshes = [app.gpu.meshes[p] for p in paths if app.gpu and p in app.gpu.meshes]
+    if not meshes:
+        return np.zeros(3), 1.0
+    lo = np.min([np.asarray(m.centre) - m.radius for m in meshes], axis=0)
+    hi = np.max([np.asarray(m.centre) + m.radius for m in meshes], axis=0)
+    c = (lo + hi) / 2.0
+    r = max(float(np.linalg.norm(np.asarray(m.centre) - c)) + m.radius for m in meshes)
+    return c, max(r, 1e-6)
+
+
+def gui(app) -> None:
+    state = app.state
+    v = state.view
+    _, v.ortho = imgui.checkbox("Orthographic", v.ortho)
+    imgui.same_line()
+    imgui.set_next_item_width(imgui.get_font_size() * 8)
+    changed, k = imgui.combo("Lookup", LOOKUPS.index(v.lookup) if v.lookup in LOOKUPS else 0, LOOKUPS)
+    if changed:
+        v.lookup = LOOKUPS[k]
+    imgui.same_line()
+    if imgui.button("Reset view"):
+        v.yaw, v.pitch, v.distance_scale, v.pan = 25.0, 10.0, 1.0, (0.0, 0.0)
+    imgui.same_line()
+    imgui.text_disabled("drag: orbit, right-drag: pan, wheel: zoom, click: give part the sphere")
+    avail = imgui.get_content_region_avail()
+    w, h = int(max(avail.x, 32)), int(max(avail.y, 32))
+    pos = imgui.get_cursor_screen_pos()
+    app.preview_rect = (pos.x, pos.y, w, h)
+    tex = app.render_preview(w, h)
+    if tex is not None:
+        imgui.image(imgui.ImTextureRef(tex.glo), imgui.ImVec2(w, h), imgui.ImVec2(0, 1),
+                    imgui.ImVec2(1, 0))
+        imgui.set_cursor_screen_pos(pos)
+    flags = (imgui.ButtonFlags_.mouse_button_left | imgui.ButtonFlags_.mouse_button_right
+             | imgui.ButtonFlags_.mouse_button_middle)
+    imgui.invisible_button(CANVAS, imgui.ImVec2(w, h), flags)
+    if not app.mesh_paths():
+        draw.label(imgui.get_window_draw_list(), (pos.x + 12, pos.y + 12),
+                   "No mesh: File > Load mesh... or drop an OBJ/PLY/STL/OFF/glTF file")
+    io = imgui.get_io()
+    if imgui.is_item_hovered() and io.mouse_wheel != 0.0:
+        v.distance_scale = float(np.clip(v.distance_scale * 0.9 ** io.mouse_wheel, 0.05, 20.0))
+    if imgui.is_item_active():
+        d = io.mouse_delta
+        if imgui.is_mouse_down(0):
+            v.yaw -= d.x * 0.4
+            v.pitch = float(np.clip(v.pitch + d.y * 0.4, -89.0, 89.0))
+        elif imgui.is_mouse_down(1) or imgui.is_mouse_down(2):
+            scale = 2.0 * v.distance_scale / max(h, 1)
+            v.pan = (v.pan[0] - d.x * scale, v.pan[1] + d.y * scale)
+    if imgui.is_item_deactivated() and imgui.is_mouse_released(0):
+        drag = io.mouse_drag_max_distance_sqr[0]
+        if drag < 9.0:
+            m = imgui.get_mouse_pos()
+            app.pick_part(m.x - pos.x, m.y - pos.y)

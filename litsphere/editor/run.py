@@ -1,0 +1,40 @@
+"""Start the editor: a normal session, or N frames and a screenshot (``--screenshot``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from imgui_bundle import hello_imgui, immapp
+
+
+def run_editor(project=None, *, screenshot: Path | None = None, frames: int = 10,
+               size: tuple[int, int] = (1440, 900)) -> int:
+    """Run the editor on ``project`` (None: a new empty one). Returns the exit status."""
+    from litsphere.editor import files
+    from litsphere.editor.app import App
+
+    if project is None:
+        project = files.empty_project()
+    scripted = screenshot is not None
+    app = App(project, recover=not scripted, autosave=not scripted)
+    params = app.runner_params(size=size, ini=not scripted)
+    if scripted:
+        def count(a):
+            if a.frame_count >= frames:
+                hello_imgui.get_runner_params().app_shall_exit = True
+
+        app.on_frame = count
+    immapp.run(params, immapp.AddOnsParams())
+    if scripted:
+        from PIL import Image
+
+        pixels = hello_imgui.final_app_window_screenshot()
+        Path(screenshot).parent.mkdir(parents=True, exist_ok=True)
+        Image.fromarray(pixels).save(screenshot)
+        print(f"wrote {screenshot} ({pixels.shape[1]}x{pixels.shape[0]})")
+    else:
+        from litsphere.editor import userdirs
+
+        if not app.state.dirty:
+            userdirs.clear_recovery()
+    return 0

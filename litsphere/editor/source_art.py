@@ -1,0 +1,215 @@
+"""The Source art window: the image with zoom and pan, planar triangles, their handles, the add tool."""
+
+from __future__ import annotations
+
+import numpy as np
+from imgui_bundle import imgui
+
+from litsphere.editor import draw, geometry
+from litsphere.editor.state import Drag, Tool
+
+TITLE = "Source art"
+CANVAS = "art_canvas"
+
+
+def gui(app) -> None:
+    state = app.state
+    _toolbar(app)
+    image = app.images.get(state.image_name) if state.image_name else None
+    avail = imgui.get_content_region_avail()
+    size = imgui.ImVec2(max(avail.x, 50.0), max(avail.y, 50.0))
+    pos = imgui.get_cursor_screen_pos()
+    view = app.art_view
+    view.canvas_pos, view.canvas_size = (pos.x, pos.y), (size.x, size.y)
+    flags = (imgui.ButtonFlags_.mouse_button_left | imgui.ButtonFlags_.mouse_button_right
+             | imgui.ButtonFlags_.mouse_button_middle)
+    imgui.invisible_button(CANVAS, size, flags)
+    hovered, active = imgui.is_item_hovered(), imgui.is_item_active()
+    activated, deactivated = imgui.is_item_activated(), imgui.is_item_deactivated()
+    dl = imgui.get_window_draw_list()
+    dl.push_clip_rect(pos, imgui.ImVec2(pos.x + size.x, pos.y + size.y), True)
+    dl.add_rect_filled(pos, imgui.ImVec2(pos.x + size.x, pos.y + size.y),
+                       imgui.get_color_u32(imgui.Col_.frame_bg))
+    if image is None:
+        draw.label(dl, (pos.x + 12, pos.y + 12),
+                   "No image: File > Load image... or drop one on the window")
+        dl.pop_clip_rect()
+        return
+    w, h = image.size if hasattr(image, "size") else image.rgb.shape[1::-1]
+    key = (state.image_name, int(w), int(h))
+    if not view.adjusted:
+        key = key + (round(size.x / 16), round(size.y / 16))
+    if view.fitted_for != key:
+        view.fit(w, h)
+        view.fitted_for = key
+    tex = app.gpu.image_texture(state.image_name, image)
+    p0, p1 = view.to_screen((0, 0)), view.to_screen((w, h))
+    _checker(dl, p0, p1)
+    dl.add_image(imgui.ImTextureRef(tex.glo), draw.vec(p0), draw.vec(p1))
+    _draw_triangles(app, dl)
+    _draw_pending(app, dl)
+    dl.pop_clip_rect()
+    mouse = np.array(imgui.get_mouse_pos())
+    if hovered and imgui.get_io().mouse_wheel != 0.0:
+        view.zoom_at(mouse, 1.15 ** imgui.get_io().mouse_wheel)
+        view.adjusted = True
+    if active and (imgui.is_mouse_down(1) or imgui.is_mouse_down(2)):
+        d = imgui.get_io().mouse_delta
+        view.pan(d.x, d.y)
+        view.adjusted = True
+        return
+    if activated and imgui.is_mouse_down(0):
+        _press(app, view.to_image(mouse))
+    elif active and state.drag is not None and state.drag.kind.startswith("planar"):
+        _drag(app, view.to_image(mouse))
+    if deactivated and state.drag is not None and state.drag.kind.startswith("planar"):
+        labels = {"planar_vertex": "Move vertex", "planar_mid": "Slide midpoint",
+                  "planar_move": "Move triangle"}
+        state.drag, kind = None, state.drag.kind
+        state.commit(labels.get(kind, "Edit triangle"))
+
+
+def _toolbar(app) -> None:
+    state = app.state
+    names = list(state.project.images)
+    if names:
+        cur = names.index(state.image_name) if state.image_name in names else 0
+        imgui.set_next_item_width(hello_em(10))
+        changed, cur = imgui.combo("##image", cur, names)
+        if changed:
+            state.image_name = names[cur]
+            state.pending.clear()
+        imgui.same_line()
+    add = state.tool == Tool.ADD_TRIANGLE
+    if add:
+        imgui.push_style_color(imgui.Col_.button, imgui.get_style_color_vec4(imgui.Col_.button_active))
+    if imgui.button("Add triangle (T)"):
+        app.actions.toggle_add_tool()
+    if add:
+        imgui.pop_style_color()
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("Click three points on the image to capture a triangle")
+    imgui.same_line()
+    imgui.begin_disabled(state.planar is None)
+    if imgui.button("Instance (I)"):
+        app.actions.instance()
+    imgui.same_line()
+    if imgui.button("Delete (Del)"):
+        app.actions.delete()
+    imgui.end_disabled()
+    imgui.same_line()
+    if imgui.button("Fit"):
+        app.art_view.fitted_for, app.art_view.adjusted = None, False
+    imgui.same_line()
+    imgui.text_disabled(f"{app.art_view.zoom * 100:.0f}%")
+    if add:
+        imgui.same_line()
+        imgui.text_colored(imgui.ImVec4(0.35, 0.78, 1.0, 1.0),
+                           f"click point {len(state.pending) + 1} of 3 (Esc cancels)")
+
+
+def hello_em(n: float) -> float:
+    return imgui.get_font_size() * n
+
+
+def _checker(dl, p0, p1) -> None:
+    """A light/dark backdrop so transparent art reads as transparent."""
+    dl.add_rect_filled(draw.vec(p0), draw.vec(p1), draw.IM_COL32(92, 92, 96, 255))
+
+
+def _triangles_here(app):
+    sphere = app.state.sphere
+    if sphere is None:
+        return []
+    return [p for p in sphere.planar if p.image == app.state.image_name]
+
+
+def _draw_triangles(app, dl) -> None:
+    view, state = app.art_view, app.state
+    for planar in _triangles_here(app):
+        sel = planar.id == state.selected_planar
+        pts = view.to_screen(planar.points)
+        mids = view.to_screen(geometry.planar_midpoints(planar.points, planar.midpoints))
+        sub = draw.SUBDIVISION_SELECTED if sel else draw.SUBDIVISION
+        draw.polyline(dl, mids, sub, 1.0, closed=True)
+        col = draw.SELECTED if sel else draw.EDGE
+        draw.outlined_polyline(dl, pts, col, 2.5 if sel else 1.5, closed=True)
+        if app.planar_problem(planar):
+            draw.outlined_polyline(dl, pts, draw.WARNING, 2.0, closed=True)
+        drag = state.drag if sel else None
+        for i, p in enumerate(pts):
+            on = drag is not None and drag.kind == "planar_vertex" and drag.index == i
+            draw.vertex_handle(dl, p, draw.SELECTED if sel else draw.VERTEX, on)
+        for i, m in enumerate(mids):
+            on = drag is not None and drag.kind == "planar_mid" and drag.index == i
+            draw.midpoint_handle(dl, m, draw.MIDPOINT, on)
+        draw.label(dl, pts.mean(axis=0) - 6, planar.id, draw.SELECTED if sel else draw.TEXT)
+
+
+def _draw_pending(app, dl) -> None:
+    state = app.state
+    if state.tool != Tool.ADD_TRIANGLE or not state.pending:
+        return
+    pts = app.art_view.to_screen(np.array(state.pending))
+    mouse = np.array(imgui.get_mouse_pos())
+    chain = np.vstack([pts, mouse[None]])
+    draw.outlined_polyline(dl, chain, draw.PENDING, 1.5, closed=len(state.pending) == 2)
+    for p in pts:
+        draw.vertex_handle(dl, p, draw.PENDING)
+
+
+def handle_positions(app, planar) -> tuple[np.ndarray, np.ndarray]:
+    """Screen positions (3, 2) of the vertices and (3, 2) of the midpoints of ``planar``."""
+    view = app.art_view
+    return (view.to_screen(planar.points),
+            view.to_screen(geometry.planar_midpoints(planar.points, planar.midpoints)))
+
+
+def _press(app, p_img: np.ndarray) -> None:
+    state = app.state
+    if state.tool == Tool.ADD_TRIANGLE:
+        state.pending.append((float(p_img[0]), float(p_img[1])))
+        if len(state.pending) == 3:
+            pts = np.array(state.pending)
+            state.pending.clear()
+            state.tool = Tool.SELECT
+            app.actions.add_planar(pts)
+        return
+    mouse = app.art_view.to_screen(p_img)
+    tris = _triangles_here(app)
+    order = sorted(tris, key=lambda t: t.id != state.selected_planar)  # selected first
+    for planar in order:
+        verts, mids = handle_positions(app, planar)
+        i = geometry.nearest(verts, mouse, draw.GRAB_RADIUS)
+        if i is not None:
+            state.select_planar(planar.id)
+            state.drag = Drag("planar_vertex", i, np.asarray(planar.points[i]) - p_img)
+            return
+        i = geometry.nearest(mids, mouse, draw.GRAB_RADIUS)
+        if i is not None:
+            state.select_planar(planar.id)
+            state.drag = Drag("planar_mid", i)
+            return
+    for planar in reversed(tris):
+        if geometry.in_planar_triangle(planar.points, p_img):
+            state.select_planar(planar.id)
+            state.drag = Drag("planar_move", 0, (p_img.copy(), np.array(planar.points, copy=True)))
+            return
+    state.select_planar(None)
+
+
+def _drag(app, p_img: np.ndarray) -> None:
+    state = app.state
+    planar, drag = state.planar, state.drag
+    if planar is None:
+        state.drag = None
+        return
+    if drag.kind == "planar_vertex":
+        planar.points[drag.index] = p_img + drag.start
+    elif drag.kind == "planar_mid":
+        i, j = drag.index, (drag.index + 1) % 3
+        planar.midpoints[i] = geometry.segment_parameter(planar.points[i], planar.points[j], p_img)
+    elif drag.kind == "planar_move":
+        grab, original = drag.start
+        planar.points[:] = original + (p_img - grab)
+    state.changed()

@@ -1,0 +1,80 @@
+"""Per-user files of the editor: recent files and the crash-recovery autosave (not the work folder).
+
+``$LITSPHERE_CONFIG_DIR`` overrides the folder (tests point it at a temporary one); otherwise
+``$XDG_CONFIG_HOME/litsphere`` or ``~/.config/litsphere``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+RECENT_MAX = 10
+
+
+def config_dir() -> Path:
+    env = os.environ.get("LITSPHERE_CONFIG_DIR")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CONFIG_HOME") or str(Path.home() / ".config")
+    return Path(base) / "litsphere"
+
+
+def _write_json(path: Path, data: Any) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1), encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def recent_files() -> list[Path]:
+    try:
+        data = json.loads((config_dir() / "recent.json").read_text(encoding="utf-8"))
+        return [Path(p) for p in data if isinstance(p, str)][:RECENT_MAX]
+    except (OSError, ValueError):
+        return []
+
+
+def add_recent(path: Path) -> list[Path]:
+    path = Path(path).resolve()
+    items = [path] + [p for p in recent_files() if p != path]
+    items = items[:RECENT_MAX]
+    try:
+        _write_json(config_dir() / "recent.json", [str(p) for p in items])
+    except OSError:
+        pass
+    return items
+
+
+def recovery_path() -> Path:
+    return config_dir() / "recovery.litsphere.json"
+
+
+def write_recovery(project_dict: dict, project_path: Path | None, base_dir: Path) -> Path:
+    """Autosave: the project's JSON, where it came from and the folder its paths are relative to."""
+    data = {"saved_at": time.time(), "project_path": str(project_path) if project_path else None,
+            "base_dir": str(base_dir), "project": project_dict}
+    path = recovery_path()
+    _write_json(path, data)
+    return path
+
+
+def read_recovery() -> dict | None:
+    """The autosave left by a session that did not end cleanly, or None."""
+    try:
+        data = json.loads(recovery_path().read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("project"), dict):
+        return None
+    return data
+
+
+def clear_recovery() -> None:
+    try:
+        recovery_path().unlink()
+    except OSError:
+        pass
