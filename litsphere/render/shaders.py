@@ -198,23 +198,31 @@ def preprocess_with_files(
 _PROGRAMS: dict[tuple[int, str, tuple[tuple[str, str], ...]], object] = {}
 
 
-def build_program(ctx, file: str, defines: Mapping[str, object] | None = None):
+def build_program(
+    ctx,
+    file: str,
+    defines: Mapping[str, object] | None = None,
+    loader: Callable[[str], str] | None = None,
+):
     """Compile (once per context, file and defines) the program in ``file``.
 
+    ``loader`` replaces the package's files (tests); such programs are not cached.
     Raises :class:`ShaderError` with the file name and the compiler log on failure.
     """
     key_defs = tuple(sorted((k, str(v)) for k, v in (defines or {}).items()))
     key = (id(ctx), file, key_defs)
-    program = _PROGRAMS.get(key)
+    program = _PROGRAMS.get(key) if loader is None else None
     if program is not None and getattr(program, "ctx", None) is ctx:
         return program
-    vs = preprocess(file, "VERTEX_SHADER", defines)
-    fs = preprocess(file, "FRAGMENT_SHADER", defines)
+    load = read_shader if loader is None else loader
+    vs = preprocess(file, "VERTEX_SHADER", defines, load)
+    fs = preprocess(file, "FRAGMENT_SHADER", defines, load)
     try:
         program = ctx.program(vertex_shader=vs, fragment_shader=fs)
     except Exception as exc:  # moderngl raises a plain Error with the log
-        _, files = preprocess_with_files(file, "VERTEX_SHADER", {"VERTEX_SHADER": ""})
+        _, files = preprocess_with_files(file, "VERTEX_SHADER", {"VERTEX_SHADER": ""}, load)
         where = ", ".join(f"{i}={name}" for i, name in enumerate(files))
         raise ShaderError(file, f"{exc}\n(line numbers are the file's own; source strings {where})") from exc
-    _PROGRAMS[key] = program
+    if loader is None:
+        _PROGRAMS[key] = program
     return program

@@ -1,0 +1,192 @@
+"""What the renderer draws: the lit-sphere identity, normal decoding, the perspective lookup,
+back faces, MSAA, large offsets (GL, headless)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from PIL import Image
+from render_helpers import (
+    icosphere_mesh,
+    normal_matcap,
+    silhouette_pixels,
+    sphere_view_normals,
+    srgb8_to_linear,
+    uniform_matcap,
+)
+
+from litsphere.core.images import load_sphere_png
+from litsphere.render.camera import FIT_MARGIN, OrbitCamera
+from litsphere.render.meshes import build_mesh
+from litsphere.render.renderer import SceneRenderer
+
+pytestmark = pytest.mark.gl
+
+
+@pytest.fixture
+def renderer(gl_ctx):
+    r = SceneRenderer(gl_ctx)
+    yield r
+    r.release()
+
+
+def disk_radius(size: int) -> np.ndarray:
+    c = (np.arange(size) + 0.5) / size * 2 - 1
+    x, y = np.meshgrid(c, -c)
+    return np.hypot(x, y)
+
+
+def render_identity(renderer, mesh, png):
+    """An orthographic render of a unit sphere whose disk spans the image, texel for pixel."""
+    lit = load_sphere_png(png)
+    size = lit.shape[0]
+    renderer.set_meshes([mesh])
+    renderer.set_sphere("s", lit)
+    renderer.assign(0, "*", "s")
+    cam = OrbitCamera(ortho=True, distance_scale=1 / FIT_MARGIN).fit(mesh.centre, mesh.radius)
+    renderer.render(cam, (size, size), msaa=1)
+    return renderer.read(), np.asarray(Image.open(png).convert("RGB"))
+
+
+def test_identity_sphere_reproduces_the_lit_sphere(renderer, shared_data):
+    """Measured (llvmpipe, 512² metal_shiny, icosphere 6 = 81,920 faces), inside r < 0.97 of
+    the disk: mean |error| 0.011 levels of 255, 99th percentile 1, max 2."""
+    img, codes = render_identity(renderer, icosphere_mesh(6), shared_data / "matcaps" / "metal_shiny.png")
+    inside = disk_radius(img.shape[0]) < 0.97
+    err = np.abs(img.astype(int) - codes.astype(int))[inside]
+    assert err.mean() < 0.05
+    assert np.percentile(err, 99) <= 1
+    assert err.max() <= 4
+
+
+def test_identity_error_falls_as_the_sphere_is_refined(renderer, shared_data):
+    png = shared_data / "matcaps" / "metal_shiny.png"
+    means = []
+    for sub in (3, 4, 5):
+        img, codes = render_identity(renderer, icosphere_mesh(sub), png)
+        inside = disk_radius(img.shape[0]) < 0.97
+        means.append(np.abs(img.astype(int) - codes.astype(int))[inside].mean())
+    assert means[0] > means[1] > means[2], means
+
+
+@pytest.mark.parametrize("ortho", [True, False])
+def test_check_normal_decodes_to_view_space_normals(renderer, shared_data, ortho):
+    """check_normal+y.png holds n*0.5+0.5 (2.2 gamma); the rendered colours decode to the
+    sphere's own view-space normals. Measured median 0.51 degrees (the PNG itself is within
+    0.6 degrees, LICENSES.md), 95th percentile < 1 degree, away from the silhouette."""
+    renderer.set_meshes([icosphere_mesh(5)])
+    renderer.set_sphere("n", load_sphere_png(shared_data / "matcaps" / "check_normal+y.png"))
+    renderer.assign(None, "*", "n")
+    cam = OrbitCamera(yaw=20, pitch=10, ortho=ortho).fit((0, 0, 0), 1.0)
+    renderer.render(cam, (256, 256), lookup="plain", msaa=1)
+    dec = renderer.read().astype(np.float64) / 255 * 2 - 1
+    dec /= np.linalg.norm(dec, axis=-1, keepdims=True)
+    normals, hit = sphere_view_normals(cam, (256, 256))
+    inner = hit & ~silhouette_pixels(hit)
+    angle = np.degrees(np.arccos(np.clip((dec * normals).sum(-1), -1, 1)))[inner]
+    assert np.median(angle) < 0.7
+    assert np.percentile(angle, 95) < 1.2
+    assert (renderer.read()[~hit] == (0, 0, 0)).all()  # background untouched
+
+
+def test_perspective_lookup_meets_the_rim_plain_does_not(renderer):
+    """fov 60: the sphere subtends 28 degrees, so its silhouette normals have |xy| = cos 28 = 0.88
+    in view space. `plain` samples there (inside the map's rim); `perspective` samples the rim.
+    Measured |xy| at silhouette pixels: plain 0.81-0.86, perspective 0.99-1.00."""
+    renderer.set_meshes([icosphere_mesh(5)])
+    renderer.set_sphere("n", normal_matcap(256))
+    renderer.assign(None, "*", "n")
+    cam = OrbitCamera(fov=60, yaw=20, pitch=10).fit((0, 0, 0), 1.0)
+    _, hit = sphere_view_normals(cam, (256, 256))
+    sil = silhouette_pixels(hit)
+    radius = {}
+    for lookup in ("plain", "perspective"):
+        renderer.render(cam, (256, 256), lookup=lookup, msaa=1)
+        dec = srgb8_to_linear(renderer.read()) * 2 - 1
+        radius[lookup] = np.hypot(dec[..., 0], dec[..., 1])[sil]
+    assert np.percentile(radius["plain"], 95) < 0.9
+    assert np.percentile(radius["perspective"], 5) > 0.97
+
+
+def test_perspective_lookup_equals_plain_under_ortho(renderer):
+    renderer.set_meshes([icosphere_mesh(4)])
+    renderer.set_sphere("n", normal_matcap(128))
+    renderer.assign(None, "*", "n")
+    cam = OrbitCamera(ortho=True, yaw=30)
+    renderer.render(cam, (128, 128), lookup="plain")
+    a = renderer.read()
+    renderer.render(cam, (128, 128), lookup="perspective")
+    np.testing.assert_array_equal(a, renderer.read())
+    assert not any(v.perspective for v in renderer.last_plan.variants)
+
+
+def test_back_faces_are_flipped(renderer):
+    """A square facing away from the camera shows its inside with the flipped (front) normal."""
+    v = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], float)
+    front = build_mesh([("q", v, np.array([[0, 1, 2], [0, 2, 3]]), None)])
+    back = build_mesh([("q", v, np.array([[0, 2, 1], [0, 3, 2]]), None)])
+    out = []
+    for mesh in (front, back):
+        renderer.set_meshes([mesh])
+        renderer.set_sphere("n", normal_matcap(64))
+        renderer.assign(None, "*", "n")
+        renderer.render(OrbitCamera(ortho=True), (32, 32), msaa=1)
+        out.append(renderer.read()[16, 16].astype(int))
+    # Both show the normal facing the viewer: (0, 0, 1) -> linear (0.5, 0.5, 1.0).
+    expected = np.round(255 * (np.array([0.5, 0.5, 1.0]) ** (1 / 2.4) * 1.055 - 0.055)).astype(int)
+    for px in out:
+        assert np.abs(px - expected).max() <= 2, (px, expected)
+
+
+def test_large_offset_renders_like_the_origin(renderer):
+    near = icosphere_mesh(4, radius=0.01)
+    far = icosphere_mesh(4, radius=0.01, offset=(1e6, -1e6, 2e6))
+    imgs = []
+    for mesh in (near, far):
+        renderer.set_meshes([mesh])
+        renderer.set_sphere("n", normal_matcap(128))
+        renderer.assign(None, "*", "n")
+        renderer.render(OrbitCamera(yaw=10), (96, 96), msaa=1)
+        imgs.append(renderer.read().astype(int))
+    assert (imgs[1] > 0).any(axis=2).mean() > 0.3  # not a black frame
+    assert np.abs(imgs[0] - imgs[1]).max() <= 2
+
+
+def test_msaa_smooths_the_silhouette(renderer):
+    renderer.set_meshes([icosphere_mesh(4)])
+    renderer.set_sphere("w", uniform_matcap((1.0, 1.0, 1.0)))
+    renderer.assign(None, "*", "w")
+    cam = OrbitCamera()
+    renderer.render(cam, (64, 64), msaa=1)
+    hard = renderer.read()[..., 0]
+    renderer.render(cam, (64, 64), msaa=4)
+    soft = renderer.read()[..., 0]
+    assert set(np.unique(hard)) <= {0, 255}
+    partial = ((soft > 10) & (soft < 245)).sum()
+    assert partial > 40  # edge pixels got intermediate coverage
+    assert renderer.last_plan.passes == ("colour", "resolve")
+
+
+def test_texture_is_sampled_as_srgb(renderer):
+    """A lit sphere of linear 0.2 reads back as its sRGB code (124), not 51."""
+    renderer.set_meshes([icosphere_mesh(3)])
+    renderer.set_sphere("g", uniform_matcap((0.2, 0.2, 0.2)))
+    renderer.assign(None, "*", "g")
+    renderer.render(OrbitCamera(), (32, 32), msaa=1)
+    assert tuple(renderer.read()[16, 16]) == (124, 124, 124)
+
+
+def test_set_sphere_reuses_the_texture_when_size_is_unchanged(renderer):
+    renderer.set_sphere("s", uniform_matcap((0.1, 0.2, 0.3), 32))
+    tex = renderer._spheres["s"]
+    renderer.set_sphere("s", uniform_matcap((0.3, 0.2, 0.1), 32))
+    assert renderer._spheres["s"] is tex
+    renderer.set_sphere("s", uniform_matcap((0.3, 0.2, 0.1), 64))
+    assert renderer._spheres["s"].size == (64, 64)
+
+
+def test_bad_sphere_arrays_are_rejected(renderer):
+    with pytest.raises(ValueError, match="shape"):
+        renderer.set_sphere("s", np.zeros((4, 8, 3), np.float32))
+    with pytest.raises(ValueError, match="NaN"):
+        renderer.set_sphere("s", np.full((4, 4, 3), np.nan, np.float32))

@@ -1,0 +1,116 @@
+"""Parts get their own lit spheres (name, material, '*' default, solid fallback); picking (GL)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from render_helpers import uniform_matcap
+
+from litsphere.render.camera import OrbitCamera
+from litsphere.render.meshes import load_mesh
+from litsphere.render.renderer import SceneRenderer, encode_srgb8
+
+pytestmark = pytest.mark.gl
+
+RED, GREEN, BLUE = (0.8, 0.05, 0.05), (0.05, 0.8, 0.05), (0.05, 0.05, 0.8)
+
+
+def three_boxes_obj(tmp_path):
+    """Three unit cubes along x: groups left / middle / right; materials a / b / b."""
+    lines, base = [], 0
+    for name, mat, x in (("left", "a", -3.0), ("middle", "b", 0.0), ("right", "b", 3.0)):
+        for dx in (-0.5, 0.5):
+            for dy in (-0.5, 0.5):
+                for dz in (-0.5, 0.5):
+                    lines.append(f"v {x + dx} {dy} {dz}")
+        lines += [f"g {name}", f"usemtl {mat}"]
+        quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+        for q in quads:
+            lines.append("f " + " ".join(str(base + i + 1) for i in q))
+        base += 8
+    path = tmp_path / "boxes.obj"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture
+def scene(gl_ctx, tmp_path):
+    r = SceneRenderer(gl_ctx)
+    r.set_meshes([load_mesh(three_boxes_obj(tmp_path))])
+    for name, rgb in (("red", RED), ("green", GREEN), ("blue", BLUE)):
+        r.set_sphere(name, uniform_matcap(rgb))
+    yield r
+    r.release()
+
+
+CAM = OrbitCamera(yaw=0, pitch=0, ortho=True)
+SIZE = (240, 80)
+# The height spans 2 * 1.05 * r, r = |(3.5, 0.5, 0.5)| (conventions §2); boxes at x = -3, 0, 3.
+_PX = SIZE[1] / (2 * 1.05 * np.sqrt(3.5**2 + 0.5**2 + 0.5**2))
+CENTRES = {name: (int(SIZE[0] / 2 + x * _PX), SIZE[1] // 2)
+           for name, x in (("left", -3.0), ("middle", 0.0), ("right", 3.0))}
+GAP = (int(SIZE[0] / 2 - 1.5 * _PX), SIZE[1] // 2)
+
+
+def colours(r) -> dict[str, tuple[int, ...]]:
+    r.render(CAM, SIZE, msaa=1)
+    img = r.read()
+    return {name: tuple(int(c) for c in img[y, x]) for name, (x, y) in CENTRES.items()}
+
+
+def code(rgb) -> tuple[int, ...]:
+    return tuple(int(c) for c in encode_srgb8(np.array(rgb)))
+
+
+def test_parts_get_their_own_spheres_and_the_rest_falls_back_to_star(scene):
+    scene.assign(0, "left", "red")
+    scene.assign(0, "*", "blue")
+    got = colours(scene)
+    assert got == {"left": code(RED), "middle": code(BLUE), "right": code(BLUE)}
+
+
+def test_a_part_can_be_named_by_its_material(scene):
+    scene.assign(0, "b", "green")
+    scene.assign(0, "*", "red")
+    assert colours(scene) == {"left": code(RED), "middle": code(GREEN), "right": code(GREEN)}
+    scene.assign(0, "right", "blue")  # the part's own name wins over its material
+    assert colours(scene)["right"] == code(BLUE)
+
+
+def test_parts_without_sphere_or_default_are_drawn_solid(scene):
+    scene.assign(0, "middle", "green")
+    scene.assign(0, "left", "missing-sphere")  # never uploaded: no texture to sample
+    got = colours(scene)
+    assert got["middle"] == code(GREEN)
+    assert got["left"] == got["right"] != (0, 0, 0)
+    kinds = {(d.variant.solid, d.sphere) for d in scene.last_plan.draws}
+    assert kinds == {(True, None), (False, "green")}
+    assert scene.last_plan.textures == ("green",)
+
+
+def test_pick_names_the_part_under_the_cursor(scene):
+    scene.assign(None, "*", "red")
+    scene.render(CAM, SIZE, msaa=4)
+    for name, (x, y) in CENTRES.items():
+        assert scene.pick(x, y) == (0, name)
+    assert scene.pick(*GAP) is None  # between the boxes
+    assert scene.pick(5, 5) is None
+    assert scene.pick(-1, 10) is None and scene.pick(240, 10) is None
+
+
+def test_pick_with_two_meshes(scene, tmp_path):
+    mesh = scene.meshes[0]
+    scene.set_meshes([mesh, mesh])
+    scene.assign(None, "*", "red")
+    scene.render(OrbitCamera(ortho=True, pitch=90), (200, 200), msaa=1)
+    # Two identical meshes overlap exactly; the pick still returns a valid (mesh, part).
+    got = scene.pick(100, 100)
+    assert got is not None and got[0] in (0, 1) and got[1] == "middle"
+
+
+def test_picking_does_not_disturb_the_frame(scene):
+    scene.assign(None, "*", "green")
+    scene.render(CAM, SIZE, msaa=1)
+    before = scene.read()
+    scene.pick(*CENTRES["left"])
+    np.testing.assert_array_equal(before, scene.read())
