@@ -9,6 +9,8 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
+import numpy as np
+
 
 @dataclass
 class Row:
@@ -27,6 +29,7 @@ class Row:
     ms: float
     measure: str = ""
     rel: float = float("nan")
+    note: str = ""
 
 
 def relate(rows: Sequence[Row]) -> None:
@@ -75,38 +78,58 @@ def pareto(points: Sequence[tuple[float, float]]) -> list[int]:
     return front
 
 
+def _panel(ax, rows: Sequence[Row], fronts: list[list[Row]], title: str) -> None:
+    groups = list(dict.fromkeys(r.group for r in rows))
+    markers = "osD^v<>pPX*h"
+    for gi, g in enumerate(groups):
+        rs = [r for r in rows if r.group == g]
+        ax.scatter([r.ms for r in rs], [r.rms for r in rs], marker=markers[gi % len(markers)], label=g, s=36)
+        for r in rs:
+            ax.annotate(r.setting, (r.ms, r.rms), fontsize=6, xytext=(3, 3), textcoords="offset points")
+    for k, front in enumerate(fronts):
+        if not front:
+            continue
+        ax.step([r.ms for r in front], [r.rms for r in front], where="post", color="k", lw=1, alpha=0.6)
+        ax.scatter([r.ms for r in front], [r.rms for r in front], s=140, facecolors="none",
+                   edgecolors="k", label="Pareto front" if k == 0 else None)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("time (ms, median; log)")
+    ax.set_ylabel("RMS error over the disk / object (8-bit sRGB units; log)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=6, ncol=2)
+
+
+def front_of(rows: Sequence[Row]) -> list[Row]:
+    """The Pareto front (time, RMS) of rows, sorted by time."""
+    return [rows[i] for i in pareto([(r.ms, r.rms) for r in rows])]
+
+
+#: The bake rows that share one error measure and whose Pareto front the plot marks.
+BAKE_MEASURE = "sphere map vs analytic"
+
+
 def plot(rows: Sequence[Row], path: Path, title: str = "litsphere bench") -> None:
-    """Error (RMS, 8-bit) against time (ms, log) for each group, the Pareto front of the bake
-    rows (groups whose error is of the sphere map) marked, written as a PNG."""
+    """Error (RMS, 8-bit) against time (ms) as a PNG: the bake knobs (left, the Pareto front of the
+    rows measured against the analytic map at the default resolution marked) and the render knobs
+    (right, one front per mesh)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    groups = list(dict.fromkeys(r.group for r in rows))
-    fig, ax = plt.subplots(figsize=(9, 5.5), dpi=110)
-    markers = "osD^v<>pPX*h"
-    for gi, g in enumerate(groups):
-        rs = [r for r in rows if r.group == g and not math.isnan(r.rms) and r.ms > 0]
-        if not rs:
-            continue
-        ax.scatter([r.ms for r in rs], [r.rms for r in rs], marker=markers[gi % len(markers)], label=g, s=36)
-        for r in rs:
-            ax.annotate(r.setting, (r.ms, r.rms), fontsize=6, xytext=(3, 3), textcoords="offset points")
-    pts = [(r.ms, r.rms) for r in rows if r.ms > 0 and not math.isnan(r.rms)]
-    valid = [r for r in rows if r.ms > 0 and not math.isnan(r.rms)]
-    front = [valid[i] for i in pareto(pts)]
-    if front:
-        ax.step([r.ms for r in front], [r.rms for r in front], where="post", color="k", lw=1, alpha=0.6)
-        ax.scatter([r.ms for r in front], [r.rms for r in front], s=120, facecolors="none",
-                   edgecolors="k", label="Pareto front")
-    ax.set_xscale("log")
-    ax.set_yscale("symlog", linthresh=0.1)
-    ax.set_xlabel("time (ms, median; log)")
-    ax.set_ylabel("RMS error (8-bit sRGB units)")
-    ax.set_title(title)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    ok = [r for r in rows if r.ms > 0 and np.isfinite(r.rms) and r.rms > 0]
+    bake = [r for r in ok if not r.group.startswith("render")]
+    render = [r for r in ok if r.group.startswith("render")]
+    panels = [p for p in ((bake, "bake knobs"), (render, "render knobs")) if p[0]]
+    fig, axes = plt.subplots(1, len(panels), figsize=(7 * len(panels), 5.5), dpi=110, squeeze=False)
+    for ax, (rs, name) in zip(axes[0], panels, strict=True):
+        if name == "bake knobs":
+            fronts = [front_of([r for r in rs if r.measure == BAKE_MEASURE])]
+        else:
+            fronts = [front_of([r for r in rs if r.group == g]) for g in dict.fromkeys(r.group for r in rs)]
+        _panel(ax, rs, fronts, f"{title}: {name}")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -1,0 +1,179 @@
+"""Bench inputs with known answers: an analytic lit sphere, its painting, and grid captures of it.
+
+The artwork is the sphere painted in orthographic projection (the lit sphere "captured back from
+its own image"): source pixel (x, y) of an S x S image shows the analytic shading of the normal
+at disk position (x, y), alpha is the anti-aliased disk. A rings x sectors grid of spherical
+triangles whose planar vertices sit at their own normals' pixels then captures it; the only
+differences from the analytic answer are the model's (gnomonic pieces against the orthographic
+painting), the sampling and the filters -- which is what the bench measures.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from litsphere.core.capture import PlanarTriangle, SphericalTriangle
+from litsphere.core.images import SourceImage
+from litsphere.core.project import Sphere
+
+_LIGHT = np.array([-0.45, 0.6, 0.66]) / np.linalg.norm([-0.45, 0.6, 0.66])
+_STRIPE_AXIS = np.array([0.6, 0.8, 0.0])
+_FINE_AXIS = np.array([-0.8, 0.0, 0.6])
+
+
+def shade(normals: np.ndarray, stripes: float = 24.0) -> np.ndarray:
+    """Analytic lit sphere: normals (..., 3) unit -> linear rgb (..., 3) float64 in [0, 1].
+
+    A warm key light, a cool rim light ((1 - z)^4) and bands equally spaced in *angle* around an
+    in-plane axis (``stripes`` radians⁻¹) and finer ones (3.3x) around a tilted axis, so their
+    disk-space frequency grows without bound towards the rim, where sphere maps are hardest.
+    """
+    n = np.asarray(normals, dtype=np.float64)
+    d = np.clip(n @ _LIGHT, 0.0, 1.0)[..., None]
+    rim = ((1.0 - np.clip(n[..., 2], 0.0, 1.0)) ** 4)[..., None]
+    base = np.array([0.04, 0.03, 0.06]) + d * np.array([0.85, 0.55, 0.32]) + rim * np.array([0.1, 0.3, 0.55])
+    ang = np.arccos(np.clip(n @ _STRIPE_AXIS, -1.0, 1.0))
+    fine = np.arccos(np.clip(n @ _FINE_AXIS, -1.0, 1.0))
+    band = (0.8 + 0.14 * np.sin(stripes * ang) + 0.06 * np.sin(3.3 * stripes * fine))[..., None]
+    return np.clip(base * band, 0.0, 1.0)
+
+
+def _disk_normals(xy: np.ndarray) -> np.ndarray:
+    r2 = np.minimum(xy[..., 0] ** 2 + xy[..., 1] ** 2, 1.0)
+    r = np.sqrt(r2)
+    scale = np.where(r2 >= 1.0, 1.0 / np.maximum(r, 1e-300), 1.0)
+    return np.stack([xy[..., 0] * scale, xy[..., 1] * scale, np.sqrt(1.0 - r2)], axis=-1)
+
+
+def truth_map(resolution: int, sub: int = 4, stripes: float = 24.0) -> np.ndarray:
+    """The analytic lit sphere averaged over each texel's part of the disk: (R, R, 3) float32.
+
+    ``sub`` x ``sub`` analytic samples per texel; texels with no sample in the disk get the rim.
+    """
+    r = int(resolution)
+    out = np.zeros((r, r, 3), dtype=np.float64)
+    cnt = np.zeros((r, r, 1), dtype=np.float64)
+    c = np.arange(r, dtype=np.float64)
+    for a in range(sub):
+        for b in range(sub):
+            x = 2.0 * (c + (a + 0.5) / sub) / r - 1.0
+            y = 1.0 - 2.0 * (c + (b + 0.5) / sub) / r
+            xy = np.stack(np.broadcast_arrays(x[None, :], y[:, None]), axis=-1)
+            inside = (xy[..., 0] ** 2 + xy[..., 1] ** 2 <= 1.0)[..., None]
+            val = shade(_disk_normals(xy), stripes)
+            out += np.where(inside, val, 0.0)
+            cnt += inside
+    rim = shade(_disk_normals(2.0 * (np.stack(np.meshgrid(c, c[::-1]), -1) + 0.5) / r - 1.0), stripes)
+    return np.where(cnt > 0, out / np.maximum(cnt, 1), rim).astype(np.float32)
+
+
+def painting(size: int, stripes: float = 24.0) -> SourceImage:
+    """The analytic sphere painted in orthographic projection on a size x size image."""
+    s = int(size)
+    c = (np.arange(s, dtype=np.float64) + 0.5) / s
+    xy = np.stack(np.broadcast_arrays(2.0 * c[None, :] - 1.0, 1.0 - 2.0 * c[:, None]), axis=-1)
+    rad = np.hypot(xy[..., 0], xy[..., 1])
+    alpha = np.clip((1.0 - rad) * s / 2.0 + 0.5, 0.0, 1.0)
+    return SourceImage(shade(_disk_normals(xy), stripes).astype(np.float32), alpha.astype(np.float32),
+                       None, "painting")
+
+
+def grid_normals(rings: int, sectors: int) -> list[np.ndarray]:
+    """Spherical triangles covering the front hemisphere: a fan at the pole, then quads split in two.
+
+    Returns a list of (3, 3) float64 counter-clockwise unit normals; sectors * (2 rings - 1) of them.
+    The last ring ends at z = 0 (rim normals).
+    """
+    def v(i: int, j: int) -> np.ndarray:
+        th = 0.5 * np.pi * i / rings
+        ph = 2.0 * np.pi * (j % sectors) / sectors
+        return np.array([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)])
+
+    tris = []
+    for j in range(sectors):
+        tris.append(np.stack([v(0, 0), v(1, j), v(1, j + 1)]))
+    for i in range(1, rings):
+        for j in range(sectors):
+            tris.append(np.stack([v(i, j), v(i + 1, j), v(i + 1, j + 1)]))
+            tris.append(np.stack([v(i, j), v(i + 1, j + 1), v(i, j + 1)]))
+    return tris
+
+
+def normal_to_pixel(n: np.ndarray, size: int) -> np.ndarray:
+    """Pixel position (x right, y down) of a normal in an orthographic painting: (..., 2)."""
+    n = np.asarray(n, dtype=np.float64)
+    return np.stack([(n[..., 0] + 1.0) * 0.5 * size, (1.0 - n[..., 1]) * 0.5 * size], axis=-1)
+
+
+@dataclass
+class Case:
+    """A sphere to bake, its images, and the analytic answer's parameters."""
+
+    sphere: Sphere
+    images: dict[str, SourceImage]
+    stripes: float
+
+
+def grid_capture(rings: int, sectors: int, image: SourceImage, resolution: int = 512,
+                 drop_every: int = 0, stripes: float = 24.0) -> Case:
+    """Capture the painting with a rings x sectors grid; ``drop_every`` > 0 leaves every
+    n-th triangle out (holes for the fill to close)."""
+    size = image.rgb.shape[0]
+    planar, spherical = [], []
+    for k, tri in enumerate(grid_normals(rings, sectors)):
+        if drop_every and k % drop_every == drop_every - 1:
+            continue
+        pid = f"t{k}"
+        planar.append(PlanarTriangle(pid, "painting", normal_to_pixel(tri, size), np.full(3, 0.5)))
+        spherical.append(SphericalTriangle(pid, tri))
+    sphere = Sphere(resolution=resolution, planar=planar, spherical=spherical, name="grid")
+    return Case(sphere, {"painting": image}, stripes)
+
+
+def exact_painting(case: Case, size: int) -> SourceImage:
+    """Paint the analytic sphere *through the capture's own mapping*: every source pixel inside a
+    planar piece shows the shading of the normal that the piece's gnomonic map sends there
+    (the inverse homography), so baking ``case`` with it is exact up to sampling and filtering.
+    Pixels in no piece show the orthographic painting (alpha 1 inside the disk, 0 outside).
+    """
+    from litsphere.core.capture import piece_homographies, planar_pieces, spherical_pieces
+
+    base = painting(size, case.stripes)
+    rgb = base.rgb.astype(np.float64)
+    done = np.zeros(rgb.shape[:2], dtype=bool)
+    s = size
+    for tri in case.sphere.spherical:
+        planar = case.sphere.planar_by_id(tri.planar)
+        pp = planar_pieces(planar.points, planar.midpoints)
+        sp = spherical_pieces(tri.normals / np.linalg.norm(tri.normals, axis=1, keepdims=True))
+        hom = piece_homographies(sp, pp)
+        for k in range(4):
+            a, b, c = pp[k]
+            x0, y0 = np.floor(pp[k].min(axis=0)).astype(int)
+            x1, y1 = np.ceil(pp[k].max(axis=0)).astype(int)
+            x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, s), min(y1, s)
+            if x1 <= x0 or y1 <= y0:
+                continue
+            px, py = np.meshgrid(np.arange(x0, x1) + 0.5, np.arange(y0, y1) + 0.5)
+            q = np.stack([px, py], -1)
+
+            def side(u, v, q=q):
+                return (v[0] - u[0]) * (q[..., 1] - u[1]) - (v[1] - u[1]) * (q[..., 0] - u[0])
+
+            d = np.stack([side(a, b), side(b, c), side(c, a)])
+            inside = (np.all(d >= 0, axis=0) | np.all(d <= 0, axis=0)) & ~done[y0:y1, x0:x1]
+            if not inside.any():
+                continue
+            hp = np.concatenate([q[inside], np.ones((int(inside.sum()), 1))], axis=1)
+            n = hp @ np.linalg.inv(hom[k])  # (hx, hy, hw) = n @ H  =>  n ∝ (p, 1) @ H^-1
+            n /= np.linalg.norm(n, axis=1, keepdims=True)
+            n *= np.where(n @ sp[k].sum(axis=0) < 0, -1.0, 1.0)[:, None]
+            n[:, 2] = np.maximum(n[:, 2], 0.0)
+            n /= np.linalg.norm(n, axis=1, keepdims=True)
+            block = rgb[y0:y1, x0:x1]
+            block[inside] = shade(n, case.stripes)
+            done[y0:y1, x0:x1] |= inside
+    alpha = np.where(done, 1.0, base.alpha)
+    return SourceImage(rgb.astype(np.float32), alpha.astype(np.float32), None, "painting")
