@@ -22,7 +22,7 @@ from litsphere.core.blur import disk_blur
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
 from litsphere.core.fill import nearest_fill, pull_push
 from litsphere.core.images import SourceImage
-from litsphere.core.sampling import FILTERS, sample
+from litsphere.core.sampling import FILTERS, sample_planes
 from litsphere.errors import DegenerateWarning
 from litsphere.tolerances import TOL
 
@@ -159,58 +159,64 @@ def bake_layer(
     if i1 <= i0 or j1 <= j0:
         return None
     h, w = j1 - j0, i1 - i0
+    # Sub-sample positions: x along columns, y along rows, broadcast (no (H, W, 3) array).
     sub = (np.arange(k) + 0.5) / k
-    x = 2.0 * ((np.arange(i0, i1)[:, None] + sub[None, :]).ravel() / r) - 1.0  # (w k,)
-    y = 1.0 - 2.0 * ((np.arange(j0, j1)[:, None] + sub[None, :]).ravel() / r)  # (h k,)
-    r2 = y[:, None] ** 2 + x[None, :] ** 2
-    valid = r2 <= 1.0
-    jj, ii = np.nonzero(valid)
-    if len(jj) == 0:
-        return None
-    n = np.empty((len(jj), 3), dtype=np.float64)
-    n[:, 0] = x[ii]
-    n[:, 1] = y[jj]
-    n[:, 2] = np.sqrt(1.0 - r2[jj, ii])
-
+    x = 2.0 * ((np.arange(i0, i1)[:, None] + sub[None, :]).ravel() / r) - 1.0  # (W,) = (w k,)
+    y = 1.0 - 2.0 * ((np.arange(j0, j1)[:, None] + sub[None, :]).ravel() / r)  # (H,) = (h k,)
+    r2 = (y * y)[:, None] + (x * x)[None, :]
+    inside = r2 <= 1.0
+    nz = np.sqrt(np.maximum(1.0 - r2, 0.0))
     planes = capture.classify_planes(s)  # (3, 6)
-    e = planes[:, :3] / np.linalg.norm(planes[:, :3], axis=0)
-    d = n @ e
-    inside = (d >= -TOL.inside_slack).all(axis=1) & (n @ s.sum(axis=0) > 0.0)
-    if not inside.any():
+    tests = np.concatenate([planes[:, :3] / np.linalg.norm(planes[:, :3], axis=0), s.sum(axis=0)[:, None]], axis=1)
+    for c in range(4):
+        d = (tests[0, c] * x)[None, :] + (tests[1, c] * y)[:, None]
+        d += tests[2, c] * nz
+        inside &= d >= (-TOL.inside_slack if c < 3 else np.finfo(float).tiny)
+    flat = np.flatnonzero(inside)
+    if len(flat) == 0:
         return None
-    n, jj, ii = n[inside], jj[inside], ii[inside]
-    g = n @ planes[:, 3:]
-    piece = np.full(len(n), 3, dtype=np.intp)
+    jj, ii = np.divmod(flat, len(x))
+    px, py, pz = x[ii], y[jj], nz.ravel()[flat]
+    g = planes[:, 3:]
+    piece = np.full(len(flat), 3, dtype=np.intp)
     for c in (2, 1, 0):
-        piece[g[:, c] > 0.0] = c
-    hom_all = capture.piece_homographies(
+        piece[g[0, c] * px + g[1, c] * py + g[2, c] * pz > 0.0] = c
+    hom = capture.piece_homographies(
         capture.spherical_pieces(s), capture.planar_pieces(planar.points, planar.midpoints)
-    )  # (4, 3, 3)
-    hom = np.einsum("ni,nij->nj", n, hom_all[piece])
-    hw = hom[:, 2]
+    )  # (4, 3, 3): n @ hom[p] = (hx, hy, hw)
+    hx, hy, hw = (
+        hom[:, 0, j].take(piece) * px + hom[:, 1, j].take(piece) * py + hom[:, 2, j].take(piece) * pz
+        for j in range(3)
+    )
     good = hw > 0.0
-    pts = hom[:, :2] / np.where(good, hw, 1.0)[:, None]
-    pts[~good] = np.nan
-    rgba = sample(image, pts, filter)
-    acc = np.zeros((h * k, w * k, 4), dtype=np.float32)
-    acc[jj, ii] = rgba
+    hw = np.where(good, hw, 1.0)
+    sx = np.where(good, hx / hw, np.nan)
+    sy = hy / hw
+    rgba = sample_planes(image, sx, sy, filter)  # (4, N)
+    acc = np.zeros((4, len(y) * len(x)), dtype=np.float32)
+    acc[:, flat] = rgba
+    acc = acc.reshape(4, len(y), len(x))
     if k > 1:
-        acc = acc.reshape(h, k, w, k, 4).mean(axis=(1, 3), dtype=np.float32)
-    return Layer(j0, i0, np.clip(acc, 0.0, 1.0))
+        acc = acc.reshape(4, h, k, w, k).mean(axis=(2, 4), dtype=np.float32)
+    np.clip(acc, 0.0, 1.0, out=acc)
+    return Layer(j0, i0, acc.transpose(1, 2, 0))
 
 
 def composite(layers: Sequence[Layer | None], resolution: int) -> np.ndarray:
-    """Layers 'over' in list order (a later one covers an earlier one) -> (R, R, 4) premultiplied."""
-    total = np.zeros((resolution, resolution, 4), dtype=np.float32)
+    """Layers 'over' in list order (a later one covers an earlier one) -> (R, R, 4) premultiplied.
+
+    (The result is a view of a channel-first array; pass it on as it is.)
+    """
+    total = np.zeros((4, resolution, resolution), dtype=np.float32)
     for layer in layers:
         if layer is None:
             continue
-        sl = layer.slices
-        region = total[sl]
-        src = layer.rgba
-        region *= 1.0 - src[..., 3:4]
+        rows, cols = layer.slices
+        region = total[:, rows, cols]
+        src = layer.rgba.transpose(2, 0, 1)
+        region *= 1.0 - src[3]
         region += src
-    return total
+    return total.transpose(1, 2, 0)
 
 
 def finish(total: np.ndarray, settings: BakeSettings) -> tuple[np.ndarray, np.ndarray]:

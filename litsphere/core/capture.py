@@ -60,6 +60,19 @@ class SphericalTriangle:
         self.normals = np.array(self.normals, dtype=np.float64).reshape(3, 3)
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of (..., 3) arrays (faster than np.cross for small batches; exact
+    antisymmetry, cross(b, a) == -cross(a, b) bit for bit, which keeps shared edges crack-free)."""
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
+
+
 def planar_pieces(points: np.ndarray, midpoints: np.ndarray) -> np.ndarray:
     """The 4-1 subdivision of a planar triangle.
 
@@ -95,7 +108,7 @@ def spherical_pieces(normals: np.ndarray) -> np.ndarray:
 def orientation(normals: np.ndarray) -> float:
     """det(S0, S1, S2) computed as S0 · ((S1 − S0) × (S2 − S0)), accurate for tiny triangles."""
     s = np.asarray(normals, dtype=np.float64).reshape(3, 3)
-    return float(np.dot(s[0], np.cross(s[1] - s[0], s[2] - s[0])))
+    return float(np.dot(s[0], cross(s[1] - s[0], s[2] - s[0])))
 
 
 def spherical_problem(normals: np.ndarray) -> str | None:
@@ -134,8 +147,8 @@ def gnomonic_weights(n: np.ndarray, tri: np.ndarray) -> np.ndarray:
     summing to 1. Where the sum vanishes (n parallel to the plane), returns (1/3, 1/3, 1/3).
     """
     t = np.asarray(tri, dtype=np.float64).reshape(3, 3)
-    cross = np.stack([np.cross(t[1], t[2]), np.cross(t[2], t[0]), np.cross(t[0], t[1])], axis=1)
-    raw = np.asarray(n, dtype=np.float64) @ cross
+    cr = cross(t[[1, 2, 0]], t[[2, 0, 1]]).T  # columns b×c, c×a, a×b
+    raw = np.asarray(n, dtype=np.float64) @ cr
     total = raw.sum(axis=-1, keepdims=True)
     ok = np.abs(total) > 1e-300
     return np.where(ok, raw / np.where(ok, total, 1.0), 1.0 / 3.0)
@@ -149,14 +162,14 @@ def piece_homographies(spherical: np.ndarray, planar: np.ndarray) -> np.ndarray:
     planar point is (hx, hy) / hw, and hw > 0 for every n on the piece of a non-degenerate,
     positively or negatively oriented triangle (the sign is folded in so that hw > 0).
     """
+    sph = np.asarray(spherical, dtype=np.float64)
+    # cr[p, k] = cross of the two vertices other than k (b×c, c×a, a×b), shape (4, 3, 3)
+    cr = cross(sph[:, [1, 2, 0]], sph[:, [2, 0, 1]])
+    sign = np.where(np.einsum("pi,pi->p", sph[:, 0], cr[:, 0]) >= 0.0, 1.0, -1.0)
+    cr *= sign[:, None, None]
     h = np.empty((4, 3, 3), dtype=np.float64)
-    for p in range(4):
-        a, b, c = spherical[p]
-        cross = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=1)  # (3, 3)
-        sign = 1.0 if np.dot(a, cross[:, 0]) >= 0.0 else -1.0
-        cross *= sign
-        h[p, :, :2] = cross @ planar[p]
-        h[p, :, 2] = cross.sum(axis=1)
+    h[:, :, :2] = np.einsum("pki,pkj->pij", cr, np.asarray(planar, dtype=np.float64))
+    h[:, :, 2] = cr.sum(axis=1)
     return h
 
 
@@ -169,12 +182,10 @@ def classify_planes(normals: np.ndarray) -> np.ndarray:
     """
     s = np.asarray(normals, dtype=np.float64).reshape(3, 3)
     q = normalize_normals(np.stack([s[0] + s[1], s[1] + s[2], s[2] + s[0]]))
-    e = np.stack([np.cross(s[1], s[2]), np.cross(s[2], s[0]), np.cross(s[0], s[1])])
+    e = cross(s[[1, 2, 0]], s[[2, 0, 1]])
     sign = 1.0 if orientation(s) >= 0.0 else -1.0
     e *= sign
     # Great circle through Q01 and Q20 separates S0 from the centre, and so on.
-    g = np.stack([np.cross(q[0], q[2]), np.cross(q[1], q[0]), np.cross(q[2], q[1])])
-    for k in range(3):
-        if np.dot(g[k], s[k]) < 0.0:
-            g[k] = -g[k]
+    g = cross(q[[0, 1, 2]], q[[2, 0, 1]])
+    g *= np.where(np.einsum("ki,ki->k", g, s) < 0.0, -1.0, 1.0)[:, None]
     return np.concatenate([e, g]).T

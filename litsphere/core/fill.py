@@ -12,38 +12,44 @@ from __future__ import annotations
 import numpy as np
 
 
+def _axis(a: np.ndarray, axis: int, sl: slice) -> np.ndarray:
+    idx = [slice(None)] * a.ndim
+    idx[axis] = sl
+    return a[tuple(idx)]
+
+
 def _down(a: np.ndarray, axis: int) -> np.ndarray:
-    """Tent-filtered 2:1 reduction along ``axis`` (zeros beyond the edges): taps (1, 3, 3, 1) / 4."""
-    n = a.shape[axis]
-    m = (n + 1) // 2
-    pad = [(0, 0)] * a.ndim
-    pad[axis] = (1, 2 * m - n + 1)
-    p = np.pad(a, pad)
+    """Tent-filtered 2:1 reduction along ``axis`` (zeros beyond the edges): taps (1, 3, 3, 1) / 4.
 
-    def s(start: int) -> np.ndarray:
-        idx = [slice(None)] * a.ndim
-        idx[axis] = slice(start, start + 2 * m, 2)
-        return p[tuple(idx)]
-
-    return (s(0) + s(3)) * 0.25 + (s(1) + s(2)) * 0.75
+    Coarse texel i = (f[2i−1] + 3 f[2i] + 3 f[2i+1] + f[2i+2]) / 4, for length ceil(n / 2).
+    """
+    even = _axis(a, axis, slice(0, None, 2))
+    odd = _axis(a, axis, slice(1, None, 2))
+    m, lo = even.shape[axis], odd.shape[axis]
+    out = even * np.float32(0.75)
+    _axis(out, axis, slice(0, lo))[...] += odd * np.float32(0.75)
+    _axis(out, axis, slice(1, None))[...] += _axis(odd, axis, slice(0, m - 1)) * np.float32(0.25)
+    _axis(out, axis, slice(0, m - 1))[...] += _axis(even, axis, slice(1, None)) * np.float32(0.25)
+    return out
 
 
 def _up(a: np.ndarray, axis: int, n: int) -> np.ndarray:
-    """Bilinear 1:2 expansion along ``axis`` to length n (edge values clamped)."""
+    """Bilinear 1:2 expansion along ``axis`` to length n (2m or 2m − 1; edge values clamped)."""
     m = a.shape[axis]
-    idx_prev = np.maximum(np.arange(m) - 1, 0)
-    idx_next = np.minimum(np.arange(m) + 1, m - 1)
-    prev = np.take(a, idx_prev, axis=axis)
-    nxt = np.take(a, idx_next, axis=axis)
-    even = 0.75 * a + 0.25 * prev
-    odd = 0.75 * a + 0.25 * nxt
-    out = np.stack([even, odd], axis=axis + 1)
+    quarter = a * np.float32(0.25)
+    even = a * np.float32(0.75)
+    odd = even.copy()
+    if m > 1:
+        _axis(even, axis, slice(1, None))[...] += _axis(quarter, axis, slice(0, m - 1))
+        _axis(odd, axis, slice(0, m - 1))[...] += _axis(quarter, axis, slice(1, None))
+    _axis(even, axis, slice(0, 1))[...] += _axis(quarter, axis, slice(0, 1))
+    _axis(odd, axis, slice(m - 1, m))[...] += _axis(quarter, axis, slice(m - 1, m))
     shape = list(a.shape)
-    shape[axis] = 2 * m
-    out = out.reshape(shape)
-    idx = [slice(None)] * a.ndim
-    idx[axis] = slice(0, n)
-    return out[tuple(idx)]
+    shape[axis] = n
+    out = np.empty(shape, dtype=a.dtype)
+    _axis(out, axis, slice(0, None, 2))[...] = _axis(even, axis, slice(0, (n + 1) // 2))
+    _axis(out, axis, slice(1, None, 2))[...] = _axis(odd, axis, slice(0, n // 2))
+    return out
 
 
 def pull_push(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
@@ -62,30 +68,33 @@ def pull_push(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
     """
     p0 = np.asarray(premultiplied, dtype=np.float32)
     w0 = np.clip(np.asarray(weight, dtype=np.float32), 0.0, 1.0)
-    # Pull: build the pyramid of (clamped weight, premultiplied colour).
-    levels: list[tuple[np.ndarray, np.ndarray]] = [(w0, p0)]
-    w, p = w0, p0
-    while w.shape[0] > 1 or w.shape[1] > 1:
-        den = w
-        num = p
-        for axis in (0, 1):
-            if den.shape[axis] > 1:
-                den = _down(den, axis)
-                num = _down(num, axis)
-        x = num / np.where(den > 0.0, den, 1.0)[..., None]
-        w = np.minimum(den, 1.0)
-        p = x * w[..., None]
-        levels.append((w, p))
-    # Push: from the coarsest level down.
-    w_top, p_top = levels[-1]
-    x = p_top / np.where(w_top > 0.0, w_top, 1.0)[..., None]
-    for w, p in reversed(levels[:-1]):
+    c = p0.shape[2]
+    # Channel-first (C + 1, h, w) so that numpy's inner loops run along rows, not along 4 channels.
+    # Pull: a pyramid of (premultiplied colour, clamped weight).
+    q = np.empty((c + 1,) + w0.shape, dtype=np.float32)
+    q[:c] = np.moveaxis(p0, 2, 0)
+    q[c] = w0
+    levels = [q]
+    while q.shape[1] > 1 or q.shape[2] > 1:
+        for axis in (1, 2):
+            if q.shape[axis] > 1:
+                q = _down(q, axis)
+        den = q[c]
+        scale = np.minimum(den, 1.0) / np.where(den > 0.0, den, 1.0)  # x·min(w, 1) = num·scale
+        q *= scale
+        levels.append(q)
+    # Push: x = p + (1 − w)·up(coarser x), from the top down.
+    top = levels[-1]
+    x = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
+    for q in reversed(levels[:-1]):
         up = x
-        for axis in (0, 1):
-            if up.shape[axis] != w.shape[axis]:
-                up = _up(up, axis, w.shape[axis])
-        x = p + (1.0 - w)[..., None] * up
-    return x.astype(np.float32, copy=False)
+        for axis in (1, 2):
+            if up.shape[axis] != q.shape[axis]:
+                up = _up(up, axis, q.shape[axis])
+        up *= 1.0 - q[c]
+        up += q[:c]
+        x = up
+    return np.ascontiguousarray(np.moveaxis(x, 0, 2))
 
 
 def nearest_fill(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:

@@ -28,6 +28,7 @@ class SourceImage:
     path: Path | None = None
     name: str = ""
     _premultiplied: np.ndarray | None = field(default=None, repr=False)
+    _planes: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         self.rgb = np.ascontiguousarray(self.rgb, dtype=np.float32)
@@ -50,6 +51,13 @@ class SourceImage:
             pm[..., 3] = self.alpha
             self._premultiplied = pm
         return self._premultiplied
+
+    def premultiplied_planes(self) -> np.ndarray:
+        """(4, H·W) float32 channel-first copy of :meth:`premultiplied`, cached (fast gathers)."""
+        if self._planes is None:
+            pm = self.premultiplied()
+            self._planes = np.ascontiguousarray(pm.reshape(-1, 4).T)
+        return self._planes
 
 
 def _open(path: Path):

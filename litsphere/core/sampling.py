@@ -27,36 +27,51 @@ def sample(image: SourceImage, points: np.ndarray, filter: str = "bilinear") -> 
     -------
     rgba : (N, 4) float32 -- rgb·alpha and alpha.
     """
-    pm = image.premultiplied()
-    h, w = pm.shape[:2]
-    pts = np.asarray(points, dtype=np.float64)
-    x, y = pts[:, 0], pts[:, 1]
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    return sample_planes(image, pts[:, 0], pts[:, 1], filter).T
+
+
+def sample_planes(image: SourceImage, x: np.ndarray, y: np.ndarray, filter: str = "bilinear") -> np.ndarray:
+    """Like :func:`sample` with x, y : (N,) float64, returning channel-first (4, N) float32."""
+    planes = image.premultiplied_planes()
+    w, h = image.size
     ok = (x >= 0.0) & (x <= w) & (y >= 0.0) & (y <= h)  # NaN compares False
-    x = np.where(ok, x, 0.5)
-    y = np.where(ok, y, 0.5)
-    flat = pm.reshape(-1, 4)
+    if not ok.all():
+        x = np.where(ok, x, 0.5)
+        y = np.where(ok, y, 0.5)
     if filter == "nearest":
         i = np.minimum(x.astype(np.intp), w - 1)
         j = np.minimum(y.astype(np.intp), h - 1)
-        out = flat[j * w + i]
+        out = planes.take(j * w + i, axis=1)
     elif filter == "bilinear":
         fx = x - 0.5
         fy = y - 0.5
         x0 = np.floor(fx)
         y0 = np.floor(fy)
-        ax = (fx - x0).astype(np.float32)[:, None]
-        ay = (fy - y0).astype(np.float32)[:, None]
+        ax = (fx - x0).astype(np.float32)
+        ay = (fy - y0).astype(np.float32)
         i0 = x0.astype(np.intp)
         j0 = y0.astype(np.intp)
-        i1 = np.minimum(i0 + 1, w - 1)
-        j1 = np.minimum(j0 + 1, h - 1)
+        # Step to the right / lower neighbour; 0 at the edges, where the edge pixel is clamped.
+        di = ((i0 >= 0) & (i0 < w - 1)).astype(np.intp)
+        dj = np.where((j0 >= 0) & (j0 < h - 1), w, 0)
         np.maximum(i0, 0, out=i0)
         np.maximum(j0, 0, out=j0)
-        r0 = j0 * w
-        r1 = j1 * w
-        top = flat[r0 + i0] * (1.0 - ax) + flat[r0 + i1] * ax
-        bot = flat[r1 + i0] * (1.0 - ax) + flat[r1 + i1] * ax
-        out = top * (1.0 - ay) + bot * ay
+        base = j0 * w + i0
+        idx = (base, base + di, base + dj, base + dj + di)
+        out = np.empty((4, len(x)), dtype=np.float32)
+        for c in range(4):  # lerps, so that equal neighbours (alpha 1) give exactly that value
+            plane = planes[c]
+            top = plane.take(idx[0])
+            top += ax * (plane.take(idx[1]) - top)
+            bot = plane.take(idx[2])
+            bot += ax * (plane.take(idx[3]) - bot)
+            bot -= top
+            bot *= ay
+            bot += top
+            out[c] = bot
     else:
         raise ValueError(f"filter must be one of {FILTERS}, got {filter!r}")
-    return np.where(ok[:, None], out, np.float32(0.0)).astype(np.float32, copy=False)
+    if not ok.all():
+        out[:, ~ok] = 0.0
+    return out

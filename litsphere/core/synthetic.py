@@ -1,0 +1,168 @@
+"""Known answers for tests and the bench: an analytic shading painted onto a sphere in a
+synthetic artwork, and exact rings x sectors captures of it.
+
+The artwork is the orthographic picture of a sphere (centre ``c``, radius ``r`` pixels) whose
+pixel at a normal n shows ``shading(n)``, anti-aliased at the silhouette, transparent outside.
+A capture whose planar vertices are the exact projections P = c + r·(nx, −ny) of the spherical
+vertices should bake back to ``analytic_sphere`` -- up to the error of the paper's piecewise
+mapping, which falls as the triangles shrink.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from litsphere.core.capture import PlanarTriangle, SphericalTriangle
+from litsphere.core.images import SourceImage
+from litsphere.core.spheremap import texel_normals
+
+Shading = Callable[[np.ndarray], np.ndarray]
+
+LIGHT = np.array([-0.45, 0.6, 0.66]) / np.linalg.norm([-0.45, 0.6, 0.66])
+BASE = np.array([0.75, 0.22, 0.08])
+SKY = np.array([0.12, 0.16, 0.30])
+
+
+def shade(normals: np.ndarray) -> np.ndarray:
+    """A smooth painterly shading: half-Lambert key light, cool fill, soft highlight.
+
+    normals : (..., 3) unit -> (..., 3) float64 linear rgb in [0, 1]. Smooth (C-infinity) in n.
+    """
+    n = np.asarray(normals, dtype=np.float64)
+    lam = 0.5 * (n @ LIGHT) + 0.5
+    half = LIGHT + np.array([0.0, 0.0, 1.0])
+    half /= np.linalg.norm(half)
+    spec = np.exp(-np.sum((n - half) ** 2, axis=-1) / 0.02)
+    fill = 0.5 * (1.0 - n[..., 1])
+    rgb = BASE * lam[..., None] ** 2 + SKY * fill[..., None] * 0.5 + 0.6 * spec[..., None]
+    return np.clip(rgb, 0.0, 1.0)
+
+
+def analytic_sphere(resolution: int, shading: Shading = shade) -> tuple[np.ndarray, np.ndarray]:
+    """The exact lit sphere: (rgb (R, R, 3) float32 linear, inside (R, R) bool)."""
+    n, inside = texel_normals(resolution)
+    return shading(n).astype(np.float32), inside
+
+
+def painted_sphere(
+    size: int = 512,
+    radius: float | None = None,
+    centre: tuple[float, float] | None = None,
+    shading: Shading = shade,
+    supersample: int = 4,
+    name: str = "art",
+) -> SourceImage:
+    """A size x size artwork of a sphere painted with ``shading``; alpha is the silhouette's
+    anti-aliased coverage (k x k sub-samples), transparent outside.
+
+    radius : pixels (default 0.45·size); centre : (cx, cy) pixels (default the image centre).
+    """
+    r = 0.45 * size if radius is None else float(radius)
+    cx, cy = (size / 2.0, size / 2.0) if centre is None else centre
+    k = supersample
+    sub = (np.arange(size * k) + 0.5) / k
+    x = (sub[None, :] - cx) / r
+    y = -(sub[:, None] - cy) / r
+    r2 = x * x + y * y
+    inside = r2 <= 1.0
+    n = np.zeros((size * k, size * k, 3))
+    n[..., 0], n[..., 1] = x, y
+    n[..., 2] = np.sqrt(np.clip(1.0 - r2, 0.0, 1.0))
+    rgb = shading(n) * inside[..., None]
+    acc = rgb.reshape(size, k, size, k, 3).sum(axis=(1, 3))
+    cnt = inside.reshape(size, k, size, k).sum(axis=(1, 3)).astype(np.float64)
+    straight = acc / np.maximum(cnt, 1.0)[..., None]
+    return SourceImage(straight.astype(np.float32), (cnt / (k * k)).astype(np.float32), None, name)
+
+
+def rings_sectors(rings: int, sectors: int) -> np.ndarray:
+    """Spherical triangles that tile the front hemisphere exactly.
+
+    Polar angles k/rings·90° (k = 0..rings), azimuths j/sectors·360°: a fan around the pole, then
+    two triangles per quad. Returns (sectors·(2·rings − 1), 3, 3) float64 unit normals, every
+    triangle counter-clockwise seen from the viewer.
+    """
+    theta = np.linspace(0.0, np.pi / 2, rings + 1)
+    phi = np.linspace(0.0, 2 * np.pi, sectors + 1)[:-1]
+
+    def p(k: int, j: int) -> np.ndarray:
+        j %= sectors
+        if k == 0:
+            return np.array([0.0, 0.0, 1.0])
+        t, f = theta[k], phi[j]
+        return np.array([np.sin(t) * np.cos(f), np.sin(t) * np.sin(f), np.cos(t) if k < rings else 0.0])
+
+    tris = []
+    for j in range(sectors):
+        tris.append([p(0, 0), p(1, j), p(1, j + 1)])
+    for k in range(1, rings):
+        for j in range(sectors):
+            tris.append([p(k, j), p(k + 1, j), p(k + 1, j + 1)])
+            tris.append([p(k, j), p(k + 1, j + 1), p(k, j + 1)])
+    return np.array(tris)
+
+
+def project_to_art(normals: np.ndarray, radius: float, centre: tuple[float, float]) -> np.ndarray:
+    """Orthographic projection into the artwork: (..., 3) -> (..., 2) pixels, P = c + r·(nx, −ny)."""
+    n = np.asarray(normals, dtype=np.float64)
+    return np.stack([centre[0] + radius * n[..., 0], centre[1] - radius * n[..., 1]], axis=-1)
+
+
+def exact_capture(
+    triangles: np.ndarray,
+    radius: float,
+    centre: tuple[float, float],
+    image: str = "art",
+    midpoints: str = "half",
+) -> tuple[list[PlanarTriangle], list[SphericalTriangle]]:
+    """One planar triangle per spherical one, its vertices the exact projections of the normals.
+
+    triangles : (n, 3, 3) unit normals. midpoints : "half" (t = 0.5, the default of the file
+    format) or "projected" (t places each planar midpoint at the projection of the arc midpoint,
+    as near as the edge allows -- what a careful user does with the sliders).
+    """
+    planar, spherical = [], []
+    for i, tri in enumerate(np.asarray(triangles, dtype=np.float64)):
+        pts = project_to_art(tri, radius, centre)
+        t = np.full(3, 0.5)
+        if midpoints == "projected":
+            for e, (a, b) in enumerate(((0, 1), (1, 2), (2, 0))):
+                q = tri[a] + tri[b]
+                q = project_to_art(q / np.linalg.norm(q), radius, centre)
+                d = pts[b] - pts[a]
+                dd = float(d @ d)
+                t[e] = 0.5 if dd == 0.0 else float(np.clip((q - pts[a]) @ d / dd, 0.0, 1.0))
+        pid = f"t{i}"
+        planar.append(PlanarTriangle(pid, image, pts, t))
+        spherical.append(SphericalTriangle(pid, tri))
+    return planar, spherical
+
+
+def synthetic_sphere(
+    rings: int, sectors: int, resolution: int = 256, art_size: int = 512, midpoints: str = "half",
+    blur: float = 0.0, fill: str = "pull-push",
+):
+    """A Sphere capturing :func:`painted_sphere` (default size and placement) and its images dict.
+
+    Returns (sphere, {"art": SourceImage}).
+    """
+    from litsphere.core.project import Sphere
+
+    radius, centre = 0.45 * art_size, (art_size / 2.0, art_size / 2.0)
+    planar, spherical = exact_capture(rings_sectors(rings, sectors), radius, centre, "art", midpoints)
+    sphere = Sphere(resolution, blur, fill, planar, spherical, name=f"rings{rings}x{sectors}")
+    return sphere, {"art": painted_sphere(art_size, radius, centre)}
+
+
+def disk_error(rgb: np.ndarray, truth: np.ndarray, inside: np.ndarray, rim: float = 1.0) -> tuple[float, float]:
+    """(RMS, max) of |rgb − truth| over texels with |xy| <= rim, in 8-bit sRGB steps (0..255)."""
+    from litsphere.core.colour import linear_to_srgb
+    from litsphere.core.spheremap import texel_centres
+
+    r = rgb.shape[0]
+    xy = texel_centres(r)
+    sel = inside & (np.hypot(xy[..., 0], xy[..., 1]) <= rim)
+    d = (linear_to_srgb(rgb) - linear_to_srgb(truth))[sel] * 255.0
+    return float(np.sqrt(np.mean(d**2))), float(np.abs(d).max())
