@@ -155,14 +155,18 @@ def blur_rows(inp: Inputs) -> Iterator[Row]:
 
 def gpu_rows(inp: Inputs, ctx) -> Iterator[Row]:
     """The numpy bake against the GPU bake: error of each, agreement, speed ratio."""
-    from litsphere.render.gpu_bake import gpu_bake
+    from litsphere.render.gpu_bake import baker_for, gpu_bake
+
+    def from_scratch(st: BakeSettings):
+        baker_for(ctx).clear_cache()  # the numpy bake_sphere prepares every triangle too
+        return gpu_bake(case.sphere, case.images, st, ctx=ctx)
 
     cfg, case = inp.cfg, inp.case
     truth = inp.truth(cfg.resolution)
     for k in (1, 2):
         st = BakeSettings(resolution=cfg.resolution, supersample=k)
         ms_np, a = median_ms(lambda st=st: bake_sphere(case.sphere, case.images, st), cfg.repeats, 0)
-        ms_gl, b = median_ms(lambda st=st: gpu_bake(case.sphere, case.images, st, ctx=ctx), cfg.repeats, 1)
+        ms_gl, b = median_ms(lambda st=st: from_scratch(st), cfg.repeats, 1)
         agree = 255.0 * float(np.abs(a.rgb - b.rgb).max())
         renderer = ctx.info.get("GL_RENDERER", "?")
         group = f"GPU bake, {k}×{k}"

@@ -1,11 +1,13 @@
 """Bench inputs with known answers: an analytic lit sphere, its painting, and grid captures of it.
 
-The artwork is the sphere painted in orthographic projection (the lit sphere "captured back from
-its own image"): source pixel (x, y) of an S x S image shows the analytic shading of the normal
-at disk position (x, y), alpha is the anti-aliased disk. A rings x sectors grid of spherical
-triangles whose planar vertices sit at their own normals' pixels then captures it; the only
-differences from the analytic answer are the model's (gnomonic pieces against the orthographic
-painting), the sampling and the filters -- which is what the bench measures.
+Built on ``litsphere.core.synthetic`` (the painted sphere, the rings x sectors grid, the exact
+capture whose planar vertices are the projections of the normals), with a shading that has fine
+bands (so filters and supersampling have something to do) and two additions of the bench:
+
+- ``truth_map``: the analytic answer averaged over each texel (what an ideal bake stores);
+- ``exact_painting``: the sphere painted *through the capture's own mapping*, so that baking is
+  exact up to sampling and filtering -- the model's error (gnomonic pieces against an
+  orthographic painting) is then measured separately, by the density knob.
 """
 
 from __future__ import annotations
@@ -14,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.images import SourceImage
 from litsphere.core.project import Sphere
+from litsphere.core.synthetic import exact_capture, painted_sphere, rings_sectors
 
 _LIGHT = np.array([-0.45, 0.6, 0.66]) / np.linalg.norm([-0.45, 0.6, 0.66])
 _STRIPE_AXIS = np.array([0.6, 0.8, 0.0])
@@ -41,9 +43,10 @@ def shade(normals: np.ndarray, stripes: float = 24.0) -> np.ndarray:
 
 
 def _disk_normals(xy: np.ndarray) -> np.ndarray:
+    """Normals of disk points (..., 2); outside the disk, the rim normal in the same direction."""
     r2 = np.minimum(xy[..., 0] ** 2 + xy[..., 1] ** 2, 1.0)
-    r = np.sqrt(r2)
-    scale = np.where(r2 >= 1.0, 1.0 / np.maximum(r, 1e-300), 1.0)
+    r = np.sqrt(xy[..., 0] ** 2 + xy[..., 1] ** 2)
+    scale = np.where(r > 1.0, 1.0 / np.maximum(r, 1e-300), 1.0)
     return np.stack([xy[..., 0] * scale, xy[..., 1] * scale, np.sqrt(1.0 - r2)], axis=-1)
 
 
@@ -70,41 +73,11 @@ def truth_map(resolution: int, sub: int = 4, stripes: float = 24.0) -> np.ndarra
 
 
 def painting(size: int, stripes: float = 24.0) -> SourceImage:
-    """The analytic sphere painted in orthographic projection on a size x size image."""
-    s = int(size)
-    c = (np.arange(s, dtype=np.float64) + 0.5) / s
-    xy = np.stack(np.broadcast_arrays(2.0 * c[None, :] - 1.0, 1.0 - 2.0 * c[:, None]), axis=-1)
-    rad = np.hypot(xy[..., 0], xy[..., 1])
-    alpha = np.clip((1.0 - rad) * s / 2.0 + 0.5, 0.0, 1.0)
-    return SourceImage(shade(_disk_normals(xy), stripes).astype(np.float32), alpha.astype(np.float32),
-                       None, "painting")
-
-
-def grid_normals(rings: int, sectors: int) -> list[np.ndarray]:
-    """Spherical triangles covering the front hemisphere: a fan at the pole, then quads split in two.
-
-    Returns a list of (3, 3) float64 counter-clockwise unit normals; sectors * (2 rings - 1) of them.
-    The last ring ends at z = 0 (rim normals).
-    """
-    def v(i: int, j: int) -> np.ndarray:
-        th = 0.5 * np.pi * i / rings
-        ph = 2.0 * np.pi * (j % sectors) / sectors
-        return np.array([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)])
-
-    tris = []
-    for j in range(sectors):
-        tris.append(np.stack([v(0, 0), v(1, j), v(1, j + 1)]))
-    for i in range(1, rings):
-        for j in range(sectors):
-            tris.append(np.stack([v(i, j), v(i + 1, j), v(i + 1, j + 1)]))
-            tris.append(np.stack([v(i, j), v(i + 1, j + 1), v(i, j + 1)]))
-    return tris
-
-
-def normal_to_pixel(n: np.ndarray, size: int) -> np.ndarray:
-    """Pixel position (x right, y down) of a normal in an orthographic painting: (..., 2)."""
-    n = np.asarray(n, dtype=np.float64)
-    return np.stack([(n[..., 0] + 1.0) * 0.5 * size, (1.0 - n[..., 1]) * 0.5 * size], axis=-1)
+    """The analytic sphere painted (orthographic, filling the size x size image, alpha the
+    anti-aliased silhouette) by ``core.synthetic.painted_sphere``."""
+    sub = 2 if size <= 1024 else 1  # the painter evaluates (size·sub)² normals at once
+    return painted_sphere(int(size), size / 2.0, (size / 2.0, size / 2.0), lambda n: shade(n, stripes),
+                          supersample=sub, name="painting")
 
 
 @dataclass
@@ -118,16 +91,14 @@ class Case:
 
 def grid_capture(rings: int, sectors: int, image: SourceImage, resolution: int = 512,
                  drop_every: int = 0, stripes: float = 24.0) -> Case:
-    """Capture the painting with a rings x sectors grid; ``drop_every`` > 0 leaves every
-    n-th triangle out (holes for the fill to close)."""
+    """Capture the painting with ``core.synthetic.rings_sectors`` and ``exact_capture``;
+    ``drop_every`` > 0 leaves every n-th triangle out (holes for the fill to close)."""
     size = image.rgb.shape[0]
-    planar, spherical = [], []
-    for k, tri in enumerate(grid_normals(rings, sectors)):
-        if drop_every and k % drop_every == drop_every - 1:
-            continue
-        pid = f"t{k}"
-        planar.append(PlanarTriangle(pid, "painting", normal_to_pixel(tri, size), np.full(3, 0.5)))
-        spherical.append(SphericalTriangle(pid, tri))
+    planar, spherical = exact_capture(rings_sectors(rings, sectors), size / 2.0, (size / 2.0, size / 2.0),
+                                      "painting")
+    if drop_every:
+        keep = [k for k in range(len(planar)) if k % drop_every != drop_every - 1]
+        planar, spherical = [planar[k] for k in keep], [spherical[k] for k in keep]
     sphere = Sphere(resolution=resolution, planar=planar, spherical=spherical, name="grid")
     return Case(sphere, {"painting": image}, stripes)
 

@@ -56,25 +56,19 @@ def triangle_outline(normals: np.ndarray, segments: int = ARC_SEGMENTS) -> tuple
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull (Andrew's monotone chain) of (n, 2) points -> (h, 2)."""
-    p = np.unique(np.asarray(points, dtype=np.float64), axis=0)
-    if len(p) < 3:
-        return p
+    """Counter-clockwise convex hull of (n, 2) points -> (h, 2) float64 (Qhull via scipy).
 
-    def half(seq: np.ndarray) -> list[np.ndarray]:
-        out: list[np.ndarray] = []
-        for q in seq:
-            while len(out) >= 2:
-                o, a = out[-2], out[-1]
-                if (a[0] - o[0]) * (q[1] - o[1]) - (a[1] - o[1]) * (q[0] - o[0]) <= 0:
-                    out.pop()
-                else:
-                    break
-            out.append(q)
-        return out
+    Fewer than three distinct points, or all on a line, give the bounding box's corners instead
+    (still a convex cover).
+    """
+    from scipy.spatial import ConvexHull, QhullError
 
-    lower, upper = half(p), half(p[::-1])
-    return np.array(lower[:-1] + upper[:-1])
+    p = np.asarray(points, dtype=np.float64)
+    try:
+        return p[ConvexHull(p).vertices]
+    except (QhullError, ValueError):
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        return np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
 
 
 def covering_fan(normals: np.ndarray, margin: float) -> np.ndarray:
@@ -87,7 +81,7 @@ def covering_fan(normals: np.ndarray, margin: float) -> np.ndarray:
     r = (margin + sagitta) / np.cos(np.pi / 8)
     ang = np.arange(8) * (np.pi / 4)
     ring = r * np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    hull = convex_hull(convex_hull(outline)[:, None, :].__add__(ring[None]).reshape(-1, 2))
+    hull = convex_hull((convex_hull(outline)[:, None, :] + ring[None]).reshape(-1, 2))
     fan = np.stack([np.repeat(hull[:1], len(hull) - 2, axis=0), hull[1:-1], hull[2:]], axis=1)
     return fan.reshape(-1, 2).astype(np.float32)
 
@@ -144,6 +138,11 @@ class GpuBaker:
         self.program = _build_program(ctx)
         self._textures: dict[str, tuple[object, object]] = {}
         self._rgba: dict[str, tuple[object, np.ndarray]] = {}
+        self._geometry: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+    def clear_cache(self) -> None:
+        """Forget the prepared triangles (the next bake prepares every one: a bake from scratch)."""
+        self._geometry.clear()
 
     def release(self) -> None:
         for tex, _ in self._textures.values():
@@ -218,10 +217,25 @@ class GpuBaker:
         img = raw[::-1]  # GL rows run bottom-up; row 0 is the top
         return np.ascontiguousarray(img[..., :3]), np.ascontiguousarray(img[..., 3])
 
+    def _prepared(self, job: RasterJob, margin: float) -> tuple[np.ndarray, np.ndarray]:
+        """(SSBO rows (18, 4), covering fan (m, 2)) of a job, cached by its content."""
+        key = (job.normals.tobytes(), job.planar.tobytes(), margin)
+        hit = self._geometry.get(key)
+        if hit is None:
+            hit = (job_data(job), covering_fan(np.asarray(job.normals, dtype=np.float64), margin))
+            if len(self._geometry) > 65536:
+                self._geometry.clear()
+            self._geometry[key] = hit
+        return hit
+
     def _draw(self, jobs: Sequence[RasterJob], sources: Mapping[str, np.ndarray], margin: float) -> None:
         ctx = self.ctx
-        data = np.stack([job_data(job) for job in jobs]).astype(np.float32)
-        verts = [covering_fan(np.asarray(job.normals, dtype=np.float64), margin) for job in jobs]
+        data, verts = [], []
+        for job in jobs:
+            d, v = self._prepared(job, margin)
+            data.append(d)
+            verts.append(v)
+        data = np.stack(data).astype(np.float32)
         tris = [np.full(len(v), t, dtype=np.int32) for t, v in enumerate(verts)]
         src = sources[jobs[0].image]
         tex = self._texture(jobs[0].image, src)
@@ -263,6 +277,14 @@ def _rgba(image) -> np.ndarray:
 _BAKERS: dict[int, GpuBaker] = {}
 
 
+def baker_for(ctx) -> GpuBaker:
+    """The GpuBaker (program, textures, prepared triangles) kept for a moderngl context."""
+    baker = _BAKERS.get(id(ctx))
+    if baker is None or baker.ctx is not ctx:
+        baker = _BAKERS[id(ctx)] = GpuBaker(ctx)
+    return baker
+
+
 def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
     """Bake a sphere on the GPU; same contract and result as ``core.bake.bake_sphere``.
 
@@ -279,9 +301,7 @@ def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
         from litsphere.render.context import create_headless_context
 
         ctx = _default_context(create_headless_context)
-    baker = _BAKERS.get(id(ctx))
-    if baker is None or baker.ctx is not ctx:
-        baker = _BAKERS[id(ctx)] = GpuBaker(ctx)
+    baker = baker_for(ctx)
     name = getattr(sphere, "name", "") or "?"
     msgs: list[str] = []
     skipped: list[int] = []
