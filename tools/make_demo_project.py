@@ -1,9 +1,9 @@
 """Regenerate the bundled demo project, examples/demo/demo.litsphere.json.
 
 Five lit spheres captured from the shared art, one per part of the demo figure
-(tools/make_demo_figure.py): skin from the astronaut's cheeks (a 256² crop of astronaut.png) (two planar triangles instanced
-onto four spherical quadrants, as in the paper's Figure 5), and the rest as fans of planar
-triangles over a roughly spherical patch of each artwork.
+(tools/make_demo_figure.py): skin from the astronaut's cheek (a 256² crop of astronaut.png),
+one planar triangle instanced onto four spherical quadrants as in the paper's Figure 5; the
+rest as fans of planar triangles over a roughly spherical patch of each artwork.
 
     python tools/make_demo_project.py
 """
@@ -47,26 +47,26 @@ def _sphere(planar, spherical, blur=1.0):
 
 
 def build() -> dict:
-    # Skin, as in Figure 5: two planar triangles on the cheeks, each instanced twice.
+    # Skin, as in Figure 5: one planar triangle on a cheek, instanced onto the four quadrants of
+    # the hemisphere. Neighbouring instances are mirrored so that each shared arc maps to the
+    # same planar edge, which keeps the lit sphere continuous across it.
     skin_planar = [
-        {"id": "cheek_left", "image": "face",
-         "points": [[106.0, 138.0], [84.0, 118.0], [88.0, 162.0]], "midpoints": [0.5, 0.5, 0.5]},
-        {"id": "cheek_right", "image": "face",
-         "points": [[144.0, 138.0], [166.0, 118.0], [160.0, 162.0]], "midpoints": [0.5, 0.5, 0.5]},
+        {"id": "cheek", "image": "face",
+         "points": [[100.0, 120.0], [84.0, 106.0], [86.0, 138.0]], "midpoints": [0.5, 0.5, 0.5]},
     ]
     q = 0.70710678
     skin_spherical = [
-        {"planar": "cheek_left", "normals": [[0, 0, 1], [-q, q, 0], [-q, -q, 0]]},
-        {"planar": "cheek_right", "normals": [[0, 0, 1], [q, q, 0], [q, -q, 0]]},
-        {"planar": "cheek_left", "normals": [[0, 0, 1], [-q, q, 0], [q, q, 0]]},
-        {"planar": "cheek_right", "normals": [[0, 0, 1], [-q, -q, 0], [q, -q, 0]]},
+        {"planar": "cheek", "normals": [[0, 0, 1], [-q, q, 0], [-q, -q, 0]]},
+        {"planar": "cheek", "normals": [[0, 0, 1], [q, -q, 0], [-q, -q, 0]]},
+        {"planar": "cheek", "normals": [[0, 0, 1], [q, -q, 0], [q, q, 0]]},
+        {"planar": "cheek", "normals": [[0, 0, 1], [-q, q, 0], [q, q, 0]]},
     ]
     spheres = {
         "skin": _sphere(skin_planar, skin_spherical, blur=2.0),
         "clothes": _sphere(*_fan("pear", "pear", (172.0, 212.0), (92.0, 92.0), 6)),
-        "hair": _sphere(*_fan("cherry", "cherry", (152.0, 410.0), (120.0, 110.0), 6)),
-        "eyes": _sphere(*_fan("crema", "coffee", (128.0, 126.0), (74.0, 44.0), 6), blur=0.5),
-        "trousers": _sphere(*_fan("apple", "apple", (247.0, 272.0), (178.0, 178.0), 6)),
+        "hair": _sphere(*_fan("cherry", "cherry", (152.0, 418.0), (115.0, 100.0), 6)),
+        "eyes": _sphere(*_fan("crema", "coffee", (128.0, 128.0), (60.0, 36.0), 6), blur=0.5),
+        "trousers": _sphere(*_fan("apple", "apple", (247.0, 295.0), (160.0, 160.0), 6)),
     }
     return {
         "litsphere": 1,
