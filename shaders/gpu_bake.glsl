@@ -9,8 +9,10 @@
 // piece and samples the source bilinearly (4 taps, texelFetch, linear-light float texture).
 // Output is premultiplied (rgb·α, α) and composited "over" in list order by blending.
 //
-// Per-triangle data (std430 SSBO, 18 vec4 per triangle), from litsphere.core.capture:
-//   [0..2]  edge planes e0..e2 (inside: n·ek >= -slack for all k), unit length
+// Per-triangle data, from litsphere.core.capture. Edges (std430, 3 dvec4 per triangle): the
+// unit edge planes e0..e2, inside when n·ek >= -slack for all k, in double precision as in the
+// numpy bake. Pieces (std430, 18 vec4 per triangle):
+//   [0..2]  edge planes again (float; unused by the shader)
 //   [3..5]  piece planes g0..g2 (corner piece k when n·gk > 0, else the centre piece 3)
 //   [6 + 3p + c]  column c of the homography H_p of piece p: planar = (n·H0, n·H1) / (n·H2),
 //                 in source pixels (origin top-left, y down)
@@ -32,11 +34,12 @@ flat in int v_tri;
 out vec4 f_colour;
 
 layout(std430, binding = 0) readonly buffer Pieces { vec4 pieces[]; };
+layout(std430, binding = 1) readonly buffer Edges { dvec4 edges[]; };  // 3 per triangle
 uniform sampler2D u_source;      // rgb (linear or sRGB-encoded, see colour knob) + alpha
 uniform ivec2 u_source_size;     // (W, H)
 uniform vec2 u_target_size;      // framebuffer size in texels (R, R)
 uniform int u_supersample;       // k: k x k sub-samples per texel
-uniform float u_slack;           // inside test slack (TOL.inside_slack, float32 floor)
+uniform float u_slack;           // inside test slack (TOL.inside_slack)
 uniform int u_nearest;           // 1: nearest-pixel source filter, 0: bilinear
 
 vec4 tap(ivec2 p) {
@@ -65,18 +68,27 @@ vec4 bilinear(vec2 p) {
     return mix(mix(c00, c10, f.x), mix(c01, c11, f.x), f.y);
 }
 
-// Premultiplied sample of triangle v_tri at disk position xy; vec4(0) where it does not claim xy.
-vec4 sample_piece(vec2 xy) {
-    float rr = dot(xy, xy);
-    if (rr > 1.0) {
+// Premultiplied sample of triangle v_tri at a sub-sample; vec4(0) where it does not claim it.
+// ``col`` and ``row`` are texel coordinates (column from the left, row from the top, as in
+// conventions §1). The disk test and z run in double precision with the core's formulas, so
+// that texels at the silhouette are in or out exactly as in the numpy bake.
+vec4 sample_piece(double col, double row) {
+    double r = double(u_target_size.x);
+    double x = 2.0LF * (col / r) - 1.0LF;
+    double y = 1.0LF - 2.0LF * (row / r);
+    double rr = y * y + x * x;
+    if (rr > 1.0LF) {
         return vec4(0.0);
     }
-    vec3 n = vec3(xy, sqrt(max(0.0, 1.0 - rr)));
+    dvec3 nd = dvec3(x, y, sqrt(1.0LF - rr));
+    int t = v_tri * 3;
+    double slack = double(u_slack);
+    if (dot(nd, edges[t].xyz) < -slack || dot(nd, edges[t + 1].xyz) < -slack
+        || dot(nd, edges[t + 2].xyz) < -slack) {
+        return vec4(0.0);
+    }
+    vec3 n = vec3(nd);
     int o = v_tri * 18;
-    if (dot(n, pieces[o].xyz) < -u_slack || dot(n, pieces[o + 1].xyz) < -u_slack
-        || dot(n, pieces[o + 2].xyz) < -u_slack) {
-        return vec4(0.0);
-    }
     int piece = 3;
     for (int k = 2; k >= 0; --k) {
         if (dot(n, pieces[o + 3 + k].xyz) > 0.0) {
@@ -95,12 +107,14 @@ vec4 sample_piece(vec2 xy) {
 // One fragment per texel and triangle: the mean of the k x k sub-samples is this triangle's
 // layer value, composited "over" the earlier triangles by blending (as core.bake does).
 void main() {
-    vec2 corner = gl_FragCoord.xy - 0.5;  // texel's lower-left corner in GL pixels (y up)
+    // Texel (i, j): gl_FragCoord.xy = (i + 0.5, R - j - 0.5) with GL's rows bottom-up.
+    double i = double(gl_FragCoord.x) - 0.5LF;
+    double j = double(u_target_size.y) - double(gl_FragCoord.y) - 0.5LF;
+    double k = double(u_supersample);
     vec4 acc = vec4(0.0);
     for (int sy = 0; sy < u_supersample; ++sy) {
         for (int sx = 0; sx < u_supersample; ++sx) {
-            vec2 at = corner + (vec2(sx, sy) + 0.5) / float(u_supersample);
-            acc += sample_piece(2.0 * at / u_target_size - 1.0);
+            acc += sample_piece(i + (double(sx) + 0.5LF) / k, j + (double(sy) + 0.5LF) / k);
         }
     }
     acc /= float(u_supersample * u_supersample);

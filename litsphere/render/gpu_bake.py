@@ -21,11 +21,10 @@ from importlib import resources
 import numpy as np
 
 from litsphere.errors import DegenerateWarning, LitsphereError
+from litsphere.tolerances import TOL
 
 #: Segments per arc when tessellating a spherical triangle's outline.
 ARC_SEGMENTS = 16
-#: Floor of the inside-test slack on the GPU (float32 cannot resolve TOL.inside_slack).
-GPU_SLACK = 1e-6
 _SHADER = "gpu_bake.glsl"
 
 
@@ -196,7 +195,7 @@ class GpuBaker:
             ctx.blend_func = (mgl.ONE, mgl.ONE_MINUS_SRC_ALPHA)
             ctx.blend_equation = mgl.FUNC_ADD
             self.program["u_target_size"].value = (float(size), float(size))
-            self.program["u_slack"].value = GPU_SLACK
+            self.program["u_slack"].value = TOL.inside_slack
             self.program["u_supersample"].value = int(supersample)
             self.program["u_nearest"].value = int(filter == "nearest")
             if "u_source" in self.program:
@@ -235,17 +234,21 @@ class GpuBaker:
             d, v = self._prepared(job, margin)
             data.append(d)
             verts.append(v)
-        data = np.stack(data).astype(np.float32)
+        data = np.stack(data)
+        edges = np.ascontiguousarray(data[:, :3])  # (T, 3, 4) float64 for the double inside test
+        data = data.astype(np.float32)
         tris = [np.full(len(v), t, dtype=np.int32) for t, v in enumerate(verts)]
         src = sources[jobs[0].image]
         tex = self._texture(jobs[0].image, src)
         self.program["u_source_size"].value = (int(src.shape[1]), int(src.shape[0]))
         ssbo = ctx.buffer(data.tobytes())
+        edge_buf = ctx.buffer(edges.tobytes())
         vbo = ctx.buffer(np.concatenate(verts).tobytes())
         ibo = ctx.buffer(np.concatenate(tris).tobytes())
         vao = ctx.vertex_array(self.program, [(vbo, "2f", "in_disk"), (ibo, "1i", "in_tri")])
         try:
             ssbo.bind_to_storage_buffer(0)
+            edge_buf.bind_to_storage_buffer(1)
             tex.use(0)
             vao.render(self._moderngl.TRIANGLES)
         finally:
@@ -253,6 +256,7 @@ class GpuBaker:
             vbo.release()
             ibo.release()
             ssbo.release()
+            edge_buf.release()
 
 
 def job_data(job: RasterJob) -> np.ndarray:
