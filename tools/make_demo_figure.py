@@ -46,13 +46,15 @@ def _limb(start, end, radius, sections=24) -> trimesh.Trimesh:
 
 
 def _hair() -> trimesh.Trimesh:
-    """A cap over the top and back of the head: part of a slightly larger ellipsoid."""
-    shell = _ellipsoid((0.0, 1.575, -0.012), (0.235, 0.272, 0.245), subdivisions=5)
-    rel = shell.triangles_center - np.array([0.0, 1.575, -0.012])
-    keep = (rel[:, 1] > 0.12 - 0.5 * np.maximum(-rel[:, 2], 0.0)) | (
-        (rel[:, 2] < -0.06) & (rel[:, 1] > -0.2)
-    )
-    shell.update_faces(keep)
+    """A cap over the top and back of the head: a slightly larger ellipsoid cut by a tilted plane."""
+    centre = np.array([0.0, 1.575, -0.012])
+    shell = _ellipsoid(centre, (0.235, 0.272, 0.245), subdivisions=4)
+    normal = np.array([0.0, 1.0, -0.76]) / np.hypot(1.0, 0.76)
+    height = (shell.vertices - (centre + [0.0, 0.033, 0.0])) @ normal  # signed, per vertex
+    shell.update_faces((height[shell.faces] > 0).any(axis=1))
+    # Faces that straddle the plane: snap their vertices below it onto it, for a clean hairline.
+    below = height < 0
+    shell.vertices[below] -= height[below, None] * normal
     shell.remove_unreferenced_vertices()
     return shell
 

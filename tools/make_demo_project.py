@@ -3,7 +3,8 @@
 Five lit spheres captured from the shared art, one per part of the demo figure
 (tools/make_demo_figure.py): skin from the astronaut's cheek (a 256² crop of astronaut.png),
 one planar triangle instanced onto four spherical quadrants as in the paper's Figure 5; the
-rest as fans of planar triangles over a roughly spherical patch of each artwork.
+rest as fans of planar triangles over a roughly spherical patch of each artwork, the eyes
+from a generated radial swatch.
 
     python tools/make_demo_project.py
 """
@@ -65,7 +66,8 @@ def build() -> dict:
         "skin": _sphere(skin_planar, skin_spherical, blur=2.0),
         "clothes": _sphere(*_fan("pear", "pear", (172.0, 212.0), (92.0, 92.0), 6)),
         "hair": _sphere(*_fan("cherry", "cherry", (152.0, 418.0), (115.0, 100.0), 6)),
-        "eyes": _sphere(*_fan("crema", "coffee", (128.0, 128.0), (60.0, 36.0), 6), blur=0.5),
+        # A generated palette, as in the paper's Figures 11-12: a radial swatch, bright to dark.
+        "eyes": _sphere(*_fan("iris", "iris_palette", (128.0, 128.0), (120.0, 120.0), 6)),
         "trousers": _sphere(*_fan("apple", "apple", (247.0, 295.0), (160.0, 160.0), 6)),
     }
     return {
@@ -74,7 +76,8 @@ def build() -> dict:
             "face": "art/astronaut_face.png",
             "pear": "art/green_pear_01.png",
             "cherry": "art/cherry_jonathan_dietrich_01.png",
-            "coffee": "art/coffee_cup.png",
+            "iris_palette": {"swatch": "radial", "colors": [[0.62, 0.42, 0.26], [0.10, 0.05, 0.03]],
+                             "size": [256, 256]},
             "apple": "art/apple.png",
         },
         "spheres": spheres,
