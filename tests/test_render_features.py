@@ -125,3 +125,10 @@ def test_unused_sphere_is_never_bound(gl_ctx):
         assert r.last_plan.passes == ("colour",)
     finally:
         r.release()
+
+
+def test_only_closed_parts_are_culled():
+    mesh = FakeMesh([FakePart("open"), FakePart("shut")])
+    mesh.parts[1].closed = True
+    plan = plan_scene([mesh], lambda mi, p: "s")
+    assert [d.cull for d in plan.draws] == [False, True]

@@ -188,3 +188,20 @@ def test_off_polygons_are_triangulated(tmp_path):
     text = "OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n4 0 1 2 3\n3 0 1 4\n"
     mesh = load_mesh(write(tmp_path, "quad.off", text))
     assert mesh.face_count == 3
+
+
+def test_closed_parts_are_detected_and_wound_outwards():
+    import trimesh
+
+    s = trimesh.creation.icosphere(subdivisions=2)
+    v, f = np.asarray(s.vertices), np.asarray(s.faces)
+    assert build_mesh([("s", v, f, None)]).parts[0].closed
+    inside_out = build_mesh([("s", v, f[:, ::-1], None)]).parts[0]
+    assert inside_out.closed
+    p = inside_out.positions.astype(np.float64)
+    assert (np.einsum("ij,ij->i", inside_out.normals, p) > 0).all()  # normals point out again
+    assert not build_mesh([("s", v, f[1:], None)]).parts[0].closed  # a hole
+    mixed = f.copy()
+    mixed[0] = mixed[0, ::-1]  # one face wound the other way
+    assert not build_mesh([("s", v, mixed, None)]).parts[0].closed
+    assert build_mesh([("s", v, f, None)], flat=True).parts[0].closed

@@ -13,6 +13,10 @@ Features:
 - ``solid``: a part with no lit sphere is drawn in one flat colour (no texture);
 - ``pick``: the integer-id pass, planned only when a pick is asked for;
 - MSAA: a multisample target plus a resolve pass, only when ``msaa > 1``.
+
+Back-face culling is draw state, not code: it is on for parts that are closed and wound
+outwards (``MeshPart.closed``), whose back faces are always hidden; open parts are drawn
+two-sided with their back faces' normals flipped.
 """
 
 from __future__ import annotations
@@ -58,12 +62,14 @@ class Variant:
 
 @dataclass(frozen=True)
 class Draw:
-    """One draw call: part ``part`` of mesh ``mesh`` with ``variant`` and sphere (None: solid)."""
+    """One draw call: part ``part`` of mesh ``mesh`` with ``variant`` and sphere (None: solid);
+    ``cull``: back faces culled (closed part)."""
 
     mesh: int
     part: int
     variant: Variant
     sphere: str | None
+    cull: bool = False
 
 
 @dataclass(frozen=True)
@@ -137,13 +143,14 @@ def plan_scene(
     draws = []
     for mi, mesh in enumerate(meshes):
         for pi, part in enumerate(mesh.parts):
+            cull = bool(getattr(part, "closed", False))
             if pick:
-                draws.append(Draw(mi, pi, Variant(pick=True), None))
+                draws.append(Draw(mi, pi, Variant(pick=True), None, cull))
                 continue
             sphere = sphere_of(mi, part)
             if sphere is None:
-                draws.append(Draw(mi, pi, Variant(solid=True), None))
+                draws.append(Draw(mi, pi, Variant(solid=True), None, cull))
             else:
                 variant = Variant(perspective=perspective, flat=bool(mesh.flat))
-                draws.append(Draw(mi, pi, variant, sphere))
+                draws.append(Draw(mi, pi, variant, sphere, cull))
     return ScenePlan(draws=tuple(draws), msaa=1 if pick else int(msaa), pick=pick)

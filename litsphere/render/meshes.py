@@ -39,6 +39,9 @@ class MeshPart:
         Triangles, counter-clockwise seen from outside.
     material : str or None
         Material name, a second name a project may assign a sphere by.
+    closed : bool
+        Watertight and consistently wound outwards (see :func:`is_closed`): its back faces are
+        always hidden, so the renderer may cull them.
     """
 
     name: str
@@ -46,6 +49,7 @@ class MeshPart:
     normals: np.ndarray
     indices: np.ndarray
     material: str | None = None
+    closed: bool = False
 
     @property
     def face_count(self) -> int:
@@ -103,6 +107,31 @@ def smooth_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     acc /= length[:, None]
     acc[bad] = (0.0, 0.0, 1.0)
     return acc
+
+
+def is_closed(faces: np.ndarray) -> bool:
+    """Whether triangles ``faces (m, 3)`` form closed surfaces, consistently wound.
+
+    True when every directed edge (a, b) occurs exactly once and its reverse (b, a) exactly once:
+    each edge is shared by two faces that traverse it in opposite directions.
+    """
+    f = np.asarray(faces, dtype=np.int64)
+    if not len(f):
+        return False
+    a = f.ravel()
+    b = np.roll(f, -1, axis=1).ravel()
+    n = int(f.max()) + 1
+    directed = np.sort(a * n + b)
+    if np.any(directed[1:] == directed[:-1]):
+        return False
+    reverse = np.sort(b * n + a)
+    return bool(np.array_equal(directed, reverse))
+
+
+def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Signed volume enclosed by closed triangles (positive when wound outwards)."""
+    v = vertices[faces]
+    return float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0)
 
 
 # -- assembling -----------------------------------------------------------------------------------
@@ -170,6 +199,9 @@ def build_mesh(
         f = f[keep]
         if not len(f):
             continue
+        closed = is_closed(f)
+        if closed and signed_volume(local, f) < 0:
+            f = f[:, ::-1]  # wound inwards: turn it outwards, so normals and culling agree
         if flat:
             pos = local[f].reshape(-1, 3)
             nrm = np.repeat(fn[keep] / twice_area[keep, None], 3, axis=0)
@@ -185,6 +217,7 @@ def build_mesh(
                 normals=np.ascontiguousarray(nrm, dtype=np.float32),
                 indices=np.ascontiguousarray(idx, dtype=np.uint32),
                 material=material,
+                closed=closed,
             )
         )
     if dropped:

@@ -209,6 +209,10 @@ class SceneRenderer:
             else:
                 self._spheres[d.sphere].use(location=0)
                 program["u_sphere"].value = 0
+            if d.cull:
+                self.ctx.enable(self.ctx.CULL_FACE)
+            else:
+                self.ctx.disable(self.ctx.CULL_FACE)
             self._vao(d.mesh, d.part, d.variant, program).render()
 
     def render(
@@ -247,8 +251,8 @@ class SceneRenderer:
         self.ctx.viewport = (0, 0, w, h)
         fbo.clear(*[float(c) for c in background], 1.0, depth=1.0)
         self.ctx.enable(self.ctx.DEPTH_TEST)
-        self.ctx.disable(self.ctx.CULL_FACE)
         self._draw(plan, view, proj)
+        self.ctx.disable(self.ctx.CULL_FACE)
         if samples > 1:
             self.ctx.copy_framebuffer(target.fbo, target.ms_fbo)
         self.last_plan = plan
@@ -303,6 +307,7 @@ class SceneRenderer:
             fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
             self.ctx.enable(self.ctx.DEPTH_TEST)
             self._draw(plan_scene(self.meshes, self.sphere_of, pick=True), view, proj)
+            self.ctx.disable(self.ctx.CULL_FACE)
             self._pick_valid = True
         raw = self._pick_target[2].read(viewport=(xi, h - 1 - yi, 1, 1), components=1, dtype="f4")
         pid = int(round(float(np.frombuffer(raw, np.float32)[0])))

@@ -1,0 +1,175 @@
+"""Renderer benchmark: frame times at 1024² beside a bare flat-colour draw, normals, plain vs all.
+
+Run:  .venv/bin/python tools/bench_render.py [--quick] [--size 1024] [--frames 20]
+
+Prints three tables (times are medians; the "bare" draw is the same mesh, buffers and pass with
+a one-colour program, measured in the same run):
+  1. frame time and fps for the bunny (75k faces) and a subdivided bunny (1.2M faces);
+  2. smooth-normal computation for 1.2M faces: ours (bincount) vs np.add.at vs trimesh;
+  3. a plain scene (one sphere, plain lookup, no MSAA) vs a scene using every feature.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared" / "data"
+
+from litsphere.core.images import load_sphere_png  # noqa: E402
+from litsphere.render.camera import OrbitCamera  # noqa: E402
+from litsphere.render.context import create_headless_context  # noqa: E402
+from litsphere.render.meshes import build_mesh, load_mesh, smooth_normals  # noqa: E402
+from litsphere.render.renderer import SceneRenderer  # noqa: E402
+
+
+def frame_ms(renderer, camera, size, frames, **kw) -> float:
+    """Median milliseconds per frame (render + finish), after two warm-up frames."""
+    return interleaved_ms(renderer, camera, size, frames, [(None, kw)])[0]
+
+
+def interleaved_ms(renderer, camera, size, frames, configs) -> list[float]:
+    """Median ms per frame of each ``(sphere for '*', render kwargs)`` config, measured in turns
+    (frame k of every config before frame k + 1), so that load from other processes on this
+    shared machine falls on all of them alike."""
+    times: list[list[float]] = [[] for _ in configs]
+    for k in range(frames + 2):
+        camera.yaw = 3.0 * k
+        for i, (sphere, kw) in enumerate(configs):
+            if sphere is not None:
+                renderer.assign(None, "*", sphere if sphere else None)
+            t = time.perf_counter()
+            renderer.render(camera, size, **kw)
+            renderer.ctx.finish()
+            if k >= 2:
+                times[i].append(time.perf_counter() - t)
+    return [1000 * statistics.median(t) for t in times]
+
+
+def subdivided_bunny(times: int):
+    import trimesh
+
+    bunny = trimesh.load(str(SHARED / "meshes" / "bunny00.off"), process=False)
+    v, f = np.asarray(bunny.vertices), np.asarray(bunny.faces)
+    for _ in range(times):
+        v, f = trimesh.remesh.subdivide(v, f)
+    return v, f
+
+
+def table(title: str, header: list[str], rows: list[list[str]]) -> None:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+    print(f"\n{title}")
+    print("  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)))
+    print("  ".join("-" * w for w in widths))
+    for r in rows:
+        print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))
+
+
+def bench_frames(ctx, size, frames, quick) -> None:
+    matcap = load_sphere_png(SHARED / "matcaps" / "clay_studio.png")
+    bunny = load_mesh(SHARED / "meshes" / "bunny00.off")
+    v, f = subdivided_bunny(1 if quick else 2)
+    big = build_mesh([("bunny", v, f, None)])
+    rows = []
+    for label, mesh in (("bunny00.off", bunny), (f"bunny subdivided x{1 if quick else 2}", big)):
+        r = SceneRenderer(ctx)
+        r.set_meshes([mesh])
+        r.set_sphere("clay", matcap)
+        n = max(3, frames // (8 if mesh.face_count > 500_000 else 1))
+        for msaa in (1, 4):
+            # "" = no sphere: the bare flat-colour program, same buffers, same pass.
+            bare, plain, persp = interleaved_ms(r, OrbitCamera(), size, n, [
+                ("", {"msaa": msaa}),
+                ("clay", {"msaa": msaa, "lookup": "plain"}),
+                ("clay", {"msaa": msaa, "lookup": "perspective"}),
+            ])
+            for lk, ms in (("plain", plain), ("perspective", persp)):
+                rows.append([label, f"{mesh.face_count:,}", str(msaa), lk, f"{bare:.1f}", f"{ms:.1f}",
+                             f"{ms / bare:.2f}", f"{1000 / ms:.1f}"])
+        r.release()
+    table(f"Frames at {size[0]}x{size[1]} (median ms; ratio = lit sphere / bare flat colour)",
+          ["mesh", "faces", "msaa", "lookup", "bare ms", "lit ms", "ratio", "lit fps"], rows)
+
+
+def bench_normals(quick) -> None:
+    import trimesh
+
+    v, f = subdivided_bunny(1 if quick else 2)
+    rows = []
+    t = time.perf_counter()
+    ours = smooth_normals(v, f)
+    t_ours = time.perf_counter() - t
+    rows.append(["litsphere smooth_normals (bincount)", f"{t_ours * 1000:.0f}", "1.00"])
+
+    t = time.perf_counter()
+    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    acc = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(acc, f[:, k], fn)
+    acc /= np.linalg.norm(acc, axis=1, keepdims=True)
+    t_add = time.perf_counter() - t
+    rows.append(["np.add.at", f"{t_add * 1000:.0f}", f"{t_add / t_ours:.2f}"])
+    assert np.allclose(acc, ours, atol=1e-9)
+
+    t = time.perf_counter()
+    tm = trimesh.Trimesh(v, f, process=False)
+    _ = tm.vertex_normals
+    t_tm = time.perf_counter() - t
+    rows.append(["trimesh vertex_normals (with scipy)", f"{t_tm * 1000:.0f}", f"{t_tm / t_ours:.2f}"])
+    table(f"Smooth normals, {len(f):,} faces / {len(v):,} vertices", ["method", "ms", "vs ours"], rows)
+
+
+def bench_features(ctx, size, frames) -> None:
+    fig = REPO / "examples" / "demo" / "figure.obj"
+    names = ["skin", "jade", "toon", "clay_studio", "metal_shiny"]
+    spheres = {n: load_sphere_png(SHARED / "matcaps" / f"{n}.png") for n in names}
+    rows = []
+    for label, flat, lookup, msaa, many in (
+        ("plain: 1 sphere, plain lookup, smooth, msaa 1", False, "plain", 1, False),
+        ("everything: 5 spheres, perspective, flat, msaa 4", True, "perspective", 4, True),
+    ):
+        mesh = load_mesh(fig, flat=flat)
+        r = SceneRenderer(ctx)
+        r.set_meshes([mesh])
+        for n, rgb in spheres.items():
+            r.set_sphere(n, rgb)
+        r.assign(None, "*", "skin")
+        if many:
+            for part, n in zip(mesh.parts, names, strict=False):
+                r.assign(0, part.name, n)
+        ms = frame_ms(r, OrbitCamera(), size, frames, msaa=msaa, lookup=lookup)
+        plan = r.last_plan
+        rows.append([label, str(len(plan.variants)), str(len(plan.textures)), "+".join(plan.passes),
+                     f"{ms:.1f}"])
+        r.release()
+    base = float(rows[0][-1])
+    for row in rows:
+        row.append(f"{float(row[-1]) / base:.2f}")
+    table(f"Scenes ({fig.name}, {mesh.face_count:,} faces, {size[0]}x{size[1]})",
+          ["scene", "programs", "textures", "passes", "ms", "ratio"], rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="fewer frames, 300k-face mesh instead of 1.2M")
+    p.add_argument("--size", type=int, default=1024)
+    p.add_argument("--frames", type=int, default=20)
+    args = p.parse_args(argv)
+    frames = 5 if args.quick else args.frames
+    ctx = create_headless_context()
+    print(f"GL: {ctx.info['GL_RENDERER']} | {ctx.info['GL_VERSION']}")
+    size = (args.size, args.size)
+    bench_frames(ctx, size, frames, args.quick)
+    bench_normals(args.quick)
+    bench_features(ctx, size, frames)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
