@@ -1,0 +1,218 @@
+"""The bake: known answers, bounds, ordering, coverage, supersampling, incremental re-bakes."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from litsphere.core import capture, spheremap, synthetic
+from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere, projected_bounds
+from litsphere.core.capture import PlanarTriangle, SphericalTriangle
+from litsphere.core.images import SourceImage
+from litsphere.core.project import Sphere
+from tests.core_helpers import OCTANT, flat_image, ramp_image, sphere_of
+
+
+def reference_points(tri: np.ndarray, points, midpoints, normals: np.ndarray) -> np.ndarray:
+    """Brute force: for each normal (N, 3), the piece whose gnomonic weights are all >= 0 and its
+    planar point; NaN outside the triangle. Independent of the bake's sign tests and bounds."""
+    sph = capture.spherical_pieces(tri)
+    pla = capture.planar_pieces(points, midpoints)
+    out = np.full((len(normals), 2), np.nan)
+    whole = capture.gnomonic_weights(normals, capture.normalize_normals(tri))
+    inside = (whole >= -1e-9).all(axis=1)
+    for p in (3, 0, 1, 2):
+        w = capture.gnomonic_weights(normals, sph[p])
+        here = inside & (w >= -1e-9).all(axis=1) & np.isnan(out[:, 0])
+        out[here] = w[here] @ pla[p]
+    return out
+
+
+def test_flat_colour_known_answer():
+    colour = (0.1, 0.4, 0.7)
+    res = bake_sphere(sphere_of([OCTANT], fill="none"), {"art": flat_image(colour)})
+    n, inside = spheremap.texel_normals(64)
+    octant = inside & (n[..., 0] > 0) & (n[..., 1] > 0)
+    assert np.allclose(res.rgb[octant], colour, atol=1e-6)
+    assert (res.coverage[octant] == 1.0).all()
+    assert (res.coverage[~octant] == 0.0).all()
+    assert (res.rgb[~octant] == 0.0).all()
+
+
+def test_bake_matches_brute_force_mapping():
+    """Every covered texel shows the ramp at the planar point of the reference mapping."""
+    tri = capture.normalize_normals(np.array([[0.1, 0.1, 1.0], [0.9, 0.2, 0.4], [0.2, 0.8, 0.5]]))
+    pts, mids = ((6.0, 6.0), (58.0, 12.0), (20.0, 60.0)), (0.3, 0.5, 0.8)
+    img = ramp_image(64)
+    res = bake_sphere(sphere_of([tri], pts, mids, resolution=96, fill="none"), {"art": img})
+    n, inside = spheremap.texel_normals(96)
+    ref = reference_points(tri, pts, mids, n[inside])
+    covered = res.coverage[inside] > 0
+    assert np.array_equal(covered, ~np.isnan(ref[:, 0]))
+    got = res.rgb[inside][covered][:, :2] * 64  # the ramp encodes the planar point
+    assert np.abs(got - ref[covered]).max() < 1e-3
+
+
+def test_bounds_include_bulging_arcs():
+    """The arc between two far-apart vertices bulges above both: the bake must reach it."""
+    tri = capture.normalize_normals(np.array([[0.95, 0.25, 0.2], [-0.95, 0.25, 0.2], [0.0, -0.3, 0.95]]))
+    x0, x1, y0, y1 = projected_bounds(tri)
+    assert y1 > tri[:, 1].max() + 0.1
+    res = bake_sphere(sphere_of([tri], resolution=96, fill="none"), {"art": flat_image()})
+    n, inside = spheremap.texel_normals(96)
+    ref = ~np.isnan(reference_points(tri, ((8, 8), (56, 8), (32, 56)), (0.5,) * 3, n[inside])[:, 0])
+    assert np.array_equal(res.coverage[inside] > 0, ref)
+    assert (n[res.coverage > 0][:, 1] > tri[:, 1].max() + 0.1).any()
+
+
+def test_later_triangle_covers_earlier():
+    red, blue = flat_image((1, 0, 0), name="red"), flat_image((0, 0, 1), name="blue")
+    big = np.array([[1.0, 0, 0.05], [0, 1.0, 0.05], [0, 0, 1.0]])
+    small = capture.normalize_normals(np.array([[0.3, 0.3, 1.0], [0.5, 0.3, 1.0], [0.3, 0.5, 1.0]]))
+    planar = [PlanarTriangle("r", "red", [[8, 8], [56, 8], [32, 56]]), PlanarTriangle("b", "blue", [[8, 8], [56, 8], [32, 56]])]
+    images = {"red": red, "blue": blue}
+    for order, top in (((0, 1), "blue"), ((1, 0), "red")):
+        tris = [SphericalTriangle("r", big), SphericalTriangle("b", small)]
+        sph = Sphere(64, 0.0, "none", planar, [tris[i] for i in order])
+        res = bake_sphere(sph, images)
+        centre = spheremap.normal_to_texel(capture.normalize_normals(small.sum(axis=0)), 64).astype(int)
+        px = res.rgb[centre[1], centre[0]]
+        assert np.allclose(px, (0, 0, 1) if top == "blue" else (1, 0, 0))
+
+
+def test_transparent_and_out_of_image_samples_are_holes():
+    # Left half of the image opaque, right half transparent.
+    img = flat_image((0.5, 0.5, 0.5), size=(64, 64))
+    img.alpha[:, 32:] = 0.0
+    pts = ((0.0, 32.0), (64.0, 32.0), (32.0, 0.0))  # spans both halves
+    res = bake_sphere(sphere_of([OCTANT], pts, fill="none"), {"art": img})
+    cov = res.coverage[res.coverage > 0]
+    assert 0 < len(cov) < (spheremap.texel_normals(64)[1].sum() / 4)
+    assert np.all(res.rgb[res.coverage == 0] == 0)
+    # Partly outside the image: the outside part is a hole, the inside part is covered.
+    out = ((32.0, 32.0), (160.0, 32.0), (32.0, 160.0))
+    res2 = bake_sphere(sphere_of([OCTANT], out, fill="none"), {"art": flat_image()})
+    n, inside = spheremap.texel_normals(64)
+    octant = inside & (n[..., 0] > 0) & (n[..., 1] > 0)
+    frac = (res2.coverage[octant] > 0).mean()
+    assert 0.02 < frac < 0.6
+    assert n[res2.coverage > 0][:, 0].min() > 0.5  # only near S0, whose planar corner is in the image
+    assert np.isfinite(res2.rgb).all()
+
+
+def test_half_transparent_layer_composites_over():
+    below, above = flat_image((1, 0, 0), name="a"), flat_image((0, 0, 1), alpha=0.25, name="b")
+    planar = [PlanarTriangle("a", "a", [[8, 8], [56, 8], [32, 56]]), PlanarTriangle("b", "b", [[8, 8], [56, 8], [32, 56]])]
+    sph = Sphere(32, 0.0, "pull-push", planar, [SphericalTriangle("a", OCTANT), SphericalTriangle("b", OCTANT)])
+    res = bake_sphere(sph, {"a": below, "b": above})
+    n, inside = spheremap.texel_normals(32)
+    octant = inside & (n[..., 0] > 0.05) & (n[..., 1] > 0.05)
+    assert np.allclose(res.rgb[octant], (0.75, 0, 0.25), atol=1e-6)
+    assert np.allclose(res.coverage[octant], 1.0)
+
+
+def test_supersampling_gives_fractional_coverage_and_area():
+    r = 64
+    tilted = OCTANT @ _rotation(0.3)  # edges not along texel boundaries
+    res1 = bake_sphere(sphere_of([tilted], resolution=r, fill="none"), {"art": flat_image()})
+    res4 = bake_sphere(sphere_of([tilted], resolution=r, fill="none"), {"art": flat_image()},
+                       BakeSettings(resolution=r, fill="none", supersample=4))
+    levels = np.unique(res4.coverage)
+    assert np.allclose(levels * 16, np.rint(levels * 16), atol=1e-5)
+    assert ((res4.coverage > 0) & (res4.coverage < 1)).sum() > 1.5 * r  # anti-aliased edges
+    quarter_disk = np.pi * (r / 2) ** 2 / 4
+    assert abs(res4.coverage.sum() - quarter_disk) < abs(res1.coverage.sum() - quarter_disk) + 1
+    assert abs(res4.coverage.sum() - quarter_disk) / quarter_disk < 0.01
+
+
+@pytest.mark.parametrize("supersample", [1, 3])
+def test_no_cracks_when_triangles_tile_the_hemisphere(supersample):
+    r = 96
+    tris = synthetic.rings_sectors(4, 10)
+    big = flat_image(size=(256, 256))
+    planar, spherical = synthetic.exact_capture(tris, 100.0, (128.0, 128.0))
+    sph = Sphere(r, 0.0, "none", planar, spherical)
+    res = bake_sphere(sph, {"art": big}, BakeSettings(resolution=r, fill="none", supersample=supersample))
+    inside = spheremap.disk_mask(r)
+    assert (res.coverage[inside] > 0).all()
+    if supersample == 1:
+        assert (res.coverage[inside] == 1.0).all()
+
+
+def test_incremental_equals_full_and_rebakes_only_what_changed():
+    sph, images = synthetic.synthetic_sphere(3, 8, resolution=64, art_size=128)
+    baker = IncrementalBaker(images)
+    first = baker.bake(sph)
+    assert baker.last_rebaked == len(sph.spherical)
+    again = baker.bake(sph)
+    assert baker.last_rebaked == 0 and np.array_equal(first.rgb, again.rgb)
+    sph.spherical[5].normals = sph.spherical[5].normals @ _rotation(0.05)
+    moved = baker.bake(sph)
+    assert baker.last_rebaked == 1
+    full = bake_sphere(sph, images)
+    assert np.array_equal(moved.rgb, full.rgb) and np.array_equal(moved.coverage, full.coverage)
+    assert not np.array_equal(moved.rgb, first.rgb)
+    sph.planar[2].midpoints[:] = [0.2, 0.8, 0.5]  # edited in place, as the editor does
+    baker.bake(sph)
+    assert baker.last_rebaked == 1
+
+
+def _rotation(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+
+
+def test_empty_sphere_is_all_hole():
+    res = bake_sphere(Sphere(32, 0.0, "pull-push", [], []), {})
+    assert res.rgb.shape == (32, 32, 3) and res.rgb.dtype == np.float32
+    assert not res.rgb.any() and not res.coverage.any()
+    assert "no spherical triangles" in res.warnings[0]
+
+
+def test_fill_and_blur_apply_after_compositing():
+    sph, images = synthetic.synthetic_sphere(2, 6, resolution=64, art_size=128)
+    plain = bake_sphere(sph, images, BakeSettings(resolution=64, fill="none"))
+    filled = bake_sphere(sph, images, BakeSettings(resolution=64))
+    full = plain.coverage == 1.0
+    assert np.array_equal(plain.rgb[full], filled.rgb[full])  # fill leaves covered texels alone
+    corner = filled.rgb[0, 0]
+    assert corner.max() > 0.02  # outside the disk gets colour
+    blurred = bake_sphere(sph, images, BakeSettings(resolution=64, blur=2.0))
+    assert np.abs(np.diff(blurred.rgb, axis=1)).mean() < np.abs(np.diff(filled.rgb, axis=1)).mean()
+
+
+def test_srgb_knob_differs_and_nearest_filter_runs():
+    sph, images = synthetic.synthetic_sphere(3, 8, resolution=48, art_size=96)
+    lin = bake_sphere(sph, images, BakeSettings(resolution=48))
+    srgb = bake_sphere(sph, images, BakeSettings(resolution=48, colour="srgb"))
+    near = bake_sphere(sph, images, BakeSettings(resolution=48, filter="nearest"))
+    assert 0 < np.abs(lin.rgb - srgb.rgb).max() < 0.1
+    assert np.abs(lin.rgb - near.rgb).mean() < 0.01
+
+
+@pytest.mark.parametrize("bad", [dict(resolution=0), dict(fill="smear"), dict(supersample=0),
+                                 dict(filter="cubic"), dict(blur=-1.0), dict(colour="hsv")])
+def test_bake_settings_validate(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        BakeSettings(**bad)
+
+
+def test_missing_planar_or_image_is_skipped_with_warning():
+    sph = sphere_of([OCTANT, OCTANT])
+    sph.spherical[1].planar = "nope"
+    with pytest.warns(Warning, match="spherical triangle 1 .*'nope'"):
+        res = bake_sphere(sph, {"art": flat_image()})
+    assert res.skipped == [1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = bake_sphere(sph, {})
+    assert res.skipped == [0, 1] and not res.coverage.any()
+
+
+def test_source_image_premultiplied_cache():
+    img = SourceImage(np.full((2, 2, 3), 0.5, np.float32), np.array([[1, 0], [0.5, 1]], np.float32))
+    pm = img.premultiplied()
+    assert np.allclose(pm[0, 1], 0) and np.allclose(pm[1, 0], [0.25, 0.25, 0.25, 0.5])
+    assert img.premultiplied() is pm
