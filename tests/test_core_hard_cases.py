@@ -15,7 +15,12 @@ from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.errors import DegenerateWarning
 from litsphere.tolerances import TOL
 from tests.core_helpers import OCTANT, flat_image, ramp_image, sphere_of
-from tests.strategies import near_degenerate_spherical_triangles, planar_triangles, raw_normals, spherical_triangles
+from tests.strategies import (
+    near_degenerate_spherical_triangles,
+    planar_triangles,
+    raw_normals,
+    spherical_triangles,
+)
 
 RIM3 = np.array([[1, 0, 0], [-0.5, np.sqrt(3) / 2, 0], [-0.5, -np.sqrt(3) / 2, 0]])  # 120° apart
 ANTIPODAL = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 0.6, 0.8]])
