@@ -52,3 +52,59 @@ def rgba_image(h: int, w: int, seed: int = 0, alpha: bool = False) -> np.ndarray
     img[..., :3] = rng.random((h, w, 3))
     img[..., 3] = rng.random((h, w)) if alpha else 1.0
     return img
+
+
+def const_image(h: int, w: int, colour, seed: int | None = None):
+    """A SourceImage of one colour (alpha 1); ``seed`` adds nothing (kept for call symmetry)."""
+    from litsphere.core.images import SourceImage
+
+    rgb = np.empty((h, w, 3), np.float32)
+    rgb[...] = np.asarray(colour, np.float32)
+    return SourceImage(rgb, np.ones((h, w), np.float32), None, "a")
+
+
+def sphere_of(items, resolution: int = 32, image: str = "a"):
+    """A Sphere with one planar + spherical triangle per (normals (3, 3), points (3, 2),
+    midpoints (3,) or None) item, all on ``image``."""
+    from litsphere.core.capture import PlanarTriangle, SphericalTriangle
+    from litsphere.core.project import Sphere
+
+    planar, spherical = [], []
+    for k, (normals, points, mids) in enumerate(items):
+        mids = np.full(3, 0.5) if mids is None else np.asarray(mids, dtype=np.float64)
+        planar.append(PlanarTriangle(f"t{k}", image, np.asarray(points), mids))
+        spherical.append(SphericalTriangle(f"t{k}", np.asarray(normals)))
+    return Sphere(resolution=resolution, planar=planar, spherical=spherical, name="s")
+
+
+#: Background of stability renders (a colour the test maps never produce).
+MAGENTA = (1.0, 0.0, 1.0)
+
+
+def render_mesh(ctx, mesh, rgb_map: np.ndarray, lookup: str = "plain", size: int = 128, msaa: int = 1):
+    """Render ``mesh`` ("sphere" for a unit icosphere) orthographically with one lit sphere.
+
+    Returns (image (size, size, 3) uint8, object mask (size, size) bool: not background).
+    """
+    from litsphere.render.camera import OrbitCamera
+    from litsphere.render.renderer import SceneRenderer
+
+    if isinstance(mesh, str):
+        import trimesh
+
+        from litsphere.render.meshes import build_mesh
+
+        ico = trimesh.creation.icosphere(subdivisions=4)
+        mesh = build_mesh([("sphere", ico.vertices, ico.faces, None)])
+    r = SceneRenderer(ctx)
+    try:
+        r.set_meshes([mesh])
+        r.set_sphere("m", np.ascontiguousarray(rgb_map, dtype=np.float32))
+        r.assign(None, "*", "m")
+        cam = OrbitCamera(ortho=True).fit(*r.bounds())
+        r.render(cam, (size, size), lookup=lookup, msaa=msaa, background=MAGENTA)
+        img = r.read()
+    finally:
+        r.release()
+    obj = np.any(img != np.array([255, 0, 255], np.uint8), axis=-1)
+    return img, obj
