@@ -89,6 +89,12 @@ class App:
         self.preview_rect = (0.0, 0.0, 1.0, 1.0)
         self.frame_count = 0
         self.frame_times: list[float] = []  # seconds between frames, for the benchmark
+        self.frame_log: list[tuple] = []  # (frame ms, bake ms, preview ms, spheres re-baked)
+        self.frame_work: dict[str, float] = {}
+        self.msaa = 4
+        self.orbiting = False
+        self._preview_key = None
+        self._preview_tex = None
         self.on_frame = None  # optional hook(app) run at the start of every frame (bench, tests)
         self._frame_seen = -1
         self._last_frame = None
@@ -207,8 +213,14 @@ class App:
         if self._last_frame is not None:
             dt = now - self._last_frame
             self.frame_times.append(dt)
+            self.frame_log.append((dt * 1000.0, self.frame_work.get("bake", 0.0),
+                                   self.frame_work.get("preview", 0.0),
+                                   self.frame_work.get("rebaked", 0.0)))
             del self.frame_times[:-4000]
-            self.state.frame_ms = 0.9 * self.state.frame_ms + 0.1 * dt * 1000.0 if self.state.frame_ms else dt * 1000.0
+            del self.frame_log[:-4000]
+            ms = self.state.frame_ms
+            self.state.frame_ms = 0.9 * ms + 0.1 * dt * 1000.0 if ms else dt * 1000.0
+        self.frame_work = {}
         self._last_frame = now
         self.frame_count += 1
         if self.on_frame is not None:
@@ -231,10 +243,14 @@ class App:
     def _sync_scene(self) -> None:
         state, gpu = self.state, self.gpu
         images = self.images
-        for name in self.baking.update(state, images):
+        t0 = time.perf_counter()
+        changed = self.baking.update(state, images)
+        self.frame_work["rebaked"] = float(len(changed))
+        for name in changed:
             rgb = self.baking.rgb(name)
             if rgb is not None:
                 gpu.upload_sphere(name, rgb)
+        self.frame_work["bake"] = (time.perf_counter() - t0) * 1000.0
         paths = self.mesh_paths()
         for err in gpu.sync_meshes(paths):
             state.error(err)
@@ -250,14 +266,30 @@ class App:
                 r.assign(key[0], key[1], sphere)
         self._assigned = wanted
 
-    def render_preview(self, w: int, h: int):
+    def render_preview(self, w: int, h: int, *, cached: bool = False):
+        """Render the scene at w x h; with ``cached``, reuse the last frame when nothing changed.
+
+        While something is being dragged the preview renders without MSAA (llvmpipe resolves
+        4 samples slowly); once the drag ends it renders again with ``self.msaa`` samples.
+        """
         gpu = self.gpu
         if gpu is None or not gpu.renderer.meshes:
             return None
         v = self.state.view
+        interactive = self.state.drag is not None or self.orbiting
+        msaa = 1 if interactive else self.msaa
+        key = (w, h, v.yaw, v.pitch, v.ortho, v.distance_scale, v.pan, v.lookup, v.background,
+               msaa, gpu.uploads, tuple(id(m) for m in gpu.renderer.meshes),
+               tuple(sorted(self._assigned.items())))
+        if cached and key == self._preview_key and self._preview_tex is not None:
+            return self._preview_tex
+        t0 = time.perf_counter()
         cam = preview.camera(self)
-        tex = gpu.renderer.render(cam, size=(w, h), lookup=v.lookup, msaa=4, background=v.background)
+        tex = gpu.renderer.render(cam, size=(w, h), lookup=v.lookup, msaa=msaa,
+                                  background=v.background)
         gpu.ctx.screen.use()
+        self.frame_work["preview"] = (time.perf_counter() - t0) * 1000.0
+        self._preview_key, self._preview_tex = (key if cached else None), tex
         return tex
 
     def pick_part(self, x: float, y: float) -> None:

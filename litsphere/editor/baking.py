@@ -12,7 +12,9 @@ class Baking:
     """One IncrementalBaker per sphere; a sphere is re-baked only when its JSON or knobs change.
 
     While the user drags a handle only the edited sphere changes, so only it is re-baked, and
-    of it only the triangle being dragged (the baker keeps the other layers).
+    of it only the triangle being dragged (the baker keeps the other layers). With
+    ``state.view.drag_resolution`` set (default 256), a drag bakes the edited sphere at that
+    resolution (blur scaled to match) and the release bakes it at its own resolution again.
     """
 
     def __init__(self):
@@ -21,6 +23,7 @@ class Baking:
         self.results: dict[str, object] = {}
         self.images_id: int | None = None
         self.last_ms: dict[str, float] = {}
+        self.revision = -1
 
     def update(self, state, images: dict) -> list[str]:
         """Bake what changed; returns the names of the spheres whose image changed."""
@@ -30,19 +33,30 @@ class Baking:
             self.bakers.clear()
             self.keys.clear()
             self.images_id = id(images)
+            self.revision = -1
+        if state.revision == self.revision and name_set(state) == set(self.results):
+            return []
+        self.revision = state.revision
         data = state.project.to_dict().get("spheres", {})
         knobs = {"supersample": int(state.view.supersample)}
+        lod = state.view.drag_resolution if state.drag is not None else 0
         changed = []
         for name, sphere in state.project.spheres.items():
-            key = json.dumps([data.get(name), knobs], sort_keys=True, default=str)
+            fast = bool(lod) and name == state.sphere_name and sphere.resolution > lod
+            key = json.dumps([data.get(name), knobs, fast], sort_keys=True, default=str)
             if self.keys.get(name) == key and name in self.results:
                 continue
-            baker = self.bakers.get(name)
+            slot = name + "\0lod" if fast else name  # the full-resolution layers stay cached
+            baker = self.bakers.get(slot)
             if baker is None:
-                baker = self.bakers[name] = IncrementalBaker(images)
+                baker = self.bakers[slot] = IncrementalBaker(images)
             t0 = time.perf_counter()
             try:
                 settings = BakeSettings.for_sphere(sphere, **knobs)
+                if fast:
+                    scale = lod / sphere.resolution
+                    settings = BakeSettings(resolution=lod, blur=sphere.blur * scale,
+                                            fill=sphere.fill, **knobs)
                 import warnings
 
                 with warnings.catch_warnings():
@@ -62,11 +76,21 @@ class Baking:
             if name not in state.project.spheres:
                 self.results.pop(name, None)
                 self.bakers.pop(name, None)
+                self.bakers.pop(name + "\0lod", None)
                 self.keys.pop(name, None)
         if changed:
             state.bake_ms = sum(self.last_ms.get(n, 0.0) for n in changed)
         return changed
 
+    def full(self, name: str) -> bool:
+        """Whether the result of ``name`` is at the sphere's own resolution (not a drag preview)."""
+        result = self.results.get(name)
+        return result is not None and not self.keys.get(name, "").endswith("true]")
+
     def rgb(self, name: str) -> np.ndarray | None:
         result = self.results.get(name)
         return None if result is None else result.rgb
+
+
+def name_set(state) -> set[str]:
+    return set(state.project.spheres)

@@ -110,7 +110,7 @@ def open_path(app, path: Path) -> bool:
     try:
         project = _project_mod().Project.load(path)
     except (LitsphereError, OSError, ValueError) as exc:
-        app.fail(f"Could not open {path}: {exc}")
+        app.fail(f"Could not open the project: {exc}")
         return False
     _set(app, project, f"Opened {path}")
     app.recent = userdirs.add_recent(path)
@@ -165,7 +165,7 @@ def load_image(app, path: Path) -> str | None:
     try:
         image = core_load(path)
     except (LitsphereError, OSError, ValueError) as exc:
-        app.fail(f"Could not load image {path}: {exc}")
+        app.fail(f"Could not load image: {exc}")
         return None
     name = _unique(Path(path).stem or "image", state.project.images)
     state.project.images[name] = _project_mod().ImageRef(path=Path(path).resolve())
@@ -195,7 +195,7 @@ def load_mesh(app, path: Path) -> bool:
     try:
         mesh = render_load(path)
     except (LitsphereError, OSError, ValueError) as exc:
-        app.fail(f"Could not load mesh {path}: {exc}")
+        app.fail(f"Could not load mesh: {exc}")
         return False
     if app.gpu is not None:
         app.gpu.meshes[path] = mesh

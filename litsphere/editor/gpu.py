@@ -46,7 +46,7 @@ class Gpu:
         self.meshes: dict[Path, object] = {}
         self.mesh_errors: dict[Path, str] = {}
         self._mesh_list: list[Path] | None = None
-        self.preview_tex = None
+        self.uploads = 0  # counts sphere uploads, so the preview knows when to render again
 
     @property
     def renderer(self):
@@ -73,6 +73,7 @@ class Gpu:
         """Show the baked sphere rgb_linear : (R, R, 3) float32 in the hemisphere and preview."""
         self.sphere_tex[name] = self._texture(self.sphere_tex.get(name), to_srgb8(rgb_linear), 3)
         self.renderer.set_sphere(name, rgb_linear)
+        self.uploads += 1
 
     def image_texture(self, name: str, image) -> object:
         """The texture of a SourceImage (rgb (H, W, 3) linear, alpha (H, W)), made once."""

@@ -31,7 +31,7 @@ def gui(app) -> None:
         dl.add_image(imgui.ImTextureRef(tex.glo), imgui.ImVec2(x0, y0),
                      imgui.ImVec2(x0 + view.side, y0 + view.side))
     ring = view.side * 0.45  # darken the corners: only the disk stands for normals
-    dl.add_circle(draw.vec(view.centre), view.radius + ring / 2.0 + 0.5, draw.OUTSIDE, 128, ring)
+    dl.add_circle(draw.vec(view.centre), view.radius + ring + 0.5, draw.OUTSIDE, 128, ring)
     dl.add_circle(draw.vec(view.centre), view.radius, draw.RIM, 128, 1.5)
     _draw_triangles(app, dl)
     dl.pop_clip_rect()
@@ -56,11 +56,10 @@ def _toolbar(app) -> None:
     imgui.same_line()
     n = len(sphere.spherical) if sphere is not None else 0
     imgui.text_disabled(f"{n} spherical triangle{'s' if n != 1 else ''}")
-    if state.spherical is not None:
+    problem = app.spherical_problem(state.spherical) if state.spherical is not None else None
+    if problem:
         imgui.same_line()
-        problem = app.spherical_problem(state.spherical)
-        if problem:
-            imgui.text_colored(imgui.ImVec4(1.0, 0.35, 0.3, 1.0), f"degenerate: {problem}")
+        imgui.text_colored(imgui.ImVec4(1.0, 0.35, 0.3, 1.0), f"degenerate: {problem}")
     hover = getattr(app, "hover_normal", None)
     if hover is not None:
         imgui.same_line()

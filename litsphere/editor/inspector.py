@@ -8,6 +8,8 @@ from imgui_bundle import imgui
 TITLE = "Inspector"
 FILLS = ["pull-push", "none", "nearest"]
 SUPERSAMPLES = [1, 2, 3, 4]
+DRAG_RES = [0, 256, 128]
+DRAG_LABELS = {0: "full resolution", 256: "256 px, then full", 128: "128 px, then full"}
 
 
 def gui(app) -> None:
@@ -40,6 +42,14 @@ def gui(app) -> None:
     if changed:
         state.view.supersample = SUPERSAMPLES[si]
         state.changed()
+    imgui.set_next_item_width(w)
+    di = DRAG_RES.index(state.view.drag_resolution) if state.view.drag_resolution in DRAG_RES else 0
+    changed, di = imgui.combo("Bake while dragging", di, [DRAG_LABELS[r] for r in DRAG_RES])
+    if changed:
+        state.view.drag_resolution = DRAG_RES[di]
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("A drag re-bakes the edited sphere every frame; at a lower resolution "
+                          "it keeps up on slow machines. Releasing bakes at full resolution.")
     for line in state.warnings.get(state.sphere_name, [])[:4]:
         imgui.text_colored(imgui.ImVec4(1.0, 0.7, 0.3, 1.0), line)
     _planar(app)

@@ -25,16 +25,15 @@ def camera(app):
 
 
 def scene_bounds(app) -> tuple[np.ndarray, float]:
-    """Centre (3,) and radius of all loaded meshes together."""
-    paths = app.mesh_paths()
-    meshes = [app.gpu.meshes[p] for p in paths if app.gpu and p in app.gpu.meshes]
-    if not meshes:
+    """Centre (3,) and radius of the loaded meshes (conventions §2), cached per mesh list."""
+    r = app.gpu.renderer if app.gpu else None
+    if r is None or not r.meshes:
         return np.zeros(3), 1.0
-    lo = np.min([np.asarray(m.centre) - m.radius for m in meshes], axis=0)
-    hi = np.max([np.asarray(m.centre) + m.radius for m in meshes], axis=0)
-    c = (lo + hi) / 2.0
-    r = max(float(np.linalg.norm(np.asarray(m.centre) - c)) + m.radius for m in meshes)
-    return c, max(r, 1e-6)
+    key = tuple(id(m) for m in r.meshes)
+    cached = getattr(app, "_bounds", None)
+    if cached is None or cached[0] != key:
+        app._bounds = cached = (key, r.bounds())
+    return cached[1]
 
 
 def gui(app) -> None:
@@ -55,7 +54,7 @@ def gui(app) -> None:
     w, h = int(max(avail.x, 32)), int(max(avail.y, 32))
     pos = imgui.get_cursor_screen_pos()
     app.preview_rect = (pos.x, pos.y, w, h)
-    tex = app.render_preview(w, h)
+    tex = app.render_preview(w, h, cached=True)
     if tex is not None:
         imgui.image(imgui.ImTextureRef(tex.glo), imgui.ImVec2(w, h), imgui.ImVec2(0, 1),
                     imgui.ImVec2(1, 0))
@@ -69,6 +68,7 @@ def gui(app) -> None:
     io = imgui.get_io()
     if imgui.is_item_hovered() and io.mouse_wheel != 0.0:
         v.distance_scale = float(np.clip(v.distance_scale * 0.9 ** io.mouse_wheel, 0.05, 20.0))
+    app.orbiting = imgui.is_item_active() and io.mouse_drag_max_distance_sqr[0] >= 9.0
     if imgui.is_item_active():
         d = io.mouse_delta
         if imgui.is_mouse_down(0):

@@ -46,6 +46,7 @@ class ViewSettings:
     """Preview and bake knobs that are not part of the project file."""
 
     supersample: int = 1
+    drag_resolution: int = 256  # bake resolution while dragging (0: always full resolution)
     lookup: str = "plain"
     ortho: bool = False
     yaw: float = 25.0

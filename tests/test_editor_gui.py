@@ -1,0 +1,276 @@
+"""The editor driven like a person, through the ImGui Test Engine under Xvfb (item 8 of issue 4)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from editor_helpers import (
+    answer_path,
+    click_at,
+    click_dialog,
+    copy_demo,
+    drag,
+    frames,
+    menu,
+    run_editor,
+)
+
+from litsphere.core.images import load_sphere_png
+from litsphere.core.project import Project
+
+pytestmark = pytest.mark.gui
+
+
+@pytest.fixture(autouse=True)
+def _private_config(tmp_path, monkeypatch):
+    monkeypatch.setenv("LITSPHERE_CONFIG_DIR", str(tmp_path / "config"))
+    monkeypatch.setenv("LITSPHERE_FILE_DIALOG", "builtin")
+
+
+def _rgb(app):
+    return np.array(app.baking.rgb(app.state.sphere_name), copy=True)
+
+
+def test_add_triangle_drag_vertex_and_midpoint_instance_undo_redo(display, tmp_path):
+    from litsphere.editor import hemisphere, source_art
+
+    out = {}
+
+    def body(ctx, app):
+        frames(ctx, 3)
+        st = app.state
+        n_planar, n_sph = len(st.sphere.planar), len(st.sphere.spherical)
+        # add a planar triangle with the tool and three clicks on the art
+        ctx.set_ref(source_art.TITLE)
+        ctx.item_click("**/Add triangle (T)")
+        img_pts = np.array([[60.0, 40.0], [190.0, 60.0], [120.0, 150.0]])
+        for p in app.art_view.to_screen(img_pts):
+            click_at(ctx, p)
+        frames(ctx, 3)
+        out["added"] = (len(st.sphere.planar) - n_planar, len(st.sphere.spherical) - n_sph)
+        planar = st.planar
+        out["points"] = np.array(planar.points)
+        out["pixel"] = 1.0 / app.art_view.zoom
+        out["undo_after_add"] = len(st.history.undo_stack)
+        # drag a vertex: the lit sphere changes, and the drag is one undo step
+        rgb0, snap0 = _rgb(app), st.project.to_dict()
+        verts, mids = source_art.handle_positions(app, planar)
+        drag(ctx, verts[2], verts[2] + np.array([35.0, 20.0]))
+        frames(ctx, 3)
+        out["vertex_moved"] = np.array(planar.points[2]) - out["points"][2]
+        out["vertex_change"] = float(np.abs(_rgb(app) - rgb0).max())
+        out["undo_after_vertex"] = len(st.history.undo_stack)
+        # slide a midpoint along its edge
+        rgb1, snap1 = _rgb(app), st.project.to_dict()
+        verts, mids = source_art.handle_positions(app, planar)
+        target = verts[0] + 0.85 * (verts[1] - verts[0])
+        drag(ctx, mids[0], target)
+        frames(ctx, 3)
+        out["t01"] = float(planar.midpoints[0])
+        out["mid_change"] = float(np.abs(_rgb(app) - rgb1).max())
+        snap2 = st.project.to_dict()
+        # drag a spherical vertex far outside the disk: it stays on the hemisphere (rim)
+        sph = st.spherical
+        p = hemisphere.vertex_positions(app, sph)[1]
+        c, r = app.disk_view.centre, app.disk_view.radius
+        d = (p - c) / max(np.linalg.norm(p - c), 1e-9)
+        drag(ctx, p, c + d * r * 1.15)  # outside the disk
+        out["rim"] = np.array(sph.normals[1])
+        snap3 = st.project.to_dict()
+        # instance the planar triangle
+        ctx.set_ref(source_art.TITLE)
+        ctx.item_click("**/Instance (I)")
+        frames(ctx, 2)
+        out["instance"] = (st.sphere.spherical[-1].planar, planar.id, len(st.sphere.spherical))
+        # undo through the menu and the keyboard: exact previous states; redo: the next
+        menu(ctx, "Edit/Undo Instance triangle")
+        out["undo1"] = st.project.to_dict() == snap3
+        ctx.key_press(ctx_key("z"))
+        frames(ctx, 2)
+        out["undo2"] = st.project.to_dict() == snap2
+        ctx.key_press(ctx_key("z"))
+        frames(ctx, 2)
+        out["undo3"] = st.project.to_dict() == snap1
+        ctx.key_press(ctx_key("z"))
+        frames(ctx, 2)
+        out["undo4"] = st.project.to_dict() == snap0
+        ctx.key_press(ctx_key("y"))
+        frames(ctx, 2)
+        out["redo1"] = st.project.to_dict() == snap1
+        ctx.key_press(ctx_key("z", shift=True))
+        frames(ctx, 2)
+        out["redo2"] = st.project.to_dict() == snap2
+
+    run_editor(Project.load(copy_demo(tmp_path)), body)
+    assert out["added"] == (1, 1)
+    assert out["undo_after_add"] == 1
+    assert np.allclose(out["points"], [[60, 40], [190, 60], [120, 150]], atol=2 * out["pixel"])
+    assert np.allclose(out["vertex_moved"], np.array([35.0, 20.0]) * out["pixel"], atol=2 * out["pixel"])
+    assert out["vertex_change"] > 0.02 and out["mid_change"] > 0.02
+    assert out["undo_after_vertex"] == 2  # the whole drag is one step
+    assert 0.75 < out["t01"] < 0.95
+    assert np.isclose(np.linalg.norm(out["rim"]), 1.0) and abs(out["rim"][2]) < 1e-9
+    assert out["instance"][0] == out["instance"][1]
+    for key in ("undo1", "undo2", "undo3", "undo4", "redo1", "redo2"):
+        assert out[key], key
+
+
+def ctx_key(letter: str, shift: bool = False):
+    from imgui_bundle import imgui
+
+    chord = imgui.Key.mod_ctrl | getattr(imgui.Key, letter)
+    return chord | imgui.Key.mod_shift if shift else chord
+
+
+def test_save_as_reopen_and_export_pngs(display, tmp_path):
+    out = {}
+    saved = tmp_path / "saved" / "mine.litsphere.json"
+    saved.parent.mkdir()
+    sphere_png, render_png = tmp_path / "skin.png", tmp_path / "render.png"
+
+    def body(ctx, app):
+        frames(ctx, 3)
+        st = app.state
+        st.select_planar(st.sphere.planar[0].id)
+        ctx.set_ref("Source art")
+        ctx.item_click("**/Instance (I)")  # an unsaved edit
+        frames(ctx, 2)
+        out["dirty_before"] = st.dirty
+        menu(ctx, "File/Save as...")
+        answer_path(ctx, saved)
+        out["dirty_after"] = st.dirty
+        out["live"] = st.project.to_dict()
+        menu(ctx, "File/Open...")
+        answer_path(ctx, saved)
+        frames(ctx, 3)
+        out["reopened"] = st.project.to_dict()
+        out["path"] = st.path
+        menu(ctx, "File/Export lit sphere PNG...")
+        answer_path(ctx, sphere_png)
+        out["baked"] = _rgb(app)
+        menu(ctx, "File/Export render PNG...")
+        answer_path(ctx, render_png)
+        out["recent"] = list(app.recent)
+
+    run_editor(Project.load(copy_demo(tmp_path)), body)
+    assert out["dirty_before"] and not out["dirty_after"]
+    assert Project.load(saved).to_dict() == out["live"] == out["reopened"]
+    assert out["path"] == saved and saved.resolve() in out["recent"]
+    exported = load_sphere_png(sphere_png)
+    assert exported.shape == out["baked"].shape
+    assert np.abs(exported - out["baked"]).max() < 0.01  # linear, after an 8-bit sRGB round trip
+    from PIL import Image
+
+    render = np.asarray(Image.open(render_png).convert("RGB"))
+    assert render.shape == (900, 1200, 3) and render.std() > 10
+
+
+def test_corrupt_files_show_an_error_and_the_editor_goes_on(display, tmp_path):
+    bad_png = tmp_path / "broken.png"
+    bad_png.write_bytes(b"\x89PNG\r\n\x1a\n this is not an image")
+    bad_obj = tmp_path / "broken.obj"
+    bad_obj.write_text("v 1 2\nf 1 2 9\n")
+    bad_project = tmp_path / "broken.litsphere.json"
+    bad_project.write_text('{"litsphere": 1, "spheres": {"s": {"resolution": 3}}}')
+    out = {}
+
+    def body(ctx, app):
+        frames(ctx, 3)
+        st = app.state
+        before = st.project.to_dict()
+        menu(ctx, "File/Load image...")
+        answer_path(ctx, bad_png)
+        out["image_msg"] = st.last_message
+        out["dialog"] = type(app.dialog).__name__
+        click_dialog(ctx, "Error", "OK")
+        app.drops.append([str(bad_obj)])  # as if dropped on the window
+        frames(ctx, 3)
+        out["mesh_msg"] = st.last_message
+        click_dialog(ctx, "Error", "OK")
+        menu(ctx, "File/Open...")
+        answer_path(ctx, bad_project)
+        out["project_msg"] = st.last_message
+        click_dialog(ctx, "Error", "OK")
+        out["intact"] = st.project.to_dict() == before
+        n = app.frame_count
+        frames(ctx, 5)
+        out["running"] = app.frame_count - n
+
+    run_editor(Project.load(copy_demo(tmp_path)), body)
+    for key, name in (("image_msg", "broken.png"), ("mesh_msg", "broken.obj"),
+                      ("project_msg", "broken.litsphere.json")):
+        assert out[key].level == "error" and name in out[key].text, out[key]
+    assert out["dialog"] == "ErrorDialog"
+    assert out["intact"] and out["running"] >= 5
+
+
+def test_unsaved_changes_prompt_on_quit_can_be_cancelled(display, tmp_path):
+    out = {}
+
+    def body(ctx, app):
+        frames(ctx, 3)
+        st = app.state
+        st.select_planar(st.sphere.planar[0].id)
+        st.instance()
+        frames(ctx, 1)
+        menu(ctx, "File/Quit")
+        out["dialog"] = getattr(app.dialog, "text", "")
+        click_dialog(ctx, "Please confirm", "Cancel")
+        n = app.frame_count
+        frames(ctx, 3)
+        out["running"] = app.frame_count > n and not st.exit_now
+
+    run_editor(Project.load(copy_demo(tmp_path)), body)
+    assert "unsaved changes" in out["dialog"] and out["running"]
+
+
+def test_autosave_and_recovery_after_a_crash(display, tmp_path, monkeypatch):
+    from litsphere.editor import files, userdirs
+
+    monkeypatch.setattr(files, "AUTOSAVE_SECONDS", 0.0)
+    project_file = copy_demo(tmp_path)
+    out = {}
+
+    def crash_session(ctx, app):
+        frames(ctx, 3)
+        st = app.state
+        st.select_planar(st.sphere.planar[0].id)
+        st.instance()
+        frames(ctx, 3)
+        out["edited"] = st.project.to_dict()
+
+    run_editor(Project.load(project_file), crash_session, autosave=True)
+    assert userdirs.read_recovery() is not None  # left behind, as after a crash
+
+    def next_session(ctx, app):
+        frames(ctx, 2)
+        out["offer"] = getattr(app.dialog, "text", "")
+        click_dialog(ctx, "Please confirm", "Recover")
+        frames(ctx, 2)
+        out["recovered"] = app.state.project.to_dict()
+        out["dirty"] = app.state.dirty
+
+    run_editor(Project.load(project_file), next_session, recover=True)
+    assert "Recover" in out["offer"] or "recover" in out["offer"].lower()
+    assert out["recovered"] == out["edited"] and out["dirty"]
+
+
+def test_screenshot_cli_writes_the_window(display, tmp_path):
+    from litsphere.cli import main
+
+    shot = tmp_path / "editor.png"
+    assert main(["edit", "--screenshot", str(shot), "--frames", "3", "--size", "800x600"]) == 0
+    from PIL import Image
+
+    img = np.asarray(Image.open(shot).convert("RGB"))
+    assert img.shape == (600, 800, 3) and img.std() > 10
+
+
+def test_no_display_says_what_to_do(monkeypatch, capsys):
+    from litsphere.cli import main
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["edit"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "xvfb-run" in err[0]
