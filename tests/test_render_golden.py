@@ -21,7 +21,7 @@ CASES = [
     ("bunny00", "clay_studio", 0, 0, "plain", False, False),
     ("cow", "jade", 60, 15, "perspective", False, False),
     ("head", "skin", -30, 0, "plain", True, False),
-    ("mannequin-devil", "metal_shiny", 180, 10, "perspective", False, False),
+    ("mannequin-devil", "metal_shiny", 20, -80, "perspective", False, False),  # z-up mesh
     ("nefertiti", "toon", 0, 0, "plain", False, True),
 ]
 

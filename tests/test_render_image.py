@@ -190,3 +190,20 @@ def test_bad_sphere_arrays_are_rejected(renderer):
         renderer.set_sphere("s", np.zeros((4, 8, 3), np.float32))
     with pytest.raises(ValueError, match="NaN"):
         renderer.set_sphere("s", np.full((4, 4, 3), np.nan, np.float32))
+
+
+def test_fast_encoding_matches_the_exact_curve():
+    from litsphere.render.renderer import encode_srgb8, encode_srgb8_fast
+
+    codes = np.arange(256)
+    linear = srgb8_to_linear(codes.astype(np.uint8))
+    np.testing.assert_array_equal(encode_srgb8_fast(linear), codes)  # code points round-trip
+    x = np.random.default_rng(1).random((200, 200, 3)).astype(np.float32)
+    diff = np.abs(encode_srgb8_fast(x).astype(int) - encode_srgb8(x))
+    assert diff.max() <= 1 and diff.mean() < 0.01
+
+
+def test_empty_scene_renders_the_background(renderer):
+    renderer.render(OrbitCamera(), (8, 8), background=(1.0, 0.0, 0.0))
+    assert (renderer.read() == (255, 0, 0)).all()
+    assert renderer.pick(4, 4) is None

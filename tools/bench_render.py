@@ -29,12 +29,12 @@ from litsphere.render.meshes import build_mesh, load_mesh, smooth_normals  # noq
 from litsphere.render.renderer import SceneRenderer  # noqa: E402
 
 
-def frame_ms(renderer, camera, size, frames, **kw) -> float:
-    """Median milliseconds per frame (render + finish), after two warm-up frames."""
-    return interleaved_ms(renderer, camera, size, frames, [(None, kw)])[0]
+def frame_ms(renderer, camera, size, frames, pick=False, **kw) -> float:
+    """Median milliseconds per frame (render [+ one pick] + finish), after two warm-ups."""
+    return interleaved_ms(renderer, camera, size, frames, [(None, kw)], pick)[0]
 
 
-def interleaved_ms(renderer, camera, size, frames, configs) -> list[float]:
+def interleaved_ms(renderer, camera, size, frames, configs, pick=False) -> list[float]:
     """Median ms per frame of each ``(sphere for '*', render kwargs)`` config, measured in turns
     (frame k of every config before frame k + 1), so that load from other processes on this
     shared machine falls on all of them alike."""
@@ -46,6 +46,8 @@ def interleaved_ms(renderer, camera, size, frames, configs) -> list[float]:
                 renderer.assign(None, "*", sphere if sphere else None)
             t = time.perf_counter()
             renderer.render(camera, size, **kw)
+            if pick:
+                renderer.pick(size[0] // 2, size[1] // 2)
             renderer.ctx.finish()
             if k >= 2:
                 times[i].append(time.perf_counter() - t)
@@ -81,7 +83,7 @@ def bench_frames(ctx, size, frames, quick) -> None:
         r = SceneRenderer(ctx)
         r.set_meshes([mesh])
         r.set_sphere("clay", matcap)
-        n = max(3, frames // (8 if mesh.face_count > 500_000 else 1))
+        n = max(5, frames // (4 if mesh.face_count > 500_000 else 1))
         for msaa in (1, 4):
             # "" = no sphere: the bare flat-colour program, same buffers, same pass.
             bare, plain, persp = interleaved_ms(r, OrbitCamera(), size, n, [
@@ -132,20 +134,23 @@ def bench_features(ctx, size, frames) -> None:
     rows = []
     for label, flat, lookup, msaa, many in (
         ("plain: 1 sphere, plain lookup, smooth, msaa 1", False, "plain", 1, False),
-        ("everything: 5 spheres, perspective, flat, msaa 4", True, "perspective", 4, True),
+        ("everything: 4 spheres + 1 solid part, perspective, flat, msaa 4, pick", True,
+         "perspective", 4, True),
     ):
         mesh = load_mesh(fig, flat=flat)
         r = SceneRenderer(ctx)
         r.set_meshes([mesh])
         for n, rgb in spheres.items():
             r.set_sphere(n, rgb)
-        r.assign(None, "*", "skin")
         if many:
-            for part, n in zip(mesh.parts, names, strict=False):
-                r.assign(0, part.name, n)
-        ms = frame_ms(r, OrbitCamera(), size, frames, msaa=msaa, lookup=lookup)
+            for part, n in zip(mesh.parts[:-1], names, strict=False):
+                r.assign(0, part.name, n)  # the last part has no sphere: drawn solid
+        else:
+            r.assign(None, "*", "skin")
+        ms = frame_ms(r, OrbitCamera(), size, frames, msaa=msaa, lookup=lookup, pick=many)
         plan = r.last_plan
-        rows.append([label, str(len(plan.variants)), str(len(plan.textures)), "+".join(plan.passes),
+        passes = "+".join(plan.passes) + ("+pick" if many else "")
+        rows.append([label, str(len(plan.variants) + many), str(len(plan.textures)), passes,
                      f"{ms:.1f}"])
         r.release()
     base = float(rows[0][-1])
@@ -163,7 +168,11 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     frames = 5 if args.quick else args.frames
     ctx = create_headless_context()
-    print(f"GL: {ctx.info['GL_RENDERER']} | {ctx.info['GL_VERSION']}")
+    import os
+
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"GL: {ctx.info['GL_RENDERER']} | {ctx.info['GL_VERSION']} | {os.cpu_count()} CPUs, "
+          f"load average {load:.1f} at start (other processes share the CPUs)")
     size = (args.size, args.size)
     bench_frames(ctx, size, frames, args.quick)
     bench_normals(args.quick)
