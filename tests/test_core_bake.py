@@ -159,6 +159,28 @@ def test_incremental_equals_full_and_rebakes_only_what_changed():
     assert baker.last_rebaked == 1
 
 
+def test_incremental_drag_sequences_stay_equal_to_full_bakes():
+    """Drag one triangle for several frames, then another, then add and delete triangles: every
+    frame equals a bake from scratch, bit for bit (the cached below/above composites are right)."""
+    sph, images = synthetic.synthetic_sphere(3, 8, resolution=48, art_size=96)
+    baker = IncrementalBaker(images)
+    baker.bake(sph)
+    frames = [(7, 0.03), (7, 0.06), (7, 0.09), (20, -0.04), (20, -0.08), (0, 0.2)]
+    for index, angle in frames:
+        sph.spherical[index].normals = sph.spherical[index].normals @ _rotation(angle)
+        inc = baker.bake(sph)
+        assert np.array_equal(inc.rgb, bake_sphere(sph, images).rgb), (index, angle)
+    sph.spherical.append(SphericalTriangle(sph.planar[0].id, OCTANT))
+    assert np.array_equal(baker.bake(sph).coverage, bake_sphere(sph, images).coverage)
+    del sph.spherical[3]
+    assert np.array_equal(baker.bake(sph).rgb, bake_sphere(sph, images).rgb)
+    sph.spherical[4].normals = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0.0]])  # becomes degenerate
+    with pytest.warns(Warning):
+        got = baker.bake(sph)
+        want = bake_sphere(sph, images)
+    assert np.array_equal(got.rgb, want.rgb) and got.skipped == [4]
+
+
 def _rotation(angle: float) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])

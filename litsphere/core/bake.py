@@ -22,12 +22,24 @@ from litsphere.core.blur import disk_blur
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
 from litsphere.core.fill import nearest_fill, pull_push
 from litsphere.core.images import SourceImage
-from litsphere.core.sampling import FILTERS, sample_planes
+from litsphere.core.raster import (  # re-exported: other layers import them from here
+    Layer,
+    bake_layer,
+    prepare,
+    prepare_normals,
+    projected_bounds,
+    rasterize,
+)
+from litsphere.core.sampling import FILTERS
 from litsphere.errors import DegenerateWarning
-from litsphere.tolerances import TOL
 
 if TYPE_CHECKING:
     from litsphere.core.project import Sphere
+
+__all__ = [
+    "BakeResult", "BakeSettings", "IncrementalBaker", "Layer", "bake_layer", "bake_sphere", "composite",
+    "finish", "prepare_normals", "projected_bounds",
+]
 
 FILLS = ("pull-push", "none", "nearest")
 COLOURS = ("linear", "srgb")
@@ -87,121 +99,6 @@ class BakeResult:
     skipped: list[int] = field(default_factory=list)
 
 
-@dataclass
-class Layer:
-    """One spherical triangle's contribution: premultiplied rgba over rows j0:j1, columns i0:i1."""
-
-    j0: int
-    i0: int
-    rgba: np.ndarray  # (h, w, 4) float32
-
-    @property
-    def slices(self) -> tuple[slice, slice]:
-        return slice(self.j0, self.j0 + self.rgba.shape[0]), slice(self.i0, self.i0 + self.rgba.shape[1])
-
-
-def _arc_extent(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """[xmin, xmax, ymin, ymax] of the great-circle arc a -> b (unit vectors), bulges included."""
-    pts = [a, b]
-    cosang = float(np.dot(a, b))
-    u = b - cosang * a
-    nu = np.linalg.norm(u)
-    if nu > 1e-12:
-        u = u / nu
-        theta = np.arctan2(nu, cosang)
-        for c in (0, 1):
-            phi = np.arctan2(u[c], a[c])
-            for t in (phi, phi + np.pi, phi - np.pi):
-                if 0.0 < t < theta:
-                    pts.append(a * np.cos(t) + u * np.sin(t))
-    p = np.array(pts)
-    return np.array([p[:, 0].min(), p[:, 0].max(), p[:, 1].min(), p[:, 1].max()])
-
-
-def projected_bounds(normals: np.ndarray) -> np.ndarray:
-    """Bounds [xmin, xmax, ymin, ymax] of a spherical triangle's projection onto the disk.
-
-    normals : (3, 3) unit. Not just the vertices' box: an arc can bulge outwards.
-    """
-    s = normals
-    e = np.stack([_arc_extent(s[0], s[1]), _arc_extent(s[1], s[2]), _arc_extent(s[2], s[0])])
-    return np.array([e[:, 0].min(), e[:, 1].max(), e[:, 2].min(), e[:, 3].max()])
-
-
-def prepare_normals(normals: np.ndarray) -> np.ndarray:
-    """Normalize (3, 3) normals and clamp slightly back-facing z (within TOL) to 0."""
-    s = capture.normalize_normals(np.asarray(normals, dtype=np.float64).reshape(3, 3))
-    if np.any(s[:, 2] < 0.0):
-        s[:, 2] = np.maximum(s[:, 2], 0.0)
-        s = capture.normalize_normals(s)
-    return s
-
-
-def bake_layer(
-    normals: np.ndarray,
-    planar: capture.PlanarTriangle,
-    image: SourceImage,
-    resolution: int,
-    supersample: int = 1,
-    filter: str = "bilinear",
-) -> Layer | None:
-    """Bake one spherical triangle into a layer; None when it covers no texel.
-
-    normals : (3, 3) -- checked by ``capture.spherical_problem`` beforehand.
-    """
-    r, k = int(resolution), int(supersample)
-    s = prepare_normals(normals)
-    xmin, xmax, ymin, ymax = projected_bounds(s)
-    i0 = max(int(np.floor((xmin + 1.0) * 0.5 * r)) - 1, 0)
-    i1 = min(int(np.floor((xmax + 1.0) * 0.5 * r)) + 2, r)
-    j0 = max(int(np.floor((1.0 - ymax) * 0.5 * r)) - 1, 0)
-    j1 = min(int(np.floor((1.0 - ymin) * 0.5 * r)) + 2, r)
-    if i1 <= i0 or j1 <= j0:
-        return None
-    h, w = j1 - j0, i1 - i0
-    # Sub-sample positions: x along columns, y along rows, broadcast (no (H, W, 3) array).
-    sub = (np.arange(k) + 0.5) / k
-    x = 2.0 * ((np.arange(i0, i1)[:, None] + sub[None, :]).ravel() / r) - 1.0  # (W,) = (w k,)
-    y = 1.0 - 2.0 * ((np.arange(j0, j1)[:, None] + sub[None, :]).ravel() / r)  # (H,) = (h k,)
-    r2 = (y * y)[:, None] + (x * x)[None, :]
-    inside = r2 <= 1.0
-    nz = np.sqrt(np.maximum(1.0 - r2, 0.0))
-    planes = capture.classify_planes(s)  # (3, 6)
-    tests = np.concatenate([planes[:, :3] / np.linalg.norm(planes[:, :3], axis=0), s.sum(axis=0)[:, None]], axis=1)
-    for c in range(4):
-        d = (tests[0, c] * x)[None, :] + (tests[1, c] * y)[:, None]
-        d += tests[2, c] * nz
-        inside &= d >= (-TOL.inside_slack if c < 3 else np.finfo(float).tiny)
-    flat = np.flatnonzero(inside)
-    if len(flat) == 0:
-        return None
-    jj, ii = np.divmod(flat, len(x))
-    px, py, pz = x[ii], y[jj], nz.ravel()[flat]
-    g = planes[:, 3:]
-    piece = np.full(len(flat), 3, dtype=np.intp)
-    for c in (2, 1, 0):
-        piece[g[0, c] * px + g[1, c] * py + g[2, c] * pz > 0.0] = c
-    hom = capture.piece_homographies(
-        capture.spherical_pieces(s), capture.planar_pieces(planar.points, planar.midpoints)
-    )  # (4, 3, 3): n @ hom[p] = (hx, hy, hw)
-    hx, hy, hw = (
-        hom[:, 0, j].take(piece) * px + hom[:, 1, j].take(piece) * py + hom[:, 2, j].take(piece) * pz
-        for j in range(3)
-    )
-    good = hw > 0.0
-    hw = np.where(good, hw, 1.0)
-    sx = np.where(good, hx / hw, np.nan)
-    sy = hy / hw
-    rgba = sample_planes(image, sx, sy, filter)  # (4, N)
-    acc = np.zeros((4, len(y) * len(x)), dtype=np.float32)
-    acc[:, flat] = rgba
-    acc = acc.reshape(4, len(y), len(x))
-    if k > 1:
-        acc = acc.reshape(4, h, k, w, k).mean(axis=(2, 4), dtype=np.float32)
-    np.clip(acc, 0.0, 1.0, out=acc)
-    return Layer(j0, i0, acc.transpose(1, 2, 0))
-
-
 def composite(layers: Sequence[Layer | None], resolution: int) -> np.ndarray:
     """Layers 'over' in list order (a later one covers an earlier one) -> (R, R, 4) premultiplied.
 
@@ -255,17 +152,23 @@ class IncrementalBaker:
 
     One layer per spherical triangle, keyed by (normals, planar points and midpoints, image,
     resolution, supersample, filter, colour); every call recomposites in list order, refills and
-    reblurs. ``images`` maps image names to SourceImage; assign ``.images`` to change them.
+    reblurs. When only one triangle changed since the last call (an editor drag), the composite
+    is updated only inside that triangle's old and new bounds, from cached composites of the
+    layers below and above it. ``images`` maps image names to SourceImage; assign ``.images`` to
+    change them.
     """
 
     def __init__(self, images: Mapping[str, SourceImage]):
         self.images = images
         self._layers: dict[tuple, Layer | None] = {}
         self._srgb: dict = {}
+        self._last: tuple | None = None  # (resolution, keys, layers, total (4, R, R))
+        self._split: tuple | None = None  # (index, other keys, below, above)
         self.last_rebaked = 0  #: how many layers the last call had to bake
 
     def clear(self) -> None:
         self._layers.clear()
+        self._last = self._split = None
 
     def bake(self, sphere: Sphere, settings: BakeSettings | None = None) -> BakeResult:
         st = settings or BakeSettings.for_sphere(sphere)
@@ -273,14 +176,11 @@ class IncrementalBaker:
         r = st.resolution
         msgs: list[str] = []
         skipped: list[int] = []
-        used: dict[tuple, Layer | None] = {}
-        layers: list[Layer | None] = []
-        rebaked = 0
         if not sphere.spherical:
             msgs.append(f"sphere {name!r} has no spherical triangles: the lit sphere is all hole")
+        entries = []  # (key, normals, planar, image)
         for index, tri in enumerate(sphere.spherical):
             planar = sphere.planar_by_id(tri.planar)
-            reason = None
             if planar is None:
                 reason = f"refers to planar triangle {tri.planar!r}, which does not exist"
             elif planar.image not in self.images:
@@ -300,19 +200,65 @@ class IncrementalBaker:
                 tri.normals.tobytes(), planar.points.tobytes(), planar.midpoints.tobytes(),
                 planar.image, id(image), r, st.supersample, st.filter, st.colour,
             )
-            if key in used:
-                layer = used[key]
-            elif key in self._layers:
-                layer = self._layers[key]
-            else:
-                layer = bake_layer(tri.normals, planar, image, r, st.supersample, st.filter)
-                rebaked += 1
-            used[key] = layer
-            layers.append(layer)
-        self._layers = used
-        self.last_rebaked = rebaked
-        rgb, coverage = finish(composite(layers, r), st)
+            entries.append((key, tri.normals, planar, image))
+        todo = {e[0]: e for e in entries if e[0] not in self._layers}
+        if todo:
+            items = list(todo.values())
+            prep = prepare(
+                np.stack([np.asarray(e[1], np.float64) for e in items]),
+                np.stack([e[2].points for e in items]),
+                np.stack([e[2].midpoints for e in items]),
+            )
+            for i, (key, _, _, image) in enumerate(items):
+                self._layers[key] = rasterize(prep, i, image, r, st.supersample, st.filter)
+        keys = [e[0] for e in entries]
+        layers = [self._layers[k] for k in keys]
+        self._layers = {k: self._layers[k] for k in keys}
+        self.last_rebaked = len(todo)
+        total = self._composite(r, keys, layers)
+        rgb, coverage = finish(total.transpose(1, 2, 0), st)
         return BakeResult(rgb, coverage, msgs, skipped)
+
+    def _composite(self, r: int, keys: list, layers: list) -> np.ndarray:
+        """(4, R, R) premultiplied composite, updated in place when one layer changed."""
+        last = self._last
+        changed = None
+        if last is not None and last[0] == r and len(last[1]) == len(keys):
+            diff = [i for i, (a, b) in enumerate(zip(last[1], keys, strict=True)) if a != b]
+            if len(diff) == 1:
+                changed = diff[0]
+            elif not diff:
+                return last[3]
+        if changed is None:
+            total = composite(layers, r).transpose(2, 0, 1)
+            self._split = None
+        else:
+            i = changed
+            others = tuple(keys[:i] + keys[i + 1 :])
+            if self._split is None or self._split[0] != i or self._split[1] != others:
+                below = composite(layers[:i], r).transpose(2, 0, 1)
+                above = composite(layers[i + 1 :], r).transpose(2, 0, 1)
+                self._split = (i, others, below, above)
+            _, _, below, above = self._split
+            total = last[3]
+            rects = [lay.slices for lay in (last[2][i], layers[i]) if lay is not None]
+            if rects:
+                rows = slice(min(a.start for a, _ in rects), max(a.stop for a, _ in rects))
+                cols = slice(min(b.start for _, b in rects), max(b.stop for _, b in rects))
+                region = below[:, rows, cols].copy()
+                lay = layers[i]
+                if lay is not None:
+                    sub = region[:, lay.j0 - rows.start : lay.j0 - rows.start + lay.rgba.shape[0],
+                                 lay.i0 - cols.start : lay.i0 - cols.start + lay.rgba.shape[1]]
+                    src = lay.rgba.transpose(2, 0, 1)
+                    sub *= 1.0 - src[3]
+                    sub += src
+                top = above[:, rows, cols]
+                region *= 1.0 - top[3]
+                region += top
+                total[:, rows, cols] = region
+        self._last = (r, keys, layers, total)
+        return total
 
 
 def bake_sphere(

@@ -1,0 +1,128 @@
+"""Benchmark of the numpy bake (issue 2, item 8): prints Markdown tables.
+
+    .venv/bin/python tools/bench_bake.py            # times (about a minute on 2 cores)
+    .venv/bin/python tools/bench_bake.py --quick    # fewer repeats
+    .venv/bin/python tools/bench_bake.py --accuracy # + error against the analytic lit sphere
+
+Every time is the median of several runs. The ratio column compares each row with the *plain*
+bake of the same sphere (no fill, no blur, 1 sample per texel) measured in the same run, so
+the table says what each feature costs on whatever machine runs it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+import warnings
+
+import numpy as np
+
+from litsphere.core import synthetic
+from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
+
+# sectors x (2 rings - 1) triangles: 16, 84, 456
+DENSITIES = {16: (1, 16), 84: (4, 12), 456: (10, 24)}
+TARGETS = {("fill", 512, 84): 20.0, ("re-bake one triangle, fill", 512, 84): 5.0, ("fill", 1024, 456): 150.0}
+
+
+def timed(fn, repeats: int) -> float:
+    fn()  # warm caches (texel grids, premultiplied images)
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times) * 1e3
+
+
+def speed_rows(repeats: int, big: bool) -> list[tuple]:
+    rows = []
+    cases = [(512, n) for n in DENSITIES] + ([(1024, 456)] if big else [])
+    for res, n in cases:
+        sph, images = synthetic.synthetic_sphere(*DENSITIES[n], resolution=res, art_size=512)
+        assert len(sph.spherical) == n
+
+        def full(sph=sph, images=images, res=res, **kw):
+            return lambda: bake_sphere(sph, images, BakeSettings(resolution=res, **kw))
+
+        plain = timed(full(fill="none"), repeats)
+        rows.append(("plain (baseline)", res, n, plain, plain))
+        variants = [("fill", dict()), ("fill + blur σ=2", dict(blur=2.0))]
+        if res == 512:
+            variants += [("fill + supersample 2×2", dict(supersample=2)), ("fill + supersample 4×4", dict(supersample=4))]
+        for label, kw in variants:
+            rows.append((label, res, n, timed(full(**kw), repeats), plain))
+        if res == 512 and n == 84:
+            rows.append(("re-bake one triangle, fill", res, n, rebake_time(sph, images, res, repeats), plain))
+            rows.append(("re-bake one triangle, no fill", res, n, rebake_time(sph, images, res, repeats, "none"), plain))
+    return rows
+
+
+def rebake_time(sph, images, res: int, repeats: int, fill: str = "pull-push") -> float:
+    """One spherical triangle moves back and forth (an editor drag); the others are cached."""
+    baker = IncrementalBaker(images)
+    st = BakeSettings(resolution=res, fill=fill)
+    baker.bake(sph, st)
+    tri = sph.spherical[len(sph.spherical) // 2]
+    start = tri.normals.copy()
+    c, s = np.cos(0.02), np.sin(0.02)
+    rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+    state = {"i": 0}
+
+    def step():
+        state["i"] += 1
+        tri.normals = start @ rot if state["i"] % 2 else start.copy()
+        baker.bake(sph, st)
+        assert baker.last_rebaked == 1
+
+    t = timed(step, repeats * 3)
+    tri.normals = start
+    return t
+
+
+def accuracy_rows(res: int) -> list[tuple]:
+    truth, inside = synthetic.analytic_sphere(res)
+    rows = []
+    for rings, sectors in [(2, 6), (3, 9), (4, 12), (6, 18), (8, 24), (12, 36), (16, 48)]:
+        row = [f"{rings} × {sectors}", sectors * (2 * rings - 1), f"{90 / rings:.1f}°"]
+        for mode in ("half", "projected"):
+            sph, images = synthetic.synthetic_sphere(rings, sectors, res, 2 * res, midpoints=mode)
+            rgb = bake_sphere(sph, images).rgb
+            row += [synthetic.disk_error(rgb, truth, inside, 0.95), synthetic.disk_error(rgb, truth, inside)]
+        rows.append(tuple(row))
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats, no 1024² case")
+    ap.add_argument("--accuracy", action="store_true", help="also print the accuracy table")
+    args = ap.parse_args(argv)
+    warnings.simplefilter("ignore")
+    import os
+
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}\n")
+    rows = speed_rows(3 if args.quick else 7, big=not args.quick)
+    print("| bake | R | triangles | ms (median) | × plain | target |")
+    print("|---|---|---|---|---|---|")
+    for label, res, n, ms, plain in rows:
+        target = TARGETS.get((label, res, n))
+        verdict = "" if target is None else f"≤ {target:g} ms: {'met' if ms <= target else 'missed'}"
+        print(f"| {label} | {res}² | {n} | {ms:.1f} | {ms / plain:.2f} | {verdict} |")
+    if args.accuracy:
+        res = 256
+        print(f"\nError of the bake against the analytic lit sphere ({res}², art {2 * res}², "
+              "8-bit sRGB steps, RMS / max; 'disk ≤ 0.95' leaves out the silhouette's anti-aliasing)\n")
+        print("| rings × sectors | triangles | ring width | t = 0.5: disk ≤ 0.95 | t = 0.5: whole disk "
+              "| projected t: disk ≤ 0.95 | projected t: whole disk |")
+        print("|---|---|---|---|---|---|---|")
+        for row in accuracy_rows(res):
+            cells = [f"{a:.2f} / {b:.1f}" for a, b in row[3:]]
+            print(f"| {row[0]} | {row[1]} | {row[2]} | " + " | ".join(cells) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
