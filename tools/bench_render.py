@@ -103,28 +103,31 @@ def bench_normals(quick) -> None:
     import trimesh
 
     v, f = subdivided_bunny(1 if quick else 2)
-    rows = []
-    t = time.perf_counter()
-    ours = smooth_normals(v, f)
-    t_ours = time.perf_counter() - t
-    rows.append(["litsphere smooth_normals (bincount)", f"{t_ours * 1000:.0f}", "1.00"])
 
-    t = time.perf_counter()
-    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    acc = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(acc, f[:, k], fn)
-    acc /= np.linalg.norm(acc, axis=1, keepdims=True)
-    t_add = time.perf_counter() - t
-    rows.append(["np.add.at", f"{t_add * 1000:.0f}", f"{t_add / t_ours:.2f}"])
-    assert np.allclose(acc, ours, atol=1e-9)
+    def add_at(v, f):
+        fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+        acc = np.zeros_like(v)
+        for k in range(3):
+            np.add.at(acc, f[:, k], fn)
+        return acc / np.linalg.norm(acc, axis=1, keepdims=True)
 
-    t = time.perf_counter()
-    tm = trimesh.Trimesh(v, f, process=False)
-    _ = tm.vertex_normals
-    t_tm = time.perf_counter() - t
-    rows.append(["trimesh vertex_normals (with scipy)", f"{t_tm * 1000:.0f}", f"{t_tm / t_ours:.2f}"])
-    table(f"Smooth normals, {len(f):,} faces / {len(v):,} vertices", ["method", "ms", "vs ours"], rows)
+    def with_trimesh(v, f):
+        return trimesh.Trimesh(v, f, process=False).vertex_normals
+
+    methods = [("litsphere smooth_normals (bincount)", smooth_normals), ("np.add.at", add_at),
+               ("trimesh vertex_normals (with scipy)", with_trimesh)]
+    best = {name: float("inf") for name, _ in methods}
+    for _ in range(3):  # in turns; the best of three, as other processes share the CPUs
+        for name, fn in methods:
+            t = time.perf_counter()
+            out = fn(v, f)
+            best[name] = min(best[name], time.perf_counter() - t)
+            if fn is add_at:
+                assert np.allclose(out, smooth_normals(v, f), atol=1e-9)
+    ours = best[methods[0][0]]
+    rows = [[name, f"{t * 1000:.0f}", f"{t / ours:.2f}"] for name, t in best.items()]
+    table(f"Smooth normals, {len(f):,} faces / {len(v):,} vertices (best of 3)",
+          ["method", "ms", "vs ours"], rows)
 
 
 def bench_features(ctx, size, frames) -> None:
