@@ -89,6 +89,12 @@ def test_project(files):
     img = np.asarray(Image.open(out)).astype(int)
     grey = encode_srgb8(np.array([0.5, 0.5, 0.5]))
     assert np.abs(img[LEFT] - grey).max() <= 2 and np.abs(img[RIGHT] - grey).max() <= 2
+    # --part overrides the project's assignment for that part only
+    assert run(files / "p.json", "-o", out, "--size", "80x40", "--ortho", "--msaa", "1",
+               "--part", f"left={files / 'blue.png'}") == 0
+    img = np.asarray(Image.open(out)).astype(int)
+    blue = encode_srgb8(np.array([0.1, 0.1, 0.8]))
+    assert np.abs(img[LEFT] - blue).max() <= 1 and np.abs(img[RIGHT] - grey).max() <= 2
 
 
 @pytest.mark.parametrize("suffix", [".gif", ".png"])

@@ -205,3 +205,19 @@ def test_closed_parts_are_detected_and_wound_outwards():
     mixed[0] = mixed[0, ::-1]  # one face wound the other way
     assert not build_mesh([("s", v, mixed, None)]).parts[0].closed
     assert build_mesh([("s", v, f, None)], flat=True).parts[0].closed
+
+
+@pytest.mark.parametrize("suffix", [".ply", ".stl", ".off"])
+def test_ply_stl_off_round_trip_with_smooth_closed_parts(tmp_path, suffix):
+    import trimesh
+
+    s = trimesh.creation.icosphere(subdivisions=3)
+    path = tmp_path / f"ball{suffix}"
+    s.export(path)
+    mesh = load_mesh(path)
+    (part,) = mesh.parts
+    assert part.name == "ball" and part.face_count == len(s.faces)
+    assert part.closed  # STL's unshared vertices were merged
+    p = part.positions.astype(np.float64)
+    cos = np.einsum("ij,ij->i", part.normals, p / np.linalg.norm(p, axis=1, keepdims=True))
+    assert cos.min() > 0.999  # smooth (radial), not facet normals

@@ -27,9 +27,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("input", metavar="PROJECT|MESH", help="a .json project, or a mesh file "
                    "(.obj .ply .stl .off .gltf .glb)")
-    p.add_argument("--sphere", metavar="PNG", help="lit sphere for every part not given by --part")
+    p.add_argument("--sphere", metavar="PNG", help="lit sphere for every part not given by --part "
+                   "(with a PROJECT: for parts the project leaves without one)")
     p.add_argument("--part", metavar="NAME=PNG", action="append", default=[],
-                   help="lit sphere of one part (OBJ group or material, glTF node); repeatable")
+                   help="lit sphere of one part (OBJ group or material, glTF node); repeatable; "
+                        "overrides the project's choice")
     p.add_argument("-o", "--output", required=True, metavar="PNG",
                    help="output .png (or .gif / .png animation with --turntable)")
     p.add_argument("--size", default=f"{DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}", metavar="WxH",
@@ -142,7 +144,8 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
     for name, png in parts:
         key = f"--part {name}"
         renderer.set_sphere(key, load_sphere(png))
-        renderer.assign(None, name, key)
+        for mi in range(len(renderer.meshes)):  # per mesh: wins over a project's assignment
+            renderer.assign(mi, name, key)
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:

@@ -257,11 +257,24 @@ def _trimesh_parts(path: Path) -> list[tuple[str, np.ndarray, np.ndarray, str | 
                 geom_faces = np.asarray(geom.faces)
         else:
             geom_faces = np.asarray(geom.faces)
+        if path.suffix.lower() == ".stl":
+            v, geom_faces = merge_duplicates(v, geom_faces)  # STL never shares a vertex
         material = getattr(getattr(geom.visual, "material", None), "name", None)
         name = path.stem if len(graph.nodes_geometry) == 1 and path.suffix.lower() in (
             ".ply", ".stl", ".off") else str(node)
         parts.append((name, v, geom_faces, material))
     return parts
+
+
+def merge_duplicates(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge vertices with identical coordinates: ``(vertices (k, 3), faces (m, 3))``.
+
+    STL stores three vertices per face, so without this every face would be its own island:
+    smooth normals would come out flat and no part would be closed.
+    """
+    v = np.ascontiguousarray(vertices, dtype=np.float64)
+    unique, inverse = np.unique(v, axis=0, return_inverse=True)
+    return unique, inverse.reshape(-1)[np.asarray(faces)]
 
 
 def load_mesh(path: str | Path, *, flat: bool = False) -> Mesh:
