@@ -207,3 +207,11 @@ def test_empty_scene_renders_the_background(renderer):
     renderer.render(OrbitCamera(), (8, 8), background=(1.0, 0.0, 0.0))
     assert (renderer.read() == (255, 0, 0)).all()
     assert renderer.pick(4, 4) is None
+
+
+def test_resizing_keeps_two_targets(renderer):
+    renderer.set_meshes([icosphere_mesh(2)])
+    for w in range(20, 30):
+        renderer.render(OrbitCamera(), (w, 16), msaa=4)
+    assert len(renderer._targets) == 2
+    assert renderer.read().shape == (16, 29, 3)

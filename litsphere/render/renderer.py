@@ -191,10 +191,19 @@ class SceneRenderer:
             self._vaos[key] = vao
         return vao
 
+    def _release_target(self, t: _Target) -> None:
+        for obj in (t.colour, t.depth, t.fbo, t.ms_fbo, *t.ms_attachments):
+            if obj is not None:
+                obj.release()
+
     def _target(self, size: tuple[int, int], samples: int) -> _Target:
+        """Framebuffers for (size, samples); the two most recently used are kept (a window
+        being resized does not pile up targets)."""
         key = (size[0], size[1], samples)
-        t = self._targets.get(key)
+        t = self._targets.pop(key, None)
         if t is None:
+            while len(self._targets) >= 2:
+                self._release_target(self._targets.pop(next(iter(self._targets))))
             colour = self.ctx.texture(size, 4)
             colour.filter = (GL_LINEAR, GL_LINEAR)
             depth = self.ctx.depth_renderbuffer(size)
@@ -206,7 +215,7 @@ class SceneRenderer:
                 ms_fbo = self.ctx.framebuffer(color_attachments=[ms_c], depth_attachment=ms_d)
                 att = (ms_c, ms_d)
             t = _Target(colour, depth, fbo, ms_fbo, att)
-            self._targets[key] = t
+        self._targets[key] = t  # (re)inserted last: dict order is least recently used first
         return t
 
     def _draw(self, plan: ScenePlan, view: np.ndarray, proj: np.ndarray) -> None:
@@ -337,9 +346,7 @@ class SceneRenderer:
             tex.release()
         self._spheres.clear()
         for t in self._targets.values():
-            for obj in (t.colour, t.depth, t.fbo, t.ms_fbo, *t.ms_attachments):
-                if obj is not None:
-                    obj.release()
+            self._release_target(t)
         self._targets.clear()
         if self._pick_target is not None:
             for obj in self._pick_target:
