@@ -21,6 +21,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--screenshot", metavar="PNG", help="render --frames frames, save the window, exit")
     p.add_argument("--frames", type=int, default=10, metavar="N", help="frames before the screenshot")
     p.add_argument("--size", default="1440x900", metavar="WxH", help="window size (default 1440x900)")
+    p.add_argument("--sphere", metavar="NAME", help="start editing this lit sphere")
+    p.add_argument("--select", type=int, metavar="INDEX", help="select this spherical triangle")
+    p.add_argument("--walkthrough", action="store_true", help="open the walkthrough window")
     return p
 
 
@@ -54,6 +57,9 @@ def run(args: argparse.Namespace) -> int:
         project = None
     else:
         project = Project.load(Path(args.project) if args.project else demo_path())
+    if args.sphere is not None and project is not None and args.sphere not in project.spheres:
+        have = ", ".join(project.spheres) or "none"
+        raise InputError(f"--sphere: no lit sphere named {args.sphere!r} (the project has: {have})")
     if not has_display():
         print(NO_DISPLAY, file=sys.stderr)
         return 2
@@ -61,7 +67,8 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         return run_editor(project, screenshot=Path(args.screenshot) if args.screenshot else None,
-                          frames=args.frames, size=size)
+                          frames=args.frames, size=size, sphere=args.sphere, select=args.select,
+                          walkthrough=args.walkthrough)
     except RuntimeError as exc:
         if "glfwInit" in str(exc) or "glfw" in str(exc).lower():
             print(NO_DISPLAY, file=sys.stderr)

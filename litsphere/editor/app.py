@@ -351,11 +351,14 @@ class App:
         dialogs.show(self)
 
     def _help(self) -> None:
-        imgui.set_next_window_size(imgui.ImVec2(imgui.get_font_size() * 34, 0), imgui.Cond_.appearing)
-        visible, self.show_help = imgui.begin(HELP_TITLE, self.show_help)
+        vp = imgui.get_main_viewport()
+        imgui.set_next_window_pos(vp.get_center(), imgui.Cond_.appearing, imgui.ImVec2(0.5, 0.5))
+        imgui.set_next_window_bg_alpha(0.97)
+        visible, self.show_help = imgui.begin(HELP_TITLE, self.show_help,
+                                              imgui.WindowFlags_.always_auto_resize)
         if visible:
             for line in WALKTHROUGH:
-                imgui.bullet_text(line) if line else imgui.spacing()
+                imgui.text(line) if line else imgui.spacing()
         imgui.end()
 
     def runner_params(self, *, size=(1440, 900), ini: bool = True) -> hello_imgui.RunnerParams:
@@ -416,18 +419,20 @@ def _layout(app: App) -> hello_imgui.DockingParams:
 
 
 WALKTHROUGH = [
+    "The paper's Figure 5, in this editor:",
+    "",
     "1. File > Load image... (or drop a picture on the window). It shows in Source art.",
     "2. Press T (Add triangle) and click three points around a shaded, roughly spherical patch.",
-    "   A spherical triangle appears on the Hemisphere over normals not yet covered.",
-    "3. Drag the spherical triangle's vertices (or its inside) into place on the Hemisphere.",
-    "4. Press I (Instance) to make another spherical triangle from the same planar one;",
-    "   drag it into place too. The paper builds a hemisphere from two planar triangles this way.",
-    "5. Add a second planar triangle (T, three clicks) and instance it as needed,",
-    "   until the whole hemisphere is covered. Holes are filled (pull-push).",
-    "6. Slide the orange edge midpoints in Source art to even out the seams; add Blur",
-    "   in the Inspector if they still show.",
-    "7. In Preview, click a part of the model to give it the edited lit sphere",
-    "   (or choose per part in Spheres and parts). Drag to orbit, right-drag to pan, wheel to zoom.",
+    "   A spherical triangle appears on the Hemisphere, over normals not yet covered.",
+    "3. Drag its vertices (or its inside) into place on the Hemisphere.",
+    "4. Press I (Instance) to make another spherical triangle from the same planar one,",
+    "   and drag it into place too: two planar triangles can build a whole hemisphere.",
+    "5. Add a second planar triangle (T, three clicks) and instance it as needed, until the",
+    "   hemisphere is covered. Gaps are filled (pull-push).",
+    "6. Slide the orange edge midpoints in Source art to even out the seams;",
+    "   raise Blur in the Inspector if they still show.",
+    "7. In Preview, click a part of the model to give it the edited lit sphere (or choose",
+    "   per part in Spheres and parts). Drag: orbit, right-drag: pan, wheel: zoom.",
     "",
-    "Ctrl+Z / Ctrl+Shift+Z undo and redo every edit; a drag is one step. Ctrl+S saves.",
+    "Ctrl+Z / Ctrl+Shift+Z (Ctrl+Y) undo and redo every edit, a drag is one step. Ctrl+S saves.",
 ]

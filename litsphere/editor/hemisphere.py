@@ -83,7 +83,11 @@ def _draw_triangles(app, dl) -> None:
     sphere = state.sphere
     if sphere is None:
         return
-    for k, sph in enumerate(sphere.spherical):
+    order = [k for k in range(len(sphere.spherical)) if k != state.selected_spherical]
+    if state.selected_spherical is not None and state.selected_spherical < len(sphere.spherical):
+        order.append(state.selected_spherical)  # the selection is drawn on top
+    for k in order:
+        sph = sphere.spherical[k]
         sel = k == state.selected_spherical
         bad = app.spherical_problem(sph)
         n = np.asarray(sph.normals, dtype=np.float64)

@@ -48,8 +48,6 @@ def gui(app) -> None:
     imgui.same_line()
     if imgui.button("Reset view"):
         v.yaw, v.pitch, v.distance_scale, v.pan = 25.0, 10.0, 1.0, (0.0, 0.0)
-    imgui.same_line()
-    imgui.text_disabled("drag: orbit, right-drag: pan, wheel: zoom, click: give part the sphere")
     avail = imgui.get_content_region_avail()
     w, h = int(max(avail.x, 32)), int(max(avail.y, 32))
     pos = imgui.get_cursor_screen_pos()
@@ -66,6 +64,9 @@ def gui(app) -> None:
         draw.label(imgui.get_window_draw_list(), (pos.x + 12, pos.y + 12),
                    "No mesh: File > Load mesh... or drop an OBJ/PLY/STL/OFF/glTF file")
     io = imgui.get_io()
+    if imgui.is_item_hovered() and not imgui.is_item_active() and io.mouse_delta.x == 0 == io.mouse_delta.y:
+        imgui.set_item_tooltip("drag: orbit | right-drag: pan | wheel: zoom\n"
+                               "click a part: it wears the edited lit sphere")
     if imgui.is_item_hovered() and io.mouse_wheel != 0.0:
         v.distance_scale = float(np.clip(v.distance_scale * 0.9 ** io.mouse_wheel, 0.05, 20.0))
     app.orbiting = imgui.is_item_active() and io.mouse_drag_max_distance_sqr[0] >= 9.0

@@ -8,7 +8,8 @@ from imgui_bundle import hello_imgui, immapp
 
 
 def run_editor(project=None, *, screenshot: Path | None = None, frames: int = 10,
-               size: tuple[int, int] = (1440, 900)) -> int:
+               size: tuple[int, int] = (1440, 900), sphere: str | None = None,
+               select: int | None = None, walkthrough: bool = False) -> int:
     """Run the editor on ``project`` (None: a new empty one). Returns the exit status."""
     from litsphere.editor import files
     from litsphere.editor.app import App
@@ -18,6 +19,11 @@ def run_editor(project=None, *, screenshot: Path | None = None, frames: int = 10
     scripted = screenshot is not None
     app = App(project, recover=not scripted, autosave=not scripted)
     params = app.runner_params(size=size, ini=not scripted)
+    if sphere is not None:
+        app.state.select_sphere(sphere)
+    if select is not None:
+        app.state.select_spherical(select)
+    app.show_help = walkthrough
     if scripted:
         def count(a):
             if a.frame_count >= frames:

@@ -126,7 +126,9 @@ def _triangles_here(app):
 
 def _draw_triangles(app, dl) -> None:
     view, state = app.art_view, app.state
-    for planar in _triangles_here(app):
+    tris = _triangles_here(app)
+    tris.sort(key=lambda t: t.id == state.selected_planar)  # the selection is drawn on top
+    for planar in tris:
         sel = planar.id == state.selected_planar
         pts = view.to_screen(planar.points)
         mids = view.to_screen(geometry.planar_midpoints(planar.points, planar.midpoints))

@@ -1,0 +1,83 @@
+"""Regenerate the README's editor screenshots: docs/images/editor_*.png.
+
+Each picture is `litsphere edit PROJECT --screenshot PNG --frames N` (conventions §5), run under
+Xvfb when there is no display. The Figure 5 pictures use small projects written here, with the
+bundled demo's apple art and figure mesh.
+
+    .venv/bin/python tools/screenshots.py
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+DEMO = REPO / "examples" / "demo"
+OUT = REPO / "docs" / "images"
+C, R = 0.70710678, [0.0, 0.0, 1.0]
+
+# Two planar triangles on the apple: its lit left side and its darker right side (Figure 5 a, d).
+LIT = {"id": "lit", "image": "apple", "points": [[140, 245], [215, 150], [200, 380]],
+       "midpoints": [0.5, 0.5, 0.5]}
+DARK = {"id": "dark", "image": "apple", "points": [[300, 250], [415, 170], [385, 420]],
+        "midpoints": [0.5, 0.5, 0.5]}
+
+
+def project(spherical: list[dict], planar: list[dict], blur: float = 0.0) -> dict:
+    return {"litsphere": 1, "images": {"apple": str(DEMO / "art" / "apple.png")},
+            "spheres": {"apple": {"resolution": 512, "blur": blur, "fill": "pull-push",
+                                  "planar": planar, "spherical": spherical}},
+            "meshes": [{"path": str(DEMO / "figure.obj"), "parts": {"*": "apple"}}]}
+
+
+def sph(planar: str, a, b) -> dict:
+    return {"planar": planar, "normals": [R, a, b]}
+
+
+UL, UR, LL, LR = [-C, C, 0.0], [C, C, 0.0], [-C, -C, 0.0], [C, -C, 0.0]
+SHOTS = {
+    # (a) one planar triangle, its spherical triangle placed automatically
+    "editor_fig5_a": (project([{"planar": "lit", "normals": [[-0.2, 0.25, 0.95], [-0.55, 0.6, 0.58],
+                                                              [-0.6, -0.3, 0.74]]}], [LIT]), 0),
+    # (c) instanced once: two spherical triangles from the same planar one
+    "editor_fig5_c": (project([sph("lit", UL, LL), sph("lit", UR, UL)], [LIT]), 1),
+    # (g)/(h) two planar triangles, four spherical ones cover the hemisphere; blur evens seams
+    "editor_fig5_h": (project([sph("lit", UL, LL), sph("lit", UR, UL), sph("dark", LR, UR),
+                               sph("dark", LL, LR)], [LIT, DARK], blur=3.0), 2),
+}
+
+
+def main() -> int:
+    OUT.mkdir(parents=True, exist_ok=True)
+    cmd = [sys.executable, "-m", "litsphere.cli"]
+    if not os.environ.get("DISPLAY"):
+        if not shutil.which("xvfb-run"):
+            print("error: no display and no xvfb-run", file=sys.stderr)
+            return 2
+        cmd = ["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24"] + cmd
+    with tempfile.TemporaryDirectory() as tmp:
+        jobs = [("editor_demo", str(DEMO / "demo.litsphere.json"), ["--sphere", "skin", "--select", "0"])]
+        for name, (data, select) in SHOTS.items():
+            path = Path(tmp) / f"{name}.litsphere.json"
+            path.write_text(json.dumps(data))
+            jobs.append((name, str(path), ["--select", str(select)]))
+        jobs.append(("editor_walkthrough", str(DEMO / "demo.litsphere.json"), ["--walkthrough"]))
+        for name, proj, extra in jobs:
+            png = OUT / f"{name}.png"
+            run = cmd + ["edit", proj, "--screenshot", str(png), "--frames", "40"] + extra
+            res = subprocess.run(run, capture_output=True, text=True)
+            if res.returncode != 0:
+                print(res.stdout, res.stderr, file=sys.stderr)
+                return res.returncode
+            print(f"wrote {png.relative_to(REPO)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
