@@ -69,7 +69,7 @@ def test_part_named_by_material(files):
                f"left={files / 'red.png'}", "-o", out, "--size", "80x40", "--ortho") == 0
 
 
-def test_project(files):
+def test_project(files, capsys):
     from litsphere.core.images import save_png as save
 
     save(files / "art.png", np.full((40, 40, 3), 0.5, np.float32))
@@ -81,11 +81,12 @@ def test_project(files):
                                          "points": [[2, 2], [38, 2], [20, 38]],
                                          "midpoints": [0.5, 0.5, 0.5]}],
                              "spherical": [{"planar": "t", "normals": [[0, 0, 1], [1, 0, 0.2], [0, 1, 0.2]]}]}},
-        "meshes": [{"path": "two.obj", "parts": {"*": "grey"}}],
+        "meshes": [{"path": "two.obj", "parts": {"*": "grey", "torso": "grey"}}],
     }
     (files / "p.json").write_text(json.dumps(project))
     out = files / "project.png"
     assert run(files / "p.json", "-o", out, "--size", "80x40", "--ortho", "--msaa", "1") == 0
+    assert "warning: two.obj: no part named 'torso' (parts: left, right, shiny)" in capsys.readouterr().err
     img = np.asarray(Image.open(out)).astype(int)
     grey = encode_srgb8(np.array([0.5, 0.5, 0.5]))
     assert np.abs(img[LEFT] - grey).max() <= 2 and np.abs(img[RIGHT] - grey).max() <= 2
@@ -138,6 +139,14 @@ def test_bad_input_exits_2_with_one_line(files, capsys, args, message, monkeypat
     assert rc == 2
     assert len(err) == 1 and err[0].startswith("error: ") and message in err[0], err
     assert "Traceback" not in "\n".join(err)
+
+
+def test_warnings_are_one_line_each(files, capsys):
+    (files / "degen.obj").write_text(OBJ + "v 5 5 5\nf 1 1 2\n")
+    assert run(files / "degen.obj", "--sphere", files / "red.png", "-o", files / "d.png",
+               "--size", "16x16") == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"warning: {files / 'degen.obj'}: skipped 1 zero-area faces"]
 
 
 def test_bad_output(files, capsys):

@@ -13,6 +13,8 @@ from litsphere.errors import InputError
 
 DEFAULT_SIZE = (1024, 1024)
 DEFAULT_BACKGROUND = "48,48,54"
+#: Largest side accepted by --size (a 4-sample 8192² target already needs ~1 GB).
+MAX_SIZE = 8192
 PROJECT_SUFFIXES = (".json",)
 
 
@@ -61,8 +63,8 @@ def parse_size(text: str) -> tuple[int, int]:
     if not m:
         raise InputError(f"--size must look like 1024x768, got {text!r}")
     w, h = int(m.group(1)), int(m.group(2))
-    if not (1 <= w <= 16384 and 1 <= h <= 16384):
-        raise InputError(f"--size must be between 1x1 and 16384x16384, got {text!r}")
+    if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
+        raise InputError(f"--size must be between 1x1 and {MAX_SIZE}x{MAX_SIZE}, got {text!r}")
     return w, h
 
 
@@ -125,8 +127,13 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
                 raise InputError(f"a mesh part refers to sphere {name!r}, which the project lacks", src)
             renderer.set_sphere(name, project.bake(name))
         for mi, ref in enumerate(project.meshes):
+            names = {p.name for p in meshes[mi].parts} | {p.material for p in meshes[mi].parts}
             for part, sphere in ref.parts.items():
                 renderer.assign(mi, part, sphere)
+                if part != "*" and part not in names:
+                    known = ", ".join(sorted(n for n in names if n))
+                    print(f"warning: {ref.path}: no part named {part!r} (parts: {known})",
+                          file=sys.stderr)
     else:
         if args.sphere is None and not parts:
             raise InputError("rendering a mesh needs --sphere PNG (or --part NAME=PNG)", src)
@@ -220,7 +227,13 @@ def run(args: argparse.Namespace) -> int:
 
     ctx = create_headless_context()
     renderer = SceneRenderer(ctx)
-    build_scene(args, renderer)
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        build_scene(args, renderer)
+    for w in caught:  # one line each (e.g. zero-area faces skipped), not Python's format
+        print(f"warning: {w.message}", file=sys.stderr)
     camera = OrbitCamera(yaw=args.yaw, pitch=args.pitch, fov=args.fov, ortho=args.ortho)
     camera.fit(*renderer.bounds())
 

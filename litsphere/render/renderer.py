@@ -264,8 +264,9 @@ class SceneRenderer:
         """
         check_lookup(lookup)
         w, h = int(size[0]), int(size[1])
-        if w < 1 or h < 1:
-            raise ValueError(f"size must be positive (W, H), got {size!r}")
+        top = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384))
+        if not (1 <= w <= top and 1 <= h <= top):
+            raise ValueError(f"size must be (W, H) within 1..{top} on this GL, got {size!r}")
         if camera.centre is None:
             camera.fit(*(self.bounds() if self.meshes else ((0.0, 0.0, 0.0), 1.0)))
         samples = max(1, min(int(msaa), int(self.ctx.max_samples)))
