@@ -72,3 +72,32 @@ def test_progress_plain_lines(capsys):
     p.step("a")
     p.step("b")
     assert s.getvalue().splitlines()[-1].startswith("[" + "#" * 30 + "] 2/2 b")
+
+
+def test_interleaved_ms_runs_in_turns():
+    from litsphere.bench.metrics import interleaved_ms
+
+    order = []
+    out = interleaved_ms([lambda: order.append("a") or "A", lambda: order.append("b") or "B"], repeats=3, warmup=1)
+    assert order == ["a", "b"] * 4
+    assert [r for _, r in out] == ["A", "B"] and all(ms >= 0 for ms, _ in out)
+
+
+def test_gains_and_knee():
+    from litsphere.bench.analysis import gains, knee
+
+    rows = [
+        Row("res", "128", False, 4.0, 0, 0, 0, 10.0),
+        Row("res", "256", True, 2.0, 0, 0, 0, 20.0),
+        Row("res", "512", False, 1.0, 0, 0, 0, 40.0),
+        Row("res", "1024", False, 0.9, 0, 0, 0, 160.0),
+        Row("ss", "1", True, 1.0, 0, 0, 0, 10.0),
+        Row("ss", "2", False, 0.5, 0, 0, 0, 12.0),
+    ]
+    g = gains(rows)
+    assert [x.row.setting for x in g] == ["2", "512", "1024"]
+    assert g[0].per_ms == pytest.approx(0.25)
+    # RMS x ms: 40, 40, 40, 144 -> the first of the smallest (ties go to the cheaper setting).
+    assert knee([r for r in rows if r.group == "res"]).setting == "128"
+    rows[2].rms = 0.9  # 512 now 36: the knee
+    assert knee([r for r in rows if r.group == "res"]).setting == "512"

@@ -9,7 +9,7 @@ import numpy as np
 
 from litsphere.bench.cases import Case, exact_painting, grid_capture, painting, truth_map
 from litsphere.bench.footprint import footprint_bake
-from litsphere.bench.metrics import Error, disk_radius, map_error, median_ms
+from litsphere.bench.metrics import Error, disk_radius, interleaved_ms, map_error
 from litsphere.bench.report import Row
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.blur import angular_blur, disk_blur
@@ -77,17 +77,17 @@ def _row(group: str, setting: str, default: bool, err: Error, ms: float, measure
 
 def _bake_rows(inp: Inputs, group: str, variants: list[tuple[str, bool, Callable[[], object]]],
                truth: np.ndarray, measure: str = "sphere map vs analytic") -> Iterator[Row]:
-    for label, default, fn in variants:
-        ms, res = median_ms(fn, inp.cfg.repeats, warmup=0)
+    timed = interleaved_ms([fn for _, _, fn in variants], inp.cfg.repeats)
+    for (label, default, _), (ms, res) in zip(variants, timed, strict=True):
         yield _row(group, label, default, map_error(res.rgb, truth), ms, measure)
 
 
 def resolution_rows(inp: Inputs) -> Iterator[Row]:
     cfg = inp.cfg
     truth = inp.truth(cfg.eval_resolution)
-    for r in cfg.resolutions:
-        st = BakeSettings(resolution=r)
-        ms, res = median_ms(lambda st=st: bake_sphere(inp.case.sphere, inp.case.images, st), cfg.repeats, 0)
+    fns = [lambda r=r: bake_sphere(inp.case.sphere, inp.case.images, BakeSettings(resolution=r))
+           for r in cfg.resolutions]
+    for r, (ms, res) in zip(cfg.resolutions, interleaved_ms(fns, cfg.repeats), strict=True):
         err = map_error(lookup(res.rgb, cfg.eval_resolution), truth)
         yield _row("resolution", str(r), r == cfg.resolution, err, ms, f"look-up at {cfg.eval_resolution}² vs analytic")
 
@@ -95,9 +95,9 @@ def resolution_rows(inp: Inputs) -> Iterator[Row]:
 def density_rows(inp: Inputs) -> Iterator[Row]:
     cfg = inp.cfg
     st = BakeSettings(resolution=cfg.resolution)
-    for rings, sectors in cfg.densities:
-        case = grid_capture(rings, sectors, inp.ortho, cfg.resolution)
-        ms, res = median_ms(lambda case=case: bake_sphere(case.sphere, case.images, st), cfg.repeats, 0)
+    cases = [grid_capture(rings, sectors, inp.ortho, cfg.resolution) for rings, sectors in cfg.densities]
+    timed = interleaved_ms([lambda c=c: bake_sphere(c.sphere, c.images, st) for c in cases], cfg.repeats)
+    for (rings, sectors), case, (ms, res) in zip(cfg.densities, cases, timed, strict=True):
         n = len(case.sphere.spherical)
         yield _row("density (rings×sectors)", f"{rings}×{sectors} ({n} tri)", (rings, sectors) == (cfg.rings, cfg.sectors),
                    map_error(res.rgb, inp.truth(cfg.resolution)), ms, "orthographic painting vs analytic")
@@ -147,8 +147,8 @@ def blur_rows(inp: Inputs) -> Iterator[Row]:
         ("angular, 1024 samples", False, lambda: angular_blur(baked, sigma, samples=1024)),
         (f"angular, all {inside}", False, lambda: angular_blur(baked, sigma, samples=inside)),
     ]
-    for label, default, fn in rows:
-        ms, out = median_ms(fn, max(1, min(cfg.repeats, 2)), 0)
+    timed = interleaved_ms([fn for _, _, fn in rows], max(1, min(cfg.repeats, 2)))
+    for (label, default, _), (ms, out) in zip(rows, timed, strict=True):
         yield _row("blur", label, default, map_error(out, ref), ms,
                    f"{r}² map vs angular σ={np.degrees(sigma):.1f}° of analytic")
 
@@ -165,8 +165,9 @@ def gpu_rows(inp: Inputs, ctx) -> Iterator[Row]:
     truth = inp.truth(cfg.resolution)
     for k in (1, 2):
         st = BakeSettings(resolution=cfg.resolution, supersample=k)
-        ms_np, a = median_ms(lambda st=st: bake_sphere(case.sphere, case.images, st), cfg.repeats, 0)
-        ms_gl, b = median_ms(lambda st=st: from_scratch(st), cfg.repeats, 1)
+        from_scratch(st)  # compile the program, upload the source
+        (ms_np, a), (ms_gl, b) = interleaved_ms(
+            [lambda st=st: bake_sphere(case.sphere, case.images, st), lambda st=st: from_scratch(st)], cfg.repeats)
         agree = 255.0 * float(np.abs(a.rgb - b.rgb).max())
         renderer = ctx.info.get("GL_RENDERER", "?")
         group = f"GPU bake, {k}×{k}"

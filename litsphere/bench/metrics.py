@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,3 +79,23 @@ def median_ms(fn: Callable[[], object], repeats: int = 3, warmup: int = 1) -> tu
         result = fn()
         times.append(time.perf_counter() - t0)
     return 1000.0 * float(np.median(times)), result
+
+
+def interleaved_ms(fns: Sequence[Callable[[], object]], repeats: int = 3, warmup: int = 0
+                   ) -> list[tuple[float, object]]:
+    """Median wall times (ms) of several functions timed in turns (f0, f1, ..., f0, f1, ...), so
+    that a burst of load from elsewhere on a shared machine hits every variant alike.
+
+    Returns [(ms, last result)] in the order of ``fns``.
+    """
+    results: list[object] = [None] * len(fns)
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(warmup):
+        for i, fn in enumerate(fns):
+            results[i] = fn()
+    for _ in range(max(1, repeats)):
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            results[i] = fn()
+            times[i].append(time.perf_counter() - t0)
+    return [(1000.0 * float(np.median(t)), r) for t, r in zip(times, results, strict=True)]

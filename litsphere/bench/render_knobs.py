@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.bench.metrics import image_error, median_ms
+from litsphere.bench.metrics import image_error, interleaved_ms
 from litsphere.bench.report import Row
 
 #: Background of the bench renders: a colour no lit sphere here produces, to find the object.
@@ -79,16 +79,19 @@ def render_rows(ctx, rgb_map: np.ndarray, meshes: list[tuple[str, object]], size
             edge = (cover > 0) & (cover < 1)
             rim = ndimage.binary_dilation(edge, iterations=2) & mask
             refs[lookup] = (_lin_to_srgb255(lin), mask, rim)
+        fns, labels = [], []
         for name, default, lookup, msaa, mips in variants:
-            _mipmaps(renderer, "bench", mips)
             if msaa > ctx.max_samples:
                 name += f" (driver max {ctx.max_samples})"
 
-            def frame(lookup=lookup, msaa=msaa, renderer=renderer, cam=cam):
+            def frame(lookup=lookup, msaa=msaa, mips=mips, renderer=renderer, cam=cam):
+                _mipmaps(renderer, "bench", mips)
                 renderer.render(cam, (size, size), lookup=lookup, msaa=msaa, background=BACKGROUND)
                 return renderer.read()
 
-            ms, img = median_ms(frame, repeats, warmup=1)
+            fns.append(frame)
+            labels.append((name, default, lookup))
+        for (name, default, lookup), (ms, img) in zip(labels, interleaved_ms(fns, repeats, warmup=1), strict=True):
             ref, mask, rim = refs[lookup]
             err = image_error(img, ref, mask, rim)
             yield Row(f"render: {label}", name, default, err.rms, err.max, err.rim_rms, err.rim_max, ms,

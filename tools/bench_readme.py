@@ -1,0 +1,91 @@
+"""Regenerate the bench material of the README: docs/images/bench.png, docs/images/bench.csv and
+the generated blocks of docs/bench.md (the table, and the paragraph on the defaults with the
+measured knee and the best accuracy per millisecond).
+
+    .venv/bin/python tools/bench_readme.py            # the full run (about 1.5 min on 2 cores)
+    .venv/bin/python tools/bench_readme.py --quick    # a check that the tool works (not for the README)
+
+Everything between ``<!-- bench:BEGIN name -->`` and ``<!-- bench:END name -->`` in docs/bench.md is
+replaced; the prose around it is kept.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from litsphere.bench.analysis import gains, group, knee  # noqa: E402
+from litsphere.bench.report import markdown, plot, write_csv  # noqa: E402
+from litsphere.bench.runner import run_bench  # noqa: E402
+
+
+def _fmt_row(r) -> str:
+    return f"{r.setting} ({r.rms:.2f} RMS, {r.ms:.0f} ms)"
+
+
+def _series(rs, what: str = "rms") -> str:
+    return ", ".join(f"{r.setting}: {getattr(r, what):.2f} RMS ({r.rim_rms:.2f} rim) at {r.rel:.2f}x" for r in rs)
+
+
+def defaults_text(res) -> str:
+    """The measured facts behind each default, one line per knob (numbers only; the prose that
+    interprets them is hand-written around the block)."""
+    rows = res.rows
+    lines = []
+    for name in ("resolution", "density (rings×sectors)", "supersample"):
+        rs = group(rows, name)
+        k = knee(rs)
+        lines.append(f"- **{name}**: {_series(rs)}; knee (least RMS x time) at **{k.setting if k else '?'}**.")
+    for name in ("source filter", "colour", "fill (1 in 7 triangles missing)", "blur"):
+        lines.append(f"- **{name}**: {_series(group(rows, name))}.")
+    for mesh in sorted({r.group for r in rows if r.group.startswith("render: ")}):
+        lines.append(f"- **{mesh}**: {_series(group(rows, mesh))}.")
+    gpu = [r for r in rows if r.group.startswith("GPU") and not r.default]
+    for r in gpu:
+        lines.append(f"- **{r.group}**: GPU at {r.rel:.2f}x the numpy time; {r.note}.")
+    g = gains(rows)
+    if g:
+        lines.append("")
+        lines.append(
+            "Accuracy bought per second of extra time, over each knob's default (every setting that "
+            "is both more accurate and slower): "
+            + "; ".join(f"{x.row.group} = {x.row.setting}: {1000 * x.per_ms:.2f} RMS/s "
+                        f"(−{x.drop:.2f} RMS for +{x.extra_ms:.0f} ms)" for x in g) + "."
+        )
+    return "\n".join(lines)
+
+
+def replace_block(text: str, name: str, body: str) -> str:
+    pat = re.compile(rf"(<!-- bench:BEGIN {name} -->\n).*?(<!-- bench:END {name} -->)", re.S)
+    if not pat.search(text):
+        raise SystemExit(f"docs/bench.md has no block {name!r}")
+    return pat.sub(lambda m: m.group(1) + body.rstrip() + "\n" + m.group(2), text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="quick sizes (checks the tool; do not commit)")
+    ap.add_argument("--out", type=Path, default=REPO / "docs", help="docs folder (default: docs/)")
+    args = ap.parse_args(argv)
+    res = run_bench(quick=args.quick)
+    images = args.out / "images"
+    images.mkdir(parents=True, exist_ok=True)
+    plot(res.rows, images / "bench.png", title=f"litsphere bench ({'quick' if args.quick else 'full'})")
+    write_csv(res.rows, images / "bench.csv")
+    doc = args.out / "bench.md"
+    text = doc.read_text(encoding="utf-8")
+    head = res.markdown().split("\n\n", 1)[0]
+    text = replace_block(text, "table", head + "\n\n" + markdown(res.rows) + "".join(f"\n- {n}" for n in res.notes))
+    text = replace_block(text, "defaults", defaults_text(res))
+    doc.write_text(text, encoding="utf-8")
+    print(f"wrote {images / 'bench.png'}, {images / 'bench.csv'}, {doc}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
