@@ -9,6 +9,9 @@
 //   SOLID_COLOUR        a bare flat-colour draw (no normal, no texture): parts with no sphere,
 //                       and the benchmark's baseline
 //   PICK_ID             writes the part's integer id (the picking pass)
+//   ENCODE_SRGB         the shader encodes its linear colour (single-sample frames, into plain
+//                       RGBA8); without it the colour stays linear and an sRGB multisample
+//                       target encodes it, so that the resolve averages in linear light
 
 #if defined(VERTEX_SHADER)
 uniform mat4 u_modelview;   // model (mesh centre offset) then view; rigid, no scale
@@ -44,16 +47,24 @@ void main() {
 }
 
 #elif defined(SOLID_COLOUR)
+#if defined(ENCODE_SRGB)
 #include "common.glsl"
+#endif
 uniform vec3 u_colour;  // linear light
 out vec4 f_colour;
 
 void main() {
+#if defined(ENCODE_SRGB)
     f_colour = vec4(encode_srgb(u_colour), 1.0);
+#else
+    f_colour = vec4(u_colour, 1.0);
+#endif
 }
 
 #else
+#if defined(ENCODE_SRGB)
 #include "common.glsl"
+#endif
 uniform sampler2D u_sphere;  // sRGB texture: texture() returns linear light
 #if defined(FLAT_NORMALS)
 in vec3 v_position;
@@ -97,7 +108,12 @@ void main() {
     vec2 xy = sphere_xy(n);
     // Disk (x right, y up) -> texture (s right, t down: row 0 of the image is uploaded first).
     vec2 uv = vec2(0.5 + 0.5 * xy.x, 0.5 - 0.5 * xy.y);
-    f_colour = vec4(encode_srgb(texture(u_sphere, uv).rgb), 1.0);
+    vec3 colour = texture(u_sphere, uv).rgb;
+#if defined(ENCODE_SRGB)
+    f_colour = vec4(encode_srgb(colour), 1.0);
+#else
+    f_colour = vec4(colour, 1.0);
+#endif
 }
 #endif
 #endif

@@ -18,6 +18,7 @@ MARKERS = {
     "pick": "out float f_id",
     "texture": "uniform sampler2D u_sphere",
     "normals": "in vec3 in_normal",
+    "encode": "vec3 encode_srgb(",
 }
 
 
@@ -46,7 +47,7 @@ def test_plain_scene_has_only_the_plain_lookup():
     assert plan.passes == ("colour",)
     assert plan.textures == ("clay",)
     assert len(plan.variants) == 1
-    assert present(all_code(plan)) == {"texture", "normals"}
+    assert present(all_code(plan)) == {"texture", "normals", "encode"}
     vs, fs = program_sources(plan.variants[0])
     assert "v_position" not in vs + fs  # not even the varying the perspective lookup needs
 
@@ -55,28 +56,30 @@ def test_scene_using_everything():
     meshes = [FakeMesh([FakePart("skin"), FakePart("eyes")]), FakeMesh([FakePart("x")], flat=True)]
     spheres = {"skin": "s1", "x": "s2"}  # "eyes" has none: solid
     plan = plan_scene(meshes, lambda mi, p: spheres.get(p.name), lookup="perspective", msaa=4)
-    assert plan.passes == ("colour", "resolve")
+    assert plan.passes == ("colour", "resolve", "copy")
     assert plan.textures == ("s1", "s2")
-    assert set(plan.variants) == {Variant(perspective=True), Variant(solid=True),
-                                  Variant(perspective=True, flat=True)}
+    # multisampled: the sRGB target encodes, so no variant carries the shader's encode
+    assert set(plan.variants) == {Variant(perspective=True, encode=False),
+                                  Variant(solid=True, encode=False),
+                                  Variant(perspective=True, flat=True, encode=False)}
     assert present(all_code(plan)) == {"perspective", "flat", "solid", "texture", "normals"}
 
 
 def test_flat_mesh_reads_no_normal_buffer():
     (variant,) = plan_scene([FakeMesh(flat=True)], lambda mi, p: "s").variants
     assert not variant.needs_normals
-    assert present("".join(program_sources(variant))) == {"flat", "texture"}
+    assert present("".join(program_sources(variant))) == {"flat", "texture", "encode"}
 
 
 def test_perspective_lookup_is_dropped_under_ortho():
     plan = plan_scene([FakeMesh()], lambda mi, p: "s", lookup="perspective", ortho=True)
-    assert present(all_code(plan)) == {"texture", "normals"}
+    assert present(all_code(plan)) == {"texture", "normals", "encode"}
 
 
 def test_solid_only_scene_has_no_texture():
     plan = plan_scene([FakeMesh()], lambda mi, p: None, msaa=1)
     assert plan.textures == ()
-    assert present(all_code(plan)) == {"solid"}
+    assert present(all_code(plan)) == {"solid", "encode"}
 
 
 def test_pick_plan_is_its_own_pass():
@@ -94,7 +97,8 @@ def test_bad_plan_arguments():
 
 
 VARIANTS = [Variant(), Variant(perspective=True), Variant(flat=True),
-            Variant(perspective=True, flat=True), Variant(solid=True), Variant(pick=True)]
+            Variant(perspective=True, flat=True), Variant(solid=True), Variant(pick=True),
+            Variant(encode=False), Variant(solid=True, encode=False)]
 
 
 @pytest.mark.gl

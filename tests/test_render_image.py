@@ -162,9 +162,13 @@ def test_msaa_smooths_the_silhouette(renderer):
     renderer.render(cam, (64, 64), msaa=4)
     soft = renderer.read()[..., 0]
     assert set(np.unique(hard)) <= {0, 255}
-    partial = ((soft > 10) & (soft < 245)).sum()
-    assert partial > 40  # edge pixels got intermediate coverage
-    assert renderer.last_plan.passes == ("colour", "resolve")
+    partial = soft[(soft > 10) & (soft < 245)]
+    assert partial.size > 40  # edge pixels got intermediate coverage
+    assert renderer.last_plan.passes == ("colour", "resolve", "copy")
+    # Averaged in linear light: 1, 2, 3 of 4 samples give the sRGB codes of 0.25, 0.5, 0.75
+    # (137, 188, 225), not 64, 128, 191 as averaging encoded values would.
+    linear_codes = np.array([137, 188, 225])
+    assert (np.abs(partial[:, None].astype(int) - linear_codes).min(axis=1) <= 1).all()
 
 
 def test_texture_is_sampled_as_srgb(renderer):

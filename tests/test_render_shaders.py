@@ -135,8 +135,8 @@ def test_bad_arguments_are_value_errors():
 def test_shaders_come_from_the_installed_package():
     pkg = resources.files("litsphere.shaders")
     assert pkg.joinpath("matcap.glsl").is_file()
-    src = preprocess("matcap.glsl", "FRAGMENT_SHADER")
-    assert "encode_srgb" in src  # common.glsl was found through the package too
+    src = preprocess("matcap.glsl", "FRAGMENT_SHADER", {"ENCODE_SRGB": True})
+    assert "vec3 encode_srgb(vec3 linear)" in src  # common.glsl was found through the package too
 
 
 @pytest.mark.gl

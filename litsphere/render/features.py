@@ -12,7 +12,9 @@ Features:
 - ``flat``: facet normals from screen derivatives (a mesh loaded with ``flat=True``);
 - ``solid``: a part with no lit sphere is drawn in one flat colour (no texture);
 - ``pick``: the integer-id pass, planned only when a pick is asked for;
-- MSAA: a multisample target plus a resolve pass, only when ``msaa > 1``.
+- MSAA: only when ``msaa > 1``: a multisample sRGB target the shader writes linear colour to
+  (``encode`` off), a resolve pass that averages in linear light, and a copy of the encoded
+  bytes into the plain RGBA8 texture; single-sample frames encode in the shader instead.
 
 Back-face culling is draw state, not code: it is on for parts that are closed and wound
 outwards (``MeshPart.closed``), whose back faces are always hidden; open parts are drawn
@@ -38,6 +40,7 @@ class Variant:
     flat: bool = False
     solid: bool = False
     pick: bool = False
+    encode: bool = True
 
     def defines(self) -> dict[str, object]:
         """The feature defines of this variant (absent features are not defined at all)."""
@@ -46,6 +49,7 @@ class Variant:
             "FLAT_NORMALS": self.flat and not (self.solid or self.pick),
             "SOLID_COLOUR": self.solid and not self.pick,
             "PICK_ID": self.pick,
+            "ENCODE_SRGB": self.encode and not self.pick,
         }
         return {k: True for k, on in names.items() if on}
 
@@ -92,10 +96,11 @@ class ScenePlan:
 
     @property
     def passes(self) -> tuple[str, ...]:
-        """GPU passes of the frame: ``pick``; or ``colour`` then ``resolve`` when multisampled."""
+        """GPU passes of the frame: ``pick``; ``colour``; or ``colour``, ``resolve`` (linear
+        light) and ``copy`` (encoded bytes into the plain texture) when multisampled."""
         if self.pick:
             return ("pick",)
-        return ("colour", "resolve") if self.msaa > 1 else ("colour",)
+        return ("colour", "resolve", "copy") if self.msaa > 1 else ("colour",)
 
     def sources(self) -> dict[Variant, tuple[str, str]]:
         """(vertex, fragment) GLSL of every variant, as compiled."""
@@ -140,6 +145,7 @@ def plan_scene(
     if int(msaa) < 1:
         raise ValueError(f"msaa must be >= 1, got {msaa!r}")
     perspective = lookup == "perspective" and not ortho
+    encode = int(msaa) == 1
     draws = []
     for mi, mesh in enumerate(meshes):
         for pi, part in enumerate(mesh.parts):
@@ -149,8 +155,8 @@ def plan_scene(
                 continue
             sphere = sphere_of(mi, part)
             if sphere is None:
-                draws.append(Draw(mi, pi, Variant(solid=True), None, cull))
+                draws.append(Draw(mi, pi, Variant(solid=True, encode=encode), None, cull))
             else:
-                variant = Variant(perspective=perspective, flat=bool(mesh.flat))
+                variant = Variant(perspective=perspective, flat=bool(mesh.flat), encode=encode)
                 draws.append(Draw(mi, pi, variant, sphere, cull))
     return ScenePlan(draws=tuple(draws), msaa=1 if pick else int(msaa), pick=pick)

@@ -18,6 +18,7 @@ from litsphere.render.meshes import Mesh
 from litsphere.render.shaders import build_program
 
 GL_SRGB8_ALPHA8 = 0x8C43
+GL_FRAMEBUFFER_SRGB = 0x8DB9
 GL_LINEAR_MIPMAP_LINEAR = 0x2703
 GL_LINEAR = 0x2601
 #: Colour of parts that have no lit sphere (linear light).
@@ -50,13 +51,24 @@ def encode_srgb8_fast(rgb: np.ndarray) -> np.ndarray:
 
 @dataclass
 class _Target:
-    """Framebuffers of one (size, samples): the plain colour result, MSAA, and the pick buffer."""
+    """Framebuffers of one (size, samples).
+
+    ``colour``/``fbo``: the plain RGBA8 result. With samples > 1 also ``ms_fbo`` (an sRGB
+    multisample colour texture + depth) and ``mid_fbo`` (its single-sample sRGB resolve); their
+    objects are in ``extra`` for release.
+    """
 
     colour: object
     depth: object
     fbo: object
-    ms_fbo: object | None
-    ms_attachments: tuple
+    ms_fbo: object | None = None
+    mid_fbo: object | None = None
+    extra: tuple = ()
+
+
+def srgb_to_linear(c: float) -> float:
+    """One sRGB-encoded value in [0, 1] -> linear light."""
+    return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
 
 
 class SceneRenderer:
@@ -192,7 +204,7 @@ class SceneRenderer:
         return vao
 
     def _release_target(self, t: _Target) -> None:
-        for obj in (t.colour, t.depth, t.fbo, t.ms_fbo, *t.ms_attachments):
+        for obj in (t.colour, t.depth, t.fbo, t.ms_fbo, t.mid_fbo, *t.extra):
             if obj is not None:
                 obj.release()
 
@@ -208,13 +220,14 @@ class SceneRenderer:
             colour.filter = (GL_LINEAR, GL_LINEAR)
             depth = self.ctx.depth_renderbuffer(size)
             fbo = self.ctx.framebuffer(color_attachments=[colour], depth_attachment=depth)
-            ms_fbo, att = None, ()
+            t = _Target(colour, depth, fbo)
             if samples > 1:
-                ms_c = self.ctx.renderbuffer(size, 4, samples=samples)
+                ms_c = self.ctx.texture(size, 4, samples=samples, internal_format=GL_SRGB8_ALPHA8)
                 ms_d = self.ctx.depth_renderbuffer(size, samples=samples)
-                ms_fbo = self.ctx.framebuffer(color_attachments=[ms_c], depth_attachment=ms_d)
-                att = (ms_c, ms_d)
-            t = _Target(colour, depth, fbo, ms_fbo, att)
+                mid = self.ctx.texture(size, 4, internal_format=GL_SRGB8_ALPHA8)
+                t.ms_fbo = self.ctx.framebuffer(color_attachments=[ms_c], depth_attachment=ms_d)
+                t.mid_fbo = self.ctx.framebuffer(color_attachments=[mid])
+                t.extra = (ms_c, ms_d, mid)
         self._targets[key] = t  # (re)inserted last: dict order is least recently used first
         return t
 
@@ -273,15 +286,25 @@ class SceneRenderer:
         plan = self.plan(camera, lookup, samples)
         view, proj = camera.view(), camera.projection(w / h)
         target = self._target((w, h), samples)
-        fbo = target.ms_fbo if samples > 1 else target.fbo
+        bg = [float(c) for c in background]
+        if samples > 1:
+            # Linear colour into an sRGB multisample target: the GPU encodes each sample and the
+            # resolve averages in linear light; then the encoded bytes are copied as they are
+            # (FRAMEBUFFER_SRGB off) into the plain texture the editor shows.
+            self.ctx.enable_direct(GL_FRAMEBUFFER_SRGB)
+            fbo, bg = target.ms_fbo, [srgb_to_linear(c) for c in bg]
+        else:
+            fbo = target.fbo  # the shader encodes (ENCODE_SRGB)
         fbo.use()
         self.ctx.viewport = (0, 0, w, h)
-        fbo.clear(*[float(c) for c in background], 1.0, depth=1.0)
+        fbo.clear(*bg, 1.0, depth=1.0)
         self.ctx.enable(self.ctx.DEPTH_TEST)
         self._draw(plan, view, proj)
         self.ctx.disable(self.ctx.CULL_FACE)
         if samples > 1:
-            self.ctx.copy_framebuffer(target.fbo, target.ms_fbo)
+            self.ctx.copy_framebuffer(target.mid_fbo, target.ms_fbo)
+            self.ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
+            self.ctx.copy_framebuffer(target.fbo, target.mid_fbo)
         self.last_plan = plan
         self._last = (view, proj, (w, h), target)
         self._pick_valid = False
