@@ -174,7 +174,10 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
 
 
 def _progress(done: int, total: int, width: int = 30) -> None:
+    """A one-line bar on stderr, redrawn only when it grows (short logs when not a terminal)."""
     filled = int(width * done / total)
+    if done not in (1, total) and filled == int(width * (done - 1) / total):
+        return
     bar = "#" * filled + "." * (width - filled)
     sys.stderr.write(f"\rturntable [{bar}] {done}/{total}")
     if done == total:
