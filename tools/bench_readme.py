@@ -60,6 +60,32 @@ def defaults_text(res) -> str:
     return "\n".join(lines)
 
 
+def read_rows(path: Path) -> list:
+    import csv
+
+    from litsphere.bench.report import Row
+
+    rows = []
+    with open(path, encoding="utf-8") as fh:
+        for d in csv.DictReader(fh):
+            kw = {k: float(v) for k, v in d.items() if k not in ("group", "setting", "default", "measure", "note")}
+            rows.append(Row(group=d["group"], setting=d["setting"], default=d["default"] == "True",
+                            measure=d["measure"], note=d["note"], **kw))
+    return rows
+
+
+def from_csv(out: Path) -> int:
+    from types import SimpleNamespace
+
+    rows = read_rows(out / "images" / "bench.csv")
+    plot(rows, out / "images" / "bench.png", title="litsphere bench (full)")
+    doc = out / "bench.md"
+    doc.write_text(replace_block(doc.read_text(encoding="utf-8"), "defaults",
+                                 defaults_text(SimpleNamespace(rows=rows))), encoding="utf-8")
+    print(f"rebuilt {doc} (defaults block) and the plot from {out / 'images' / 'bench.csv'}")
+    return 0
+
+
 def replace_block(text: str, name: str, body: str) -> str:
     pat = re.compile(rf"(<!-- bench:BEGIN {name} -->\n).*?(<!-- bench:END {name} -->)", re.S)
     if not pat.search(text):
@@ -71,7 +97,11 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="quick sizes (checks the tool; do not commit)")
     ap.add_argument("--out", type=Path, default=REPO / "docs", help="docs folder (default: docs/)")
+    ap.add_argument("--from-csv", action="store_true",
+                    help="measure nothing: rebuild the plot and the defaults block from docs/images/bench.csv")
     args = ap.parse_args(argv)
+    if args.from_csv:
+        return from_csv(args.out)
     res = run_bench(quick=args.quick)
     images = args.out / "images"
     images.mkdir(parents=True, exist_ok=True)

@@ -21,15 +21,19 @@ class Gain:
         return self.drop / self.extra_ms
 
 
-def gains(rows: Sequence[Row]) -> list[Gain]:
-    """Settings that are both more accurate and slower than their group's default, best first."""
+def gains(rows: Sequence[Row], min_drop: float = 0.05, min_extra: float = 0.05) -> list[Gain]:
+    """Settings that are both more accurate and slower than their group's default, best first.
+
+    Differences within timing or rounding noise do not count: the RMS must drop by at least
+    ``min_drop`` of the default's and the time grow by at least ``min_extra`` of it.
+    """
     default = {r.group: r for r in rows if r.default}
     out = []
     for r in rows:
         d = default.get(r.group)
         if d is None or r is d or r.group.startswith("GPU"):
             continue
-        if r.rms < d.rms and r.ms > d.ms:
+        if r.rms < (1 - min_drop) * d.rms and r.ms > (1 + min_extra) * d.ms:
             out.append(Gain(r, d.rms - r.rms, r.ms - d.ms))
     return sorted(out, key=lambda g: g.per_ms, reverse=True)
 
