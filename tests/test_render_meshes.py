@@ -6,6 +6,8 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from litsphere.errors import DegenerateWarning, InputError
 from litsphere.render.meshes import build_mesh, face_normals, load_mesh, smooth_normals
@@ -221,3 +223,30 @@ def test_ply_stl_off_round_trip_with_smooth_closed_parts(tmp_path, suffix):
     p = part.positions.astype(np.float64)
     cos = np.einsum("ij,ij->i", part.normals, p / np.linalg.norm(p, axis=1, keepdims=True))
     assert cos.min() > 0.999  # smooth (radial), not facet normals
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(3, 12).flatmap(
+        lambda n: st.tuples(
+            st.lists(st.tuples(*[st.floats(-1e3, 1e3, allow_nan=False, width=32)] * 3),
+                     min_size=n, max_size=n),
+            st.lists(st.tuples(*[st.integers(0, n - 1)] * 3), min_size=1, max_size=20),
+        )
+    ),
+    st.booleans(),
+)
+def test_any_triangle_soup_gives_finite_unit_normals_or_a_clear_error(soup, flat):
+    """Degenerate geometry: a mesh or an InputError, never NaN (style.md rule 5)."""
+    verts, faces = soup
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DegenerateWarning)
+        try:
+            mesh = build_mesh([("p", np.array(verts, float), np.array(faces), None)], flat=flat)
+        except InputError as exc:
+            assert "zero area" in str(exc) or "no extent" in str(exc)
+            return
+    for part in mesh.parts:
+        assert np.all(np.isfinite(part.positions)) and np.all(np.isfinite(part.normals))
+        np.testing.assert_allclose(np.linalg.norm(part.normals, axis=1), 1.0, atol=1e-5)
+        assert part.indices.max() < len(part.positions)

@@ -114,3 +114,29 @@ def test_picking_does_not_disturb_the_frame(scene):
     before = scene.read()
     scene.pick(*CENTRES["left"])
     np.testing.assert_array_equal(before, scene.read())
+
+
+def test_two_meshes_keep_their_places(gl_ctx):
+    """Each mesh is stored around its own centre; the scene puts them back where they were."""
+    from render_helpers import icosphere_mesh
+
+    r = SceneRenderer(gl_ctx)
+    try:
+        left = icosphere_mesh(2, radius=0.5, offset=(-2.0, 0.0, 0.0))
+        right = icosphere_mesh(2, radius=0.5, offset=(2.0, 0.0, 0.0))
+        r.set_meshes([left, right])
+        r.set_sphere("red", uniform_matcap(RED))
+        r.assign(0, "*", "red")
+        centre, radius = r.bounds()
+        np.testing.assert_allclose(centre, 0.0, atol=1e-6)
+        assert radius == pytest.approx(2.5, abs=1e-6)
+        r.render(OrbitCamera(ortho=True), (200, 100), msaa=1)
+        # height 100 spans 2 * 1.05 * 2.5: the spheres' centres at x = -2, 2 are 38 px off centre
+        px = int(round(100 / (2 * 1.05 * 2.5) * 2))
+        assert r.pick(100 - px, 50) == (0, "sphere") and r.pick(100 + px, 50) == (1, "sphere")
+        assert r.pick(100, 50) is None
+        img = r.read()
+        assert tuple(img[50, 100 - px]) == code(RED)
+        assert tuple(img[50, 100 + px]) != code(RED)  # mesh 1 has no sphere: solid grey
+    finally:
+        r.release()
