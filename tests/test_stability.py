@@ -314,3 +314,22 @@ def test_float32_and_float64_inputs_agree_through_both_bakes(gl_ctx, seed):
 def linear_to_srgb8(c) -> np.ndarray:
     c = np.asarray(c, np.float64)
     return np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
+
+
+# --------------------------------------------------------------------------- seams
+
+
+@pytest.mark.xfail(strict=True, reason="core (bake.composite): a supersampled layer is averaged "
+                   "before compositing, so where two triangles share an edge inside a texel their "
+                   "coverages conflate (0.25 + 0.75 -> 0.8125, not 1): seams of ~0.72 coverage along "
+                   "every shared edge, dark lines with fill 'none'. Composite per sub-sample instead. "
+                   "(gpu_bake copies the core's compositing and must change with it.)")
+def test_supersampled_bake_of_a_seamless_capture_has_no_seams():
+    from litsphere.core.spheremap import texel_centres
+
+    planar, spherical = exact_capture(rings_sectors(4, 8), 64.0, (64.0, 64.0), "a")
+    sphere = Sphere(resolution=128, planar=planar, spherical=spherical, name="seams")
+    r = bake_sphere(sphere, {"a": const_image(128, 128, GREY)}, BakeSettings(resolution=128, supersample=2, fill="none"))
+    xy = texel_centres(128)
+    inner = np.hypot(xy[..., 0], xy[..., 1]) < 0.6
+    assert r.coverage[inner].min() > 0.999
