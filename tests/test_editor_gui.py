@@ -274,3 +274,36 @@ def test_no_display_says_what_to_do(monkeypatch, capsys):
     assert main(["edit"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "xvfb-run" in err[0]
+
+
+def test_click_a_part_in_preview_drop_an_image_and_rename_a_sphere(display, tmp_path):
+    from editor_helpers import DEMO
+
+    out = {}
+
+    def body(ctx, app):
+        frames(ctx, 3)
+        st = app.state
+        st.select_sphere("hair")
+        frames(ctx, 2)
+        ctx.set_ref("Preview")
+        ctx.item_click("**/preview_canvas")  # the middle of the figure: its torso
+        frames(ctx, 2)
+        out["parts"] = dict(st.project.meshes[0].parts)
+        out["pick_undo"] = st.history.undo_label
+        n_images = len(st.project.images)
+        app.drops.append([str(DEMO / "art" / "apple.png")])
+        frames(ctx, 3)
+        out["images"] = (len(st.project.images) - n_images, st.image_name, st.image_name in app.images)
+        ctx.set_ref("Spheres and parts")
+        ctx.item_input_value("**/##rename", "curls")
+        frames(ctx, 2)
+        out["spheres"] = list(st.project.spheres)
+        out["parts_after"] = dict(st.project.meshes[0].parts)
+
+    run_editor(Project.load(copy_demo(tmp_path)), body)
+    assert out["parts"]["clothes"] == "hair", out["parts"]
+    assert out["pick_undo"].startswith("Give clothes")
+    assert out["images"] == (1, "apple_2", True)
+    assert "curls" in out["spheres"] and "hair" not in out["spheres"]
+    assert out["parts_after"]["clothes"] == "curls" and out["parts_after"]["hair"] == "curls"

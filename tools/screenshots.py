@@ -30,6 +30,7 @@ DARK = {"id": "dark", "image": "apple", "points": [[300, 250], [415, 170], [385,
 
 
 def project(spherical: list[dict], planar: list[dict], blur: float = 0.0) -> dict:
+    """A one-sphere project on the apple, worn by every part of the demo figure."""
     return {"litsphere": 1, "images": {"apple": str(DEMO / "art" / "apple.png")},
             "spheres": {"apple": {"resolution": 512, "blur": blur, "fill": "pull-push",
                                   "planar": planar, "spherical": spherical}},
@@ -41,10 +42,25 @@ def sph(planar: str, a, b) -> dict:
 
 
 UL, UR, LL, LR = [-C, C, 0.0], [C, C, 0.0], [-C, -C, 0.0], [C, -C, 0.0]
+def auto_placed() -> dict:
+    """Figure 5 (a) as the editor makes it: add the planar triangle, the spherical one follows."""
+    from litsphere.core.project import Project
+    from litsphere.editor.state import EditorState
+
+    state = EditorState(Project.from_dict(project([], []), DEMO))
+    state.image_name = "apple"
+    state.add_planar(LIT["points"])
+    data = state.project.to_dict()
+    fresh = project([], [])  # absolute paths again: the file is written elsewhere
+    data["images"], data["meshes"] = fresh["images"], fresh["meshes"]
+    data["spheres"]["apple"]["planar"][0]["id"] = "lit"
+    data["spheres"]["apple"]["spherical"][0]["planar"] = "lit"
+    return data
+
+
 SHOTS = {
     # (a) one planar triangle, its spherical triangle placed automatically
-    "editor_fig5_a": (project([{"planar": "lit", "normals": [[-0.2, 0.25, 0.95], [-0.55, 0.6, 0.58],
-                                                              [-0.6, -0.3, 0.74]]}], [LIT]), 0),
+    "editor_fig5_a": (auto_placed(), 0),
     # (c) instanced once: two spherical triangles from the same planar one
     "editor_fig5_c": (project([sph("lit", UL, LL), sph("lit", UR, UL)], [LIT]), 1),
     # (g)/(h) two planar triangles, four spherical ones cover the hemisphere; blur evens seams

@@ -130,8 +130,8 @@ def save(app, path: Path | None = None) -> bool:
     """Save (atomically, through Project.save); with no path yet, ask for one."""
     state = app.state
     target = path or state.path
-    if target is None:
-        save_as(app)
+    if target is None or (path is None and is_bundled_demo(target)):
+        save_as(app)  # a new project, or the demo shipped in the package: ask where to save
         return False
     try:
         state.project.save(target)
@@ -145,6 +145,15 @@ def save(app, path: Path | None = None) -> bool:
     userdirs.clear_recovery()
     state.info(f"Saved {target}")
     return True
+
+
+def is_bundled_demo(path: Path) -> bool:
+    try:
+        from litsphere.cli.edit import demo_path
+
+        return Path(path).resolve() == demo_path().resolve()
+    except (OSError, ImportError):
+        return False
 
 
 def save_as(app) -> None:

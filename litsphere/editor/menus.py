@@ -86,9 +86,7 @@ def show(app) -> None:
         if imgui.menu_item("Deselect / cancel", "Esc", False)[0]:
             app.guard(a.cancel)
         imgui.end_menu()
-    if imgui.begin_menu("View"):
-        hello_imgui.show_view_menu(hello_imgui.get_runner_params())
-        imgui.end_menu()
+    hello_imgui.show_view_menu(hello_imgui.get_runner_params())  # its own "View" menu
     if imgui.begin_menu("Help"):
         if imgui.menu_item("Walkthrough (paper, Figure 5)", "", app.show_help)[0]:
             app.show_help = not app.show_help

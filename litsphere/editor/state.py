@@ -86,7 +86,7 @@ class EditorState:
         self.project = project
         snap = project.to_dict()
         self.history = History(snap)
-        self.saved = copy.deepcopy(snap) if project.path is not None else None
+        self.saved = copy.deepcopy(snap)
         names = list(project.spheres)
         self.sphere_name = sphere if sphere in project.spheres else (names[0] if names else "")
         self.selected_planar: str | None = None
