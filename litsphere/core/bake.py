@@ -20,7 +20,7 @@ import numpy as np
 from litsphere.core import capture
 from litsphere.core.blur import disk_blur
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
-from litsphere.core.fill import nearest_fill, pull_push
+from litsphere.core.fill import nearest_fill, pull_push_planes, to_hwc
 from litsphere.core.images import SourceImage
 from litsphere.core.raster import (  # re-exported: other layers import them from here
     Layer,
@@ -118,14 +118,14 @@ def composite(layers: Sequence[Layer | None], resolution: int) -> np.ndarray:
 
 def finish(total: np.ndarray, settings: BakeSettings) -> tuple[np.ndarray, np.ndarray]:
     """Premultiplied (R, R, 4) -> (rgb (R, R, 3) float32 after fill and blur, coverage (R, R))."""
-    coverage = np.clip(total[..., 3], 0.0, 1.0)
-    premult = total[..., :3]
+    planes = np.asarray(total, dtype=np.float32).transpose(2, 0, 1)  # channel-first view
+    coverage = np.clip(planes[3], 0.0, 1.0)
     if settings.fill == "pull-push":
-        rgb = pull_push(premult, coverage)
+        rgb = to_hwc(pull_push_planes(planes[:3], coverage))
     elif settings.fill == "nearest":
-        rgb = nearest_fill(premult, coverage)
+        rgb = nearest_fill(to_hwc(planes[:3]), coverage)
     else:
-        rgb = premult.copy()
+        rgb = to_hwc(planes[:3])
     if settings.blur > 0.0:
         if settings.fill == "none":
             from scipy import ndimage
@@ -135,7 +135,8 @@ def finish(total: np.ndarray, settings: BakeSettings) -> tuple[np.ndarray, np.nd
             rgb = disk_blur(rgb, settings.blur)
     if settings.colour == "srgb":
         rgb = srgb_to_linear(rgb)
-    return np.clip(rgb, 0.0, 1.0).astype(np.float32, copy=False), coverage.astype(np.float32, copy=False)
+    np.clip(rgb, 0.0, 1.0, out=rgb)
+    return rgb, coverage
 
 
 def _srgb_view(image: SourceImage, cache: dict) -> SourceImage:
@@ -154,8 +155,9 @@ class IncrementalBaker:
     resolution, supersample, filter, colour); every call recomposites in list order, refills and
     reblurs. When only one triangle changed since the last call (an editor drag), the composite
     is updated only inside that triangle's old and new bounds, from cached composites of the
-    layers below and above it. ``images`` maps image names to SourceImage; assign ``.images`` to
-    change them.
+    layers below and above it. When nothing changed at all, the previous BakeResult itself is
+    returned (treat its arrays as read-only). ``images`` maps image names to SourceImage; assign
+    ``.images`` to change them.
     """
 
     def __init__(self, images: Mapping[str, SourceImage]):
@@ -164,11 +166,14 @@ class IncrementalBaker:
         self._srgb: dict = {}
         self._last: tuple | None = None  # (resolution, keys, layers, total (4, R, R))
         self._split: tuple | None = None  # (index, other keys, below, above)
+        self._problems: dict[bytes, str | None] = {}
+        self._result: tuple | None = None  # ((keys, settings), BakeResult) of the last call
         self.last_rebaked = 0  #: how many layers the last call had to bake
 
     def clear(self) -> None:
         self._layers.clear()
-        self._last = self._split = None
+        self._problems.clear()
+        self._last = self._split = self._result = None
 
     def bake(self, sphere: Sphere, settings: BakeSettings | None = None) -> BakeResult:
         st = settings or BakeSettings.for_sphere(sphere)
@@ -179,14 +184,22 @@ class IncrementalBaker:
         if not sphere.spherical:
             msgs.append(f"sphere {name!r} has no spherical triangles: the lit sphere is all hole")
         entries = []  # (key, normals, planar, image)
+        by_id: dict[str, capture.PlanarTriangle] = {}
+        for p in sphere.planar:
+            by_id.setdefault(p.id, p)
+        problems: dict[bytes, str | None] = {}
         for index, tri in enumerate(sphere.spherical):
-            planar = sphere.planar_by_id(tri.planar)
+            planar = by_id.get(tri.planar)
             if planar is None:
                 reason = f"refers to planar triangle {tri.planar!r}, which does not exist"
             elif planar.image not in self.images:
                 reason = f"its planar triangle {planar.id!r} uses image {planar.image!r}, which is not loaded"
             else:
-                reason = capture.spherical_problem(tri.normals)
+                nkey = np.asarray(tri.normals).tobytes() + str(np.asarray(tri.normals).dtype).encode()
+                if nkey not in problems:
+                    hit = self._problems.get(nkey, ...)
+                    problems[nkey] = capture.spherical_problem(tri.normals) if hit is ... else hit
+                reason = problems[nkey]
             if reason is not None:
                 msg = f"sphere {name!r}: spherical triangle {index} skipped: {reason}"
                 warnings.warn(msg, DegenerateWarning, stacklevel=2)
@@ -214,10 +227,15 @@ class IncrementalBaker:
         keys = [e[0] for e in entries]
         layers = [self._layers[k] for k in keys]
         self._layers = {k: self._layers[k] for k in keys}
+        self._problems = problems
         self.last_rebaked = len(todo)
+        if self._result is not None and self._result[0] == (keys, st, msgs) and self._last is not None:
+            return self._result[1]  # nothing changed since the last call: the same result
         total = self._composite(r, keys, layers)
         rgb, coverage = finish(total.transpose(1, 2, 0), st)
-        return BakeResult(rgb, coverage, msgs, skipped)
+        result = BakeResult(rgb, coverage, msgs, skipped)
+        self._result = ((keys, st, msgs), result)
+        return result
 
     def _composite(self, r: int, keys: list, layers: list) -> np.ndarray:
         """(4, R, R) premultiplied composite, updated in place when one layer changed."""

@@ -10,6 +10,7 @@ wa·A + wb·B + wc·C with w ∝ (n·(b×c), n·(c×a), n·(a×b)). That map is 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -116,26 +117,37 @@ def spherical_problem(normals: np.ndarray) -> str | None:
 
     normals : (3, 3) -- need not be unit length.
     The reason is a short phrase the editor can show, e.g. "vertices lie on one great circle".
+    (Plain Python floats: this runs for every triangle on every editor frame.)
     """
     n = np.asarray(normals, dtype=np.float64)
     if n.shape != (3, 3):
         return f"needs 3 normals of 3 components, got shape {n.shape}"
-    if not np.all(np.isfinite(n)):
+    v = n.tolist()
+    if not all(math.isfinite(c) for row in v for c in row):
         return "a normal is not finite"
-    length = np.linalg.norm(n, axis=1)
-    if np.any(length < TOL.zero_normal):
-        return f"normal {int(np.argmin(length))} is zero"
-    s = n / length[:, None]
-    if np.any(s[:, 2] < -TOL.back_facing_z):
-        return f"normal {int(np.argmin(s[:, 2]))} faces away from the viewer (z < 0)"
-    pairs = ((0, 1), (1, 2), (2, 0))
-    for i, j in pairs:
-        if np.linalg.norm(s[i] - s[j]) < TOL.coincident_chord:
+    s = []
+    for k, (x, y, z) in enumerate(v):
+        length = math.sqrt(x * x + y * y + z * z)
+        if length < TOL.zero_normal:
+            return f"normal {k} is zero"
+        s.append((x / length, y / length, z / length))
+    for k in range(3):
+        if s[k][2] < -TOL.back_facing_z:
+            return f"normal {k} faces away from the viewer (z < 0)"
+    longest = 0.0
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        d = math.dist(s[i], s[j])
+        if d < TOL.coincident_chord:
             return f"vertices {i} and {j} coincide"
-        if np.linalg.norm(s[i] + s[j]) < TOL.coincident_chord:
+        if math.hypot(*(a + b for a, b in zip(s[i], s[j], strict=True))) < TOL.coincident_chord:
             return f"vertices {i} and {j} are antipodal"
-    longest = max(np.linalg.norm(s[i] - s[j]) for i, j in pairs)
-    if abs(orientation(s)) < TOL.spherical_shape * longest**2:
+        longest = max(longest, d)
+    # det(S0, S1, S2) as S0 · ((S1 − S0) × (S2 − S0)): accurate for tiny triangles.
+    (ax, ay, az), (bx, by, bz), (cx, cy, cz) = s
+    ux, uy, uz = bx - ax, by - ay, bz - az
+    wx, wy, wz = cx - ax, cy - ay, cz - az
+    det = ax * (uy * wz - uz * wy) + ay * (uz * wx - ux * wz) + az * (ux * wy - uy * wx)
+    if abs(det) < TOL.spherical_shape * longest**2:
         return "vertices lie on one great circle"
     return None
 

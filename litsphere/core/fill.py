@@ -67,12 +67,26 @@ def pull_push(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
     fractional, and all zeros only if nothing at all is covered.
     """
     p0 = np.asarray(premultiplied, dtype=np.float32)
+    return to_hwc(pull_push_planes(np.moveaxis(p0, 2, 0), weight))
+
+
+def to_hwc(planes: np.ndarray) -> np.ndarray:
+    """(C, H, W) -> contiguous (H, W, C), one channel at a time (faster than a transposed copy)."""
+    out = np.empty(planes.shape[1:] + planes.shape[:1], dtype=planes.dtype)
+    for c in range(planes.shape[0]):
+        out[..., c] = planes[c]
+    return out
+
+
+def pull_push_planes(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """:func:`pull_push` on channel-first data: premultiplied (C, H, W), weight (H, W) ->
+    filled (C, H, W) float32. Channel-first so that numpy's inner loops run along rows."""
+    p0 = np.asarray(premultiplied, dtype=np.float32)
     w0 = np.clip(np.asarray(weight, dtype=np.float32), 0.0, 1.0)
-    c = p0.shape[2]
-    # Channel-first (C + 1, h, w) so that numpy's inner loops run along rows, not along 4 channels.
+    c = p0.shape[0]
     # Pull: a pyramid of (premultiplied colour, clamped weight).
     q = np.empty((c + 1,) + w0.shape, dtype=np.float32)
-    q[:c] = np.moveaxis(p0, 2, 0)
+    q[:c] = p0
     q[c] = w0
     levels = [q]
     while q.shape[1] > 1 or q.shape[2] > 1:
@@ -94,7 +108,7 @@ def pull_push(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
         up *= 1.0 - q[c]
         up += q[:c]
         x = up
-    return np.ascontiguousarray(np.moveaxis(x, 0, 2))
+    return x
 
 
 def nearest_fill(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
