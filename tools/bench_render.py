@@ -31,11 +31,11 @@ from litsphere.render.renderer import SceneRenderer  # noqa: E402
 
 def frame_ms(renderer, camera, size, frames, pick=False, **kw) -> float:
     """Median milliseconds per frame (render [+ one pick] + finish), after two warm-ups."""
-    return interleaved_ms(renderer, camera, size, frames, [(None, kw)], pick)[0]
+    return interleaved_ms(renderer, camera, size, frames, [(None, kw)], pick)[0][0]
 
 
-def interleaved_ms(renderer, camera, size, frames, configs, pick=False) -> list[float]:
-    """Median ms per frame of each ``(sphere for '*', render kwargs)`` config, measured in turns
+def interleaved_ms(renderer, camera, size, frames, configs, pick=False) -> list[tuple[float, float]]:
+    """(median, best) ms per frame of each ``(sphere for '*', render kwargs)`` config, in turns
     (frame k of every config before frame k + 1), so that load from other processes on this
     shared machine falls on all of them alike."""
     times: list[list[float]] = [[] for _ in configs]
@@ -51,7 +51,7 @@ def interleaved_ms(renderer, camera, size, frames, configs, pick=False) -> list[
             renderer.ctx.finish()
             if k >= 2:
                 times[i].append(time.perf_counter() - t)
-    return [1000 * statistics.median(t) for t in times]
+    return [(1000 * statistics.median(t), 1000 * min(t)) for t in times]
 
 
 def subdivided_bunny(times: int):
@@ -91,12 +91,15 @@ def bench_frames(ctx, size, frames, quick) -> None:
                 ("clay", {"msaa": msaa, "lookup": "plain"}),
                 ("clay", {"msaa": msaa, "lookup": "perspective"}),
             ])
-            for lk, ms in (("plain", plain), ("perspective", persp)):
-                rows.append([label, f"{mesh.face_count:,}", str(msaa), lk, f"{bare:.1f}", f"{ms:.1f}",
-                             f"{ms / bare:.2f}", f"{1000 / ms:.1f}"])
+            for lk, (ms, best) in (("plain", plain), ("perspective", persp)):
+                rows.append([label, f"{mesh.face_count:,}", str(msaa), lk, f"{bare[0]:.1f}",
+                             f"{ms:.1f}", f"{ms / bare[0]:.2f}", f"{best / bare[1]:.2f}",
+                             f"{1000 / ms:.1f}", f"{1000 / best:.1f}"])
         r.release()
-    table(f"Frames at {size[0]}x{size[1]} (median ms; ratio = lit sphere / bare flat colour)",
-          ["mesh", "faces", "msaa", "lookup", "bare ms", "lit ms", "ratio", "lit fps"], rows)
+    table(f"Frames at {size[0]}x{size[1]} (ms: median; ratio = lit sphere / bare flat colour, of "
+          "medians and of best frames; fps of the median and of the best frame)",
+          ["mesh", "faces", "msaa", "lookup", "bare ms", "lit ms", "ratio", "best ratio",
+           "lit fps", "best fps"], rows)
 
 
 def bench_normals(quick) -> None:
