@@ -2,20 +2,24 @@
 // GPU bake (issue 5): rasterize spherical 4-1 pieces into the sphere map.
 //
 // Geometry: per spherical triangle, a fan over the convex hull of its projected, tessellated
-// boundary arcs (disk coordinates, conventions §1), grown by a margin so it covers every texel
-// the triangle claims. The fragment shader rebuilds the texel's view-space normal from its disk
-// position, finds the first of the triangle's four pieces that holds it (three edge planes), takes
-// the exact gnomonic barycentrics w ∝ (n·(b×c), n·(c×a), n·(a×b)), maps them to the planar
-// piece and samples the source bilinearly (4 taps, texelFetch, linear-light float texture).
-// Output is premultiplied (rgb·α, α) and composited "over" in list order by blending.
+// boundary arcs (disk coordinates, conventions §1), grown by a margin so that it covers every
+// texel the triangle claims. For each covered texel the fragment shader takes k x k sub-samples;
+// each rebuilds its view-space normal from its disk position, tests it against the triangle's
+// three edge planes, picks the piece (corner k when n·gk > 0, else the centre), maps it by the
+// piece's homography -- the exact gnomonic barycentrics w ∝ (n·(b×c), n·(c×a), n·(a×b)) applied
+// to the planar piece -- and samples the source bilinearly (4 taps, texelFetch, float texture).
+// The mean is the triangle's premultiplied layer value (rgb·α, α) at that texel, composited
+// "over" the earlier triangles by blending, as litsphere.core.bake does.
 //
-// Per-triangle data, from litsphere.core.capture. Edges (std430, 3 dvec4 per triangle): the
-// unit edge planes e0..e2, inside when n·ek >= -slack for all k, in double precision as in the
-// numpy bake. Pieces (std430, 18 vec4 per triangle):
-//   [0..2]  edge planes again (float; unused by the shader)
-//   [3..5]  piece planes g0..g2 (corner piece k when n·gk > 0, else the centre piece 3)
-//   [6 + 3p + c]  column c of the homography H_p of piece p: planar = (n·H0, n·H1) / (n·H2),
-//                 in source pixels (origin top-left, y down)
+// Everything up to the source taps runs in double precision with the core's formulas, so that
+// sub-samples on the silhouette, on a triangle's edge or on the image border are in or out
+// exactly as in the numpy bake (float32 would flip some of them).
+//
+// Per-triangle data (std430 SSBO of dvec4, 18 per triangle), from litsphere.core.capture:
+//   [0..2]        unit edge planes e0..e2: inside when n·ek >= -slack for all k
+//   [3..5]        piece planes g0..g2
+//   [6 + 3p + c]  column c of the homography H_p of piece p: the planar point is
+//                 (n·H0, n·H1) / (n·H2), in source pixels (origin top-left, y down)
 
 #if defined VERTEX_SHADER
 
@@ -33,13 +37,12 @@ void main() {
 flat in int v_tri;
 out vec4 f_colour;
 
-layout(std430, binding = 0) readonly buffer Pieces { vec4 pieces[]; };
-layout(std430, binding = 1) readonly buffer Edges { dvec4 edges[]; };  // 3 per triangle
-uniform sampler2D u_source;      // rgb (linear or sRGB-encoded, see colour knob) + alpha
+layout(std430, binding = 0) readonly buffer Triangles { dvec4 tri[]; };
+uniform sampler2D u_source;      // rgb (linear or sRGB-encoded, see the colour knob) + alpha
 uniform ivec2 u_source_size;     // (W, H)
 uniform vec2 u_target_size;      // framebuffer size in texels (R, R)
 uniform int u_supersample;       // k: k x k sub-samples per texel
-uniform float u_slack;           // inside test slack (TOL.inside_slack)
+uniform float u_slack;           // inside-test slack (TOL.inside_slack)
 uniform int u_nearest;           // 1: nearest-pixel source filter, 0: bilinear
 
 vec4 tap(ivec2 p) {
@@ -48,19 +51,19 @@ vec4 tap(ivec2 p) {
     return vec4(t.rgb * t.a, t.a);
 }
 
-// Premultiplied bilinear sample at a point in source pixels (pixel (0,0) centre at (0.5,0.5)),
-// as litsphere.core.sampling: a point outside [0, W] x [0, H] samples nothing (a hole).
-vec4 bilinear(vec2 p) {
-    if (!(p.x >= 0.0 && p.y >= 0.0 && p.x <= float(u_source_size.x) && p.y <= float(u_source_size.y))) {
+// Premultiplied sample at a point in source pixels (pixel (0,0) centre at (0.5, 0.5)), as
+// litsphere.core.sampling: a point outside [0, W] x [0, H] samples nothing (a hole).
+vec4 sample_source(dvec2 p) {
+    if (!(p.x >= 0.0LF && p.y >= 0.0LF && p.x <= double(u_source_size.x) && p.y <= double(u_source_size.y))) {
         return vec4(0.0);
     }
     if (u_nearest != 0) {
         return tap(ivec2(floor(p)));
     }
-    vec2 q = p - 0.5;
-    vec2 f0 = floor(q);
-    vec2 f = q - f0;
-    ivec2 i0 = ivec2(f0);
+    dvec2 q = p - 0.5LF;
+    dvec2 q0 = floor(q);
+    vec2 f = vec2(q - q0);
+    ivec2 i0 = ivec2(q0);
     vec4 c00 = tap(i0);
     vec4 c10 = tap(i0 + ivec2(1, 0));
     vec4 c01 = tap(i0 + ivec2(0, 1));
@@ -68,11 +71,9 @@ vec4 bilinear(vec2 p) {
     return mix(mix(c00, c10, f.x), mix(c01, c11, f.x), f.y);
 }
 
-// Premultiplied sample of triangle v_tri at a sub-sample; vec4(0) where it does not claim it.
-// ``col`` and ``row`` are texel coordinates (column from the left, row from the top, as in
-// conventions §1). The disk test and z run in double precision with the core's formulas, so
-// that texels at the silhouette are in or out exactly as in the numpy bake.
-vec4 sample_piece(double col, double row) {
+// Premultiplied sample of triangle v_tri at texel coordinates (column from the left, row from
+// the top, conventions §1); vec4(0) where the triangle does not claim the point.
+vec4 sample_triangle(double col, double row) {
     double r = double(u_target_size.x);
     double x = 2.0LF * (col / r) - 1.0LF;
     double y = 1.0LF - 2.0LF * (row / r);
@@ -80,41 +81,35 @@ vec4 sample_piece(double col, double row) {
     if (rr > 1.0LF) {
         return vec4(0.0);
     }
-    dvec3 nd = dvec3(x, y, sqrt(1.0LF - rr));
-    int t = v_tri * 3;
+    dvec3 n = dvec3(x, y, sqrt(1.0LF - rr));
+    int o = v_tri * 18;
     double slack = double(u_slack);
-    if (dot(nd, edges[t].xyz) < -slack || dot(nd, edges[t + 1].xyz) < -slack
-        || dot(nd, edges[t + 2].xyz) < -slack) {
+    if (dot(n, tri[o].xyz) < -slack || dot(n, tri[o + 1].xyz) < -slack || dot(n, tri[o + 2].xyz) < -slack) {
         return vec4(0.0);
     }
-    vec3 n = vec3(nd);
-    int o = v_tri * 18;
     int piece = 3;
     for (int k = 2; k >= 0; --k) {
-        if (dot(n, pieces[o + 3 + k].xyz) > 0.0) {
+        if (dot(n, tri[o + 3 + k].xyz) > 0.0LF) {
             piece = k;
         }
     }
     int h = o + 6 + 3 * piece;
-    float hw = dot(n, pieces[h + 2].xyz);
-    if (!(hw > 0.0)) {
+    double hw = dot(n, tri[h + 2].xyz);
+    if (!(hw > 0.0LF)) {
         return vec4(0.0);
     }
-    vec2 p = vec2(dot(n, pieces[h].xyz), dot(n, pieces[h + 1].xyz)) / hw;
-    return bilinear(p);
+    return sample_source(dvec2(dot(n, tri[h].xyz), dot(n, tri[h + 1].xyz)) / hw);
 }
 
-// One fragment per texel and triangle: the mean of the k x k sub-samples is this triangle's
-// layer value, composited "over" the earlier triangles by blending (as core.bake does).
 void main() {
-    // Texel (i, j): gl_FragCoord.xy = (i + 0.5, R - j - 0.5) with GL's rows bottom-up.
+    // Texel (i, j): gl_FragCoord.xy = (i + 0.5, R - j - 0.5), GL's rows running bottom-up.
     double i = double(gl_FragCoord.x) - 0.5LF;
     double j = double(u_target_size.y) - double(gl_FragCoord.y) - 0.5LF;
     double k = double(u_supersample);
     vec4 acc = vec4(0.0);
     for (int sy = 0; sy < u_supersample; ++sy) {
         for (int sx = 0; sx < u_supersample; ++sx) {
-            acc += sample_piece(i + (double(sx) + 0.5LF) / k, j + (double(sy) + 0.5LF) / k);
+            acc += sample_triangle(i + (double(sx) + 0.5LF) / k, j + (double(sy) + 0.5LF) / k);
         }
     }
     acc /= float(u_supersample * u_supersample);

@@ -234,21 +234,17 @@ class GpuBaker:
             d, v = self._prepared(job, margin)
             data.append(d)
             verts.append(v)
-        data = np.stack(data)
-        edges = np.ascontiguousarray(data[:, :3])  # (T, 3, 4) float64 for the double inside test
-        data = data.astype(np.float32)
+        data = np.ascontiguousarray(np.stack(data), dtype=np.float64)  # (T, 18, 4): dvec4 in the shader
         tris = [np.full(len(v), t, dtype=np.int32) for t, v in enumerate(verts)]
         src = sources[jobs[0].image]
         tex = self._texture(jobs[0].image, src)
         self.program["u_source_size"].value = (int(src.shape[1]), int(src.shape[0]))
         ssbo = ctx.buffer(data.tobytes())
-        edge_buf = ctx.buffer(edges.tobytes())
         vbo = ctx.buffer(np.concatenate(verts).tobytes())
         ibo = ctx.buffer(np.concatenate(tris).tobytes())
         vao = ctx.vertex_array(self.program, [(vbo, "2f", "in_disk"), (ibo, "1i", "in_tri")])
         try:
             ssbo.bind_to_storage_buffer(0)
-            edge_buf.bind_to_storage_buffer(1)
             tex.use(0)
             vao.render(self._moderngl.TRIANGLES)
         finally:
@@ -256,11 +252,10 @@ class GpuBaker:
             vbo.release()
             ibo.release()
             ssbo.release()
-            edge_buf.release()
 
 
 def job_data(job: RasterJob) -> np.ndarray:
-    """The 18 vec4 of one triangle in the shader's SSBO layout: (18, 4) float64."""
+    """The 18 dvec4 of one triangle in the shader's SSBO layout: (18, 4) float64."""
     from litsphere.core.capture import classify_planes, piece_homographies
 
     g = classify_planes(np.asarray(job.normals, dtype=np.float64)).T  # (6, 3)
