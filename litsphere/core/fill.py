@@ -84,31 +84,86 @@ def pull_push_planes(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarra
     p0 = np.asarray(premultiplied, dtype=np.float32)
     w0 = np.clip(np.asarray(weight, dtype=np.float32), 0.0, 1.0)
     c = p0.shape[0]
-    # Pull: a pyramid of (premultiplied colour, clamped weight).
-    q = np.empty((c + 1,) + w0.shape, dtype=np.float32)
-    q[:c] = p0
-    q[c] = w0
-    levels = [q]
-    while q.shape[1] > 1 or q.shape[2] > 1:
+    if w0.shape[0] == 1 and w0.shape[1] == 1:
+        return p0 / np.where(w0 > 0.0, w0, 1.0)
+    # Pull: a pyramid of (premultiplied colour, clamped weight); level 0 is the input itself.
+    p, w = p0, w0
+    for axis in (1, 2):
+        if p.shape[axis] > 1:
+            p, w = _down(p, axis), _down(w[None], axis)[0]
+    q = np.concatenate([p, w[None]])
+    levels = []
+    while True:
+        den = q[c]
+        q *= np.minimum(den, 1.0) / np.where(den > 0.0, den, 1.0)  # x·min(w, 1) = num·scale
+        levels.append(q)
+        if q.shape[1] == 1 and q.shape[2] == 1:
+            break
         for axis in (1, 2):
             if q.shape[axis] > 1:
                 q = _down(q, axis)
-        den = q[c]
-        scale = np.minimum(den, 1.0) / np.where(den > 0.0, den, 1.0)  # x·min(w, 1) = num·scale
-        q *= scale
-        levels.append(q)
-    # Push: x = p + (1 − w)·up(coarser x), from the top down.
+    # Push: x = p + (1 − w)·up(coarser x), from the top down to level 1.
     top = levels[-1]
     x = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
     for q in reversed(levels[:-1]):
-        up = x
-        for axis in (1, 2):
-            if up.shape[axis] != q.shape[axis]:
-                up = _up(up, axis, q.shape[axis])
-        up *= 1.0 - q[c]
-        up += q[:c]
-        x = up
+        x = _blend(q[:c], q[c], _up2(x, q.shape[1:]))
+    # Level 0: texels of weight 1 are the input, bit for bit; only the others need the coarse level.
+    holes = np.flatnonzero(w0 < 1.0)
+    if len(holes) > 0.5 * w0.size:
+        return _blend(p0, w0, _up2(x, w0.shape))
+    out = p0.copy()
+    if len(holes):
+        j, i = np.divmod(holes, w0.shape[1])
+        up = _up_at(x, j, i)
+        keep = 1.0 - w0.ravel().take(holes)
+        for k in range(c):
+            plane = out[k].reshape(-1)
+            plane[holes] = plane.take(holes) + keep * up[k]
+    return out
+
+
+def _up2(x: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    for axis in (2, 1):  # columns first, on the smaller array: interleaving along rows is slow
+        if x.shape[axis] != shape[axis - 1]:
+            x = _up(x, axis, shape[axis - 1])
     return x
+
+
+def _blend(p: np.ndarray, w: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """p + (1 − w)·up, in place in ``up``."""
+    up *= 1.0 - w
+    up += p
+    return up
+
+
+def _up_at(x: np.ndarray, j: np.ndarray, i: np.ndarray) -> np.ndarray:
+    """The bilinear expansion of coarse x (C, h, w) (as :func:`_up` on both axes) at fine texels
+    (j, i) only: (C, N) float32."""
+    h, w = x.shape[1:]
+
+    def taps(f: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
+        near = np.minimum(f >> 1, m - 1)
+        other = np.clip(near - 1 + 2 * (f & 1), 0, m - 1)  # the neighbour on f's side
+        return near, other
+
+    jn, jo = taps(j, h)
+    inear, iother = taps(i, w)
+    jn *= w
+    jo *= w
+    idx = (jn + inear, jn + iother, jo + inear, jo + iother)
+    q1, q3 = np.float32(0.25), np.float32(0.75)
+    out = np.empty((x.shape[0], len(j)), dtype=np.float32)
+    for c in range(x.shape[0]):
+        plane = x[c].ravel()
+        near = plane.take(idx[0]) * q3
+        near += plane.take(idx[1]) * q1
+        other = plane.take(idx[2]) * q3
+        other += plane.take(idx[3]) * q1
+        near *= q3
+        other *= q1
+        near += other
+        out[c] = near
+    return out
 
 
 def nearest_fill(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
