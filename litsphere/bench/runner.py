@@ -115,6 +115,7 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
         notes.append("rows without an error figure: " + ", ".join(f"{r.group}/{r.setting}" for r in bad))
     while bar.done < bar.total:
         bar.step("done")
+    machine = _machine(ctx)
     if ctx is not None:
         ctx.release()
-    return BenchResult(rows, _machine(ctx), cfg, notes)
+    return BenchResult(rows, machine, cfg, notes)
