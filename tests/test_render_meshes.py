@@ -250,3 +250,29 @@ def test_any_triangle_soup_gives_finite_unit_normals_or_a_clear_error(soup, flat
         assert np.all(np.isfinite(part.positions)) and np.all(np.isfinite(part.normals))
         np.testing.assert_allclose(np.linalg.norm(part.normals, axis=1), 1.0, atol=1e-5)
         assert part.indices.max() < len(part.positions)
+
+
+def test_obj_bulk_and_line_parsing_agree(tmp_path):
+    """Interleaved v/f with relative indices, inline comments, polygons among triangles."""
+    text = """v 0 0 0
+v 1 0 0
+v 0 1 0
+f -3 -2 -1   # relative to the three vertices so far
+v 1 1 0
+v 2 1 0
+f 2 4 3
+f 2/7/1 5/7/1 4/7/1
+f 1 2 4 3
+"""
+    (part,) = load_mesh(write(tmp_path, "mix.obj", text)).parts
+    p = part.positions.astype(np.float64) + load_mesh(tmp_path / "mix.obj").centre
+    tris = {tuple(sorted(map(tuple, np.round(p[t], 6).tolist()))) for t in part.indices}
+    expected = {
+        ((0, 0, 0), (0, 1, 0), (1, 0, 0)),
+        ((0, 1, 0), (1, 0, 0), (1, 1, 0)),
+        ((1, 0, 0), (1, 1, 0), (2, 1, 0)),
+        ((0, 0, 0), (1, 0, 0), (1, 1, 0)),  # the quad, fan-triangulated
+        ((0, 0, 0), (0, 1, 0), (1, 1, 0)),
+    }
+    assert tris == {tuple(tuple(float(c) for c in v) for v in t) for t in expected}
+    assert part.face_count == 5

@@ -207,8 +207,11 @@ def build_mesh(
             nrm = np.repeat(fn[keep] / twice_area[keep, None], 3, axis=0)
             idx = np.arange(len(pos), dtype=np.uint32).reshape(-1, 3)
         else:
-            used, remapped = np.unique(f, return_inverse=True)
-            pos, f = local[used], remapped.reshape(-1, 3)
+            if keep.all():
+                pos = local  # already compact (_clean_part)
+            else:
+                used, remapped = np.unique(f, return_inverse=True)
+                pos, f = local[used], remapped.reshape(-1, 3)
             nrm, idx = smooth_normals(pos, f), f.astype(np.uint32)
         out.append(
             MeshPart(
