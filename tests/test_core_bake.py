@@ -238,3 +238,17 @@ def test_source_image_premultiplied_cache():
     pm = img.premultiplied()
     assert np.allclose(pm[0, 1], 0) and np.allclose(pm[1, 0], [0.25, 0.25, 0.25, 0.5])
     assert img.premultiplied() is pm
+
+
+def test_large_grids_bake_the_same_without_the_cached_z_plane(monkeypatch):
+    from litsphere.core import raster
+
+    sph, images = synthetic.synthetic_sphere(3, 8, resolution=64, art_size=128)
+    cached = bake_sphere(sph, images, BakeSettings(64, supersample=2)).rgb
+    monkeypatch.setattr(raster, "CACHED_GRID", 0)
+    raster._axes.cache_clear()
+    try:
+        fresh = bake_sphere(sph, images, BakeSettings(64, supersample=2)).rgb
+    finally:
+        raster._axes.cache_clear()
+    assert np.array_equal(cached, fresh)

@@ -127,19 +127,32 @@ def prepare(normals: np.ndarray, points: np.ndarray, midpoints: np.ndarray) -> P
     return Prepared(s, bounds, tests, g.transpose(0, 2, 1), hom)
 
 
-@lru_cache(maxsize=16)
-def _axes(r: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Sub-sample coordinates for the whole map: x (R k,), y (R k,), nz (R k, R k), inside."""
+#: Sub-sample grids up to this many samples on a side keep their z plane cached (32 MiB at 2048).
+CACHED_GRID = 2048
+
+
+@lru_cache(maxsize=4)
+def _axes(r: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """Sub-sample coordinates for the whole map: x (R k,), y (R k,) and, for grids up to
+    CACHED_GRID, nz (R k, R k) and inside (R k, R k); larger grids compute them per triangle."""
     sub = (np.arange(k) + 0.5) / k
     c = (np.arange(r)[:, None] + sub[None, :]).ravel() / r
     x = 2.0 * c - 1.0
     y = 1.0 - 2.0 * c
-    r2 = (y * y)[:, None] + (x * x)[None, :]
-    inside = r2 <= 1.0
-    nz = np.sqrt(np.maximum(1.0 - r2, 0.0))
-    for a in (x, y, nz, inside):
-        a.setflags(write=False)
+    nz = inside = None
+    if r * k <= CACHED_GRID:
+        nz, inside = _z_plane(x, y)
+        nz.setflags(write=False)
+        inside.setflags(write=False)
+    x.setflags(write=False)
+    y.setflags(write=False)
     return x, y, nz, inside
+
+
+def _z_plane(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """nz = sqrt(1 − x² − y²) (0 outside the disk) and the disk mask, both (len(y), len(x))."""
+    r2 = (y * y)[:, None] + (x * x)[None, :]
+    return np.sqrt(np.maximum(1.0 - r2, 0.0)), r2 <= 1.0
 
 
 def rasterize(prep: Prepared, index: int, planar_image: SourceImage, resolution: int,
@@ -156,8 +169,11 @@ def rasterize(prep: Prepared, index: int, planar_image: SourceImage, resolution:
     h, w = j1 - j0, i1 - i0
     ax, ay, anz, ainside = _axes(r, k)
     x, y = ax[i0 * k : i1 * k], ay[j0 * k : j1 * k]
-    nz = anz[j0 * k : j1 * k, i0 * k : i1 * k]
-    inside = ainside[j0 * k : j1 * k, i0 * k : i1 * k].copy()
+    if anz is None:
+        nz, inside = _z_plane(x, y)
+    else:
+        nz = anz[j0 * k : j1 * k, i0 * k : i1 * k]
+        inside = ainside[j0 * k : j1 * k, i0 * k : i1 * k].copy()
     tests = prep.tests[index]
     for c in range(3):  # edge planes, over the bounding box
         d = (tests[0, c] * x)[None, :] + (tests[1, c] * y)[:, None]

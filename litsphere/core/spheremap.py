@@ -57,7 +57,7 @@ def xy_to_normal(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return n, inside
 
 
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=2)
 def _texel_normals_cached(resolution: int) -> tuple[np.ndarray, np.ndarray]:
     n, inside = xy_to_normal(texel_centres(resolution))
     n.setflags(write=False)
@@ -76,9 +76,14 @@ def texel_normals(resolution: int) -> tuple[np.ndarray, np.ndarray]:
     return _texel_normals_cached(int(resolution))
 
 
+@lru_cache(maxsize=8)
 def disk_mask(resolution: int) -> np.ndarray:
-    """``inside`` of :func:`texel_normals`: (R, R) bool."""
-    return texel_normals(resolution)[1]
+    """``inside`` of :func:`texel_normals` (without the normals): (R, R) bool, read-only."""
+    r = int(resolution)
+    c = 2.0 * (np.arange(r, dtype=np.float64) + 0.5) / r - 1.0
+    mask = (c * c)[:, None] + (c * c)[None, :] <= 1.0
+    mask.setflags(write=False)
+    return mask
 
 
 def normal_to_xy(normals: np.ndarray) -> np.ndarray:
