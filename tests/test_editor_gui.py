@@ -219,9 +219,18 @@ def test_unsaved_changes_prompt_on_quit_can_be_cancelled(display, tmp_path):
         n = app.frame_count
         frames(ctx, 3)
         out["running"] = app.frame_count > n and not st.exit_now
+        # the window's close button goes through GLFW's close callback: same question
+        on_close = app._glfw_callbacks[1]
+        on_close(app.window)
+        frames(ctx, 3)
+        out["close_dialog"] = getattr(app.dialog, "text", "")
+        click_dialog(ctx, "Please confirm", "Cancel")
+        frames(ctx, 3)
+        out["still_running"] = app.frame_count > n + 3 and not st.exit_now
 
     run_editor(Project.load(copy_demo(tmp_path)), body)
     assert "unsaved changes" in out["dialog"] and out["running"]
+    assert "unsaved changes" in out["close_dialog"] and out["still_running"]
 
 
 def test_autosave_and_recovery_after_a_crash(display, tmp_path, monkeypatch):

@@ -44,7 +44,19 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def has_display() -> bool:
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    """Whether a window can be opened: a display is named and GLFW can initialise on it."""
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return False
+    try:
+        import imgui_bundle  # noqa: F401  (points glfw at imgui_bundle's GLFW library first)
+        import glfw
+
+        glfw.ERROR_REPORTING = "ignore"
+        ok = bool(glfw.init())
+        glfw.terminate()
+        return ok
+    except Exception:  # noqa: BLE001 - let the runner try and report
+        return True
 
 
 def run(args: argparse.Namespace) -> int:

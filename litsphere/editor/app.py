@@ -377,6 +377,7 @@ class App:
         rp.callbacks.show_gui = lambda: self.guard(self._main_gui)
         rp.fps_idling.enable_idling = False
         rp.callbacks.post_init = _post_init
+        rp.callbacks.register_tests = _patient_test_engine
         rp.docking_params = _layout(self)
         if ini:
             rp.ini_folder_type = hello_imgui.IniFolderType.app_user_config_folder
@@ -389,6 +390,16 @@ class App:
 def _post_init() -> None:
     io = imgui.get_io()
     io.config_error_recovery_enable_assert = False  # a broken window is recovered, not fatal
+
+
+def _patient_test_engine() -> None:
+    """Scripted sessions (tests, the benchmark) on a slow machine may run past the Test
+    Engine's 60 s watchdog; give them ten minutes."""
+    engine = hello_imgui.get_imgui_test_engine()
+    if engine is not None:
+        io = imgui.test_engine.get_io(engine)
+        io.config_watchdog_warning = 300.0
+        io.config_watchdog_kill_test = 600.0
 
 
 def _layout(app: App) -> hello_imgui.DockingParams:
