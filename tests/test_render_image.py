@@ -219,3 +219,14 @@ def test_resizing_keeps_two_targets(renderer):
         renderer.render(OrbitCamera(), (w, 16), msaa=4)
     assert len(renderer._targets) == 2
     assert renderer.read().shape == (16, 29, 3)
+
+
+def test_sphere_mipmaps_average_in_linear_light(renderer):
+    """A black/white checker's coarser levels hold sRGB(0.5) = 187-188, not 128."""
+    checker = np.indices((16, 16)).sum(axis=0) % 2
+    renderer.set_sphere("c", np.repeat(checker[..., None], 3, axis=2).astype(np.float32))
+    tex = renderer._spheres["c"]
+    for level in (1, 2, 4):
+        side = 16 >> level
+        texels = np.frombuffer(tex.read(level=level), np.uint8).reshape(side, side, 4)[..., :3]
+        assert np.abs(texels.astype(int) - 188).max() <= 1, (level, texels.min(), texels.max())
