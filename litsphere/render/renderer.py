@@ -90,7 +90,8 @@ class SceneRenderer:
         self._assign: dict[tuple[int | None, str], str] = {}
         self._targets: dict[tuple[int, int, int], _Target] = {}
         self._pick_target = None
-        self._last: tuple | None = None  # (view, projection, size, meshes id, target)
+        self._last: tuple | None = None  # (view, projection, size, target) of the last frame
+        self._bounds: tuple[np.ndarray, float] | None = None
         self._pick_valid = False
         self.last_plan: ScenePlan | None = None
 
@@ -105,6 +106,7 @@ class SceneRenderer:
                 for b in bufs:
                     b.release()
         self.meshes = list(meshes)
+        self._bounds = None
         self._buffers = [
             [
                 (
@@ -175,14 +177,17 @@ class SceneRenderer:
         return None
 
     def bounds(self) -> tuple[np.ndarray, float]:
-        """Scene centre ``(3,) float64`` (middle of the bounds) and radius (§2)."""
+        """Scene centre ``(3,) float64`` (middle of the bounds) and radius (§2); cached per
+        :meth:`set_meshes`."""
         if not self.meshes:
             raise ValueError("no meshes set")
-        pts = [m.centre + p.positions.astype(np.float64) for m in self.meshes for p in m.parts]
-        allp = np.concatenate(pts)
-        centre = (allp.min(axis=0) + allp.max(axis=0)) / 2.0
-        radius = float(np.sqrt(((allp - centre) ** 2).sum(axis=1).max()))
-        return centre, radius
+        if self._bounds is None:
+            pts = [m.centre + p.positions.astype(np.float64) for m in self.meshes for p in m.parts]
+            allp = np.concatenate(pts)
+            centre = (allp.min(axis=0) + allp.max(axis=0)) / 2.0
+            radius = float(np.sqrt(((allp - centre) ** 2).sum(axis=1).max()))
+            self._bounds = (centre, radius)
+        return self._bounds[0].copy(), self._bounds[1]
 
     # -- drawing ------------------------------------------------------------------------------------
     def plan(self, camera: OrbitCamera, lookup: str = "plain", msaa: int = 4, pick: bool = False):
