@@ -90,3 +90,21 @@ def test_disk_blur_matches_plain_gaussian_away_from_the_rim():
 def test_angular_blur_of_constant_is_constant():
     img = np.full((24, 24, 3), 0.4, np.float32)
     assert np.allclose(angular_blur(img, 0.2, samples=500), 0.4, atol=1e-5)
+
+
+@pytest.mark.parametrize("shape", [(64, 64), (37, 50), (2, 9), (33, 2)])
+def test_pull_push_cache_with_dirty_rectangles_is_bit_exact(shape):
+    from litsphere.core.fill import PullPushCache, pull_push_planes
+
+    rng = np.random.default_rng(4)
+    w = (rng.random(shape) > 0.5).astype(np.float32)
+    p = rng.random((3,) + shape).astype(np.float32) * w
+    cache = PullPushCache()
+    pull_push_planes(p, w, cache=cache)
+    for _ in range(6):
+        r0, c0 = rng.integers(0, shape[0]), rng.integers(0, shape[1])
+        r1, c1 = rng.integers(r0, shape[0] + 1), rng.integers(c0, shape[1] + 1)
+        w[r0:r1, c0:c1] = (rng.random((r1 - r0, c1 - c0)) > 0.3)
+        p[:, r0:r1, c0:c1] = rng.random((3, r1 - r0, c1 - c0)) * w[r0:r1, c0:c1]
+        got = pull_push_planes(p, w, cache=cache, dirty=(slice(r0, r1), slice(c0, c1)))
+        assert np.array_equal(got, pull_push_planes(p, w))

@@ -20,7 +20,7 @@ import numpy as np
 from litsphere.core import capture
 from litsphere.core.blur import disk_blur
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
-from litsphere.core.fill import nearest_fill, pull_push_planes, to_hwc
+from litsphere.core.fill import PullPushCache, nearest_fill, pull_push_planes, to_hwc
 from litsphere.core.images import SourceImage
 from litsphere.core.raster import (  # re-exported: other layers import them from here
     Layer,
@@ -116,12 +116,16 @@ def composite(layers: Sequence[Layer | None], resolution: int) -> np.ndarray:
     return total.transpose(1, 2, 0)
 
 
-def finish(total: np.ndarray, settings: BakeSettings) -> tuple[np.ndarray, np.ndarray]:
-    """Premultiplied (R, R, 4) -> (rgb (R, R, 3) float32 after fill and blur, coverage (R, R))."""
+def finish(total: np.ndarray, settings: BakeSettings, *, cache: PullPushCache | None = None,
+           dirty: tuple[slice, slice] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Premultiplied (R, R, 4) -> (rgb (R, R, 3) float32 after fill and blur, coverage (R, R)).
+
+    cache, dirty : see ``fill.pull_push_planes`` (the incremental baker's drag frames).
+    """
     planes = np.asarray(total, dtype=np.float32).transpose(2, 0, 1)  # channel-first view
     coverage = np.clip(planes[3], 0.0, 1.0)
     if settings.fill == "pull-push":
-        rgb = to_hwc(pull_push_planes(planes[:3], coverage))
+        rgb = to_hwc(pull_push_planes(planes[:3], coverage, cache=cache, dirty=dirty))
     elif settings.fill == "nearest":
         rgb = nearest_fill(to_hwc(planes[:3]), coverage)
     else:
@@ -167,13 +171,15 @@ class IncrementalBaker:
         self._last: tuple | None = None  # (resolution, keys, layers, total (4, R, R))
         self._split: tuple | None = None  # (index, other keys, below, above)
         self._problems: dict[bytes, str | None] = {}
-        self._result: tuple | None = None  # ((keys, settings), BakeResult) of the last call
+        self._result: tuple | None = None  # ((keys, settings, msgs), BakeResult) of the last call
+        self._fill_cache = PullPushCache()
         self.last_rebaked = 0  #: how many layers the last call had to bake
 
     def clear(self) -> None:
         self._layers.clear()
         self._problems.clear()
         self._last = self._split = self._result = None
+        self._fill_cache = PullPushCache()
 
     def bake(self, sphere: Sphere, settings: BakeSettings | None = None) -> BakeResult:
         st = settings or BakeSettings.for_sphere(sphere)
@@ -195,7 +201,8 @@ class IncrementalBaker:
             elif planar.image not in self.images:
                 reason = f"its planar triangle {planar.id!r} uses image {planar.image!r}, which is not loaded"
             else:
-                nkey = np.asarray(tri.normals).tobytes() + str(np.asarray(tri.normals).dtype).encode()
+                arr = np.asarray(tri.normals)
+                nkey = arr.tobytes() + arr.dtype.char.encode()
                 if nkey not in problems:
                     hit = self._problems.get(nkey, ...)
                     problems[nkey] = capture.spherical_problem(tri.normals) if hit is ... else hit
@@ -231,14 +238,18 @@ class IncrementalBaker:
         self.last_rebaked = len(todo)
         if self._result is not None and self._result[0] == (keys, st, msgs) and self._last is not None:
             return self._result[1]  # nothing changed since the last call: the same result
-        total = self._composite(r, keys, layers)
-        rgb, coverage = finish(total.transpose(1, 2, 0), st)
+        previous = self._result[0][1] if self._result is not None else None
+        total, dirty = self._composite(r, keys, layers)
+        if previous != st:
+            dirty = None  # other settings: the cached first pull level is stale
+        rgb, coverage = finish(total.transpose(1, 2, 0), st, cache=self._fill_cache, dirty=dirty)
         result = BakeResult(rgb, coverage, msgs, skipped)
         self._result = ((keys, st, msgs), result)
         return result
 
-    def _composite(self, r: int, keys: list, layers: list) -> np.ndarray:
-        """(4, R, R) premultiplied composite, updated in place when one layer changed."""
+    def _composite(self, r: int, keys: list, layers: list) -> tuple[np.ndarray, tuple[slice, slice] | None]:
+        """(4, R, R) premultiplied composite, updated in place when one layer changed, and the
+        rows and columns that changed (None: possibly all)."""
         last = self._last
         changed = None
         if last is not None and last[0] == r and len(last[1]) == len(keys):
@@ -246,7 +257,8 @@ class IncrementalBaker:
             if len(diff) == 1:
                 changed = diff[0]
             elif not diff:
-                return last[3]
+                return last[3], (slice(0, 0), slice(0, 0))
+        dirty = None
         if changed is None:
             total = composite(layers, r).transpose(2, 0, 1)
             self._split = None
@@ -275,8 +287,11 @@ class IncrementalBaker:
                 region *= 1.0 - top[3]
                 region += top
                 total[:, rows, cols] = region
+                dirty = (rows, cols)
+            else:
+                dirty = (slice(0, 0), slice(0, 0))
         self._last = (r, keys, layers, total)
-        return total
+        return total, dirty
 
 
 def bake_sphere(

@@ -78,20 +78,69 @@ def to_hwc(planes: np.ndarray) -> np.ndarray:
     return out
 
 
-def pull_push_planes(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
+class PullPushCache:
+    """Remembers the first reduction of the last pull-push, so that when the input changed only
+    inside a rectangle (an editor drag) the next one re-pulls level 1 only there. The result is
+    bit for bit that of a fresh pull-push."""
+
+    def __init__(self) -> None:
+        self.raw1: np.ndarray | None = None  # (C + 1, h1, w1) level 1 before clamping
+
+    def first(self, p0: np.ndarray, w0: np.ndarray, dirty: tuple[slice, slice] | None) -> np.ndarray:
+        """Level 1 (unclamped, premultiplied + weight) of (p0 (C, H, W), w0 (H, W)); ``dirty``:
+        the rows and columns that changed since the last call (None: everything)."""
+        h, w = w0.shape
+        c = p0.shape[0]
+        ok = self.raw1 is not None and self.raw1.shape == (c + 1, (h + 1) // 2, (w + 1) // 2)
+        if dirty is None or not ok or h < 2 or w < 2:
+            self.raw1 = _first_reduction(p0, w0)
+            return self.raw1.copy()
+        rows, cols = dirty
+        if rows.stop <= rows.start or cols.stop <= cols.start:
+            return self.raw1.copy()
+        # Coarse cells whose taps (2i − 1 .. 2i + 2) touch the rectangle, plus one on each side
+        # (computed on an even-aligned slab, then dropped, so the kept ones see all four taps).
+        (ci0, ci1, fr0, fr1), (cj0, cj1, fc0, fc1) = (_span(rows, h), _span(cols, w))
+        slab = _first_reduction(p0[:, fr0:fr1, fc0:fc1], w0[fr0:fr1, fc0:fc1])
+        self.raw1[:, ci0:ci1, cj0:cj1] = slab[:, ci0 - fr0 // 2 : ci1 - fr0 // 2, cj0 - fc0 // 2 : cj1 - fc0 // 2]
+        return self.raw1.copy()
+
+
+def _span(changed: slice, n: int) -> tuple[int, int, int, int]:
+    """For fine indices [a, b) that changed (of n): coarse cells [c0, c1) to recompute and the
+    even-aligned fine slab [f0, f1) that computes them with all their taps."""
+    m = (n + 1) // 2
+    c0 = max((changed.start - 1) // 2, 0)
+    c1 = min(changed.stop // 2 + 1, m)
+    f0 = max(2 * (c0 - 1), 0)
+    f1 = min(2 * (c1 + 1) + 2, n)
+    return c0, c1, f0, f1
+
+
+def _first_reduction(p0: np.ndarray, w0: np.ndarray) -> np.ndarray:
+    """(C, H, W), (H, W) -> (C + 1, ceil(H/2), ceil(W/2)): premultiplied colour and weight, reduced."""
+    p, w = p0, w0
+    for axis in (1, 2):
+        if p.shape[axis] > 1:
+            p, w = _down(p, axis), _down(w[None], axis)[0]
+    return np.concatenate([p, w[None]])
+
+
+def pull_push_planes(premultiplied: np.ndarray, weight: np.ndarray, *, cache: PullPushCache | None = None,
+                     dirty: tuple[slice, slice] | None = None) -> np.ndarray:
     """:func:`pull_push` on channel-first data: premultiplied (C, H, W), weight (H, W) ->
-    filled (C, H, W) float32. Channel-first so that numpy's inner loops run along rows."""
+    filled (C, H, W) float32. Channel-first so that numpy's inner loops run along rows.
+
+    cache, dirty : with a PullPushCache from the previous call, only the rows and columns in
+    ``dirty`` (slices of the fine level) are assumed to have changed.
+    """
     p0 = np.asarray(premultiplied, dtype=np.float32)
     w0 = np.clip(np.asarray(weight, dtype=np.float32), 0.0, 1.0)
     c = p0.shape[0]
     if w0.shape[0] == 1 and w0.shape[1] == 1:
         return p0 / np.where(w0 > 0.0, w0, 1.0)
     # Pull: a pyramid of (premultiplied colour, clamped weight); level 0 is the input itself.
-    p, w = p0, w0
-    for axis in (1, 2):
-        if p.shape[axis] > 1:
-            p, w = _down(p, axis), _down(w[None], axis)[0]
-    q = np.concatenate([p, w[None]])
+    q = (cache or PullPushCache()).first(p0, w0, dirty)
     levels = []
     while True:
         den = q[c]
