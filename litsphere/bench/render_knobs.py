@@ -42,7 +42,10 @@ def sphere_mesh(subdivisions: int = 5):
 def _mipmaps(renderer, name: str, on: bool) -> None:
     import moderngl
 
-    tex = renderer._spheres[name]  # the renderer keeps one texture per lit sphere
+    textures = getattr(renderer, "_spheres", None)  # SceneRenderer has no public mipmap switch
+    if textures is None or name not in textures:
+        raise RuntimeError("bench: cannot reach SceneRenderer's sphere textures to switch mipmaps")
+    tex = textures[name]
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR if on else moderngl.LINEAR, moderngl.LINEAR)
 
 

@@ -82,12 +82,17 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
     ctx = None
     notes = []
     if use_gl:
+        from litsphere.errors import LitsphereError
         from litsphere.render.context import create_headless_context
 
-        ctx = create_headless_context()
+        try:
+            ctx = create_headless_context()
+        except LitsphereError as exc:
+            notes.append(f"OpenGL unavailable ({exc}): the GPU-bake and render rows are missing.")
+    if ctx is not None:
         if "llvmpipe" in ctx.info.get("GL_RENDERER", "").lower():
             notes.append("OpenGL here is Mesa llvmpipe (software): GPU and render times are CPU times.")
-    steps = 7 + (2 if ctx is not None else 0)
+    steps = 5 + (2 if ctx is not None else 0)
     bar = progress or Progress(steps)
     rows: list[Row] = []
     inp = bake_knobs.Inputs(cfg)
