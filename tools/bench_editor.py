@@ -95,6 +95,13 @@ def main(argv=None) -> int:
             k = app.frame_count
             drag(ctx, p, circle(p, 40.0, args.frames))
             phases[f"spherical vertex, {tag}"] = (k, app.frame_count)
+        # the same drag with the Preview window closed: what the 75k-face render costs
+        render = app.render_preview
+        app.render_preview = lambda *a, **k: None
+        k = app.frame_count
+        drag(ctx, p, circle(p, 40.0, args.frames))
+        phases["spherical vertex, 256, no preview"] = (k, app.frame_count)
+        app.render_preview = render
 
     params = app.runner_params(size=(w, h), ini=False)
     testing.run(test_function=body, runner_params=params, run_speed=testing.TestRunSpeed.fast)

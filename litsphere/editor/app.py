@@ -14,20 +14,17 @@ from litsphere.editor import (
     dialogs,
     files,
     geometry,
-    hemisphere,
-    inspector,
+    layout,
     menus,
     preview,
-    source_art,
-    spheres_parts,
     status_bar,
     userdirs,
 )
 from litsphere.editor.baking import Baking
+from litsphere.editor.imagecache import ImageCache
 from litsphere.editor.state import EditorState, Tool
 
 WINDOW_TITLE = "litsphere"
-HELP_TITLE = "Walkthrough"
 
 
 class Actions:
@@ -98,8 +95,7 @@ class App:
         self.on_frame = None  # optional hook(app) run at the start of every frame (bench, tests)
         self._frame_seen = -1
         self._last_frame = None
-        self._images: dict = {}
-        self._images_key = None
+        self.image_cache = ImageCache()
         self._assigned: dict = {}
         self._problems: dict = {}
         self.last_autosave = time.time()
@@ -161,46 +157,11 @@ class App:
     # ------------------------------------------------------------------ images
     @property
     def images(self) -> dict:
-        self._sync_images()
-        return self._images
+        """The project's source images by name, loaded once (a new dict when they change)."""
+        return self.image_cache.get(self.state.project, self.state.error)
 
     def images_cache_put(self, name: str, image) -> None:
-        self._sync_images()
-        new = dict(self._images)
-        new[name] = image
-        self._images = new
-        self._images_key = self._image_key()
-
-    def _image_key(self):
-        project = self.state.project
-        return repr(sorted((k, str(project.resolve(v.path)) if v.path is not None else None,
-                            repr(v.swatch)) for k, v in project.images.items()))
-
-    def _sync_images(self) -> None:
-        key = self._image_key()
-        if key == self._images_key:
-            return
-        from litsphere.core.images import load_image
-        from litsphere.core.swatches import make_swatch
-
-        project = self.state.project
-        old, new = self._images, {}
-        for name, ref in project.images.items():
-            swatch, path = ref.swatch, ref.path
-            have = old.get(name)
-            try:
-                if swatch:
-                    new[name] = have if (have is not None and have.path is None and
-                                         getattr(have, "_spec", None) == swatch) else make_swatch(swatch, name)
-                    new[name]._spec = swatch
-                elif path is not None:
-                    p = project.resolve(path).resolve()
-                    new[name] = have if (have is not None and have.path is not None and
-                                         Path(have.path).resolve() == p) else load_image(p, name)
-            except Exception as exc:  # noqa: BLE001 - a bad image: report, keep going
-                self.state.error(f"image {name!r}: {exc}")
-        self._images = new
-        self._images_key = key
+        self.image_cache.put(self.state.project, name, image, self.state.error)
 
     # ------------------------------------------------------------------ per frame
     def begin_frame(self) -> None:
@@ -329,7 +290,7 @@ class App:
             self.state.warn(f"drag-and-drop unavailable: {exc}")
 
     # ------------------------------------------------------------------ windows
-    def _window(self, module):
+    def window_gui(self, module):
         def gui():
             self.begin_frame()
             saved = imgui.internal.ErrorRecoveryState()
@@ -347,19 +308,8 @@ class App:
         self.begin_frame()
         menus.shortcuts(self)
         if self.show_help:
-            self._help()
+            layout.walkthrough(self)
         dialogs.show(self)
-
-    def _help(self) -> None:
-        vp = imgui.get_main_viewport()
-        imgui.set_next_window_pos(vp.get_center(), imgui.Cond_.appearing, imgui.ImVec2(0.5, 0.5))
-        imgui.set_next_window_bg_alpha(0.97)
-        visible, self.show_help = imgui.begin(HELP_TITLE, self.show_help,
-                                              imgui.WindowFlags_.always_auto_resize)
-        if visible:
-            for line in WALKTHROUGH:
-                imgui.text(line) if line else imgui.spacing()
-        imgui.end()
 
     def runner_params(self, *, size=(1440, 900), ini: bool = True) -> hello_imgui.RunnerParams:
         rp = hello_imgui.RunnerParams()
@@ -378,7 +328,7 @@ class App:
         rp.fps_idling.enable_idling = False
         rp.callbacks.post_init = _post_init
         rp.callbacks.register_tests = _patient_test_engine
-        rp.docking_params = _layout(self)
+        rp.docking_params = layout.docking(self)
         if ini:
             rp.ini_folder_type = hello_imgui.IniFolderType.app_user_config_folder
             rp.ini_filename = "litsphere/editor_layout.ini"
@@ -400,50 +350,3 @@ def _patient_test_engine() -> None:
         io = imgui.test_engine.get_io(engine)
         io.config_watchdog_warning = 300.0
         io.config_watchdog_kill_test = 600.0
-
-
-def _layout(app: App) -> hello_imgui.DockingParams:
-    splits = []
-    for initial, new, direction, ratio in (
-        ("MainDockSpace", "Right", imgui.Dir.right, 0.30),
-        ("MainDockSpace", "Middle", imgui.Dir.right, 0.44),
-        ("Right", "RightBottom", imgui.Dir.down, 0.5),
-        ("Middle", "MiddleBottom", imgui.Dir.down, 0.45),
-    ):
-        s = hello_imgui.DockingSplit()
-        s.initial_dock, s.new_dock, s.direction, s.ratio = initial, new, direction, ratio
-        splits.append(s)
-    windows = []
-    for module, space in ((source_art, "MainDockSpace"), (hemisphere, "Middle"),
-                          (preview, "Right"), (spheres_parts, "RightBottom"),
-                          (inspector, "MiddleBottom")):
-        w = hello_imgui.DockableWindow()
-        w.label = module.TITLE
-        w.dock_space_name = space
-        w.gui_function = app._window(module)
-        w.can_be_closed = True
-        windows.append(w)
-    params = hello_imgui.DockingParams()
-    params.docking_splits = splits
-    params.dockable_windows = windows
-    return params
-
-
-WALKTHROUGH = [
-    "The paper's Figure 5, in this editor:",
-    "",
-    "1. File > Load image... (or drop a picture on the window). It shows in Source art.",
-    "2. Press T (Add triangle) and click three points around a shaded, roughly spherical patch.",
-    "   A spherical triangle appears on the Hemisphere, over normals not yet covered.",
-    "3. Drag its vertices (or its inside) into place on the Hemisphere.",
-    "4. Press I (Instance) to make another spherical triangle from the same planar one,",
-    "   and drag it into place too: two planar triangles can build a whole hemisphere.",
-    "5. Add a second planar triangle (T, three clicks) and instance it as needed, until the",
-    "   hemisphere is covered. Gaps are filled (pull-push).",
-    "6. Slide the orange edge midpoints in Source art to even out the seams;",
-    "   raise Blur in the Inspector if they still show.",
-    "7. In Preview, click a part of the model to give it the edited lit sphere (or choose",
-    "   per part in Spheres and parts). Drag: orbit, right-drag: pan, wheel: zoom.",
-    "",
-    "Ctrl+Z / Ctrl+Shift+Z (Ctrl+Y) undo and redo every edit, a drag is one step. Ctrl+S saves.",
-]

@@ -1,0 +1,69 @@
+"""The docking layout of the editor's windows, and the in-app walkthrough (paper, Figure 5)."""
+
+from __future__ import annotations
+
+from imgui_bundle import hello_imgui, imgui
+
+from litsphere.editor import hemisphere, inspector, preview, source_art, spheres_parts
+
+WALKTHROUGH_TITLE = "Walkthrough"
+WALKTHROUGH = [
+    "The paper's Figure 5, in this editor:",
+    "",
+    "1. File > Load image... (or drop a picture on the window). It shows in Source art.",
+    "2. Press T (Add triangle) and click three points around a shaded, roughly spherical patch.",
+    "   A spherical triangle appears on the Hemisphere, over normals not yet covered.",
+    "3. Drag its vertices (or its inside) into place on the Hemisphere.",
+    "4. Press I (Instance) to make another spherical triangle from the same planar one,",
+    "   and drag it into place too: two planar triangles can build a whole hemisphere.",
+    "5. Add a second planar triangle (T, three clicks) and instance it as needed, until the",
+    "   hemisphere is covered. Gaps are filled (pull-push).",
+    "6. Slide the orange edge midpoints in Source art to even out the seams;",
+    "   raise Blur in the Inspector if they still show.",
+    "7. In Preview, click a part of the model to give it the edited lit sphere (or choose",
+    "   per part in Spheres and parts). Drag: orbit, right-drag: pan, wheel: zoom.",
+    "",
+    "Ctrl+Z / Ctrl+Shift+Z (Ctrl+Y) undo and redo every edit, a drag is one step. Ctrl+S saves.",
+]
+
+
+def docking(app) -> hello_imgui.DockingParams:
+    """Source art on the left, Hemisphere over Inspector in the middle, Preview over Spheres
+    and parts on the right."""
+    splits = []
+    for initial, new, direction, ratio in (
+        ("MainDockSpace", "Right", imgui.Dir.right, 0.30),
+        ("MainDockSpace", "Middle", imgui.Dir.right, 0.44),
+        ("Right", "RightBottom", imgui.Dir.down, 0.5),
+        ("Middle", "MiddleBottom", imgui.Dir.down, 0.45),
+    ):
+        s = hello_imgui.DockingSplit()
+        s.initial_dock, s.new_dock, s.direction, s.ratio = initial, new, direction, ratio
+        splits.append(s)
+    windows = []
+    for module, space in ((source_art, "MainDockSpace"), (hemisphere, "Middle"),
+                          (preview, "Right"), (spheres_parts, "RightBottom"),
+                          (inspector, "MiddleBottom")):
+        w = hello_imgui.DockableWindow()
+        w.label = module.TITLE
+        w.dock_space_name = space
+        w.gui_function = app.window_gui(module)
+        w.can_be_closed = True
+        windows.append(w)
+    params = hello_imgui.DockingParams()
+    params.docking_splits = splits
+    params.dockable_windows = windows
+    return params
+
+
+def walkthrough(app) -> None:
+    """Help > Walkthrough: the steps of Figure 5, in a window over the others."""
+    vp = imgui.get_main_viewport()
+    imgui.set_next_window_pos(vp.get_center(), imgui.Cond_.appearing, imgui.ImVec2(0.5, 0.5))
+    imgui.set_next_window_bg_alpha(0.97)
+    visible, app.show_help = imgui.begin(WALKTHROUGH_TITLE, app.show_help,
+                                         imgui.WindowFlags_.always_auto_resize)
+    if visible:
+        for line in WALKTHROUGH:
+            imgui.text(line) if line else imgui.spacing()
+    imgui.end()
