@@ -21,6 +21,9 @@ class SourceImage:
     alpha : (H, W) float32 in [0, 1].
     path : the file it came from (None for generated swatches).
     name : key in the project's images.
+
+    Treat the arrays as read-only once the image has been sampled: the premultiplied copy and
+    the opacity are cached (make a new SourceImage to change them).
     """
 
     rgb: np.ndarray
@@ -51,6 +54,15 @@ class SourceImage:
             pm[..., 3] = self.alpha
             self._premultiplied = pm
         return self._premultiplied
+
+    @property
+    def opaque(self) -> bool:
+        """Whether alpha is 1 everywhere (cached; assign a new alpha array to change it)."""
+        hit = self.__dict__.get("_opaque")
+        if hit is None or hit[0] is not self.alpha:
+            hit = (self.alpha, bool(self.alpha.size and self.alpha.min() >= 1.0))
+            self.__dict__["_opaque"] = hit
+        return hit[1]
 
     def premultiplied_planes(self) -> np.ndarray:
         """(4, H·W) float32 channel-first copy of :meth:`premultiplied`, cached (fast gathers)."""

@@ -36,7 +36,8 @@ def sample_planes(image: SourceImage, x: np.ndarray, y: np.ndarray, filter: str 
     planes = image.premultiplied_planes()
     w, h = image.size
     ok = (x >= 0.0) & (x <= w) & (y >= 0.0) & (y <= h)  # NaN compares False
-    if not ok.all():
+    inside = bool(ok.all())
+    if not inside:
         x = np.where(ok, x, 0.5)
         y = np.where(ok, y, 0.5)
     if filter == "nearest":
@@ -60,7 +61,11 @@ def sample_planes(image: SourceImage, x: np.ndarray, y: np.ndarray, filter: str 
         base = j0 * w + i0
         idx = (base, base + di, base + dj, base + dj + di)
         out = np.empty((4, len(x)), dtype=np.float32)
-        for c in range(4):  # lerps, so that equal neighbours (alpha 1) give exactly that value
+        channels = 4
+        if image.opaque:  # alpha is 1 wherever the sample lands in the image
+            out[3] = 1.0
+            channels = 3
+        for c in range(channels):  # lerps, so that equal neighbours (alpha 1) give exactly that value
             plane = planes[c]
             top = plane.take(idx[0])
             top += ax * (plane.take(idx[1]) - top)
@@ -72,6 +77,6 @@ def sample_planes(image: SourceImage, x: np.ndarray, y: np.ndarray, filter: str 
             out[c] = bot
     else:
         raise ValueError(f"filter must be one of {FILTERS}, got {filter!r}")
-    if not ok.all():
+    if not inside:
         out[:, ~ok] = 0.0
     return out
