@@ -152,3 +152,15 @@ def test_gpu_bake_all_hole_sphere(gl_ctx):
     a, b = bake_sphere(sphere, {}), gpu_bake(sphere, {}, ctx=gl_ctx)
     assert np.all(np.isfinite(b.rgb)) and b.coverage.max() == 0.0
     assert np.array_equal(a.rgb, b.rgb) and b.warnings == a.warnings
+
+
+@pytest.mark.gl
+def test_gpu_bake_refuses_sizes_beyond_the_gpu(gl_ctx):
+    from litsphere.errors import LitsphereError
+    from litsphere.render.gpu_bake import baker_for
+
+    limit = int(gl_ctx.info["GL_MAX_TEXTURE_SIZE"])
+    baker = baker_for(gl_ctx)
+    baker._check_size(limit, "ok")
+    with pytest.raises(LitsphereError, match="largest texture"):
+        baker._check_size(limit + 1, "a huge source image")

@@ -155,6 +155,11 @@ class GpuBaker:
             hit = self._rgba[key] = (image, _rgba(image))
         return hit[1]
 
+    def _check_size(self, n: int, what: str) -> None:
+        limit = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 0) or 0)
+        if limit and n > limit:
+            raise LitsphereError(f"GPU bake: {what} exceeds this GPU's largest texture ({limit}); use the numpy bake")
+
     def _texture(self, key: str, rgba: np.ndarray):
         cached = self._textures.get(key)
         if cached is not None and cached[1] is rgba:
@@ -162,6 +167,7 @@ class GpuBaker:
         if cached is not None:
             cached[0].release()
         h, w = rgba.shape[:2]
+        self._check_size(max(w, h), f"source image {key!r} ({w}x{h})")
         tex = self.ctx.texture((w, h), 4, np.ascontiguousarray(rgba, dtype=np.float32).tobytes(), dtype="f4")
         tex.filter = (self._moderngl.NEAREST, self._moderngl.NEAREST)
         self._textures[key] = (tex, rgba)
@@ -183,6 +189,7 @@ class GpuBaker:
         """
         ctx, mgl = self.ctx, self._moderngl
         size = resolution
+        self._check_size(size, f"a {size}x{size} sphere map")
         colour = ctx.texture((size, size), 4, dtype="f4")
         fbo = ctx.framebuffer(color_attachments=[colour])
         margin = 2.0 * 2.0 / size
