@@ -209,6 +209,19 @@ def test_8192_square_source_image():
     assert len(row) > 5 and np.all(np.diff(row) > 0)
 
 
+@pytest.mark.slow
+def test_8192_sphere_map():
+    """The largest map the file format allows (8192²) bakes, finite, with fill 'none' (3 s, ~3 GB;
+    with pull-push it takes ~26 s and ~9 GB here, too much for CI -- measured, not tested)."""
+    tri = unit(np.array([[0, 0, 1.0], [0.1, 0, 1], [0, 0.1, 1]]))
+    sphere = sphere_of([(tri, np.array([[0.0, 0], [16, 0], [0, 16]]), None)], resolution=8192)
+    a = bake_sphere(sphere, {"a": const_image(16, 16, GREY)}, BakeSettings(resolution=8192, fill="none"))
+    assert a.rgb.shape == (8192, 8192, 3) and np.all(np.isfinite(a.rgb))
+    covered = a.coverage > 0.99
+    assert 5e4 < covered.sum() < 8192**2 / 50
+    assert np.abs(a.rgb[covered] - np.array(GREY, np.float32)).max() < 1e-5
+
+
 def test_resolution_bounds_8192():
     assert BakeSettings(resolution=8192).resolution == 8192
     with pytest.raises(ValueError, match="resolution"):
@@ -265,6 +278,16 @@ def test_nan_in_project_file_names_the_file(tmp_path):
     with pytest.raises(InputError) as err:
         Project.load(path)
     assert "p.json" in str(err.value)
+
+
+def test_nan_in_a_mesh_file_names_the_file(tmp_path):
+    from litsphere.render.meshes import load_mesh
+
+    path = tmp_path / "bad.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n")
+    with pytest.raises(InputError) as err:
+        load_mesh(path)
+    assert "bad.obj" in str(err.value)
 
 
 @pytest.mark.gl
