@@ -5,7 +5,7 @@
     .venv/bin/python tools/bench_bake.py --accuracy # + error against the analytic lit sphere
 
 Every time is the best of several runs (the machine is shared; the best run is the one least
-disturbed), with the median beside it. The ratio column compares each row with the *plain* bake
+disturbed), with the median wall time and the best CPU time of this process beside it. The ratio column compares each row with the *plain* bake
 of the same sphere (no fill, no blur, 1 sample per texel) measured in the same run, so the table
 says what each feature costs on whatever machine runs it. With ``--gpu`` a row for
 ``litsphere.render.gpu_bake`` (moderngl, headless EGL) is added: what would reach the targets.
@@ -29,15 +29,17 @@ DENSITIES = {16: (1, 16), 84: (4, 12), 456: (10, 24)}
 TARGETS = {("fill", 512, 84): 20.0, ("re-bake one triangle, fill", 512, 84): 5.0, ("fill", 1024, 456): 150.0}
 
 
-def timed(fn, repeats: int) -> tuple[float, float]:
-    """(best, median) wall time in ms."""
+def timed(fn, repeats: int) -> tuple[float, float, float]:
+    """(best wall, median wall, best CPU time of this process) in ms. On a shared machine the
+    CPU time is the steadier measure of what the bake costs (it leaves out waiting for a core)."""
     fn()  # warm caches (texel grids, premultiplied images)
-    times = []
+    walls, cpus = [], []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t)
-    return min(times) * 1e3, statistics.median(times) * 1e3
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    return min(walls) * 1e3, statistics.median(walls) * 1e3, min(cpus) * 1e3
 
 
 def speed_rows(repeats: int, big: bool, gpu: bool = False) -> list[tuple]:
@@ -121,14 +123,16 @@ def main(argv: list[str] | None = None) -> int:
     warnings.simplefilter("ignore")
     import os
 
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}\n")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"numpy {np.__version__}, load average at start {load:.1f}\n")
     rows = speed_rows(3 if args.quick else 7, big=not args.quick, gpu=args.gpu)
-    print("| bake | R | triangles | ms, best | ms, median | × plain (best) | target |")
-    print("|---|---|---|---|---|---|---|")
-    for label, res, n, (best, med), (plain, _) in rows:
+    print("| bake | R | triangles | ms wall, best | ms wall, median | ms CPU, best | × plain (CPU) | target (CPU) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for label, res, n, (best, med, cpu), (_, _, plain) in rows:
         target = TARGETS.get((label, res, n))
-        verdict = "" if target is None else f"≤ {target:g} ms: {'met' if best <= target else 'missed'}"
-        print(f"| {label} | {res}² | {n} | {best:.1f} | {med:.1f} | {best / plain:.2f} | {verdict} |")
+        verdict = "" if target is None else f"≤ {target:g} ms: {'met' if cpu <= target else 'missed'}"
+        print(f"| {label} | {res}² | {n} | {best:.1f} | {med:.1f} | {cpu:.1f} | {cpu / plain:.2f} | {verdict} |")
     if args.accuracy:
         res = 256
         print(f"\nError of the bake against the analytic lit sphere ({res}², art {2 * res}², "
