@@ -90,6 +90,7 @@ class App:
         self.frame_work: dict[str, float] = {}
         self.msaa = 4
         self.orbiting = False
+        self.interactive_scale = 0.5
         self._preview_key = None
         self._preview_tex = None
         self.on_frame = None  # optional hook(app) run at the start of every frame (bench, tests)
@@ -230,15 +231,19 @@ class App:
     def render_preview(self, w: int, h: int, *, cached: bool = False):
         """Render the scene at w x h; with ``cached``, reuse the last frame when nothing changed.
 
-        While something is being dragged the preview renders without MSAA (llvmpipe resolves
-        4 samples slowly); once the drag ends it renders again with ``self.msaa`` samples.
+        While something is being dragged the preview renders without MSAA and at
+        ``interactive_scale`` of its size (software GL pays per fragment); once the drag ends it
+        renders again at full size with ``self.msaa`` samples.
         """
         gpu = self.gpu
         if gpu is None or not gpu.renderer.meshes:
             return None
         v = self.state.view
-        interactive = self.state.drag is not None or self.orbiting
+        interactive = cached and (self.state.drag is not None or self.orbiting)
         msaa = 1 if interactive else self.msaa
+        if interactive and self.interactive_scale < 1.0:  # fewer fragments while dragging
+            w = max(16, int(w * self.interactive_scale))
+            h = max(16, int(h * self.interactive_scale))
         key = (w, h, v.yaw, v.pitch, v.ortho, v.distance_scale, v.pan, v.lookup, v.background,
                msaa, gpu.uploads, tuple(id(m) for m in gpu.renderer.meshes),
                tuple(sorted(self._assigned.items())))
@@ -257,6 +262,9 @@ class App:
         gpu = self.gpu
         if gpu is None or not gpu.renderer.meshes:
             return
+        tex, (_, _, w, h) = self._preview_tex, self.preview_rect
+        if tex is not None and w > 0:  # the last frame may have been rendered smaller
+            x, y = x * tex.size[0] / w, y * tex.size[1] / h
         hit = gpu.renderer.pick(x, y)
         gpu.ctx.screen.use()
         if hit is None:
