@@ -72,6 +72,9 @@ def test_accuracy_bounds(quick_run):
     assert pick(rows, "source filter", "footprint")["rms"] < pick(rows, "source filter", "bilinear")["rms"]
     # The angular blur is the reference: using all samples beats the image-space Gaussian.
     assert pick(rows, "blur", "angular, all")["rms"] < pick(rows, "blur", "image-space")["rms"]
+    # Naive sRGB arithmetic shows where colours are mixed: a blur in sRGB misses the linear one.
+    blurred = pick(rows, "colour, blurred")
+    assert blurred[1]["rms"] > 2 * blurred[0]["rms"]
     # Filling holes: both fills stay within a few steps of the analytic answer.
     assert pick(rows, "fill", "pull-push")["rms"] < 4.0 and pick(rows, "fill", "nearest")["rms"] < 5.0
 

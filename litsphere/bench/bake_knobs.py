@@ -125,6 +125,12 @@ def knob_rows(inp: Inputs) -> Iterator[Row]:
         ("linear, 2×2", False, bake(replace(base, supersample=2))),
         ("naive sRGB, 2×2", False, bake(replace(base, supersample=2, colour="srgb"))),
     ], truth)
+    sigma = 4.0 * cfg.resolution / 512  # a visible blur, 4 px at 512²
+    blurred_truth = disk_blur(truth, sigma)
+    yield from _bake_rows(inp, "colour, blurred", [
+        (f"linear, blur σ={sigma:g} px", True, bake(replace(base, blur=sigma))),
+        (f"naive sRGB, blur σ={sigma:g} px", False, bake(replace(base, blur=sigma, colour="srgb"))),
+    ], blurred_truth, "vs analytic blurred in linear light")
     holes = grid_capture(cfg.rings, cfg.sectors, inp.ortho, cfg.resolution, drop_every=7)
     holes = Case(holes.sphere, {"painting": inp.exact}, holes.stripes)
     yield from _bake_rows(inp, "fill (1 in 7 triangles missing)", [
