@@ -316,3 +316,32 @@ def test_click_a_part_in_preview_drop_an_image_and_rename_a_sphere(display, tmp_
     assert out["images"] == (1, "apple_2", True)
     assert "curls" in out["spheres"] and "hair" not in out["spheres"]
     assert out["parts_after"]["clothes"] == "curls" and out["parts_after"]["hair"] == "curls"
+
+
+def test_inspector_fields_swatches_and_export_all(display, tmp_path):
+    out = {}
+
+    def body(ctx, app):
+        frames(ctx, 3)
+        st = app.state
+        menu(ctx, "File/Add swatch/Gradient (light to dark)")
+        out["swatch"] = (st.image_name, st.image_name in app.images)
+        st.select_spherical(0)
+        frames(ctx, 2)
+        ctx.set_ref("Inspector")
+        ctx.item_input_value("**/Resolution", 128)
+        frames(ctx, 3)
+        out["res"] = (st.sphere.resolution, app.baking.rgb(st.sphere_name).shape)
+        ctx.item_input_value("**/midpoint t01", 0.3)
+        frames(ctx, 2)
+        out["t01"] = float(st.planar.midpoints[0])
+        out["undo"] = st.history.undo_label
+        menu(ctx, "File/Export all lit spheres...")
+        answer_path(ctx, tmp_path / "all")
+        out["names"] = sorted(st.project.spheres)
+
+    run_editor(Project.load(copy_demo(tmp_path)), body)
+    assert out["swatch"] == ("gradient", True)
+    assert out["res"] == (128, (128, 128, 3))
+    assert out["t01"] == 0.3 and out["undo"] == "Slide midpoint"
+    assert sorted(p.stem for p in (tmp_path / "all").glob("*.png")) == out["names"]

@@ -48,8 +48,11 @@ def has_display() -> bool:
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         return False
     try:
+        import importlib
+
         import imgui_bundle  # noqa: F401  (points glfw at imgui_bundle's GLFW library first)
-        import glfw
+
+        glfw = importlib.import_module("glfw")  # after imgui_bundle, whatever isort says
 
         glfw.ERROR_REPORTING = "ignore"
         ok = bool(glfw.init())

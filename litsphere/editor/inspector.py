@@ -27,7 +27,7 @@ def gui(app) -> None:
     imgui.set_next_item_width(w)
     _, blur = imgui.slider_float("Blur (sigma, texels)", float(sphere.blur), 0.0, 16.0, "%.2f")
     if blur != sphere.blur:
-        sphere.blur = max(0.0, float(blur))
+        sphere.blur = round(max(0.0, float(blur)), 4)
         state.changed()
     if imgui.is_item_deactivated_after_edit():
         state.commit("Set blur")
@@ -80,14 +80,14 @@ def _planar(app) -> None:
     for i in range(3):
         changed, v = imgui.input_float2(f"P{i} (px)", [float(x) for x in planar.points[i]], "%.2f")
         if changed:
-            planar.points[i] = v
+            planar.points[i] = np.round(np.asarray(v, dtype=np.float64), 4)
             state.changed()
         if imgui.is_item_deactivated_after_edit():
             state.commit("Edit point")
     for i, name in enumerate(("t01", "t12", "t20")):
         changed, t = imgui.slider_float(f"midpoint {name}", float(planar.midpoints[i]), 0.0, 1.0, "%.3f")
         if changed:
-            planar.midpoints[i] = float(np.clip(t, 0.0, 1.0))
+            planar.midpoints[i] = round(float(np.clip(t, 0.0, 1.0)), 6)
             state.changed()
         if imgui.is_item_deactivated_after_edit():
             state.commit("Slide midpoint")
