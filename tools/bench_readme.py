@@ -41,7 +41,7 @@ def defaults_text(res) -> str:
         rs = group(rows, name)
         k = knee(rs)
         lines.append(f"- **{name}**: {_series(rs)}; knee (least RMS x time) at **{k.setting if k else '?'}**.")
-    for name in ("source filter", "colour", "fill (1 in 7 triangles missing)", "blur"):
+    for name in ("source filter", "colour", "colour, blurred", "fill (1 in 7 triangles missing)", "blur"):
         lines.append(f"- **{name}**: {_series(group(rows, name))}.")
     for mesh in sorted({r.group for r in rows if r.group.startswith("render: ")}):
         lines.append(f"- **{mesh}**: {_series(group(rows, mesh))}.")
