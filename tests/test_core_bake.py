@@ -252,3 +252,42 @@ def test_large_grids_bake_the_same_without_the_cached_z_plane(monkeypatch):
     finally:
         raster._axes.cache_clear()
     assert np.array_equal(cached, fresh)
+
+
+@pytest.mark.parametrize("k", [2, 3])
+def test_supersampled_triangles_sharing_an_edge_add_up_to_full_coverage(k):
+    """Layers composite per sub-sample: where two triangles share an edge inside a texel, their
+    coverages add up (0.25 + 0.75 = 1), no seam; the texel mean comes after the composite."""
+    planar, spherical = synthetic.exact_capture(synthetic.rings_sectors(4, 8), 64.0, (64.0, 64.0))
+    sph = Sphere(96, 0.0, "none", planar, spherical)
+    res = bake_sphere(sph, {"art": flat_image(size=(128, 128))}, BakeSettings(96, fill="none", supersample=k))
+    xy = spheremap.texel_centres(96)
+    inner = np.hypot(xy[..., 0], xy[..., 1]) < 0.9
+    assert res.coverage[inner].min() > 0.999
+    baker = IncrementalBaker({"art": flat_image(size=(128, 128))})
+    st = BakeSettings(96, fill="pull-push", supersample=k)
+    baker.bake(sph, st)
+    sph.spherical[9].normals = sph.spherical[9].normals @ _rotation(0.05)
+    moved = baker.bake(sph, st)
+    assert baker.last_rebaked == 1
+    full = bake_sphere(sph, {"art": baker.images["art"]}, st)
+    assert np.array_equal(moved.rgb, full.rgb) and np.array_equal(moved.coverage, full.coverage)
+
+
+def test_supersample_grid_is_bounded():
+    with pytest.raises(ValueError, match="resolution × supersample"):
+        BakeSettings(resolution=2048, supersample=4)
+    assert BakeSettings(resolution=8192).supersample == 1
+
+
+def test_non_finite_source_pixels_are_holes():
+    img = flat_image((0.5, 0.5, 0.5))
+    img.rgb[20:40, 20:40] = np.nan
+    img.alpha[0:10, :] = np.inf
+    res = bake_sphere(sphere_of([OCTANT], ((0, 0), (64, 0), (0, 64)), fill="none"), {"art": img})
+    assert np.isfinite(res.rgb).all() and np.isfinite(res.coverage).all()
+    n, inside = spheremap.texel_normals(64)
+    octant = inside & (n[..., 0] > 0.02) & (n[..., 1] > 0.02)
+    assert (res.coverage[octant] == 0).any() and (res.coverage[octant] == 1).any()
+    filled = bake_sphere(sphere_of([OCTANT], ((0, 0), (64, 0), (0, 64))), {"art": img})
+    assert np.isfinite(filled.rgb).all()

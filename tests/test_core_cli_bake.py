@@ -56,6 +56,7 @@ def test_several_spheres_to_a_folder_16_bit_and_resolution(proj, tmp_path):
         (["bake", "{proj}", "-o", "{tmp}/x.png"], "need an output folder"),
         (["bake", "{proj}", "--sphere", "skin", "-o", "{tmp}/x.jpg"], "must be a .png"),
         (["bake", "{proj}", "--supersample", "0"], "--supersample"),
+        (["bake", "{proj}", "--supersample", "16", "--resolution", "512"], "at most 4096"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(proj, tmp_path, capsys, args, words):

@@ -48,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
 
     if not 1 <= args.supersample <= 16:
         raise InputError(f"--supersample must be from 1 to 16, got {args.supersample}")
+    from litsphere.core.bake import MAX_SUBSAMPLE_GRID
     if args.resolution is not None and not 16 <= args.resolution <= 8192:
         raise InputError(f"--resolution must be from 16 to 8192, got {args.resolution}")
     project_path = Path(args.project)
@@ -83,10 +84,13 @@ def run(args: argparse.Namespace) -> int:
     images = project.source_images()
     for n in names:
         sphere = project.spheres[n]
-        settings = BakeSettings(
-            resolution=args.resolution or sphere.resolution, blur=sphere.blur, fill=sphere.fill,
-            supersample=args.supersample,
-        )
+        res = args.resolution or sphere.resolution
+        if args.supersample > 1 and res * args.supersample > MAX_SUBSAMPLE_GRID:
+            raise InputError(
+                f"--supersample {args.supersample} is too much for sphere {n!r} at {res}²: "
+                f"resolution × supersample must be at most {MAX_SUBSAMPLE_GRID}"
+            )
+        settings = BakeSettings(resolution=res, blur=sphere.blur, fill=sphere.fill, supersample=args.supersample)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DegenerateWarning)
             result = bake_sphere(sphere, images, settings)

@@ -42,6 +42,9 @@ __all__ = [
 ]
 
 FILLS = ("pull-push", "none", "nearest")
+#: Supersampled bakes composite on a (R k)² grid of sub-samples (16 bytes each, plus the cached
+#: layers): R·k is limited to this (256 MiB per grid).
+MAX_SUBSAMPLE_GRID = 4096
 COLOURS = ("linear", "srgb")
 
 
@@ -74,6 +77,12 @@ class BakeSettings:
             raise ValueError(f"fill must be one of {FILLS}, got {self.fill!r}")
         if isinstance(self.supersample, bool) or not isinstance(self.supersample, (int, np.integer)) or not 1 <= self.supersample <= 16:
             raise ValueError(f"supersample must be an integer in 1..16, got {self.supersample!r}")
+        if self.supersample > 1 and self.resolution * self.supersample > MAX_SUBSAMPLE_GRID:
+            raise ValueError(
+                f"supersample {self.supersample} at resolution {self.resolution} needs a "
+                f"{self.resolution * self.supersample}² sub-sample grid; resolution × supersample "
+                f"must be at most {MAX_SUBSAMPLE_GRID}"
+            )
         if self.filter not in FILTERS:
             raise ValueError(f"filter must be one of {FILTERS}, got {self.filter!r}")
         if self.colour not in COLOURS:
@@ -99,12 +108,23 @@ class BakeResult:
     skipped: list[int] = field(default_factory=list)
 
 
-def composite(layers: Sequence[Layer | None], resolution: int) -> np.ndarray:
+def composite(layers: Sequence[Layer | None], resolution: int, supersample: int = 1) -> np.ndarray:
     """Layers 'over' in list order (a later one covers an earlier one) -> (R, R, 4) premultiplied.
 
+    With supersample k > 1 the layers are on the k-times finer sub-sample grid (as ``rasterize``
+    makes them): they composite per sub-sample, then each texel averages its k x k sub-samples,
+    so two triangles that share an edge inside a texel add up to full coverage.
     (The result is a view of a channel-first array; pass it on as it is.)
     """
-    total = np.zeros((4, resolution, resolution), dtype=np.float32)
+    total = _composite_grid(layers, resolution * supersample)
+    if supersample > 1:
+        total = box_average(total, supersample)
+    return total.transpose(1, 2, 0)
+
+
+def _composite_grid(layers: Sequence[Layer | None], n: int) -> np.ndarray:
+    """'over' of the layers on an n x n grid -> (4, n, n) float32."""
+    total = np.zeros((4, n, n), dtype=np.float32)
     for layer in layers:
         if layer is None:
             continue
@@ -113,7 +133,13 @@ def composite(layers: Sequence[Layer | None], resolution: int) -> np.ndarray:
         src = layer.rgba.transpose(2, 0, 1)
         region *= 1.0 - src[3]
         region += src
-    return total.transpose(1, 2, 0)
+    return total
+
+
+def box_average(grid: np.ndarray, k: int) -> np.ndarray:
+    """(C, n k, m k) sub-samples -> (C, n, m) texel means, float32."""
+    c, h, w = grid.shape
+    return grid.reshape(c, h // k, k, w // k, k).mean(axis=(2, 4), dtype=np.float32)
 
 
 def finish(total: np.ndarray, settings: BakeSettings, *, cache: PullPushCache | None = None,
@@ -173,12 +199,13 @@ class IncrementalBaker:
         self._problems: dict[bytes, str | None] = {}
         self._result: tuple | None = None  # ((keys, settings, msgs), BakeResult) of the last call
         self._fill_cache = PullPushCache()
+        self._texel_avg: np.ndarray | None = None  # (4, R, R) means of the sub-sample composite
         self.last_rebaked = 0  #: how many layers the last call had to bake
 
     def clear(self) -> None:
         self._layers.clear()
         self._problems.clear()
-        self._last = self._split = self._result = None
+        self._last = self._split = self._result = self._texel_avg = None
         self._fill_cache = PullPushCache()
 
     def bake(self, sphere: Sphere, settings: BakeSettings | None = None) -> BakeResult:
@@ -239,7 +266,10 @@ class IncrementalBaker:
         if self._result is not None and self._result[0] == (keys, st, msgs) and self._last is not None:
             return self._result[1]  # nothing changed since the last call: the same result
         previous = self._result[0][1] if self._result is not None else None
-        total, dirty = self._composite(r, keys, layers)
+        k = st.supersample
+        total, dirty = self._composite(r * k, keys, layers)
+        if k > 1:
+            total, dirty = self._texels(total, k, dirty)
         if previous != st:
             dirty = None  # other settings: the cached first pull level is stale
         rgb, coverage = finish(total.transpose(1, 2, 0), st, cache=self._fill_cache, dirty=dirty)
@@ -247,9 +277,25 @@ class IncrementalBaker:
         self._result = ((keys, st, msgs), result)
         return result
 
+    def _texels(self, grid: np.ndarray, k: int, dirty: tuple[slice, slice] | None):
+        """Texel means of the sub-sample composite, updated only inside ``dirty`` when it can be."""
+        r = grid.shape[1] // k
+        avg = self._texel_avg
+        if dirty is None or avg is None or avg.shape[1] != r:
+            self._texel_avg = box_average(grid, k)
+            return self._texel_avg, None
+        rows, cols = dirty
+        if rows.stop <= rows.start or cols.stop <= cols.start:
+            return avg, dirty
+        t_rows = slice(rows.start // k, -(-rows.stop // k))
+        t_cols = slice(cols.start // k, -(-cols.stop // k))
+        sub = grid[:, t_rows.start * k : t_rows.stop * k, t_cols.start * k : t_cols.stop * k]
+        avg[:, t_rows, t_cols] = box_average(sub, k)
+        return avg, (t_rows, t_cols)
+
     def _composite(self, r: int, keys: list, layers: list) -> tuple[np.ndarray, tuple[slice, slice] | None]:
-        """(4, R, R) premultiplied composite, updated in place when one layer changed, and the
-        rows and columns that changed (None: possibly all)."""
+        """(4, n, n) premultiplied composite on the sub-sample grid (n = R k), updated in place
+        when one layer changed, and the rows and columns that changed (None: possibly all)."""
         last = self._last
         changed = None
         if last is not None and last[0] == r and len(last[1]) == len(keys):
@@ -260,14 +306,14 @@ class IncrementalBaker:
                 return last[3], (slice(0, 0), slice(0, 0))
         dirty = None
         if changed is None:
-            total = composite(layers, r).transpose(2, 0, 1)
+            total = _composite_grid(layers, r)
             self._split = None
         else:
             i = changed
             others = tuple(keys[:i] + keys[i + 1 :])
             if self._split is None or self._split[0] != i or self._split[1] != others:
-                below = composite(layers[:i], r).transpose(2, 0, 1)
-                above = composite(layers[i + 1 :], r).transpose(2, 0, 1)
+                below = _composite_grid(layers[:i], r)
+                above = _composite_grid(layers[i + 1 :], r)
                 self._split = (i, others, below, above)
             _, _, below, above = self._split
             total = last[3]

@@ -49,9 +49,14 @@ class SourceImage:
     def premultiplied(self) -> np.ndarray:
         """(H, W, 4) float32: rgb·alpha and alpha, cached (what bilinear sampling reads)."""
         if self._premultiplied is None:
+            # A pixel with a non-finite value carries nothing (a hole, like a transparent one);
+            # values are clamped to [0, 1].
+            bad = ~np.isfinite(self.rgb).all(axis=2) | ~np.isfinite(self.alpha)
+            alpha = np.clip(np.where(bad, 0.0, self.alpha), 0.0, 1.0).astype(np.float32)
+            rgb = np.clip(np.where(bad[..., None], 0.0, self.rgb), 0.0, 1.0)
             pm = np.empty(self.rgb.shape[:2] + (4,), dtype=np.float32)
-            pm[..., :3] = self.rgb * self.alpha[..., None]
-            pm[..., 3] = self.alpha
+            pm[..., :3] = rgb * alpha[..., None]
+            pm[..., 3] = alpha
             self._premultiplied = pm
         return self._premultiplied
 
@@ -60,7 +65,7 @@ class SourceImage:
         """Whether alpha is 1 everywhere (cached; assign a new alpha array to change it)."""
         hit = self.__dict__.get("_opaque")
         if hit is None or hit[0] is not self.alpha:
-            hit = (self.alpha, bool(self.alpha.size and self.alpha.min() >= 1.0))
+            hit = (self.alpha, bool(self.premultiplied()[..., 3].min() >= 1.0))
             self.__dict__["_opaque"] = hit
         return hit[1]
 

@@ -21,7 +21,8 @@ from litsphere.tolerances import TOL
 
 @dataclass
 class Layer:
-    """One spherical triangle's contribution: premultiplied rgba over rows j0:j1, columns i0:i1.
+    """One spherical triangle's contribution: premultiplied rgba over rows j0:j1, columns i0:i1
+    of the texel grid, or of the sub-sample grid for a supersampled bake.
 
     rgba : (h, w, 4) float32 (may be a transposed view of a channel-first array).
     """
@@ -157,7 +158,12 @@ def _z_plane(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def rasterize(prep: Prepared, index: int, planar_image: SourceImage, resolution: int,
               supersample: int = 1, filter: str = "bilinear") -> Layer | None:
-    """The layer of triangle ``index`` of ``prep``; None when it covers no texel."""
+    """The layer of triangle ``index`` of ``prep``; None when it covers no texel.
+
+    With supersample k > 1 the layer lies on the k-times finer sub-sample grid (rows and columns
+    in sub-samples): ``bake.composite(..., supersample=k)`` composites per sub-sample, then
+    averages each texel.
+    """
     r, k = int(resolution), int(supersample)
     xmin, xmax, ymin, ymax = prep.bounds[index]
     i0 = max(int(np.floor((xmin + 1.0) * 0.5 * r)) - 1, 0)
@@ -166,7 +172,6 @@ def rasterize(prep: Prepared, index: int, planar_image: SourceImage, resolution:
     j1 = min(int(np.floor((1.0 - ymin) * 0.5 * r)) + 2, r)
     if i1 <= i0 or j1 <= j0:
         return None
-    h, w = j1 - j0, i1 - i0
     ax, ay, anz, ainside = _axes(r, k)
     x, y = ax[i0 * k : i1 * k], ay[j0 * k : j1 * k]
     if anz is None:
@@ -202,9 +207,7 @@ def rasterize(prep: Prepared, index: int, planar_image: SourceImage, resolution:
     acc = np.zeros((4, len(y) * len(x)), dtype=np.float32)
     acc[:, flat] = rgba
     acc = acc.reshape(4, len(y), len(x))
-    if k > 1:
-        acc = acc.reshape(4, h, k, w, k).mean(axis=(2, 4), dtype=np.float32)
-    return Layer(j0, i0, acc.transpose(1, 2, 0))
+    return Layer(j0 * k, i0 * k, acc.transpose(1, 2, 0))
 
 
 def bake_layer(normals: np.ndarray, planar: PlanarTriangle, image: SourceImage, resolution: int,
