@@ -326,6 +326,9 @@ def test_inspector_fields_swatches_and_export_all(display, tmp_path):
         st = app.state
         menu(ctx, "File/Add swatch/Gradient (light to dark)")
         out["swatch"] = (st.image_name, st.image_name in app.images)
+        st.image_name = "gradient"  # its colours show in the Inspector
+        frames(ctx, 2)
+        out["swatch_ui"] = app.images["gradient"].rgb.shape
         st.select_spherical(0)
         frames(ctx, 2)
         ctx.set_ref("Inspector")
@@ -339,8 +342,10 @@ def test_inspector_fields_swatches_and_export_all(display, tmp_path):
         menu(ctx, "File/Export all lit spheres...")
         answer_path(ctx, tmp_path / "all")
         out["names"] = sorted(st.project.spheres)
+        out["errors"] = [m.text for m in st.messages if m.level == "error"]
 
     run_editor(Project.load(copy_demo(tmp_path)), body)
+    assert out["errors"] == []
     assert out["swatch"] == ("gradient", True)
     assert out["res"] == (128, (128, 128, 3))
     assert out["t01"] == 0.3 and out["undo"] == "Slide midpoint"

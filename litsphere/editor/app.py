@@ -81,6 +81,7 @@ class App:
         self.native_dialog = None
         self.recent = userdirs.recent_files()
         self.rename_text = ""
+        self.swatch_edit = None  # (image name, colours) while a swatch colour is being edited
         self.show_help = False
         self.hover_normal = None
         self.preview_rect = (0.0, 0.0, 1.0, 1.0)

@@ -54,6 +54,7 @@ def gui(app) -> None:
         imgui.text_colored(imgui.ImVec4(1.0, 0.7, 0.3, 1.0), line)
     _planar(app)
     _spherical(app)
+    _image(app)
 
 
 def _edited(state, label: str) -> None:
@@ -118,3 +119,34 @@ def _spherical(app) -> None:
     if problem:
         imgui.text_colored(imgui.ImVec4(1.0, 0.4, 0.35, 1.0), f"degenerate: {problem}")
     imgui.text_disabled("Later triangles cover earlier ones where they overlap.")
+
+
+def _image(app) -> None:
+    """The shown image: its size and file; for a swatch, its colours (palettes, paper Fig. 11)."""
+    state = app.state
+    name = state.image_name
+    ref = state.project.images.get(name) if name else None
+    imgui.separator_text(f"Image {name!r}" if ref is not None else "Image")
+    if ref is None:
+        imgui.text_disabled("No image")
+        return
+    image = app.images.get(name)
+    if image is not None:
+        w, h = image.rgb.shape[1], image.rgb.shape[0]
+        imgui.text_disabled(f"{w} x {h} px")
+    if ref.swatch is None:
+        imgui.text_wrapped(str(ref.path))
+        return
+    spec = ref.swatch
+    imgui.text_disabled(f"swatch: {spec.get('swatch')}")
+    edit = app.swatch_edit if app.swatch_edit and app.swatch_edit[0] == name else None
+    colours = edit[1] if edit else [list(c) for c in spec.get("colors", [])]
+    for i, c in enumerate(colours):
+        changed, v = imgui.color_edit3(f"colour {i + 1}", [float(x) for x in c])
+        if changed:
+            colours[i] = [round(float(x), 4) for x in v]
+            app.swatch_edit = (name, colours)
+        if imgui.is_item_deactivated_after_edit() and app.swatch_edit:
+            ref.swatch = {**spec, "colors": app.swatch_edit[1]}
+            app.swatch_edit = None
+            state.commit(f"Recolour swatch {name}")
