@@ -33,6 +33,9 @@ class Tolerances:
     #: below this means its vertices lie on one great circle (tiny but well-shaped triangles,
     #: with edges of 1e-6 rad, stay valid; ``spherical_det`` alone would reject them).
     spherical_shape: float = 1e-9
+    #: Slack of the inside test when it runs in float32 over a triangle's bounding box (the bake
+    #: does; shared edges stay crack-free because both sides compute exactly negated values).
+    inside_slack_f32: float = 1e-6
 
 
 TOL = Tolerances()
