@@ -3,23 +3,25 @@
 //
 // Geometry: per spherical triangle, a fan over the convex hull of its projected, tessellated
 // boundary arcs (disk coordinates, conventions §1), grown by a margin so that it covers every
-// texel the triangle claims. For each covered texel the fragment shader takes k x k sub-samples;
-// each rebuilds its view-space normal from its disk position, tests it against the triangle's
-// three edge planes, picks the piece (corner k when n·gk > 0, else the centre), maps it by the
+// sub-sample the triangle claims. The framebuffer is the (R k)² grid of sub-samples (k x k per
+// texel); for each covered one the fragment shader rebuilds its view-space normal from its disk
+// position, tests it against the triangle's three edge planes (and that it is not on the
+// antipodal triangle), picks the piece (corner k when n·gk > 0, else the centre), maps it by the
 // piece's homography -- the exact gnomonic barycentrics w ∝ (n·(b×c), n·(c×a), n·(a×b)) applied
-// to the planar piece -- and samples the source bilinearly (4 taps, texelFetch, float texture).
-// The mean is the triangle's premultiplied layer value (rgb·α, α) at that texel, composited
-// "over" the earlier triangles by blending, as litsphere.core.bake does.
+// to the planar piece -- and samples the premultiplied source bilinearly (4 taps, texelFetch).
+// Blending composites "over" in list order per sub-sample; the texel means are taken after
+// read-back, as litsphere.core.bake does (composite per sub-sample, then average).
 //
 // Everything up to the source taps runs in double precision with the core's formulas, so that
 // sub-samples on the silhouette, on a triangle's edge or on the image border are in or out
 // exactly as in the numpy bake (float32 would flip some of them).
 //
-// Per-triangle data (std430 SSBO of dvec4, 18 per triangle), from litsphere.core.capture:
+// Per-triangle data (std430 SSBO of dvec4, 19 per triangle), from litsphere.core.capture:
 //   [0..2]        unit edge planes e0..e2: inside when n·ek >= -slack for all k
 //   [3..5]        piece planes g0..g2
 //   [6 + 3p + c]  column c of the homography H_p of piece p: the planar point is
 //                 (n·H0, n·H1) / (n·H2), in source pixels (origin top-left, y down)
+//   [18]          S0 + S1 + S2: n on the triangle (not its antipode) when n·(S0+S1+S2) > 0
 
 #if defined VERTEX_SHADER
 
@@ -38,17 +40,16 @@ flat in int v_tri;
 out vec4 f_colour;
 
 layout(std430, binding = 0) readonly buffer Triangles { dvec4 tri[]; };
-uniform sampler2D u_source;      // rgb (linear or sRGB-encoded, see the colour knob) + alpha
+uniform sampler2D u_source;      // premultiplied rgb·α, α (SourceImage.premultiplied())
 uniform ivec2 u_source_size;     // (W, H)
-uniform vec2 u_target_size;      // framebuffer size in texels (R, R)
-uniform int u_supersample;       // k: k x k sub-samples per texel
+uniform int u_resolution;        // R: texels on a side of the sphere map
+uniform int u_supersample;       // k: k x k sub-samples per texel (the framebuffer is R k wide)
 uniform float u_slack;           // inside-test slack (TOL.inside_slack)
 uniform int u_nearest;           // 1: nearest-pixel source filter, 0: bilinear
 
 vec4 tap(ivec2 p) {
     // Row 0 of the uploaded texture is the top row of the image; taps clamp to the edge.
-    vec4 t = texelFetch(u_source, clamp(p, ivec2(0), u_source_size - 1), 0);
-    return vec4(t.rgb * t.a, t.a);
+    return texelFetch(u_source, clamp(p, ivec2(0), u_source_size - 1), 0);
 }
 
 // Premultiplied sample at a point in source pixels (pixel (0,0) centre at (0.5, 0.5)), as
@@ -71,20 +72,18 @@ vec4 sample_source(dvec2 p) {
     return mix(mix(c00, c10, f.x), mix(c01, c11, f.x), f.y);
 }
 
-// Premultiplied sample of triangle v_tri at texel coordinates (column from the left, row from
-// the top, conventions §1); vec4(0) where the triangle does not claim the point.
-vec4 sample_triangle(double col, double row) {
-    double r = double(u_target_size.x);
-    double x = 2.0LF * (col / r) - 1.0LF;
-    double y = 1.0LF - 2.0LF * (row / r);
+// Premultiplied sample of triangle v_tri at disk position (x, y); vec4(0) where the triangle
+// does not claim it.
+vec4 sample_triangle(double x, double y) {
     double rr = y * y + x * x;
-    if (rr > 1.0LF) {
+    if (!(rr <= 1.0LF)) {
         return vec4(0.0);
     }
-    dvec3 n = dvec3(x, y, sqrt(1.0LF - rr));
-    int o = v_tri * 18;
+    dvec3 n = dvec3(x, y, sqrt(max(1.0LF - rr, 0.0LF)));
+    int o = v_tri * 19;
     double slack = double(u_slack);
-    if (dot(n, tri[o].xyz) < -slack || dot(n, tri[o + 1].xyz) < -slack || dot(n, tri[o + 2].xyz) < -slack) {
+    if (dot(n, tri[o].xyz) < -slack || dot(n, tri[o + 1].xyz) < -slack || dot(n, tri[o + 2].xyz) < -slack
+        || !(dot(n, tri[o + 18].xyz) > 0.0LF)) {
         return vec4(0.0);
     }
     int piece = 3;
@@ -102,21 +101,19 @@ vec4 sample_triangle(double col, double row) {
 }
 
 void main() {
-    // Texel (i, j): gl_FragCoord.xy = (i + 0.5, R - j - 0.5), GL's rows running bottom-up.
-    double i = double(gl_FragCoord.x) - 0.5LF;
-    double j = double(u_target_size.y) - double(gl_FragCoord.y) - 0.5LF;
-    double k = double(u_supersample);
-    vec4 acc = vec4(0.0);
-    for (int sy = 0; sy < u_supersample; ++sy) {
-        for (int sx = 0; sx < u_supersample; ++sx) {
-            acc += sample_triangle(i + (double(sx) + 0.5LF) / k, j + (double(sy) + 0.5LF) / k);
-        }
-    }
-    acc /= float(u_supersample * u_supersample);
-    if (acc.a <= 0.0 && acc.r <= 0.0 && acc.g <= 0.0 && acc.b <= 0.0) {
+    // Sub-sample (column fx, row fy from the top) of the (R k)² grid: texel (fx / k, fy / k),
+    // offsets ((fx % k) + 0.5) / k, with the core's arithmetic: c = (i + (s + 0.5) / k) / R.
+    int k = u_supersample;
+    int fx = int(gl_FragCoord.x);
+    int fy = u_resolution * k - 1 - int(gl_FragCoord.y);  // GL's rows run bottom-up
+    double r = double(u_resolution);
+    double cx = (double(fx / k) + (double(fx % k) + 0.5LF) / double(k)) / r;
+    double cy = (double(fy / k) + (double(fy % k) + 0.5LF) / double(k)) / r;
+    vec4 c = sample_triangle(2.0LF * cx - 1.0LF, 1.0LF - 2.0LF * cy);
+    if (c.a <= 0.0 && c.r <= 0.0 && c.g <= 0.0 && c.b <= 0.0) {
         discard;
     }
-    f_colour = clamp(acc, 0.0, 1.0);
+    f_colour = clamp(c, 0.0, 1.0);
 }
 
 #endif

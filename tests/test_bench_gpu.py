@@ -57,7 +57,7 @@ def test_rasterize_matches_core_sampling(gl_ctx):
     tri = unit(np.array([[0.0, 0.0, 1.0], [0.9, 0.2, 0.3], [0.1, 0.95, 0.2]]))
     pl = np.array([[5.0, 4.0], [66.0, 10.0], [30.0, 47.0]])
     r = 64
-    rgb, cov = GpuBaker(gl_ctx).rasterize(_jobs([tri], [pl]), {"a": img}, r)
+    rgb, cov = GpuBaker(gl_ctx).rasterize(_jobs([tri], [pl]), {"a": src.premultiplied()}, r)
     n, inside = texel_normals(r)
     g = classify_planes(tri)
     claimed = inside & np.all(n @ g[:, :3] >= 0.0, axis=-1)

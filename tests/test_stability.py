@@ -258,14 +258,17 @@ def test_nan_in_planar_points_and_midpoints(gl_ctx):
     assert_finite_pair(a, b)
 
 
-@pytest.mark.xfail(strict=True, reason="core (bake/sampling): NaN in a SourceImage's pixels "
-                   "propagates into the baked lit sphere; the bake should treat it as a hole")
-def test_nan_in_source_pixels_gives_a_finite_bake():
+@pytest.mark.gl
+def test_nan_in_source_pixels_gives_a_finite_bake(gl_ctx):
+    """Non-finite source pixels are holes (like transparent ones), in both bakes."""
     img = const_image(16, 16, GREY)
     img.rgb[5:9, 5:9] = np.nan
+    img.alpha[0, 0] = np.inf
     tri = unit(np.array([[0, 0, 1.0], [0.9, 0, 0.4], [0, 0.9, 0.4]]))
     sphere = sphere_of([(tri, np.array([[0.0, 0], [16, 0], [0, 16]]), None)], resolution=32)
-    assert np.all(np.isfinite(bake_sphere(sphere, {"a": img}).rgb))
+    a, b, _, _ = both_bakes(gl_ctx, sphere, {"a": img})
+    assert_finite_pair(a, b)
+    assert 0 < a.coverage[a.coverage > 0].min() < 1.0  # the NaN pixels left a (partial) hole
 
 
 def test_nan_in_project_file_names_the_file(tmp_path):
@@ -342,17 +345,20 @@ def linear_to_srgb8(c) -> np.ndarray:
 # --------------------------------------------------------------------------- seams
 
 
-@pytest.mark.xfail(strict=True, reason="core (bake.composite): a supersampled layer is averaged "
-                   "before compositing, so where two triangles share an edge inside a texel their "
-                   "coverages conflate (0.25 + 0.75 -> 0.8125, not 1): seams of ~0.72 coverage along "
-                   "every shared edge, dark lines with fill 'none'. Composite per sub-sample instead. "
-                   "(gpu_bake copies the core's compositing and must change with it.)")
-def test_supersampled_bake_of_a_seamless_capture_has_no_seams():
+@pytest.mark.gl
+@pytest.mark.parametrize("k", [2, 3])
+def test_supersampled_bake_of_a_seamless_capture_has_no_seams(gl_ctx, k):
+    """Triangles that share an edge inside a texel add up to full coverage (composite per
+    sub-sample, then average), in both bakes: no dark seams even without a fill."""
     from litsphere.core.spheremap import texel_centres
 
     planar, spherical = exact_capture(rings_sectors(4, 8), 64.0, (64.0, 64.0), "a")
     sphere = Sphere(resolution=128, planar=planar, spherical=spherical, name="seams")
-    r = bake_sphere(sphere, {"a": const_image(128, 128, GREY)}, BakeSettings(resolution=128, supersample=2, fill="none"))
+    st = BakeSettings(resolution=128, supersample=k, fill="none")
+    a, b, _, _ = both_bakes(gl_ctx, sphere, {"a": const_image(128, 128, GREY)}, st)
+    assert_finite_pair(a, b)
     xy = texel_centres(128)
     inner = np.hypot(xy[..., 0], xy[..., 1]) < 0.6
-    assert r.coverage[inner].min() > 0.999
+    for res in (a, b):
+        assert res.coverage[inner].min() > 0.999
+        assert np.abs(res.rgb[inner] - np.array(GREY, np.float32)).max() < 1e-5

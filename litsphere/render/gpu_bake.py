@@ -1,14 +1,16 @@
 """GPU bake of a Sphere (issue 5): moderngl rasterizes the spherical 4-1 pieces into the sphere map.
 
 The result matches ``litsphere.core.bake.bake_sphere`` within ``TOL.gpu_bake_agreement``: the
-GPU does the per-texel work (normal from disk position, which piece holds it, exact gnomonic
-barycentrics, bilinear source sample, compositing in list order); the fill and the blur are the
-core's own numpy functions, run on the read-back coverage and colour.
+GPU does the per-sub-sample work on the (R k)² grid (normal from disk position, inside test,
+which piece, exact gnomonic map by the piece's homography, bilinear sample of the premultiplied
+source, compositing "over" in list order by blending), in double precision up to the source
+taps; the texel means (``core.bake.box_average``), the fill and the blur are the core's own
+numpy functions, run on the read-back coverage and colour.
 
 Geometry per spherical triangle: its three arcs, tessellated and projected onto the disk (the
 projection of an arc is an elliptical arc, not a chord), the convex hull of those points grown
-by a margin that bounds the chord sagitta plus two texels, fan-triangulated. The fragment shader
-decides exactly which texels belong, so the geometry only has to cover the piece.
+by a margin that bounds the chord sagitta plus two sub-samples, fan-triangulated. The fragment
+shader decides exactly which sub-samples belong, so the geometry only has to cover the piece.
 """
 
 from __future__ import annotations
@@ -183,13 +185,13 @@ class GpuBaker:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Composite the jobs in order; return (premultiplied rgb (R, R, 3), coverage (R, R)).
 
-        sources : name -> (H, W, 4) float32 (rgb, alpha), row 0 the top of the image.
-        Sub-samples sit on a k×k grid inside each texel; their mean is the triangle's layer value
-        at that texel, composited over the earlier triangles (as ``core.bake.composite``).
+        sources : name -> (H, W, 4) float32 premultiplied (rgb·α, α), row 0 the top of the image.
+        The triangles composite "over" per sub-sample on the (R k)² grid, then each texel takes
+        the mean of its k×k sub-samples (as ``core.bake.composite``).
         """
         ctx, mgl = self.ctx, self._moderngl
-        size = resolution
-        self._check_size(size, f"a {size}x{size} sphere map")
+        size = resolution * supersample
+        self._check_size(size, f"a {size}x{size} sub-sample grid")
         colour = ctx.texture((size, size), 4, dtype="f4")
         fbo = ctx.framebuffer(color_attachments=[colour])
         margin = 2.0 * 2.0 / size
@@ -201,7 +203,7 @@ class GpuBaker:
             ctx.enable(mgl.BLEND)
             ctx.blend_func = (mgl.ONE, mgl.ONE_MINUS_SRC_ALPHA)
             ctx.blend_equation = mgl.FUNC_ADD
-            self.program["u_target_size"].value = (float(size), float(size))
+            self.program["u_resolution"].value = int(resolution)
             self.program["u_slack"].value = TOL.inside_slack
             self.program["u_supersample"].value = int(supersample)
             self.program["u_nearest"].value = int(filter == "nearest")
@@ -220,11 +222,15 @@ class GpuBaker:
             fbo.release()
             colour.release()
             ctx.disable(mgl.BLEND)
-        img = raw[::-1]  # GL rows run bottom-up; row 0 is the top
-        return np.ascontiguousarray(img[..., :3]), np.ascontiguousarray(img[..., 3])
+        grid = raw[::-1].transpose(2, 0, 1)  # GL rows run bottom-up; row 0 is the top
+        if supersample > 1:
+            from litsphere.core.bake import box_average
+
+            grid = box_average(np.ascontiguousarray(grid), supersample)
+        return np.ascontiguousarray(grid[:3].transpose(1, 2, 0)), np.ascontiguousarray(grid[3])
 
     def _prepared(self, job: RasterJob, margin: float) -> tuple[np.ndarray, np.ndarray]:
-        """(SSBO rows (18, 4), covering fan (m, 2)) of a job, cached by its content."""
+        """(SSBO rows (19, 4), covering fan (m, 2)) of a job, cached by its content."""
         key = (job.normals.tobytes(), job.planar.tobytes(), margin)
         hit = self._geometry.get(key)
         if hit is None:
@@ -262,22 +268,24 @@ class GpuBaker:
 
 
 def job_data(job: RasterJob) -> np.ndarray:
-    """The 18 dvec4 of one triangle in the shader's SSBO layout: (18, 4) float64."""
+    """The 19 dvec4 of one triangle in the shader's SSBO layout: (19, 4) float64."""
     from litsphere.core.capture import classify_planes, piece_homographies
 
     g = classify_planes(np.asarray(job.normals, dtype=np.float64)).T  # (6, 3)
     length = np.linalg.norm(g[:3], axis=1, keepdims=True)
     g[:3] = np.divide(g[:3], length, out=np.zeros_like(g[:3]), where=length > 0)
     h = piece_homographies(job.spherical, job.planar)  # (4, 3, 3), n @ H
-    out = np.zeros((18, 4), dtype=np.float64)
+    out = np.zeros((19, 4), dtype=np.float64)
     out[:6, :3] = g
-    out[6:, :3] = np.transpose(h, (0, 2, 1)).reshape(12, 3)  # columns of each H
+    out[6:18, :3] = np.transpose(h, (0, 2, 1)).reshape(12, 3)  # columns of each H
+    out[18, :3] = np.asarray(job.normals, dtype=np.float64).sum(axis=0)
     return out
 
 
 def _rgba(image) -> np.ndarray:
-    """(H, W, 4) float32 straight rgb + alpha of a SourceImage."""
-    return np.concatenate([image.rgb, image.alpha[..., None]], axis=2).astype(np.float32)
+    """(H, W, 4) float32 premultiplied rgb·α, α of a SourceImage, as the core samples it
+    (non-finite pixels are holes, values clamped to [0, 1])."""
+    return np.ascontiguousarray(image.premultiplied(), dtype=np.float32)
 
 
 _BAKERS: dict[int, GpuBaker] = {}
