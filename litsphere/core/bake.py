@@ -29,6 +29,7 @@ from litsphere.core.raster import (  # re-exported: other layers import them fro
     prepare_normals,
     projected_bounds,
     rasterize,
+    rasterize_many,
 )
 from litsphere.core.sampling import FILTERS
 from litsphere.errors import DegenerateWarning
@@ -38,7 +39,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "BakeResult", "BakeSettings", "IncrementalBaker", "Layer", "bake_layer", "bake_sphere", "composite",
-    "finish", "prepare_normals", "projected_bounds",
+    "finish", "prepare", "prepare_normals", "projected_bounds", "rasterize",
 ]
 
 FILLS = ("pull-push", "none", "nearest")
@@ -256,8 +257,9 @@ class IncrementalBaker:
                 np.stack([e[2].points for e in items]),
                 np.stack([e[2].midpoints for e in items]),
             )
-            for i, (key, _, _, image) in enumerate(items):
-                self._layers[key] = rasterize(prep, i, image, r, st.supersample, st.filter)
+            made = rasterize_many(prep, [(i, e[3]) for i, e in enumerate(items)], r, st.supersample, st.filter)
+            for (key, _, _, _), layer in zip(items, made, strict=True):
+                self._layers[key] = layer
         keys = [e[0] for e in entries]
         layers = [self._layers[k] for k in keys]
         self._layers = {k: self._layers[k] for k in keys}

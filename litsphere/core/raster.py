@@ -8,6 +8,8 @@ Arrays per texel are channel-first and broadcast along rows and columns where th
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -134,8 +136,9 @@ CACHED_GRID = 2048
 
 @lru_cache(maxsize=4)
 def _axes(r: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
-    """Sub-sample coordinates for the whole map: x (R k,), y (R k,) and, for grids up to
-    CACHED_GRID, nz (R k, R k) and inside (R k, R k); larger grids compute them per triangle."""
+    """Sub-sample coordinates for the whole map: x (R k,), y (R k,) float64 and, for grids up to
+    CACHED_GRID, nz (R k, R k) float32 and inside (R k, R k); larger grids compute them per
+    triangle."""
     sub = (np.arange(k) + 0.5) / k
     c = (np.arange(r)[:, None] + sub[None, :]).ravel() / r
     x = 2.0 * c - 1.0
@@ -143,11 +146,19 @@ def _axes(r: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np
     nz = inside = None
     if r * k <= CACHED_GRID:
         nz, inside = _z_plane(x, y)
+        nz = nz.astype(np.float32)
         nz.setflags(write=False)
         inside.setflags(write=False)
     x.setflags(write=False)
     y.setflags(write=False)
     return x, y, nz, inside
+
+
+@lru_cache(maxsize=4)
+def _axes32(r: int, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """float32 copies of the x and y of :func:`_axes`, for the inside tests."""
+    x, y, _, _ = _axes(r, k)
+    return x.astype(np.float32), y.astype(np.float32)
 
 
 def _z_plane(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -164,50 +175,110 @@ def rasterize(prep: Prepared, index: int, planar_image: SourceImage, resolution:
     in sub-samples): ``bake.composite(..., supersample=k)`` composites per sub-sample, then
     averages each texel.
     """
+    return rasterize_many(prep, [(index, planar_image)], resolution, supersample, filter)[0]
+
+
+def _box(prep: Prepared, index: int, r: int) -> tuple[int, int, int, int]:
+    """Texel rows j0:j1 and columns i0:i1 that may hold triangle ``index`` (one texel of margin)."""
+    xmin, xmax, ymin, ymax = prep.bounds[index].tolist()
+    i0 = max(math.floor((xmin + 1.0) * 0.5 * r) - 1, 0)
+    i1 = min(math.floor((xmax + 1.0) * 0.5 * r) + 2, r)
+    j0 = max(math.floor((1.0 - ymax) * 0.5 * r) - 1, 0)
+    j1 = min(math.floor((1.0 - ymin) * 0.5 * r) + 2, r)
+    return j0, j1, i0, i1
+
+
+def rasterize_many(prep: Prepared, items: Sequence[tuple[int, SourceImage]], resolution: int,
+                   supersample: int = 1, filter: str = "bilinear") -> list[Layer | None]:
+    """Layers of several triangles of ``prep`` at once: items are (index, image) pairs.
+
+    The inside tests run per triangle over its bounding box; everything after (piece, planar
+    point, sample, scatter) runs once over the covered samples of all of them. Returns one
+    Layer (or None when it covers nothing) per item, in order.
+    """
     r, k = int(resolution), int(supersample)
-    xmin, xmax, ymin, ymax = prep.bounds[index]
-    i0 = max(int(np.floor((xmin + 1.0) * 0.5 * r)) - 1, 0)
-    i1 = min(int(np.floor((xmax + 1.0) * 0.5 * r)) + 2, r)
-    j0 = max(int(np.floor((1.0 - ymax) * 0.5 * r)) - 1, 0)
-    j1 = min(int(np.floor((1.0 - ymin) * 0.5 * r)) + 2, r)
-    if i1 <= i0 or j1 <= j0:
-        return None
     ax, ay, anz, ainside = _axes(r, k)
-    x, y = ax[i0 * k : i1 * k], ay[j0 * k : j1 * k]
-    if anz is None:
-        nz, inside = _z_plane(x, y)
-    else:
-        nz = anz[j0 * k : j1 * k, i0 * k : i1 * k]
-        inside = ainside[j0 * k : j1 * k, i0 * k : i1 * k].copy()
-    tests = prep.tests[index]
-    for c in range(3):  # edge planes, over the bounding box
-        d = (tests[0, c] * x)[None, :] + (tests[1, c] * y)[:, None]
-        d += tests[2, c] * nz
-        inside &= d >= -TOL.inside_slack
-    flat = np.flatnonzero(inside)
-    jj, ii = np.divmod(flat, len(x))
-    px, py, pz = x[ii], y[jj], nz[jj, ii]
-    front = tests[0, 3] * px + tests[1, 3] * py + tests[2, 3] * pz > 0.0  # not the antipodal triangle
-    if not front.all():
-        flat, px, py, pz = flat[front], px[front], py[front], pz[front]
-    if len(flat) == 0:
-        return None
-    g = prep.corners[index]
-    piece = np.full(len(flat), 3, dtype=np.intp)
+    ax32, ay32 = _axes32(r, k)
+    n_grid = r * k
+    slack = np.float32(-TOL.inside_slack_f32)
+    tests32 = prep.tests.astype(np.float32)
+    parts_idx, parts_tri, boxes = [], [], []
+    for slot, (index, _) in enumerate(items):
+        j0, j1, i0, i1 = _box(prep, index, r)
+        if i1 <= i0 or j1 <= j0:
+            boxes.append(None)
+            continue
+        x, y = ax32[i0 * k : i1 * k], ay32[j0 * k : j1 * k]
+        if anz is None:
+            nz, inside = _z_plane(ax[i0 * k : i1 * k], ay[j0 * k : j1 * k])
+            nz = nz.astype(np.float32)
+        else:
+            nz = anz[j0 * k : j1 * k, i0 * k : i1 * k]
+            inside = ainside[j0 * k : j1 * k, i0 * k : i1 * k].copy()
+        tests = tests32[index]
+        for c in range(3):  # edge planes, over the bounding box, in float32
+            d = (tests[0, c] * x)[None, :] + (tests[1, c] * y)[:, None]
+            d += tests[2, c] * nz
+            inside &= d >= slack
+        flat = np.flatnonzero(inside)
+        boxes.append((j0 * k, i0 * k, len(y), len(x)))
+        if len(flat):
+            jj, ii = np.divmod(flat, len(x))
+            parts_idx.append((jj + j0 * k) * n_grid + (ii + i0 * k))
+            parts_tri.append(np.full(len(flat), slot, dtype=np.intp))
+    out: list[Layer | None] = [None] * len(items)
+    if not parts_idx:
+        return out
+    gidx = np.concatenate(parts_idx)  # sub-sample index on the (R k)² grid
+    slot = np.concatenate(parts_tri)
+    gj, gi = np.divmod(gidx, n_grid)
+    px, py = ax[gi], ay[gj]
+    pz = np.sqrt(np.maximum(1.0 - ((py * py) + (px * px)), 0.0))  # as _z_plane, bit for bit
+    index_of = np.array([index for index, _ in items], dtype=np.intp)
+    tri = index_of[slot]
+    t4 = prep.tests[:, :, 3]  # (n, 3): S0 + S1 + S2
+    front = t4[:, 0].take(tri) * px + t4[:, 1].take(tri) * py + t4[:, 2].take(tri) * pz > 0.0
+    if not front.all():  # not the antipodal triangle
+        gj, gi, slot, tri = gj[front], gi[front], slot[front], tri[front]
+        px, py, pz = px[front], py[front], pz[front]
+    corner = prep.corners  # (n, 3, 3): column c is g_c
+    piece = np.full(len(slot), 3, dtype=np.intp)
     for c in (2, 1, 0):
-        piece[g[0, c] * px + g[1, c] * py + g[2, c] * pz > 0.0] = c
-    hom = prep.hom[index]
-    hx, hy, hw = (hom[:, 0, j].take(piece) * px + hom[:, 1, j].take(piece) * py + hom[:, 2, j].take(piece) * pz
+        g = corner[:, :, c]
+        piece[g[:, 0].take(tri) * px + g[:, 1].take(tri) * py + g[:, 2].take(tri) * pz > 0.0] = c
+    hom = prep.hom.reshape(-1, 3, 3)  # (n·4, 3, 3)
+    hp = tri * 4 + piece
+    hx, hy, hw = (hom[:, 0, j].take(hp) * px + hom[:, 1, j].take(hp) * py + hom[:, 2, j].take(hp) * pz
                   for j in range(3))
     good = hw > 0.0
     if not good.all():
         hw = np.where(good, hw, 1.0)
         hx = np.where(good, hx, np.nan)
-    rgba = sample_planes(planar_image, hx / hw, hy / hw, filter)  # (4, N), each in [0, 1]
-    acc = np.zeros((4, len(y) * len(x)), dtype=np.float32)
-    acc[:, flat] = rgba
-    acc = acc.reshape(4, len(y), len(x))
-    return Layer(j0 * k, i0 * k, acc.transpose(1, 2, 0))
+    sx, sy = hx / hw, hy / hw
+    rgba = np.empty((4, len(slot)), dtype=np.float32)
+    images = {id(img): img for _, img in items}
+    if len(images) == 1:
+        rgba[:] = sample_planes(next(iter(images.values())), sx, sy, filter)
+    else:
+        image_of = np.array([list(images).index(id(img)) for _, img in items], dtype=np.intp).take(slot)
+        for number, img in enumerate(images.values()):
+            sel = np.flatnonzero(image_of == number)
+            rgba[:, sel] = sample_planes(img, sx[sel], sy[sel], filter)
+    # Scatter into one buffer holding every layer's bounding box, then cut it into layers.
+    sizes = np.array([0 if b is None else b[2] * b[3] for b in boxes], dtype=np.intp)
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    box_arr = np.array([(0, 0, 0, 1) if b is None else b for b in boxes], dtype=np.intp)
+    local = (gj - box_arr[slot, 0]) * box_arr[slot, 3] + (gi - box_arr[slot, 1])
+    buffer = np.zeros((4, int(sizes.sum())), dtype=np.float32)
+    buffer[:, starts[slot] + local] = rgba
+    covered = np.bincount(slot, minlength=len(items)) > 0
+    for s_, b in enumerate(boxes):
+        if b is None or not covered[s_]:
+            continue
+        j0, i0, h, w = b
+        acc = buffer[:, starts[s_] : starts[s_] + h * w].reshape(4, h, w)
+        out[s_] = Layer(j0, i0, acc.transpose(1, 2, 0))
+    return out
 
 
 def bake_layer(normals: np.ndarray, planar: PlanarTriangle, image: SourceImage, resolution: int,

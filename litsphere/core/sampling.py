@@ -45,19 +45,16 @@ def sample_planes(image: SourceImage, x: np.ndarray, y: np.ndarray, filter: str 
         j = np.minimum(y.astype(np.intp), h - 1)
         out = planes.take(j * w + i, axis=1)
     elif filter == "bilinear":
-        fx = x - 0.5
-        fy = y - 0.5
-        x0 = np.floor(fx)
-        y0 = np.floor(fy)
-        ax = (fx - x0).astype(np.float32)
-        ay = (fy - y0).astype(np.float32)
-        i0 = x0.astype(np.intp)
-        j0 = y0.astype(np.intp)
-        # Step to the right / lower neighbour; 0 at the edges, where the edge pixel is clamped.
-        di = ((i0 >= 0) & (i0 < w - 1)).astype(np.intp)
-        dj = np.where((j0 >= 0) & (j0 < h - 1), w, 0)
-        np.maximum(i0, 0, out=i0)
-        np.maximum(j0, 0, out=j0)
+        # Pixel centres at +0.5; below the first centre the edge pixel is clamped (fx = 0).
+        fx = np.maximum(x - 0.5, 0.0)
+        fy = np.maximum(y - 0.5, 0.0)
+        i0 = fx.astype(np.intp)  # floor, as fx >= 0
+        j0 = fy.astype(np.intp)
+        ax = (fx - i0).astype(np.float32)
+        ay = (fy - j0).astype(np.float32)
+        # Step to the right / lower neighbour; 0 at the far edges, where the edge pixel is clamped.
+        di = (i0 < w - 1).astype(np.intp)
+        dj = np.where(j0 < h - 1, w, 0)
         base = j0 * w + i0
         idx = (base, base + di, base + dj, base + dj + di)
         out = np.empty((4, len(x)), dtype=np.float32)
