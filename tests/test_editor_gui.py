@@ -350,3 +350,72 @@ def test_inspector_fields_swatches_and_export_all(display, tmp_path):
     assert out["res"] == (128, (128, 128, 3))
     assert out["t01"] == 0.3 and out["undo"] == "Slide midpoint"
     assert sorted(p.stem for p in (tmp_path / "all").glob("*.png")) == out["names"]
+
+
+def test_figure5_walkthrough_from_an_empty_project(display, tmp_path):
+    """The paper's Figure 5 from scratch: image, two planar triangles instanced into four
+    spherical ones covering the hemisphere, a midpoint slid, blur, a mesh, saved."""
+    from editor_helpers import DEMO
+
+    from litsphere.editor import files, hemisphere, source_art
+
+    out = {}
+    saved = tmp_path / "fig5.litsphere.json"
+
+    def place(ctx, app, k, targets):
+        """Drag the vertices of spherical triangle k onto the disk points targets (3, 2)."""
+        for i, xy in enumerate(targets):
+            p = hemisphere.vertex_positions(app, app.state.sphere.spherical[k])[i]
+            goal = app.disk_view.centre + app.disk_view.radius * np.array([xy[0], -xy[1]])
+            drag(ctx, p, goal, steps=2)
+
+    def body(ctx, app):
+        frames(ctx, 2)
+        st = app.state
+        menu(ctx, "File/Load image...")
+        answer_path(ctx, DEMO / "art" / "apple.png")
+        menu(ctx, "File/Load mesh...")
+        answer_path(ctx, DEMO / "figure.obj")
+        quads = {"left": [(0, 0), (-0.7, 0.7), (-0.7, -0.7)], "top": [(0, 0), (0.7, 0.7), (-0.7, 0.7)],
+                 "right": [(0, 0), (0.7, -0.7), (0.7, 0.7)], "bottom": [(0, 0), (-0.7, -0.7), (0.7, -0.7)]}
+        for tri, (first, second) in (([(140, 245), (215, 150), (200, 380)], ("left", "top")),
+                                     ([(300, 250), (415, 170), (385, 420)], ("right", "bottom"))):
+            ctx.key_press(imgui_key("t"))  # (a, d) add a planar triangle by three clicks
+            for p in app.art_view.to_screen(np.array(tri, float)):
+                click_at(ctx, p)
+            frames(ctx, 2)
+            place(ctx, app, len(st.sphere.spherical) - 1, quads[first])  # (b, e)
+            ctx.key_press(imgui_key("i"))  # (c, f) instance it and place the copy
+            frames(ctx, 2)
+            place(ctx, app, len(st.sphere.spherical) - 1, quads[second])
+        frames(ctx, 3)
+        out["coverage"] = float(np.mean(st.coverage[st.sphere_name][_disk(512)] > 0.5))  # (g)
+        verts, mids = source_art.handle_positions(app, st.sphere.planar[0])  # (h) slide a midpoint
+        drag(ctx, mids[0], verts[0] + 0.3 * (verts[1] - verts[0]))
+        out["t01"] = float(st.sphere.planar[0].midpoints[0])
+        ctx.set_ref("Inspector")
+        ctx.item_input_value("**/Blur (sigma, texels)", 2.0)
+        frames(ctx, 2)
+        out["counts"] = (len(st.sphere.planar), len(st.sphere.spherical), st.sphere.blur)
+        out["instances"] = [s.planar for s in st.sphere.spherical]
+        files.save(app, saved)
+        out["steps"] = len(st.history.undo_stack)
+
+    run_editor(files.empty_project(), body)
+    assert out["counts"] == (2, 4, 2.0)
+    assert out["instances"] == ["t0", "t0", "t1", "t1"]
+    assert out["coverage"] > 0.97, out["coverage"]  # the four triangles cover the hemisphere
+    assert 0.2 < out["t01"] < 0.4
+    back = Project.load(saved)
+    assert len(back.spheres["sphere"].spherical) == 4 and back.meshes[0].path.name == "figure.obj"
+
+
+def imgui_key(letter: str):
+    from imgui_bundle import imgui
+
+    return getattr(imgui.Key, letter)
+
+
+def _disk(r: int) -> np.ndarray:
+    c = (np.arange(r) + 0.5) / r * 2 - 1
+    return c[None, :] ** 2 + c[:, None] ** 2 < 0.95
