@@ -131,3 +131,31 @@ def test_segment_parameter_and_hit_tests():
     assert not geometry.in_spherical_triangle(sph, np.array([-0.5, 0.1, 0.86]))
     assert geometry.nearest([[0, 0], [5, 5]], [4, 4], 3.0) == 1
     assert geometry.nearest([[0, 0], [5, 5]], [20, 20], 3.0) is None
+
+
+def test_undo_after_save_as_into_another_folder_keeps_images(tmp_path, monkeypatch):
+    from editor_helpers import copy_demo
+
+    from litsphere.editor import files
+
+    class FakeApp:  # files.save needs only .state, .recent and .fail
+        recent: list = []
+
+        def __init__(self, state):
+            self.state = state
+
+        def fail(self, text):
+            raise AssertionError(text)
+
+    state = EditorState(Project.load(copy_demo(tmp_path)))
+    state.select_planar(state.sphere.planar[0].id)
+    before = state.project.to_dict()
+    state.instance()
+    elsewhere = tmp_path / "deep" / "er"
+    elsewhere.mkdir(parents=True)
+    monkeypatch.setenv("LITSPHERE_CONFIG_DIR", str(tmp_path / "cfg"))
+    assert files.save(FakeApp(state), elsewhere / "p.litsphere.json")
+    assert state.undo()
+    images = state.project.source_images()  # the paths still find the art
+    assert set(images) == set(before["images"])
+    assert len(state.sphere.spherical) == len(before["spheres"][state.sphere_name]["spherical"])

@@ -24,6 +24,7 @@ class Baking:
         self.images_id: int | None = None
         self.last_ms: dict[str, float] = {}
         self.revision = -1
+        self.failed: set[str] = set()
 
     def update(self, state, images: dict) -> list[str]:
         """Bake what changed; returns the names of the spheres whose image changed."""
@@ -34,7 +35,7 @@ class Baking:
             self.keys.clear()
             self.images_id = id(images)
             self.revision = -1
-        if state.revision == self.revision and name_set(state) == set(self.results):
+        if state.revision == self.revision and name_set(state) == set(self.results) | set(self.failed):
             return []
         self.revision = state.revision
         data = state.project.to_dict().get("spheres", {})
@@ -44,7 +45,7 @@ class Baking:
         for name, sphere in state.project.spheres.items():
             fast = bool(lod) and name == state.sphere_name and sphere.resolution > lod
             key = json.dumps([data.get(name), knobs, fast], sort_keys=True, default=str)
-            if self.keys.get(name) == key and name in self.results:
+            if self.keys.get(name) == key and (name in self.results or name in self.failed):
                 continue
             slot = name + "\0lod" if fast else name  # the full-resolution layers stay cached
             baker = self.bakers.get(slot)
@@ -65,7 +66,9 @@ class Baking:
             except Exception as exc:  # noqa: BLE001 - a bad sphere must not stop the editor
                 state.error(f"lit sphere {name!r} could not be baked: {exc}")
                 self.keys[name] = key
+                self.failed.add(name)  # reported once; tried again when the sphere changes
                 continue
+            self.failed.discard(name)
             self.last_ms[name] = (time.perf_counter() - t0) * 1000.0
             self.keys[name] = key
             self.results[name] = result
@@ -78,6 +81,7 @@ class Baking:
                 self.bakers.pop(name, None)
                 self.bakers.pop(name + "\0lod", None)
                 self.keys.pop(name, None)
+        self.failed &= name_set(state)
         if changed:
             state.bake_ms = sum(self.last_ms.get(n, 0.0) for n in changed)
         return changed

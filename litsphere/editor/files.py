@@ -133,12 +133,17 @@ def save(app, path: Path | None = None) -> bool:
     if target is None or (path is None and is_bundled_demo(target)):
         save_as(app)  # a new project, or the demo shipped in the package: ask where to save
         return False
+    old_base = state.project.base_dir
     try:
         state.project.save(target)
     except (LitsphereError, OSError, ValueError) as exc:
         app.fail(f"Could not save {target}: {exc}")
         return False
     state.project.path = Path(target)
+    new_base = state.project.base_dir
+    if new_base != old_base:  # relative paths in the undo snapshots now start elsewhere
+        project_cls = _project_mod().Project
+        state.history.rebase(lambda d: project_cls.from_dict(d, old_base).to_dict(new_base))
     state.history.current = state.project.to_dict()
     state.mark_saved()
     app.recent = userdirs.add_recent(Path(target))

@@ -57,6 +57,12 @@ class History:
         self.undo_stack.clear()
         self.redo_stack.clear()
 
+    def rebase(self, convert) -> None:
+        """Rewrite every snapshot with ``convert`` (the project moved: relative paths change)."""
+        self.current = convert(self.current)
+        self.undo_stack = [(label, convert(s)) for label, s in self.undo_stack]
+        self.redo_stack = [(label, convert(s)) for label, s in self.redo_stack]
+
     @property
     def undo_label(self) -> str | None:
         return self.undo_stack[-1][0] if self.undo_stack else None
