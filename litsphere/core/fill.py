@@ -79,31 +79,75 @@ def to_hwc(planes: np.ndarray) -> np.ndarray:
 
 
 class PullPushCache:
-    """Remembers the first reduction of the last pull-push, so that when the input changed only
-    inside a rectangle (an editor drag) the next one re-pulls level 1 only there. The result is
-    bit for bit that of a fresh pull-push."""
+    """Remembers the pulled pyramid of the last pull-push, so that when the input changed only
+    inside a rectangle (an editor drag) the next pull recomputes, at every level, only the cells
+    that rectangle reaches. The push still runs over everything. The result is bit for bit that
+    of a fresh pull-push."""
 
     def __init__(self) -> None:
-        self.raw1: np.ndarray | None = None  # (C + 1, h1, w1) level 1 before clamping
+        self.levels: list[np.ndarray] | None = None  # clamped levels 1 .. top, (C + 1, h, w) each
+        self._taps: tuple | None = None  # (holes, shapes, tap indices) of the last call
 
-    def first(self, p0: np.ndarray, w0: np.ndarray, dirty: tuple[slice, slice] | None) -> np.ndarray:
-        """Level 1 (unclamped, premultiplied + weight) of (p0 (C, H, W), w0 (H, W)); ``dirty``:
-        the rows and columns that changed since the last call (None: everything)."""
+    def taps_for(self, holes: np.ndarray, fine: tuple[int, int], coarse: tuple[int, int]) -> tuple:
+        """Tap indices for the level-0 holes, reused while the holes stay the same."""
+        last = self._taps
+        if last is not None and last[1] == (fine, coarse) and np.array_equal(last[0], holes):
+            return last[2]
+        taps = _tap_indices(*np.divmod(holes, fine[1]), coarse)
+        self._taps = (holes, (fine, coarse), taps)
+        return taps
+
+    def pull(self, p0: np.ndarray, w0: np.ndarray, dirty: tuple[slice, slice] | None) -> list[np.ndarray]:
+        """Levels 1 .. top (premultiplied colour + clamped weight) of (p0 (C, H, W), w0 (H, W));
+        ``dirty``: the rows and columns that changed since the last call (None: everything)."""
         h, w = w0.shape
         c = p0.shape[0]
-        ok = self.raw1 is not None and self.raw1.shape == (c + 1, (h + 1) // 2, (w + 1) // 2)
-        if dirty is None or not ok or h < 2 or w < 2:
-            self.raw1 = _first_reduction(p0, w0)
-            return self.raw1.copy()
+        ok = (
+            self.levels is not None
+            and self.levels[0].shape == (c + 1, (h + 1) // 2, (w + 1) // 2)
+        )
+        if dirty is None or not ok:
+            q = _first_reduction(p0, w0)
+            levels = []
+            while True:
+                _clamp(q)
+                levels.append(q)
+                if q.shape[1] == 1 and q.shape[2] == 1:
+                    break
+                q = _down2(q)
+            self.levels = levels
+            return levels
         rows, cols = dirty
-        if rows.stop <= rows.start or cols.stop <= cols.start:
-            return self.raw1.copy()
-        # Coarse cells whose taps (2i − 1 .. 2i + 2) touch the rectangle, plus one on each side
-        # (computed on an even-aligned slab, then dropped, so the kept ones see all four taps).
-        (ci0, ci1, fr0, fr1), (cj0, cj1, fc0, fc1) = (_span(rows, h), _span(cols, w))
-        slab = _first_reduction(p0[:, fr0:fr1, fc0:fc1], w0[fr0:fr1, fc0:fc1])
-        self.raw1[:, ci0:ci1, cj0:cj1] = slab[:, ci0 - fr0 // 2 : ci1 - fr0 // 2, cj0 - fc0 // 2 : cj1 - fc0 // 2]
-        return self.raw1.copy()
+        shape = (h, w)
+        for level, q in enumerate(self.levels):
+            if rows.stop <= rows.start or cols.stop <= cols.start:
+                break
+            # Cells whose taps (2i − 1 .. 2i + 2) touch the rectangle, computed on an even-aligned
+            # slab with one more cell on each side, so the kept ones see all four taps.
+            c0, c1, f0, f1 = _span(rows, shape[0])
+            d0, d1, g0, g1 = _span(cols, shape[1])
+            if level == 0:
+                slab = _first_reduction(p0[:, f0:f1, g0:g1], w0[f0:f1, g0:g1])
+            else:
+                slab = _down2(self.levels[level - 1][:, f0:f1, g0:g1])
+            region = slab[:, c0 - f0 // 2 : c1 - f0 // 2, d0 - g0 // 2 : d1 - g0 // 2].copy()
+            _clamp(region)
+            q[:, c0:c1, d0:d1] = region
+            rows, cols, shape = slice(c0, c1), slice(d0, d1), q.shape[1:]
+        return self.levels
+
+
+def _clamp(q: np.ndarray) -> None:
+    """Clamp the weight (last channel) at 1 and scale the colour with it, in place: x·min(w, 1)."""
+    den = q[-1]
+    q *= np.minimum(den, 1.0) / np.where(den > 0.0, den, 1.0)
+
+
+def _down2(q: np.ndarray) -> np.ndarray:
+    for axis in (1, 2):
+        if q.shape[axis] > 1:
+            q = _down(q, axis)
+    return q
 
 
 def _span(changed: slice, n: int) -> tuple[int, int, int, int]:
@@ -140,17 +184,7 @@ def pull_push_planes(premultiplied: np.ndarray, weight: np.ndarray, *, cache: Pu
     if w0.shape[0] == 1 and w0.shape[1] == 1:
         return p0 / np.where(w0 > 0.0, w0, 1.0)
     # Pull: a pyramid of (premultiplied colour, clamped weight); level 0 is the input itself.
-    q = (cache or PullPushCache()).first(p0, w0, dirty)
-    levels = []
-    while True:
-        den = q[c]
-        q *= np.minimum(den, 1.0) / np.where(den > 0.0, den, 1.0)  # x·min(w, 1) = num·scale
-        levels.append(q)
-        if q.shape[1] == 1 and q.shape[2] == 1:
-            break
-        for axis in (1, 2):
-            if q.shape[axis] > 1:
-                q = _down(q, axis)
+    levels = (cache or PullPushCache()).pull(p0, w0, dirty)
     # Push: x = p + (1 − w)·up(coarser x), from the top down to level 1.
     top = levels[-1]
     x = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
@@ -162,8 +196,8 @@ def pull_push_planes(premultiplied: np.ndarray, weight: np.ndarray, *, cache: Pu
         return _blend(p0, w0, _up2(x, w0.shape))
     out = p0.copy()
     if len(holes):
-        j, i = np.divmod(holes, w0.shape[1])
-        up = _up_at(x, j, i)
+        taps = cache.taps_for(holes, w0.shape, x.shape[1:]) if cache is not None else None
+        up = _up_at(x, *np.divmod(holes, w0.shape[1]), taps=taps)
         keep = 1.0 - w0.ravel().take(holes)
         for k in range(c):
             plane = out[k].reshape(-1)
@@ -185,23 +219,12 @@ def _blend(p: np.ndarray, w: np.ndarray, up: np.ndarray) -> np.ndarray:
     return up
 
 
-def _up_at(x: np.ndarray, j: np.ndarray, i: np.ndarray) -> np.ndarray:
+def _up_at(x: np.ndarray, j: np.ndarray, i: np.ndarray, taps: tuple | None = None) -> np.ndarray:
     """The bilinear expansion of coarse x (C, h, w) (as :func:`_up` on both axes) at fine texels
-    (j, i) only: (C, N) float32."""
-    h, w = x.shape[1:]
-
-    def taps(f: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
-        near = np.minimum(f >> 1, m - 1)
-        other = np.clip(near - 1 + 2 * (f & 1), 0, m - 1)  # the neighbour on f's side
-        return near, other
-
-    jn, jo = taps(j, h)
-    inear, iother = taps(i, w)
-    jn *= w
-    jo *= w
-    idx = (jn + inear, jn + iother, jo + inear, jo + iother)
+    (j, i) only: (C, N) float32. ``taps``: the four index arrays of :func:`_tap_indices`."""
+    idx = taps if taps is not None else _tap_indices(j, i, x.shape[1:])
     q1, q3 = np.float32(0.25), np.float32(0.75)
-    out = np.empty((x.shape[0], len(j)), dtype=np.float32)
+    out = np.empty((x.shape[0], len(idx[0])), dtype=np.float32)
     for c in range(x.shape[0]):
         plane = x[c].ravel()
         near = plane.take(idx[0]) * q3
@@ -213,6 +236,22 @@ def _up_at(x: np.ndarray, j: np.ndarray, i: np.ndarray) -> np.ndarray:
         near += other
         out[c] = near
     return out
+
+
+def _tap_indices(j: np.ndarray, i: np.ndarray, coarse: tuple[int, int]) -> tuple[np.ndarray, ...]:
+    """Flat indices into the coarse level of the four taps of fine texels (j, i)."""
+    h, w = coarse
+
+    def taps(f: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
+        near = np.minimum(f >> 1, m - 1)
+        other = np.clip(near - 1 + 2 * (f & 1), 0, m - 1)  # the neighbour on f's side
+        return near, other
+
+    jn, jo = taps(j, h)
+    inear, iother = taps(i, w)
+    jn *= w
+    jo *= w
+    return (jn + inear, jn + iother, jo + inear, jo + iother)
 
 
 def nearest_fill(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
