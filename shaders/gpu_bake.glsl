@@ -12,12 +12,13 @@
 // Blending composites "over" in list order per sub-sample; the texel means are taken after
 // read-back, as litsphere.core.bake does (composite per sub-sample, then average).
 //
-// Everything up to the source taps runs in double precision with the core's formulas, so that
-// sub-samples on the silhouette, on a triangle's edge or on the image border are in or out
-// exactly as in the numpy bake (float32 would flip some of them).
+// Everything up to the source taps follows the core's arithmetic -- double precision, except the
+// edge tests, which the core runs in float32 -- so that sub-samples on the silhouette, on a
+// triangle's edge or on the image border are in or out exactly as in the numpy bake.
 //
 // Per-triangle data (std430 SSBO of dvec4, 19 per triangle), from litsphere.core.capture:
-//   [0..2]        unit edge planes e0..e2: inside when n·ek >= -slack for all k
+//   [0..2]        unit edge planes e0..e2 (float32-rounded): inside when n·ek >= -slack for all
+//                 k, computed in float32 as the core does
 //   [3..5]        piece planes g0..g2
 //   [6 + 3p + c]  column c of the homography H_p of piece p: the planar point is
 //                 (n·H0, n·H1) / (n·H2), in source pixels (origin top-left, y down)
@@ -44,7 +45,7 @@ uniform sampler2D u_source;      // premultiplied rgb·α, α (SourceImage.premu
 uniform ivec2 u_source_size;     // (W, H)
 uniform int u_resolution;        // R: texels on a side of the sphere map
 uniform int u_supersample;       // k: k x k sub-samples per texel (the framebuffer is R k wide)
-uniform float u_slack;           // inside-test slack (TOL.inside_slack)
+uniform float u_slack;           // inside-test slack (TOL.inside_slack_f32)
 uniform int u_nearest;           // 1: nearest-pixel source filter, 0: bilinear
 
 vec4 tap(ivec2 p) {
@@ -81,9 +82,18 @@ vec4 sample_triangle(double x, double y) {
     }
     dvec3 n = dvec3(x, y, sqrt(max(1.0LF - rr, 0.0LF)));
     int o = v_tri * 19;
-    double slack = double(u_slack);
-    if (dot(n, tri[o].xyz) < -slack || dot(n, tri[o + 1].xyz) < -slack || dot(n, tri[o + 2].xyz) < -slack
-        || !(dot(n, tri[o + 18].xyz) > 0.0LF)) {
+    // The edge tests in float32, operation for operation as the core's (no fused multiply-add),
+    // on the float32-rounded planes and coordinates: the same sub-samples pass.
+    vec3 n32 = vec3(n);
+    for (int c = 0; c < 3; ++c) {
+        vec3 e = vec3(tri[o + c].xyz);
+        precise float d = e.x * n32.x + e.y * n32.y;
+        d = d + e.z * n32.z;
+        if (d < -u_slack) {
+            return vec4(0.0);
+        }
+    }
+    if (!(dot(n, tri[o + 18].xyz) > 0.0LF)) {
         return vec4(0.0);
     }
     int piece = 3;

@@ -40,11 +40,7 @@ def test_covering_fan_covers_every_inside_texel(tri):
 
 
 def _jobs(tris, planar, image="a"):
-    jobs = []
-    for s, p in zip(tris, planar, strict=True):
-        s = unit(s)
-        jobs.append(RasterJob(s, spherical_pieces(s), planar_pieces(p, np.full(3, 0.5)), image))
-    return jobs
+    return [RasterJob(unit(s), p, np.full(3, 0.5), image) for s, p in zip(tris, planar, strict=True)]
 
 
 @pytest.mark.gl

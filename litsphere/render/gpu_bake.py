@@ -115,17 +115,21 @@ def _build_program(ctx):
 
 @dataclass
 class RasterJob:
-    """Everything the GPU needs for one spherical triangle.
+    """One spherical triangle to rasterize, as the core bakes it.
 
-    normals : (3, 3) float64 unit vertices S0, S1, S2 (for the covering geometry);
-    spherical : (4, 3, 3) float64 pieces; planar : (4, 3, 2) float64 pieces (source pixels);
-    image : key into the image list passed to :meth:`GpuBaker.rasterize`.
+    normals : (3, 3) S0, S1, S2 (any length, as in the project; checked beforehand by
+    ``capture.spherical_problem``); points : (3, 2) planar vertices (source pixels);
+    midpoints : (3,) t01, t12, t20; image : key into the ``sources`` of :meth:`GpuBaker.rasterize`.
     """
 
     normals: np.ndarray
-    spherical: np.ndarray
-    planar: np.ndarray
+    points: np.ndarray
+    midpoints: np.ndarray
     image: str
+
+    def key(self) -> bytes:
+        return b"".join(np.ascontiguousarray(a, dtype=np.float64).tobytes()
+                        for a in (self.normals, self.points, self.midpoints))
 
 
 class GpuBaker:
@@ -204,7 +208,7 @@ class GpuBaker:
             ctx.blend_func = (mgl.ONE, mgl.ONE_MINUS_SRC_ALPHA)
             ctx.blend_equation = mgl.FUNC_ADD
             self.program["u_resolution"].value = int(resolution)
-            self.program["u_slack"].value = TOL.inside_slack
+            self.program["u_slack"].value = TOL.inside_slack_f32
             self.program["u_supersample"].value = int(supersample)
             self.program["u_nearest"].value = int(filter == "nearest")
             if "u_source" in self.program:
@@ -229,25 +233,24 @@ class GpuBaker:
             grid = box_average(np.ascontiguousarray(grid), supersample)
         return np.ascontiguousarray(grid[:3].transpose(1, 2, 0)), np.ascontiguousarray(grid[3])
 
-    def _prepared(self, job: RasterJob, margin: float) -> tuple[np.ndarray, np.ndarray]:
-        """(SSBO rows (19, 4), covering fan (m, 2)) of a job, cached by its content."""
-        key = (job.normals.tobytes(), job.planar.tobytes(), margin)
-        hit = self._geometry.get(key)
-        if hit is None:
-            hit = (job_data(job), covering_fan(np.asarray(job.normals, dtype=np.float64), margin))
-            if len(self._geometry) > 65536:
+    def _prepared(self, jobs: Sequence[RasterJob], margin: float) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(SSBO rows (19, 4), covering fan (m, 2)) per job, cached by content; the jobs not in
+        the cache are set up together by ``core.raster.prepare``."""
+        keys = [(job.key(), margin) for job in jobs]
+        todo = [i for i, k in enumerate(keys) if k not in self._geometry]
+        if todo:
+            if len(self._geometry) + len(todo) > 65536:
                 self._geometry.clear()
-            self._geometry[key] = hit
-        return hit
+            rows = job_data([jobs[i] for i in todo])
+            for i, data, s in zip(todo, *rows, strict=True):
+                self._geometry[keys[i]] = (data, covering_fan(s, margin))
+        return [self._geometry[k] for k in keys]
 
     def _draw(self, jobs: Sequence[RasterJob], sources: Mapping[str, np.ndarray], margin: float) -> None:
         ctx = self.ctx
-        data, verts = [], []
-        for job in jobs:
-            d, v = self._prepared(job, margin)
-            data.append(d)
-            verts.append(v)
-        data = np.ascontiguousarray(np.stack(data), dtype=np.float64)  # (T, 18, 4): dvec4 in the shader
+        prepared = self._prepared(jobs, margin)
+        data = np.ascontiguousarray(np.stack([d for d, _ in prepared]), dtype=np.float64)  # (T, 19, 4) dvec4
+        verts = [v for _, v in prepared]
         tris = [np.full(len(v), t, dtype=np.int32) for t, v in enumerate(verts)]
         src = sources[jobs[0].image]
         tex = self._texture(jobs[0].image, src)
@@ -267,19 +270,26 @@ class GpuBaker:
             ssbo.release()
 
 
-def job_data(job: RasterJob) -> np.ndarray:
-    """The 19 dvec4 of one triangle in the shader's SSBO layout: (19, 4) float64."""
-    from litsphere.core.capture import classify_planes, piece_homographies
+def job_data(jobs: Sequence[RasterJob]) -> tuple[np.ndarray, np.ndarray]:
+    """The shader's per-triangle rows and the unit vertices of several jobs.
 
-    g = classify_planes(np.asarray(job.normals, dtype=np.float64)).T  # (6, 3)
-    length = np.linalg.norm(g[:3], axis=1, keepdims=True)
-    g[:3] = np.divide(g[:3], length, out=np.zeros_like(g[:3]), where=length > 0)
-    h = piece_homographies(job.spherical, job.planar)  # (4, 3, 3), n @ H
-    out = np.zeros((19, 4), dtype=np.float64)
-    out[:6, :3] = g
-    out[6:18, :3] = np.transpose(h, (0, 2, 1)).reshape(12, 3)  # columns of each H
-    out[18, :3] = np.asarray(job.normals, dtype=np.float64).sum(axis=0)
-    return out
+    Returns (rows (T, 19, 4) float64 in the SSBO layout of shaders/gpu_bake.glsl, s (T, 3, 3)
+    float64), both from ``core.raster.prepare`` -- the very planes and homographies the numpy
+    bake uses.
+    """
+    from litsphere.core.raster import prepare
+
+    prep = prepare(np.stack([np.asarray(j.normals, np.float64) for j in jobs]),
+                   np.stack([np.asarray(j.points, np.float64) for j in jobs]),
+                   np.stack([np.asarray(j.midpoints, np.float64) for j in jobs]))
+    t = len(jobs)
+    out = np.zeros((t, 19, 4), dtype=np.float64)
+    tests = prep.tests.transpose(0, 2, 1)  # (T, 4, 3): e0, e1, e2, S0 + S1 + S2
+    out[:, :3, :3] = tests[:, :3].astype(np.float32)  # the core tests the edges in float32
+    out[:, 18, :3] = tests[:, 3]
+    out[:, 3:6, :3] = prep.corners.transpose(0, 2, 1)  # g0, g1, g2
+    out[:, 6:18, :3] = prep.hom.transpose(0, 1, 3, 2).reshape(t, 12, 3)  # columns of each H_p
+    return out, prep.s
 
 
 def _rgba(image) -> np.ndarray:
@@ -308,7 +318,7 @@ def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
     warnings, skipped). Skipped triangles warn with ``DegenerateWarning`` as in the core.
     """
     from litsphere.core import capture
-    from litsphere.core.bake import BakeResult, BakeSettings, _srgb_view, finish, prepare_normals
+    from litsphere.core.bake import BakeResult, BakeSettings, _srgb_view, finish
 
     st = settings or BakeSettings.for_sphere(sphere)
     if ctx is None:
@@ -343,9 +353,7 @@ def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
             if st.colour == "srgb":
                 image = _srgb_view(image, srgb_cache)
             sources[planar.image] = baker.cached_rgba(planar.image, image)
-        s = prepare_normals(tri.normals)
-        pl = capture.planar_pieces(planar.points, planar.midpoints)
-        jobs.append(RasterJob(s, capture.spherical_pieces(s), pl, planar.image))
+        jobs.append(RasterJob(tri.normals, planar.points, planar.midpoints, planar.image))
     r = st.resolution
     premult, coverage = baker.rasterize(jobs, sources, r, st.supersample, st.filter)
     total = np.concatenate([premult, coverage[..., None]], axis=2)
