@@ -28,7 +28,7 @@ def vec(p) -> imgui.ImVec2:
 
 def polyline(dl, points, col: int, thickness: float = 1.5, closed: bool = False) -> None:
     """points : (k, 2) screen pixels."""
-    pts = [vec(p) for p in np.asarray(points)]
+    pts = np.asarray(points, dtype=np.float64).tolist()  # ImVec2-like pairs, no per-point objects
     if len(pts) >= 2:
         dl.add_polyline(pts, col, thickness, imgui.ImDrawFlags_.closed.value if closed else 0)
 

@@ -72,10 +72,11 @@ def vertex_positions(app, spherical) -> np.ndarray:
     return app.disk_view.normal_to_screen(spherical.normals)
 
 
-def _arcs(view, normals, closed=True) -> list[np.ndarray]:
+def _arcs(view, normals, count: int = 20) -> list[np.ndarray]:
+    """The three edges of a spherical triangle as screen polylines, each (count, 2)."""
     n = np.asarray(normals, dtype=np.float64)
-    return [view.normal_to_screen(geometry.great_arc(n[i], n[(i + 1) % 3]))
-            for i in range(3 if closed else 2)]
+    return [view.normal_to_screen(geometry.great_arc(n[i], n[(i + 1) % 3], count))
+            for i in range(3)]
 
 
 def _draw_triangles(app, dl) -> None:
@@ -92,7 +93,7 @@ def _draw_triangles(app, dl) -> None:
         bad = app.spherical_problem(sph)
         n = np.asarray(sph.normals, dtype=np.float64)
         q = np.array([n[0] + n[1], n[1] + n[2], n[2] + n[0]])
-        for arc in _arcs(view, q):  # the uniform 4-1 subdivision, faint
+        for arc in _arcs(view, q, 12):  # the uniform 4-1 subdivision, faint
             draw.polyline(dl, arc, draw.SUBDIVISION_SELECTED if sel else draw.SUBDIVISION, 1.0)
         col = draw.WARNING if bad else (draw.SELECTED if sel else draw.EDGE)
         for arc in _arcs(view, n):

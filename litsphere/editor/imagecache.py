@@ -20,8 +20,10 @@ class ImageCache:
 
     @staticmethod
     def _key(project) -> str:
-        return repr(sorted((k, str(project.resolve(v.path)) if v.path is not None else None,
-                            repr(v.swatch)) for k, v in project.images.items()))
+        # cheap (called several times a frame): no filesystem access beyond the base folder
+        return repr((str(project.base_dir), sorted(
+            (k, str(v.path) if v.path is not None else None, repr(v.swatch))
+            for k, v in project.images.items())))
 
     def get(self, project, on_error: Callable[[str], None]) -> dict:
         key = self._key(project)
