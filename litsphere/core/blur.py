@@ -6,9 +6,11 @@ the rim does not darken; texels outside the disk are then re-extended by pull-pu
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
-from litsphere.core.fill import pull_push
+from litsphere.core.fill import pull_push, pull_push_planes, to_hwc
 from litsphere.core.spheremap import disk_mask, texel_normals
 
 
@@ -25,13 +27,25 @@ def disk_blur(rgb: np.ndarray, sigma: float) -> np.ndarray:
     if sigma <= 0.0:
         return img
     r = img.shape[0]
-    m = disk_mask(r).astype(np.float32)
-    num = np.empty_like(img)
+    m, inv_den = _disk_weights(r, float(sigma))
+    planes = np.empty((img.shape[2], r, r), dtype=np.float32)
     for c in range(img.shape[2]):
-        ndimage.gaussian_filter(img[..., c] * m, sigma, output=num[..., c], mode="constant")
+        ndimage.gaussian_filter(img[..., c] * m, sigma, output=planes[c], mode="constant")
+    planes *= inv_den  # normalized convolution, zero outside the disk
+    return to_hwc(pull_push_planes(planes, m))
+
+
+@lru_cache(maxsize=8)
+def _disk_weights(r: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """The disk mask (R, R) float32 and m / (G * m): 1 / blurred mask inside, 0 outside."""
+    from scipy import ndimage
+
+    m = disk_mask(r).astype(np.float32)
     den = ndimage.gaussian_filter(m, sigma, mode="constant")
-    out = num / np.where(den > 1e-12, den, 1.0)[..., None]
-    return pull_push(out * m[..., None], m)
+    inv = np.where(m > 0, 1.0 / np.where(den > 1e-12, den, 1.0), 0.0).astype(np.float32)
+    m.setflags(write=False)
+    inv.setflags(write=False)
+    return m, inv
 
 
 def angular_blur(rgb: np.ndarray, sigma_rad: float, *, samples: int = 4096) -> np.ndarray:
