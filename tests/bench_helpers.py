@@ -1,33 +1,14 @@
-"""Helpers and hypothesis strategies for the bench, GPU-bake and stability tests."""
+"""Helpers for the bench, GPU-bake and stability tests (the hypothesis strategies are shared, in
+tests/strategies.py)."""
 
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import strategies as st
 
 
 def unit(v: np.ndarray) -> np.ndarray:
     v = np.asarray(v, dtype=np.float64)
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
-@st.composite
-def front_normals(draw, min_z: float = 0.0) -> np.ndarray:
-    """One unit normal on the front hemisphere (z >= min_z): (3,) float64."""
-    theta = draw(st.floats(0.0, 2 * np.pi, allow_nan=False))
-    z = draw(st.floats(min_z, 1.0, allow_nan=False))
-    r = np.sqrt(max(0.0, 1.0 - z * z))
-    return np.array([r * np.cos(theta), r * np.sin(theta), z])
-
-
-@st.composite
-def spherical_triangles(draw, min_z: float = 0.0, min_det: float = 1e-3) -> np.ndarray:
-    """Three front-facing unit normals that are well away from one great circle: (3, 3)."""
-    from hypothesis import assume
-
-    s = np.stack([draw(front_normals(min_z)) for _ in range(3)])
-    assume(abs(np.linalg.det(s)) > min_det)
-    return s
 
 
 def point_in_triangles(p: np.ndarray, tris: np.ndarray) -> np.ndarray:

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from bench_helpers import point_in_triangles, rgba_image, spherical_triangles, unit
-from hypothesis import given, settings
+from bench_helpers import point_in_triangles, rgba_image, unit
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from strategies import near_degenerate_spherical_triangles, spherical_triangles
 
 from litsphere.core.capture import (
     classify_planes,
@@ -27,9 +29,12 @@ def test_convex_hull_square_with_interior_points():
     assert area == pytest.approx(1.0)  # counter-clockwise, the unit square
 
 
-@settings(max_examples=40, deadline=None)
-@given(spherical_triangles())
+@settings(max_examples=60, deadline=None)
+@given(st.one_of(spherical_triangles(), near_degenerate_spherical_triangles()))
 def test_covering_fan_covers_every_inside_texel(tri):
+    from litsphere.core.capture import spherical_problem
+
+    assume(spherical_problem(tri) is None)
     r = 96
     n, inside = texel_normals(r)
     g = classify_planes(unit(tri))
