@@ -49,3 +49,14 @@ def display() -> str:
     if not name:
         _unavailable("a display", "LITSPHERE_REQUIRE_GUI", "DISPLAY is not set (run under xvfb-run)")
     return name
+
+
+def pytest_collection_modifyitems(config, items):
+    """Run the GUI tests before everything else.
+
+    Once a headless EGL context has been made in a process (Mesa 22.3, under Xvfb), every later
+    GLX window context fails with ``BadAccess (X_GLXMakeCurrent)`` and Xlib exits the process.
+    The other order works, so the editor's tests go first; the editor itself never makes an
+    EGL context.
+    """
+    items.sort(key=lambda item: item.get_closest_marker("gui") is None)

@@ -18,7 +18,8 @@ def test_demo_is_a_package_resource():
     data = json.loads((demo / "demo.litsphere.json").read_text())
     assert data["litsphere"] == 1
     for rel in data["images"].values():
-        assert (demo / rel).is_file(), rel
+        if isinstance(rel, str):  # else a generated swatch
+            assert (demo / rel).is_file(), rel
     for mesh in data["meshes"]:
         assert (demo / mesh["path"]).is_file(), mesh["path"]
     assert (demo / "LICENSES.md").is_file()
