@@ -236,11 +236,17 @@ def rasterize_many(prep: Prepared, items: Sequence[tuple[int, SourceImage]], res
     pz = np.sqrt(np.maximum(1.0 - ((py * py) + (px * px)), 0.0))  # as _z_plane, bit for bit
     index_of = np.array([index for index, _ in items], dtype=np.intp)
     tri = index_of[slot]
-    t4 = prep.tests[:, :, 3]  # (n, 3): S0 + S1 + S2
-    front = t4[:, 0].take(tri) * px + t4[:, 1].take(tri) * py + t4[:, 2].take(tri) * pz > 0.0
-    if not front.all():  # not the antipodal triangle
-        gj, gi, slot, tri = gj[front], gi[front], slot[front], tri[front]
-        px, py, pz = px[front], py[front], pz[front]
+    # The edge planes also hold the antipodal triangle, which lies in z <= 0: only samples at the
+    # very rim (z within the slack) can be in it; test those against S0 + S1 + S2.
+    low = np.flatnonzero(pz < 1e-3)
+    if len(low):
+        t4 = prep.tests[:, :, 3].take(tri[low], axis=0)  # (m, 3)
+        back = np.einsum("mi,mi->m", t4, np.stack([px[low], py[low], pz[low]], axis=1)) <= 0.0
+        if back.any():
+            front = np.ones(len(tri), dtype=bool)
+            front[low[back]] = False
+            gj, gi, slot, tri = gj[front], gi[front], slot[front], tri[front]
+            px, py, pz = px[front], py[front], pz[front]
     corner = prep.corners  # (n, 3, 3): column c is g_c
     piece = np.full(len(slot), 3, dtype=np.intp)
     for c in (2, 1, 0):
