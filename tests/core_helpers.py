@@ -24,8 +24,16 @@ def ramp_image(size=64, name="art") -> SourceImage:
     return SourceImage(rgb.astype(np.float32), np.ones((size, size), np.float32), None, name)
 
 
-def sphere_of(triangles, points=((8, 8), (56, 8), (32, 56)), midpoints=(0.5, 0.5, 0.5),
-              resolution=64, fill="pull-push", blur=0.0, image="art", name="s") -> Sphere:
+def sphere_of(
+    triangles,
+    points=((8, 8), (56, 8), (32, 56)),
+    midpoints=(0.5, 0.5, 0.5),
+    resolution=64,
+    fill="pull-push",
+    blur=0.0,
+    image="art",
+    name="s",
+) -> Sphere:
     """A sphere whose spherical triangles (each (3, 3)) all instance one planar triangle."""
     planar = [PlanarTriangle("p", image, np.array(points, float), np.array(midpoints, float))]
     spherical = [SphericalTriangle("p", np.asarray(t, float)) for t in triangles]

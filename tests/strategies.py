@@ -52,7 +52,9 @@ def near_degenerate_spherical_triangles(draw) -> np.ndarray:
     elif kind == "great_circle":
         eps = 10 ** draw(st.floats(-14.0, -6.0))
         t = [draw(st.floats(-1.2, 1.2)) for _ in range(3)]
-        pts = [np.cos(x) * c + np.sin(x) * a + (eps if i == 2 else 0.0) * b for i, x in enumerate(t)]
+        pts = [
+            np.cos(x) * c + np.sin(x) * a + (eps if i == 2 else 0.0) * b for i, x in enumerate(t)
+        ]
     elif kind == "rim":
         phis = [draw(st.floats(0, 2 * np.pi)) for _ in range(2)]
         pts = [np.array([np.cos(p), np.sin(p), 0.0]) for p in phis] + [c]

@@ -19,7 +19,9 @@ def test_error_falls_steadily_as_triangles_shrink(midpoints):
     truth, inside = synthetic.analytic_sphere(r)
     errors = []
     for rings, sectors in DENSITIES:
-        sph, images = synthetic.synthetic_sphere(rings, sectors, resolution=r, art_size=256, midpoints=midpoints)
+        sph, images = synthetic.synthetic_sphere(
+            rings, sectors, resolution=r, art_size=256, midpoints=midpoints
+        )
         errors.append(synthetic.disk_error(bake_sphere(sph, images).rgb, truth, inside, rim=0.95))
     rms = np.array([e[0] for e in errors])
     mx = np.array([e[1] for e in errors])
@@ -33,15 +35,24 @@ def test_error_falls_steadily_as_triangles_shrink(midpoints):
 def test_whole_disk_error_falls_too():
     r = 128
     truth, inside = synthetic.analytic_sphere(r)
-    e = [synthetic.disk_error(bake_sphere(*synthetic.synthetic_sphere(a, b, r, 256)).rgb, truth, inside)[0]
-         for a, b in [(2, 6), (4, 12), (8, 24)]]
+    e = [
+        synthetic.disk_error(
+            bake_sphere(*synthetic.synthetic_sphere(a, b, r, 256)).rgb, truth, inside
+        )[0]
+        for a, b in [(2, 6), (4, 12), (8, 24)]
+    ]
     assert e[0] > e[1] > e[2]
 
 
 def _self_capture(image: SourceImage, rings: int, sectors: int, resolution: int) -> np.ndarray:
     w, h = image.size
-    planar, spherical = synthetic.exact_capture(synthetic.rings_sectors(rings, sectors), w / 2.0, (w / 2.0, h / 2.0),
-                                                "lit", midpoints="projected")
+    planar, spherical = synthetic.exact_capture(
+        synthetic.rings_sectors(rings, sectors),
+        w / 2.0,
+        (w / 2.0, h / 2.0),
+        "lit",
+        midpoints="projected",
+    )
     return bake_sphere(Sphere(resolution, 0.0, "pull-push", planar, spherical), {"lit": image}).rgb
 
 

@@ -57,7 +57,9 @@ def test_bake_matches_brute_force_mapping():
 
 def test_bounds_include_bulging_arcs():
     """The arc between two far-apart vertices bulges above both: the bake must reach it."""
-    tri = capture.normalize_normals(np.array([[0.95, 0.25, 0.2], [-0.95, 0.25, 0.2], [0.0, -0.3, 0.95]]))
+    tri = capture.normalize_normals(
+        np.array([[0.95, 0.25, 0.2], [-0.95, 0.25, 0.2], [0.0, -0.3, 0.95]])
+    )
     x0, x1, y0, y1 = projected_bounds(tri)
     assert y1 > tri[:, 1].max() + 0.1
     res = bake_sphere(sphere_of([tri], resolution=96, fill="none"), {"art": flat_image()})
@@ -71,13 +73,18 @@ def test_later_triangle_covers_earlier():
     red, blue = flat_image((1, 0, 0), name="red"), flat_image((0, 0, 1), name="blue")
     big = np.array([[1.0, 0, 0.05], [0, 1.0, 0.05], [0, 0, 1.0]])
     small = capture.normalize_normals(np.array([[0.3, 0.3, 1.0], [0.5, 0.3, 1.0], [0.3, 0.5, 1.0]]))
-    planar = [PlanarTriangle("r", "red", [[8, 8], [56, 8], [32, 56]]), PlanarTriangle("b", "blue", [[8, 8], [56, 8], [32, 56]])]
+    planar = [
+        PlanarTriangle("r", "red", [[8, 8], [56, 8], [32, 56]]),
+        PlanarTriangle("b", "blue", [[8, 8], [56, 8], [32, 56]]),
+    ]
     images = {"red": red, "blue": blue}
     for order, top in (((0, 1), "blue"), ((1, 0), "red")):
         tris = [SphericalTriangle("r", big), SphericalTriangle("b", small)]
         sph = Sphere(64, 0.0, "none", planar, [tris[i] for i in order])
         res = bake_sphere(sph, images)
-        centre = spheremap.normal_to_texel(capture.normalize_normals(small.sum(axis=0)), 64).astype(int)
+        centre = spheremap.normal_to_texel(capture.normalize_normals(small.sum(axis=0)), 64).astype(
+            int
+        )
         px = res.rgb[centre[1], centre[0]]
         assert np.allclose(px, (0, 0, 1) if top == "blue" else (1, 0, 0))
 
@@ -98,14 +105,25 @@ def test_transparent_and_out_of_image_samples_are_holes():
     octant = inside & (n[..., 0] > 0) & (n[..., 1] > 0)
     frac = (res2.coverage[octant] > 0).mean()
     assert 0.02 < frac < 0.6
-    assert n[res2.coverage > 0][:, 0].min() > 0.5  # only near S0, whose planar corner is in the image
+    assert (
+        n[res2.coverage > 0][:, 0].min() > 0.5
+    )  # only near S0, whose planar corner is in the image
     assert np.isfinite(res2.rgb).all()
 
 
 def test_half_transparent_layer_composites_over():
     below, above = flat_image((1, 0, 0), name="a"), flat_image((0, 0, 1), alpha=0.25, name="b")
-    planar = [PlanarTriangle("a", "a", [[8, 8], [56, 8], [32, 56]]), PlanarTriangle("b", "b", [[8, 8], [56, 8], [32, 56]])]
-    sph = Sphere(32, 0.0, "pull-push", planar, [SphericalTriangle("a", OCTANT), SphericalTriangle("b", OCTANT)])
+    planar = [
+        PlanarTriangle("a", "a", [[8, 8], [56, 8], [32, 56]]),
+        PlanarTriangle("b", "b", [[8, 8], [56, 8], [32, 56]]),
+    ]
+    sph = Sphere(
+        32,
+        0.0,
+        "pull-push",
+        planar,
+        [SphericalTriangle("a", OCTANT), SphericalTriangle("b", OCTANT)],
+    )
     res = bake_sphere(sph, {"a": below, "b": above})
     n, inside = spheremap.texel_normals(32)
     octant = inside & (n[..., 0] > 0.05) & (n[..., 1] > 0.05)
@@ -117,8 +135,11 @@ def test_supersampling_gives_fractional_coverage_and_area():
     r = 64
     tilted = OCTANT @ _rotation(0.3)  # edges not along texel boundaries
     res1 = bake_sphere(sphere_of([tilted], resolution=r, fill="none"), {"art": flat_image()})
-    res4 = bake_sphere(sphere_of([tilted], resolution=r, fill="none"), {"art": flat_image()},
-                       BakeSettings(resolution=r, fill="none", supersample=4))
+    res4 = bake_sphere(
+        sphere_of([tilted], resolution=r, fill="none"),
+        {"art": flat_image()},
+        BakeSettings(resolution=r, fill="none", supersample=4),
+    )
     levels = np.unique(res4.coverage)
     assert np.allclose(levels * 16, np.rint(levels * 16), atol=1e-5)
     assert ((res4.coverage > 0) & (res4.coverage < 1)).sum() > 1.5 * r  # anti-aliased edges
@@ -134,7 +155,9 @@ def test_no_cracks_when_triangles_tile_the_hemisphere(supersample):
     big = flat_image(size=(256, 256))
     planar, spherical = synthetic.exact_capture(tris, 100.0, (128.0, 128.0))
     sph = Sphere(r, 0.0, "none", planar, spherical)
-    res = bake_sphere(sph, {"art": big}, BakeSettings(resolution=r, fill="none", supersample=supersample))
+    res = bake_sphere(
+        sph, {"art": big}, BakeSettings(resolution=r, fill="none", supersample=supersample)
+    )
     inside = spheremap.disk_mask(r)
     assert (res.coverage[inside] > 0).all()
     if supersample == 1:
@@ -214,8 +237,17 @@ def test_srgb_knob_differs_and_nearest_filter_runs():
     assert np.abs(lin.rgb - near.rgb).mean() < 0.01
 
 
-@pytest.mark.parametrize("bad", [dict(resolution=0), dict(fill="smear"), dict(supersample=0),
-                                 dict(filter="cubic"), dict(blur=-1.0), dict(colour="hsv")])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        dict(resolution=0),
+        dict(fill="smear"),
+        dict(supersample=0),
+        dict(filter="cubic"),
+        dict(blur=-1.0),
+        dict(colour="hsv"),
+    ],
+)
 def test_bake_settings_validate(bad):
     with pytest.raises(ValueError, match=next(iter(bad))):
         BakeSettings(**bad)
@@ -260,7 +292,9 @@ def test_supersampled_triangles_sharing_an_edge_add_up_to_full_coverage(k):
     coverages add up (0.25 + 0.75 = 1), no seam; the texel mean comes after the composite."""
     planar, spherical = synthetic.exact_capture(synthetic.rings_sectors(4, 8), 64.0, (64.0, 64.0))
     sph = Sphere(96, 0.0, "none", planar, spherical)
-    res = bake_sphere(sph, {"art": flat_image(size=(128, 128))}, BakeSettings(96, fill="none", supersample=k))
+    res = bake_sphere(
+        sph, {"art": flat_image(size=(128, 128))}, BakeSettings(96, fill="none", supersample=k)
+    )
     xy = spheremap.texel_centres(96)
     inner = np.hypot(xy[..., 0], xy[..., 1]) < 0.9
     assert res.coverage[inner].min() > 0.999

@@ -16,7 +16,9 @@ from tests.test_core_project import GOOD
 
 @pytest.fixture
 def proj(tmp_path):
-    Image.fromarray(np.full((16, 16, 4), [200, 100, 50, 255], np.uint8), "RGBA").save(tmp_path / "art.png")
+    Image.fromarray(np.full((16, 16, 4), [200, 100, 50, 255], np.uint8), "RGBA").save(
+        tmp_path / "art.png"
+    )
     f = tmp_path / "p.litsphere.json"
     f.write_text(json.dumps(GOOD))
     return f
@@ -39,7 +41,24 @@ def test_default_output_names(proj, tmp_path):
 
 def test_several_spheres_to_a_folder_16_bit_and_resolution(proj, tmp_path):
     out = tmp_path / "out"
-    assert main(["bake", str(proj), "-o", str(out), "--bits", "16", "--resolution", "24", "--supersample", "2", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "bake",
+                str(proj),
+                "-o",
+                str(out),
+                "--bits",
+                "16",
+                "--resolution",
+                "24",
+                "--supersample",
+                "2",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert sorted(p.name for p in out.iterdir()) == ["other.png", "skin.png"]
     from litsphere.core.images import load_sphere_png
 
@@ -81,14 +100,18 @@ def test_fill_none_writes_alpha(proj, tmp_path):
     d = json.loads(proj.read_text())
     d["spheres"]["skin"]["fill"] = "none"
     proj.write_text(json.dumps(d))
-    assert main(["bake", str(proj), "--sphere", "skin", "-o", str(tmp_path / "a.png"), "--quiet"]) == 0
+    assert (
+        main(["bake", str(proj), "--sphere", "skin", "-o", str(tmp_path / "a.png"), "--quiet"]) == 0
+    )
     a = np.asarray(Image.open(tmp_path / "a.png"))
     assert a.shape[2] == 4 and a[0, 0, 3] == 0 and a[..., 3].max() == 255
 
 
 def test_degenerate_triangle_warns_on_stderr(proj, tmp_path, capsys):
     d = json.loads(proj.read_text())
-    d["spheres"]["skin"]["spherical"].append({"planar": "t0", "normals": [[1, 0, 0], [-1, 0, 0], [0, 1, 0]]})
+    d["spheres"]["skin"]["spherical"].append(
+        {"planar": "t0", "normals": [[1, 0, 0], [-1, 0, 0], [0, 1, 0]]}
+    )
     proj.write_text(json.dumps(d))
     assert main(["bake", str(proj), "--sphere", "skin", "-o", str(tmp_path / "a.png")]) == 0
     assert "spherical triangle 1 skipped" in capsys.readouterr().err

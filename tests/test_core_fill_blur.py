@@ -104,7 +104,7 @@ def test_pull_push_cache_with_dirty_rectangles_is_bit_exact(shape):
     for _ in range(6):
         r0, c0 = rng.integers(0, shape[0]), rng.integers(0, shape[1])
         r1, c1 = rng.integers(r0, shape[0] + 1), rng.integers(c0, shape[1] + 1)
-        w[r0:r1, c0:c1] = (rng.random((r1 - r0, c1 - c0)) > 0.3)
+        w[r0:r1, c0:c1] = rng.random((r1 - r0, c1 - c0)) > 0.3
         p[:, r0:r1, c0:c1] = rng.random((3, r1 - r0, c1 - c0)) * w[r0:r1, c0:c1]
         got = pull_push_planes(p, w, cache=cache, dirty=(slice(r0, r1), slice(c0, c1)))
         assert np.array_equal(got, pull_push_planes(p, w))

@@ -52,7 +52,9 @@ def test_srgb_known_values_and_roundtrip():
     v = np.linspace(0, 1, 1001, dtype=np.float32)
     assert np.abs(linear_to_srgb(srgb_to_linear(v)) - v).max() < 1e-5
     codes = np.arange(256, dtype=np.uint8)
-    assert np.array_equal(np.rint(linear_to_srgb(srgb8_to_linear(codes)) * 255).astype(np.uint8), codes)
+    assert np.array_equal(
+        np.rint(linear_to_srgb(srgb8_to_linear(codes)) * 255).astype(np.uint8), codes
+    )
 
 
 def test_planar_pieces_known_answer():
@@ -142,7 +144,9 @@ def test_classify_planes_pick_the_right_piece(n):
 
 def test_piece_homographies_match_gnomonic_weights():
     rng = np.random.default_rng(3)
-    tri = capture.normalize_normals(np.array([[0.1, 0.2, 1.0], [0.6, 0.1, 0.8], [0.2, 0.7, 0.7]]))[::-1]
+    tri = capture.normalize_normals(np.array([[0.1, 0.2, 1.0], [0.6, 0.1, 0.8], [0.2, 0.7, 0.7]]))[
+        ::-1
+    ]
     sph = capture.spherical_pieces(tri)
     pla = capture.planar_pieces(rng.random((3, 2)) * 100, [0.3, 0.6, 0.9])
     hom = capture.piece_homographies(sph, pla)

@@ -27,10 +27,14 @@ ANTIPODAL = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 0.6, 0.8]])
 COINCIDENT = np.array([[0.0, 0, 1], [0.0, 0, 1], [1.0, 0, 1]])
 
 
-@pytest.mark.parametrize("bad, reason", [(RIM3, "great circle"), (ANTIPODAL, "antipodal"), (COINCIDENT, "coincide")])
+@pytest.mark.parametrize(
+    "bad, reason", [(RIM3, "great circle"), (ANTIPODAL, "antipodal"), (COINCIDENT, "coincide")]
+)
 def test_degenerate_triangles_are_skipped_with_a_warning_naming_them(bad, reason):
     sph = sphere_of([OCTANT, bad, OCTANT @ np.diag([-1, 1, 1])], name="skin")
-    with pytest.warns(DegenerateWarning, match=f"sphere 'skin': spherical triangle 1 skipped: .*{reason}"):
+    with pytest.warns(
+        DegenerateWarning, match=f"sphere 'skin': spherical triangle 1 skipped: .*{reason}"
+    ):
         res = bake_sphere(sph, {"art": flat_image()})
     assert res.skipped == [1] and reason in res.warnings[0]
     assert np.isfinite(res.rgb).all() and np.isfinite(res.coverage).all()
@@ -50,7 +54,9 @@ def test_tiny_triangles_are_finite_and_cover_at_most_a_texel(size):
     c, a, b = _frame([0.3, 0.2, 0.9])
     tri = np.array([c, c + size * a, c + size * b])
     assert capture.spherical_problem(tri) is None
-    res = bake_sphere(sphere_of([tri], resolution=64), {"art": ramp_image()}, BakeSettings(64, supersample=4))
+    res = bake_sphere(
+        sphere_of([tri], resolution=64), {"art": ramp_image()}, BakeSettings(64, supersample=4)
+    )
     assert np.isfinite(res.rgb).all() and res.rgb.min() >= 0 and res.rgb.max() <= 1
     assert res.coverage.sum() <= 1.0
 
@@ -77,7 +83,9 @@ def test_slivers_and_rim_vertices_and_non_unit_normals():
     xy = spheremap.texel_centres(64)
     assert (res.coverage[np.hypot(xy[..., 0], xy[..., 1]) > 0.97] > 0).any()  # reaches the rim
     unit = bake_sphere(sphere_of([rim], resolution=64), {"art": ramp_image()})
-    scaled = bake_sphere(sphere_of([rim * [[3.0], [0.01], [250.0]]], resolution=64), {"art": ramp_image()})
+    scaled = bake_sphere(
+        sphere_of([rim * [[3.0], [0.01], [250.0]]], resolution=64), {"art": ramp_image()}
+    )
     assert np.abs(unit.rgb - scaled.rgb).max() < 1e-5
 
 
@@ -87,12 +95,16 @@ def test_slightly_back_facing_normal_within_tolerance_is_clamped():
     assert not res.skipped and np.isfinite(res.rgb).all()
 
 
-@pytest.mark.parametrize("mids", [(0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.5)])
+@pytest.mark.parametrize(
+    "mids", [(0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.5)]
+)
 def test_collapsed_midpoints_stay_finite_and_continuous(mids):
     """The ramp encodes the planar point: neighbouring texels inside the triangle must map to
     nearby planar points (no jump at piece boundaries), even when a planar piece collapses."""
     r = 128
-    tri = capture.normalize_normals(np.array([[0.05, 0.05, 1.0], [0.95, 0.1, 0.3], [0.1, 0.95, 0.3]]))
+    tri = capture.normalize_normals(
+        np.array([[0.05, 0.05, 1.0], [0.95, 0.1, 0.3], [0.1, 0.95, 0.3]])
+    )
     pts = ((4.0, 4.0), (60.0, 4.0), (4.0, 60.0))
     res = bake_sphere(sphere_of([tri], pts, mids, resolution=r, fill="none"), {"art": ramp_image()})
     assert np.isfinite(res.rgb).all()
@@ -106,7 +118,10 @@ def test_collapsed_midpoints_stay_finite_and_continuous(mids):
     assert jump < 6.0
 
 
-@pytest.mark.parametrize("points", [((10, 10), (30, 30), (50, 50)), ((20, 20), (20, 20), (20, 20)), ((5, 5), (40, 5), (40, 5))])
+@pytest.mark.parametrize(
+    "points",
+    [((10, 10), (30, 30), (50, 50)), ((20, 20), (20, 20), (20, 20)), ((5, 5), (40, 5), (40, 5))],
+)
 def test_collinear_and_coincident_planar_points(points):
     res = bake_sphere(sphere_of([OCTANT], points, resolution=48), {"art": ramp_image()})
     assert np.isfinite(res.rgb).all() and res.coverage.sum() > 0
@@ -134,8 +149,17 @@ def test_float32_and_float64_inputs_agree_within_one_step():
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.one_of(spherical_triangles(), near_degenerate_spherical_triangles()), min_size=1, max_size=4),
-       planar_triangles(), st.sampled_from([1, 2]), st.sampled_from(["pull-push", "none"]), st.sampled_from([0.0, 1.5]))
+@given(
+    st.lists(
+        st.one_of(spherical_triangles(), near_degenerate_spherical_triangles()),
+        min_size=1,
+        max_size=4,
+    ),
+    planar_triangles(),
+    st.sampled_from([1, 2]),
+    st.sampled_from(["pull-push", "none"]),
+    st.sampled_from([0.0, 1.5]),
+)
 def test_property_image_always_finite_and_in_range(tris, planar, k, fill, blur):
     pts, mids = planar
     img = ramp_image(64)
@@ -158,6 +182,8 @@ def test_property_normals_of_any_length(normals):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DegenerateWarning)
         a = bake_sphere(sphere_of([tri], resolution=24), {"art": ramp_image()})
-        b = bake_sphere(sphere_of([capture.normalize_normals(tri)], resolution=24), {"art": ramp_image()})
+        b = bake_sphere(
+            sphere_of([capture.normalize_normals(tri)], resolution=24), {"art": ramp_image()}
+        )
     assert np.isfinite(a.rgb).all()
     assert np.abs(a.rgb - b.rgb).max() < 1e-4

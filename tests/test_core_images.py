@@ -69,7 +69,9 @@ def test_bad_image_files(tmp_path):
 
 def test_bilinear_sampling_known_answers():
     img = ramp_image(8)  # r = (x + 0.5) / 8 at pixel x
-    pts = np.array([[0.5, 0.5], [4.0, 4.0], [0.0, 0.0], [8.0, 8.0], [-0.1, 3.0], [3.0, 8.1], [np.nan, 1.0]])
+    pts = np.array(
+        [[0.5, 0.5], [4.0, 4.0], [0.0, 0.0], [8.0, 8.0], [-0.1, 3.0], [3.0, 8.1], [np.nan, 1.0]]
+    )
     out = sample(img, pts)
     assert np.allclose(out[0, :2], [1 / 16, 1 / 16])
     assert np.allclose(out[1, :2], [0.5, 0.5])  # between pixels 3 and 4

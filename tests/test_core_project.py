@@ -15,15 +15,32 @@ from litsphere.errors import InputError
 
 GOOD = {
     "litsphere": 1,
-    "images": {"art": "art.png", "sw": {"swatch": "gradient", "colors": [[1, 0, 0], [0, 0, 1]], "size": [32, 16]}},
+    "images": {
+        "art": "art.png",
+        "sw": {"swatch": "gradient", "colors": [[1, 0, 0], [0, 0, 1]], "size": [32, 16]},
+    },
     "spheres": {
         "skin": {
-            "resolution": 32, "blur": 0.0, "fill": "pull-push",
-            "planar": [{"id": "t0", "image": "art", "points": [[2.0, 2.0], [14.0, 3.0], [8.0, 14.0]], "midpoints": [0.5, 0.5, 0.5]}],
-            "spherical": [{"planar": "t0", "normals": [[0, 0, 1], [0.7071, 0, 0.7071], [0, 0.7071, 0.7071]]}],
+            "resolution": 32,
+            "blur": 0.0,
+            "fill": "pull-push",
+            "planar": [
+                {
+                    "id": "t0",
+                    "image": "art",
+                    "points": [[2.0, 2.0], [14.0, 3.0], [8.0, 14.0]],
+                    "midpoints": [0.5, 0.5, 0.5],
+                }
+            ],
+            "spherical": [
+                {"planar": "t0", "normals": [[0, 0, 1], [0.7071, 0, 0.7071], [0, 0.7071, 0.7071]]}
+            ],
         },
-        "other": {"resolution": 16, "planar": [{"id": "g", "image": "sw", "points": [[0, 0], [31, 0], [0, 15]]}],
-                  "spherical": [{"planar": "g", "normals": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}]},
+        "other": {
+            "resolution": 16,
+            "planar": [{"id": "g", "image": "sw", "points": [[0, 0], [31, 0], [0, 15]]}],
+            "spherical": [{"planar": "g", "normals": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}],
+        },
     },
     "meshes": [{"path": "meshes/doll.obj", "parts": {"face": "skin", "*": "other"}}],
 }
@@ -33,7 +50,9 @@ GOOD = {
 def project_dir(tmp_path):
     from PIL import Image
 
-    Image.fromarray(np.full((16, 16, 4), [200, 100, 50, 255], np.uint8), "RGBA").save(tmp_path / "art.png")
+    Image.fromarray(np.full((16, 16, 4), [200, 100, 50, 255], np.uint8), "RGBA").save(
+        tmp_path / "art.png"
+    )
     (tmp_path / "p.litsphere.json").write_text(json.dumps(GOOD))
     return tmp_path
 
@@ -172,9 +191,16 @@ def test_missing_image_file_named_at_bake(tmp_path):
 
 
 def test_defaults_and_degenerate_triangles_load(tmp_path):
-    d = {"litsphere": 1, "images": {"a": {"swatch": "flat", "colors": [[0.5, 0.5, 0.5]], "size": [4, 4]}},
-         "spheres": {"s": {"planar": [{"id": "p", "image": "a", "points": [[0, 0], [4, 0], [0, 4]]}],
-                           "spherical": [{"planar": "p", "normals": [[1, 0, 0], [-1, 0, 0], [0, 1, 0]]}]}}}
+    d = {
+        "litsphere": 1,
+        "images": {"a": {"swatch": "flat", "colors": [[0.5, 0.5, 0.5]], "size": [4, 4]}},
+        "spheres": {
+            "s": {
+                "planar": [{"id": "p", "image": "a", "points": [[0, 0], [4, 0], [0, 4]]}],
+                "spherical": [{"planar": "p", "normals": [[1, 0, 0], [-1, 0, 0], [0, 1, 0]]}],
+            }
+        },
+    }
     p = Project.from_dict(d, tmp_path)
     s = p.spheres["s"]
     assert (s.resolution, s.blur, s.fill) == (512, 0.0, "pull-push")

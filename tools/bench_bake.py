@@ -26,7 +26,11 @@ from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
 
 # sectors x (2 rings - 1) triangles: 16, 84, 456
 DENSITIES = {16: (1, 16), 84: (4, 12), 456: (10, 24)}
-TARGETS = {("fill", 512, 84): 20.0, ("re-bake one triangle, fill", 512, 84): 5.0, ("fill", 1024, 456): 150.0}
+TARGETS = {
+    ("fill", 512, 84): 20.0,
+    ("re-bake one triangle, fill", 512, 84): 5.0,
+    ("fill", 1024, 456): 150.0,
+}
 
 
 def timed(fn, repeats: int) -> tuple[float, float, float]:
@@ -56,14 +60,41 @@ def speed_rows(repeats: int, big: bool, gpu: bool = False) -> list[tuple]:
         rows.append(("plain (baseline)", res, n, plain, plain))
         variants = [("fill", dict()), ("fill + blur σ=2", dict(blur=2.0))]
         if res == 512:
-            variants += [("fill + supersample 2×2", dict(supersample=2)), ("fill + supersample 4×4", dict(supersample=4))]
+            variants += [
+                ("fill + supersample 2×2", dict(supersample=2)),
+                ("fill + supersample 4×4", dict(supersample=4)),
+            ]
         for label, kw in variants:
             rows.append((label, res, n, timed(full(**kw), repeats), plain))
         if res == 512 and n == 84:
-            rows.append(("re-bake one triangle, fill", res, n, rebake_time(sph, images, res, repeats), plain))
-            rows.append(("re-bake one triangle, no fill", res, n, rebake_time(sph, images, res, repeats, "none"), plain))
+            rows.append(
+                (
+                    "re-bake one triangle, fill",
+                    res,
+                    n,
+                    rebake_time(sph, images, res, repeats),
+                    plain,
+                )
+            )
+            rows.append(
+                (
+                    "re-bake one triangle, no fill",
+                    res,
+                    n,
+                    rebake_time(sph, images, res, repeats, "none"),
+                    plain,
+                )
+            )
         if gpu:
-            rows.append(("GPU bake (render.gpu_bake), fill", res, n, gpu_time(sph, images, res, repeats), plain))
+            rows.append(
+                (
+                    "GPU bake (render.gpu_bake), fill",
+                    res,
+                    n,
+                    gpu_time(sph, images, res, repeats),
+                    plain,
+                )
+            )
     return rows
 
 
@@ -79,7 +110,9 @@ def gpu_time(sph, images, res: int, repeats: int) -> tuple[float, float]:
         ctx.release()
 
 
-def rebake_time(sph, images, res: int, repeats: int, fill: str = "pull-push") -> tuple[float, float]:
+def rebake_time(
+    sph, images, res: int, repeats: int, fill: str = "pull-push"
+) -> tuple[float, float]:
     """One spherical triangle moves back and forth (an editor drag); the others are cached."""
     baker = IncrementalBaker(images)
     st = BakeSettings(resolution=res, fill=fill)
@@ -109,7 +142,10 @@ def accuracy_rows(res: int) -> list[tuple]:
         for mode in ("half", "projected"):
             sph, images = synthetic.synthetic_sphere(rings, sectors, res, 2 * res, midpoints=mode)
             rgb = bake_sphere(sph, images).rgb
-            row += [synthetic.disk_error(rgb, truth, inside, 0.95), synthetic.disk_error(rgb, truth, inside)]
+            row += [
+                synthetic.disk_error(rgb, truth, inside, 0.95),
+                synthetic.disk_error(rgb, truth, inside),
+            ]
         rows.append(tuple(row))
     return rows
 
@@ -124,21 +160,33 @@ def main(argv: list[str] | None = None) -> int:
     import os
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"numpy {np.__version__}, load average at start {load:.1f}\n")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"numpy {np.__version__}, load average at start {load:.1f}\n"
+    )
     rows = speed_rows(3 if args.quick else 7, big=not args.quick, gpu=args.gpu)
-    print("| bake | R | triangles | ms wall, best | ms wall, median | ms CPU, best | × plain (CPU) | target (CPU) |")
+    print(
+        "| bake | R | triangles | ms wall, best | ms wall, median | ms CPU, best | × plain (CPU) | target (CPU) |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for label, res, n, (best, med, cpu), (_, _, plain) in rows:
         target = TARGETS.get((label, res, n))
-        verdict = "" if target is None else f"≤ {target:g} ms: {'met' if cpu <= target else 'missed'}"
-        print(f"| {label} | {res}² | {n} | {best:.1f} | {med:.1f} | {cpu:.1f} | {cpu / plain:.2f} | {verdict} |")
+        verdict = (
+            "" if target is None else f"≤ {target:g} ms: {'met' if cpu <= target else 'missed'}"
+        )
+        print(
+            f"| {label} | {res}² | {n} | {best:.1f} | {med:.1f} | {cpu:.1f} | {cpu / plain:.2f} | {verdict} |"
+        )
     if args.accuracy:
         res = 256
-        print(f"\nError of the bake against the analytic lit sphere ({res}², art {2 * res}², "
-              "8-bit sRGB steps, RMS / max; 'disk ≤ 0.95' leaves out the silhouette's anti-aliasing)\n")
-        print("| rings × sectors | triangles | ring width | t = 0.5: disk ≤ 0.95 | t = 0.5: whole disk "
-              "| projected t: disk ≤ 0.95 | projected t: whole disk |")
+        print(
+            f"\nError of the bake against the analytic lit sphere ({res}², art {2 * res}², "
+            "8-bit sRGB steps, RMS / max; 'disk ≤ 0.95' leaves out the silhouette's anti-aliasing)\n"
+        )
+        print(
+            "| rings × sectors | triangles | ring width | t = 0.5: disk ≤ 0.95 | t = 0.5: whole disk "
+            "| projected t: disk ≤ 0.95 | projected t: whole disk |"
+        )
         print("|---|---|---|---|---|---|---|")
         for row in accuracy_rows(res):
             cells = [f"{a:.2f} / {b:.1f}" for a, b in row[3:]]

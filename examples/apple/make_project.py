@@ -25,14 +25,20 @@ CENTRE, RADIUS = (245.0, 298.0), 168.0
 
 def build() -> Project:
     tris = synthetic.rings_sectors(2, 6)
-    planar, spherical = synthetic.exact_capture(tris, RADIUS, CENTRE, image="apple", midpoints="projected")
+    planar, spherical = synthetic.exact_capture(
+        tris, RADIUS, CENTRE, image="apple", midpoints="projected"
+    )
     for p in planar:
         p.points = p.points.round(1)
         p.midpoints = p.midpoints.round(3)
     for t in spherical:
         t.normals = t.normals.round(5)
     skin = Sphere(512, 1.0, "pull-push", planar, spherical, name="skin")
-    return Project({"apple": ImageRef(path=Path("apple.png"))}, {"skin": skin}, path=HERE / "apple.litsphere.json")
+    return Project(
+        {"apple": ImageRef(path=Path("apple.png"))},
+        {"skin": skin},
+        path=HERE / "apple.litsphere.json",
+    )
 
 
 def figure(project: Project, out: Path) -> None:

@@ -21,10 +21,22 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description="Bake the lit spheres of a project file to sRGB PNG files.",
     )
     p.add_argument("project", help="project file (.litsphere.json)")
-    p.add_argument("--sphere", action="append", metavar="NAME", help="bake only this sphere (repeatable)")
-    p.add_argument("-o", "--output", metavar="PATH", help="PNG file (one sphere) or folder (several)")
-    p.add_argument("--bits", type=int, choices=(8, 16), default=8, help="bits per channel (default 8)")
-    p.add_argument("--supersample", type=int, default=1, metavar="K", help="K x K samples per texel (default 1)")
+    p.add_argument(
+        "--sphere", action="append", metavar="NAME", help="bake only this sphere (repeatable)"
+    )
+    p.add_argument(
+        "-o", "--output", metavar="PATH", help="PNG file (one sphere) or folder (several)"
+    )
+    p.add_argument(
+        "--bits", type=int, choices=(8, 16), default=8, help="bits per channel (default 8)"
+    )
+    p.add_argument(
+        "--supersample",
+        type=int,
+        default=1,
+        metavar="K",
+        help="K x K samples per texel (default 1)",
+    )
     p.add_argument("--resolution", type=int, metavar="R", help="override every sphere's resolution")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     return p
@@ -49,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= args.supersample <= 16:
         raise InputError(f"--supersample must be from 1 to 16, got {args.supersample}")
     from litsphere.core.bake import MAX_SUBSAMPLE_GRID
+
     if args.resolution is not None and not 16 <= args.resolution <= 8192:
         raise InputError(f"--resolution must be from 16 to 8192, got {args.resolution}")
     project_path = Path(args.project)
@@ -65,15 +78,22 @@ def run(args: argparse.Namespace) -> int:
             f"sphere {empty[0]!r} has no spherical triangles, nothing to bake", project_path
         )
     for n in empty:  # baking every sphere: leave out the empty ones, say so
-        print(f"warning: {project_path}: sphere {n!r} has no spherical triangles; not baked", file=sys.stderr)
+        print(
+            f"warning: {project_path}: sphere {n!r} has no spherical triangles; not baked",
+            file=sys.stderr,
+        )
     names = [n for n in names if n not in empty]
     if args.output is None:
         folder = project_path.parent
-        targets = {n: folder / (f"{_stem(project_path)}_{n}.png" if single else f"{n}.png") for n in names}
+        targets = {
+            n: folder / (f"{_stem(project_path)}_{n}.png" if single else f"{n}.png") for n in names
+        }
     elif single and not Path(args.output).is_dir():
         out = Path(args.output)
         if out.suffix.lower() != ".png":
-            raise InputError("output for one sphere must be a .png file (or an existing folder)", out)
+            raise InputError(
+                "output for one sphere must be a .png file (or an existing folder)", out
+            )
         targets = {names[0]: out}
     else:
         folder = Path(args.output)
@@ -90,7 +110,9 @@ def run(args: argparse.Namespace) -> int:
                 f"--supersample {args.supersample} is too much for sphere {n!r} at {res}²: "
                 f"resolution × supersample must be at most {MAX_SUBSAMPLE_GRID}"
             )
-        settings = BakeSettings(resolution=res, blur=sphere.blur, fill=sphere.fill, supersample=args.supersample)
+        settings = BakeSettings(
+            resolution=res, blur=sphere.blur, fill=sphere.fill, supersample=args.supersample
+        )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DegenerateWarning)
             result = bake_sphere(sphere, images, settings)
@@ -105,6 +127,8 @@ def run(args: argparse.Namespace) -> int:
         save_png(targets[n], rgb, bits=args.bits, alpha=alpha)
         if not args.quiet:
             cov = float((result.coverage > 0).mean())
-            print(f"{n}: {settings.resolution}x{settings.resolution}, {len(sphere.spherical) - len(result.skipped)} triangles, "
-                  f"{cov:.0%} of the square covered -> {targets[n]}")
+            print(
+                f"{n}: {settings.resolution}x{settings.resolution}, {len(sphere.spherical) - len(result.skipped)} triangles, "
+                f"{cov:.0%} of the square covered -> {targets[n]}"
+            )
     return 0

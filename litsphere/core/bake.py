@@ -38,8 +38,18 @@ if TYPE_CHECKING:
     from litsphere.core.project import Sphere
 
 __all__ = [
-    "BakeResult", "BakeSettings", "IncrementalBaker", "Layer", "bake_layer", "bake_sphere", "composite",
-    "finish", "prepare", "prepare_normals", "projected_bounds", "rasterize",
+    "BakeResult",
+    "BakeSettings",
+    "IncrementalBaker",
+    "Layer",
+    "bake_layer",
+    "bake_sphere",
+    "composite",
+    "finish",
+    "prepare",
+    "prepare_normals",
+    "projected_bounds",
+    "rasterize",
 ]
 
 FILLS = ("pull-push", "none", "nearest")
@@ -70,13 +80,21 @@ class BakeSettings:
     colour: str = "linear"
 
     def __post_init__(self) -> None:
-        if isinstance(self.resolution, bool) or not isinstance(self.resolution, (int, np.integer)) or not 1 <= self.resolution <= 8192:
+        if (
+            isinstance(self.resolution, bool)
+            or not isinstance(self.resolution, (int, np.integer))
+            or not 1 <= self.resolution <= 8192
+        ):
             raise ValueError(f"resolution must be an integer in 1..8192, got {self.resolution!r}")
         if not np.isfinite(self.blur) or self.blur < 0:
             raise ValueError(f"blur must be a finite sigma >= 0, got {self.blur!r}")
         if self.fill not in FILLS:
             raise ValueError(f"fill must be one of {FILLS}, got {self.fill!r}")
-        if isinstance(self.supersample, bool) or not isinstance(self.supersample, (int, np.integer)) or not 1 <= self.supersample <= 16:
+        if (
+            isinstance(self.supersample, bool)
+            or not isinstance(self.supersample, (int, np.integer))
+            or not 1 <= self.supersample <= 16
+        ):
             raise ValueError(f"supersample must be an integer in 1..16, got {self.supersample!r}")
         if self.supersample > 1 and self.resolution * self.supersample > MAX_SUBSAMPLE_GRID:
             raise ValueError(
@@ -143,8 +161,13 @@ def box_average(grid: np.ndarray, k: int) -> np.ndarray:
     return grid.reshape(c, h // k, k, w // k, k).mean(axis=(2, 4), dtype=np.float32)
 
 
-def finish(total: np.ndarray, settings: BakeSettings, *, cache: PullPushCache | None = None,
-           dirty: tuple[slice, slice] | None = None) -> tuple[np.ndarray, np.ndarray]:
+def finish(
+    total: np.ndarray,
+    settings: BakeSettings,
+    *,
+    cache: PullPushCache | None = None,
+    dirty: tuple[slice, slice] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Premultiplied (R, R, 4) -> (rgb (R, R, 3) float32 after fill and blur, coverage (R, R)).
 
     cache, dirty : see ``fill.pull_push_planes`` (the incremental baker's drag frames).
@@ -161,7 +184,13 @@ def finish(total: np.ndarray, settings: BakeSettings, *, cache: PullPushCache | 
         if settings.fill == "none":
             from scipy import ndimage
 
-            rgb = np.stack([ndimage.gaussian_filter(rgb[..., c], settings.blur, mode="constant") for c in range(3)], axis=2)
+            rgb = np.stack(
+                [
+                    ndimage.gaussian_filter(rgb[..., c], settings.blur, mode="constant")
+                    for c in range(3)
+                ],
+                axis=2,
+            )
         else:
             rgb = disk_blur(rgb, settings.blur)
     if settings.colour == "srgb":
@@ -245,8 +274,15 @@ class IncrementalBaker:
             if st.colour == "srgb":
                 image = _srgb_view(image, self._srgb)
             key = (
-                tri.normals.tobytes(), planar.points.tobytes(), planar.midpoints.tobytes(),
-                planar.image, id(image), r, st.supersample, st.filter, st.colour,
+                tri.normals.tobytes(),
+                planar.points.tobytes(),
+                planar.midpoints.tobytes(),
+                planar.image,
+                id(image),
+                r,
+                st.supersample,
+                st.filter,
+                st.colour,
             )
             entries.append((key, tri.normals, planar, image))
         todo = {e[0]: e for e in entries if e[0] not in self._layers}
@@ -257,7 +293,9 @@ class IncrementalBaker:
                 np.stack([e[2].points for e in items]),
                 np.stack([e[2].midpoints for e in items]),
             )
-            made = rasterize_many(prep, [(i, e[3]) for i, e in enumerate(items)], r, st.supersample, st.filter)
+            made = rasterize_many(
+                prep, [(i, e[3]) for i, e in enumerate(items)], r, st.supersample, st.filter
+            )
             for (key, _, _, _), layer in zip(items, made, strict=True):
                 self._layers[key] = layer
         keys = [e[0] for e in entries]
@@ -265,7 +303,11 @@ class IncrementalBaker:
         self._layers = {k: self._layers[k] for k in keys}
         self._problems = problems
         self.last_rebaked = len(todo)
-        if self._result is not None and self._result[0] == (keys, st, msgs) and self._last is not None:
+        if (
+            self._result is not None
+            and self._result[0] == (keys, st, msgs)
+            and self._last is not None
+        ):
             return self._result[1]  # nothing changed since the last call: the same result
         previous = self._result[0][1] if self._result is not None else None
         k = st.supersample
@@ -295,7 +337,9 @@ class IncrementalBaker:
         avg[:, t_rows, t_cols] = box_average(sub, k)
         return avg, (t_rows, t_cols)
 
-    def _composite(self, r: int, keys: list, layers: list) -> tuple[np.ndarray, tuple[slice, slice] | None]:
+    def _composite(
+        self, r: int, keys: list, layers: list
+    ) -> tuple[np.ndarray, tuple[slice, slice] | None]:
         """(4, n, n) premultiplied composite on the sub-sample grid (n = R k), updated in place
         when one layer changed, and the rows and columns that changed (None: possibly all)."""
         last = self._last
@@ -326,8 +370,11 @@ class IncrementalBaker:
                 region = below[:, rows, cols].copy()
                 lay = layers[i]
                 if lay is not None:
-                    sub = region[:, lay.j0 - rows.start : lay.j0 - rows.start + lay.rgba.shape[0],
-                                 lay.i0 - cols.start : lay.i0 - cols.start + lay.rgba.shape[1]]
+                    sub = region[
+                        :,
+                        lay.j0 - rows.start : lay.j0 - rows.start + lay.rgba.shape[0],
+                        lay.i0 - cols.start : lay.i0 - cols.start + lay.rgba.shape[1],
+                    ]
                     src = lay.rgba.transpose(2, 0, 1)
                     sub *= 1.0 - src[3]
                     sub += src

@@ -97,15 +97,14 @@ class PullPushCache:
         self._taps = (holes, (fine, coarse), taps)
         return taps
 
-    def pull(self, p0: np.ndarray, w0: np.ndarray, dirty: tuple[slice, slice] | None) -> list[np.ndarray]:
+    def pull(
+        self, p0: np.ndarray, w0: np.ndarray, dirty: tuple[slice, slice] | None
+    ) -> list[np.ndarray]:
         """Levels 1 .. top (premultiplied colour + clamped weight) of (p0 (C, H, W), w0 (H, W));
         ``dirty``: the rows and columns that changed since the last call (None: everything)."""
         h, w = w0.shape
         c = p0.shape[0]
-        ok = (
-            self.levels is not None
-            and self.levels[0].shape == (c + 1, (h + 1) // 2, (w + 1) // 2)
-        )
+        ok = self.levels is not None and self.levels[0].shape == (c + 1, (h + 1) // 2, (w + 1) // 2)
         if dirty is None or not ok:
             q = _first_reduction(p0, w0)
             levels = []
@@ -170,8 +169,13 @@ def _first_reduction(p0: np.ndarray, w0: np.ndarray) -> np.ndarray:
     return np.concatenate([p, w[None]])
 
 
-def pull_push_planes(premultiplied: np.ndarray, weight: np.ndarray, *, cache: PullPushCache | None = None,
-                     dirty: tuple[slice, slice] | None = None) -> np.ndarray:
+def pull_push_planes(
+    premultiplied: np.ndarray,
+    weight: np.ndarray,
+    *,
+    cache: PullPushCache | None = None,
+    dirty: tuple[slice, slice] | None = None,
+) -> np.ndarray:
     """:func:`pull_push` on channel-first data: premultiplied (C, H, W), weight (H, W) ->
     filled (C, H, W) float32. Channel-first so that numpy's inner loops run along rows.
 

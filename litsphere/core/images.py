@@ -106,7 +106,11 @@ def _to_float(im) -> tuple[np.ndarray, np.ndarray]:
         im = im.convert("RGBA" if ("A" in mode or "transparency" in im.info) else "RGB")
     a = np.asarray(im)
     rgb = a[..., :3]
-    alpha = a[..., 3].astype(np.float32) / 255.0 if a.shape[2] == 4 else np.ones(a.shape[:2], np.float32)
+    alpha = (
+        a[..., 3].astype(np.float32) / 255.0
+        if a.shape[2] == 4
+        else np.ones(a.shape[:2], np.float32)
+    )
     return rgb, alpha
 
 
@@ -226,12 +230,18 @@ def _png16_bytes(codes: np.ndarray) -> bytes:
     raw = np.concatenate([np.zeros((h, 1), np.uint8), be], axis=1).tobytes()
 
     def chunk(kind: bytes, body: bytes) -> bytes:
-        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+        return (
+            struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+        )
 
     ihdr = struct.pack(">IIBBBBB", w, h, 16, 6 if ch == 4 else 2, 0, 0, 0)
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"sRGB", b"\x00") + chunk(
-        b"IDAT", zlib.compress(raw, 6)
-    ) + chunk(b"IEND", b"")
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", ihdr)
+        + chunk(b"sRGB", b"\x00")
+        + chunk(b"IDAT", zlib.compress(raw, 6))
+        + chunk(b"IEND", b"")
+    )
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
@@ -253,7 +263,9 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
         raise
 
 
-def save_png(path: str | Path, rgb_linear: np.ndarray, *, bits: int = 8, alpha: np.ndarray | None = None) -> None:
+def save_png(
+    path: str | Path, rgb_linear: np.ndarray, *, bits: int = 8, alpha: np.ndarray | None = None
+) -> None:
     """Write linear rgb (H, W, 3) (+ straight alpha (H, W)) as an sRGB PNG, atomically.
 
     bits : 8 (default) or 16.

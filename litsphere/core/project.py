@@ -85,7 +85,9 @@ class _Checker:
             self.fail(where, f"must be an object, got {_short(value)}")
         return value
 
-    def number(self, value: Any, where: str, lo: float | None = None, hi: float | None = None) -> float:
+    def number(
+        self, value: Any, where: str, lo: float | None = None, hi: float | None = None
+    ) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(where, f"must be a number, got {_short(value)}")
         v = float(value)
@@ -96,7 +98,11 @@ class _Checker:
         return v
 
     def vectors(self, value: Any, where: str, rows: int, cols: int) -> np.ndarray:
-        if not isinstance(value, list) or len(value) != rows or not all(isinstance(r, list) and len(r) == cols for r in value):
+        if (
+            not isinstance(value, list)
+            or len(value) != rows
+            or not all(isinstance(r, list) and len(r) == cols for r in value)
+        ):
             self.fail(where, f"must be {rows} lists of {cols} numbers, got {_short(value)}")
         return np.array([[self.number(v, where) for v in r] for r in value], dtype=np.float64)
 
@@ -158,13 +164,17 @@ class Project:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise InputError(f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}", path) from exc
+            raise InputError(
+                f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}", path
+            ) from exc
         project = cls.from_dict(data, path.resolve().parent, source=path)
         project.path = path
         return project
 
     @classmethod
-    def from_dict(cls, data: Any, base_dir: str | Path | None = None, source: str | Path | None = None) -> Project:
+    def from_dict(
+        cls, data: Any, base_dir: str | Path | None = None, source: str | Path | None = None
+    ) -> Project:
         """Build a project from parsed JSON; ``source`` names the file in error messages."""
         ck = _Checker(None if source is None else Path(source))
         ck.obj(data, "")
@@ -174,7 +184,10 @@ class Project:
         if isinstance(version, bool) or not isinstance(version, int) or version < 1:
             ck.fail("field 'litsphere'", f"must be the file version 1, got {_short(version)}")
         if version > VERSION:
-            ck.fail("", f"written by a newer litsphere (file version {version}; this reader knows {VERSION})")
+            ck.fail(
+                "",
+                f"written by a newer litsphere (file version {version}; this reader knows {VERSION})",
+            )
 
         images: dict[str, ImageRef] = {}
         for name, spec in ck.obj(data.get("images", {}), "field 'images'").items():
@@ -186,7 +199,9 @@ class Project:
             else:
                 from litsphere.core.swatches import validate_swatch
 
-                images[name] = ImageRef(swatch=copy.deepcopy(validate_swatch(spec, where, ck.source)))
+                images[name] = ImageRef(
+                    swatch=copy.deepcopy(validate_swatch(spec, where, ck.source))
+                )
 
         spheres: dict[str, Sphere] = {}
         for name, sd in ck.obj(data.get("spheres", {}), "field 'spheres'").items():
@@ -205,11 +220,21 @@ class Project:
             parts = ck.obj(md.get("parts", {}), f"{where}, field 'parts'")
             for part, sname in parts.items():
                 if not isinstance(sname, str) or sname not in spheres:
-                    ck.fail(f"{where} ({mpath}), part {part!r}", f"names sphere {_short(sname)}, which the project does not have")
+                    ck.fail(
+                        f"{where} ({mpath}), part {part!r}",
+                        f"names sphere {_short(sname)}, which the project does not have",
+                    )
             meshes.append(MeshRef(Path(mpath), dict(parts), _known(md, ("path", "parts"))))
 
         extra = _known(data, ("litsphere", "images", "spheres", "meshes"))
-        return cls(images, spheres, meshes, None, extra, base_dir=None if base_dir is None else Path(base_dir))
+        return cls(
+            images,
+            spheres,
+            meshes,
+            None,
+            extra,
+            base_dir=None if base_dir is None else Path(base_dir),
+        )
 
     # -- writing --------------------------------------------------------------------------------
     def _rel(self, path: Path, target: Path) -> str:
@@ -225,25 +250,44 @@ class Project:
         """The JSON of conventions §4; paths relative to ``base_dir`` (default: the file's folder)."""
         target = self.base_dir if base_dir is None else Path(base_dir).resolve()
         images = {
-            name: (copy.deepcopy(ref.swatch) if ref.swatch is not None else self._rel(ref.path, target))
+            name: (
+                copy.deepcopy(ref.swatch) if ref.swatch is not None else self._rel(ref.path, target)
+            )
             for name, ref in self.images.items()
         }
         spheres = {}
         for name, s in self.spheres.items():
-            sd: dict[str, Any] = {"resolution": int(s.resolution), "blur": float(s.blur), "fill": s.fill}
+            sd: dict[str, Any] = {
+                "resolution": int(s.resolution),
+                "blur": float(s.blur),
+                "fill": s.fill,
+            }
             sd["planar"] = [
-                {"id": p.id, "image": p.image, "points": p.points.tolist(), "midpoints": p.midpoints.tolist(), **copy.deepcopy(p.extra)}
+                {
+                    "id": p.id,
+                    "image": p.image,
+                    "points": p.points.tolist(),
+                    "midpoints": p.midpoints.tolist(),
+                    **copy.deepcopy(p.extra),
+                }
                 for p in s.planar
             ]
             sd["spherical"] = [
-                {"planar": t.planar, "normals": t.normals.tolist(), **copy.deepcopy(t.extra)} for t in s.spherical
+                {"planar": t.planar, "normals": t.normals.tolist(), **copy.deepcopy(t.extra)}
+                for t in s.spherical
             ]
             sd.update(copy.deepcopy(s.extra))
             spheres[name] = sd
         meshes = [
-            {"path": self._rel(m.path, target), "parts": dict(m.parts), **copy.deepcopy(m.extra)} for m in self.meshes
+            {"path": self._rel(m.path, target), "parts": dict(m.parts), **copy.deepcopy(m.extra)}
+            for m in self.meshes
         ]
-        out: dict[str, Any] = {"litsphere": VERSION, "images": images, "spheres": spheres, "meshes": meshes}
+        out: dict[str, Any] = {
+            "litsphere": VERSION,
+            "images": images,
+            "spheres": spheres,
+            "meshes": meshes,
+        }
         out.update(copy.deepcopy(self.extra))
         return out
 
@@ -317,7 +361,9 @@ def _read_sphere(ck: _Checker, name: str, sd: Any, images: dict[str, ImageRef]) 
     ck.obj(sd, where)
     res = sd.get("resolution", 512)
     if isinstance(res, bool) or not isinstance(res, int) or not 16 <= res <= 8192:
-        ck.fail(f"{where}, field 'resolution'", f"must be an integer from 16 to 8192, got {_short(res)}")
+        ck.fail(
+            f"{where}, field 'resolution'", f"must be an integer from 16 to 8192, got {_short(res)}"
+        )
     blur = ck.number(sd.get("blur", 0.0), f"{where}, field 'blur'", 0.0, None)
     fill = sd.get("fill", "pull-push")
     if fill not in FILLS:
@@ -337,13 +383,18 @@ def _read_sphere(ck: _Checker, name: str, sd: Any, images: dict[str, ImageRef]) 
             ck.fail(f"{pw}, field 'id'", "is used by an earlier planar triangle too")
         img = pd.get("image")
         if not isinstance(img, str) or img not in images:
-            ck.fail(f"{pw}, field 'image'", f"names image {_short(img)}, which the project does not have")
+            ck.fail(
+                f"{pw}, field 'image'",
+                f"names image {_short(img)}, which the project does not have",
+            )
         pts = ck.vectors(pd.get("points"), f"{pw}, field 'points'", 3, 2)
         mids = pd.get("midpoints", [0.5, 0.5, 0.5])
         if not isinstance(mids, list) or len(mids) != 3:
             ck.fail(f"{pw}, field 'midpoints'", f"must be 3 numbers in [0, 1], got {_short(mids)}")
         mid = np.array([ck.number(t, f"{pw}, field 'midpoints'", 0.0, 1.0) for t in mids])
-        planar.append(PlanarTriangle(pid, img, pts, mid, _known(pd, ("id", "image", "points", "midpoints"))))
+        planar.append(
+            PlanarTriangle(pid, img, pts, mid, _known(pd, ("id", "image", "points", "midpoints")))
+        )
     spherical: list[SphericalTriangle] = []
     raw = sd.get("spherical", [])
     if not isinstance(raw, list):
@@ -353,14 +404,20 @@ def _read_sphere(ck: _Checker, name: str, sd: Any, images: dict[str, ImageRef]) 
         ck.obj(td, tw)
         ref = td.get("planar")
         if not isinstance(ref, str) or not any(p.id == ref for p in planar):
-            ck.fail(f"{tw}, field 'planar'", f"names planar triangle {_short(ref)}, which sphere {name!r} does not have")
+            ck.fail(
+                f"{tw}, field 'planar'",
+                f"names planar triangle {_short(ref)}, which sphere {name!r} does not have",
+            )
         nrm = ck.vectors(td.get("normals"), f"{tw}, field 'normals'", 3, 3)
         length = np.linalg.norm(nrm, axis=1)
         for k in range(3):
             if length[k] < TOL.zero_normal:
                 ck.fail(f"{tw}, field 'normals'", f"normal {k} is zero")
             if nrm[k, 2] / length[k] < -TOL.back_facing_z:
-                ck.fail(f"{tw}, field 'normals'", f"normal {k} {nrm[k].tolist()} faces away from the viewer (z < 0)")
+                ck.fail(
+                    f"{tw}, field 'normals'",
+                    f"normal {k} {nrm[k].tolist()} faces away from the viewer (z < 0)",
+                )
         spherical.append(SphericalTriangle(ref, nrm, _known(td, ("planar", "normals"))))
     extra = _known(sd, ("resolution", "blur", "fill", "planar", "spherical"))
     return Sphere(res, blur, fill, planar, spherical, name, extra)
@@ -370,7 +427,9 @@ def dumps(data: Any, indent: int = 2) -> str:
     """JSON with short lists of numbers (points, normals) on one line."""
 
     def flat(v: Any) -> bool:
-        return isinstance(v, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        return isinstance(v, list) and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) for x in v
+        )
 
     def enc(v: Any, level: int) -> str:
         pad = " " * (indent * (level + 1))

@@ -35,7 +35,9 @@ class Layer:
 
     @property
     def slices(self) -> tuple[slice, slice]:
-        return slice(self.j0, self.j0 + self.rgba.shape[0]), slice(self.i0, self.i0 + self.rgba.shape[1])
+        return slice(self.j0, self.j0 + self.rgba.shape[0]), slice(
+            self.i0, self.i0 + self.rgba.shape[1]
+        )
 
 
 @dataclass
@@ -109,7 +111,9 @@ def prepare(normals: np.ndarray, points: np.ndarray, midpoints: np.ndarray) -> P
     n = len(s)
     nxt, prv = s[:, [1, 2, 0]], s[:, [2, 0, 1]]
     b = arc_bounds(s.reshape(-1, 3), nxt.reshape(-1, 3)).reshape(n, 3, 4)
-    bounds = np.stack([b[..., 0].min(1), b[..., 1].max(1), b[..., 2].min(1), b[..., 3].max(1)], axis=1)
+    bounds = np.stack(
+        [b[..., 0].min(1), b[..., 1].max(1), b[..., 2].min(1), b[..., 3].max(1)], axis=1
+    )
     det = np.einsum("ni,ni->n", s[:, 0], cross(s[:, 1] - s[:, 0], s[:, 2] - s[:, 0]))
     e = cross(nxt, prv) * np.where(det >= 0.0, 1.0, -1.0)[:, None, None]  # e_k = S(k+1) x S(k+2)
     tests = np.concatenate([_normalize(e), s.sum(axis=1)[:, None, :]], axis=1).transpose(0, 2, 1)
@@ -167,8 +171,14 @@ def _z_plane(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.sqrt(np.maximum(1.0 - r2, 0.0)), r2 <= 1.0
 
 
-def rasterize(prep: Prepared, index: int, planar_image: SourceImage, resolution: int,
-              supersample: int = 1, filter: str = "bilinear") -> Layer | None:
+def rasterize(
+    prep: Prepared,
+    index: int,
+    planar_image: SourceImage,
+    resolution: int,
+    supersample: int = 1,
+    filter: str = "bilinear",
+) -> Layer | None:
     """The layer of triangle ``index`` of ``prep``; None when it covers no texel.
 
     With supersample k > 1 the layer lies on the k-times finer sub-sample grid (rows and columns
@@ -188,8 +198,13 @@ def _box(prep: Prepared, index: int, r: int) -> tuple[int, int, int, int]:
     return j0, j1, i0, i1
 
 
-def rasterize_many(prep: Prepared, items: Sequence[tuple[int, SourceImage]], resolution: int,
-                   supersample: int = 1, filter: str = "bilinear") -> list[Layer | None]:
+def rasterize_many(
+    prep: Prepared,
+    items: Sequence[tuple[int, SourceImage]],
+    resolution: int,
+    supersample: int = 1,
+    filter: str = "bilinear",
+) -> list[Layer | None]:
     """Layers of several triangles of ``prep`` at once: items are (index, image) pairs.
 
     The inside tests run per triangle over its bounding box; everything after (piece, planar
@@ -254,8 +269,10 @@ def rasterize_many(prep: Prepared, items: Sequence[tuple[int, SourceImage]], res
         piece[g[:, 0].take(tri) * px + g[:, 1].take(tri) * py + g[:, 2].take(tri) * pz > 0.0] = c
     hom = prep.hom.reshape(-1, 3, 3)  # (n·4, 3, 3)
     hp = tri * 4 + piece
-    hx, hy, hw = (hom[:, 0, j].take(hp) * px + hom[:, 1, j].take(hp) * py + hom[:, 2, j].take(hp) * pz
-                  for j in range(3))
+    hx, hy, hw = (
+        hom[:, 0, j].take(hp) * px + hom[:, 1, j].take(hp) * py + hom[:, 2, j].take(hp) * pz
+        for j in range(3)
+    )
     good = hw > 0.0
     if not good.all():
         hw = np.where(good, hw, 1.0)
@@ -266,7 +283,9 @@ def rasterize_many(prep: Prepared, items: Sequence[tuple[int, SourceImage]], res
     if len(images) == 1:
         rgba[:] = sample_planes(next(iter(images.values())), sx, sy, filter)
     else:
-        image_of = np.array([list(images).index(id(img)) for _, img in items], dtype=np.intp).take(slot)
+        image_of = np.array([list(images).index(id(img)) for _, img in items], dtype=np.intp).take(
+            slot
+        )
         for number, img in enumerate(images.values()):
             sel = np.flatnonzero(image_of == number)
             rgba[:, sel] = sample_planes(img, sx[sel], sy[sel], filter)
@@ -287,8 +306,14 @@ def rasterize_many(prep: Prepared, items: Sequence[tuple[int, SourceImage]], res
     return out
 
 
-def bake_layer(normals: np.ndarray, planar: PlanarTriangle, image: SourceImage, resolution: int,
-               supersample: int = 1, filter: str = "bilinear") -> Layer | None:
+def bake_layer(
+    normals: np.ndarray,
+    planar: PlanarTriangle,
+    image: SourceImage,
+    resolution: int,
+    supersample: int = 1,
+    filter: str = "bilinear",
+) -> Layer | None:
     """Bake one spherical triangle (normals (3, 3), checked by ``capture.spherical_problem``)."""
     prep = prepare(normals[None], planar.points[None], planar.midpoints[None])
     return rasterize(prep, 0, image, resolution, supersample, filter)

@@ -31,7 +31,9 @@ def sample(image: SourceImage, points: np.ndarray, filter: str = "bilinear") -> 
     return sample_planes(image, pts[:, 0], pts[:, 1], filter).T
 
 
-def sample_planes(image: SourceImage, x: np.ndarray, y: np.ndarray, filter: str = "bilinear") -> np.ndarray:
+def sample_planes(
+    image: SourceImage, x: np.ndarray, y: np.ndarray, filter: str = "bilinear"
+) -> np.ndarray:
     """Like :func:`sample` with x, y : (N,) float64, returning channel-first (4, N) float32."""
     planes = image.premultiplied_planes()
     w, h = image.size
@@ -62,7 +64,9 @@ def sample_planes(image: SourceImage, x: np.ndarray, y: np.ndarray, filter: str 
         if image.opaque:  # alpha is 1 wherever the sample lands in the image
             out[3] = 1.0
             channels = 3
-        for c in range(channels):  # lerps, so that equal neighbours (alpha 1) give exactly that value
+        for c in range(
+            channels
+        ):  # lerps, so that equal neighbours (alpha 1) give exactly that value
             plane = planes[c]
             top = plane.take(idx[0])
             top += ax * (plane.take(idx[1]) - top)

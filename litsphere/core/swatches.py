@@ -26,8 +26,17 @@ def _colours(spec: dict[str, Any], where: str, path) -> np.ndarray:
         arr = np.array(cols, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{where}: 'colors' must be a list of [r, g, b] in 0..1", path) from exc
-    if arr.ndim != 2 or arr.shape[1] != 3 or len(arr) < 1 or not np.all(np.isfinite(arr)) or arr.min() < 0 or arr.max() > 1:
-        raise InputError(f"{where}: 'colors' must be a non-empty list of [r, g, b] in 0..1, got {cols!r}", path)
+    if (
+        arr.ndim != 2
+        or arr.shape[1] != 3
+        or len(arr) < 1
+        or not np.all(np.isfinite(arr))
+        or arr.min() < 0
+        or arr.max() > 1
+    ):
+        raise InputError(
+            f"{where}: 'colors' must be a non-empty list of [r, g, b] in 0..1, got {cols!r}", path
+        )
     return arr
 
 
@@ -41,10 +50,13 @@ def validate_swatch(spec: Any, where: str = "swatch", path=None) -> dict[str, An
     _colours(spec, where, path)
     size = spec.get("size", [256, 256])
     if (
-        not isinstance(size, list) or len(size) != 2
+        not isinstance(size, list)
+        or len(size) != 2
         or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 8192 for v in size)
     ):
-        raise InputError(f"{where}: 'size' must be [width, height], integers in 1..8192, got {size!r}", path)
+        raise InputError(
+            f"{where}: 'size' must be [width, height], integers in 1..8192, got {size!r}", path
+        )
     if spec.get("direction", "vertical") not in ("vertical", "horizontal"):
         raise InputError(f"{where}: 'direction' must be 'vertical' or 'horizontal'", path)
     for key in ("seed", "scale"):

@@ -92,7 +92,9 @@ def rings_sectors(rings: int, sectors: int) -> np.ndarray:
         if k == 0:
             return np.array([0.0, 0.0, 1.0])
         t, f = theta[k], phi[j]
-        return np.array([np.sin(t) * np.cos(f), np.sin(t) * np.sin(f), np.cos(t) if k < rings else 0.0])
+        return np.array(
+            [np.sin(t) * np.cos(f), np.sin(t) * np.sin(f), np.cos(t) if k < rings else 0.0]
+        )
 
     tris = []
     for j in range(sectors):
@@ -141,8 +143,13 @@ def exact_capture(
 
 
 def synthetic_sphere(
-    rings: int, sectors: int, resolution: int = 256, art_size: int = 512, midpoints: str = "half",
-    blur: float = 0.0, fill: str = "pull-push",
+    rings: int,
+    sectors: int,
+    resolution: int = 256,
+    art_size: int = 512,
+    midpoints: str = "half",
+    blur: float = 0.0,
+    fill: str = "pull-push",
 ):
     """A Sphere capturing :func:`painted_sphere` (default size and placement) and its images dict.
 
@@ -151,12 +158,16 @@ def synthetic_sphere(
     from litsphere.core.project import Sphere
 
     radius, centre = 0.45 * art_size, (art_size / 2.0, art_size / 2.0)
-    planar, spherical = exact_capture(rings_sectors(rings, sectors), radius, centre, "art", midpoints)
+    planar, spherical = exact_capture(
+        rings_sectors(rings, sectors), radius, centre, "art", midpoints
+    )
     sphere = Sphere(resolution, blur, fill, planar, spherical, name=f"rings{rings}x{sectors}")
     return sphere, {"art": painted_sphere(art_size, radius, centre)}
 
 
-def disk_error(rgb: np.ndarray, truth: np.ndarray, inside: np.ndarray, rim: float = 1.0) -> tuple[float, float]:
+def disk_error(
+    rgb: np.ndarray, truth: np.ndarray, inside: np.ndarray, rim: float = 1.0
+) -> tuple[float, float]:
     """(RMS, max) of |rgb − truth| over texels with |xy| <= rim, in 8-bit sRGB steps (0..255)."""
     from litsphere.core.colour import linear_to_srgb
     from litsphere.core.spheremap import texel_centres
