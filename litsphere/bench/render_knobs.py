@@ -8,7 +8,6 @@ filtering. Errors in 8-bit sRGB units over the object's pixels, and over its sil
 from __future__ import annotations
 
 from collections.abc import Iterator
-from pathlib import Path
 
 import numpy as np
 
@@ -49,45 +48,65 @@ def _mipmaps(renderer, name: str, on: bool) -> None:
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR if on else moderngl.LINEAR, moderngl.LINEAR)
 
 
+#: (label, default?, lookup, MSAA samples, mipmaps): the default and one knob changed at a time.
+VARIANTS = [
+    ("plain, MSAA 4, mips", True, "plain", 4, True),
+    ("MSAA 0", False, "plain", 1, True),
+    ("MSAA 8", False, "plain", 8, True),
+    ("no mipmaps", False, "plain", 4, False),
+    ("perspective, MSAA 4, mips", False, "perspective", 4, True),
+]
+#: A small, distant object: the map is minified several times, where mipmaps matter.
+SMALL_VARIANTS = [("mips", True, "plain", 4, True), ("no mipmaps", False, "plain", 4, False)]
+
+
 def render_rows(ctx, rgb_map: np.ndarray, meshes: list[tuple[str, object]], size: int, ss: int,
                 repeats: int) -> Iterator[Row]:
-    """Rows for each mesh: the default (plain, MSAA 4, mipmaps) and one knob changed at a time."""
+    """Rows for each mesh at ``size``² (VARIANTS), and the first mesh at a quarter of the size
+    (SMALL_VARIANTS: mipmaps on and off where the map is minified)."""
+    for label, mesh in meshes:
+        yield from _scene_rows(ctx, rgb_map, mesh, f"render: {label}", size, ss, VARIANTS, repeats)
+    if meshes:
+        small = max(16, size // 4)
+        label, mesh = meshes[0]
+        yield from _scene_rows(ctx, rgb_map, mesh, f"render: {label} at {small}²", small, ss,
+                               SMALL_VARIANTS, repeats)
+
+
+def _reference(renderer, cam, size: int, ss: int, lookup: str):
+    """(reference image (size, size, 3) in 0..255 sRGB, object mask, silhouette band) from a
+    render at ss times the size with the most MSAA, averaged in linear light."""
+    from scipy import ndimage
+
+    _mipmaps(renderer, "bench", True)
+    renderer.render(cam, (size * ss, size * ss), lookup=lookup, msaa=8, background=BACKGROUND)
+    big = renderer.read().astype(np.float64)
+    obj = np.any(big != 255.0 * np.array(BACKGROUND), axis=-1)
+    lin = _srgb_to_lin(big).reshape(size, ss, size, ss, 3).mean(axis=(1, 3))
+    cover = obj.reshape(size, ss, size, ss).mean(axis=(1, 3))
+    mask = cover > 0
+    edge = (cover > 0) & (cover < 1)
+    rim = ndimage.binary_dilation(edge, iterations=2) & mask
+    return _lin_to_srgb255(lin), mask, rim
+
+
+def _scene_rows(ctx, rgb_map, mesh, group: str, size: int, ss: int, variants, repeats: int) -> Iterator[Row]:
     from litsphere.render.camera import OrbitCamera
     from litsphere.render.renderer import SceneRenderer
 
-    variants = [
-        ("plain, MSAA 4, mips", True, "plain", 4, True),
-        ("MSAA 0", False, "plain", 1, True),
-        ("MSAA 8", False, "plain", 8, True),
-        ("no mipmaps", False, "plain", 4, False),
-        ("perspective, MSAA 4, mips", False, "perspective", 4, True),
-    ]
-    from scipy import ndimage
-
-    for label, mesh in meshes:
-        renderer = SceneRenderer(ctx)
+    renderer = SceneRenderer(ctx)
+    try:
         renderer.set_meshes([mesh])
         renderer.set_sphere("bench", rgb_map)
         renderer.assign(None, "*", "bench")
         cam = OrbitCamera(yaw=20.0, pitch=10.0).fit(*renderer.bounds())
-        refs: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        for lookup in ("plain", "perspective"):
-            _mipmaps(renderer, "bench", True)
-            renderer.render(cam, (size * ss, size * ss), lookup=lookup, msaa=8, background=BACKGROUND)
-            big = renderer.read().astype(np.float64)
-            obj = np.any(big != 255.0 * np.array(BACKGROUND), axis=-1)
-            lin = _srgb_to_lin(big).reshape(size, ss, size, ss, 3).mean(axis=(1, 3))
-            cover = obj.reshape(size, ss, size, ss).mean(axis=(1, 3))
-            mask = cover > 0
-            edge = (cover > 0) & (cover < 1)
-            rim = ndimage.binary_dilation(edge, iterations=2) & mask
-            refs[lookup] = (_lin_to_srgb255(lin), mask, rim)
+        refs = {lk: _reference(renderer, cam, size, ss, lk) for lk in {v[2] for v in variants}}
         fns, labels = [], []
         for name, default, lookup, msaa, mips in variants:
             if msaa > ctx.max_samples:
                 name += f" (driver max {ctx.max_samples})"
 
-            def frame(lookup=lookup, msaa=msaa, mips=mips, renderer=renderer, cam=cam):
+            def frame(lookup=lookup, msaa=msaa, mips=mips):
                 _mipmaps(renderer, "bench", mips)
                 renderer.render(cam, (size, size), lookup=lookup, msaa=msaa, background=BACKGROUND)
                 return renderer.read()
@@ -97,17 +116,7 @@ def render_rows(ctx, rgb_map: np.ndarray, meshes: list[tuple[str, object]], size
         for (name, default, lookup), (ms, img) in zip(labels, interleaved_ms(fns, repeats, warmup=1), strict=True):
             ref, mask, rim = refs[lookup]
             err = image_error(img, ref, mask, rim)
-            yield Row(f"render: {label}", name, default, err.rms, err.max, err.rim_rms, err.rim_max, ms,
+            yield Row(group, name, default, err.rms, err.max, err.rim_rms, err.rim_max, ms,
                       f"{size}² render vs {ss}×-supersampled", note=f"{int(mask.sum())} object px")
-        _mipmaps(renderer, "bench", True)
+    finally:
         renderer.release()
-
-
-def bench_meshes(shared_data: Path | None) -> list[tuple[str, object]]:
-    """The sphere, and the bunny when the shared data is there."""
-    out: list[tuple[str, object]] = [("sphere", sphere_mesh())]
-    if shared_data is not None and (shared_data / "meshes" / "bunny00.off").is_file():
-        from litsphere.render.meshes import load_mesh
-
-        out.append(("bunny", load_mesh(shared_data / "meshes" / "bunny00.off")))
-    return out
