@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from litsphere.core import capture, spheremap
@@ -77,8 +77,10 @@ def test_spherical_pieces_use_arc_midpoints():
 @settings(max_examples=60, deadline=None)
 @given(spherical_triangles(), st.floats(0.01, 0.99), st.floats(0.01, 0.99))
 def test_gnomonic_weights_exact_at_vertices_and_sum_to_one(tri, a, b):
-    if capture.spherical_problem(tri) is not None:
-        return
+    # Well-conditioned triangles only (near-flat ones are the hard-case tests' business): the
+    # error of the weights grows like 1 / (|det| / longest chord²).
+    chord = max(np.linalg.norm(tri[i] - tri[j]) for i, j in ((0, 1), (1, 2), (2, 0)))
+    assume(chord > 1e-3 and abs(capture.orientation(tri)) > 1e-3 * chord**2)
     w = capture.gnomonic_weights(tri, tri)
     assert np.allclose(w, np.eye(3), atol=1e-9)
     if a + b < 1:
@@ -133,13 +135,13 @@ def test_classify_planes_pick_the_right_piece(n):
     d = n @ planes
     pieces = capture.spherical_pieces(tri)
     inside = bool((d[:3] >= -TOL.inside_slack).all())
-    assert inside == bool((n >= -1e-12).all())
+    assert inside == bool((n >= -TOL.inside_slack).all())  # the octant: e_k are the axes
     if inside:
         corner = [k for k in range(3) if d[3 + k] > 0]
         assert len(corner) <= 1
         p = corner[0] if corner else 3
         w = capture.gnomonic_weights(n, pieces[p])
-        assert (w >= -1e-9).all()
+        assert (w >= -10 * TOL.inside_slack).all()  # n may lie within the slack outside
 
 
 def test_piece_homographies_match_gnomonic_weights():
