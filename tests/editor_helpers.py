@@ -16,14 +16,26 @@ REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "examples" / "demo"
 
 
-def copy_demo(tmp: Path) -> Path:
-    """A private copy of the bundled demo (so tests may save over it); returns its project file."""
+def copy_demo(tmp: Path, resolution: int | None = 256) -> Path:
+    """A private copy of the bundled demo (so tests may save over it); returns its project file.
+
+    Its lit spheres are baked at ``resolution`` (256 by default: the tests' bakes cost a
+    quarter of the demo's 512²; None keeps the demo's own).
+    """
+    import json
+
     dst = tmp / "demo"
     shutil.copytree(DEMO, dst, ignore=shutil.ignore_patterns("__pycache__", "*.py"))
-    return dst / "demo.litsphere.json"
+    project = dst / "demo.litsphere.json"
+    if resolution is not None:
+        data = json.loads(project.read_text())
+        for sphere in data["spheres"].values():
+            sphere["resolution"] = resolution
+        project.write_text(json.dumps(data, indent=1))
+    return project
 
 
-def run_editor(project, test_fn, *, size=(1280, 800), recover: bool = False, autosave: bool = False,
+def run_editor(project, test_fn, *, size=(1024, 720), recover: bool = False, autosave: bool = False,
                setup=None):
     """Run the editor on ``project`` and drive it with ``test_fn(ctx, app)``; returns the App."""
     from litsphere.editor.app import App

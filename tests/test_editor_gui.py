@@ -389,7 +389,8 @@ def test_figure5_walkthrough_from_an_empty_project(display, tmp_path):
             frames(ctx, 2)
             place(ctx, app, len(st.sphere.spherical) - 1, quads[second])
         frames(ctx, 3)
-        out["coverage"] = float(np.mean(st.coverage[st.sphere_name][_disk(512)] > 0.5))  # (g)
+        cov = st.coverage[st.sphere_name]
+        out["coverage"] = float(np.mean(cov[_disk(cov.shape[0])] > 0.5))  # (g)
         verts, mids = source_art.handle_positions(app, st.sphere.planar[0])  # (h) slide a midpoint
         drag(ctx, mids[0], verts[0] + 0.3 * (verts[1] - verts[0]))
         out["t01"] = float(st.sphere.planar[0].midpoints[0])
@@ -401,7 +402,9 @@ def test_figure5_walkthrough_from_an_empty_project(display, tmp_path):
         files.save(app, saved)
         out["steps"] = len(st.history.undo_stack)
 
-    run_editor(files.empty_project(), body)
+    empty = files.empty_project()
+    empty.spheres["sphere"].resolution = 256  # a quarter of the bake cost of 512²
+    run_editor(empty, body)
     assert out["counts"] == (2, 4, 2.0)
     assert out["instances"] == ["t0", "t0", "t1", "t1"]
     assert out["coverage"] > 0.97, out["coverage"]  # the four triangles cover the hemisphere
