@@ -43,6 +43,15 @@ def gui(app) -> None:
         state.view.supersample = SUPERSAMPLES[si]
         state.changed()
     imgui.set_next_item_width(w)
+    lookups = ["plain", "perspective"]
+    li = lookups.index(state.view.lookup) if state.view.lookup in lookups else 0
+    changed, li = imgui.combo("Preview lookup", li, lookups)
+    if changed:
+        state.view.lookup = lookups[li]
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("plain: the view-space normal picks the texel (MatCap); perspective: "
+                          "corrected for the direction to the eye")
+    imgui.set_next_item_width(w)
     di = DRAG_RES.index(state.view.drag_resolution) if state.view.drag_resolution in DRAG_RES else 0
     changed, di = imgui.combo("Bake while dragging", di, [DRAG_LABELS[r] for r in DRAG_RES])
     if changed:
