@@ -44,13 +44,15 @@ class Layer:
 class Prepared:
     """Set-up of n triangles. s : (n, 3, 3) unit vertices; bounds : (n, 4) xmin, xmax, ymin, ymax;
     tests : (n, 3, 4) columns = unit edge-plane normals e0..e2 and S0 + S1 + S2; corners : (n, 3, 3)
-    columns g0..g2 (corner piece k when n·gk > 0); hom : (n, 4, 3, 3) piece homographies."""
+    columns g0..g2 (corner piece k when n·gk > 0); hom : (n, 4, 3, 3) piece homographies;
+    size : (n,) longest chord."""
 
     s: np.ndarray
     bounds: np.ndarray
     tests: np.ndarray
     corners: np.ndarray
     hom: np.ndarray
+    size: np.ndarray
 
 
 def _normalize(v: np.ndarray) -> np.ndarray:
@@ -131,11 +133,16 @@ def prepare(normals: np.ndarray, points: np.ndarray, midpoints: np.ndarray) -> P
     hom = np.empty((n, 4, 3, 3))
     hom[..., :2] = np.einsum("npki,npkj->npij", cr, pla)
     hom[..., 2] = cr.sum(axis=2)
-    return Prepared(s, bounds, tests, g.transpose(0, 2, 1), hom)
+    size = np.sqrt(np.einsum("nki,nki->nk", s - nxt, s - nxt)).max(axis=1)
+    return Prepared(s, bounds, tests, g.transpose(0, 2, 1), hom, size)
 
 
-#: Sub-sample grids up to this many samples on a side keep their z plane cached (32 MiB at 2048).
+#: Sub-sample grids up to this many samples on a side keep their z plane cached (16 MiB at 2048).
 CACHED_GRID = 2048
+#: Triangles whose longest chord is below this (radians, about) run the inside test in float64
+#: with TOL.inside_slack; larger ones in float32 with TOL.inside_slack_f32, which is then far
+#: below a sub-sample (R·k <= 4096: 5e-4 rad) and a 1e-4 part of the triangle.
+SMALL_TRIANGLE = 0.02
 
 
 @lru_cache(maxsize=4)
@@ -223,18 +230,24 @@ def rasterize_many(
         if i1 <= i0 or j1 <= j0:
             boxes.append(None)
             continue
-        x, y = ax32[i0 * k : i1 * k], ay32[j0 * k : j1 * k]
-        if anz is None:
-            nz, inside = _z_plane(ax[i0 * k : i1 * k], ay[j0 * k : j1 * k])
-            nz = nz.astype(np.float32)
+        if prep.size[index] < SMALL_TRIANGLE:
+            # Small: float64 with the tight slack, so a tiny triangle is not grown by the slack.
+            x, y = ax[i0 * k : i1 * k], ay[j0 * k : j1 * k]
+            nz, inside = _z_plane(x, y)
+            tests, tol = prep.tests[index], -TOL.inside_slack
         else:
-            nz = anz[j0 * k : j1 * k, i0 * k : i1 * k]
-            inside = ainside[j0 * k : j1 * k, i0 * k : i1 * k].copy()
-        tests = tests32[index]
-        for c in range(3):  # edge planes, over the bounding box, in float32
+            x, y = ax32[i0 * k : i1 * k], ay32[j0 * k : j1 * k]
+            if anz is None:
+                nz, inside = _z_plane(ax[i0 * k : i1 * k], ay[j0 * k : j1 * k])
+                nz = nz.astype(np.float32)
+            else:
+                nz = anz[j0 * k : j1 * k, i0 * k : i1 * k]
+                inside = ainside[j0 * k : j1 * k, i0 * k : i1 * k].copy()
+            tests, tol = tests32[index], slack
+        for c in range(3):  # edge planes, over the bounding box
             d = (tests[0, c] * x)[None, :] + (tests[1, c] * y)[:, None]
             d += tests[2, c] * nz
-            inside &= d >= slack
+            inside &= d >= tol
         flat = np.flatnonzero(inside)
         boxes.append((j0 * k, i0 * k, len(y), len(x)))
         if len(flat):
