@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
@@ -19,7 +18,7 @@ class Baking:
 
     def __init__(self):
         self.bakers: dict[str, object] = {}
-        self.keys: dict[str, str] = {}
+        self.keys: dict[str, tuple] = {}
         self.results: dict[str, object] = {}
         self.images_id: int | None = None
         self.last_ms: dict[str, float] = {}
@@ -38,13 +37,12 @@ class Baking:
         if state.revision == self.revision and name_set(state) == set(self.results) | set(self.failed):
             return []
         self.revision = state.revision
-        data = state.project.to_dict().get("spheres", {})
         knobs = {"supersample": int(state.view.supersample)}
         lod = state.view.drag_resolution if state.drag is not None else 0
         changed = []
         for name, sphere in state.project.spheres.items():
             fast = bool(lod) and name == state.sphere_name and sphere.resolution > lod
-            key = json.dumps([data.get(name), knobs, fast], sort_keys=True, default=str)
+            key = (sphere_key(sphere), tuple(sorted(knobs.items())), fast)
             if self.keys.get(name) == key and (name in self.results or name in self.failed):
                 continue
             slot = name + "\0lod" if fast else name  # the full-resolution layers stay cached
@@ -89,7 +87,8 @@ class Baking:
     def full(self, name: str) -> bool:
         """Whether the result of ``name`` is at the sphere's own resolution (not a drag preview)."""
         result = self.results.get(name)
-        return result is not None and not self.keys.get(name, "").endswith("true]")
+        key = self.keys.get(name)
+        return result is not None and key is not None and not key[2]
 
     def rgb(self, name: str) -> np.ndarray | None:
         result = self.results.get(name)
@@ -98,3 +97,12 @@ class Baking:
 
 def name_set(state) -> set[str]:
     return set(state.project.spheres)
+
+
+def sphere_key(sphere) -> tuple:
+    """Everything of a sphere that its bake depends on, cheaply (no JSON), exactly (raw bytes)."""
+    return (
+        int(sphere.resolution), float(sphere.blur), sphere.fill,
+        tuple((p.id, p.image, p.points.tobytes(), p.midpoints.tobytes()) for p in sphere.planar),
+        tuple((t.planar, t.normals.tobytes()) for t in sphere.spherical),
+    )
