@@ -309,6 +309,16 @@ def test_click_a_part_in_preview_drop_an_image_and_rename_a_sphere(display, tmp_
         frames(ctx, 2)
         out["spheres"] = list(st.project.spheres)
         out["parts_after"] = dict(st.project.meshes[0].parts)
+        st.select_sphere("skin")
+        frames(ctx, 2)
+        from imgui_bundle import imgui
+
+        ctx.set_ref("Preview")
+        ctx.key_down(imgui.Key.mod_alt)  # Alt+click: edit the sphere the torso wears
+        ctx.item_click("**/preview_canvas")
+        ctx.key_up(imgui.Key.mod_alt)
+        frames(ctx, 2)
+        out["editing"] = st.sphere_name
 
     run_editor(Project.load(copy_demo(tmp_path)), body)
     assert out["parts"]["clothes"] == "hair", out["parts"]
@@ -316,6 +326,7 @@ def test_click_a_part_in_preview_drop_an_image_and_rename_a_sphere(display, tmp_
     assert out["images"] == (1, "apple_2", True)
     assert "curls" in out["spheres"] and "hair" not in out["spheres"]
     assert out["parts_after"]["clothes"] == "curls" and out["parts_after"]["hair"] == "curls"
+    assert out["editing"] == "curls"
 
 
 def test_inspector_fields_swatches_and_export_all(display, tmp_path):

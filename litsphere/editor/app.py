@@ -197,6 +197,7 @@ class App:
             self.guard(files.handle_drop, self, self.drops.pop(0))
         files.poll_native(self)
         self.guard(self._sync_scene)
+        self._update_title()
         if self.state.close_requested:
             self.state.close_requested = False
             self.request_close()
@@ -259,7 +260,9 @@ class App:
         self._preview_key, self._preview_tex = (key if cached else None), tex
         return tex
 
-    def pick_part(self, x: float, y: float) -> None:
+    def pick_part(self, x: float, y: float, pick_sphere: bool = False) -> None:
+        """A click on the preview at (x, y) pixels: give the part the edited sphere, or with
+        ``pick_sphere`` (Alt+click) start editing the sphere the part wears."""
         gpu = self.gpu
         if gpu is None or not gpu.renderer.meshes:
             return
@@ -272,8 +275,24 @@ class App:
             return
         loaded = gpu.loaded_index(self.mesh_paths())
         mesh_index = loaded.index(hit[0]) if hit[0] in loaded else None
+        if mesh_index is not None and pick_sphere:  # Alt+click: edit what the part wears
+            parts = self.state.project.meshes[mesh_index].parts
+            worn = parts.get(hit[1], parts.get("*"))
+            if worn in self.state.project.spheres:
+                self.state.select_sphere(worn)
+                self.state.info(f"Editing {worn!r}, the lit sphere of part {hit[1]!r}")
+            return
         if mesh_index is not None and self.state.assign_part(mesh_index, hit[1]):
             self.state.info(f"Part {hit[1]!r} now wears the lit sphere {self.state.sphere_name!r}")
+
+    def _update_title(self) -> None:
+        st = self.state
+        title = f"{st.path.name if st.path else 'untitled'}{' *' if st.dirty else ''} - litsphere"
+        if title != getattr(self, "_title", None) and self.window is not None:
+            import glfw
+
+            glfw.set_window_title(self.window, title)
+            self._title = title
 
     def _install_glfw_callbacks(self) -> None:
         try:

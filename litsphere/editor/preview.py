@@ -66,7 +66,8 @@ def gui(app) -> None:
     io = imgui.get_io()
     if imgui.is_item_hovered() and not imgui.is_item_active() and io.mouse_delta.x == 0 == io.mouse_delta.y:
         imgui.set_item_tooltip("drag: orbit | right-drag: pan | wheel: zoom\n"
-                               "click a part: it wears the edited lit sphere")
+                               "click a part: it wears the edited lit sphere\n"
+                               "Alt+click a part: edit the lit sphere it wears")
     if imgui.is_item_hovered() and io.mouse_wheel != 0.0:
         v.distance_scale = float(np.clip(v.distance_scale * 0.9 ** io.mouse_wheel, 0.05, 20.0))
     app.orbiting = imgui.is_item_active() and io.mouse_drag_max_distance_sqr[0] >= 9.0
@@ -82,4 +83,4 @@ def gui(app) -> None:
         drag = io.mouse_drag_max_distance_sqr[0]
         if drag < 9.0:
             m = imgui.get_mouse_pos()
-            app.pick_part(m.x - pos.x, m.y - pos.y)
+            app.pick_part(m.x - pos.x, m.y - pos.y, pick_sphere=io.key_alt)
