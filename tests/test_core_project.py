@@ -220,3 +220,13 @@ def test_swatches(kind):
     if kind == "flat":
         assert np.allclose(img.rgb, [1, 0, 0])
     assert np.array_equal(make_swatch(spec).rgb, img.rgb)  # deterministic
+
+
+def test_bake_loads_only_the_images_its_sphere_uses(project_dir):
+    d = copy.deepcopy(GOOD)
+    d["images"]["unused"] = "missing.png"
+    p = Project.from_dict(d, project_dir)
+    assert p.bake("skin").shape == (32, 32, 3)
+    assert set(p.source_images(["art"])) == {"art"}
+    with pytest.raises(InputError, match="missing.png"):
+        p.source_images()

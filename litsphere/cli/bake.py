@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"{len(names)} spheres need an output folder, not a .png file", folder)
         folder.mkdir(parents=True, exist_ok=True)
         targets = {n: folder / f"{n}.png" for n in names}
-    images = project.source_images()
+    images = project.source_images({p.image for n in names for p in project.spheres[n].planar})
     for n in names:
         sphere = project.spheres[n]
         res = args.resolution or sphere.resolution

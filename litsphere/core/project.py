@@ -312,10 +312,14 @@ class Project:
         return target
 
     # -- images and bakes -----------------------------------------------------------------------
-    def source_images(self) -> dict[str, SourceImage]:
-        """Every image, loaded once (reloaded when its path, file time or swatch spec changes)."""
+    def source_images(self, names: Iterable[str] | None = None) -> dict[str, SourceImage]:
+        """Every image (or those named), loaded once: reloaded when its path, file time or swatch
+        spec changes. A missing or unreadable file raises InputError naming it."""
         out: dict[str, SourceImage] = {}
+        wanted = None if names is None else set(names)
         for name, ref in self.images.items():
+            if wanted is not None and name not in wanted:
+                continue
             if ref.swatch is not None:
                 key: Any = ("swatch", json.dumps(ref.swatch, sort_keys=True))
             else:
@@ -349,7 +353,8 @@ class Project:
         from litsphere.core.bake import bake_sphere
 
         sphere = self.sphere(name)
-        return bake_sphere(sphere, self.source_images(), settings)
+        used = {p.image for p in sphere.planar}
+        return bake_sphere(sphere, self.source_images(used), settings)
 
     def bake(self, name: str, settings=None) -> np.ndarray:
         """Bake sphere ``name`` -> (R, R, 3) float32 linear RGB in [0, 1]."""
