@@ -17,12 +17,13 @@
 // triangle's edge or on the image border are in or out exactly as in the numpy bake.
 //
 // Per-triangle data (std430 SSBO of dvec4, 19 per triangle), from litsphere.core.capture:
-//   [0..2]        unit edge planes e0..e2 (float32-rounded): inside when n·ek >= -slack for all
-//                 k, computed in float32 as the core does
+//   [0..2]        unit edge planes e0..e2: inside when n·ek >= -slack for all k (float32-rounded
+//                 and tested in float32, or for small triangles in float64, as the core does)
 //   [3..5]        piece planes g0..g2
 //   [6 + 3p + c]  column c of the homography H_p of piece p: the planar point is
 //                 (n·H0, n·H1) / (n·H2), in source pixels (origin top-left, y down)
-//   [18]          S0 + S1 + S2: n on the triangle (not its antipode) when n·(S0+S1+S2) > 0
+//   [18]          xyz: S0 + S1 + S2 (n on the triangle, not its antipode, when n·(S0+S1+S2) > 0);
+//                 w: 1 for a small triangle (core.raster.SMALL_TRIANGLE), else 0
 
 #if defined VERTEX_SHADER
 
@@ -45,7 +46,8 @@ uniform sampler2D u_source;      // premultiplied rgb·α, α (SourceImage.premu
 uniform ivec2 u_source_size;     // (W, H)
 uniform int u_resolution;        // R: texels on a side of the sphere map
 uniform int u_supersample;       // k: k x k sub-samples per texel (the framebuffer is R k wide)
-uniform float u_slack;           // inside-test slack (TOL.inside_slack_f32)
+uniform float u_slack;           // float32 inside-test slack (TOL.inside_slack_f32)
+uniform float u_slack64;         // float64 inside-test slack for small triangles (TOL.inside_slack)
 uniform int u_nearest;           // 1: nearest-pixel source filter, 0: bilinear
 
 vec4 tap(ivec2 p) {
@@ -82,18 +84,31 @@ vec4 sample_triangle(double x, double y) {
     }
     dvec3 n = dvec3(x, y, sqrt(max(1.0LF - rr, 0.0LF)));
     int o = v_tri * 19;
-    // The edge tests in float32, operation for operation as the core's (no fused multiply-add),
-    // on the float32-rounded planes and coordinates: the same sub-samples pass.
-    vec3 n32 = vec3(n);
-    for (int c = 0; c < 3; ++c) {
-        vec3 e = vec3(tri[o + c].xyz);
-        precise float d = e.x * n32.x + e.y * n32.y;
-        d = d + e.z * n32.z;
-        if (d < -u_slack) {
-            return vec4(0.0);
+    // The edge tests as the core runs them, operation for operation (precise: no fused
+    // multiply-add): in float64 with the tight slack for small triangles (flag in [18].w), else in
+    // float32 on the float32-rounded planes and coordinates.
+    if (tri[o + 18].w > 0.5LF) {
+        for (int c = 0; c < 3; ++c) {
+            dvec3 e = tri[o + c].xyz;
+            precise double d = e.x * n.x + e.y * n.y;
+            d = d + e.z * n.z;
+            if (d < -double(u_slack64)) {
+                return vec4(0.0);
+            }
+        }
+    } else {
+        vec3 n32 = vec3(n);
+        for (int c = 0; c < 3; ++c) {
+            vec3 e = vec3(tri[o + c].xyz);
+            precise float d = e.x * n32.x + e.y * n32.y;
+            d = d + e.z * n32.z;
+            if (d < -u_slack) {
+                return vec4(0.0);
+            }
         }
     }
-    if (!(dot(n, tri[o + 18].xyz) > 0.0LF)) {
+    // The edge planes also hold the antipodal triangle (z <= 0): only rim samples can be in it.
+    if (n.z < 1e-3LF && !(dot(n, tri[o + 18].xyz) > 0.0LF)) {
         return vec4(0.0);
     }
     int piece = 3;

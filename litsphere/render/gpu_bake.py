@@ -209,6 +209,7 @@ class GpuBaker:
             ctx.blend_equation = mgl.FUNC_ADD
             self.program["u_resolution"].value = int(resolution)
             self.program["u_slack"].value = TOL.inside_slack_f32
+            self.program["u_slack64"].value = TOL.inside_slack
             self.program["u_supersample"].value = int(supersample)
             self.program["u_nearest"].value = int(filter == "nearest")
             if "u_source" in self.program:
@@ -277,16 +278,19 @@ def job_data(jobs: Sequence[RasterJob]) -> tuple[np.ndarray, np.ndarray]:
     float64), both from ``core.raster.prepare`` -- the very planes and homographies the numpy
     bake uses.
     """
-    from litsphere.core.raster import prepare
+    from litsphere.core import raster
 
-    prep = prepare(np.stack([np.asarray(j.normals, np.float64) for j in jobs]),
-                   np.stack([np.asarray(j.points, np.float64) for j in jobs]),
-                   np.stack([np.asarray(j.midpoints, np.float64) for j in jobs]))
+    prep = raster.prepare(np.stack([np.asarray(j.normals, np.float64) for j in jobs]),
+                          np.stack([np.asarray(j.points, np.float64) for j in jobs]),
+                          np.stack([np.asarray(j.midpoints, np.float64) for j in jobs]))
     t = len(jobs)
     out = np.zeros((t, 19, 4), dtype=np.float64)
     tests = prep.tests.transpose(0, 2, 1)  # (T, 4, 3): e0, e1, e2, S0 + S1 + S2
-    out[:, :3, :3] = tests[:, :3].astype(np.float32)  # the core tests the edges in float32
+    small = np.asarray(getattr(prep, "size", np.ones(t)) < getattr(raster, "SMALL_TRIANGLE", 0.0))
+    # The core tests the edges of small triangles in float64, of the others in float32.
+    out[:, :3, :3] = np.where(small[:, None, None], tests[:, :3], tests[:, :3].astype(np.float32))
     out[:, 18, :3] = tests[:, 3]
+    out[:, 18, 3] = small
     out[:, 3:6, :3] = prep.corners.transpose(0, 2, 1)  # g0, g1, g2
     out[:, 6:18, :3] = prep.hom.transpose(0, 1, 3, 2).reshape(t, 12, 3)  # columns of each H_p
     return out, prep.s
