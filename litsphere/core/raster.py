@@ -259,11 +259,55 @@ def rasterize_many(
         return out
     gidx = np.concatenate(parts_idx)  # sub-sample index on the (R k)² grid
     slot = np.concatenate(parts_tri)
-    gj, gi = np.divmod(gidx, n_grid)
-    px, py = ax[gi], ay[gj]
-    pz = np.sqrt(np.maximum(1.0 - ((py * py) + (px * px)), 0.0))  # as _z_plane, bit for bit
     index_of = np.array([index for index, _ in items], dtype=np.intp)
-    tri = index_of[slot]
+    images = {id(img): img for _, img in items}
+    image_number = [list(images).index(id(img)) for _, img in items]
+    # One buffer holds every layer's bounding box; it is cut into layers at the end.
+    sizes = np.array([0 if b is None else b[2] * b[3] for b in boxes], dtype=np.intp)
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    box_arr = np.array([(0, 0, 0, 1) if b is None else b for b in boxes], dtype=np.intp)
+    buffer = np.zeros((4, int(sizes.sum())), dtype=np.float32)
+    covered = np.zeros(len(items), dtype=bool)
+    for lo in range(0, len(gidx), CHUNK):  # chunks: the temporaries stay in cache
+        chunk = slice(lo, lo + CHUNK)
+        gj, gi = np.divmod(gidx[chunk], n_grid)
+        sl = slot[chunk]
+        rgba, keep = _map_and_sample(
+            prep, index_of.take(sl), sl, ax[gi], ay[gj], images, image_number, filter
+        )
+        if keep is not None:
+            gj, gi, sl = gj[keep], gi[keep], sl[keep]
+        local = (gj - box_arr[sl, 0]) * box_arr[sl, 3] + (gi - box_arr[sl, 1])
+        buffer[:, starts[sl] + local] = rgba
+        covered[sl] = True
+    for s_, b in enumerate(boxes):
+        if b is None or not covered[s_]:
+            continue
+        j0, i0, h, w = b
+        acc = buffer[:, starts[s_] : starts[s_] + h * w].reshape(4, h, w)
+        out[s_] = Layer(j0, i0, acc.transpose(1, 2, 0))
+    return out
+
+
+#: Samples mapped and sampled per step of rasterize_many (so that its temporaries stay in cache).
+CHUNK = 1 << 15
+
+
+def _map_and_sample(
+    prep: Prepared,
+    tri: np.ndarray,
+    slot: np.ndarray,
+    px: np.ndarray,
+    py: np.ndarray,
+    images: dict,
+    image_number: list[int],
+    filter: str,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Premultiplied rgba (4, m) of samples at disk coordinates (px, py) inside triangles ``tri``
+    (indices into prep; ``slot`` their item numbers); also the mask of the samples kept (None:
+    all), when some turned out to lie in a triangle's antipode."""
+    pz = np.sqrt(np.maximum(1.0 - ((py * py) + (px * px)), 0.0))  # as _z_plane, bit for bit
+    keep = None
     # The edge planes also hold the antipodal triangle, which lies in z <= 0: only samples at the
     # very rim (z within the slack) can be in it; test those against S0 + S1 + S2.
     low = np.flatnonzero(pz < 1e-3)
@@ -271,12 +315,11 @@ def rasterize_many(
         t4 = prep.tests[:, :, 3].take(tri[low], axis=0)  # (m, 3)
         back = np.einsum("mi,mi->m", t4, np.stack([px[low], py[low], pz[low]], axis=1)) <= 0.0
         if back.any():
-            front = np.ones(len(tri), dtype=bool)
-            front[low[back]] = False
-            gj, gi, slot, tri = gj[front], gi[front], slot[front], tri[front]
-            px, py, pz = px[front], py[front], pz[front]
+            keep = np.ones(len(tri), dtype=bool)
+            keep[low[back]] = False
+            tri, slot, px, py, pz = tri[keep], slot[keep], px[keep], py[keep], pz[keep]
     corner = prep.corners  # (n, 3, 3): column c is g_c
-    piece = np.full(len(slot), 3, dtype=np.intp)
+    piece = np.full(len(tri), 3, dtype=np.intp)
     for c in (2, 1, 0):
         g = corner[:, :, c]
         piece[g[:, 0].take(tri) * px + g[:, 1].take(tri) * py + g[:, 2].take(tri) * pz > 0.0] = c
@@ -291,32 +334,14 @@ def rasterize_many(
         hw = np.where(good, hw, 1.0)
         hx = np.where(good, hx, np.nan)
     sx, sy = hx / hw, hy / hw
-    rgba = np.empty((4, len(slot)), dtype=np.float32)
-    images = {id(img): img for _, img in items}
     if len(images) == 1:
-        rgba[:] = sample_planes(next(iter(images.values())), sx, sy, filter)
-    else:
-        image_of = np.array([list(images).index(id(img)) for _, img in items], dtype=np.intp).take(
-            slot
-        )
-        for number, img in enumerate(images.values()):
-            sel = np.flatnonzero(image_of == number)
-            rgba[:, sel] = sample_planes(img, sx[sel], sy[sel], filter)
-    # Scatter into one buffer holding every layer's bounding box, then cut it into layers.
-    sizes = np.array([0 if b is None else b[2] * b[3] for b in boxes], dtype=np.intp)
-    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    box_arr = np.array([(0, 0, 0, 1) if b is None else b for b in boxes], dtype=np.intp)
-    local = (gj - box_arr[slot, 0]) * box_arr[slot, 3] + (gi - box_arr[slot, 1])
-    buffer = np.zeros((4, int(sizes.sum())), dtype=np.float32)
-    buffer[:, starts[slot] + local] = rgba
-    covered = np.bincount(slot, minlength=len(items)) > 0
-    for s_, b in enumerate(boxes):
-        if b is None or not covered[s_]:
-            continue
-        j0, i0, h, w = b
-        acc = buffer[:, starts[s_] : starts[s_] + h * w].reshape(4, h, w)
-        out[s_] = Layer(j0, i0, acc.transpose(1, 2, 0))
-    return out
+        return sample_planes(next(iter(images.values())), sx, sy, filter), keep
+    rgba = np.empty((4, len(tri)), dtype=np.float32)
+    which = np.array(image_number, dtype=np.intp).take(slot)
+    for number, img in enumerate(images.values()):
+        sel = np.flatnonzero(which == number)
+        rgba[:, sel] = sample_planes(img, sx[sel], sy[sel], filter)
+    return rgba, keep
 
 
 def bake_layer(
