@@ -307,13 +307,12 @@ def test_nan_in_render_inputs_is_refused(gl_ctx):
         BakeSettings(blur=float("nan"))
 
 
-@pytest.mark.xfail(strict=True, reason="renderer (camera.OrbitCamera): a NaN yaw/pitch/fov is "
-                   "accepted and gives a NaN view matrix; it should raise ValueError naming it")
-def test_nan_camera_angles_are_refused():
+@pytest.mark.parametrize("field", ["yaw", "pitch", "fov", "distance_scale"])
+def test_nan_camera_settings_are_refused(field):
     from litsphere.render.camera import OrbitCamera
 
-    with pytest.raises(ValueError):
-        OrbitCamera(yaw=float("nan")).fit(np.zeros(3), 1.0).view()
+    with pytest.raises(ValueError, match=field):
+        OrbitCamera(**{field: float("nan")}).fit(np.zeros(3), 1.0).view()
 
 
 # --------------------------------------------------------------------------- float32 vs float64

@@ -70,11 +70,21 @@ class OrbitCamera:
         ``up = back x right``: the same as a look-at with +y up while |pitch| < 90, and its
         continuous limit at the poles.
         """
+        self._check_finite()
         y, p = math.radians(self.yaw), math.radians(self.pitch)
         back = np.array([math.sin(y) * math.cos(p), math.sin(p), math.cos(y) * math.cos(p)])
         right = np.array([math.cos(y), 0.0, -math.sin(y)])
         up = np.cross(back, right)
         return right, up, back
+
+    def _check_finite(self) -> None:
+        """Refuse NaN or infinite settings, which would give a NaN matrix and a black frame."""
+        for name in ("yaw", "pitch", "fov", "distance_scale"):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise ValueError(f"camera {name} must be a finite number, got {value!r}")
+        if not all(math.isfinite(v) for v in self.pan):
+            raise ValueError(f"camera pan must be two finite numbers, got {self.pan!r}")
 
     def distance(self) -> float:
         """Distance from the look-at point to the eye (for ortho: a distance that clears the scene)."""
