@@ -39,7 +39,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=60, help="frames per dragged handle")
     ap.add_argument("--resolution", type=int, default=512)
-    ap.add_argument("--size", default="1440x900", help="window size")
+    ap.add_argument("--size", default="1280x800", help="window size (default 1280x800)")
+    ap.add_argument("--lod", type=int, default=256, help="drag-time bake resolution to compare")
     args = ap.parse_args(argv)
     if not os.environ.get("DISPLAY"):
         print("error: needs a display: run under xvfb-run -a", file=sys.stderr)
@@ -78,7 +79,7 @@ def main(argv=None) -> int:
         for _ in range(args.frames):
             ctx.yield_()
         phases["idle (baseline)"] = (k, app.frame_count)
-        for lod in (0, 256):
+        for lod in (0, args.lod):
             st.view.drag_resolution = lod
             tag = "full 512" if lod == 0 else f"drag at {lod}"
             verts, mids = source_art.handle_positions(app, st.planar)
@@ -100,7 +101,7 @@ def main(argv=None) -> int:
         app.render_preview = lambda *a, **k: None
         k = app.frame_count
         drag(ctx, p, circle(p, 40.0, args.frames))
-        phases["spherical vertex, 256, no preview"] = (k, app.frame_count)
+        phases[f"spherical vertex, {args.lod}, no preview"] = (k, app.frame_count)
         app.render_preview = render
 
     params = app.runner_params(size=(w, h), ini=False)
@@ -109,9 +110,11 @@ def main(argv=None) -> int:
     first = app.frame_count - len(log)  # frame_log[i] is the frame that began at first + i + 1
     print(f"editor frame times: bunny {75408} faces, lit sphere {args.resolution}², window {w}x{h}, "
           f"{os.cpu_count()} CPUs, {_renderer_name(app)}")
-    print("rows: frames whose edit re-baked the sphere; bake and preview are parts of the frame")
+    print("rows: frames whose edit re-baked the sphere; bake and preview are parts of the frame;")
+    print("CPU: process CPU time per frame, all threads (llvmpipe's too): steadier than wall time")
+    print("on a shared machine; above one core's worth the frame waits for CPU however idle.")
     print(f"{'phase':28s} {'frames':>6s} {'p50 ms':>8s} {'p90 ms':>8s} {'p99 ms':>8s} {'max ms':>8s}"
-          f" {'bake p90':>9s} {'preview p90':>11s} {'p50 / idle':>10s} {'<33ms':>6s}")
+          f" {'bake p90':>9s} {'preview p90':>11s} {'p50 / idle':>10s} {'<33ms':>6s} {'CPU p50':>8s}")
     base = None
     for name, (k0, k1) in phases.items():
         rows = log[max(0, k0 - first): max(0, k1 - first)]
@@ -124,7 +127,7 @@ def main(argv=None) -> int:
         base = p50 if base is None else base
         print(f"{name:28s} {len(rows):6d} {p50:8.1f} {p90:8.1f} {p99:8.1f} {ft.max():8.1f}"
               f" {np.percentile(rows[:, 1], 90):9.1f} {np.percentile(rows[:, 2], 90):11.1f}"
-              f" {p50 / base:10.2f} {100.0 * np.mean(ft < 33.0):5.0f}%")
+              f" {p50 / base:10.2f} {100.0 * np.mean(ft < 33.0):5.0f}% {np.percentile(rows[:, 4], 50):8.1f}")
     return 0
 
 

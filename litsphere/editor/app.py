@@ -87,7 +87,8 @@ class App:
         self.preview_rect = (0.0, 0.0, 1.0, 1.0)
         self.frame_count = 0
         self.frame_times: list[float] = []  # seconds between frames, for the benchmark
-        self.frame_log: list[tuple] = []  # (frame ms, bake ms, preview ms, spheres re-baked)
+        # per frame: (wall ms, bake ms, preview ms, spheres re-baked, CPU ms of all threads)
+        self.frame_log: list[tuple] = []
         self.frame_work: dict[str, float] = {}
         self.msaa = 4
         self.orbiting = False
@@ -97,6 +98,7 @@ class App:
         self.on_frame = None  # optional hook(app) run at the start of every frame (bench, tests)
         self._frame_seen = -1
         self._last_frame = None
+        self._last_cpu = 0.0
         self.image_cache = ImageCache()
         self._assigned: dict = {}
         self._problems: dict = {}
@@ -172,19 +174,20 @@ class App:
         if frame == self._frame_seen:
             return
         self._frame_seen = frame
-        now = time.perf_counter()
+        now, cpu = time.perf_counter(), time.process_time()
         if self._last_frame is not None:
             dt = now - self._last_frame
             self.frame_times.append(dt)
             self.frame_log.append((dt * 1000.0, self.frame_work.get("bake", 0.0),
                                    self.frame_work.get("preview", 0.0),
-                                   self.frame_work.get("rebaked", 0.0)))
+                                   self.frame_work.get("rebaked", 0.0),
+                                   (cpu - self._last_cpu) * 1000.0))
             del self.frame_times[:-4000]
             del self.frame_log[:-4000]
             ms = self.state.frame_ms
             self.state.frame_ms = 0.9 * ms + 0.1 * dt * 1000.0 if ms else dt * 1000.0
         self.frame_work = {}
-        self._last_frame = now
+        self._last_frame, self._last_cpu = now, cpu
         self.frame_count += 1
         if self.on_frame is not None:
             self.guard(self.on_frame, self)
@@ -368,6 +371,7 @@ class App:
 def _post_init() -> None:
     io = imgui.get_io()
     io.config_error_recovery_enable_assert = False  # a broken window is recovered, not fatal
+    hello_imgui.get_runner_params().imgui_window_params.background_color = layout.background_colour()
 
 
 def _patient_test_engine() -> None:

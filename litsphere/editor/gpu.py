@@ -46,6 +46,7 @@ class Gpu:
         self.meshes: dict[Path, object] = {}
         self.mesh_errors: dict[Path, str] = {}
         self._mesh_list: list[Path] | None = None
+        self._transparent: dict[int, bool] = {}
         self.uploads = 0  # counts sphere uploads, so the preview knows when to render again
 
     @property
@@ -88,6 +89,13 @@ class Gpu:
         tex = self._texture(have[1] if have else None, rgba, 4)
         self.image_tex[name] = (key, tex)
         return tex
+
+    def has_transparency(self, image) -> bool:
+        """Whether a SourceImage has any pixel with alpha < 1 (worth a backdrop), cached."""
+        key = id(image)
+        if key not in self._transparent:
+            self._transparent[key] = bool(np.any(np.asarray(image.alpha) < 1.0))
+        return self._transparent[key]
 
     # ------------------------------------------------------------------ meshes
     def sync_meshes(self, paths: list[Path]) -> list[str]:

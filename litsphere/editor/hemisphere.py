@@ -27,11 +27,10 @@ def gui(app) -> None:
     dl.push_clip_rect(pos, imgui.ImVec2(pos.x + size.x, pos.y + size.y), True)
     x0, y0 = view.image_pos
     tex = app.gpu.sphere_tex.get(state.sphere_name)
-    if tex is not None:
-        dl.add_image(imgui.ImTextureRef(tex.glo), imgui.ImVec2(x0, y0),
-                     imgui.ImVec2(x0 + view.side, y0 + view.side))
-    ring = view.side * 0.45  # darken the corners: only the disk stands for normals
-    dl.add_circle(draw.vec(view.centre), view.radius + ring + 0.5, draw.OUTSIDE, 128, ring)
+    if tex is not None:  # only the disk stands for normals: draw the map inside it only
+        dl.add_image_rounded(imgui.ImTextureRef(tex.glo), imgui.ImVec2(x0, y0),
+                             imgui.ImVec2(x0 + view.side, y0 + view.side), imgui.ImVec2(0, 0),
+                             imgui.ImVec2(1, 1), draw.IM_COL32(255, 255, 255, 255), view.radius)
     dl.add_circle(draw.vec(view.centre), view.radius, draw.RIM, 128, 1.5)
     _draw_triangles(app, dl)
     dl.pop_clip_rect()

@@ -47,13 +47,45 @@ def docking(app) -> hello_imgui.DockingParams:
         w = hello_imgui.DockableWindow()
         w.label = module.TITLE
         w.dock_space_name = space
-        w.gui_function = app.window_gui(module)
+        w.gui_function = _begin_end(app.window_gui(module), module.TITLE)
+        w.call_begin_end = False  # we call Begin, to drop the background of docked windows
         w.can_be_closed = True
         windows.append(w)
     params = hello_imgui.DockingParams()
+    # no background behind the docked windows: software GL pays for every covered pixel
+    params.main_dock_space_node_flags |= imgui.DockNodeFlags_.passthru_central_node.value
     params.docking_splits = splits
     params.dockable_windows = windows
     return params
+
+
+_DOCKED: dict[str, bool] = {}
+
+
+def _begin_end(gui, title: str):
+    """Begin/End around a window's GUI. A docked window draws no background of its own (the
+    runner clears the screen with the same colour), which spares software GL a full layer of
+    pixels each frame; a floating window keeps its background."""
+
+    def window() -> None:
+        dw = hello_imgui.get_runner_params().docking_params.dockable_window_of_name(title)
+        if _DOCKED.get(title, True):
+            imgui.set_next_window_bg_alpha(0.0)
+        visible, still_open = imgui.begin(title, True)
+        _DOCKED[title] = imgui.is_window_docked()
+        if visible:
+            gui()
+        imgui.end()
+        if still_open is False and dw is not None:
+            dw.is_visible = False
+
+    return window
+
+
+def background_colour() -> imgui.ImVec4:
+    """The colour the runner clears the screen with: the style's window background."""
+    c = imgui.get_style().color_(imgui.Col_.window_bg.value)
+    return imgui.ImVec4(c.x, c.y, c.z, 1.0)
 
 
 def walkthrough(app) -> None:

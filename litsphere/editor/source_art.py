@@ -28,8 +28,6 @@ def gui(app) -> None:
     activated, deactivated = imgui.is_item_activated(), imgui.is_item_deactivated()
     dl = imgui.get_window_draw_list()
     dl.push_clip_rect(pos, imgui.ImVec2(pos.x + size.x, pos.y + size.y), True)
-    dl.add_rect_filled(pos, imgui.ImVec2(pos.x + size.x, pos.y + size.y),
-                       imgui.get_color_u32(imgui.Col_.frame_bg))
     if image is None:
         draw.label(dl, (pos.x + 12, pos.y + 12),
                    "No image: File > Load image... or drop one on the window")
@@ -44,7 +42,8 @@ def gui(app) -> None:
         view.fitted_for = key
     tex = app.gpu.image_texture(state.image_name, image)
     p0, p1 = view.to_screen((0, 0)), view.to_screen((w, h))
-    _checker(dl, p0, p1)
+    if app.gpu.has_transparency(image):
+        _checker(dl, p0, p1)
     dl.add_image(imgui.ImTextureRef(tex.glo), draw.vec(p0), draw.vec(p1))
     _draw_triangles(app, dl)
     _draw_pending(app, dl)
