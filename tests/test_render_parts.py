@@ -140,3 +140,26 @@ def test_two_meshes_keep_their_places(gl_ctx):
         assert tuple(img[50, 100 + px]) != code(RED)  # mesh 1 has no sphere: solid grey
     finally:
         r.release()
+
+
+
+@pytest.mark.gl
+def test_renderer_and_gpu_bake_survive_a_second_context(gl_ctx):
+    """Another context made (and released) in the same process must not blank our frames:
+    moderngl draws into whichever context is current."""
+    import moderngl
+    from bench_helpers import const_image, render_mesh, sphere_of
+
+    from litsphere.render.gpu_bake import gpu_bake
+
+    tri = np.array([[1.0, 0, 0], [0.6, 0.8, 0], [0, 0, 1.0]])
+    sphere = sphere_of([(tri, np.array([[4.0, 4], [20, 6], [10, 20]]), None)], resolution=32)
+    images = {"a": const_image(32, 32, (0.5, 0.3, 0.2), seed=1)}
+    matcap = uniform_matcap((0.2, 0.6, 0.9))
+    bake_before = gpu_bake(sphere, images, ctx=gl_ctx).rgb
+    frame_before = render_mesh(gl_ctx, "sphere", matcap)[0]
+    other = moderngl.create_standalone_context(backend="egl")
+    other.release()
+    np.testing.assert_array_equal(gpu_bake(sphere, images, ctx=gl_ctx).rgb, bake_before)
+    np.testing.assert_array_equal(render_mesh(gl_ctx, "sphere", matcap)[0], frame_before)
+    assert bake_before.max() > 0.4 and frame_before.max() > 100

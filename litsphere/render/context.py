@@ -27,3 +27,21 @@ def create_headless_context():
             "(libegl1, libgl1-mesa-dri) or run on a machine with a GPU driver"
         ) from exc
     return ctx
+
+
+def with_current_context(method):
+    """Decorate a method of an object with a ``ctx``: run it with that context made current.
+
+    moderngl issues every call to whichever context is current on the thread, so once a second
+    context has been made (a CLI render or a bench inside a session that has one already), GL work
+    for the first silently draws nothing. ``with ctx`` makes it current and restores the previous
+    one afterwards.
+    """
+    import functools
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        with self.ctx:
+            return method(self, *args, **kwargs)
+
+    return wrapper

@@ -23,6 +23,7 @@ from importlib import resources
 import numpy as np
 
 from litsphere.errors import DegenerateWarning, LitsphereError
+from litsphere.render.context import with_current_context
 from litsphere.tolerances import TOL
 
 #: Segments per arc when tessellating a spherical triangle's outline.
@@ -149,6 +150,7 @@ class GpuBaker:
         """Forget the prepared triangles (the next bake prepares every one: a bake from scratch)."""
         self._geometry.clear()
 
+    @with_current_context
     def release(self) -> None:
         for tex, _ in self._textures.values():
             tex.release()
@@ -179,6 +181,7 @@ class GpuBaker:
         self._textures[key] = (tex, rgba)
         return tex
 
+    @with_current_context
     def rasterize(
         self,
         jobs: Sequence[RasterJob],

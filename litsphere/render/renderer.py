@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from litsphere.render.camera import OrbitCamera
+from litsphere.render.context import with_current_context
 from litsphere.render.features import PROGRAM, ScenePlan, Variant, check_lookup, plan_scene
 from litsphere.render.meshes import Mesh
 from litsphere.render.shaders import build_program
@@ -96,6 +97,7 @@ class SceneRenderer:
         self.last_plan: ScenePlan | None = None
 
     # -- scene content ------------------------------------------------------------------------------
+    @with_current_context
     def set_meshes(self, meshes: list[Mesh]) -> None:
         """Replace the scene's meshes (uploads their buffers; releases the old ones)."""
         for vao in self._vaos.values():
@@ -120,6 +122,7 @@ class SceneRenderer:
         ]
         self._pick_valid = False
 
+    @with_current_context
     def set_sphere(self, name: str, rgb_linear: np.ndarray) -> None:
         """Upload (or replace) lit sphere ``name``: ``rgb_linear (R, R, 3) float32`` in [0, 1].
 
@@ -259,6 +262,7 @@ class SceneRenderer:
                 self.ctx.disable(self.ctx.CULL_FACE)
             self._vao(d.mesh, d.part, d.variant, program).render()
 
+    @with_current_context
     def render(
         self,
         camera: OrbitCamera,
@@ -315,6 +319,7 @@ class SceneRenderer:
         self._pick_valid = False
         return target.colour
 
+    @with_current_context
     def read(self) -> np.ndarray:
         """The last rendered frame, ``(H, W, 3) uint8`` sRGB, row 0 at the top."""
         if self._last is None:
@@ -335,6 +340,7 @@ class SceneRenderer:
             k -= len(m.parts)
         return None
 
+    @with_current_context
     def pick(self, x: float, y: float) -> tuple[int, str] | None:
         """(mesh index, part name) under pixel (x, y) of the last frame (origin top-left), or None.
 
@@ -368,6 +374,7 @@ class SceneRenderer:
         pid = int(round(float(np.frombuffer(raw, np.float32)[0])))
         return self._pick_lookup(pid) if pid > 0 else None
 
+    @with_current_context
     def release(self) -> None:
         """Free every GL object this renderer made (not the context)."""
         self.set_meshes([])
