@@ -60,7 +60,9 @@ def gui(app) -> None:
         imgui.set_tooltip("A drag re-bakes the edited sphere every frame; at a lower resolution "
                           "it keeps up on slow machines. Releasing bakes at full resolution.")
     for line in state.warnings.get(state.sphere_name, [])[:4]:
-        imgui.text_colored(imgui.ImVec4(1.0, 0.7, 0.3, 1.0), line)
+        imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.7, 0.3, 1.0))
+        imgui.text_wrapped(line)
+        imgui.pop_style_color()
     _planar(app)
     _spherical(app)
     _image(app)

@@ -62,7 +62,7 @@ def gui(app) -> None:
     imgui.invisible_button(CANVAS, imgui.ImVec2(w, h), flags)
     if not app.mesh_paths():
         draw.label(imgui.get_window_draw_list(), (pos.x + 12, pos.y + 12),
-                   "No mesh: File > Load mesh... or drop an OBJ/PLY/STL/OFF/glTF file")
+                   "No mesh: File > Load mesh...\nor drop an OBJ, PLY, STL, OFF or glTF file")
     io = imgui.get_io()
     if imgui.is_item_hovered() and not imgui.is_item_active() and io.mouse_delta.x == 0 == io.mouse_delta.y:
         imgui.set_item_tooltip("drag: orbit | right-drag: pan | wheel: zoom\n"
