@@ -192,6 +192,22 @@ def test_corrupt_files_show_an_error_and_the_editor_goes_on(display, tmp_path):
         out["project_msg"] = st.last_message
         click_dialog(ctx, "Error", "OK")
         out["intact"] = st.project.to_dict() == before
+        # a degenerate spherical triangle: its two rim vertices and the third dragged past the
+        # rim (it stays on the rim) lie on one great circle
+        from litsphere.editor import hemisphere
+
+        st.select_spherical(0)
+        frames(ctx, 2)
+        sph = st.spherical
+        rim = [i for i in range(3) if abs(sph.normals[i][2]) < 1e-9]
+        inner = next(i for i in range(3) if i not in rim)
+        p = hemisphere.vertex_positions(app, sph)
+        c, r = app.disk_view.centre, app.disk_view.radius
+        side = p[rim[0]] + p[rim[1]] - 2 * c  # beyond the rim, between the two rim vertices
+        drag(ctx, p[inner], c + side / np.linalg.norm(side) * r * 1.1, steps=3)
+        frames(ctx, 2)
+        out["problem"] = app.spherical_problem(st.spherical)
+        out["warnings"] = list(st.warnings.get(st.sphere_name, []))
         n = app.frame_count
         frames(ctx, 5)
         out["running"] = app.frame_count - n
@@ -202,6 +218,8 @@ def test_corrupt_files_show_an_error_and_the_editor_goes_on(display, tmp_path):
         assert out[key].level == "error" and name in out[key].text, out[key]
     assert out["dialog"] == "ErrorDialog"
     assert out["intact"] and out["running"] >= 5
+    assert out["problem"] and "great circle" in out["problem"], out["problem"]
+    assert any("skipped" in w for w in out["warnings"]), out["warnings"]
 
 
 def test_unsaved_changes_prompt_on_quit_can_be_cancelled(display, tmp_path):
