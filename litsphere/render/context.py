@@ -34,14 +34,14 @@ def with_current_context(method):
 
     moderngl issues every call to whichever context is current on the thread, so once a second
     context has been made (a CLI render or a bench inside a session that has one already), GL work
-    for the first silently draws nothing. ``with ctx`` makes it current and restores the previous
-    one afterwards.
+    for the first silently draws nothing. This makes ``self.ctx`` current and leaves it so, as
+    creating it did: restoring the previous one could bring back a context since released.
     """
     import functools
 
     @functools.wraps(method)
     def wrapper(self, *args, **kwargs):
-        with self.ctx:
-            return method(self, *args, **kwargs)
+        self.ctx.__enter__()
+        return method(self, *args, **kwargs)
 
     return wrapper

@@ -141,6 +141,7 @@ class GpuBaker:
 
         self.ctx = ctx
         self._moderngl = moderngl
+        ctx.__enter__()  # the program must be made in this context (see with_current_context)
         self.program = _build_program(ctx)
         self._textures: dict[str, tuple[object, object]] = {}
         self._rgba: dict[str, tuple[object, np.ndarray]] = {}

@@ -218,6 +218,7 @@ def build_program(
     vs = preprocess(file, "VERTEX_SHADER", defines, load)
     fs = preprocess(file, "FRAGMENT_SHADER", defines, load)
     try:
+        ctx.__enter__()  # compile in this context, whichever was current (see with_current_context)
         program = ctx.program(vertex_shader=vs, fragment_shader=fs)
     except Exception as exc:  # moderngl raises a plain Error with the log
         _, files = preprocess_with_files(file, "VERTEX_SHADER", {"VERTEX_SHADER": ""}, load)
