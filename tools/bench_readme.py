@@ -6,7 +6,7 @@ measured knee and the best accuracy per millisecond).
     .venv/bin/python tools/bench_readme.py --quick    # a check that the tool works (not for the README)
 
 Everything between ``<!-- bench:BEGIN name -->`` and ``<!-- bench:END name -->`` in docs/bench.md is
-replaced; the prose around it is kept.
+replaced; the prose around it is kept. The README's copy of the table block is replaced too.
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ def from_csv(out: Path) -> int:
 def replace_block(text: str, name: str, body: str) -> str:
     pat = re.compile(rf"(<!-- bench:BEGIN {name} -->\n).*?(<!-- bench:END {name} -->)", re.S)
     if not pat.search(text):
-        raise SystemExit(f"docs/bench.md has no block {name!r}")
+        raise SystemExit(f"no block {name!r} to replace (<!-- bench:BEGIN {name} -->)")
     return pat.sub(lambda m: m.group(1) + body.rstrip() + "\n" + m.group(2), text)
 
 
@@ -113,7 +113,11 @@ def main(argv: list[str] | None = None) -> int:
     text = replace_block(text, "table", head + "\n\n" + markdown(res.rows) + "".join(f"\n- {n}" for n in res.notes))
     text = replace_block(text, "defaults", defaults_text(res))
     doc.write_text(text, encoding="utf-8")
-    print(f"wrote {images / 'bench.png'}, {images / 'bench.csv'}, {doc}")
+    table = re.search(r"<!-- bench:BEGIN table -->\n(.*?)<!-- bench:END table -->", text, re.S).group(1)
+    readme = args.out.parent / "README.md"
+    if args.out == REPO / "docs" and readme.is_file():
+        readme.write_text(replace_block(readme.read_text(encoding="utf-8"), "table", table), encoding="utf-8")
+    print(f"wrote {images / 'bench.png'}, {images / 'bench.csv'}, {doc}, {readme}")
     return 0
 
 
