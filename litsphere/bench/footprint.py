@@ -12,7 +12,6 @@ classification, homographies, compositing, fill and blur, so only the sampling d
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Mapping
 
 import numpy as np
@@ -26,10 +25,10 @@ from litsphere.core.bake import (
     finish,
     prepare_normals,
     projected_bounds,
+    usable_triangles,
 )
 from litsphere.core.colour import linear_to_srgb
 from litsphere.core.images import SourceImage
-from litsphere.errors import DegenerateWarning
 from litsphere.tolerances import TOL
 
 #: Added to log2(footprint) when picking the mip level. A box level of side 2^λ blended with the
@@ -150,20 +149,9 @@ def footprint_bake(sphere, images: Mapping[str, SourceImage], settings: BakeSett
     """Bake like ``core.bake.bake_sphere`` (settings.filter is ignored) with footprint sampling."""
     st = settings or BakeSettings.for_sphere(sphere)
     pyramids: dict[str, list[np.ndarray]] = {}
-    layers, msgs, skipped = [], [], []
-    for index, tri in enumerate(sphere.spherical):
-        planar = sphere.planar_by_id(tri.planar)
-        reason = None
-        if planar is None or planar.image not in images:
-            reason = "its planar triangle or image is missing"
-        else:
-            reason = capture.spherical_problem(tri.normals)
-        if reason is not None:
-            msg = f"spherical triangle {index} skipped: {reason}"
-            warnings.warn(msg, DegenerateWarning, stacklevel=2)
-            msgs.append(msg)
-            skipped.append(index)
-            continue
+    layers = []
+    usable, msgs, skipped = usable_triangles(sphere, images)
+    for _, tri, planar in usable:
         if planar.image not in pyramids:
             img = images[planar.image]
             if st.colour == "srgb":

@@ -208,6 +208,43 @@ def _srgb_view(image: SourceImage, cache: dict) -> SourceImage:
     return hit[1]
 
 
+def usable_triangles(
+    sphere: Sphere, images: Mapping, problem=capture.spherical_problem
+) -> tuple[list[tuple[int, capture.SphericalTriangle, capture.PlanarTriangle]], list[str], list[int]]:
+    """Which spherical triangles of ``sphere`` can be baked: the rules every bake shares.
+
+    A triangle is skipped, with a ``DegenerateWarning`` naming the sphere and its index, when its
+    planar triangle does not exist, its image is not in ``images``, or ``problem(normals)`` (by
+    default ``capture.spherical_problem``) gives a reason. Returns (usable ``(index, spherical,
+    planar)`` in list order, messages, skipped indices); an empty sphere gives one message.
+    """
+    name = getattr(sphere, "name", "") or "?"
+    msgs: list[str] = []
+    skipped: list[int] = []
+    usable = []
+    if not sphere.spherical:
+        msgs.append(f"sphere {name!r} has no spherical triangles: the lit sphere is all hole")
+    by_id: dict[str, capture.PlanarTriangle] = {}
+    for p in sphere.planar:
+        by_id.setdefault(p.id, p)
+    for index, tri in enumerate(sphere.spherical):
+        planar = by_id.get(tri.planar)
+        if planar is None:
+            reason = f"refers to planar triangle {tri.planar!r}, which does not exist"
+        elif planar.image not in images:
+            reason = f"its planar triangle {planar.id!r} uses image {planar.image!r}, which is not loaded"
+        else:
+            reason = problem(tri.normals)
+        if reason is None:
+            usable.append((index, tri, planar))
+            continue
+        msg = f"sphere {name!r}: spherical triangle {index} skipped: {reason}"
+        warnings.warn(msg, DegenerateWarning, stacklevel=3)
+        msgs.append(msg)
+        skipped.append(index)
+    return usable, msgs, skipped
+
+
 class IncrementalBaker:
     """Bakes spheres again and again, re-baking only the triangles whose content changed.
 
@@ -240,36 +277,20 @@ class IncrementalBaker:
 
     def bake(self, sphere: Sphere, settings: BakeSettings | None = None) -> BakeResult:
         st = settings or BakeSettings.for_sphere(sphere)
-        name = getattr(sphere, "name", "") or "?"
         r = st.resolution
-        msgs: list[str] = []
-        skipped: list[int] = []
-        if not sphere.spherical:
-            msgs.append(f"sphere {name!r} has no spherical triangles: the lit sphere is all hole")
-        entries = []  # (key, normals, planar, image)
-        by_id: dict[str, capture.PlanarTriangle] = {}
-        for p in sphere.planar:
-            by_id.setdefault(p.id, p)
         problems: dict[bytes, str | None] = {}
-        for index, tri in enumerate(sphere.spherical):
-            planar = by_id.get(tri.planar)
-            if planar is None:
-                reason = f"refers to planar triangle {tri.planar!r}, which does not exist"
-            elif planar.image not in self.images:
-                reason = f"its planar triangle {planar.id!r} uses image {planar.image!r}, which is not loaded"
-            else:
-                arr = np.asarray(tri.normals)
-                nkey = arr.tobytes() + arr.dtype.char.encode()
-                if nkey not in problems:
-                    hit = self._problems.get(nkey, ...)
-                    problems[nkey] = capture.spherical_problem(tri.normals) if hit is ... else hit
-                reason = problems[nkey]
-            if reason is not None:
-                msg = f"sphere {name!r}: spherical triangle {index} skipped: {reason}"
-                warnings.warn(msg, DegenerateWarning, stacklevel=2)
-                msgs.append(msg)
-                skipped.append(index)
-                continue
+
+        def problem(normals) -> str | None:  # cached: the editor re-checks every frame
+            arr = np.asarray(normals)
+            nkey = arr.tobytes() + arr.dtype.char.encode()
+            if nkey not in problems:
+                hit = self._problems.get(nkey, ...)
+                problems[nkey] = capture.spherical_problem(normals) if hit is ... else hit
+            return problems[nkey]
+
+        usable, msgs, skipped = usable_triangles(sphere, self.images, problem)
+        entries = []  # (key, normals, planar, image)
+        for _, tri, planar in usable:
             image = self.images[planar.image]
             if st.colour == "srgb":
                 image = _srgb_view(image, self._srgb)

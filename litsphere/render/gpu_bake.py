@@ -15,14 +15,13 @@ shader decides exactly which sub-samples belong, so the geometry only has to cov
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
 
 import numpy as np
 
-from litsphere.errors import DegenerateWarning, LitsphereError
+from litsphere.errors import LitsphereError
 from litsphere.render.context import with_current_context
 from litsphere.tolerances import TOL
 
@@ -325,8 +324,7 @@ def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
     one, created once). Returns a ``BakeResult`` (rgb (R, R, 3) float32 linear, coverage (R, R),
     warnings, skipped). Skipped triangles warn with ``DegenerateWarning`` as in the core.
     """
-    from litsphere.core import capture
-    from litsphere.core.bake import BakeResult, BakeSettings, _srgb_view, finish
+    from litsphere.core.bake import BakeResult, BakeSettings, _srgb_view, finish, usable_triangles
 
     st = settings or BakeSettings.for_sphere(sphere)
     if ctx is None:
@@ -334,28 +332,11 @@ def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
 
         ctx = _default_context(create_headless_context)
     baker = baker_for(ctx)
-    name = getattr(sphere, "name", "") or "?"
-    msgs: list[str] = []
-    skipped: list[int] = []
     jobs: list[RasterJob] = []
     sources: dict[str, np.ndarray] = {}
     srgb_cache: dict = {}
-    if not sphere.spherical:
-        msgs.append(f"sphere {name!r} has no spherical triangles: the lit sphere is all hole")
-    for index, tri in enumerate(sphere.spherical):
-        planar = sphere.planar_by_id(tri.planar)
-        if planar is None:
-            reason = f"refers to planar triangle {tri.planar!r}, which does not exist"
-        elif planar.image not in images:
-            reason = f"its planar triangle {planar.id!r} uses image {planar.image!r}, which is not loaded"
-        else:
-            reason = capture.spherical_problem(tri.normals)
-        if reason is not None:
-            msg = f"sphere {name!r}: spherical triangle {index} skipped: {reason}"
-            warnings.warn(msg, DegenerateWarning, stacklevel=2)
-            msgs.append(msg)
-            skipped.append(index)
-            continue
+    usable, msgs, skipped = usable_triangles(sphere, images)
+    for _, tri, planar in usable:
         if planar.image not in sources:
             image = images[planar.image]
             if st.colour == "srgb":
