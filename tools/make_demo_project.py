@@ -53,7 +53,7 @@ def build() -> dict:
     # same planar edge, which keeps the lit sphere continuous across it.
     skin_planar = [
         {"id": "cheek", "image": "face",
-         "points": [[100.0, 120.0], [84.0, 106.0], [86.0, 138.0]], "midpoints": [0.5, 0.5, 0.5]},
+         "points": [[101.0, 121.0], [83.0, 103.0], [86.0, 142.0]], "midpoints": [0.5, 0.5, 0.5]},
     ]
     q = 0.70710678
     skin_spherical = [
