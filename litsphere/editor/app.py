@@ -357,6 +357,10 @@ class App:
         rp.callbacks.show_status = lambda: self.guard(status_bar.gui, self)
         rp.callbacks.show_gui = lambda: self.guard(self._main_gui)
         rp.fps_idling.enable_idling = False
+        # hello_imgui asks for an 8x multisampled window by default: software GL then shades and
+        # resolves every screen pixel 8 times (measured: idle frame 39 -> 18 ms, swap 8 -> 0.6
+        # ms at 1280x800). ImGui antialiases its own lines and text, so nothing visible is lost.
+        rp.renderer_backend_options.open_gl_options.anti_aliasing_samples = 0
         rp.callbacks.post_init = _post_init
         rp.callbacks.register_tests = _patient_test_engine
         rp.docking_params = layout.docking(self)
