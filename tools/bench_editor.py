@@ -96,6 +96,16 @@ def main(argv=None) -> int:
             k = app.frame_count
             drag(ctx, p, circle(p, 40.0, args.frames))
             phases[f"spherical vertex, {tag}"] = (k, app.frame_count)
+        # the same drags with the bake on the GUI thread (as before the worker thread)
+        app.baking.asynchronous = False
+        verts, mids = source_art.handle_positions(app, st.planar)
+        k = app.frame_count
+        drag(ctx, verts[0], circle(verts[0], 25.0, args.frames))
+        phases[f"planar vertex, {args.lod}, sync bake"] = (k, app.frame_count)
+        k = app.frame_count
+        drag(ctx, p, circle(p, 40.0, args.frames))
+        phases[f"spherical vertex, {args.lod}, sync"] = (k, app.frame_count)
+        app.baking.asynchronous = True
         # the same drag with the Preview window closed: what the 75k-face render costs
         render = app.render_preview
         app.render_preview = lambda *a, **k: None
@@ -110,11 +120,13 @@ def main(argv=None) -> int:
     first = app.frame_count - len(log)  # frame_log[i] is the frame that began at first + i + 1
     print(f"editor frame times: bunny {75408} faces, lit sphere {args.resolution}², window {w}x{h}, "
           f"{os.cpu_count()} CPUs, {_renderer_name(app)}")
-    print("rows: frames whose edit re-baked the sphere; bake and preview are parts of the frame;")
+    print("rows: frames in which a re-baked sphere came in; 'bake' is the bake itself (in the worker")
+    print("thread while dragging, overlapping the frame; 'sync' rows: on the GUI thread), 'GUI bake'")
+    print("what the GUI thread spent on it (taking the result in, uploads); preview: its draw calls;")
     print("CPU: process CPU time per frame, all threads (llvmpipe's too): steadier than wall time")
     print("on a shared machine; above one core's worth the frame waits for CPU however idle.")
-    print(f"{'phase':28s} {'frames':>6s} {'p50 ms':>8s} {'p90 ms':>8s} {'p99 ms':>8s} {'max ms':>8s}"
-          f" {'bake p90':>9s} {'preview p90':>11s} {'p50 / idle':>10s} {'<33ms':>6s} {'CPU p50':>8s}")
+    print(f"{'phase':32s} {'frames':>6s} {'p50 ms':>8s} {'p90 ms':>8s} {'p99 ms':>8s} {'max ms':>8s}"
+          f" {'bake p90':>9s} {'GUI bake p90':>12s} {'preview p90':>11s} {'p50 / idle':>10s} {'<33ms':>6s} {'CPU p50':>8s}")
     base = None
     for name, (k0, k1) in phases.items():
         rows = log[max(0, k0 - first): max(0, k1 - first)]
@@ -125,8 +137,10 @@ def main(argv=None) -> int:
         ft = rows[:, 0]
         p50, p90, p99 = np.percentile(ft, [50, 90, 99])
         base = p50 if base is None else base
-        print(f"{name:28s} {len(rows):6d} {p50:8.1f} {p90:8.1f} {p99:8.1f} {ft.max():8.1f}"
-              f" {np.percentile(rows[:, 1], 90):9.1f} {np.percentile(rows[:, 2], 90):11.1f}"
+        bake = np.maximum(rows[:, 5], rows[:, 1])  # worker time, or the GUI thread's when sync
+        print(f"{name:32s} {len(rows):6d} {p50:8.1f} {p90:8.1f} {p99:8.1f} {ft.max():8.1f}"
+              f" {np.percentile(bake, 90):9.1f} {np.percentile(rows[:, 1], 90):12.1f}"
+              f" {np.percentile(rows[:, 2], 90):11.1f}"
               f" {p50 / base:10.2f} {100.0 * np.mean(ft < 33.0):5.0f}% {np.percentile(rows[:, 4], 50):8.1f}")
     return 0
 

@@ -87,7 +87,8 @@ class App:
         self.preview_rect = (0.0, 0.0, 1.0, 1.0)
         self.frame_count = 0
         self.frame_times: list[float] = []  # seconds between frames, for the benchmark
-        # per frame: (wall ms, bake ms, preview ms, spheres re-baked, CPU ms of all threads)
+        # per frame: (wall ms, bake+upload ms on the GUI thread, preview ms, spheres re-baked,
+        # CPU ms of all threads, ms the worker thread baked the results taken in this frame)
         self.frame_log: list[tuple] = []
         self.frame_work: dict[str, float] = {}
         self.msaa = 4
@@ -181,7 +182,8 @@ class App:
             self.frame_log.append((dt * 1000.0, self.frame_work.get("bake", 0.0),
                                    self.frame_work.get("preview", 0.0),
                                    self.frame_work.get("rebaked", 0.0),
-                                   (cpu - self._last_cpu) * 1000.0))
+                                   (cpu - self._last_cpu) * 1000.0,
+                                   self.frame_work.get("worker", 0.0)))
             del self.frame_times[:-4000]
             del self.frame_log[:-4000]
             ms = self.state.frame_ms
@@ -213,6 +215,7 @@ class App:
         t0 = time.perf_counter()
         changed = self.baking.update(state, images)
         self.frame_work["rebaked"] = float(len(changed))
+        self.frame_work["worker"] = self.baking.worker_ms
         for name in changed:
             rgb = self.baking.rgb(name)
             if rgb is not None:
