@@ -26,8 +26,8 @@ def vec(p) -> imgui.ImVec2:
 
 
 def polyline(dl, points, col: int, thickness: float = 1.5, closed: bool = False) -> None:
-    """points : (k, 2) screen pixels."""
-    pts = np.asarray(points, dtype=np.float64).tolist()  # ImVec2-like pairs, no per-point objects
+    """points : (k, 2) screen pixels (an array, or a list of [x, y] pairs as it is)."""
+    pts = points if isinstance(points, list) else np.asarray(points, dtype=np.float64).tolist()
     if len(pts) >= 2:
         dl.add_polyline(pts, col, thickness, imgui.ImDrawFlags_.closed.value if closed else 0)
 

@@ -81,6 +81,26 @@ def _arcs(view, normals, count: int = 20) -> list[np.ndarray]:
             for i in range(3)]
 
 
+_ARC_CACHE: dict[tuple, tuple[list, list, np.ndarray, np.ndarray]] = {}
+
+
+def _outline(view, normals: np.ndarray) -> tuple[list, list, np.ndarray, np.ndarray]:
+    """(subdivision arcs, edge arcs, vertex pixels (3, 2), centre pixel (2,)) of a triangle,
+    the arcs as lists of [x, y] pairs; cached per normals and canvas (a frame redraws the
+    same triangles: only the dragged one changes)."""
+    key = (normals.tobytes(), view.canvas_pos, view.canvas_size)
+    hit = _ARC_CACHE.get(key)
+    if hit is None:
+        if len(_ARC_CACHE) > 256:
+            _ARC_CACHE.clear()
+        q = np.array([normals[0] + normals[1], normals[1] + normals[2], normals[2] + normals[0]])
+        hit = _ARC_CACHE[key] = ([a.tolist() for a in _arcs(view, q, 12)],
+                                 [a.tolist() for a in _arcs(view, normals)],
+                                 view.normal_to_screen(normals),
+                                 view.normal_to_screen(normals.sum(axis=0)))
+    return hit
+
+
 def _draw_triangles(app, dl) -> None:
     state, view = app.state, app.disk_view
     sphere = state.sphere
@@ -93,19 +113,16 @@ def _draw_triangles(app, dl) -> None:
         sph = sphere.spherical[k]
         sel = k == state.selected_spherical
         bad = app.spherical_problem(sph)
-        n = np.asarray(sph.normals, dtype=np.float64)
-        q = np.array([n[0] + n[1], n[1] + n[2], n[2] + n[0]])
-        for arc in _arcs(view, q, 12):  # the uniform 4-1 subdivision, faint
+        sub, edges, pts, centre = _outline(view, np.asarray(sph.normals, dtype=np.float64))
+        for arc in sub:  # the uniform 4-1 subdivision, faint
             draw.polyline(dl, arc, draw.SUBDIVISION_SELECTED if sel else draw.SUBDIVISION, 1.0)
         col = draw.WARNING if bad else (draw.SELECTED if sel else draw.EDGE)
-        for arc in _arcs(view, n):
+        for arc in edges:
             draw.outlined_polyline(dl, arc, col, 2.5 if sel else 1.5)
-        pts = view.normal_to_screen(n)
         drag = state.drag if sel else None
         for i, p in enumerate(pts):
             on = drag is not None and drag.kind == "spherical_vertex" and drag.index == i
             draw.vertex_handle(dl, p, col if (sel or bad) else draw.VERTEX, on)
-        centre = view.normal_to_screen(n.sum(axis=0))
         draw.label(dl, centre - 6, f"{sph.planar}", draw.SELECTED if sel else draw.TEXT)
         if bad and sel:
             draw.label(dl, centre + np.array([-6.0, 10.0]), bad, draw.WARNING)
