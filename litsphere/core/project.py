@@ -85,6 +85,11 @@ class _Checker:
             self.fail(where, f"must be an object, got {_short(value)}")
         return value
 
+    def list(self, value: Any, where: str) -> list:
+        if not isinstance(value, list):
+            self.fail(where, f"must be a list, got {_short(value)}")
+        return value
+
     def number(
         self, value: Any, where: str, lo: float | None = None, hi: float | None = None
     ) -> float:
@@ -208,10 +213,7 @@ class Project:
             spheres[name] = _read_sphere(ck, name, sd, images)
 
         meshes: list[MeshRef] = []
-        raw_meshes = data.get("meshes", [])
-        if not isinstance(raw_meshes, list):
-            ck.fail("field 'meshes'", f"must be a list, got {_short(raw_meshes)}")
-        for i, md in enumerate(raw_meshes):
+        for i, md in enumerate(ck.list(data.get("meshes", []), "field 'meshes'")):
             where = f"mesh {i}"
             ck.obj(md, where)
             mpath = md.get("path")
@@ -374,10 +376,7 @@ def _read_sphere(ck: _Checker, name: str, sd: Any, images: dict[str, ImageRef]) 
     if fill not in FILLS:
         ck.fail(f"{where}, field 'fill'", f"must be 'pull-push' or 'none', got {_short(fill)}")
     planar: list[PlanarTriangle] = []
-    raw = sd.get("planar", [])
-    if not isinstance(raw, list):
-        ck.fail(f"{where}, field 'planar'", f"must be a list, got {_short(raw)}")
-    for i, pd in enumerate(raw):
+    for i, pd in enumerate(ck.list(sd.get("planar", []), f"{where}, field 'planar'")):
         pw = f"{where}, planar triangle {i}"
         ck.obj(pd, pw)
         pid = pd.get("id")
@@ -401,10 +400,7 @@ def _read_sphere(ck: _Checker, name: str, sd: Any, images: dict[str, ImageRef]) 
             PlanarTriangle(pid, img, pts, mid, _known(pd, ("id", "image", "points", "midpoints")))
         )
     spherical: list[SphericalTriangle] = []
-    raw = sd.get("spherical", [])
-    if not isinstance(raw, list):
-        ck.fail(f"{where}, field 'spherical'", f"must be a list, got {_short(raw)}")
-    for i, td in enumerate(raw):
+    for i, td in enumerate(ck.list(sd.get("spherical", []), f"{where}, field 'spherical'")):
         tw = f"{where}, spherical triangle {i}"
         ck.obj(td, tw)
         ref = td.get("planar")
