@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -418,8 +418,3 @@ def bake_sphere(
     settings : None uses the sphere's resolution, blur and fill with default knobs.
     """
     return IncrementalBaker(images).bake(sphere, settings)
-
-
-def with_settings(settings: BakeSettings, **changes) -> BakeSettings:
-    """A copy of settings with some fields changed (validated again)."""
-    return replace(settings, **changes)

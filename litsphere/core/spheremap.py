@@ -86,12 +86,6 @@ def disk_mask(resolution: int) -> np.ndarray:
     return mask
 
 
-def normal_to_xy(normals: np.ndarray) -> np.ndarray:
-    """Disk coordinates of normals (orthographic projection): (..., 3) -> (..., 2) float64."""
-    n = np.asarray(normals, dtype=np.float64)
-    return n[..., :2].copy()
-
-
 def normal_to_uv(normals: np.ndarray) -> np.ndarray:
     """Texture coordinates (u right, v down, in [0, 1]) of normals: (..., 3) -> (..., 2) float64."""
     n = np.asarray(normals, dtype=np.float64)
