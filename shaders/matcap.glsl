@@ -46,25 +46,30 @@ void main() {
     f_id = u_id;
 }
 
-#elif defined(SOLID_COLOUR)
+#else
 #if defined(ENCODE_SRGB)
 #include "common.glsl"
 #endif
-uniform vec3 u_colour;  // linear light
 out vec4 f_colour;
 
-void main() {
+// Writes a linear colour: encoded here for a plain RGBA8 target (ENCODE_SRGB), else left linear
+// for the sRGB multisample target to encode.
+void write_colour(vec3 linear) {
 #if defined(ENCODE_SRGB)
-    f_colour = vec4(encode_srgb(u_colour), 1.0);
+    f_colour = vec4(encode_srgb(linear), 1.0);
 #else
-    f_colour = vec4(u_colour, 1.0);
+    f_colour = vec4(linear, 1.0);
 #endif
 }
 
+#if defined(SOLID_COLOUR)
+uniform vec3 u_colour;  // linear light
+
+void main() {
+    write_colour(u_colour);
+}
+
 #else
-#if defined(ENCODE_SRGB)
-#include "common.glsl"
-#endif
 uniform sampler2D u_sphere;  // sRGB texture: texture() returns linear light
 #if defined(FLAT_NORMALS)
 in vec3 v_position;
@@ -74,7 +79,6 @@ in vec3 v_normal;
 #if defined(LOOKUP_PERSPECTIVE) && !defined(FLAT_NORMALS)
 in vec3 v_position;
 #endif
-out vec4 f_colour;
 
 #if defined(LOOKUP_PERSPECTIVE)
 // Disk coordinates of normal n seen along I (unit, from the fragment to the eye): n expressed in
@@ -108,12 +112,8 @@ void main() {
     vec2 xy = sphere_xy(n);
     // Disk (x right, y up) -> texture (s right, t down: row 0 of the image is uploaded first).
     vec2 uv = vec2(0.5 + 0.5 * xy.x, 0.5 - 0.5 * xy.y);
-    vec3 colour = texture(u_sphere, uv).rgb;
-#if defined(ENCODE_SRGB)
-    f_colour = vec4(encode_srgb(colour), 1.0);
-#else
-    f_colour = vec4(colour, 1.0);
-#endif
+    write_colour(texture(u_sphere, uv).rgb);
 }
+#endif
 #endif
 #endif
