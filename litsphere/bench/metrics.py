@@ -8,6 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from litsphere.core.colour import linear_to_srgb
+
 #: Texels whose centre lies at disk radius >= this form the "outer ring" (rim) of the disk.
 #: 0.9 is the last ~26 degrees before the silhouette, where the sphere map is most compressed.
 RIM_RADIUS = 0.9
@@ -21,11 +23,6 @@ class Error:
     max: float
     rim_rms: float
     rim_max: float
-
-
-def _srgb(x: np.ndarray) -> np.ndarray:
-    x = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)
-    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1.0 / 2.4) - 0.055)
 
 
 def disk_radius(resolution: int) -> np.ndarray:
@@ -55,7 +52,7 @@ def map_error(rgb_linear: np.ndarray, truth_linear: np.ndarray) -> Error:
     Only texels whose centre is inside the disk count; the rim is radius >= RIM_RADIUS.
     """
     r = disk_radius(rgb_linear.shape[0])
-    diff = 255.0 * (_srgb(rgb_linear) - _srgb(truth_linear))
+    diff = 255.0 * (linear_to_srgb(rgb_linear).astype(np.float64) - linear_to_srgb(truth_linear))
     return masked_error(diff, r <= 1.0, r >= RIM_RADIUS)
 
 

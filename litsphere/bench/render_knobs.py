@@ -13,19 +13,10 @@ import numpy as np
 
 from litsphere.bench.metrics import image_error, interleaved_ms
 from litsphere.bench.report import Row
+from litsphere.core.colour import linear_to_srgb, srgb8_to_linear
 
 #: Background of the bench renders: a colour no lit sphere here produces, to find the object.
 BACKGROUND = (1.0, 0.0, 1.0)
-
-
-def _srgb_to_lin(v: np.ndarray) -> np.ndarray:
-    v = v / 255.0
-    return np.where(v <= 0.04045, v / 12.92, ((v + 0.055) / 1.055) ** 2.4)
-
-
-def _lin_to_srgb255(v: np.ndarray) -> np.ndarray:
-    v = np.clip(v, 0.0, 1.0)
-    return 255.0 * np.where(v <= 0.0031308, 12.92 * v, 1.055 * v ** (1 / 2.4) - 0.055)
 
 
 def sphere_mesh(subdivisions: int = 5):
@@ -80,14 +71,14 @@ def _reference(renderer, cam, size: int, ss: int, lookup: str):
 
     _mipmaps(renderer, "bench", True)
     renderer.render(cam, (size * ss, size * ss), lookup=lookup, msaa=8, background=BACKGROUND)
-    big = renderer.read().astype(np.float64)
+    big = renderer.read()
     obj = np.any(big != 255.0 * np.array(BACKGROUND), axis=-1)
-    lin = _srgb_to_lin(big).reshape(size, ss, size, ss, 3).mean(axis=(1, 3))
+    lin = srgb8_to_linear(big).reshape(size, ss, size, ss, 3).mean(axis=(1, 3), dtype=np.float64)
     cover = obj.reshape(size, ss, size, ss).mean(axis=(1, 3))
     mask = cover > 0
     edge = (cover > 0) & (cover < 1)
     rim = ndimage.binary_dilation(edge, iterations=2) & mask
-    return _lin_to_srgb255(lin), mask, rim
+    return 255.0 * linear_to_srgb(lin).astype(np.float64), mask, rim
 
 
 def _scene_rows(ctx, rgb_map, mesh, group: str, size: int, ss: int, variants, repeats: int) -> Iterator[Row]:
