@@ -17,12 +17,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from importlib import resources
 
 import numpy as np
 
 from litsphere.errors import LitsphereError
 from litsphere.render.context import with_current_context
+from litsphere.render.shaders import build_program
 from litsphere.tolerances import TOL
 
 #: Segments per arc when tessellating a spherical triangle's outline.
@@ -90,29 +90,6 @@ def covering_fan(normals: np.ndarray, margin: float) -> np.ndarray:
 # --------------------------------------------------------------------------- GL
 
 
-def _program_source() -> str:
-    return resources.files("litsphere.shaders").joinpath(_SHADER).read_text(encoding="utf-8")
-
-
-def _build_program(ctx):
-    """Compile shaders/gpu_bake.glsl through the renderer's loader (own fallback without it)."""
-    try:
-        from litsphere.render.shaders import build_program
-    except ImportError:
-        build_program = None
-    if build_program is not None:
-        return build_program(ctx, _SHADER)
-    src = _program_source()
-    head, _, body = src.partition("\n")
-    if not head.startswith("#version"):
-        raise LitsphereError(f"{_SHADER}: first line must be #version, got {head!r}")
-
-    def stage(name: str) -> str:
-        return f"{head}\n#define {name}\n#line 2\n{body}"
-
-    return ctx.program(vertex_shader=stage("VERTEX_SHADER"), fragment_shader=stage("FRAGMENT_SHADER"))
-
-
 @dataclass
 class RasterJob:
     """One spherical triangle to rasterize, as the core bakes it.
@@ -141,7 +118,7 @@ class GpuBaker:
         self.ctx = ctx
         self._moderngl = moderngl
         ctx.__enter__()  # the program must be made in this context (see with_current_context)
-        self.program = _build_program(ctx)
+        self.program = build_program(ctx, _SHADER)
         self._textures: dict[str, tuple[object, object]] = {}
         self._rgba: dict[str, tuple[object, np.ndarray]] = {}
         self._geometry: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
