@@ -18,6 +18,7 @@ import numpy as np
 
 from litsphere.core.images import SourceImage
 from litsphere.core.project import Sphere
+from litsphere.core.spheremap import texel_centres, xy_to_normal
 from litsphere.core.synthetic import exact_capture, painted_sphere, rings_sectors
 
 _LIGHT = np.array([-0.45, 0.6, 0.66]) / np.linalg.norm([-0.45, 0.6, 0.66])
@@ -42,14 +43,6 @@ def shade(normals: np.ndarray, stripes: float = 24.0) -> np.ndarray:
     return np.clip(base * band, 0.0, 1.0)
 
 
-def _disk_normals(xy: np.ndarray) -> np.ndarray:
-    """Normals of disk points (..., 2); outside the disk, the rim normal in the same direction."""
-    r2 = np.minimum(xy[..., 0] ** 2 + xy[..., 1] ** 2, 1.0)
-    r = np.sqrt(xy[..., 0] ** 2 + xy[..., 1] ** 2)
-    scale = np.where(r > 1.0, 1.0 / np.maximum(r, 1e-300), 1.0)
-    return np.stack([xy[..., 0] * scale, xy[..., 1] * scale, np.sqrt(1.0 - r2)], axis=-1)
-
-
 def truth_map(resolution: int, sub: int = 4, stripes: float = 24.0) -> np.ndarray:
     """The analytic lit sphere averaged over each texel's part of the disk: (R, R, 3) float32.
 
@@ -64,11 +57,10 @@ def truth_map(resolution: int, sub: int = 4, stripes: float = 24.0) -> np.ndarra
             x = 2.0 * (c + (a + 0.5) / sub) / r - 1.0
             y = 1.0 - 2.0 * (c + (b + 0.5) / sub) / r
             xy = np.stack(np.broadcast_arrays(x[None, :], y[:, None]), axis=-1)
-            inside = (xy[..., 0] ** 2 + xy[..., 1] ** 2 <= 1.0)[..., None]
-            val = shade(_disk_normals(xy), stripes)
-            out += np.where(inside, val, 0.0)
-            cnt += inside
-    rim = shade(_disk_normals(2.0 * (np.stack(np.meshgrid(c, c[::-1]), -1) + 0.5) / r - 1.0), stripes)
+            n, inside = xy_to_normal(xy)
+            out += np.where(inside[..., None], shade(n, stripes), 0.0)
+            cnt += inside[..., None]
+    rim = shade(xy_to_normal(texel_centres(r))[0], stripes)
     return np.where(cnt > 0, out / np.maximum(cnt, 1), rim).astype(np.float32)
 
 
