@@ -169,19 +169,20 @@ def gnomonic_weights(n: np.ndarray, tri: np.ndarray) -> np.ndarray:
 def piece_homographies(spherical: np.ndarray, planar: np.ndarray) -> np.ndarray:
     """Matrices that take a normal to homogeneous planar coordinates, one per piece pair.
 
-    spherical : (4, 3, 3) from :func:`spherical_pieces`; planar : (4, 3, 2) from
-    :func:`planar_pieces`. Returns H : (4, 3, 3) float64 with ``n @ H[p] = (hx, hy, hw)``; the
-    planar point is (hx, hy) / hw, and hw > 0 for every n on the piece of a non-degenerate,
-    positively or negatively oriented triangle (the sign is folded in so that hw > 0).
+    spherical : (..., 4, 3, 3) from :func:`spherical_pieces`; planar : (..., 4, 3, 2) from
+    :func:`planar_pieces` (leading axes: several triangles at once). Returns H : (..., 4, 3, 3)
+    float64 with ``n @ H[p] = (hx, hy, hw)``; the planar point is (hx, hy) / hw, and hw > 0 for
+    every n on the piece of a non-degenerate, positively or negatively oriented triangle (the
+    sign is folded in so that hw > 0).
     """
     sph = np.asarray(spherical, dtype=np.float64)
-    # cr[p, k] = cross of the two vertices other than k (b×c, c×a, a×b), shape (4, 3, 3)
-    cr = cross(sph[:, [1, 2, 0]], sph[:, [2, 0, 1]])
-    sign = np.where(np.einsum("pi,pi->p", sph[:, 0], cr[:, 0]) >= 0.0, 1.0, -1.0)
-    cr *= sign[:, None, None]
-    h = np.empty((4, 3, 3), dtype=np.float64)
-    h[:, :, :2] = np.einsum("pki,pkj->pij", cr, np.asarray(planar, dtype=np.float64))
-    h[:, :, 2] = cr.sum(axis=1)
+    # cr[..., p, k] = cross of the two vertices other than k (b×c, c×a, a×b), shape (..., 4, 3, 3)
+    cr = cross(sph[..., [1, 2, 0], :], sph[..., [2, 0, 1], :])
+    sign = np.where(np.einsum("...i,...i->...", sph[..., 0, :], cr[..., 0, :]) >= 0.0, 1.0, -1.0)
+    cr *= sign[..., None, None]
+    h = np.empty(sph.shape, dtype=np.float64)
+    h[..., :2] = np.einsum("...ki,...kj->...ij", cr, np.asarray(planar, dtype=np.float64))
+    h[..., 2] = cr.sum(axis=-2)
     return h
 
 

@@ -15,7 +15,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from litsphere.core.capture import PIECE_INDEX, PlanarTriangle, cross
+from litsphere.core.capture import PIECE_INDEX, PlanarTriangle, cross, piece_homographies
 from litsphere.core.images import SourceImage
 from litsphere.core.sampling import sample_planes
 from litsphere.tolerances import TOL
@@ -127,12 +127,7 @@ def prepare(normals: np.ndarray, points: np.ndarray, midpoints: np.ndarray) -> P
     t = np.asarray(midpoints, dtype=np.float64).reshape(-1, 3, 1)
     m = p + t * (p[:, [1, 2, 0]] - p)  # M01, M12, M20
     pla = np.concatenate([p, m], axis=1)[:, PIECE_INDEX]  # (n, 4, 3, 2)
-    cr = cross(sph[:, :, [1, 2, 0]], sph[:, :, [2, 0, 1]])  # (n, 4, 3, 3): b×c, c×a, a×b
-    sign = np.where(np.einsum("npi,npi->np", sph[:, :, 0], cr[:, :, 0]) >= 0.0, 1.0, -1.0)
-    cr *= sign[..., None, None]
-    hom = np.empty((n, 4, 3, 3))
-    hom[..., :2] = np.einsum("npki,npkj->npij", cr, pla)
-    hom[..., 2] = cr.sum(axis=2)
+    hom = piece_homographies(sph, pla)
     size = np.sqrt(np.einsum("nki,nki->nk", s - nxt, s - nxt)).max(axis=1)
     return Prepared(s, bounds, tests, g.transpose(0, 2, 1), hom, size)
 
