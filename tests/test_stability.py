@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from strategies import near_degenerate_spherical_triangles, planar_triangles
 
 from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core.colour import linear_to_srgb
 from litsphere.core.images import SourceImage
 from litsphere.core.project import Project, Sphere
 from litsphere.core.synthetic import exact_capture, rings_sectors
@@ -104,7 +105,7 @@ def test_rim_capture_renders_without_black_at_the_silhouette(gl_ctx, lookup):
     a = bake_sphere(sphere, {"a": const_image(16, 16, GREY)})
     assert np.all(np.isfinite(a.rgb))
     img, obj = render_mesh(gl_ctx, "sphere", a.rgb, lookup=lookup)
-    want = np.round(255 * linear_to_srgb8(GREY))
+    want = np.round(255 * linear_to_srgb(GREY))
     assert obj.sum() > 1000
     assert np.abs(img[obj].astype(int) - want).max() <= 1
 
@@ -126,7 +127,7 @@ def test_back_facing_interpolated_normals_give_rim_colours(gl_ctx, lookup):
     mesh = Mesh(parts=[part], centre=np.zeros(3), radius=float(np.sqrt(2)), path=None)
     img, obj = render_mesh(gl_ctx, mesh, ramp, lookup=lookup)
     assert obj.sum() > 1000
-    lo = np.round(255 * linear_to_srgb8((0.2, 0.4, 0.2))) - 2
+    lo = np.round(255 * linear_to_srgb((0.2, 0.4, 0.2))) - 2
     assert np.all(img[obj] >= lo)  # every pixel takes some colour of the map; none black
 
 
@@ -144,7 +145,7 @@ def test_zero_length_normals_in_a_mesh_render_finite_colours(gl_ctx):
     nrm = mesh.parts[0].normals
     assert np.all(np.isfinite(nrm)) and np.allclose(np.linalg.norm(nrm, axis=1), 1.0, atol=1e-5)
     img, obj = render_mesh(gl_ctx, mesh, np.full((16, 16, 3), GREY, np.float32), lookup="plain")
-    want = np.round(255 * linear_to_srgb8(GREY))
+    want = np.round(255 * linear_to_srgb(GREY))
     assert np.abs(img[obj].astype(int) - want).max() <= 1
 
 
@@ -334,11 +335,6 @@ def test_float32_and_float64_inputs_agree_through_both_bakes(gl_ctx, seed):
     a32, b32, _, _ = both_bakes(gl_ctx, s32, {"a": img})
     for x in (a32, b32, b64):
         assert np.abs(x.rgb - a64.rgb).max() <= TOL.dtype_agreement
-
-
-def linear_to_srgb8(c) -> np.ndarray:
-    c = np.asarray(c, np.float64)
-    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
 
 
 # --------------------------------------------------------------------------- seams
