@@ -148,11 +148,14 @@ def _composite_grid(layers: Sequence[Layer | None], n: int) -> np.ndarray:
         if layer is None:
             continue
         rows, cols = layer.slices
-        region = total[:, rows, cols]
-        src = layer.rgba.transpose(2, 0, 1)
-        region *= 1.0 - src[3]
-        region += src
+        _over(total[:, rows, cols], layer.rgba.transpose(2, 0, 1))
     return total
+
+
+def _over(dst: np.ndarray, src: np.ndarray) -> None:
+    """dst = src 'over' dst, in place; both (4, h, w) premultiplied (dst may be a view)."""
+    dst *= 1.0 - src[3]
+    dst += src
 
 
 def box_average(grid: np.ndarray, k: int) -> np.ndarray:
@@ -396,12 +399,8 @@ class IncrementalBaker:
                         lay.j0 - rows.start : lay.j0 - rows.start + lay.rgba.shape[0],
                         lay.i0 - cols.start : lay.i0 - cols.start + lay.rgba.shape[1],
                     ]
-                    src = lay.rgba.transpose(2, 0, 1)
-                    sub *= 1.0 - src[3]
-                    sub += src
-                top = above[:, rows, cols]
-                region *= 1.0 - top[3]
-                region += top
+                    _over(sub, lay.rgba.transpose(2, 0, 1))
+                _over(region, above[:, rows, cols])
                 total[:, rows, cols] = region
                 dirty = (rows, cols)
             else:
