@@ -53,15 +53,15 @@ def _stem(project: Path) -> str:
 def run(args: argparse.Namespace) -> int:
     import warnings
 
-    from litsphere.core.bake import BakeSettings, bake_sphere
+    import numpy as np
+
+    from litsphere.core.bake import MAX_SUBSAMPLE_GRID, BakeSettings, bake_sphere
     from litsphere.core.images import save_png
     from litsphere.core.project import Project
     from litsphere.errors import DegenerateWarning
 
     if not 1 <= args.supersample <= 16:
         raise InputError(f"--supersample must be from 1 to 16, got {args.supersample}")
-    from litsphere.core.bake import MAX_SUBSAMPLE_GRID
-
     if args.resolution is not None and not 16 <= args.resolution <= 8192:
         raise InputError(f"--resolution must be from 16 to 8192, got {args.resolution}")
     project_path = Path(args.project)
@@ -121,8 +121,6 @@ def run(args: argparse.Namespace) -> int:
         alpha = result.coverage if sphere.fill == "none" else None
         rgb = result.rgb
         if alpha is not None:  # straight colour for a PNG with alpha
-            import numpy as np
-
             rgb = rgb / np.where(alpha > 0, alpha, 1.0)[..., None]
         save_png(targets[n], rgb, bits=args.bits, alpha=alpha)
         if not args.quiet:
