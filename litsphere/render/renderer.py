@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from litsphere.core.colour import srgb_to_linear
 from litsphere.render.camera import OrbitCamera
 from litsphere.render.context import with_current_context
 from litsphere.render.features import PROGRAM, ScenePlan, Variant, check_lookup, plan_scene
@@ -78,11 +79,6 @@ class _Target:
     ms_fbo: object | None = None
     mid_fbo: object | None = None
     extra: tuple = ()
-
-
-def srgb_to_linear(c: float) -> float:
-    """One sRGB-encoded value in [0, 1] -> linear light."""
-    return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
 
 
 class SceneRenderer:
@@ -314,7 +310,7 @@ class SceneRenderer:
             # resolve averages in linear light; then the encoded bytes are copied as they are
             # (FRAMEBUFFER_SRGB off) into the plain texture the editor shows.
             self.ctx.enable_direct(GL_FRAMEBUFFER_SRGB)
-            fbo, bg = target.ms_fbo, [srgb_to_linear(c) for c in bg]
+            fbo, bg = target.ms_fbo, [float(c) for c in srgb_to_linear(bg)]
         else:
             fbo = target.fbo  # the shader encodes (ENCODE_SRGB)
         fbo.use()
