@@ -22,12 +22,6 @@ FAILED = TESTS / "_failed"
 APPROVE_ENV = "LITSPHERE_APPROVE_GOLDEN"
 
 
-def srgb8_to_linear(codes: np.ndarray) -> np.ndarray:
-    """uint8 sRGB codes -> linear float32 (exact curve)."""
-    c = np.asarray(codes, dtype=np.float64) / 255.0
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)
-
-
 def icosphere_mesh(subdivisions: int = 5, radius: float = 1.0, offset=(0.0, 0.0, 0.0)) -> Mesh:
     """A tessellated sphere as a one-part :class:`Mesh` (trimesh's icosphere)."""
     import trimesh

@@ -11,10 +11,10 @@ from render_helpers import (
     normal_matcap,
     silhouette_pixels,
     sphere_view_normals,
-    srgb8_to_linear,
     uniform_matcap,
 )
 
+from litsphere.core.colour import srgb8_to_linear
 from litsphere.core.images import load_sphere_png
 from litsphere.render.camera import FIT_MARGIN, OrbitCamera
 from litsphere.render.meshes import build_mesh
