@@ -71,12 +71,9 @@ def render_mesh(ctx, mesh, rgb_map: np.ndarray, lookup: str = "plain", size: int
     from litsphere.render.renderer import SceneRenderer
 
     if isinstance(mesh, str):
-        import trimesh
+        from litsphere.bench.render_knobs import sphere_mesh
 
-        from litsphere.render.meshes import build_mesh
-
-        ico = trimesh.creation.icosphere(subdivisions=4)
-        mesh = build_mesh([("sphere", ico.vertices, ico.faces, None)])
+        mesh = sphere_mesh(4)
     r = SceneRenderer(ctx)
     try:
         r.set_meshes([mesh])

@@ -16,11 +16,12 @@ SHARED = REPO.parent / "shared" / "data"
 OUT = REPO / "docs" / "images"
 BACKGROUND = (48 / 255, 48 / 255, 54 / 255)
 
+from litsphere.bench.render_knobs import sphere_mesh  # noqa: E402
 from litsphere.cli import main as cli  # noqa: E402
 from litsphere.core.images import load_sphere_png  # noqa: E402
 from litsphere.render.camera import FIT_MARGIN, OrbitCamera  # noqa: E402
 from litsphere.render.context import create_headless_context  # noqa: E402
-from litsphere.render.meshes import build_mesh, load_mesh  # noqa: E402
+from litsphere.render.meshes import load_mesh  # noqa: E402
 from litsphere.render.renderer import SceneRenderer  # noqa: E402
 
 
@@ -84,10 +85,7 @@ def main() -> int:
     row(tiles).save(OUT / "render_flat.png", optimize=True)
 
     # The identity behind the tests: an orthographic unit sphere reproduces its lit sphere.
-    import trimesh
-
-    s = trimesh.creation.icosphere(subdivisions=6)
-    sphere = build_mesh([("sphere", np.asarray(s.vertices), np.asarray(s.faces), None)])
+    sphere = sphere_mesh(6)
     lit = Image.open(SHARED / "matcaps" / "metal_shiny.png").convert("RGB").resize((256, 256), Image.LANCZOS)
     r.set_meshes([sphere])
     r.set_sphere("s", load_sphere_png(SHARED / "matcaps" / "metal_shiny.png"))
