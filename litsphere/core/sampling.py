@@ -64,9 +64,8 @@ def sample_planes(
         if image.opaque:  # alpha is 1 wherever the sample lands in the image
             out[3] = 1.0
             channels = 3
-        for c in range(
-            channels
-        ):  # lerps, so that equal neighbours (alpha 1) give exactly that value
+        # Lerps, so that equal neighbours (alpha 1) give exactly that value.
+        for c in range(channels):
             plane = planes[c]
             top = plane.take(idx[0])
             top += ax * (plane.take(idx[1]) - top)
