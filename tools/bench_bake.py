@@ -99,11 +99,10 @@ def speed_rows(repeats: int, big: bool, gpu: bool = False) -> list[tuple]:
 
 
 def gpu_time(sph, images, res: int, repeats: int) -> tuple[float, float]:
-    import moderngl
-
+    from litsphere.render.context import create_headless_context
     from litsphere.render.gpu_bake import gpu_bake
 
-    ctx = moderngl.create_standalone_context(backend="egl")
+    ctx = create_headless_context()
     try:
         return timed(lambda: gpu_bake(sph, images, BakeSettings(resolution=res), ctx=ctx), repeats)
     finally:
