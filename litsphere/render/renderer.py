@@ -158,9 +158,6 @@ class SceneRenderer:
             tex.write(data.tobytes())
         tex.build_mipmaps()
 
-    def sphere_names(self) -> list[str]:
-        return list(self._spheres)
-
     def assign(self, mesh_index: int | None, part_name: str, sphere_name: str | None) -> None:
         """Give part ``part_name`` of mesh ``mesh_index`` the lit sphere ``sphere_name``.
 
