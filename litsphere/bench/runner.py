@@ -25,7 +25,6 @@ from litsphere.bench.report import (
 )
 
 SHARED_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
-DEMO_MESH = Path(__file__).resolve().parents[2] / "examples" / "demo" / "figure.obj"
 
 
 @dataclass
@@ -64,14 +63,16 @@ def _machine(ctx) -> str:
 
 
 def _mesh_list(quick: bool):
+    from importlib.resources import files
+
     from litsphere.render.meshes import load_mesh
 
     meshes = [("sphere", render_knobs.sphere_mesh(4 if quick else 5))]
     bunny = SHARED_DATA / "meshes" / "bunny00.off"
     if bunny.is_file():
         meshes.append(("bunny", load_mesh(bunny)))
-    elif DEMO_MESH.is_file():
-        meshes.append(("demo figure", load_mesh(DEMO_MESH)))
+    elif (demo := Path(str(files("litsphere.demo") / "figure.obj"))).is_file():  # the packaged demo
+        meshes.append(("demo figure", load_mesh(demo)))
     return meshes
 
 
