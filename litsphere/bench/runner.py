@@ -13,16 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from litsphere.bench import bake_knobs, render_knobs
-from litsphere.bench.report import (
-    BAKE_MEASURE,
-    Progress,
-    Row,
-    front_of,
-    markdown,
-    plot,
-    relate,
-    write_csv,
-)
+from litsphere.bench.report import Progress, Row, markdown, plot, relate, write_csv
 
 SHARED_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
 
@@ -41,10 +32,6 @@ class BenchResult:
                 f"median of {self.config.repeats} runs; {self.machine}\n\n")
         notes = "".join(f"- {n}\n" for n in self.notes)
         return head + markdown(self.rows) + ("\n" + notes if notes else "")
-
-    def front(self) -> list[Row]:
-        """Pareto front (time, RMS) of the bake rows measured against the analytic map."""
-        return front_of([r for r in self.rows if r.measure == BAKE_MEASURE])
 
     def write(self, out: Path) -> None:
         out = Path(out)
