@@ -80,3 +80,18 @@ def test_bilinear_sampling_known_answers():
     assert np.all(out[4:] == 0)  # out of the image: nothing (alpha 0)
     near = sample(img, pts[:2], "nearest")
     assert np.allclose(near[1, :2], [9 / 16, 9 / 16])
+
+
+def test_atomic_write_gives_the_permissions_of_a_plain_open(tmp_path):
+    """Not the owner-only 0600 of the temporary file: saved projects and PNGs are shareable."""
+    import os
+
+    from litsphere.core.images import atomic_write_bytes
+
+    plain = tmp_path / "plain.bin"
+    plain.write_bytes(b"x")
+    target = tmp_path / "atomic.bin"
+    atomic_write_bytes(target, b"hello")
+    assert target.read_bytes() == b"hello"
+    assert os.stat(target).st_mode & 0o777 == os.stat(plain).st_mode & 0o777
+    assert not list(tmp_path.glob(".atomic.bin.*"))  # no temporary file left behind

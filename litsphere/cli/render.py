@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from litsphere.core.images import atomic_write_bytes
 from litsphere.errors import InputError
 
 DEFAULT_SIZE = (1024, 1024)
@@ -153,24 +154,6 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
         renderer.set_sphere(key, load_sphere(png))
         for mi in range(len(renderer.meshes)):  # per mesh: wins over a project's assignment
             renderer.assign(mi, name, key)
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to a temporary file beside ``path``, then rename it into place."""
-    import os
-    import tempfile
-
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.resolve().parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a picture is for everyone to read
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _progress(done: int, total: int, width: int = 30) -> None:

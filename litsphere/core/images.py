@@ -245,7 +245,11 @@ def _png16_bytes(codes: np.ndarray) -> bytes:
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write a file atomically: temp file in the same folder, fsync, os.replace."""
+    """Write a file atomically: temp file in the same folder, fsync, os.replace.
+
+    The file gets the permissions a plain ``open`` would give it (0666 less the umask), not
+    the owner-only 0600 of the temporary file.
+    """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
@@ -254,6 +258,9 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         try:

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import io
 import os
 import shutil
 import time
 from pathlib import Path
 
+from litsphere.core.images import atomic_write_bytes
 from litsphere.editor import userdirs
 from litsphere.editor.dialogs import ConfirmDialog, PathDialog
 from litsphere.errors import LitsphereError
@@ -277,9 +279,9 @@ def export_render(app, path: Path, size: tuple[int, int] = (1200, 900)) -> bool:
         pixels = app.gpu.renderer.read()
         app.gpu.ctx.screen.use()
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp.png")
-        Image.fromarray(pixels).save(tmp)
-        os.replace(tmp, path)
+        buf = io.BytesIO()
+        Image.fromarray(pixels).save(buf, format="PNG")
+        atomic_write_bytes(path, buf.getvalue())
     except (LitsphereError, OSError, ValueError) as exc:
         app.fail(f"Could not write {path}: {exc}")
         return False

@@ -24,10 +24,10 @@ def config_dir() -> Path:
 
 
 def _write_json(path: Path, data: Any) -> None:
+    from litsphere.core.images import atomic_write_bytes
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1), encoding="utf-8")
-    os.replace(tmp, path)
+    atomic_write_bytes(path, json.dumps(data, indent=1).encode("utf-8"))
 
 
 def recent_files() -> list[Path]:
