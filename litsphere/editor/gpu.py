@@ -11,26 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-_LUT_BITS = 4096
-
-
-def _srgb_lut() -> np.ndarray:
-    from litsphere.core.colour import linear_to_srgb
-
-    x = np.arange(_LUT_BITS, dtype=np.float32) / (_LUT_BITS - 1)
-    return np.round(linear_to_srgb(x) * 255.0).astype(np.uint8)
-
-
-_LUT: np.ndarray | None = None
-
-
-def to_srgb8(rgb_linear: np.ndarray) -> np.ndarray:
-    """(..., C) float linear in [0, 1] -> (..., C) uint8 sRGB codes, through a 4096-entry table."""
-    global _LUT
-    if _LUT is None:
-        _LUT = _srgb_lut()
-    idx = np.clip(rgb_linear * (_LUT_BITS - 1) + 0.5, 0, _LUT_BITS - 1).astype(np.intp)
-    return _LUT[idx]
+from litsphere.core.colour import linear_to_srgb8_fast
 
 
 class Gpu:
@@ -72,8 +53,9 @@ class Gpu:
 
     def upload_sphere(self, name: str, rgb_linear: np.ndarray) -> None:
         """Show the baked sphere rgb_linear : (R, R, 3) float32 in the hemisphere and preview."""
-        self.sphere_tex[name] = self._texture(self.sphere_tex.get(name), to_srgb8(rgb_linear), 3)
-        self.renderer.set_sphere(name, rgb_linear)
+        codes = linear_to_srgb8_fast(rgb_linear)  # once, for both textures
+        self.sphere_tex[name] = self._texture(self.sphere_tex.get(name), codes, 3)
+        self.renderer.set_sphere(name, rgb_linear, srgb8=codes)
         self.uploads += 1
 
     def image_texture(self, name: str, image) -> object:
@@ -83,7 +65,7 @@ class Gpu:
         if have is not None and have[0] == key:
             return have[1]
         rgba = np.concatenate(
-            [to_srgb8(image.rgb), np.round(np.clip(image.alpha, 0, 1) * 255).astype(np.uint8)[..., None]],
+            [linear_to_srgb8_fast(image.rgb), np.round(np.clip(image.alpha, 0, 1) * 255).astype(np.uint8)[..., None]],
             axis=-1,
         )
         tex = self._texture(have[1] if have else None, rgba, 4)

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from litsphere.core.colour import linear_to_srgb8 as encode_srgb8  # noqa: F401 - re-exported
+from litsphere.core.colour import linear_to_srgb8_fast as encode_srgb8_fast
 from litsphere.core.colour import srgb_to_linear
 from litsphere.render.camera import OrbitCamera
 from litsphere.render.context import with_current_context
@@ -38,30 +40,6 @@ def cache_friendly(indices: np.ndarray) -> np.ndarray:
     idx = np.asarray(indices).reshape(-1, 3)
     order = np.argsort(idx.min(axis=1), kind="stable")
     return np.ascontiguousarray(idx[order], dtype=np.uint32)
-
-
-def encode_srgb8(rgb: np.ndarray) -> np.ndarray:
-    """Linear ``(..., 3) float`` in [0, 1] -> sRGB-encoded ``(..., 3) uint8`` (exact curve)."""
-    c = np.clip(np.asarray(rgb, dtype=np.float64), 0.0, 1.0)
-    enc = np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
-    return np.round(enc * 255.0).astype(np.uint8)
-
-
-_LUT_STEPS = 65535
-_LUT: np.ndarray | None = None
-
-
-def encode_srgb8_fast(rgb: np.ndarray) -> np.ndarray:
-    """:func:`encode_srgb8` through a 65,536-entry table (~15x faster; for re-bakes every frame).
-
-    Linear values are quantized to 1/65535 first, so a value within 1/65535 of a rounding
-    threshold may land one code off; the 256 code points themselves round-trip exactly.
-    """
-    global _LUT
-    if _LUT is None:
-        _LUT = encode_srgb8(np.arange(_LUT_STEPS + 1) / _LUT_STEPS)
-    q = np.clip(np.asarray(rgb, dtype=np.float32), 0.0, 1.0) * _LUT_STEPS + 0.5
-    return _LUT[q.astype(np.uint16)]
 
 
 @dataclass
@@ -132,10 +110,12 @@ class SceneRenderer:
         self._pick_valid = False
 
     @with_current_context
-    def set_sphere(self, name: str, rgb_linear: np.ndarray) -> None:
+    def set_sphere(self, name: str, rgb_linear: np.ndarray, srgb8: np.ndarray | None = None) -> None:
         """Upload (or replace) lit sphere ``name``: ``rgb_linear (R, R, 3) float32`` in [0, 1].
 
-        Reuses the texture when the resolution is unchanged; builds mipmaps.
+        ``srgb8 (R, R, 3) uint8``: its sRGB codes, when the caller has them already (the editor
+        encodes once for its own texture too). Reuses the texture when the resolution is
+        unchanged; builds mipmaps.
         """
         rgb = np.asarray(rgb_linear)
         if rgb.ndim != 3 or rgb.shape[2] not in (3, 4) or rgb.shape[0] != rgb.shape[1]:
@@ -144,7 +124,7 @@ class SceneRenderer:
             raise ValueError(f"rgb_linear of sphere {name!r} holds NaN or infinite values")
         r = rgb.shape[0]
         data = np.empty((r, r, 4), np.uint8)
-        data[..., :3] = encode_srgb8_fast(rgb[..., :3])
+        data[..., :3] = encode_srgb8_fast(rgb[..., :3]) if srgb8 is None else srgb8
         data[..., 3] = 255
         tex = self._spheres.get(name)
         if tex is None or tex.size != (r, r):
