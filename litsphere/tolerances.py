@@ -16,7 +16,7 @@ class Tolerances:
     spherical_det: float = 1e-12
     #: Twice the area (pixels²) under which a planar triangle is collinear; it still bakes
     #: (the pieces collapse to a segment, sampled continuously), but the editor warns.
-    planar_area: float = 1e-9
+    planar_area: float = 1e-3
     #: Barycentric slack when testing whether a normal is inside a spherical piece, so that
     #: texels on a shared edge are claimed by at least one piece (no cracks).
     inside_slack: float = 1e-9

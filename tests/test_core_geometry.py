@@ -158,3 +158,16 @@ def test_piece_homographies_match_gnomonic_weights():
         assert (h[:, 2] > 0).all()
         expect = capture.gnomonic_weights(n, sph[p]) @ pla[p]
         assert np.allclose(h[:, :2] / h[:, 2:], expect, atol=1e-9)
+
+
+def test_planar_problem_flags_collinear_and_coincident_points_only():
+    from litsphere.core.capture import planar_problem
+    from litsphere.tolerances import TOL
+
+    assert planar_problem([[0, 0], [10, 0], [0, 10]]) is None
+    assert planar_problem([[0, 0], [10, 0], [20, 0]]) == "the points are collinear"
+    assert planar_problem([[5, 5], [5, 5], [5, 5]]) == "the points are collinear"
+    assert planar_problem([[0, 0], [1, 0], [np.nan, 1]]) == "the points are collinear"
+    eps = TOL.planar_area  # twice the area: just above and just below the threshold
+    assert planar_problem([[0, 0], [1, 0], [0, 2 * eps]]) is None
+    assert planar_problem([[0, 0], [1, 0], [0, eps / 2]]) == "the points are collinear"

@@ -112,6 +112,17 @@ def orientation(normals: np.ndarray) -> float:
     return float(np.dot(s[0], cross(s[1] - s[0], s[2] - s[0])))
 
 
+def planar_problem(points: np.ndarray) -> str | None:
+    """Why a planar triangle deserves a warning, or None: ``points (3, 2)`` in pixels.
+
+    A collinear triangle (twice its area below ``TOL.planar_area``) still bakes -- its pieces
+    collapse to a segment, sampled continuously -- but it shows one line of the art.
+    """
+    p = np.asarray(points, dtype=np.float64).reshape(3, 2)
+    area2 = abs((p[1, 0] - p[0, 0]) * (p[2, 1] - p[0, 1]) - (p[1, 1] - p[0, 1]) * (p[2, 0] - p[0, 0]))
+    return "the points are collinear" if not area2 >= TOL.planar_area else None
+
+
 def spherical_problem(normals: np.ndarray) -> str | None:
     """Why a spherical triangle cannot be baked, or None when it is fine.
 

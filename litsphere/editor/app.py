@@ -7,7 +7,6 @@ import time
 import traceback
 from pathlib import Path
 
-import numpy as np
 from imgui_bundle import hello_imgui, imgui  # imported before glfw (stack notes)
 
 from litsphere.editor import (
@@ -143,11 +142,9 @@ class App:
         return [project.resolve(m.path).resolve() for m in project.meshes]
 
     def planar_problem(self, planar) -> str | None:
-        p = np.asarray(planar.points, dtype=np.float64)
-        area2 = abs((p[1, 0] - p[0, 0]) * (p[2, 1] - p[0, 1]) - (p[1, 1] - p[0, 1]) * (p[2, 0] - p[0, 0]))
-        from litsphere.tolerances import TOL
+        from litsphere.core.capture import planar_problem
 
-        return "the points are collinear" if area2 < max(TOL.planar_area, 1e-3) else None
+        return planar_problem(planar.points)
 
     def spherical_problem(self, spherical) -> str | None:
         from litsphere.core.capture import spherical_problem
