@@ -200,6 +200,7 @@ class App:
         files.poll_native(self)
         self.guard(self._sync_scene)
         self._update_title()
+        layout.clear_window_backgrounds()
         if self.state.close_requested:
             self.state.close_requested = False
             self.request_close()
@@ -375,7 +376,6 @@ class App:
 def _post_init() -> None:
     io = imgui.get_io()
     io.config_error_recovery_enable_assert = False  # a broken window is recovered, not fatal
-    hello_imgui.get_runner_params().imgui_window_params.background_color = layout.background_colour()
 
 
 def _patient_test_engine() -> None:

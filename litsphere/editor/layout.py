@@ -48,7 +48,7 @@ def docking(app) -> hello_imgui.DockingParams:
         w.label = module.TITLE
         w.dock_space_name = space
         w.gui_function = _begin_end(app.window_gui(module), module.TITLE)
-        w.call_begin_end = False  # we call Begin, to drop the background of docked windows
+        w.call_begin_end = False  # we call Begin: floating windows ask for a background
         w.can_be_closed = True
         windows.append(w)
     params = hello_imgui.DockingParams()
@@ -64,13 +64,13 @@ _DOCKED: dict[str, bool] = {}
 
 def _begin_end(gui, title: str):
     """Begin/End around a window's GUI. A docked window draws no background of its own (the
-    runner clears the screen with the same colour), which spares software GL a full layer of
-    pixels each frame; a floating window keeps its background."""
+    runner clears the screen with the same colour, see ``clear_window_backgrounds``); a
+    floating one asks for an opaque background."""
 
     def window() -> None:
         dw = hello_imgui.get_runner_params().docking_params.dockable_window_of_name(title)
-        if _DOCKED.get(title, True):
-            imgui.set_next_window_bg_alpha(0.0)
+        if not _DOCKED.get(title, True):
+            imgui.set_next_window_bg_alpha(1.0)  # the style's window background is clear
         visible, still_open = imgui.begin(title, True)
         _DOCKED[title] = imgui.is_window_docked()
         if visible:
@@ -82,10 +82,26 @@ def _begin_end(gui, title: str):
     return window
 
 
-def background_colour() -> imgui.ImVec4:
-    """The colour the runner clears the screen with: the style's window background."""
-    c = imgui.get_style().color_(imgui.Col_.window_bg.value)
-    return imgui.ImVec4(c.x, c.y, c.z, 1.0)
+def clear_window_backgrounds() -> None:
+    """Make the style's window and empty-dock backgrounds transparent, and have the runner clear
+    the screen with the window background instead; once per frame (cheap), so that a theme the
+    runner applies later is handled too.
+
+    The full-screen dock space paints the empty-node colour over the whole dock area and the
+    window background over every dock node: two screens of blended pixels under the docked
+    windows, which cost software GL several ms a frame at 1280x800 and are invisible (the clear
+    gives the same colour). Floating windows ask for an opaque background themselves
+    (``_begin_end``); popups, menus and modals use the popup background, which stays.
+    """
+    style = imgui.get_style()
+    c = style.color_(imgui.Col_.window_bg.value)
+    if c.w == 0.0:
+        return
+    hello_imgui.get_runner_params().imgui_window_params.background_color = imgui.ImVec4(
+        c.x, c.y, c.z, 1.0)
+    for col in (imgui.Col_.window_bg, imgui.Col_.docking_empty_bg):
+        k = style.color_(col.value)
+        style.set_color_(col.value, imgui.ImVec4(k.x, k.y, k.z, 0.0))
 
 
 def walkthrough(app) -> None:
