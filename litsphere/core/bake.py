@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from litsphere.core import capture
-from litsphere.core.blur import disk_blur
+from litsphere.core.blur import BlurCache, disk_blur_planes, gaussian_planes
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
 from litsphere.core.fill import PullPushCache, nearest_fill, pull_push_planes, to_hwc
 from litsphere.core.images import SourceImage
@@ -170,32 +170,28 @@ def finish(
     *,
     cache: PullPushCache | None = None,
     dirty: tuple[slice, slice] | None = None,
+    blur_cache: BlurCache | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Premultiplied (R, R, 4) -> (rgb (R, R, 3) float32 after fill and blur, coverage (R, R)).
 
     cache, dirty : see ``fill.pull_push_planes`` (the incremental baker's drag frames).
+    blur_cache : the BlurCache of the previous call: the blur is redone only around the texels
+        whose filled colour changed (``blur.disk_blur_planes``); bit for bit the same result.
     """
     planes = np.asarray(total, dtype=np.float32).transpose(2, 0, 1)  # channel-first view
     coverage = np.clip(planes[3], 0.0, 1.0)
     if settings.fill == "pull-push":
-        rgb = to_hwc(pull_push_planes(planes[:3], coverage, cache=cache, dirty=dirty))
+        filled = pull_push_planes(planes[:3], coverage, cache=cache, dirty=dirty)
     elif settings.fill == "nearest":
-        rgb = nearest_fill(to_hwc(planes[:3]), coverage)
+        filled = np.moveaxis(nearest_fill(to_hwc(planes[:3]), coverage), 2, 0)
     else:
-        rgb = to_hwc(planes[:3])
+        filled = planes[:3]
     if settings.blur > 0.0:
         if settings.fill == "none":
-            from scipy import ndimage
-
-            rgb = np.stack(
-                [
-                    ndimage.gaussian_filter(rgb[..., c], settings.blur, mode="constant")
-                    for c in range(3)
-                ],
-                axis=2,
-            )
+            filled = gaussian_planes(filled, settings.blur, cache=blur_cache)
         else:
-            rgb = disk_blur(rgb, settings.blur)
+            filled = disk_blur_planes(filled, settings.blur, cache=blur_cache)
+    rgb = to_hwc(filled)
     if settings.colour == "srgb":
         rgb = srgb_to_linear(rgb)
     np.clip(rgb, 0.0, 1.0, out=rgb)
@@ -213,7 +209,9 @@ def _srgb_view(image: SourceImage, cache: dict) -> SourceImage:
 
 def usable_triangles(
     sphere: Sphere, images: Mapping, problem=capture.spherical_problem
-) -> tuple[list[tuple[int, capture.SphericalTriangle, capture.PlanarTriangle]], list[str], list[int]]:
+) -> tuple[
+    list[tuple[int, capture.SphericalTriangle, capture.PlanarTriangle]], list[str], list[int]
+]:
     """Which spherical triangles of ``sphere`` can be baked: the rules every bake shares.
 
     A triangle is skipped, with a ``DegenerateWarning`` naming the sphere and its index, when its
@@ -269,6 +267,7 @@ class IncrementalBaker:
         self._problems: dict[bytes, str | None] = {}
         self._result: tuple | None = None  # ((keys, settings, msgs), BakeResult) of the last call
         self._fill_cache = PullPushCache()
+        self._blur_cache = BlurCache()
         self._texel_avg: np.ndarray | None = None  # (4, R, R) means of the sub-sample composite
         self.last_rebaked = 0  #: how many layers the last call had to bake
 
@@ -277,6 +276,7 @@ class IncrementalBaker:
         self._problems.clear()
         self._last = self._split = self._result = self._texel_avg = None
         self._fill_cache = PullPushCache()
+        self._blur_cache = BlurCache()
 
     def bake(self, sphere: Sphere, settings: BakeSettings | None = None) -> BakeResult:
         st = settings or BakeSettings.for_sphere(sphere)
@@ -340,7 +340,13 @@ class IncrementalBaker:
             total, dirty = self._texels(total, k, dirty)
         if previous != st:
             dirty = None  # other settings: the cached first pull level is stale
-        rgb, coverage = finish(total.transpose(1, 2, 0), st, cache=self._fill_cache, dirty=dirty)
+        rgb, coverage = finish(
+            total.transpose(1, 2, 0),
+            st,
+            cache=self._fill_cache,
+            dirty=dirty,
+            blur_cache=self._blur_cache,
+        )
         result = BakeResult(rgb, coverage, msgs, skipped)
         self._result = ((keys, st, msgs), result)
         return result

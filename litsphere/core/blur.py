@@ -1,7 +1,12 @@
-"""Gaussian blur of a lit sphere that respects the disk, and an angular Gaussian for the bench.
+"""Gaussian blur of a lit sphere that respects the disk, its incremental re-blur, and an angular
+Gaussian for the bench.
 
 The blur is a normalized convolution over the disk, G * (x·m) / G * m with m the disk mask, so
 the rim does not darken; texels outside the disk are then re-extended by pull-push from the disk.
+With a :class:`BlurCache` a later call re-blurs only where its input changed: the Gaussian
+(scipy, truncated at 4σ) can change its output only within ``gaussian_radius(σ)`` texels of a
+changed input texel, so the rectangle that holds every changed texel, dilated by that radius, is
+blurred again on a window one more radius wide; the result is bit for bit the full blur.
 """
 
 from __future__ import annotations
@@ -10,8 +15,136 @@ from functools import lru_cache
 
 import numpy as np
 
-from litsphere.core.fill import pull_push, pull_push_planes, to_hwc
+from litsphere.core.fill import PullPushCache, pull_push, pull_push_planes, to_hwc
 from litsphere.core.spheremap import disk_mask, texel_normals
+
+Box = tuple[slice, slice]
+#: scipy.ndimage.gaussian_filter's default truncation, in sigmas.
+TRUNCATE = 4.0
+
+
+def gaussian_radius(sigma: float) -> int:
+    """Half-width in texels of scipy's truncated Gaussian kernel: int(4σ + 0.5)."""
+    return int(TRUNCATE * float(sigma) + 0.5)
+
+
+class BlurCache:
+    """What the previous blur call saw and made, for :func:`disk_blur_planes` and
+    :func:`gaussian_planes`: its input (C, H, W), its blurred planes (C, H, W) before the outward
+    extension, and the extension's pull-push pyramid. ``last_box``: the rectangle the last call
+    re-blurred (None: all of it), for tests and the bench."""
+
+    def __init__(self) -> None:
+        self.key: tuple | None = None
+        self.source: np.ndarray | None = None
+        self.blurred: np.ndarray | None = None
+        self.extend = PullPushCache()
+        self.last_box: Box | None = None
+
+
+def changed_box(new: np.ndarray, old: np.ndarray, where: np.ndarray | None = None) -> Box | None:
+    """The smallest rectangle holding every texel where (C, H, W) ``new`` and ``old`` differ in any
+    channel (bit for bit), only counting texels where the (H, W) bool ``where`` is set; None when
+    none differ."""
+    diff = np.not_equal(new, old).any(axis=0)
+    if where is not None:
+        diff &= where
+    rows = np.flatnonzero(diff.any(axis=1))
+    if len(rows) == 0:
+        return None
+    cols = np.flatnonzero(diff[rows[0] : rows[-1] + 1].any(axis=0))
+    return slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1)
+
+
+def _dilate(box: Box, radius: int, shape: tuple[int, int]) -> Box:
+    rows, cols = box
+    return (
+        slice(max(rows.start - radius, 0), min(rows.stop + radius, shape[0])),
+        slice(max(cols.start - radius, 0), min(cols.stop + radius, shape[1])),
+    )
+
+
+def _gaussian(planes: np.ndarray, sigma: float) -> np.ndarray:
+    """(C, H, W) -> (C, H, W) float32: one scipy Gaussian over the stacked planes (zeros beyond
+    the edges); equal bit for bit to one call per plane."""
+    from scipy import ndimage
+
+    return ndimage.gaussian_filter(
+        np.asarray(planes, dtype=np.float32),
+        (0.0, sigma, sigma),
+        mode="constant",
+        truncate=TRUNCATE,
+    )
+
+
+def _reblur(
+    img: np.ndarray, cache: BlurCache, sigma: float, weight: np.ndarray | None, where=None
+) -> Box | None:
+    """Update ``cache.blurred`` (G * (img · weight)) where img changed since ``cache.source``;
+    returns the updated rectangle (an empty one when nothing changed)."""
+    box = changed_box(img, cache.source, where)
+    if box is None:
+        return slice(0, 0), slice(0, 0)
+    shape = img.shape[1:]
+    radius = gaussian_radius(sigma)
+    out_box = _dilate(box, radius, shape)
+    win = _dilate(out_box, radius, shape)
+    src = img[:, win[0], win[1]]
+    if weight is not None:
+        src = src * weight[win]
+    part = _gaussian(src, sigma)
+    inner = tuple(
+        slice(o.start - w.start, o.stop - w.start) for o, w in zip(out_box, win, strict=True)
+    )
+    cache.blurred[:, out_box[0], out_box[1]] = part[:, inner[0], inner[1]]
+    cache.source[:, box[0], box[1]] = img[:, box[0], box[1]]
+    return out_box
+
+
+def gaussian_planes(
+    planes: np.ndarray, sigma: float, *, cache: BlurCache | None = None
+) -> np.ndarray:
+    """Plain Gaussian of (C, H, W) planes (zeros beyond the edges) -> new (C, H, W) float32; with
+    a cache, only the part that can have changed since the last call is recomputed."""
+    img = np.asarray(planes, dtype=np.float32)
+    key = ("plain", img.shape, float(sigma))
+    if cache is None or cache.key != key:
+        out = _gaussian(img, sigma)
+        if cache is not None:
+            cache.key, cache.source, cache.blurred, cache.last_box = key, img.copy(), out, None
+            return out.copy()
+        return out
+    cache.last_box = _reblur(img, cache, sigma, None)
+    return cache.blurred.copy()
+
+
+def disk_blur_planes(
+    planes: np.ndarray, sigma: float, *, cache: BlurCache | None = None
+) -> np.ndarray:
+    """:func:`disk_blur` on channel-first data: (C, R, R) filled colour -> new (C, R, R) float32.
+
+    cache : with the BlurCache of the previous call, the normalized convolution is recomputed only
+    around the texels inside the disk whose input changed, and the outward extension re-pulls
+    only there; the result is bit for bit that of a call without the cache.
+    """
+    img = np.asarray(planes, dtype=np.float32)
+    if sigma <= 0.0:
+        return img.copy()
+    r = img.shape[1]
+    m, inv_den, inside = _disk_weights(r, float(sigma))
+    key = ("disk", img.shape, float(sigma))
+    dirty: Box | None = None
+    if cache is None or cache.key != key:
+        blurred = _gaussian(img * m, sigma)
+        blurred *= inv_den  # normalized convolution, zero outside the disk
+        if cache is not None:
+            cache.key, cache.source, cache.blurred, cache.last_box = key, img.copy(), blurred, None
+    else:
+        dirty = cache.last_box = _reblur(img, cache, sigma, m, inside)
+        rows, cols = dirty
+        cache.blurred[:, rows, cols] *= inv_den[rows, cols]
+        blurred = cache.blurred
+    return pull_push_planes(blurred, m, cache=cache.extend if cache else None, dirty=dirty)
 
 
 def disk_blur(rgb: np.ndarray, sigma: float) -> np.ndarray:
@@ -21,31 +154,25 @@ def disk_blur(rgb: np.ndarray, sigma: float) -> np.ndarray:
     sigma : Gaussian sigma in texels; 0 returns the input unchanged (as float32).
     Returns (R, R, C) float32, outside the disk extended outwards by pull-push.
     """
-    from scipy import ndimage
-
     img = np.asarray(rgb, dtype=np.float32)
     if sigma <= 0.0:
         return img
-    r = img.shape[0]
-    m, inv_den = _disk_weights(r, float(sigma))
-    planes = np.empty((img.shape[2], r, r), dtype=np.float32)
-    for c in range(img.shape[2]):
-        ndimage.gaussian_filter(img[..., c] * m, sigma, output=planes[c], mode="constant")
-    planes *= inv_den  # normalized convolution, zero outside the disk
-    return to_hwc(pull_push_planes(planes, m))
+    return to_hwc(disk_blur_planes(np.moveaxis(img, 2, 0), sigma))
 
 
 @lru_cache(maxsize=8)
-def _disk_weights(r: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
-    """The disk mask (R, R) float32 and m / (G * m): 1 / blurred mask inside, 0 outside."""
+def _disk_weights(r: int, sigma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The disk mask (R, R) float32, m / (G * m) (1 / blurred mask inside, 0 outside) and the
+    mask as bool."""
     from scipy import ndimage
 
-    m = disk_mask(r).astype(np.float32)
-    den = ndimage.gaussian_filter(m, sigma, mode="constant")
+    inside = disk_mask(r)
+    m = inside.astype(np.float32)
+    den = ndimage.gaussian_filter(m, sigma, mode="constant", truncate=TRUNCATE)
     inv = np.where(m > 0, 1.0 / np.where(den > 1e-12, den, 1.0), 0.0).astype(np.float32)
-    m.setflags(write=False)
-    inv.setflags(write=False)
-    return m, inv
+    for a in (m, inv, inside):
+        a.setflags(write=False)
+    return m, inv, inside
 
 
 def angular_blur(rgb: np.ndarray, sigma_rad: float, *, samples: int = 4096) -> np.ndarray:
