@@ -270,6 +270,8 @@ class IncrementalBaker:
         self._blur_cache = BlurCache()
         self._texel_avg: np.ndarray | None = None  # (4, R, R) means of the sub-sample composite
         self.last_rebaked = 0  #: how many layers the last call had to bake
+        #: The rectangle (rows, cols) the last call re-blurred; None: all of it (or no blur).
+        self.last_reblurred: tuple[slice, slice] | None = None
 
     def clear(self) -> None:
         self._layers.clear()
@@ -332,6 +334,7 @@ class IncrementalBaker:
             and self._result[0] == (keys, st, msgs)
             and self._last is not None
         ):
+            self.last_reblurred = (slice(0, 0), slice(0, 0))
             return self._result[1]  # nothing changed since the last call: the same result
         previous = self._result[0][1] if self._result is not None else None
         k = st.supersample
@@ -347,6 +350,7 @@ class IncrementalBaker:
             dirty=dirty,
             blur_cache=self._blur_cache,
         )
+        self.last_reblurred = self._blur_cache.last_box if st.blur > 0.0 else None
         result = BakeResult(rgb, coverage, msgs, skipped)
         self._result = ((keys, st, msgs), result)
         return result
