@@ -1,4 +1,4 @@
-"""The editor's bake scheduler without a window: drag bakes in the worker thread, exact release."""
+"""The editor's bake scheduler without a window: same-frame drag bakes, exact release in a worker."""
 
 from __future__ import annotations
 
@@ -47,41 +47,78 @@ def nudge(state, k: int) -> None:
     state.changed()
 
 
-def test_drag_bakes_in_the_worker_one_update_behind_and_release_is_exact(setup):
+def test_each_drag_update_shows_that_frames_edit_and_the_release_bake_runs_in_the_worker(setup):
     state, images = setup
     b = Baking()
     assert set(b.update(state, images)) == set(state.project.spheres)  # all baked, on this thread
     name = state.sphere_name
     state.select_spherical(0)
     state.drag = Drag("spherical_vertex", 0)
-    nudge(state, 1)
-    assert b.update(state, images) == []  # handed to the worker, not waited for
-    b.wait()
-    wanted = copy.deepcopy(state.sphere)
-    assert b.update(state, images) == [name]  # the next frame shows it
-    assert b.rgb(name).shape == (LOD, LOD, 3) and not b.full(name)
-    np.testing.assert_array_equal(b.rgb(name), fresh(wanted, images, LOD))
-    # many edits while one bake runs: the newest one is baked next, none is lost
-    for k in range(2, 6):
+    for k in range(1, 5):  # every drag frame: the very edit of that frame, at the drag resolution
         nudge(state, k)
-        b.update(state, images)
-    for _ in range(3):
-        b.wait()
-        b.update(state, images)
-    np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, LOD))
-    # release with a bake still running: the full-resolution bake lands in that very update
-    nudge(state, 6)
+        assert b.update(state, images) == [name] and not b.busy
+        assert b.rgb(name).shape == (LOD, LOD, 3) and not b.full(name)
+        np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, LOD))
+    assert b.update(state, images) == []  # nothing new: nothing baked
+    # release: the exact bake goes to the worker; the drag's image stays until it is in
+    state.drag = None
+    state.commit("Move spherical vertex")
+    assert b.update(state, images) == [] and b.busy and not b.full(name)
+    b.wait()
+    assert b.update(state, images) == [name] and not b.busy
+    assert b.full(name) and b.rgb(name).shape == (RES, RES, 3)
+    np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, RES))
+    assert b.update(state, images) == []
+
+
+def test_a_new_drag_supersedes_the_exact_bake_still_running(setup):
+    state, images = setup
+    b = Baking()
+    b.update(state, images)
+    name = state.sphere_name
+    state.select_spherical(0)
+    state.drag = Drag("spherical_vertex", 0)
+    nudge(state, 1)
     b.update(state, images)
     state.drag = None
     state.commit("Move spherical vertex")
-    assert name in b.update(state, images)
-    assert b.full(name) and b.rgb(name).shape == (RES, RES, 3)
+    b.update(state, images)
+    assert b.busy
+    state.drag = Drag("spherical_vertex", 0)  # grabbed again before the exact bake is in
+    nudge(state, 2)
+    assert b.update(state, images) == [name]
+    b.wait()
+    b.update(state, images)  # the outdated exact bake is dropped: the drag's image stays
+    np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, LOD))
+    state.drag = None
+    state.commit("Move spherical vertex")
+    for _ in range(3):
+        b.update(state, images)
+        b.wait()
+    b.update(state, images)
+    assert b.full(name)
     np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, RES))
-    b.wait()  # the drag's stale bake, if any, is dropped: the full result stays
-    assert b.update(state, images) == [] and b.full(name)
 
 
-def test_synchronous_mode_bakes_every_drag_frame_on_the_calling_thread(setup):
+def test_an_edit_after_release_waits_for_the_worker_and_bakes_exactly(setup):
+    state, images = setup
+    b = Baking()
+    b.update(state, images)
+    name = state.sphere_name
+    state.select_spherical(0)
+    state.drag = Drag("spherical_vertex", 0)
+    nudge(state, 1)
+    b.update(state, images)
+    state.drag = None
+    state.commit("Move spherical vertex")
+    b.update(state, images)
+    nudge(state, 2)  # e.g. a typed value while the exact bake runs: same baker, so it waits
+    assert name in b.update(state, images)
+    assert not b.busy and b.full(name)
+    np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, RES))
+
+
+def test_synchronous_mode_bakes_the_release_on_the_calling_thread(setup):
     state, images = setup
     b = Baking(asynchronous=False)
     b.update(state, images)
@@ -90,9 +127,13 @@ def test_synchronous_mode_bakes_every_drag_frame_on_the_calling_thread(setup):
     nudge(state, 1)
     assert b.update(state, images) == [state.sphere_name]
     np.testing.assert_array_equal(b.rgb(state.sphere_name), fresh(state.sphere, images, LOD))
+    state.drag = None
+    state.commit("Move spherical vertex")
+    assert b.update(state, images) == [state.sphere_name] and b.full(state.sphere_name)
+    np.testing.assert_array_equal(b.rgb(state.sphere_name), fresh(state.sphere, images, RES))
 
 
-def test_full_resolution_drag_in_the_worker_ends_exact(setup):
+def test_full_resolution_drag_needs_no_bake_on_release(setup):
     state, images = setup
     state.view.drag_resolution = 0
     b = Baking()
@@ -100,11 +141,8 @@ def test_full_resolution_drag_in_the_worker_ends_exact(setup):
     state.select_spherical(0)
     state.drag = Drag("spherical_vertex", 0)
     nudge(state, 1)
-    b.update(state, images)
+    assert b.update(state, images) == [state.sphere_name] and b.full(state.sphere_name)
     state.drag = None
     state.commit("Move spherical vertex")
-    for _ in range(3):  # the bake of the final state is the one running: it is taken in
-        b.wait()
-        b.update(state, images)
-    assert b.full(state.sphere_name)
+    assert b.update(state, images) == [] and not b.busy
     np.testing.assert_array_equal(b.rgb(state.sphere_name), fresh(state.sphere, images, RES))

@@ -13,7 +13,9 @@ from editor_helpers import (
     frames,
     menu,
     run_editor,
+    vec,
 )
+from imgui_bundle import imgui
 
 from litsphere.core.images import load_sphere_png
 from litsphere.core.project import Project
@@ -113,6 +115,66 @@ def test_add_triangle_drag_vertex_and_midpoint_instance_undo_redo(display, tmp_p
     assert out["instance"][0] == out["instance"][1]
     for key in ("undo1", "undo2", "undo3", "undo4", "redo1", "redo2"):
         assert out[key], key
+
+
+def test_every_drag_frame_shows_the_sphere_and_preview_of_that_frames_mouse(display, tmp_path):
+    """Item 2: the frame that moves a handle shows the re-baked sphere (at the drag resolution)
+    and a preview rendered from it; the release brings the exact bake in a few frames later."""
+    from litsphere.editor import hemisphere
+    from litsphere.editor.baking import sphere_key
+
+    seen = []  # per frame, once its GUI is built: what the frame is about to show
+
+    def frame_end(app):
+        st, name = app.state, app.state.sphere_name
+        if st.drag is None or name not in app.baking.keys:
+            return
+        mouse = np.array(imgui.get_mouse_pos())
+        seen.append((
+            app.baking.keys[name][0] == sphere_key(st.sphere),  # the shown bake is of this state
+            np.allclose(st.sphere.spherical[0].normals[1], app.disk_view.screen_to_normal(mouse)),
+            app.baking.rgb(name).shape[0],
+            app.preview_uploads == app.gpu.uploads,  # the preview shows that very upload
+            tuple(st.sphere.spherical[0].normals[1]),
+        ))
+
+    out = {}
+
+    def body(ctx, app):
+        frames(ctx, 3)
+        st = app.state
+        st.select_sphere("skin")
+        st.view.drag_resolution = 128
+        frames(ctx, 2)
+        name = st.sphere_name
+        p = hemisphere.vertex_positions(app, st.sphere.spherical[0])[1]
+        ctx.mouse_move_to_pos(vec(p))
+        ctx.mouse_down(0)
+        frames(ctx, 1)
+        app.on_frame_end = frame_end
+        for k in range(1, 6):
+            ctx.mouse_move_to_pos(vec(p + np.array([6.0, 3.0]) * k))
+            frames(ctx, 1)
+        app.on_frame_end = None
+        ctx.mouse_up(0)
+        frames(ctx, 1)
+        out["released_busy_or_full"] = app.baking.busy or app.baking.full(name)
+        for _ in range(100):
+            if not app.baking.busy:
+                break
+            frames(ctx, 1)
+        frames(ctx, 2)
+        out["final"] = (app.baking.full(name), app.baking.keys[name][0] == sphere_key(st.sphere),
+                        app.baking.rgb(name).shape[0], st.sphere.resolution,
+                        app.preview_uploads == app.gpu.uploads)
+
+    run_editor(Project.load(copy_demo(tmp_path, resolution=512)), body)
+    assert len({f[4] for f in seen}) >= 5  # the handle moved in at least five frames
+    for shown_now, at_mouse, res, preview_now, _ in seen:
+        assert shown_now and at_mouse and res == 128 and preview_now
+    assert out["released_busy_or_full"]
+    full, same, res, want, preview_now = out["final"]
+    assert full and same and res == want == 512 and preview_now
 
 
 def ctx_key(letter: str, shift: bool = False):

@@ -7,6 +7,7 @@ import time
 import traceback
 from pathlib import Path
 
+import numpy as np
 from imgui_bundle import hello_imgui, imgui  # imported before glfw (stack notes)
 
 from litsphere.editor import (
@@ -95,7 +96,9 @@ class App:
         self.interactive_scale = 0.5
         self._preview_key = None
         self._preview_tex = None
+        self.preview_uploads = -1
         self.on_frame = None  # optional hook(app) run at the start of every frame (bench, tests)
+        self.on_frame_end = None  # optional hook(app) run once the frame's GUI is built
         self._frame_seen = -1
         self._last_frame = None
         self._last_cpu = 0.0
@@ -198,6 +201,7 @@ class App:
         while self.drops:
             self.guard(files.handle_drop, self, self.drops.pop(0))
         files.poll_native(self)
+        self.guard(self._track_drag)
         self.guard(self._sync_scene)
         self._update_title()
         layout.clear_window_backgrounds()
@@ -206,6 +210,21 @@ class App:
             self.request_close()
         if self.autosave_enabled:
             files.autosave(self)
+
+    def _track_drag(self) -> None:
+        """While a handle is held, move it to this frame's mouse before the bake, so that the
+        frame shows the sphere and the preview of where the handle is (the window that owns the
+        drag applies the same mouse again later, which changes nothing)."""
+        drag = self.state.drag
+        if drag is None or not imgui.is_mouse_down(0):
+            return
+        from litsphere.editor import hemisphere, source_art
+
+        mouse = np.array(imgui.get_mouse_pos())
+        if drag.kind.startswith("spherical"):
+            hemisphere.drag_to(self, mouse)
+        elif drag.kind.startswith("planar"):
+            source_art.drag_to(self, self.art_view.to_image(mouse))
 
     def _sync_scene(self) -> None:
         state, gpu = self.state, self.gpu
@@ -260,6 +279,7 @@ class App:
         tex = gpu.renderer.render(cam, size=(w, h), lookup=v.lookup, msaa=msaa,
                                   background=v.background)
         gpu.ctx.screen.use()
+        self.preview_uploads = gpu.uploads  # which sphere uploads the preview shows
         self.frame_work["preview"] = (time.perf_counter() - t0) * 1000.0
         self._preview_key, self._preview_tex = (key if cached else None), tex
         return tex
@@ -363,6 +383,7 @@ class App:
         # ms at 1280x800). ImGui antialiases its own lines and text, so nothing visible is lost.
         rp.renderer_backend_options.open_gl_options.anti_aliasing_samples = 0
         rp.callbacks.post_init = _post_init
+        rp.callbacks.before_imgui_render = lambda: self.on_frame_end and self.guard(self.on_frame_end, self)
         rp.callbacks.register_tests = _patient_test_engine
         rp.docking_params = layout.docking(self)
         if ini:

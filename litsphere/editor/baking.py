@@ -14,16 +14,17 @@ class Baking:
     """One IncrementalBaker per sphere; a sphere is re-baked only when its JSON or knobs change.
 
     While the user drags a handle only the edited sphere changes, so only it is re-baked, and
-    of it only the triangle being dragged (the baker keeps the other layers). With
+    of it only the triangle being dragged (the baker keeps the other layers). Drag bakes are
+    synchronous: the frame that moved the handle shows the re-baked sphere (the editor calls
+    :meth:`update` after applying the frame's mouse, before drawing). With
     ``state.view.drag_resolution`` set (default 256), a drag bakes the edited sphere at that
     resolution (blur scaled to match) and the release bakes it at its own resolution again.
 
-    With ``asynchronous`` (the default) the drag's re-bakes run in a worker thread (numpy
-    releases the GIL), so the GUI thread draws the frame meanwhile: each frame shows the newest
-    finished bake, one frame behind the mouse, and a new bake starts from the newest edit. A
-    result that an edit outdated while it ran is still shown (it is newer than the last); one
-    that a synchronous bake superseded (the release) is dropped. The bake on release is
-    synchronous and exact, as is every bake outside a drag.
+    With ``asynchronous`` (the default) that exact bake after a drag runs in a worker thread
+    (numpy releases the GIL): the drag's image stays on screen until the exact one is in, a
+    frame or a few later, so releasing the mouse costs no long frame. A worker result that a
+    newer bake of the same sphere superseded is dropped. Every other bake (undo, a typed value,
+    a new triangle, a new knob) is synchronous and exact.
     """
 
     def __init__(self, asynchronous: bool = True):
@@ -41,6 +42,11 @@ class Baking:
         self._job: tuple[Future, str, str, tuple, int] | None = None
         self._generation: dict[str, int] = {}  # bumped by every synchronous bake of a sphere
 
+    @property
+    def busy(self) -> bool:
+        """Whether an exact bake is running in the worker (its result comes in a later update)."""
+        return self._job is not None
+
     def wait(self) -> None:
         """Block until the bake in flight (if any) has finished; its result is taken next update."""
         if self._job is not None:
@@ -54,11 +60,9 @@ class Baking:
         self._job = None
         result, exc, ms = future.result()
         if gen != self._generation.get(name, 0) or name not in state.project.spheres:
-            return  # outdated by the release bake (or the sphere is gone)
+            return  # outdated by a newer bake (or the sphere is gone)
         if exc is not None:
-            state.error(f"lit sphere {name!r} could not be baked: {exc}")
-            self.keys[name] = key
-            self.failed.add(name)
+            self._fail(state, name, key, exc)
             return
         self._accept(state, name, key, result, ms)
         self.worker_ms += ms
@@ -72,10 +76,13 @@ class Baking:
         state.coverage[name] = result.coverage
         state.warnings[name] = list(result.warnings)
 
+    def _fail(self, state, name: str, key: tuple, exc: Exception) -> None:
+        state.error(f"lit sphere {name!r} could not be baked: {exc}")
+        self.keys[name] = key
+        self.failed.add(name)  # reported once; tried again when the sphere changes
+
     def update(self, state, images: dict) -> list[str]:
         """Bake what changed; returns the names of the spheres whose image changed."""
-        from litsphere.core.bake import BakeSettings, IncrementalBaker
-
         changed: list[str] = []
         self.worker_ms = 0.0
         if id(images) != self.images_id:
@@ -87,58 +94,12 @@ class Baking:
             self.images_id = id(images)
             self.revision = -1
         self._take_job(state, changed)
-        if (state.revision == self.revision and self._job is None and not self._behind
+        if (state.revision == self.revision and self._job is None
                 and name_set(state) == set(self.results) | set(self.failed)):
             return changed
         self.revision = state.revision
-        self._behind = False
-        knobs = {"supersample": int(state.view.supersample)}
-        lod = state.view.drag_resolution if state.drag is not None else 0
         for name, sphere in state.project.spheres.items():
-            fast = bool(lod) and name == state.sphere_name and sphere.resolution > lod
-            key = (sphere_key(sphere), tuple(sorted(knobs.items())), fast)
-            if self.keys.get(name) == key and (name in self.results or name in self.failed):
-                continue
-            slot = name + "\0lod" if fast else name  # the full-resolution layers stay cached
-            if self._job is not None and self._job[1] == name:
-                if self._job[3] == key:
-                    continue  # that very bake is running
-                if state.drag is not None and self.asynchronous and self._job[2] == slot:
-                    self._behind = True  # start the newest edit once this one is in
-                    continue
-                self._take_job(state, changed, block=True)  # the baker is ours again
-                if self.keys.get(name) == key:
-                    continue
-            baker = self.bakers.get(slot)
-            if baker is None:
-                baker = self.bakers[slot] = IncrementalBaker(images)
-            try:
-                settings = BakeSettings.for_sphere(sphere, **knobs)
-                if fast:
-                    scale = lod / sphere.resolution
-                    settings = BakeSettings(resolution=lod, blur=sphere.blur * scale,
-                                            fill=sphere.fill, **knobs)
-            except Exception as exc:  # noqa: BLE001 - a bad sphere must not stop the editor
-                state.error(f"lit sphere {name!r} could not be baked: {exc}")
-                self.keys[name] = key
-                self.failed.add(name)  # reported once; tried again when the sphere changes
-                continue
-            dragged = state.drag is not None and name == state.sphere_name
-            if dragged and self.asynchronous and self._job is None:
-                if self._pool is None:
-                    self._pool = ThreadPoolExecutor(1, thread_name_prefix="litsphere-bake")
-                job = self._pool.submit(_bake, baker, copy.deepcopy(sphere), settings)
-                self._job = (job, name, slot, key, self._generation.get(name, 0))
-                continue
-            self._generation[name] = self._generation.get(name, 0) + 1
-            result, exc, ms = _bake(baker, sphere, settings)
-            if exc is not None:
-                state.error(f"lit sphere {name!r} could not be baked: {exc}")
-                self.keys[name] = key
-                self.failed.add(name)  # reported once; tried again when the sphere changes
-                continue
-            self._accept(state, name, key, result, ms)
-            changed.append(name)
+            self._update_sphere(state, images, name, sphere, changed)
         for name in list(self.results):
             if name not in state.project.spheres:
                 self.results.pop(name, None)
@@ -148,9 +109,53 @@ class Baking:
         self.failed &= name_set(state)
         if changed:
             state.bake_ms = sum(self.last_ms.get(n, 0.0) for n in changed)
-        return list(dict.fromkeys(changed))  # a release may take the drag's bake, then bake
+        return list(dict.fromkeys(changed))  # an update may take a worker's bake, then bake
 
-    _behind = False  # an edit waits for the worker: look again next frame even if none follows
+    def _update_sphere(self, state, images, name: str, sphere, changed: list[str]) -> None:
+        from litsphere.core.bake import BakeSettings, IncrementalBaker
+
+        knobs = {"supersample": int(state.view.supersample)}
+        dragged = state.drag is not None and name == state.sphere_name
+        lod = state.view.drag_resolution if dragged else 0
+        fast = bool(lod) and sphere.resolution > lod
+        key = (sphere_key(sphere), tuple(sorted(knobs.items())), fast)
+        if self.keys.get(name) == key and (name in self.results or name in self.failed):
+            return
+        slot = name + "\0lod" if fast else name  # the full-resolution layers stay cached
+        if self._job is not None and self._job[1] == name:
+            if self._job[3] == key:
+                return  # that very bake is running
+            if self._job[2] == slot:
+                self._take_job(state, changed, block=True)  # the baker is ours again
+                if self.keys.get(name) == key:
+                    return
+        try:
+            settings = BakeSettings.for_sphere(sphere, **knobs)
+            if fast:
+                scale = lod / sphere.resolution
+                settings = BakeSettings(resolution=lod, blur=sphere.blur * scale,
+                                        fill=sphere.fill, **knobs)
+        except Exception as exc:  # noqa: BLE001 - a bad sphere must not stop the editor
+            self._fail(state, name, key, exc)
+            return
+        baker = self.bakers.get(slot)
+        if baker is None:
+            baker = self.bakers[slot] = IncrementalBaker(images)
+        shown = self.keys.get(name)
+        after_drag = not dragged and shown is not None and shown[2] and name in self.results
+        if after_drag and self.asynchronous and self._job is None:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(1, thread_name_prefix="litsphere-bake")
+            job = self._pool.submit(_bake, baker, copy.deepcopy(sphere), settings)
+            self._job = (job, name, slot, key, self._generation.get(name, 0))
+            return
+        self._generation[name] = self._generation.get(name, 0) + 1
+        result, exc, ms = _bake(baker, sphere, settings)
+        if exc is not None:
+            self._fail(state, name, key, exc)
+            return
+        self._accept(state, name, key, result, ms)
+        changed.append(name)
 
     def full(self, name: str) -> bool:
         """Whether the result of ``name`` is at the sphere's own resolution (not a drag preview)."""

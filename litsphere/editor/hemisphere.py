@@ -38,7 +38,7 @@ def gui(app) -> None:
     if activated:
         _press(app, mouse)
     elif active and state.drag is not None and state.drag.kind.startswith("spherical"):
-        _drag(app, mouse)
+        drag_to(app, mouse)
     if deactivated and state.drag is not None and state.drag.kind.startswith("spherical"):
         kind = state.drag.kind
         state.drag = None
@@ -153,7 +153,10 @@ def _press(app, mouse: np.ndarray) -> None:
     state.select_spherical(None)
 
 
-def _drag(app, mouse: np.ndarray) -> None:
+def drag_to(app, mouse: np.ndarray) -> None:
+    """Move the dragged spherical handle to the mouse at screen point ``mouse`` (2,); a no-op
+    when it is there already (the editor applies each frame's mouse before baking, then the
+    window applies it again)."""
     state = app.state
     sph, drag = state.spherical, state.drag
     if sph is None:
@@ -161,11 +164,14 @@ def _drag(app, mouse: np.ndarray) -> None:
         return
     n = app.disk_view.screen_to_normal(mouse)
     if drag.kind == "spherical_vertex":
-        sph.normals[drag.index] = n
+        new = sph.normals.copy()
+        new[drag.index] = n
     else:
         grab, original = drag.start
-        sph.normals[:] = clamp_hemisphere(original @ rotation(grab, n).T)
-    state.changed()
+        new = clamp_hemisphere(original @ rotation(grab, n).T)
+    if not np.array_equal(new, sph.normals):
+        sph.normals[:] = new
+        state.changed()
 
 
 def rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -60,7 +60,7 @@ def gui(app) -> None:
     if activated and imgui.is_mouse_down(0):
         _press(app, view.to_image(mouse))
     elif active and state.drag is not None and state.drag.kind.startswith("planar"):
-        _drag(app, view.to_image(mouse))
+        drag_to(app, view.to_image(mouse))
     if deactivated and state.drag is not None and state.drag.kind.startswith("planar"):
         labels = {"planar_vertex": "Move vertex", "planar_mid": "Slide midpoint",
                   "planar_move": "Move triangle"}
@@ -199,18 +199,23 @@ def _press(app, p_img: np.ndarray) -> None:
     state.select_planar(None)
 
 
-def _drag(app, p_img: np.ndarray) -> None:
+def drag_to(app, p_img: np.ndarray) -> None:
+    """Move the dragged planar handle to image point ``p_img`` (2,); a no-op when it is there
+    already (the editor applies each frame's mouse before baking, then the window again)."""
     state = app.state
     planar, drag = state.planar, state.drag
     if planar is None:
         state.drag = None
         return
+    points, mids = planar.points.copy(), planar.midpoints.copy()
     if drag.kind == "planar_vertex":
-        planar.points[drag.index] = p_img + drag.start
+        points[drag.index] = p_img + drag.start
     elif drag.kind == "planar_mid":
         i, j = drag.index, (drag.index + 1) % 3
-        planar.midpoints[i] = geometry.segment_parameter(planar.points[i], planar.points[j], p_img)
+        mids[i] = geometry.segment_parameter(points[i], points[j], p_img)
     elif drag.kind == "planar_move":
         grab, original = drag.start
-        planar.points[:] = original + (p_img - grab)
-    state.changed()
+        points[:] = original + (p_img - grab)
+    if not (np.array_equal(points, planar.points) and np.array_equal(mids, planar.midpoints)):
+        planar.points[:], planar.midpoints[:] = points, mids
+        state.changed()
