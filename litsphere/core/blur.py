@@ -161,16 +161,22 @@ def disk_blur(rgb: np.ndarray, sigma: float) -> np.ndarray:
 
 
 @lru_cache(maxsize=8)
+def disk_region(r: int) -> np.ndarray:
+    """The texels the disk blur reads: ``spheremap.disk_mask(r)``, (R, R) bool, cached, read-only."""
+    return disk_mask(r)
+
+
+@lru_cache(maxsize=8)
 def _disk_weights(r: int, sigma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The disk mask (R, R) float32, m / (G * m) (1 / blurred mask inside, 0 outside) and the
     mask as bool."""
     from scipy import ndimage
 
-    inside = disk_mask(r)
+    inside = disk_region(r)
     m = inside.astype(np.float32)
     den = ndimage.gaussian_filter(m, sigma, mode="constant", truncate=TRUNCATE)
     inv = np.where(m > 0, 1.0 / np.where(den > 1e-12, den, 1.0), 0.0).astype(np.float32)
-    for a in (m, inv, inside):
+    for a in (m, inv):
         a.setflags(write=False)
     return m, inv, inside
 

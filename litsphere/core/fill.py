@@ -175,12 +175,16 @@ def pull_push_planes(
     *,
     cache: PullPushCache | None = None,
     dirty: tuple[slice, slice] | None = None,
+    where: np.ndarray | None = None,
 ) -> np.ndarray:
     """:func:`pull_push` on channel-first data: premultiplied (C, H, W), weight (H, W) ->
     filled (C, H, W) float32. Channel-first so that numpy's inner loops run along rows.
 
     cache, dirty : with a PullPushCache from the previous call, only the rows and columns in
     ``dirty`` (slices of the fine level) are assumed to have changed.
+    where : (H, W) bool or None -- fill only the holes where it is set (the others keep the
+    premultiplied input; the blur, which only reads the disk, passes the disk); when no hole is
+    left the push is skipped. The filled texels are bit for bit those of a call without it.
     """
     p0 = np.asarray(premultiplied, dtype=np.float32)
     w0 = np.clip(np.asarray(weight, dtype=np.float32), 0.0, 1.0)
@@ -189,23 +193,27 @@ def pull_push_planes(
         return p0 / np.where(w0 > 0.0, w0, 1.0)
     # Pull: a pyramid of (premultiplied colour, clamped weight); level 0 is the input itself.
     levels = (cache or PullPushCache()).pull(p0, w0, dirty)
+    need = w0 < 1.0
+    if where is not None:
+        need &= where
+    holes = np.flatnonzero(need)
+    if len(holes) == 0:
+        return p0.copy()
     # Push: x = p + (1 − w)·up(coarser x), from the top down to level 1.
     top = levels[-1]
     x = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
     for q in reversed(levels[:-1]):
         x = _blend(q[:c], q[c], _up2(x, q.shape[1:]))
     # Level 0: texels of weight 1 are the input, bit for bit; only the others need the coarse level.
-    holes = np.flatnonzero(w0 < 1.0)
-    if len(holes) > 0.5 * w0.size:
+    if where is None and len(holes) > 0.5 * w0.size:
         return _blend(p0, w0, _up2(x, w0.shape))
     out = p0.copy()
-    if len(holes):
-        taps = cache.taps_for(holes, w0.shape, x.shape[1:]) if cache is not None else None
-        up = _up_at(x, *np.divmod(holes, w0.shape[1]), taps=taps)
-        keep = 1.0 - w0.ravel().take(holes)
-        for k in range(c):
-            plane = out[k].reshape(-1)
-            plane[holes] = plane.take(holes) + keep * up[k]
+    taps = cache.taps_for(holes, w0.shape, x.shape[1:]) if cache is not None else None
+    up = _up_at(x, *np.divmod(holes, w0.shape[1]), taps=taps)
+    keep = 1.0 - w0.ravel().take(holes)
+    for k in range(c):
+        plane = out[k].reshape(-1)
+        plane[holes] = plane.take(holes) + keep * up[k]
     return out
 
 
