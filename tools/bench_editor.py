@@ -2,10 +2,11 @@
 
 The scene: the 75k-face bunny from the shared data wearing the demo's 'skin' lit sphere at 512²
 (the other demo spheres stay, as in a real session). The Test Engine drags a planar vertex, an
-edge midpoint and a spherical vertex, each over many frames; every frame re-bakes the touched
-triangle (in the worker thread, overlapping the frame; the 'sync' rows bake on the GUI thread
-for comparison), refills, reblurs, uploads and renders the preview. Prints frame-time
-percentiles per phase, with the idle frames of the same run as the baseline.
+edge midpoint and a spherical vertex, each over many frames. Every drag frame moves the handle
+to that frame's mouse, re-bakes what the edit touched (at the drag resolution, on the GUI
+thread), uploads it and renders the preview, all before the frame is drawn; the release's exact
+bake runs in the worker thread. Prints frame-time percentiles per phase, with the idle frames of
+the same run as the baseline, and checks that every drag frame showed its own edit.
 
     xvfb-run -a -s "-screen 0 1600x1000x24" .venv/bin/python tools/bench_editor.py [--frames 60]
 """
@@ -23,6 +24,8 @@ from imgui_bundle.immapp import testing
 
 REPO = Path(__file__).resolve().parents[1]
 BUNNY = REPO.parent / "shared" / "data" / "meshes" / "bunny00.off"
+HEADER = ("phase", "frames", "p50 ms", "p90 ms", "p99 ms", "max ms", "bake p90", "preview p90",
+          "p50 / idle", "<33ms", "CPU p50", "own edit")
 
 
 def build_project(resolution: int):
@@ -41,7 +44,8 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=60, help="frames per dragged handle")
     ap.add_argument("--resolution", type=int, default=512)
     ap.add_argument("--size", default="1280x800", help="window size (default 1280x800)")
-    ap.add_argument("--lod", type=int, default=256, help="drag-time bake resolution to compare")
+    ap.add_argument("--lods", default="0,256,128",
+                    help="drag-time bake resolutions to compare (0: the sphere's own)")
     args = ap.parse_args(argv)
     if not os.environ.get("DISPLAY"):
         print("error: needs a display: run under xvfb-run -a", file=sys.stderr)
@@ -54,14 +58,16 @@ def main(argv=None) -> int:
     app = App(build_project(args.resolution), recover=False, autosave=False)
     w, h = (int(v) for v in args.size.split("x"))
     phases: dict[str, tuple[int, int]] = {}
-    releases: list[tuple[int, int]] = []  # the frames of each mouse-up: the exact full bake
-    revisions: dict[int, int] = {}  # frame -> hash of the edited sphere as the frame began
+    releases: list[tuple[int, int]] = []  # from each mouse-up to the exact bake being in
+    own_edit: dict[int, bool] = {}  # drag frame -> it showed the bake and preview of its state
 
-    def on_frame(a) -> None:
-        sphere = a.state.sphere
-        revisions[a.frame_count] = hash(sphere_key(sphere)) if sphere is not None else 0
+    def frame_end(a) -> None:
+        st, name = a.state, a.state.sphere_name
+        if st.drag is not None and name in a.baking.keys:
+            own_edit[a.frame_count] = (a.baking.keys[name][0] == sphere_key(st.sphere)
+                                       and a.preview_uploads == a.gpu.uploads)
 
-    app.on_frame = on_frame
+    app.on_frame_end = frame_end
 
     def drag(ctx, a, path):
         ctx.mouse_move_to_pos(imgui.ImVec2(*map(float, a)))
@@ -70,12 +76,16 @@ def main(argv=None) -> int:
         for p in path:
             ctx.mouse_move_to_pos(imgui.ImVec2(*map(float, p)))
             ctx.yield_()
-        ctx.yield_()  # the last drag frame's bake comes in
         k = app.frame_count
         ctx.mouse_up(0)
         ctx.yield_()
+        for _ in range(200):
+            if not app.baking.busy:
+                break
+            ctx.yield_()
         ctx.yield_()
         releases.append((k, app.frame_count))
+        return k
 
     def circle(centre, radius, n):
         ang = np.linspace(0, 2 * np.pi, n)
@@ -93,39 +103,25 @@ def main(argv=None) -> int:
         for _ in range(args.frames):
             ctx.yield_()
         phases["idle (baseline)"] = (k, app.frame_count)
-        for lod in (0, args.lod):
+        for lod in (int(v) for v in args.lods.split(",")):
             st.view.drag_resolution = lod
-            tag = "full 512" if lod == 0 else f"drag at {lod}"
+            tag = f"full {args.resolution}" if lod == 0 else f"drag at {lod}"
             verts, mids = source_art.handle_positions(app, st.planar)
             k = app.frame_count
-            drag(ctx, verts[0], circle(verts[0], 25.0, args.frames))
-            phases[f"planar vertex, {tag}"] = (k, releases[-1][0])
+            phases[f"planar vertex, {tag}"] = (k, drag(ctx, verts[0], circle(verts[0], 25.0, args.frames)))
             verts, mids = source_art.handle_positions(app, st.planar)
             edge = verts[1] - verts[0]
-            k = app.frame_count
             ts = 0.5 + 0.35 * np.sin(np.linspace(0, 6.28, args.frames))
-            drag(ctx, mids[0], [verts[0] + edge * t for t in ts])
-            phases[f"midpoint, {tag}"] = (k, releases[-1][0])
+            k = app.frame_count
+            phases[f"midpoint, {tag}"] = (k, drag(ctx, mids[0], [verts[0] + edge * t for t in ts]))
             p = hemisphere.vertex_positions(app, st.spherical)[0]
             k = app.frame_count
-            drag(ctx, p, circle(p, 40.0, args.frames))
-            phases[f"spherical vertex, {tag}"] = (k, releases[-1][0])
-        # the same drags with the bake on the GUI thread (as before the worker thread)
-        app.baking.asynchronous = False
-        verts, mids = source_art.handle_positions(app, st.planar)
-        k = app.frame_count
-        drag(ctx, verts[0], circle(verts[0], 25.0, args.frames))
-        phases[f"planar vertex, {args.lod}, sync bake"] = (k, releases[-1][0])
-        k = app.frame_count
-        drag(ctx, p, circle(p, 40.0, args.frames))
-        phases[f"spherical vertex, {args.lod}, sync"] = (k, releases[-1][0])
-        app.baking.asynchronous = True
-        # the same drag with the Preview window closed: what the 75k-face render costs
+            phases[f"spherical vertex, {tag}"] = (k, drag(ctx, p, circle(p, 40.0, args.frames)))
+        # the same drag with the Preview window closed: what the 75k-face preview costs
         render = app.render_preview
         app.render_preview = lambda *a, **k: None
         k = app.frame_count
-        drag(ctx, p, circle(p, 40.0, args.frames))
-        phases[f"spherical vertex, {args.lod}, no preview"] = (k, releases[-1][0])
+        phases[f"spherical vertex, {tag}, no preview"] = (k, drag(ctx, p, circle(p, 40.0, args.frames)))
         app.render_preview = render
 
     params = app.runner_params(size=(w, h), ini=False)
@@ -134,39 +130,38 @@ def main(argv=None) -> int:
     first = app.frame_count - len(log)  # frame_log[i] is the frame that began at first + i + 1
     print(f"editor frame times: bunny {75408} faces, lit sphere {args.resolution}², window {w}x{h}, "
           f"{os.cpu_count()} CPUs, {_renderer_name(app)}")
-    print("drag rows: frames of a drag (the release frames apart: last row) in which a re-baked")
-    print("sphere came in. bake: the bake itself (in the worker thread while dragging, overlapping")
-    print("the frame; 'sync' rows: on the GUI thread); GUI bake: what the GUI thread spent on it")
-    print("(taking the result in, uploads); preview: its draw calls (llvmpipe rasterizes at swap);")
-    print("CPU: process CPU time per frame, all threads (llvmpipe's too): steadier than wall time")
-    print("on a shared machine; above one core's worth the frame waits for CPU however idle.")
-    print("edits: frames in which the drag changed the sphere; bakes: frames in which a new bake came")
-    print("in (fewer than edits: the worker fell behind and skipped to the newest edit).")
-    print(f"{'phase':32s} {'frames':>6s} {'p50 ms':>8s} {'p90 ms':>8s} {'p99 ms':>8s} {'max ms':>8s}"
-          f" {'bake p90':>9s} {'GUI bake p90':>12s} {'preview p90':>11s} {'p50 / idle':>10s} {'<33ms':>6s} {'CPU p50':>8s}")
+    print("drag rows: the frames of a drag in which the handle moved (the sphere re-baked). bake:")
+    print("the GUI thread's bake and upload; preview: its draw calls; CPU: process CPU time per")
+    print("frame, all threads (llvmpipe's too). own edit: share of the drag frames that showed the")
+    print("sphere and preview of their own edit. release: from mouse-up until the exact bake (in")
+    print("the worker thread) is on screen.")
+    print(" ".join(f"{c:>{32 if i == 0 else 9}s}" if i else f"{c:32s}" for i, c in enumerate(HEADER)))
     base = None
-    rel = [log[max(0, k0 - first): max(0, k1 - first)] for k0, k1 in releases]
-    phases["release (exact full bake)"] = (0, 0)
+    phases["release (exact bake in worker)"] = (0, 0)
     for name, (k0, k1) in phases.items():
-        rows = log[max(0, k0 - first): max(0, k1 - first)]
+        def rows_of(a: int, b: int) -> np.ndarray:
+            return log[max(0, a - first): max(0, b - first)]
         if name.startswith("release"):
-            rows = np.concatenate(rel) if rel else rows
-        # frames in which the drag changed the edited sphere: it keeps up when as many bakes came in
-        edits = sum(revisions.get(f + 1, 0) != revisions.get(f, 0) for f in range(k0, k1))
-        bakes = int(np.sum(rows[:, 3] > 0)) if len(rows) else 0
-        if name != "idle (baseline)":
-            rows = rows[rows[:, 3] > 0]  # frames in which the drag re-baked the sphere
+            rows = np.concatenate([rows_of(a, b) for a, b in releases]) if releases else log[:0]
+            frames = range(0)
+        else:
+            rows = rows_of(k0, k1)
+            frames = range(k0 + 1, k1 + 1)
+        if name != "idle (baseline)" and not name.startswith("release"):
+            keep = rows[:, 3] > 0  # frames in which the drag re-baked the sphere
+            frames = [f for f, kp in zip(frames, keep, strict=False) if kp]
+            rows = rows[keep]
         if len(rows) == 0:
             continue
         ft = rows[:, 0]
         p50, p90, p99 = np.percentile(ft, [50, 90, 99])
         base = p50 if base is None else base
-        bake = np.maximum(rows[:, 5], rows[:, 1])  # worker time, or the GUI thread's when sync
-        print(f"{name:32s} {len(rows):6d} {p50:8.1f} {p90:8.1f} {p99:8.1f} {ft.max():8.1f}"
-              f" {np.percentile(bake, 90):9.1f} {np.percentile(rows[:, 1], 90):12.1f}"
-              f" {np.percentile(rows[:, 2], 90):11.1f}"
-              f" {p50 / base:10.2f} {100.0 * np.mean(ft < 33.0):5.0f}% {np.percentile(rows[:, 4], 50):8.1f}"
-              f" {edits:6d} {bakes:6d}")
+        own = [own_edit[f] for f in frames if f in own_edit and "no preview" not in name]
+        own_s = f"{100.0 * np.mean(own):8.0f}%" if own else f"{'-':>9s}"
+        print(f"{name:32s} {len(rows):9d} {p50:9.1f} {p90:9.1f} {p99:9.1f} {ft.max():9.1f}"
+              f" {np.percentile(rows[:, 1], 90):9.1f} {np.percentile(rows[:, 2], 90):9.1f}"
+              f" {p50 / base:9.2f} {100.0 * np.mean(ft < 33.0):8.0f}% {np.percentile(rows[:, 4], 50):9.1f}"
+              f" {own_s}")
     return 0
 
 
