@@ -3,6 +3,7 @@
     .venv/bin/python tools/bench_bake.py            # times (about a minute on 2 cores)
     .venv/bin/python tools/bench_bake.py --quick    # fewer repeats
     .venv/bin/python tools/bench_bake.py --accuracy # + error against the analytic lit sphere
+    .venv/bin/python tools/bench_bake.py --drag     # only the editor-drag table (re-blur)
 
 Every time is the best of several runs (the machine is shared; the best run is the one least
 disturbed), with the median wall time and the best CPU time of this process beside it. The ratio column compares each row with the *plain* bake
@@ -133,6 +134,78 @@ def rebake_time(
     return t
 
 
+def drag_spheres(res: int) -> list[tuple[str, object, dict]]:
+    """The editor's spheres for the drag rows: the demo's skin (4 spherical triangles instancing
+    one planar one) and the 84-triangle synthetic capture, both at ``res``."""
+    from importlib.resources import files
+    from pathlib import Path
+
+    from litsphere.core.project import Project
+
+    project = Project.load(Path(str(files("litsphere.demo") / "demo.litsphere.json")))
+    skin = project.spheres["skin"]
+    sph, images = synthetic.synthetic_sphere(*DENSITIES[84], resolution=res, art_size=512)
+    return [("demo skin", skin, project.source_images()), ("84 triangles", sph, images)]
+
+
+def vertex_drag_time(sph, images, st: BakeSettings, repeats: int, reblur: bool) -> tuple:
+    """One spherical vertex (S0 of the middle triangle) moves back and forth by 0.02 rad, as an
+    editor drag does; every frame re-bakes one layer."""
+    baker = IncrementalBaker(images, reblur=reblur)
+    baker.bake(sph, st)
+    tri = sph.spherical[len(sph.spherical) // 2]
+    start = tri.normals.copy()
+    moved = start.copy()
+    c, s = np.cos(0.02), np.sin(0.02)
+    moved[0] = np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]]) @ start[0]
+    state = {"i": 0}
+
+    def step():
+        state["i"] += 1
+        tri.normals = moved.copy() if state["i"] % 2 else start.copy()
+        baker.bake(sph, st)
+        assert baker.last_rebaked == 1
+
+    try:
+        return timed(step, repeats * 3)
+    finally:
+        tri.normals = start
+
+
+def drag_rows(repeats: int, res: int = 512) -> list[tuple]:
+    """(sphere, label, (best, median, cpu) ms, full bake's times) for the drag table."""
+    st = BakeSettings(resolution=res, blur=2.0, fill="pull-push")
+    rows = []
+    for name, sph, images in drag_spheres(res):
+        full = timed(lambda sph=sph, images=images: bake_sphere(sph, images, st), repeats)
+        rows.append((name, "full bake (baseline)", full, full))
+        for label, reblur in (
+            ("re-bake one vertex, whole re-blur (before)", False),
+            ("re-bake one vertex, dirty re-blur (after)", True),
+        ):
+            rows.append((name, label, vertex_drag_time(sph, images, st, repeats, reblur), full))
+    return rows
+
+
+def print_drag_rows(rows: list[tuple], res: int = 512) -> None:
+    print(
+        f"\nEditor drag at {res}², fill pull-push + blur σ=2 (IncrementalBaker; ms; × columns "
+        "against the full bake and the 'before' row of the same sphere, on median wall time)\n"
+    )
+    print(
+        "| sphere | bake | ms wall, median | ms wall, best | ms CPU, best | × full bake | × before |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    before = {}
+    for name, label, (best, med, cpu), (_, full_med, _) in rows:
+        if "before" in label:
+            before[name] = med
+        ratio = f"{med / before[name]:.2f}" if name in before else ""
+        print(
+            f"| {name} | {label} | {med:.1f} | {best:.1f} | {cpu:.1f} | {med / full_med:.2f} | {ratio} |"
+        )
+
+
 def accuracy_rows(res: int) -> list[tuple]:
     truth, inside = synthetic.analytic_sphere(res)
     rows = []
@@ -154,6 +227,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="fewer repeats, no 1024² case")
     ap.add_argument("--accuracy", action="store_true", help="also print the accuracy table")
     ap.add_argument("--gpu", action="store_true", help="add rows for the GPU bake (needs EGL)")
+    ap.add_argument(
+        "--drag", action="store_true", help="only the editor-drag table (one vertex, blur 2)"
+    )
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     import os
@@ -163,7 +239,11 @@ def main(argv: list[str] | None = None) -> int:
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"numpy {np.__version__}, load average at start {load:.1f}\n"
     )
-    rows = speed_rows(3 if args.quick else 7, big=not args.quick, gpu=args.gpu)
+    repeats = 3 if args.quick else 7
+    if args.drag:
+        print_drag_rows(drag_rows(repeats))
+        return 0
+    rows = speed_rows(repeats, big=not args.quick, gpu=args.gpu)
     print(
         "| bake | R | triangles | ms wall, best | ms wall, median | ms CPU, best | × plain (CPU) | target (CPU) |"
     )
@@ -176,6 +256,7 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"| {label} | {res}² | {n} | {best:.1f} | {med:.1f} | {cpu:.1f} | {cpu / plain:.2f} | {verdict} |"
         )
+    print_drag_rows(drag_rows(repeats))
     if args.accuracy:
         res = 256
         print(

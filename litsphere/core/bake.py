@@ -258,10 +258,16 @@ class IncrementalBaker:
     layers below and above it. When nothing changed at all, the previous BakeResult itself is
     returned (treat its arrays as read-only). ``images`` maps image names to SourceImage; assign
     ``.images`` to change them.
+
+    The blur is redone only around the texels whose filled colour changed (``blur.BlurCache``),
+    and every result equals a bake from scratch bit for bit. Each call returns new arrays: a
+    result handed to another thread is never written to by a later call.
     """
 
-    def __init__(self, images: Mapping[str, SourceImage]):
+    def __init__(self, images: Mapping[str, SourceImage], *, reblur: bool = True):
         self.images = images
+        #: False: re-blur the whole image every call (what the bench compares the re-blur with).
+        self.reblur = reblur
         self._layers: dict[tuple, Layer | None] = {}
         self._srgb: dict = {}
         self._last: tuple | None = None  # (resolution, keys, layers, total (4, R, R))
@@ -350,9 +356,9 @@ class IncrementalBaker:
             st,
             cache=self._fill_cache,
             dirty=dirty,
-            blur_cache=self._blur_cache,
+            blur_cache=self._blur_cache if self.reblur else None,
         )
-        self.last_reblurred = self._blur_cache.last_box if st.blur > 0.0 else None
+        self.last_reblurred = self._blur_cache.last_box if st.blur > 0.0 and self.reblur else None
         result = BakeResult(rgb, coverage, msgs, skipped)
         self._result = ((keys, st, msgs), result)
         return result
