@@ -12,6 +12,9 @@
 //   ENCODE_SRGB         the shader encodes its linear colour (single-sample frames, into plain
 //                       RGBA8); without it the colour stays linear and an sRGB multisample
 //                       target encodes it, so that the resolve averages in linear light
+//   LOOKUP_BUFFER       the geometry pass of a re-shadable frame: instead of a colour, writes
+//                       the sample's lookup (uv after the lookup, its screen derivatives, the
+//                       part id) into an RGBA32UI target; reshade.glsl shades from it later
 
 #if defined(VERTEX_SHADER)
 uniform mat4 u_modelview;   // model (mesh centre offset) then view; rigid, no scale
@@ -47,6 +50,33 @@ void main() {
 }
 
 #else
+#if defined(LOOKUP_BUFFER)
+uniform uint u_part;  // part id + 1, as in the pick pass; 0 is the background
+out uvec4 f_lookup;
+
+// Two floats as the top 16 bits of each (bfloat16, rounded): 0.4% relative, a lod off by < 0.006.
+uint pack_bf16(vec2 d) {
+    uvec2 b = (floatBitsToUint(d) + 0x8000u) >> 16;
+    return (b.x << 16) | b.y;
+}
+
+// x: uv as two unorm16 (u high), y: part id, z: d(uv)/dx and w: d(uv)/dy as two bfloat16 each
+// (uv units, not a lod: the lit sphere's resolution may change before the re-shade).
+// The derivatives are the ones texture() takes its level of detail from: llvmpipe takes one per
+// 2x2 quad, from the quad's first pixel, while its dFdx is per row (fine); so the first row's
+// dx is this row's less the difference between the rows, dFdy(dx), and the first column's dy
+// likewise. Where dFdx is per quad already, dFdy(dx) is 0 and nothing changes.
+void write_lookup(vec2 uv) {
+    uvec2 q = uvec2(clamp(uv, 0.0, 1.0) * 65535.0 + 0.5);
+    vec2 dx = dFdx(uv);
+    vec2 dy = dFdy(uv);
+    ivec2 odd = ivec2(gl_FragCoord.xy) & 1;
+    dx -= float(odd.y) * dFdy(dx);
+    dy -= float(odd.x) * dFdx(dy);
+    f_lookup = uvec4((q.x << 16) | q.y, u_part, pack_bf16(dx), pack_bf16(dy));
+}
+
+#else
 #if defined(ENCODE_SRGB)
 #include "common.glsl"
 #endif
@@ -68,9 +98,13 @@ uniform vec3 u_colour;  // linear light
 void main() {
     write_colour(u_colour);
 }
+#endif
+#endif
 
-#else
+#if !defined(SOLID_COLOUR)
+#if !defined(LOOKUP_BUFFER)
 uniform sampler2D u_sphere;  // sRGB texture: texture() returns linear light
+#endif
 #if defined(FLAT_NORMALS)
 in vec3 v_position;
 #else
@@ -112,7 +146,11 @@ void main() {
     vec2 xy = sphere_xy(n);
     // Disk (x right, y up) -> texture (s right, t down: row 0 of the image is uploaded first).
     vec2 uv = vec2(0.5 + 0.5 * xy.x, 0.5 - 0.5 * xy.y);
+#if defined(LOOKUP_BUFFER)
+    write_lookup(uv);
+#else
     write_colour(texture(u_sphere, uv).rgb);
+#endif
 }
 #endif
 #endif

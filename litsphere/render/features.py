@@ -12,6 +12,11 @@ Features:
 - ``flat``: facet normals from screen derivatives (a mesh loaded with ``flat=True``);
 - ``solid``: a part with no lit sphere is drawn in one flat colour (no texture);
 - ``pick``: the integer-id pass, planned only when a pick is asked for;
+- ``lookup_buffer``: the geometry pass of a re-shadable frame (``render(...,
+  reuse_geometry=True)``): every part writes its lookup (uv, derivatives, part id) instead of a
+  colour, and a full-screen ``reshade`` pass shades it (:mod:`litsphere.render.reshade`); a
+  later frame with the same geometry runs the ``reshade`` pass alone. Without
+  ``reuse_geometry`` there is no such pass and no lookup target;
 - MSAA: only when ``msaa > 1``: a multisample sRGB target the shader writes linear colour to
   (``encode`` off), a resolve pass that averages in linear light, and a copy of the encoded
   bytes into the plain RGBA8 texture; single-sample frames encode in the shader instead.
@@ -41,9 +46,17 @@ class Variant:
     solid: bool = False
     pick: bool = False
     encode: bool = True
+    lookup_buffer: bool = False
 
     def defines(self) -> dict[str, object]:
         """The feature defines of this variant (absent features are not defined at all)."""
+        if self.lookup_buffer:  # every part writes its lookup: no colour, no texture
+            return {
+                k: True
+                for k, on in (("LOOKUP_PERSPECTIVE", self.perspective), ("FLAT_NORMALS", self.flat),
+                              ("LOOKUP_BUFFER", True))
+                if on
+            }
         names = {
             "LOOKUP_PERSPECTIVE": self.perspective and not (self.solid or self.pick),
             "FLAT_NORMALS": self.flat and not (self.solid or self.pick),
@@ -56,12 +69,14 @@ class Variant:
     @property
     def needs_normals(self) -> bool:
         """Whether the draw reads the mesh's normal buffer."""
+        if self.lookup_buffer:
+            return not self.flat
         return not (self.flat or self.solid or self.pick)
 
     @property
     def needs_texture(self) -> bool:
         """Whether the draw samples a lit sphere."""
-        return not (self.solid or self.pick)
+        return not (self.solid or self.pick or self.lookup_buffer)
 
 
 @dataclass(frozen=True)
@@ -83,6 +98,10 @@ class ScenePlan:
     draws: tuple[Draw, ...]
     msaa: int
     pick: bool = False
+    #: A re-shadable frame (``reuse_geometry``): ``geometry`` says whether its meshes are drawn
+    #: (into the lookup buffer) or the buffer of an earlier frame is re-shaded as it is.
+    reshade: bool = False
+    geometry: bool = True
 
     @property
     def variants(self) -> tuple[Variant, ...]:
@@ -97,9 +116,13 @@ class ScenePlan:
     @property
     def passes(self) -> tuple[str, ...]:
         """GPU passes of the frame: ``pick``; ``colour``; or ``colour``, ``resolve`` (linear
-        light) and ``copy`` (encoded bytes into the plain texture) when multisampled."""
+        light) and ``copy`` (encoded bytes into the plain texture) when multisampled. A
+        re-shadable frame: ``lookup`` (the meshes into the lookup buffer) and ``reshade``, or
+        ``reshade`` alone when the geometry is unchanged (it resolves MSAA itself)."""
         if self.pick:
             return ("pick",)
+        if self.reshade:
+            return ("lookup", "reshade") if self.geometry else ("reshade",)
         return ("colour", "resolve", "copy") if self.msaa > 1 else ("colour",)
 
     def sources(self) -> dict[Variant, tuple[str, str]]:
@@ -127,6 +150,8 @@ def plan_scene(
     ortho: bool = False,
     msaa: int = 1,
     pick: bool = False,
+    reshade: bool = False,
+    geometry: bool = True,
 ) -> ScenePlan:
     """The plan of a frame.
 
@@ -140,6 +165,10 @@ def plan_scene(
         As in :meth:`SceneRenderer.render`.
     pick : bool
         Plan the id pass instead of the colour pass.
+    reshade, geometry : bool
+        A re-shadable frame: every draw writes the lookup buffer (``Variant.lookup_buffer``,
+        whatever its sphere, so that a later assignment needs no redraw) and its ``sphere`` is
+        the one the re-shade uses; ``geometry=False``: the buffer is reused, nothing is drawn.
     """
     check_lookup(lookup)
     if int(msaa) < 1:
@@ -154,9 +183,14 @@ def plan_scene(
                 draws.append(Draw(mi, pi, Variant(pick=True), None, cull))
                 continue
             sphere = sphere_of(mi, part)
-            if sphere is None:
+            if reshade:
+                variant = Variant(perspective=perspective, flat=bool(mesh.flat), encode=False,
+                                  lookup_buffer=True)
+                draws.append(Draw(mi, pi, variant, sphere, cull))
+            elif sphere is None:
                 draws.append(Draw(mi, pi, Variant(solid=True, encode=encode), None, cull))
             else:
                 variant = Variant(perspective=perspective, flat=bool(mesh.flat), encode=encode)
                 draws.append(Draw(mi, pi, variant, sphere, cull))
-    return ScenePlan(draws=tuple(draws), msaa=1 if pick else int(msaa), pick=pick)
+    return ScenePlan(draws=tuple(draws), msaa=1 if pick else int(msaa), pick=pick,
+                     reshade=bool(reshade) and not pick, geometry=bool(geometry) or not reshade)

@@ -19,6 +19,7 @@ from litsphere.render.camera import OrbitCamera
 from litsphere.render.context import with_current_context
 from litsphere.render.features import PROGRAM, ScenePlan, Variant, check_lookup, plan_scene
 from litsphere.render.meshes import Mesh
+from litsphere.render.reshade import MAX_SPHERES, LookupBuffer, geometry_key
 from litsphere.render.shaders import build_program
 
 GL_SRGB8_ALPHA8 = 0x8C43
@@ -82,6 +83,8 @@ class SceneRenderer:
         self._bounds: tuple[np.ndarray, float] | None = None
         self._pick_valid = False
         self.last_plan: ScenePlan | None = None
+        self._lookup: LookupBuffer | None = None  # made by the first reuse_geometry frame
+        self._generation = 0  # set_meshes count (part of the lookup buffer's key)
 
     # -- scene content ------------------------------------------------------------------------------
     @with_current_context
@@ -95,6 +98,9 @@ class SceneRenderer:
                 for b in bufs:
                     b.release()
         self.meshes = list(meshes)
+        self._generation += 1
+        if self._lookup is not None:
+            self._lookup.invalidate()
         self._bounds = None
         self._buffers = [
             [
@@ -237,6 +243,8 @@ class SceneRenderer:
             program["u_projection"].write(proj32)
             if d.variant.pick:
                 program["u_id"].value = float(self._pick_id(d.mesh, d.part))
+            elif d.variant.lookup_buffer:
+                program["u_part"].value = self._pick_id(d.mesh, d.part)
             elif d.variant.solid:
                 program["u_colour"].value = SOLID_GREY
             else:
@@ -256,8 +264,12 @@ class SceneRenderer:
         lookup: str = "plain",
         msaa: int = 4,
         background: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        *,
+        reuse_geometry: bool = False,
     ):
         """Draw the scene; returns the colour ``moderngl.Texture`` (RGBA8, sRGB-encoded values).
+
+        The texture of a given (size, samples) is the same object from frame to frame.
 
         Parameters
         ----------
@@ -269,6 +281,11 @@ class SceneRenderer:
             Samples per pixel (1: no multisampling, no resolve pass); clamped to the driver's max.
         background : (3,) float
             sRGB-encoded colour in [0, 1].
+        reuse_geometry : bool
+            Keep a per-sample lookup buffer (:mod:`litsphere.render.reshade`); a later such frame
+            whose geometry (view, projection, size, samples, lookup, ortho, meshes and their
+            parts) is unchanged draws no mesh and only re-shades it through the current spheres
+            and assignment. False: the normal frame, no lookup buffer.
         """
         check_lookup(lookup)
         w, h = int(size[0]), int(size[1])
@@ -281,6 +298,13 @@ class SceneRenderer:
         plan = self.plan(camera, lookup, samples)
         view, proj = camera.view(), camera.projection(w / h)
         target = self._target((w, h), samples)
+        if reuse_geometry:
+            key = geometry_key(view, proj, (w, h), samples, lookup, camera.ortho,
+                               self._generation, self.meshes)
+            plan = self._reshade_frame(plan, key, (lookup, camera.ortho), view, proj, (w, h),
+                                       samples, target, background)
+            if plan is not None:
+                return self._finish(plan, view, proj, (w, h), target)
         bg = [float(c) for c in background]
         if samples > 1:
             # Linear colour into an sRGB multisample target: the GPU encodes each sample and the
@@ -300,10 +324,41 @@ class SceneRenderer:
             self.ctx.copy_framebuffer(target.mid_fbo, target.ms_fbo)
             self.ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
             self.ctx.copy_framebuffer(target.fbo, target.mid_fbo)
+        return self._finish(plan, view, proj, (w, h), target)
+
+    def _finish(self, plan, view, proj, size, target):
         self.last_plan = plan
-        self._last = (view, proj, (w, h), target)
+        self._last = (view, proj, size, target)
         self._pick_valid = False
         return target.colour
+
+    def _reshade_frame(self, plan, key, lookup_ortho, view, proj, size, samples, target, background):
+        """A re-shadable frame into ``target``: the meshes into the lookup buffer unless ``key``
+        is the buffer's, then the re-shade pass. Returns its plan, or None when the scene uses
+        more lit spheres than the pass takes (the caller draws the normal way)."""
+        if len(plan.textures) > MAX_SPHERES:
+            if self._lookup is not None:
+                self._lookup.invalidate()
+            return None
+        if self._lookup is None:
+            self._lookup = LookupBuffer(self.ctx)
+        buf = self._lookup
+        fbo = buf.target(size, samples)
+        geometry = not buf.valid(key)
+        lookup, ortho = lookup_ortho
+        plan = plan_scene(self.meshes, self.sphere_of, lookup=lookup, ortho=ortho, msaa=samples,
+                          reshade=True, geometry=geometry)
+        if geometry:
+            fbo.use()
+            self.ctx.viewport = (0, 0, size[0], size[1])
+            fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+            self.ctx.enable(self.ctx.DEPTH_TEST)
+            self._draw(plan, view, proj)
+            self.ctx.disable(self.ctx.CULL_FACE)
+            buf.stored(key, self.meshes)
+        spheres = [d.sphere for d in plan.draws]  # one per part id - 1, in draw order
+        buf.shade(target.fbo, size, samples, spheres, self._spheres, background, SOLID_GREY)
+        return plan
 
     @with_current_context
     def read(self) -> np.ndarray:
@@ -374,3 +429,6 @@ class SceneRenderer:
             for obj in self._pick_target:
                 obj.release()
             self._pick_target = None
+        if self._lookup is not None:
+            self._lookup.release()
+            self._lookup = None

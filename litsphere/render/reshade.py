@@ -1,0 +1,168 @@
+"""The lookup buffer of a re-shadable frame and the re-shade pass that colours it (no mesh drawn).
+
+``SceneRenderer.render(..., reuse_geometry=True)`` draws its meshes once into a per-sample
+*lookup buffer* (``matcap.glsl`` with ``LOOKUP_BUFFER``): an ``RGBA32UI`` texture, multisampled
+like the frame, holding per sample
+
+- x: the sphere-map ``uv`` after the plain/perspective/flat lookup, two unorm16 (u in the high
+  half; 1/65535 is 0.03 texel of a 2048² sphere);
+- y: the part id (``1 + parts of the meshes before + part index``; 0: background);
+- z, w: ``d(uv)/dx`` and ``d(uv)/dy`` as two bfloat16 each (the top half of a float32, rounded:
+  0.4% relative, a mip level off by < 0.006), in uv units -- not a lod, since the lit sphere's
+  resolution may change between frames -- so that ``textureGrad`` picks the mip level
+  ``texture()`` picked in the normal pass. (GLSL 330 has no packHalf2x16.)
+
+A later frame with the same :func:`geometry_key` draws no mesh: ``shaders/reshade.glsl`` runs
+one full-screen triangle that maps part id -> slot through the current assignment (a tiny
+``R32UI`` table written per frame), samples the part's sphere, and with MSAA shades each
+sample, quantises it to sRGB8 as the multisample target of the normal pass stores it, averages
+in linear light (the resolve) and encodes once, into the frame's plain RGBA8 texture.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from litsphere.core.colour import srgb_to_linear
+from litsphere.render.shaders import build_program
+
+PROGRAM = "reshade.glsl"
+#: Most lit spheres one re-shaded frame can use (texture units); beyond it render() draws the
+#: normal way.
+MAX_SPHERES = 8
+#: Width of the slot table (part ids wrap onto further rows).
+SLOT_WIDTH = 1024
+_NEAREST = 0x2600
+
+
+def geometry_key(view, proj, size, samples, lookup, ortho, generation, meshes) -> tuple:
+    """Everything the lookup buffer depends on; equal keys mean the buffer can be re-shaded.
+
+    ``view, proj : (4, 4) float64``; ``generation``: the renderer's ``set_meshes`` count;
+    ``meshes``: the renderer's list (each mesh's parts by identity, with what shapes their draw:
+    flat, centre, closed).
+    """
+    parts = tuple(
+        (id(m), bool(m.flat), np.asarray(m.centre, np.float64).tobytes(),
+         tuple((id(p), bool(getattr(p, "closed", False))) for p in m.parts))
+        for m in meshes
+    )
+    return (np.asarray(view, np.float64).tobytes(), np.asarray(proj, np.float64).tobytes(),
+            (int(size[0]), int(size[1])), int(samples), str(lookup), bool(ortho), int(generation),
+            id(meshes), parts)
+
+
+class LookupBuffer:
+    """The lookup target of the last re-shadable frame, its key, and the re-shade pass."""
+
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self.key: tuple | None = None
+        self._keep: object = None  # the meshes list the key names by id (kept alive)
+        self._size: tuple[int, int, int] | None = None
+        self._objects: tuple = ()
+        self.fbo = None
+        self.texture = None
+        self._slots = None
+        self._vaos: dict[int, object] = {}  # id(program) -> empty vertex array
+
+    def invalidate(self) -> None:
+        """Forget the buffer's content (the next re-shadable frame redraws its meshes)."""
+        self.key = None
+        self._keep = None
+
+    def valid(self, key: tuple) -> bool:
+        return self.key is not None and self.key == key
+
+    def target(self, size: tuple[int, int], samples: int):
+        """The lookup framebuffer for (size, samples), made or remade as needed (content
+        invalidated when remade)."""
+        want = (int(size[0]), int(size[1]), int(samples))
+        if self._size != want:
+            self._release_target()
+            tex = self.ctx.texture(size, 4, dtype="u4", samples=samples if samples > 1 else 0)
+            if samples == 1:
+                tex.filter = (_NEAREST, _NEAREST)
+            depth = self.ctx.depth_renderbuffer(size, samples=samples if samples > 1 else 0)
+            self.fbo = self.ctx.framebuffer(color_attachments=[tex], depth_attachment=depth)
+            self.texture = tex
+            self._objects = (self.fbo, tex, depth)
+            self._size = want
+            self.invalidate()
+        return self.fbo
+
+    def stored(self, key: tuple, meshes) -> None:
+        """Record that the buffer now holds the frame of ``key``."""
+        self.key, self._keep = key, meshes
+
+    def _slot_table(self, slots: np.ndarray):
+        """Upload ``slots (n,) uint32`` (slot per part id) as the R32UI table."""
+        n = max(1, len(slots))
+        rows = -(-n // SLOT_WIDTH)
+        width = SLOT_WIDTH if rows > 1 else n
+        data = np.zeros(rows * width, np.uint32)
+        data[: len(slots)] = slots
+        tex = self._slots
+        if tex is None or tex.size != (width, rows):
+            if tex is not None:
+                tex.release()
+            tex = self.ctx.texture((width, rows), 1, dtype="u4")
+            tex.filter = (_NEAREST, _NEAREST)
+            self._slots = tex
+        tex.write(data.tobytes())
+        return tex
+
+    def shade(self, fbo, size, samples, part_spheres, spheres, background_srgb, solid) -> None:
+        """Re-shade the buffer into ``fbo`` (the frame's plain RGBA8 target).
+
+        part_spheres : list of sphere name or None per part id - 1 (None: solid grey)
+        spheres : dict name -> sphere texture
+        background_srgb : (3,) float
+            sRGB-encoded in [0, 1], as ``render()`` takes it; pixels of background only keep the
+            clear colour, and multisampled edges mix in the linear value of its 8-bit code.
+        solid : (3,) float, linear light
+        """
+        background_srgb = [float(c) for c in background_srgb]
+        code = np.clip(np.round(np.asarray(background_srgb) * 255.0), 0, 255) / 255.0
+        background = srgb_to_linear(code)
+        names = list(dict.fromkeys(s for s in part_spheres if s is not None))
+        if len(names) > MAX_SPHERES:
+            raise ValueError(f"a re-shaded frame takes at most {MAX_SPHERES} lit spheres")
+        slot_of = {name: k + 2 for k, name in enumerate(names)}
+        slots = np.array([0] + [1 if s is None else slot_of[s] for s in part_spheres], np.uint32)
+        program = build_program(self.ctx, PROGRAM, {"N_SPHERES": len(names), "SAMPLES": samples})
+        vao = self._vaos.get(id(program))
+        if vao is None:
+            vao = self._vaos[id(program)] = self.ctx.vertex_array(program, [])
+        self.texture.use(location=0)
+        program["u_lookup"].value = 0
+        self._slot_table(slots).use(location=1)
+        program["u_slots"].value = 1
+        for k, name in enumerate(names):
+            spheres[name].use(location=2 + k)
+        if names:
+            program["u_sphere"].write(np.arange(2, 2 + len(names), dtype=np.int32).tobytes())
+        program["u_background"].value = tuple(float(c) for c in background)
+        program["u_solid"].value = tuple(float(c) for c in solid)
+        fbo.use()
+        self.ctx.viewport = (0, 0, int(size[0]), int(size[1]))
+        fbo.clear(*background_srgb, 1.0)  # as the normal pass; pure background is not drawn
+        self.ctx.disable(self.ctx.DEPTH_TEST | self.ctx.CULL_FACE | self.ctx.BLEND)
+        vao.render(self.ctx.TRIANGLES, vertices=3)
+
+    def _release_target(self) -> None:
+        for obj in self._objects:
+            obj.release()
+        self._objects = ()
+        self.fbo = self.texture = None
+        self._size = None
+
+    def release(self) -> None:
+        """Free the buffer, the slot table and the pass's vertex array."""
+        self._release_target()
+        for obj in (self._slots, *self._vaos.values()):
+            if obj is not None:
+                obj.release()
+        self._slots = None
+        self._vaos.clear()
+        self.invalidate()

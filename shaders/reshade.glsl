@@ -1,0 +1,122 @@
+#version 330 core
+// Re-shade of a frame from its lookup buffer (matcap.glsl with LOOKUP_BUFFER wrote it): one
+// full-screen triangle; each sample's part id picks its lit sphere through the *current*
+// assignment (the slot table), and the sphere is sampled with textureGrad at the stored uv and
+// uv derivatives, which is what texture() did in the normal pass. No mesh is drawn.
+//
+// Defines (from litsphere.render.reshade):
+//   N_SPHERES  number of lit spheres bound (0..8): u_sphere[k] is slot k + 2
+//   SAMPLES    samples per pixel of the lookup buffer; > 1: a multisample buffer, each sample
+//              shaded and quantised to sRGB8 as the sRGB multisample target of the normal pass
+//              stores it, then averaged in linear light (the resolve) and encoded once
+
+#if defined(VERTEX_SHADER)
+void main() {
+    // Vertices (-1,-1), (3,-1), (-1,3): one triangle covering the viewport.
+    vec2 p = vec2(float((gl_VertexID & 1) << 2), float((gl_VertexID & 2) << 1)) - 1.0;
+    gl_Position = vec4(p, 0.0, 1.0);
+}
+#endif
+
+#if defined(FRAGMENT_SHADER)
+#include "common.glsl"
+#if SAMPLES > 1
+uniform usampler2DMS u_lookup;
+#else
+uniform usampler2D u_lookup;
+#endif
+// Slot of each part id (texel (id % width, id / width)): 0 background, 1 no sphere (solid
+// grey), k + 2 lit sphere u_sphere[k].
+uniform usampler2D u_slots;
+uniform vec3 u_background;  // linear light (of the 8-bit code the target is cleared to)
+uniform vec3 u_solid;       // linear light
+#if N_SPHERES > 0
+uniform sampler2D u_sphere[N_SPHERES];  // sRGB textures: samples come back in linear light
+#endif
+out vec4 f_colour;
+
+// The linear colour of one lookup sample (matcap.glsl's write_lookup: x uv as two unorm16, y
+// the part id, z/w d(uv)/dx and d(uv)/dy as two bfloat16 each).
+vec3 shade(uvec4 L) {
+    int width = textureSize(u_slots, 0).x;
+    uint slot = texelFetch(u_slots, ivec2(int(L.y) % width, int(L.y) / width), 0).r;
+    if (slot == 0u) {
+        return u_background;
+    }
+    vec3 c = u_solid;
+#if N_SPHERES > 0
+    vec2 uv = vec2(uvec2(L.x >> 16, L.x & 0xFFFFu)) / 65535.0;
+    vec2 dx = uintBitsToFloat(uvec2(L.z & 0xFFFF0000u, L.z << 16));
+    vec2 dy = uintBitsToFloat(uvec2(L.w & 0xFFFF0000u, L.w << 16));
+// Constant indices only (GLSL 330 indexes sampler arrays with constant expressions).
+#define TAP(k) if (slot == uint(k + 2)) { c = textureGrad(u_sphere[k], uv, dx, dy).rgb; }
+    TAP(0)
+#if N_SPHERES > 1
+    TAP(1)
+#endif
+#if N_SPHERES > 2
+    TAP(2)
+#endif
+#if N_SPHERES > 3
+    TAP(3)
+#endif
+#if N_SPHERES > 4
+    TAP(4)
+#endif
+#if N_SPHERES > 5
+    TAP(5)
+#endif
+#if N_SPHERES > 6
+    TAP(6)
+#endif
+#if N_SPHERES > 7
+    TAP(7)
+#endif
+#endif
+    return c;
+}
+
+#if SAMPLES > 1
+// Inverse of encode_srgb (IEC 61966-2-1).
+vec3 decode_srgb(vec3 e) {
+    vec3 lo = e / 12.92;
+    vec3 hi = pow((e + 0.055) / 1.055, vec3(2.4));
+    return mix(hi, lo, vec3(lessThanEqual(e, vec3(0.04045))));
+}
+
+// What an sRGB8 sample stores and the resolve reads back: linear -> 8-bit code -> linear.
+vec3 stored(vec3 linear) {
+    return decode_srgb(floor(encode_srgb(linear) * 255.0 + 0.5) / 255.0);
+}
+#endif
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+#if SAMPLES > 1
+    // The samples of one fragment of the normal pass hold the same lookup: shade each once.
+    uvec4 prev = texelFetch(u_lookup, p, 0);
+    bool empty = prev.y == 0u;
+    vec3 c = stored(shade(prev));
+    vec3 sum = c;
+    for (int s = 1; s < SAMPLES; ++s) {
+        uvec4 L = texelFetch(u_lookup, p, s);
+        if (L != prev) {
+            c = stored(shade(L));
+            prev = L;
+            empty = empty && L.y == 0u;
+        }
+        sum += c;
+    }
+    if (empty) {
+        discard;  // background only: the target was cleared to it, as in the normal pass
+    }
+    f_colour = vec4(encode_srgb(sum / float(SAMPLES)), 1.0);
+#else
+    uvec4 L = texelFetch(u_lookup, p, 0);
+    if (L.y == 0u) {
+        discard;
+    }
+    f_colour = vec4(encode_srgb(shade(L)), 1.0);
+#endif
+}
+#endif
