@@ -146,3 +146,49 @@ def test_full_resolution_drag_needs_no_bake_on_release(setup):
     state.commit("Move spherical vertex")
     assert b.update(state, images) == [] and not b.busy
     np.testing.assert_array_equal(b.rgb(state.sphere_name), fresh(state.sphere, images, RES))
+
+
+def test_auto_drag_resolution_follows_the_frame_budget(setup, monkeypatch):
+    """Auto mode with made-up bake times: the first drag guesses from the exact bake, a drag
+    whose bakes had room starts one level finer next time, two slow bakes drop a level."""
+    from litsphere.editor import baking as baking_module
+
+    state, images = setup
+    state.view.drag_resolution = -1
+    cost = {RES: 40.0, RES // 2: 10.0}  # ms by bake resolution; the budget is 0.9 * 33 = 29.7
+    real = baking_module._bake
+
+    def timed(baker, sphere, settings):
+        result, exc, _ = real(baker, sphere, settings)
+        return result, exc, cost[settings.resolution]
+
+    monkeypatch.setattr(baking_module, "_bake", timed)
+    b = Baking()
+    b.other_ms = 0.0
+    b.update(state, images)
+    name = state.sphere_name
+    assert b.levels(state.sphere) == [RES, RES // 2]  # MIN_DRAG_RESOLUTION = 64
+
+    def drag_frames(n: int, k0: int) -> list[int]:
+        state.drag = Drag("spherical_vertex", 0)
+        shown = []
+        for k in range(n):
+            nudge(state, k0 + k)
+            b.update(state, images)
+            shown.append(b.rgb(name).shape[0])
+        state.drag = None
+        state.commit("Move spherical vertex")
+        b.update(state, images)
+        b.wait()
+        b.update(state, images)
+        assert b.full(name)
+        return shown
+
+    state.select_spherical(0)
+    assert drag_frames(3, 1) == [RES // 2] * 3  # 40 ms at full resolution would not fit
+    cost.update({RES: 12.0, RES // 2: 3.0})
+    assert drag_frames(3, 4) == [RES // 2] * 3  # the last drag's 10 ms leave no room for 4x
+    assert drag_frames(3, 7) == [RES] * 3  # 4 x 3 ms fits: one level finer, the full one
+    cost[RES] = 40.0
+    assert drag_frames(4, 10) == [RES, RES, RES // 2, RES // 2]  # two slow bakes: one down
+    np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, RES))

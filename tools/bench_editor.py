@@ -44,8 +44,8 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=60, help="frames per dragged handle")
     ap.add_argument("--resolution", type=int, default=512)
     ap.add_argument("--size", default="1280x800", help="window size (default 1280x800)")
-    ap.add_argument("--lods", default="0,256,128",
-                    help="drag-time bake resolutions to compare (0: the sphere's own)")
+    ap.add_argument("--lods", default="-1,0,256,128",
+                    help="drag-time bake resolutions to compare (0: the sphere's own, -1: auto)")
     args = ap.parse_args(argv)
     if not os.environ.get("DISPLAY"):
         print("error: needs a display: run under xvfb-run -a", file=sys.stderr)
@@ -105,7 +105,7 @@ def main(argv=None) -> int:
         phases["idle (baseline)"] = (k, app.frame_count)
         for lod in (int(v) for v in args.lods.split(",")):
             st.view.drag_resolution = lod
-            tag = f"full {args.resolution}" if lod == 0 else f"drag at {lod}"
+            tag = {0: f"full {args.resolution}", -1: "auto"}.get(lod, f"drag at {lod}")
             verts, mids = source_art.handle_positions(app, st.planar)
             k = app.frame_count
             phases[f"planar vertex, {tag}"] = (k, drag(ctx, verts[0], circle(verts[0], 25.0, args.frames)))

@@ -17,8 +17,11 @@ class Baking:
     of it only the triangle being dragged (the baker keeps the other layers). Drag bakes are
     synchronous: the frame that moved the handle shows the re-baked sphere (the editor calls
     :meth:`update` after applying the frame's mouse, before drawing). With
-    ``state.view.drag_resolution`` set (default 256), a drag bakes the edited sphere at that
+    ``state.view.drag_resolution`` set (e.g. 256), a drag bakes the edited sphere at that
     resolution (blur scaled to match) and the release bakes it at its own resolution again.
+
+    With ``drag_resolution`` < 0 (auto) the drag resolution follows the frame budget, see
+    :meth:`drag_resolution`.
 
     With ``asynchronous`` (the default) that exact bake after a drag runs in a worker thread
     (numpy releases the GIL): the drag's image stays on screen until the exact one is in, a
@@ -27,7 +30,16 @@ class Baking:
     a new triangle, a new knob) is synchronous and exact.
     """
 
+    #: The frame time a drag should stay under (issue 4: 33 ms), and the smallest drag bake.
+    FRAME_BUDGET_MS = 33.0
+    MIN_DRAG_RESOLUTION = 64
+
     def __init__(self, asynchronous: bool = True):
+        self.other_ms = 15.0  # what a frame costs besides the bake (the App keeps it measured)
+        self.drag_levels: dict[str, int] = {}  # auto mode: the drag resolution of each sphere
+        self._drag_seen: tuple[int, str] | None = None  # (id of the Drag, sphere) being tracked
+        self._drag_ms: list[float] = []  # bake times of the current drag at its level
+        self._over = 0  # consecutive drag bakes over budget
         self.bakers: dict[str, object] = {}
         self.keys: dict[str, tuple] = {}
         self.results: dict[str, object] = {}
@@ -103,9 +115,10 @@ class Baking:
         for name in list(self.results):
             if name not in state.project.spheres:
                 self.results.pop(name, None)
-                self.bakers.pop(name, None)
-                self.bakers.pop(name + "\0lod", None)
+                for slot in [k for k in self.bakers if k == name or k.startswith(name + "\0")]:
+                    self.bakers.pop(slot)
                 self.keys.pop(name, None)
+                self.drag_levels.pop(name, None)
         self.failed &= name_set(state)
         if changed:
             state.bake_ms = sum(self.last_ms.get(n, 0.0) for n in changed)
@@ -116,12 +129,12 @@ class Baking:
 
         knobs = {"supersample": int(state.view.supersample)}
         dragged = state.drag is not None and name == state.sphere_name
-        lod = state.view.drag_resolution if dragged else 0
+        lod = self.drag_resolution(state, name, sphere) if dragged else 0
         fast = bool(lod) and sphere.resolution > lod
-        key = (sphere_key(sphere), tuple(sorted(knobs.items())), fast)
+        key = (sphere_key(sphere), tuple(sorted(knobs.items())), lod if fast else False)
         if self.keys.get(name) == key and (name in self.results or name in self.failed):
             return
-        slot = name + "\0lod" if fast else name  # the full-resolution layers stay cached
+        slot = f"{name}\0{lod}" if fast else name  # each level keeps its layers cached
         if self._job is not None and self._job[1] == name:
             if self._job[3] == key:
                 return  # that very bake is running
@@ -156,6 +169,68 @@ class Baking:
             return
         self._accept(state, name, key, result, ms)
         changed.append(name)
+        if dragged and state.view.drag_resolution < 0:
+            self._adapt(name, sphere, lod or sphere.resolution, ms)
+
+    # ------------------------------------------------------------------ drag resolution
+    @property
+    def budget_ms(self) -> float:
+        """What one drag bake may take so that the frame stays under FRAME_BUDGET_MS."""
+        return max(2.0, 0.9 * self.FRAME_BUDGET_MS - self.other_ms)
+
+    def levels(self, sphere) -> list[int]:
+        """Drag resolutions of a sphere, finest first: its own, halved down to the minimum."""
+        out = [int(sphere.resolution)]
+        while out[-1] // 2 >= self.MIN_DRAG_RESOLUTION:
+            out.append(out[-1] // 2)
+        return out
+
+    def drag_resolution(self, state, name: str, sphere) -> int:
+        """The resolution the edited sphere bakes at during the current drag (0: its own).
+
+        ``view.drag_resolution`` > 0 fixes it, 0 means always the sphere's own, < 0 (auto)
+        keeps the frame in budget: a drag starts at the level its sphere's last drag ended
+        at (one finer when that drag's bakes had room for four times the work; the first
+        drag guesses from the last exact bake), and drops a level when two bakes in a row
+        take more than the budget.
+        """
+        fixed = int(state.view.drag_resolution)
+        if fixed >= 0:
+            return fixed
+        levels = self.levels(sphere)
+        drag_id = (id(state.drag), name)
+        if self._drag_seen != drag_id:
+            self._drag_seen, self._drag_ms, self._over = drag_id, [], 0
+            level = self.drag_levels.get(name)
+            if level is None or level not in levels:
+                level = self._guess(name, levels)
+            elif self._last_median is not None and 4.0 * self._last_median < 0.8 * self.budget_ms:
+                level = levels[max(0, levels.index(level) - 1)]
+            self.drag_levels[name] = level
+        level = self.drag_levels[name]
+        return 0 if level == levels[0] else level
+
+    _last_median: float | None = None  # median bake of the last drag, at its level
+
+    def _guess(self, name: str, levels: list[int]) -> int:
+        """The first drag's level: the finest whose share of the last exact bake (an upper
+        bound: a drag re-bakes one triangle) fits the budget."""
+        full_ms = self.last_ms.get(name)
+        if full_ms is None:
+            return levels[min(1, len(levels) - 1)]
+        for level in levels:
+            if full_ms * (level / levels[0]) ** 2 <= self.budget_ms:
+                return level
+        return levels[-1]
+
+    def _adapt(self, name: str, sphere, level: int, ms: float) -> None:
+        self._drag_ms.append(ms)
+        self._last_median = float(np.median(self._drag_ms))
+        self._over = self._over + 1 if ms > self.budget_ms else 0
+        levels = self.levels(sphere)
+        if self._over >= 2 and level in levels and level != levels[-1]:
+            self.drag_levels[name] = levels[levels.index(level) + 1]
+            self._drag_ms, self._over, self._last_median = [], 0, None
 
     def full(self, name: str) -> bool:
         """Whether the result of ``name`` is at the sphere's own resolution (not a drag preview)."""

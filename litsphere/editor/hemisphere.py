@@ -61,7 +61,8 @@ def _toolbar(app) -> None:
         imgui.text_colored(imgui.ImVec4(1.0, 0.35, 0.3, 1.0), f"degenerate: {problem}")
     if sphere is not None and state.sphere_name in app.baking.results and not app.baking.full(state.sphere_name):
         imgui.same_line()
-        imgui.text_disabled(f"({state.view.drag_resolution} px while dragging)")
+        shown = app.baking.rgb(state.sphere_name)
+        imgui.text_disabled(f"({shown.shape[0]} px while dragging)")
     hover = getattr(app, "hover_normal", None)
     if hover is not None:
         imgui.same_line()

@@ -8,8 +8,9 @@ from imgui_bundle import imgui
 TITLE = "Inspector"
 FILLS = ["pull-push", "none", "nearest"]
 SUPERSAMPLES = [1, 2, 3, 4]
-DRAG_RES = [0, 256, 128]
-DRAG_LABELS = {0: "full resolution", 256: "256 px, then full", 128: "128 px, then full"}
+DRAG_RES = [-1, 0, 256, 128]
+DRAG_LABELS = {-1: "auto (33 ms frames)", 0: "full resolution", 256: "256 px, then full",
+               128: "128 px, then full"}
 
 
 def gui(app) -> None:
@@ -58,7 +59,8 @@ def gui(app) -> None:
         state.view.drag_resolution = DRAG_RES[di]
     if imgui.is_item_hovered():
         imgui.set_tooltip("A drag re-bakes the edited sphere every frame; at a lower resolution "
-                          "it keeps up on slow machines. Releasing bakes at full resolution.")
+                          "it keeps up on slow machines. Releasing bakes at full resolution.\n"
+                          "auto: the finest resolution that keeps frames under 33 ms here.")
     for line in state.warnings.get(state.sphere_name, [])[:4]:
         imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.7, 0.3, 1.0))
         imgui.text_wrapped(line)

@@ -46,7 +46,7 @@ class ViewSettings:
     """Preview and bake knobs that are not part of the project file."""
 
     supersample: int = 1
-    drag_resolution: int = 256  # bake resolution while dragging (0: always full resolution)
+    drag_resolution: int = -1  # bake resolution while dragging (0: full, < 0: auto)
     lookup: str = "plain"
     ortho: bool = False
     yaw: float = 25.0
