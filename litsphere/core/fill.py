@@ -191,14 +191,16 @@ def pull_push_planes(
     c = p0.shape[0]
     if w0.shape[0] == 1 and w0.shape[1] == 1:
         return p0 / np.where(w0 > 0.0, w0, 1.0)
-    # Pull: a pyramid of (premultiplied colour, clamped weight); level 0 is the input itself.
-    levels = (cache or PullPushCache()).pull(p0, w0, dirty)
     need = w0 < 1.0
     if where is not None:
         need &= where
     holes = np.flatnonzero(need)
-    if len(holes) == 0:
+    if len(holes) == 0:  # nothing to fill: no pull, and the cached pyramid is stale from now on
+        if cache is not None:
+            cache.levels = None
         return p0.copy()
+    # Pull: a pyramid of (premultiplied colour, clamped weight); level 0 is the input itself.
+    levels = (cache or PullPushCache()).pull(p0, w0, dirty)
     # Push: x = p + (1 − w)·up(coarser x), from the top down to level 1.
     top = levels[-1]
     x = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
@@ -208,8 +210,10 @@ def pull_push_planes(
     if where is None and len(holes) > 0.5 * w0.size:
         return _blend(p0, w0, _up2(x, w0.shape))
     out = p0.copy()
-    taps = cache.taps_for(holes, w0.shape, x.shape[1:]) if cache is not None else None
-    up = _up_at(x, *np.divmod(holes, w0.shape[1]), taps=taps)
+    if cache is not None:
+        up = _up_at(x, taps=cache.taps_for(holes, w0.shape, x.shape[1:]))
+    else:
+        up = _up_at(x, taps=_tap_indices(*np.divmod(holes, w0.shape[1]), x.shape[1:]))
     keep = 1.0 - w0.ravel().take(holes)
     for k in range(c):
         plane = out[k].reshape(-1)
@@ -231,10 +235,10 @@ def _blend(p: np.ndarray, w: np.ndarray, up: np.ndarray) -> np.ndarray:
     return up
 
 
-def _up_at(x: np.ndarray, j: np.ndarray, i: np.ndarray, taps: tuple | None = None) -> np.ndarray:
-    """The bilinear expansion of coarse x (C, h, w) (as :func:`_up` on both axes) at fine texels
-    (j, i) only: (C, N) float32. ``taps``: the four index arrays of :func:`_tap_indices`."""
-    idx = taps if taps is not None else _tap_indices(j, i, x.shape[1:])
+def _up_at(x: np.ndarray, taps: tuple) -> np.ndarray:
+    """The bilinear expansion of coarse x (C, h, w) (as :func:`_up` on both axes) at N fine
+    texels only: (C, N) float32. ``taps``: their four index arrays from :func:`_tap_indices`."""
+    idx = taps
     q1, q3 = np.float32(0.25), np.float32(0.75)
     out = np.empty((x.shape[0], len(idx[0])), dtype=np.float32)
     for c in range(x.shape[0]):
