@@ -258,17 +258,19 @@ class App:
     def render_preview(self, w: int, h: int, *, cached: bool = False):
         """Render the scene at w x h; with ``cached``, reuse the last frame when nothing changed.
 
-        While something is being dragged the preview renders without MSAA and at
-        ``interactive_scale`` of its size (software GL pays per fragment); once the drag ends it
-        renders again at full size with ``self.msaa`` samples.
+        A steady camera keeps the frame's lookup buffer (``reuse_geometry``): a sphere edit,
+        a drag included, then re-shades the preview at full size and quality without drawing
+        the meshes again. While the camera orbits, every frame draws the meshes, so it renders
+        without MSAA and at ``interactive_scale`` of its size (software GL pays per fragment),
+        and at full quality again once the orbit ends.
         """
         gpu = self.gpu
         if gpu is None or not gpu.renderer.meshes:
             return None
         v = self.state.view
-        interactive = cached and (self.state.drag is not None or self.orbiting)
+        interactive = cached and self.orbiting
         msaa = 1 if interactive else self.msaa
-        if interactive and self.interactive_scale < 1.0:  # fewer fragments while dragging
+        if interactive and self.interactive_scale < 1.0:  # fewer fragments while orbiting
             w = max(16, int(w * self.interactive_scale))
             h = max(16, int(h * self.interactive_scale))
         key = (w, h, v.yaw, v.pitch, v.ortho, v.distance_scale, v.pan, v.lookup, v.background,
@@ -279,7 +281,7 @@ class App:
         t0 = time.perf_counter()
         cam = preview.camera(self)
         tex = gpu.renderer.render(cam, size=(w, h), lookup=v.lookup, msaa=msaa,
-                                  background=v.background)
+                                  background=v.background, reuse_geometry=not interactive)
         gpu.ctx.screen.use()
         self.preview_uploads = gpu.uploads  # which sphere uploads the preview shows
         self.frame_work["preview"] = (time.perf_counter() - t0) * 1000.0
