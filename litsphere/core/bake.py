@@ -20,7 +20,7 @@ import numpy as np
 from litsphere.core import capture
 from litsphere.core.blur import BlurCache, disk_blur_planes, disk_region, gaussian_planes
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
-from litsphere.core.fill import PullPushCache, nearest_fill, pull_push_planes, to_hwc
+from litsphere.core.fill import PullPushCache, nearest_fill_planes, pull_push_planes, to_hwc
 from litsphere.core.images import SourceImage
 from litsphere.core.raster import (  # re-exported: other layers import them from here
     Layer,
@@ -180,12 +180,12 @@ def finish(
     """
     planes = np.asarray(total, dtype=np.float32).transpose(2, 0, 1)  # channel-first view
     coverage = np.clip(planes[3], 0.0, 1.0)
+    # The disk blur reads only the disk: with a blur, holes outside it may be left unfilled.
+    where = disk_region(coverage.shape[0]) if settings.blur > 0.0 else None
     if settings.fill == "pull-push":
-        # The disk blur reads only the disk: the holes outside it are left unfilled.
-        where = disk_region(coverage.shape[0]) if settings.blur > 0.0 else None
         filled = pull_push_planes(planes[:3], coverage, cache=cache, dirty=dirty, where=where)
     elif settings.fill == "nearest":
-        filled = np.moveaxis(nearest_fill(to_hwc(planes[:3]), coverage), 2, 0)
+        filled = nearest_fill_planes(planes[:3], coverage, where=where)
     else:
         filled = planes[:3]
     if settings.blur > 0.0:

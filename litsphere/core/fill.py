@@ -275,13 +275,27 @@ def nearest_fill(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
 
     premultiplied : (H, W, C), weight : (H, W) -> (H, W, C) float32; zeros if nothing is covered.
     """
+    p = np.asarray(premultiplied, dtype=np.float32)
+    return to_hwc(nearest_fill_planes(np.moveaxis(p, 2, 0), weight))
+
+
+def nearest_fill_planes(
+    premultiplied: np.ndarray, weight: np.ndarray, *, where: np.ndarray | None = None
+) -> np.ndarray:
+    """:func:`nearest_fill` on channel-first data: (C, H, W), (H, W) -> (C, H, W) float32.
+
+    where : (H, W) bool or None -- when no hole lies where it is set, the distance transform is
+    skipped and the holes are left as they are (the blur, which reads only the disk, passes it).
+    """
     from scipy import ndimage
 
     p = np.asarray(premultiplied, dtype=np.float32)
     w = np.asarray(weight, dtype=np.float32)
     known = w > 0.0
+    x = p / np.where(known, w, 1.0)
+    if known.all() or (where is not None and known[where].all()):
+        return x
     if not known.any():
         return np.zeros_like(p)
-    x = p / np.where(known, w, 1.0)[..., None]
     _, (jj, ii) = ndimage.distance_transform_edt(~known, return_indices=True)
-    return x[jj, ii]
+    return x[:, jj, ii]
