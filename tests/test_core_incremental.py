@@ -81,7 +81,7 @@ def assert_same(got, want) -> None:
     assert got.skipped == want.skipped
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(
     kind=st.sampled_from(["holey", "holey", "skin"]),
     resolution=st.sampled_from([64, 97, 128, 200]),
@@ -108,14 +108,14 @@ def test_random_edit_sequences_equal_fresh_bakes(kind, resolution, blur, fill, s
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", ["skin", "84"])
-def test_drag_at_512_with_fill_and_blur_is_exact_and_local(case):
+@pytest.mark.parametrize(("case", "supersample"), [("skin", 1), ("84", 1), ("84", 2)])
+def test_drag_at_512_with_fill_and_blur_is_exact_and_local(case, supersample):
     """The bench's case: one spherical vertex dragged over several frames at 512², fill and blur 2."""
     if case == "skin":
         sph, images = demo_skin()
     else:
         sph, images = synthetic.synthetic_sphere(4, 12, 512, 512)
-    stg = BakeSettings(resolution=512, blur=2.0, fill="pull-push")
+    stg = BakeSettings(resolution=512, blur=2.0, fill="pull-push", supersample=supersample)
     baker = IncrementalBaker(images)
     baker.bake(sph, stg)
     tri = sph.spherical[len(sph.spherical) // 2]
