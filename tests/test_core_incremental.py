@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from litsphere.core import synthetic
+from litsphere.core import spheremap, synthetic
 from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
 from litsphere.core.blur import (
     BlurCache,
@@ -210,3 +210,25 @@ def test_plain_gaussian_cache_equals_a_full_gaussian():
     assert not np.array_equal(first, got)
     got[:] = 0.0  # the returned array is the caller's: the cache does not see this
     assert np.array_equal(gaussian_planes(img, 1.5, cache=cache), gaussian_planes(img, 1.5))
+
+
+@pytest.mark.parametrize("fill", ["pull-push", "nearest"])
+def test_opening_and_closing_a_gap_inside_the_disk(fill):
+    """A tiled sphere has no hole inside the disk (the fill skips its push or its distance
+    transform); dragging a triangle away opens one, dragging it back closes it again."""
+    sph, images = synthetic.synthetic_sphere(3, 8, 96, 128, fill=fill, blur=1.0)
+    baker = IncrementalBaker(images)
+    stg = BakeSettings.for_sphere(sph)
+    first = baker.bake(sph, stg)
+    assert (first.coverage[spheremap.disk_mask(96)] == 1.0).all()
+    tri = sph.spherical[10]
+    start = tri.normals.copy()
+    for scale in (0.97, 0.9, 1.0):
+        centre = start.sum(axis=0) / np.linalg.norm(start.sum(axis=0))
+        n = centre + scale * (start - centre)
+        tri.normals = n / np.linalg.norm(n, axis=1, keepdims=True)
+        got = baker.bake(sph, stg)
+        assert_same(got, bake_sphere(sph, images, stg))
+        holes = (got.coverage < 1.0) & spheremap.disk_mask(96)
+        assert holes.any() == (scale < 1.0)
+    assert np.array_equal(got.rgb, first.rgb)
