@@ -36,6 +36,12 @@ class Tolerances:
     #: Slack of the inside test when it runs in float32 over a triangle's bounding box (the bake
     #: does; shared edges stay crack-free because both sides compute exactly negated values).
     inside_slack_f32: float = 1e-6
+    #: A re-shaded frame (``render(reuse_geometry=True)`` with the geometry unchanged) against a
+    #: fresh render of the same scene: largest difference in sRGB codes, and the mean over all
+    #: pixels and channels (uv kept as unorm16 and derivatives as bfloat16; with MSAA the
+    #: GPU's own sRGB encode of each stored sample and its resolve round differently from ours).
+    reshade_max_codes: int = 2
+    reshade_mean_codes: float = 0.15
 
 
 TOL = Tolerances()
