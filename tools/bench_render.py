@@ -6,7 +6,11 @@ Prints three tables (times are medians; the "bare" draw is the same mesh, buffer
 a one-colour program, measured in the same run):
   1. frame time and fps for the bunny (75k faces) and a subdivided bunny (1.2M faces);
   2. smooth-normal computation for 1.2M faces: ours (bincount) vs np.add.at vs trimesh;
-  3. a plain scene (one sphere, plain lookup, no MSAA) vs a scene using every feature.
+  3. a plain scene (one sphere, plain lookup, no MSAA) vs a scene using every feature;
+  4. re-shade (``render(..., reuse_geometry=True)`` with the geometry unchanged, the lit sphere
+     replaced between frames as the editor's drag does) vs a full render, bunny at 640x520.
+
+``--reshade-only`` prints table 4 alone (a few seconds).
 """
 
 from __future__ import annotations
@@ -166,11 +170,60 @@ def bench_features(ctx, size, frames) -> None:
           ["scene", "programs", "textures", "passes", "ms", "ratio"], rows)
 
 
+def bench_reshade(ctx, size, frames) -> None:
+    """Table 4: per frame a new lit sphere (two alternating textures, uploaded outside the
+    timing), then a full render or a re-shade; ctx.finish() around each, in turns."""
+    bunny = load_mesh(SHARED / "meshes" / "bunny00.off")
+    a = load_sphere_png(SHARED / "matcaps" / "clay_studio.png")
+    b = load_sphere_png(SHARED / "matcaps" / "jade.png")
+    r = SceneRenderer(ctx)
+    r.set_meshes([bunny])
+    r.assign(None, "*", "s")
+    rows = []
+    for msaa in (1, 4):
+        for lookup in ("plain", "perspective"):
+            cam = OrbitCamera(yaw=30, pitch=10)
+            times: dict[str, list[float]] = {"full": [], "reshade": [], "first": []}
+            for k in range(frames + 2):
+                for mode in ("full", "reshade"):
+                    r.set_sphere("s", a if k % 2 else b)
+                    reuse = mode == "reshade"
+                    if reuse and k == 0:
+                        r.render(cam, size, lookup, msaa, reuse_geometry=True)  # a new key: draws
+                    ctx.finish()
+                    t = time.perf_counter()
+                    r.render(cam, size, lookup, msaa, reuse_geometry=reuse)
+                    ctx.finish()
+                    if k >= 2:
+                        times[mode].append(time.perf_counter() - t)
+                    assert not reuse or r.last_plan.passes == ("reshade",)
+                cam.yaw += 1e-3  # a new camera: the lookup buffer is redrawn (geometry + re-shade)
+                ctx.finish()
+                t = time.perf_counter()
+                r.render(cam, size, lookup, msaa, reuse_geometry=True)
+                ctx.finish()
+                if k >= 2:
+                    times["first"].append(time.perf_counter() - t)
+            med = {m: 1000 * statistics.median(v) for m, v in times.items()}
+            best = {m: 1000 * min(v) for m, v in times.items()}
+            rows.append([str(msaa), lookup, f"{med['full']:.2f}", f"{med['reshade']:.2f}",
+                         f"{best['reshade']:.2f}", f"{med['reshade'] / med['full']:.2f}",
+                         f"{best['reshade'] / best['full']:.2f}", f"{med['first']:.2f}",
+                         f"{med['first'] / med['full']:.2f}"])
+    r.release()
+    table(f"Re-shade vs full render (bunny00.off, {bunny.face_count:,} faces, {size[0]}x{size[1]}, "
+          f"{frames} frames each, in turns; ms: median unless 'best'; 'geometry changed' = a "
+          "reuse_geometry frame after a camera change: lookup pass + re-shade)",
+          ["msaa", "lookup", "full ms", "reshade ms", "reshade best", "ratio", "best ratio",
+           "geometry changed ms", "its ratio"], rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="fewer frames, 300k-face mesh instead of 1.2M")
     p.add_argument("--size", type=int, default=1024)
     p.add_argument("--frames", type=int, default=20)
+    p.add_argument("--reshade-only", action="store_true", help="only the re-shade table")
     args = p.parse_args(argv)
     frames = 5 if args.quick else args.frames
     ctx = create_headless_context()
@@ -179,10 +232,14 @@ def main(argv: list[str] | None = None) -> int:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"GL: {ctx.info['GL_RENDERER']} | {ctx.info['GL_VERSION']} | {os.cpu_count()} CPUs, "
           f"load average {load:.1f} at start (other processes share the CPUs)")
+    if args.reshade_only:
+        bench_reshade(ctx, (640, 520), frames)
+        return 0
     size = (args.size, args.size)
     bench_frames(ctx, size, frames, args.quick)
     bench_normals(args.quick)
     bench_features(ctx, size, frames)
+    bench_reshade(ctx, (640, 520), frames)
     return 0
 
 

@@ -301,10 +301,10 @@ class SceneRenderer:
         if reuse_geometry:
             key = geometry_key(view, proj, (w, h), samples, lookup, camera.ortho,
                                self._generation, self.meshes)
-            plan = self._reshade_frame(plan, key, (lookup, camera.ortho), view, proj, (w, h),
+            done = self._reshade_frame(plan, key, (lookup, camera.ortho), view, proj, (w, h),
                                        samples, target, background)
-            if plan is not None:
-                return self._finish(plan, view, proj, (w, h), target)
+            if done is not None:
+                return self._finish(done, view, proj, (w, h), target)
         bg = [float(c) for c in background]
         if samples > 1:
             # Linear colour into an sRGB multisample target: the GPU encodes each sample and the

@@ -33,6 +33,8 @@ MAX_SPHERES = 8
 #: Width of the slot table (part ids wrap onto further rows).
 SLOT_WIDTH = 1024
 _NEAREST = 0x2600
+GL_SRGB8_ALPHA8 = 0x8C43
+GL_FRAMEBUFFER_SRGB = 0x8DB9
 
 
 def geometry_key(view, proj, size, samples, lookup, ortho, generation, meshes) -> tuple:
@@ -65,6 +67,8 @@ class LookupBuffer:
         self.texture = None
         self._slots = None
         self._vaos: dict[int, object] = {}  # id(program) -> empty vertex array
+        self._probe: tuple | None = None  # 1x1 sRGB8 framebuffer for _srgb_code
+        self._codes: dict[tuple[float, float, float], tuple[int, int, int]] = {}
 
     def invalidate(self) -> None:
         """Forget the buffer's content (the next re-shadable frame redraws its meshes)."""
@@ -122,9 +126,12 @@ class LookupBuffer:
             clear colour, and multisampled edges mix in the linear value of its 8-bit code.
         solid : (3,) float, linear light
         """
-        background_srgb = [float(c) for c in background_srgb]
-        code = np.clip(np.round(np.asarray(background_srgb) * 255.0), 0, 255) / 255.0
-        background = srgb_to_linear(code)
+        if samples > 1:  # the code the GPU stores for the linear clear colour of the MSAA pass
+            code = self._srgb_code(tuple(float(c) for c in srgb_to_linear(background_srgb)))
+            background_srgb = [c / 255.0 for c in code]
+        else:  # the code of the plain clear (used only on pixels this pass does not write)
+            code = np.clip(np.round(np.asarray(background_srgb, np.float64) * 255.0), 0, 255)
+        background = srgb_to_linear(np.asarray(code, np.float64) / 255.0)
         names = list(dict.fromkeys(s for s in part_spheres if s is not None))
         if len(names) > MAX_SPHERES:
             raise ValueError(f"a re-shaded frame takes at most {MAX_SPHERES} lit spheres")
@@ -137,11 +144,11 @@ class LookupBuffer:
         self.texture.use(location=0)
         program["u_lookup"].value = 0
         self._slot_table(slots).use(location=1)
-        program["u_slots"].value = 1
+        program.get("u_slots", _NoUniform).value = 1
         for k, name in enumerate(names):
             spheres[name].use(location=2 + k)
         if names:
-            program["u_sphere"].write(np.arange(2, 2 + len(names), dtype=np.int32).tobytes())
+            program.get("u_sphere", _NoUniform).write(np.arange(2, 2 + len(names), dtype=np.int32).tobytes())
         program["u_background"].value = tuple(float(c) for c in background)
         program["u_solid"].value = tuple(float(c) for c in solid)
         fbo.use()
@@ -149,6 +156,24 @@ class LookupBuffer:
         fbo.clear(*background_srgb, 1.0)  # as the normal pass; pure background is not drawn
         self.ctx.disable(self.ctx.DEPTH_TEST | self.ctx.CULL_FACE | self.ctx.BLEND)
         vao.render(self.ctx.TRIANGLES, vertices=3)
+
+    def _srgb_code(self, linear: tuple[float, float, float]) -> tuple[int, int, int]:
+        """The sRGB8 code the GPU stores when an sRGB target is cleared to ``linear`` (at a
+        rounding tie it need not be ours); read back once per colour, then cached."""
+        code = self._codes.get(linear)
+        if code is None:
+            if self._probe is None:
+                tex = self.ctx.texture((1, 1), 4, internal_format=GL_SRGB8_ALPHA8)
+                self._probe = (self.ctx.framebuffer(color_attachments=[tex]), tex)
+            fbo = self._probe[0]
+            self.ctx.enable_direct(GL_FRAMEBUFFER_SRGB)
+            fbo.clear(*linear, 1.0)
+            self.ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
+            code = tuple(int(c) for c in fbo.read(components=3)[:3])
+            if len(self._codes) > 64:
+                self._codes.clear()
+            self._codes[linear] = code
+        return code
 
     def _release_target(self) -> None:
         for obj in self._objects:
@@ -160,9 +185,19 @@ class LookupBuffer:
     def release(self) -> None:
         """Free the buffer, the slot table and the pass's vertex array."""
         self._release_target()
-        for obj in (self._slots, *self._vaos.values()):
+        for obj in (self._slots, *self._vaos.values(), *(self._probe or ())):
             if obj is not None:
                 obj.release()
-        self._slots = None
+        self._slots = self._probe = None
         self._vaos.clear()
         self.invalidate()
+
+
+class _NoUniform:
+    """Stands for a uniform the compiler dropped (unused in this variant)."""
+
+    value = None
+
+    @staticmethod
+    def write(data) -> None:
+        pass
