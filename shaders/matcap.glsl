@@ -13,8 +13,8 @@
 //                       RGBA8); without it the colour stays linear and an sRGB multisample
 //                       target encodes it, so that the resolve averages in linear light
 //   LOOKUP_BUFFER       the geometry pass of a re-shadable frame: instead of a colour, writes
-//                       the sample's lookup (uv after the lookup, its screen derivatives, the
-//                       part id) into an RGBA32UI target; reshade.glsl shades from it later
+//                       the sample's lookup (uv after the lookup, its screen footprint, the
+//                       part id) into an RG32UI target; reshade.glsl shades from it later
 
 #if defined(VERTEX_SHADER)
 uniform mat4 u_modelview;   // model (mesh centre offset) then view; rigid, no scale
@@ -51,21 +51,16 @@ void main() {
 
 #else
 #if defined(LOOKUP_BUFFER)
-uniform uint u_part;  // part id + 1, as in the pick pass; 0 is the background
-out uvec4 f_lookup;
+uniform uint u_part;  // part id + 1, as in the pick pass; 0 is the background (< 2^16)
+out uvec2 f_lookup;
 
-// Two floats as the top 16 bits of each (bfloat16, rounded): 0.4% relative, a lod off by < 0.006.
-uint pack_bf16(vec2 d) {
-    uvec2 b = (floatBitsToUint(d) + 0x8000u) >> 16;
-    return (b.x << 16) | b.y;
-}
-
-// x: uv as two unorm16 (u high), y: part id, z: d(uv)/dx and w: d(uv)/dy as two bfloat16 each
-// (uv units, not a lod: the lit sphere's resolution may change before the re-shade).
-// The derivatives are the ones texture() takes its level of detail from: llvmpipe takes one per
-// 2x2 quad, from the quad's first pixel, while its dFdx is per row (fine); so the first row's
-// dx is this row's less the difference between the rows, dFdy(dx), and the first column's dy
-// likewise. Where dFdx is per quad already, dFdy(dx) is 0 and nothing changes.
+// x: uv as two unorm16 (u high); y: the part id (high 16 bits) and the uv footprint
+// rho = max(|d(uv)/dx|, |d(uv)/dy|) as a bfloat16 (the top half of a float32, rounded: 0.4%,
+// a mip level off by < 0.006), in uv units -- not a lod, since the lit sphere's resolution may
+// change before the re-shade. The derivatives are the ones texture() takes its level of detail
+// from: llvmpipe takes one per 2x2 quad, from the quad's first pixel, while its dFdx is per row
+// (fine); so the first row's dx is this row's less the difference between the rows, dFdy(dx),
+// and the first column's dy likewise. Where dFdx is per quad already, dFdy(dx) is 0.
 void write_lookup(vec2 uv) {
     uvec2 q = uvec2(clamp(uv, 0.0, 1.0) * 65535.0 + 0.5);
     vec2 dx = dFdx(uv);
@@ -73,7 +68,8 @@ void write_lookup(vec2 uv) {
     ivec2 odd = ivec2(gl_FragCoord.xy) & 1;
     dx -= float(odd.y) * dFdy(dx);
     dy -= float(odd.x) * dFdx(dy);
-    f_lookup = uvec4((q.x << 16) | q.y, u_part, pack_bf16(dx), pack_bf16(dy));
+    uint rho = (floatBitsToUint(max(length(dx), length(dy))) + 0x8000u) >> 16;
+    f_lookup = uvec2((q.x << 16) | q.y, (u_part << 16) | rho);
 }
 
 #else

@@ -2,10 +2,11 @@
 // Re-shade of a frame from its lookup buffer (matcap.glsl with LOOKUP_BUFFER wrote it): one
 // full-screen triangle; each sample's part id picks its lit sphere through the *current*
 // assignment (the slot table), and the sphere is sampled with textureGrad at the stored uv and
-// uv derivatives, which is what texture() did in the normal pass. No mesh is drawn.
+// footprint, which is what texture() did in the normal pass. No mesh is drawn.
 //
 // Defines (from litsphere.render.reshade):
 //   N_SPHERES  number of lit spheres bound (0..8): u_sphere[k] is slot k + 2
+//   N_SLOTS    length of the slot table u_slots (uvec4s: 4 part ids each)
 //   SAMPLES    samples per pixel of the lookup buffer; > 1: a multisample buffer, each sample
 //              shaded and quantised to sRGB8 as the sRGB multisample target of the normal pass
 //              stores it, then averaged in linear light (the resolve) and encoded once
@@ -25,9 +26,9 @@ uniform usampler2DMS u_lookup;
 #else
 uniform usampler2D u_lookup;
 #endif
-// Slot of each part id (texel (id % width, id / width)): 0 background, 1 no sphere (solid
-// grey), k + 2 lit sphere u_sphere[k].
-uniform usampler2D u_slots;
+// Slot of part id i: u_slots[i / 4][i % 4]; 0 background, 1 no sphere (solid grey), k + 2 the
+// lit sphere u_sphere[k].
+uniform uvec4 u_slots[N_SLOTS];
 uniform vec3 u_background;  // linear light (of the 8-bit code the target is cleared to)
 uniform vec3 u_solid;       // linear light
 #if N_SPHERES > 0
@@ -36,18 +37,21 @@ uniform sampler2D u_sphere[N_SPHERES];  // sRGB textures: samples come back in l
 out vec4 f_colour;
 
 // The linear colour of one lookup sample (matcap.glsl's write_lookup: x uv as two unorm16, y
-// the part id, z/w d(uv)/dx and d(uv)/dy as two bfloat16 each).
-vec3 shade(uvec4 L) {
-    int width = textureSize(u_slots, 0).x;
-    uint slot = texelFetch(u_slots, ivec2(int(L.y) % width, int(L.y) / width), 0).r;
+// the part id and the uv footprint as a bfloat16).
+vec3 shade(uvec2 L) {
+    uint id = L.y >> 16;
+    uint slot = u_slots[id >> 2][id & 3u];
     if (slot == 0u) {
         return u_background;
     }
     vec3 c = u_solid;
 #if N_SPHERES > 0
     vec2 uv = vec2(uvec2(L.x >> 16, L.x & 0xFFFFu)) / 65535.0;
-    vec2 dx = uintBitsToFloat(uvec2(L.z & 0xFFFF0000u, L.z << 16));
-    vec2 dy = uintBitsToFloat(uvec2(L.w & 0xFFFF0000u, L.w << 16));
+    float rho = uintBitsToFloat(L.y << 16);
+    // Isotropic gradients of the stored footprint: the same level of detail (GL's
+    // max(|dx|, |dy|) in texels) as the normal pass's texture() on a square lit sphere.
+    vec2 dx = vec2(rho, 0.0);
+    vec2 dy = vec2(0.0, rho);
 // Constant indices only (GLSL 330 indexes sampler arrays with constant expressions).
 #define TAP(k) if (slot == uint(k + 2)) { c = textureGrad(u_sphere[k], uv, dx, dy).rgb; }
     TAP(0)
@@ -94,12 +98,12 @@ void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
 #if SAMPLES > 1
     // The samples of one fragment of the normal pass hold the same lookup: shade each once.
-    uvec4 prev = texelFetch(u_lookup, p, 0);
-    bool empty = prev.y == 0u;
+    uvec2 prev = texelFetch(u_lookup, p, 0).xy;
+    bool empty = prev.y == 0u;  // background: id 0 (and no footprint)
     vec3 c = stored(shade(prev));
     vec3 sum = c;
     for (int s = 1; s < SAMPLES; ++s) {
-        uvec4 L = texelFetch(u_lookup, p, s);
+        uvec2 L = texelFetch(u_lookup, p, s).xy;
         if (L != prev) {
             c = stored(shade(L));
             prev = L;
@@ -112,7 +116,7 @@ void main() {
     }
     f_colour = vec4(encode_srgb(sum / float(SAMPLES)), 1.0);
 #else
-    uvec4 L = texelFetch(u_lookup, p, 0);
+    uvec2 L = texelFetch(u_lookup, p, 0).xy;
     if (L.y == 0u) {
         discard;
     }

@@ -315,7 +315,7 @@ def test_lookup_variant_sources_without_gpu():
     (v,) = plan.variants
     assert v.lookup_buffer and v.perspective and v.needs_normals and not v.needs_texture
     vs, fs = program_sources(v)
-    assert "uvec4 f_lookup" in fs and "normalize(-v_position)" in fs
+    assert "uvec2 f_lookup" in fs and "normalize(-v_position)" in fs
     assert "sampler2D" not in fs and "encode_srgb" not in fs and "u_colour" not in fs
     again = plan_scene([Mesh()], lambda mi, p: "x", msaa=1, reshade=True, geometry=False)
     assert again.passes == ("reshade",) and again.textures == ("x",)

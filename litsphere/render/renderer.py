@@ -19,7 +19,7 @@ from litsphere.render.camera import OrbitCamera
 from litsphere.render.context import with_current_context
 from litsphere.render.features import PROGRAM, ScenePlan, Variant, check_lookup, plan_scene
 from litsphere.render.meshes import Mesh
-from litsphere.render.reshade import MAX_SPHERES, LookupBuffer, geometry_key
+from litsphere.render.reshade import MAX_IDS, MAX_SPHERES, LookupBuffer, geometry_key
 from litsphere.render.shaders import build_program
 
 GL_SRGB8_ALPHA8 = 0x8C43
@@ -335,8 +335,8 @@ class SceneRenderer:
     def _reshade_frame(self, plan, key, lookup_ortho, view, proj, size, samples, target, background):
         """A re-shadable frame into ``target``: the meshes into the lookup buffer unless ``key``
         is the buffer's, then the re-shade pass. Returns its plan, or None when the scene uses
-        more lit spheres than the pass takes (the caller draws the normal way)."""
-        if len(plan.textures) > MAX_SPHERES:
+        more lit spheres or parts than the pass takes (the caller draws the normal way)."""
+        if len(plan.textures) > MAX_SPHERES or len(plan.draws) + 1 > MAX_IDS:
             if self._lookup is not None:
                 self._lookup.invalidate()
             return None

@@ -1,22 +1,27 @@
 """The lookup buffer of a re-shadable frame and the re-shade pass that colours it (no mesh drawn).
 
 ``SceneRenderer.render(..., reuse_geometry=True)`` draws its meshes once into a per-sample
-*lookup buffer* (``matcap.glsl`` with ``LOOKUP_BUFFER``): an ``RGBA32UI`` texture, multisampled
+*lookup buffer* (``matcap.glsl`` with ``LOOKUP_BUFFER``): an ``RG32UI`` texture, multisampled
 like the frame, holding per sample
 
 - x: the sphere-map ``uv`` after the plain/perspective/flat lookup, two unorm16 (u in the high
   half; 1/65535 is 0.03 texel of a 2048² sphere);
-- y: the part id (``1 + parts of the meshes before + part index``; 0: background);
-- z, w: ``d(uv)/dx`` and ``d(uv)/dy`` as two bfloat16 each (the top half of a float32, rounded:
-  0.4% relative, a mip level off by < 0.006), in uv units -- not a lod, since the lit sphere's
-  resolution may change between frames -- so that ``textureGrad`` picks the mip level
-  ``texture()`` picked in the normal pass. (GLSL 330 has no packHalf2x16.)
+- y: the part id in the high 16 bits (``1 + parts of the meshes before + part index``; 0:
+  background) and in the low 16 the uv *footprint* ``rho = max(|d(uv)/dx|, |d(uv)/dy|)`` as a
+  bfloat16 (the top half of a float32, rounded: 0.4% relative, a mip level off by < 0.006). It
+  is in uv units -- not a lod, since the lit sphere's resolution may change between frames --
+  and taken from the derivatives ``texture()`` uses for its level of detail, so that
+  ``textureGrad(uv, (rho, 0), (0, rho))`` picks the mip level of the normal pass on a square
+  sphere (GL's lod is log2 of the longer gradient in texels). The full gradients fit in an
+  RGBA32UI buffer; the two-word one is measurably cheaper to fetch on llvmpipe and gave the same
+  images here.
 
 A later frame with the same :func:`geometry_key` draws no mesh: ``shaders/reshade.glsl`` runs
-one full-screen triangle that maps part id -> slot through the current assignment (a tiny
-``R32UI`` table written per frame), samples the part's sphere, and with MSAA shades each
-sample, quantises it to sRGB8 as the multisample target of the normal pass stores it, averages
-in linear light (the resolve) and encodes once, into the frame's plain RGBA8 texture.
+one full-screen triangle that maps part id -> slot through the current assignment (a uniform
+table written per frame), samples the part's sphere, and with MSAA shades each distinct sample,
+quantises it to sRGB8 as the multisample target of the normal pass stores it, averages in
+linear light (the resolve) and encodes once, into the frame's plain RGBA8 texture. Pixels of
+background only are not written: the target is cleared to the background as in the normal pass.
 """
 
 from __future__ import annotations
@@ -30,8 +35,9 @@ PROGRAM = "reshade.glsl"
 #: Most lit spheres one re-shaded frame can use (texture units); beyond it render() draws the
 #: normal way.
 MAX_SPHERES = 8
-#: Width of the slot table (part ids wrap onto further rows).
-SLOT_WIDTH = 1024
+#: Most part ids (all meshes' parts + 1) the slot table takes; beyond it render() draws the
+#: normal way. 512 uints in 128 uvec4s keep within GL 3.3's 1024 fragment uniform components.
+MAX_IDS = 512
 _NEAREST = 0x2600
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_FRAMEBUFFER_SRGB = 0x8DB9
@@ -65,7 +71,6 @@ class LookupBuffer:
         self._objects: tuple = ()
         self.fbo = None
         self.texture = None
-        self._slots = None
         self._vaos: dict[int, object] = {}  # id(program) -> empty vertex array
         self._probe: tuple | None = None  # 1x1 sRGB8 framebuffer for _srgb_code
         self._codes: dict[tuple[float, float, float], tuple[int, int, int]] = {}
@@ -84,7 +89,7 @@ class LookupBuffer:
         want = (int(size[0]), int(size[1]), int(samples))
         if self._size != want:
             self._release_target()
-            tex = self.ctx.texture(size, 4, dtype="u4", samples=samples if samples > 1 else 0)
+            tex = self.ctx.texture(size, 2, dtype="u4", samples=samples if samples > 1 else 0)
             if samples == 1:
                 tex.filter = (_NEAREST, _NEAREST)
             depth = self.ctx.depth_renderbuffer(size, samples=samples if samples > 1 else 0)
@@ -98,23 +103,6 @@ class LookupBuffer:
     def stored(self, key: tuple, meshes) -> None:
         """Record that the buffer now holds the frame of ``key``."""
         self.key, self._keep = key, meshes
-
-    def _slot_table(self, slots: np.ndarray):
-        """Upload ``slots (n,) uint32`` (slot per part id) as the R32UI table."""
-        n = max(1, len(slots))
-        rows = -(-n // SLOT_WIDTH)
-        width = SLOT_WIDTH if rows > 1 else n
-        data = np.zeros(rows * width, np.uint32)
-        data[: len(slots)] = slots
-        tex = self._slots
-        if tex is None or tex.size != (width, rows):
-            if tex is not None:
-                tex.release()
-            tex = self.ctx.texture((width, rows), 1, dtype="u4")
-            tex.filter = (_NEAREST, _NEAREST)
-            self._slots = tex
-        tex.write(data.tobytes())
-        return tex
 
     def shade(self, fbo, size, samples, part_spheres, spheres, background_srgb, solid) -> None:
         """Re-shade the buffer into ``fbo`` (the frame's plain RGBA8 target).
@@ -133,24 +121,28 @@ class LookupBuffer:
             code = np.clip(np.round(np.asarray(background_srgb, np.float64) * 255.0), 0, 255)
         background = srgb_to_linear(np.asarray(code, np.float64) / 255.0)
         names = list(dict.fromkeys(s for s in part_spheres if s is not None))
-        if len(names) > MAX_SPHERES:
-            raise ValueError(f"a re-shaded frame takes at most {MAX_SPHERES} lit spheres")
+        if len(names) > MAX_SPHERES or len(part_spheres) + 1 > MAX_IDS:
+            raise ValueError(f"a re-shaded frame takes at most {MAX_SPHERES} lit spheres and "
+                             f"{MAX_IDS - 1} parts")
         slot_of = {name: k + 2 for k, name in enumerate(names)}
-        slots = np.array([0] + [1 if s is None else slot_of[s] for s in part_spheres], np.uint32)
-        program = build_program(self.ctx, PROGRAM, {"N_SPHERES": len(names), "SAMPLES": samples})
+        n_slots = 1 << max(0, (len(part_spheres) // 4).bit_length())  # uvec4s, a power of 2
+        slots = np.zeros(4 * n_slots, np.uint32)
+        slots[1 : 1 + len(part_spheres)] = [1 if s is None else slot_of[s] for s in part_spheres]
+        program = build_program(self.ctx, PROGRAM, {"N_SPHERES": len(names), "SAMPLES": samples,
+                                                    "N_SLOTS": n_slots})
         vao = self._vaos.get(id(program))
         if vao is None:
             vao = self._vaos[id(program)] = self.ctx.vertex_array(program, [])
         self.texture.use(location=0)
-        program["u_lookup"].value = 0
-        self._slot_table(slots).use(location=1)
-        program.get("u_slots", _NoUniform).value = 1
+        program.get("u_lookup", _NoUniform).value = 0
+        program.get("u_slots", _NoUniform).write(slots.tobytes())
         for k, name in enumerate(names):
-            spheres[name].use(location=2 + k)
+            spheres[name].use(location=1 + k)
         if names:
-            program.get("u_sphere", _NoUniform).write(np.arange(2, 2 + len(names), dtype=np.int32).tobytes())
-        program["u_background"].value = tuple(float(c) for c in background)
-        program["u_solid"].value = tuple(float(c) for c in solid)
+            units = np.arange(1, 1 + len(names), dtype=np.int32)
+            program.get("u_sphere", _NoUniform).write(units.tobytes())
+        program.get("u_background", _NoUniform).value = tuple(float(c) for c in background)
+        program.get("u_solid", _NoUniform).value = tuple(float(c) for c in solid)
         fbo.use()
         self.ctx.viewport = (0, 0, int(size[0]), int(size[1]))
         fbo.clear(*background_srgb, 1.0)  # as the normal pass; pure background is not drawn
@@ -185,10 +177,9 @@ class LookupBuffer:
     def release(self) -> None:
         """Free the buffer, the slot table and the pass's vertex array."""
         self._release_target()
-        for obj in (self._slots, *self._vaos.values(), *(self._probe or ())):
-            if obj is not None:
-                obj.release()
-        self._slots = self._probe = None
+        for obj in (*self._vaos.values(), *(self._probe or ())):
+            obj.release()
+        self._probe = None
         self._vaos.clear()
         self.invalidate()
 
