@@ -1,12 +1,13 @@
 #version 330 core
 // Re-shade of a frame from its lookup buffer (matcap.glsl with LOOKUP_BUFFER wrote it): one
 // full-screen triangle; each sample's part id picks its lit sphere through the *current*
-// assignment (the slot table), and the sphere is sampled with textureGrad at the stored uv and
+// assignment (id masks or a slot table), and the sphere is sampled with textureGrad at the stored uv and
 // footprint, which is what texture() did in the normal pass. No mesh is drawn.
 //
 // Defines (from litsphere.render.reshade):
 //   N_SPHERES  number of lit spheres bound (0..8): u_sphere[k] is slot k + 2
-//   N_SLOTS    length of the slot table u_slots (uvec4s: 4 part ids each)
+//   N_SLOTS    more than 31 parts: length of the slot table u_slots (uvec4s: 4 part ids each);
+//              else one bit mask of part ids per sphere, u_mask
 //   SAMPLES    samples per pixel of the lookup buffer; > 1: a multisample buffer, each sample
 //              shaded and quantised to sRGB8 as the sRGB multisample target of the normal pass
 //              stores it, then averaged in linear light (the resolve) and encoded once
@@ -26,9 +27,17 @@ uniform usampler2DMS u_lookup;
 #else
 uniform usampler2D u_lookup;
 #endif
-// Slot of part id i: u_slots[i / 4][i % 4]; 0 background, 1 no sphere (solid grey), k + 2 the
+#if defined(N_SLOTS)
+// Many parts: slot of part id i is u_slots[i / 4][i % 4]: 1 no sphere (solid grey), k + 2 the
 // lit sphere u_sphere[k].
 uniform uvec4 u_slots[N_SLOTS];
+#define WEARS(k) (slot == uint(k + 2))
+#elif N_SPHERES > 0
+// At most 31 parts: bit i of u_mask[k] says that part id i wears u_sphere[k] (a uniform read
+// with a constant index; a table indexed per pixel costs about 1 ms a frame on llvmpipe).
+uniform uint u_mask[N_SPHERES];
+#define WEARS(k) (((u_mask[k] >> id) & 1u) != 0u)
+#endif
 uniform vec3 u_background;  // linear light (of the 8-bit code the target is cleared to)
 uniform vec3 u_solid;       // linear light
 #if N_SPHERES > 0
@@ -40,10 +49,12 @@ out vec4 f_colour;
 // the part id and the uv footprint as a bfloat16).
 vec3 shade(uvec2 L) {
     uint id = L.y >> 16;
-    uint slot = u_slots[id >> 2][id & 3u];
-    if (slot == 0u) {
+    if (id == 0u) {
         return u_background;
     }
+#if defined(N_SLOTS)
+    uint slot = u_slots[id >> 2][id & 3u];
+#endif
     vec3 c = u_solid;
 #if N_SPHERES > 0
     vec2 uv = vec2(uvec2(L.x >> 16, L.x & 0xFFFFu)) / 65535.0;
@@ -53,7 +64,7 @@ vec3 shade(uvec2 L) {
     vec2 dx = vec2(rho, 0.0);
     vec2 dy = vec2(0.0, rho);
 // Constant indices only (GLSL 330 indexes sampler arrays with constant expressions).
-#define TAP(k) if (slot == uint(k + 2)) { c = textureGrad(u_sphere[k], uv, dx, dy).rgb; }
+#define TAP(k) if (WEARS(k)) { c = textureGrad(u_sphere[k], uv, dx, dy).rgb; }
     TAP(0)
 #if N_SPHERES > 1
     TAP(1)
@@ -97,22 +108,39 @@ vec3 stored(vec3 linear) {
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
 #if SAMPLES > 1
-    // The samples of one fragment of the normal pass hold the same lookup: shade each once.
-    uvec2 prev = texelFetch(u_lookup, p, 0).xy;
-    bool empty = prev.y == 0u;  // background: id 0 (and no footprint)
-    vec3 c = stored(shade(prev));
-    vec3 sum = c;
-    for (int s = 1; s < SAMPLES; ++s) {
-        uvec2 L = texelFetch(u_lookup, p, s).xy;
-        if (L != prev) {
-            c = stored(shade(L));
-            prev = L;
-            empty = empty && L.y == 0u;
-        }
-        sum += c;
+    // The samples of one fragment of the normal pass hold the same lookup: each distinct
+    // lookup is shaded once (a pixel rarely holds more than two), lanes leave the loop together.
+    uvec2 L[SAMPLES];
+    bool done[SAMPLES];
+    bool empty = true;
+    for (int s = 0; s < SAMPLES; ++s) {
+        L[s] = texelFetch(u_lookup, p, s).xy;
+        done[s] = false;
+        empty = empty && L[s].y == 0u;  // background: id 0 (and no footprint)
     }
     if (empty) {
         discard;  // background only: the target was cleared to it, as in the normal pass
+    }
+    vec3 sum = vec3(0.0);
+    for (int k = 0; k < SAMPLES; ++k) {
+        bool found = false;
+        uvec2 next = L[0];
+        for (int s = 0; s < SAMPLES; ++s) {
+            if (!done[s] && !found) {
+                next = L[s];
+                found = true;
+            }
+        }
+        if (!found) {
+            break;
+        }
+        vec3 c = stored(shade(next));
+        for (int s = 0; s < SAMPLES; ++s) {
+            if (!done[s] && L[s] == next) {
+                sum += c;
+                done[s] = true;
+            }
+        }
     }
     f_colour = vec4(encode_srgb(sum / float(SAMPLES)), 1.0);
 #else

@@ -324,3 +324,30 @@ def test_lookup_variant_sources_without_gpu():
     for variant in (Variant(), Variant(perspective=True, flat=True), Variant(solid=True),
                     Variant(pick=True), Variant(encode=False)):
         assert "f_lookup" not in "".join(program_sources(variant))
+
+
+@pytest.mark.parametrize("n_parts", [31, 40])
+def test_many_parts_table_and_masks(renderer, spheres, n_parts):
+    """Up to 31 parts the pass matches ids by bit masks, beyond by a table: both re-shade
+    assignments like a fresh render."""
+    from litsphere.render.reshade import MASK_IDS
+
+    parts = []
+    for k in range(n_parts):
+        m = icosphere_mesh(1, radius=0.45, offset=(k % 8 - 3.5, k // 8 - 2.0, 0.0))
+        parts.append((f"p{k}", m.parts[0].positions.astype(np.float64) + m.centre,
+                      m.parts[0].indices, None))
+    r = renderer
+    r.set_meshes([build_mesh(parts)])
+    names = list(spheres)
+    for name in names:
+        r.set_sphere(name, spheres[name])
+    cam = OrbitCamera(ortho=True)
+    size = (96, 64)
+    r.render(cam, size, msaa=4, reuse_geometry=True)
+    for shift in range(2):
+        for k in range(n_parts):
+            r.assign(0, f"p{k}", None if (k + shift) % 4 == 3 else names[(k + shift) % 4])
+        img, ref = reshade_then_fresh(r, cam, size, msaa=4)
+        assert_close(img, ref, f"{n_parts} parts, shift {shift}")
+    assert (n_parts + 1 > MASK_IDS) == (n_parts == 40)

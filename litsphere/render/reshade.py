@@ -17,8 +17,8 @@ like the frame, holding per sample
   images here.
 
 A later frame with the same :func:`geometry_key` draws no mesh: ``shaders/reshade.glsl`` runs
-one full-screen triangle that maps part id -> slot through the current assignment (a uniform
-table written per frame), samples the part's sphere, and with MSAA shades each distinct sample,
+one full-screen triangle that maps part id -> sphere through the current assignment (a bit mask
+of part ids per sphere, or for more than 31 parts a table; uniforms written per frame), samples the part's sphere, and with MSAA shades each distinct sample,
 quantises it to sRGB8 as the multisample target of the normal pass stores it, averages in
 linear light (the resolve) and encodes once, into the frame's plain RGBA8 texture. Pixels of
 background only are not written: the target is cleared to the background as in the normal pass.
@@ -38,6 +38,8 @@ MAX_SPHERES = 8
 #: Most part ids (all meshes' parts + 1) the slot table takes; beyond it render() draws the
 #: normal way. 512 uints in 128 uvec4s keep within GL 3.3's 1024 fragment uniform components.
 MAX_IDS = 512
+#: Part ids below this (31 parts) are matched to spheres by bit masks instead of a table.
+MASK_IDS = 32
 _NEAREST = 0x2600
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_FRAMEBUFFER_SRGB = 0x8DB9
@@ -125,17 +127,27 @@ class LookupBuffer:
             raise ValueError(f"a re-shaded frame takes at most {MAX_SPHERES} lit spheres and "
                              f"{MAX_IDS - 1} parts")
         slot_of = {name: k + 2 for k, name in enumerate(names)}
-        n_slots = 1 << max(0, (len(part_spheres) // 4).bit_length())  # uvec4s, a power of 2
-        slots = np.zeros(4 * n_slots, np.uint32)
-        slots[1 : 1 + len(part_spheres)] = [1 if s is None else slot_of[s] for s in part_spheres]
-        program = build_program(self.ctx, PROGRAM, {"N_SPHERES": len(names), "SAMPLES": samples,
-                                                    "N_SLOTS": n_slots})
+        defines: dict[str, object] = {"N_SPHERES": len(names), "SAMPLES": samples}
+        if len(part_spheres) < MASK_IDS:  # one bit mask of part ids per sphere
+            table = np.zeros(max(1, len(names)), np.uint32)
+            for i, name in enumerate(part_spheres, start=1):
+                if name is not None:
+                    table[slot_of[name] - 2] |= np.uint32(1 << i)
+            uniform = "u_mask"
+        else:  # a slot per part id, 4 to a uvec4, padded to a power of 2 of uvec4s
+            n_slots = 1 << (len(part_spheres) // 4).bit_length()
+            table = np.zeros(4 * n_slots, np.uint32)
+            table[1 : 1 + len(part_spheres)] = [1 if s is None else slot_of[s]
+                                                for s in part_spheres]
+            defines["N_SLOTS"], uniform = n_slots, "u_slots"
+        program = build_program(self.ctx, PROGRAM, defines)
         vao = self._vaos.get(id(program))
         if vao is None:
             vao = self._vaos[id(program)] = self.ctx.vertex_array(program, [])
         self.texture.use(location=0)
         program.get("u_lookup", _NoUniform).value = 0
-        program.get("u_slots", _NoUniform).write(slots.tobytes())
+        program.get(uniform, _NoUniform).write(table[: len(names)].tobytes() if uniform == "u_mask"
+                                               else table.tobytes())
         for k, name in enumerate(names):
             spheres[name].use(location=1 + k)
         if names:
