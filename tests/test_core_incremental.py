@@ -20,6 +20,7 @@ from litsphere.core.blur import (
     gaussian_planes,
     gaussian_radius,
 )
+from litsphere.core.fill import nearest_fill_planes, pull_push_planes
 from litsphere.core.project import Project
 
 DEMO = "examples/demo/demo.litsphere.json"
@@ -232,3 +233,29 @@ def test_opening_and_closing_a_gap_inside_the_disk(fill):
         holes = (got.coverage < 1.0) & spheremap.disk_mask(96)
         assert holes.any() == (scale < 1.0)
     assert np.array_equal(got.rgb, first.rgb)
+
+
+@pytest.mark.parametrize("fill", ["pull-push", "nearest"])
+def test_fill_where_fills_only_the_holes_it_names(fill):
+    """``where``: the holes it covers get exactly the colour of a fill without it; the others keep
+    the premultiplied input (pull-push; the nearest fill fills them all as long as it runs);
+    with no hole under it, the input comes back unchanged."""
+    rng = np.random.default_rng(3)
+    w = (rng.random((40, 40)) > 0.4).astype(np.float32)
+    w[w > 0] = rng.choice([0.5, 1.0], int((w > 0).sum())).astype(np.float32)
+    p = rng.random((3, 40, 40)).astype(np.float32) * w
+    where = spheremap.disk_mask(40)
+
+    def run(**kw):
+        if fill == "pull-push":
+            return pull_push_planes(p, w, **kw)
+        return nearest_fill_planes(p, w, **kw)
+
+    full, part = run(), run(where=where)
+    assert np.array_equal(part[:, where], full[:, where])
+    outside = ~where & (w == 0)
+    assert np.array_equal(part[:, outside], (p if fill == "pull-push" else full)[:, outside])
+    w[where] = 1.0  # nothing left to fill inside: the input itself
+    p[:, where] = rng.random((3, int(where.sum())))
+    assert np.array_equal(run(where=where)[:, where], p[:, where])
+    assert not np.array_equal(run()[:, ~where], p[:, ~where])
