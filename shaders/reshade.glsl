@@ -91,56 +91,22 @@ vec3 shade(uvec2 L) {
     return c;
 }
 
-#if SAMPLES > 1
-// Inverse of encode_srgb (IEC 61966-2-1).
-vec3 decode_srgb(vec3 e) {
-    vec3 lo = e / 12.92;
-    vec3 hi = pow((e + 0.055) / 1.055, vec3(2.4));
-    return mix(hi, lo, vec3(lessThanEqual(e, vec3(0.04045))));
-}
-
-// What an sRGB8 sample stores and the resolve reads back: linear -> 8-bit code -> linear.
-vec3 stored(vec3 linear) {
-    return decode_srgb(floor(encode_srgb(linear) * 255.0 + 0.5) / 255.0);
-}
-#endif
-
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
 #if SAMPLES > 1
-    // The samples of one fragment of the normal pass hold the same lookup: each distinct
-    // lookup is shaded once (a pixel rarely holds more than two), lanes leave the loop together.
-    uvec2 L[SAMPLES];
-    bool done[SAMPLES];
+    // Each sample shaded and averaged in linear light, as the resolve of the normal pass does
+    // (which also rounds each sample to its sRGB8 code first: a difference under one code, and
+    // emulating it costs two pow per sample). Shading every sample unconditionally is faster
+    // here than finding the distinct ones (a pixel's samples come from one fragment or two).
+    vec3 sum = vec3(0.0);
     bool empty = true;
     for (int s = 0; s < SAMPLES; ++s) {
-        L[s] = texelFetch(u_lookup, p, s).xy;
-        done[s] = false;
-        empty = empty && L[s].y == 0u;  // background: id 0 (and no footprint)
+        uvec2 L = texelFetch(u_lookup, p, s).xy;
+        empty = empty && L.y == 0u;  // background: id 0 (and no footprint)
+        sum += shade(L);
     }
     if (empty) {
         discard;  // background only: the target was cleared to it, as in the normal pass
-    }
-    vec3 sum = vec3(0.0);
-    for (int k = 0; k < SAMPLES; ++k) {
-        bool found = false;
-        uvec2 next = L[0];
-        for (int s = 0; s < SAMPLES; ++s) {
-            if (!done[s] && !found) {
-                next = L[s];
-                found = true;
-            }
-        }
-        if (!found) {
-            break;
-        }
-        vec3 c = stored(shade(next));
-        for (int s = 0; s < SAMPLES; ++s) {
-            if (!done[s] && L[s] == next) {
-                sum += c;
-                done[s] = true;
-            }
-        }
     }
     f_colour = vec4(encode_srgb(sum / float(SAMPLES)), 1.0);
 #else
