@@ -89,11 +89,16 @@ def assert_same(got, want) -> None:
     blur=st.sampled_from([0.0, 1.0, 2.5]),
     fill=st.sampled_from(["pull-push", "nearest", "none"]),
     supersample=st.sampled_from([1, 2]),
+    colour=st.sampled_from(["linear", "linear", "srgb"]),
     frames=st.lists(edits, min_size=1, max_size=5),
 )
-def test_random_edit_sequences_equal_fresh_bakes(kind, resolution, blur, fill, supersample, frames):
+def test_random_edit_sequences_equal_fresh_bakes(
+    kind, resolution, blur, fill, supersample, colour, frames
+):
     sph, images = holey_sphere(resolution) if kind == "holey" else demo_skin()
-    stg = BakeSettings(resolution=resolution, blur=blur, fill=fill, supersample=supersample)
+    stg = BakeSettings(
+        resolution=resolution, blur=blur, fill=fill, supersample=supersample, colour=colour
+    )
     baker = IncrementalBaker(images)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # an edit may make a triangle degenerate: skipped in both
