@@ -82,7 +82,7 @@ class PullPushCache:
     """Remembers the pulled pyramid of the last pull-push, so that when the input changed only
     inside a rectangle (an editor drag) the next pull recomputes, at every level, only the cells
     that rectangle reaches. The push still runs over everything. The result is bit for bit that
-    of a fresh pull-push."""
+    of a fresh pull-push. A call with nothing to fill drops the pyramid (the next pulls it all)."""
 
     def __init__(self) -> None:
         self.levels: list[np.ndarray] | None = None  # clamped levels 1 .. top, (C + 1, h, w) each
@@ -211,9 +211,9 @@ def pull_push_planes(
         return _blend(p0, w0, _up2(x, w0.shape))
     out = p0.copy()
     if cache is not None:
-        up = _up_at(x, taps=cache.taps_for(holes, w0.shape, x.shape[1:]))
+        up = _up_at(x, cache.taps_for(holes, w0.shape, x.shape[1:]))
     else:
-        up = _up_at(x, taps=_tap_indices(*np.divmod(holes, w0.shape[1]), x.shape[1:]))
+        up = _up_at(x, _tap_indices(*np.divmod(holes, w0.shape[1]), x.shape[1:]))
     keep = 1.0 - w0.ravel().take(holes)
     for k in range(c):
         plane = out[k].reshape(-1)
@@ -235,10 +235,9 @@ def _blend(p: np.ndarray, w: np.ndarray, up: np.ndarray) -> np.ndarray:
     return up
 
 
-def _up_at(x: np.ndarray, taps: tuple) -> np.ndarray:
+def _up_at(x: np.ndarray, idx: tuple) -> np.ndarray:
     """The bilinear expansion of coarse x (C, h, w) (as :func:`_up` on both axes) at N fine
-    texels only: (C, N) float32. ``taps``: their four index arrays from :func:`_tap_indices`."""
-    idx = taps
+    texels only: (C, N) float32. ``idx``: their four tap index arrays from :func:`_tap_indices`."""
     q1, q3 = np.float32(0.25), np.float32(0.75)
     out = np.empty((x.shape[0], len(idx[0])), dtype=np.float32)
     for c in range(x.shape[0]):
