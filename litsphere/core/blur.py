@@ -78,10 +78,15 @@ def _gaussian(planes: np.ndarray, sigma: float) -> np.ndarray:
 
 
 def _reblur(
-    img: np.ndarray, cache: BlurCache, sigma: float, weight: np.ndarray | None, where=None
-) -> Box | None:
-    """Update ``cache.blurred`` (G * (img · weight)) where img changed since ``cache.source``;
-    returns the updated rectangle (an empty one when nothing changed)."""
+    img: np.ndarray,
+    cache: BlurCache,
+    sigma: float,
+    weight: np.ndarray | None,
+    where: np.ndarray | None = None,
+) -> Box:
+    """Update ``cache.blurred`` (G * (img · weight), (C, H, W)) where img (C, H, W) changed since
+    ``cache.source`` (only texels where the (H, W) bool ``where`` is set count); returns the
+    updated rectangle (an empty one when nothing changed)."""
     box = changed_box(img, cache.source, where)
     if box is None:
         return slice(0, 0), slice(0, 0)
