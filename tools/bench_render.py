@@ -183,8 +183,16 @@ def bench_reshade(ctx, size, frames) -> None:
     for msaa in (1, 4):
         for lookup in ("plain", "perspective"):
             cam = OrbitCamera(yaw=30, pitch=10)
-            times: dict[str, list[float]] = {"full": [], "reshade": [], "first": []}
+            times: dict[str, list[float]] = {"full": [], "reshade": [], "first": [], "half": []}
+            half = (size[0] // 2, size[1] // 2)
             for k in range(frames + 2):
+                r.set_sphere("s", a if k % 2 else b)
+                ctx.finish()
+                t = time.perf_counter()
+                r.render(cam, half, lookup, 1)  # the editor's drag before: half size, no MSAA
+                ctx.finish()
+                if k >= 2:
+                    times["half"].append(time.perf_counter() - t)
                 for mode in ("full", "reshade"):
                     r.set_sphere("s", a if k % 2 else b)
                     reuse = mode == "reshade"
@@ -209,13 +217,16 @@ def bench_reshade(ctx, size, frames) -> None:
             rows.append([str(msaa), lookup, f"{med['full']:.2f}", f"{med['reshade']:.2f}",
                          f"{best['reshade']:.2f}", f"{med['reshade'] / med['full']:.2f}",
                          f"{best['reshade'] / best['full']:.2f}", f"{med['first']:.2f}",
-                         f"{med['first'] / med['full']:.2f}"])
+                         f"{med['first'] / med['full']:.2f}", f"{med['half']:.2f}",
+                         f"{med['reshade'] / med['half']:.2f}"])
     r.release()
     table(f"Re-shade vs full render (bunny00.off, {bunny.face_count:,} faces, {size[0]}x{size[1]}, "
-          f"{frames} frames each, in turns; ms: median unless 'best'; 'geometry changed' = a "
-          "reuse_geometry frame after a camera change: lookup pass + re-shade)",
+          f"{frames} frames each, in turns; ms: median unless 'best'; ratio = re-shade / full; "
+          "'geometry changed' = a reuse_geometry frame after a camera change: lookup pass + "
+          f"re-shade; 'half size' = a full render at {size[0] // 2}x{size[1] // 2} without MSAA, "
+          "the editor's drag-time preview before)",
           ["msaa", "lookup", "full ms", "reshade ms", "reshade best", "ratio", "best ratio",
-           "geometry changed ms", "its ratio"], rows)
+           "geometry changed ms", "its ratio", "half size msaa 1 ms", "reshade / half"], rows)
 
 
 def main(argv: list[str] | None = None) -> int:
