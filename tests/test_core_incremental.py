@@ -5,6 +5,8 @@ stays near the edit."""
 from __future__ import annotations
 
 import warnings
+from importlib.resources import files
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,7 +25,7 @@ from litsphere.core.blur import (
 from litsphere.core.fill import nearest_fill_planes, pull_push_planes
 from litsphere.core.project import Project
 
-DEMO = "examples/demo/demo.litsphere.json"
+DEMO = Path(str(files("litsphere.demo") / "demo.litsphere.json"))  # the bundled demo project
 
 
 def holey_sphere(resolution: int, fill: str = "pull-push", blur: float = 0.0):
