@@ -8,7 +8,9 @@
 //   N_SPHERES  number of lit spheres bound (0..8): u_sphere[k] is slot k + 2
 //   N_SLOTS    more than 31 parts: length of the slot table u_slots (uvec4s: 4 part ids each);
 //              else one bit mask of part ids per sphere, u_mask
-//   SAMPLES    samples per pixel of the lookup buffer; > 1: a multisample buffer, each sample
+//   COUNT_SAMPLES  instead, the probe that counts a target's samples (see below)
+//   SAMPLES    samples per pixel of the lookup buffer, as the driver made it (it may make more
+//              than asked for: llvmpipe makes 4 for 2); > 1: a multisample buffer, each sample
 //              shaded and quantised to sRGB8 as the sRGB multisample target of the normal pass
 //              stores it, then averaged in linear light (the resolve) and encoded once
 
@@ -20,7 +22,15 @@ void main() {
 }
 #endif
 
-#if defined(FRAGMENT_SHADER)
+#if defined(FRAGMENT_SHADER) && defined(COUNT_SAMPLES)
+// Probe: drawn over one pixel of a lookup target inside a samples-passed query, which counts
+// the samples the driver actually gave it (it may give more than asked for).
+out uvec2 f_lookup;
+
+void main() {
+    f_lookup = uvec2(0u);
+}
+#elif defined(FRAGMENT_SHADER)
 #include "common.glsl"
 #if SAMPLES > 1
 uniform usampler2DMS u_lookup;

@@ -351,3 +351,20 @@ def test_many_parts_table_and_masks(renderer, spheres, n_parts):
         img, ref = reshade_then_fresh(r, cam, size, msaa=4)
         assert_close(img, ref, f"{n_parts} parts, shift {shift}")
     assert (n_parts + 1 > MASK_IDS) == (n_parts == 40)
+
+
+@pytest.mark.parametrize("msaa", [2, 3, 16])
+def test_sample_counts_the_driver_changes(renderer, bunny, spheres, msaa):
+    """Asked-for samples are rounded down to a power of two within the driver's maximum, and the
+    driver may make more than asked for (llvmpipe makes 4 for 2): the re-shade counts the
+    lookup target's real samples, so it still matches the normal frame."""
+    r = renderer
+    r.set_meshes([bunny])
+    r.set_sphere("s", spheres["jade"])
+    r.assign(None, "*", "s")
+    cam = OrbitCamera(yaw=-20)
+    r.render(cam, SIZE, msaa=msaa, background=BG, reuse_geometry=True)
+    assert r._lookup.samples >= r.last_plan.msaa
+    r.set_sphere("s", spheres["toon"])
+    img, ref = reshade_then_fresh(r, cam, msaa=msaa)
+    assert_close(img, ref, f"msaa={msaa} (lookup target: {r._lookup.samples} samples)")

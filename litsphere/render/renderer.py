@@ -278,7 +278,8 @@ class SceneRenderer:
         size : (W, H)
         lookup : ``"plain"`` or ``"perspective"``
         msaa : int
-            Samples per pixel (1: no multisampling, no resolve pass); clamped to the driver's max.
+            Samples per pixel (1: no multisampling, no resolve pass); clamped to the driver's max
+            and rounded down to a power of two.
         background : (3,) float
             sRGB-encoded colour in [0, 1].
         reuse_geometry : bool
@@ -294,7 +295,8 @@ class SceneRenderer:
             raise ValueError(f"size must be (W, H) within 1..{top} on this GL, got {size!r}")
         if camera.centre is None:
             camera.fit(*(self.bounds() if self.meshes else ((0.0, 0.0, 0.0), 1.0)))
-        samples = max(1, min(int(msaa), int(self.ctx.max_samples)))
+        # A power of two (drivers refuse 3 samples), at most the driver's maximum.
+        samples = 1 << (max(1, min(int(msaa), int(self.ctx.max_samples))).bit_length() - 1)
         plan = self.plan(camera, lookup, samples)
         view, proj = camera.view(), camera.projection(w / h)
         target = self._target((w, h), samples)

@@ -73,6 +73,7 @@ class LookupBuffer:
         self._objects: tuple = ()
         self.fbo = None
         self.texture = None
+        self.samples = 1  # samples per pixel the driver actually made (>= the ones asked for)
         self._vaos: dict[int, object] = {}  # id(program) -> empty vertex array
         self._probe: tuple | None = None  # 1x1 sRGB8 framebuffer for _srgb_code
         self._codes: dict[tuple[float, float, float], tuple[int, int, int]] = {}
@@ -99,8 +100,25 @@ class LookupBuffer:
             self.texture = tex
             self._objects = (self.fbo, tex, depth)
             self._size = want
+            self.samples = self._count_samples() if samples > 1 else 1
             self.invalidate()
         return self.fbo
+
+    def _count_samples(self) -> int:
+        """Samples per pixel the driver gave the lookup target (a samples-passed query over one
+        pixel): the re-shade must fetch all of them, as the normal pass's resolve averages all
+        of its target's."""
+        program = build_program(self.ctx, PROGRAM, {"COUNT_SAMPLES": True})
+        vao = self._vaos.get(id(program))
+        if vao is None:
+            vao = self._vaos[id(program)] = self.ctx.vertex_array(program, [])
+        query = self.ctx.query(samples=True)
+        self.fbo.use()
+        self.ctx.viewport = (0, 0, 1, 1)
+        self.ctx.disable(self.ctx.DEPTH_TEST | self.ctx.CULL_FACE | self.ctx.BLEND)
+        with query:
+            vao.render(self.ctx.TRIANGLES, vertices=3)
+        return max(1, int(query.samples))
 
     def stored(self, key: tuple, meshes) -> None:
         """Record that the buffer now holds the frame of ``key``."""
@@ -127,7 +145,7 @@ class LookupBuffer:
             raise ValueError(f"a re-shaded frame takes at most {MAX_SPHERES} lit spheres and "
                              f"{MAX_IDS - 1} parts")
         slot_of = {name: k + 2 for k, name in enumerate(names)}
-        defines: dict[str, object] = {"N_SPHERES": len(names), "SAMPLES": samples}
+        defines: dict[str, object] = {"N_SPHERES": len(names), "SAMPLES": self.samples}
         if len(part_spheres) < MASK_IDS:  # one bit mask of part ids per sphere
             table = np.zeros(max(1, len(names)), np.uint32)
             for i, name in enumerate(part_spheres, start=1):
