@@ -15,6 +15,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from litsphere.core import parallel
 from litsphere.core.fill import PullPushCache, pull_push, pull_push_planes, to_hwc
 from litsphere.core.spheremap import disk_mask, texel_normals
 
@@ -64,17 +65,39 @@ def _dilate(box: Box, radius: int, shape: tuple[int, int]) -> Box:
     )
 
 
+#: Samples (planes × rows × columns) from which a Gaussian is split into row bands on threads.
+PARALLEL_GAUSSIAN = 40_000
+
+
 def _gaussian(planes: np.ndarray, sigma: float) -> np.ndarray:
     """(C, H, W) -> (C, H, W) float32: one scipy Gaussian over the stacked planes (zeros beyond
-    the edges); equal bit for bit to one call per plane."""
+    the edges); equal bit for bit to one call per plane.
+
+    Large inputs are cut into row bands, one per thread. A band runs the vertical pass on its
+    rows plus ``gaussian_radius(σ)`` rows of margin each side (the rows its output reads) and the
+    horizontal pass on its own rows straight into the output: every row is that of the
+    whole-image call bit for bit (same kernel, same sums per line, same float32 intermediate).
+    """
     from scipy import ndimage
 
-    return ndimage.gaussian_filter(
-        np.asarray(planes, dtype=np.float32),
-        (0.0, sigma, sigma),
-        mode="constant",
-        truncate=TRUNCATE,
-    )
+    img = np.asarray(planes, dtype=np.float32)
+    h = img.shape[1]
+    radius = gaussian_radius(sigma)
+    k = parallel.parts(h, img.size, PARALLEL_GAUSSIAN)
+    if k == 1 or h < 4 * radius * k:  # small, or margins would double the work
+        return ndimage.gaussian_filter(img, (0.0, sigma, sigma), mode="constant", truncate=TRUNCATE)
+    out = np.empty_like(img)
+
+    def band(lo: int, hi: int) -> None:
+        a, b = max(lo - radius, 0), min(hi + radius, h)
+        kw = dict(mode="constant", truncate=TRUNCATE)
+        tmp = ndimage.gaussian_filter1d(img[:, a:b], sigma, axis=1, **kw)
+        ndimage.gaussian_filter1d(
+            tmp[:, lo - a : hi - a], sigma, axis=2, output=out[:, lo:hi], **kw
+        )
+
+    parallel.run_all([lambda lo=lo, hi=hi: band(lo, hi) for lo, hi in parallel.bands(h, k)])
+    return out
 
 
 def _reblur(

@@ -15,6 +15,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from litsphere.core import parallel
 from litsphere.core.capture import PIECE_INDEX, PlanarTriangle, cross, piece_homographies
 from litsphere.core.images import SourceImage
 from litsphere.core.sampling import sample_planes
@@ -214,41 +215,41 @@ def rasterize_many(
     Layer (or None when it covers nothing) per item, in order.
     """
     r, k = int(resolution), int(supersample)
-    ax, ay, anz, ainside = _axes(r, k)
-    ax32, ay32 = _axes32(r, k)
+    ax, _, _, _ = _axes(r, k)
     n_grid = r * k
-    slack = np.float32(-TOL.inside_slack_f32)
-    tests32 = prep.tests.astype(np.float32)
-    parts_idx, parts_tri, boxes = [], [], []
+    boxes: list[tuple[int, int, int, int] | None] = []
+    work = []  # (slot, index, j0, i0, rows start, rows stop, columns) in sub-samples
     for slot, (index, _) in enumerate(items):
         j0, j1, i0, i1 = _box(prep, index, r)
         if i1 <= i0 or j1 <= j0:
             boxes.append(None)
             continue
-        if prep.size[index] < SMALL_TRIANGLE:
-            # Small: float64 with the tight slack, so a tiny triangle is not grown by the slack.
-            x, y = ax[i0 * k : i1 * k], ay[j0 * k : j1 * k]
-            nz, inside = _z_plane(x, y)
-            tests, tol = prep.tests[index], -TOL.inside_slack
-        else:
-            x, y = ax32[i0 * k : i1 * k], ay32[j0 * k : j1 * k]
-            if anz is None:
-                nz, inside = _z_plane(ax[i0 * k : i1 * k], ay[j0 * k : j1 * k])
-                nz = nz.astype(np.float32)
-            else:
-                nz = anz[j0 * k : j1 * k, i0 * k : i1 * k]
-                inside = ainside[j0 * k : j1 * k, i0 * k : i1 * k].copy()
-            tests, tol = tests32[index], slack
-        for c in range(3):  # edge planes, over the bounding box
-            d = (tests[0, c] * x)[None, :] + (tests[1, c] * y)[:, None]
-            d += tests[2, c] * nz
-            inside &= d >= tol
-        flat = np.flatnonzero(inside)
-        boxes.append((j0 * k, i0 * k, len(y), len(x)))
-        if len(flat):
-            jj, ii = np.divmod(flat, len(x))
-            parts_idx.append((jj + j0 * k) * n_grid + (ii + i0 * k))
-            parts_tri.append(np.full(len(flat), slot, dtype=np.intp))
+        h, w = (j1 - j0) * k, (i1 - i0) * k
+        boxes.append((j0 * k, i0 * k, h, w))
+        work.append((slot, index, j0 * k, i0 * k, 0, h, w))
+    # The inside tests: big boxes are cut into row bands; the pieces are shared out in order.
+    n_par = parallel.parts(len(work) * 2, sum(t[5] * t[6] for t in work), PARALLEL_INSIDE)
+    if n_par > 1:
+        work = [
+            (*t[:4], t[4] + lo, t[4] + hi, t[6])
+            for t in work
+            for lo, hi in parallel.bands(t[5], max(1, min(n_par, t[5] * t[6] // PARALLEL_INSIDE)))
+        ]
+    tests32 = prep.tests.astype(np.float32)
+    found = [
+        p
+        for group in parallel.run_all(
+            [
+                lambda g=g: [_inside(prep, tests32, t, r, k) for t in g]
+                for g in _groups(work, [t[6] * (t[5] - t[4]) for t in work], n_par)
+            ]
+        )
+        for p in group
+    ]
+    parts_idx = [f for f in found if len(f)]
+    parts_tri = [
+        np.full(len(f), t[0], dtype=np.intp) for t, f in zip(work, found, strict=True) if len(f)
+    ]
     out: list[Layer | None] = [None] * len(items)
     if not parts_idx:
         return out
@@ -262,19 +263,35 @@ def rasterize_many(
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
     box_arr = np.array([(0, 0, 0, 1) if b is None else b for b in boxes], dtype=np.intp)
     buffer = np.zeros((4, int(sizes.sum())), dtype=np.float32)
+
+    def run_chunks(spans: list[tuple[int, int]]) -> np.ndarray:
+        covered = np.zeros(len(items), dtype=bool)
+        for lo, hi in spans:
+            gj, gi = np.divmod(gidx[lo:hi], n_grid)
+            sl = slot[lo:hi]
+            rgba, keep = _map_and_sample(
+                prep, index_of.take(sl), sl, ax[gi], ay_all[gj], images, image_number, filter
+            )
+            if keep is not None:
+                gj, gi, sl = gj[keep], gi[keep], sl[keep]
+            local = (gj - box_arr[sl, 0]) * box_arr[sl, 3] + (gi - box_arr[sl, 1])
+            pos = starts[sl] + local  # the samples of one chunk: texels no other chunk writes
+            for c in range(4):  # plane by plane: 4x faster than one 2-D fancy assignment
+                buffer[c][pos] = rgba[c]
+            covered[sl] = True
+        return covered
+
+    ay_all = _axes(r, k)[1]
+    n = len(gidx)
+    n_par = parallel.parts(n, n, PARALLEL_SAMPLES)
+    # Chunks keep numpy's temporaries in cache; with threads, at least two per thread.
+    step = CHUNK if n_par == 1 else max(min(CHUNK, -(-n // (2 * n_par))), 1)
+    spans = [(lo, min(lo + step, n)) for lo in range(0, n, step)]
     covered = np.zeros(len(items), dtype=bool)
-    for lo in range(0, len(gidx), CHUNK):  # chunks: the temporaries stay in cache
-        chunk = slice(lo, lo + CHUNK)
-        gj, gi = np.divmod(gidx[chunk], n_grid)
-        sl = slot[chunk]
-        rgba, keep = _map_and_sample(
-            prep, index_of.take(sl), sl, ax[gi], ay[gj], images, image_number, filter
-        )
-        if keep is not None:
-            gj, gi, sl = gj[keep], gi[keep], sl[keep]
-        local = (gj - box_arr[sl, 0]) * box_arr[sl, 3] + (gi - box_arr[sl, 1])
-        buffer[:, starts[sl] + local] = rgba
-        covered[sl] = True
+    for part in parallel.run_all(
+        [lambda g=g: run_chunks(g) for g in _groups(spans, [b - a for a, b in spans], n_par)]
+    ):
+        covered |= part
     for s_, b in enumerate(boxes):
         if b is None or not covered[s_]:
             continue
@@ -284,6 +301,58 @@ def rasterize_many(
     return out
 
 
+def _inside(prep: Prepared, tests32: np.ndarray, task: tuple, r: int, k: int) -> np.ndarray:
+    """Sub-sample indices on the (R k)² grid of the samples inside a triangle, for rows
+    ``lo:hi`` of its box (in sub-samples), in row-major order. task: (slot, index, j0, i0, lo,
+    hi, w) with j0, i0 the box's first sub-sample row and column."""
+    ax, ay, anz, ainside = _axes(r, k)
+    ax32, ay32 = _axes32(r, k)
+    _, index, j0, i0, lo, hi, w = task
+    rows, cols = slice(j0 + lo, j0 + hi), slice(i0, i0 + w)
+    if prep.size[index] < SMALL_TRIANGLE:
+        # Small: float64 with the tight slack, so a tiny triangle is not grown by the slack.
+        x, y = ax[cols], ay[rows]
+        nz, inside = _z_plane(x, y)
+        tests, tol = prep.tests[index], -TOL.inside_slack
+    else:
+        x, y = ax32[cols], ay32[rows]
+        if anz is None:
+            nz, inside = _z_plane(ax[cols], ay[rows])
+            nz = nz.astype(np.float32)
+        else:
+            nz = anz[rows, cols]
+            inside = ainside[rows, cols].copy()
+        tests, tol = tests32[index], np.float32(-TOL.inside_slack_f32)
+    for c in range(3):  # edge planes, over the bounding box
+        d = (tests[0, c] * x)[None, :] + (tests[1, c] * y)[:, None]
+        d += tests[2, c] * nz
+        inside &= d >= tol
+    flat = np.flatnonzero(inside)
+    if not len(flat):
+        return flat
+    jj, ii = np.divmod(flat, w)
+    return (jj + rows.start) * (r * k) + (ii + i0)
+
+
+def _groups(tasks: list, sizes: list[int], n: int) -> list[list]:
+    """The tasks cut, in order, into at most n contiguous groups of about equal total size."""
+    if n <= 1 or len(tasks) <= 1:
+        return [tasks]
+    total = float(sum(sizes)) or 1.0
+    groups: list[list] = [[]]
+    done = 0.0
+    for task, size in zip(tasks, sizes, strict=True):
+        if groups[-1] and done >= total * len(groups) / n and len(groups) < n:
+            groups.append([])
+        groups[-1].append(task)
+        done += size
+    return groups
+
+
+#: Box samples (all triangles) from which the inside tests run on threads, and the least a
+#: row band of one box gets; samples mapped and sampled from which that runs on threads.
+PARALLEL_INSIDE = 16_384
+PARALLEL_SAMPLES = 16_384
 #: Samples mapped and sampled per step of rasterize_many (so that its temporaries stay in cache).
 CHUNK = 1 << 15
 
