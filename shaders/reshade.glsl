@@ -9,6 +9,8 @@
 //   N_SLOTS    more than 31 parts: length of the slot table u_slots (uvec4s: 4 part ids each);
 //              else one bit mask of part ids per sphere, u_mask
 //   COUNT_SAMPLES  instead, the probe that counts a target's samples (see below)
+//   SHADE_SAMPLES  with SAMPLES > 1: how many of them to shade (all; 1 for a draft frame while
+//              the user drags: one sample per pixel, aliased edges, a quarter of the work)
 //   SAMPLES    samples per pixel of the lookup buffer, as the driver made it (it may make more
 //              than asked for: llvmpipe makes 4 for 2); > 1: a multisample buffer, each sample
 //              shaded and quantised to sRGB8 as the sRGB multisample target of the normal pass
@@ -110,7 +112,7 @@ void main() {
     // here than finding the distinct ones (a pixel's samples come from one fragment or two).
     vec3 sum = vec3(0.0);
     bool empty = true;
-    for (int s = 0; s < SAMPLES; ++s) {
+    for (int s = 0; s < SHADE_SAMPLES; ++s) {
         uvec2 L = texelFetch(u_lookup, p, s).xy;
         empty = empty && L.y == 0u;  // background: id 0 (and no footprint)
         sum += shade(L);
@@ -118,7 +120,7 @@ void main() {
     if (empty) {
         discard;  // background only: the target was cleared to it, as in the normal pass
     }
-    f_colour = vec4(encode_srgb(sum / float(SAMPLES)), 1.0);
+    f_colour = vec4(encode_srgb(sum / float(SHADE_SAMPLES)), 1.0);
 #else
     uvec2 L = texelFetch(u_lookup, p, 0).xy;
     if (L.y == 0u) {

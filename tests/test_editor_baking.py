@@ -149,8 +149,8 @@ def test_full_resolution_drag_needs_no_bake_on_release(setup):
 
 
 def test_auto_drag_resolution_follows_the_frame_budget(setup, monkeypatch):
-    """Auto mode with made-up bake times: the first drag guesses from the exact bake, a drag
-    whose bakes had room starts one level finer next time, two slow bakes drop a level."""
+    """Auto mode with made-up bake times: the first drag guesses from the exact bake, the next
+    ones from what the last drags cost at each level; two slow bakes drop a level."""
     from litsphere.editor import baking as baking_module
 
     state, images = setup
@@ -191,4 +191,8 @@ def test_auto_drag_resolution_follows_the_frame_budget(setup, monkeypatch):
     assert drag_frames(3, 7) == [RES] * 3  # 4 x 3 ms fits: one level finer, the full one
     cost[RES] = 40.0
     assert drag_frames(4, 10) == [RES, RES, RES // 2, RES // 2]  # two slow bakes: one down
+    assert b.level_ms[name] == {RES: 40.0, RES // 2: 3.0}
+    assert drag_frames(2, 14) == [RES // 2] * 2  # 40 ms remembered at full resolution
+    b.other_ms = 40.0  # a slow machine: the budget is the 2 ms floor, nothing fits
+    assert drag_frames(2, 16) == [RES // 2] * 2  # the coarsest level, however slow
     np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, RES))

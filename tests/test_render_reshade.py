@@ -368,3 +368,35 @@ def test_sample_counts_the_driver_changes(renderer, bunny, spheres, msaa):
     r.set_sphere("s", spheres["toon"])
     img, ref = reshade_then_fresh(r, cam, msaa=msaa)
     assert_close(img, ref, f"msaa={msaa} (lookup target: {r._lookup.samples} samples)")
+
+
+def test_draft_reshade_shades_one_sample_of_a_multisample_buffer(renderer, bunny, spheres):
+    """draft=True (the editor's drag frames): the MSAA buffer kept, one sample shaded per pixel:
+    like the full re-shade inside the mesh, aliased like a single-sample frame at its edges."""
+    r = renderer
+    r.set_meshes([bunny])
+    r.set_sphere("s", spheres["clay_studio"])
+    r.assign(None, "*", "s")
+    cam = OrbitCamera(yaw=35, pitch=15, fov=50)
+    r.render(cam, SIZE, "plain", 4, BG, reuse_geometry=True)
+    r.set_sphere("s", spheres["jade"])
+    tex = r.render(cam, SIZE, "plain", 4, BG, reuse_geometry=True, draft=True)
+    assert r.last_plan.passes == ("reshade",)  # no mesh drawn for the draft either
+    draft = r.read()
+    assert r.render(cam, SIZE, "plain", 4, BG, reuse_geometry=True) is tex  # same texture
+    full = r.read()
+    r.render(cam, SIZE, "plain", 1, BG)
+    single = r.read()
+    d_full = np.abs(draft.astype(int) - full.astype(int)).max(axis=2)
+    from scipy.ndimage import binary_erosion
+
+    agree = np.abs(full.astype(int) - single.astype(int)).max(axis=2) <= TOL.reshade_max_codes
+    interior = binary_erosion(agree, np.ones((3, 3), bool))  # away from every edge
+    assert interior.mean() > 0.5
+    # one sample = all of them inside (but where two triangles share a pixel: a few codes)
+    assert np.percentile(d_full[interior], 99) <= TOL.reshade_max_codes
+    assert d_full[interior].mean() <= TOL.reshade_mean_codes
+    assert 0.0 < np.mean(d_full > TOL.reshade_max_codes) < 0.15  # the edges are not averaged
+    # as aliased as a one-sample frame: about as many edge pixels differ from the full one
+    n_single = np.mean(np.abs(single.astype(int) - full.astype(int)).max(axis=2) > 2)
+    assert 0.5 * n_single < np.mean(d_full > TOL.reshade_max_codes) < 2.0 * n_single

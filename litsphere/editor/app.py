@@ -259,8 +259,8 @@ class App:
         """Render the scene at w x h; with ``cached``, reuse the last frame when nothing changed.
 
         A steady camera keeps the frame's lookup buffer (``reuse_geometry``): a sphere edit,
-        a drag included, then re-shades the preview at full size and quality without drawing
-        the meshes again. While the camera orbits, every frame draws the meshes, so it renders
+        a drag included, then re-shades the preview at full size without drawing the meshes
+        again (while a handle is held, one sample per pixel: ``draft``). While the camera orbits, every frame draws the meshes, so it renders
         without MSAA and at ``interactive_scale`` of its size (software GL pays per fragment),
         and at full quality again once the orbit ends.
         """
@@ -274,14 +274,17 @@ class App:
             w = max(16, int(w * self.interactive_scale))
             h = max(16, int(h * self.interactive_scale))
         key = (w, h, v.yaw, v.pitch, v.ortho, v.distance_scale, v.pan, v.lookup, v.background,
-               msaa, gpu.uploads, tuple(id(m) for m in gpu.renderer.meshes),
+               msaa, self.state.drag is not None, gpu.uploads,
+               tuple(id(m) for m in gpu.renderer.meshes),
                tuple(sorted(self._assigned.items())))
         if cached and key == self._preview_key and self._preview_tex is not None:
             return self._preview_tex
         t0 = time.perf_counter()
         cam = preview.camera(self)
+        draft = self.state.drag is not None  # one sample a pixel while a handle is held
         tex = gpu.renderer.render(cam, size=(w, h), lookup=v.lookup, msaa=msaa,
-                                  background=v.background, reuse_geometry=not interactive)
+                                  background=v.background, reuse_geometry=not interactive,
+                                  draft=draft)
         gpu.ctx.screen.use()
         self.preview_uploads = gpu.uploads  # which sphere uploads the preview shows
         self.frame_work["preview"] = (time.perf_counter() - t0) * 1000.0

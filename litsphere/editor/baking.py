@@ -37,6 +37,8 @@ class Baking:
     def __init__(self, asynchronous: bool = True):
         self.other_ms = 15.0  # what a frame costs besides the bake (the App keeps it measured)
         self.drag_levels: dict[str, int] = {}  # auto mode: the drag resolution of each sphere
+        self.level_ms: dict[str, dict[int, float]] = {}  # auto: median drag bake by level
+        self.exact_ms: dict[str, float] = {}  # the last bake of each sphere at its own size
         self._drag_seen: tuple[int, str] | None = None  # (id of the Drag, sphere) being tracked
         self._drag_ms: list[float] = []  # bake times of the current drag at its level
         self._over = 0  # consecutive drag bakes over budget
@@ -83,6 +85,8 @@ class Baking:
     def _accept(self, state, name: str, key: tuple, result, ms: float) -> None:
         self.failed.discard(name)
         self.last_ms[name] = ms
+        if not key[2]:
+            self.exact_ms[name] = ms
         self.keys[name] = key
         self.results[name] = result
         state.coverage[name] = result.coverage
@@ -118,7 +122,8 @@ class Baking:
                 for slot in [k for k in self.bakers if k == name or k.startswith(name + "\0")]:
                     self.bakers.pop(slot)
                 self.keys.pop(name, None)
-                self.drag_levels.pop(name, None)
+                for memo in (self.drag_levels, self.level_ms, self.exact_ms):
+                    memo.pop(name, None)
         self.failed &= name_set(state)
         if changed:
             state.bake_ms = sum(self.last_ms.get(n, 0.0) for n in changed)
@@ -189,10 +194,9 @@ class Baking:
         """The resolution the edited sphere bakes at during the current drag (0: its own).
 
         ``view.drag_resolution`` > 0 fixes it, 0 means always the sphere's own, < 0 (auto)
-        keeps the frame in budget: a drag starts at the level its sphere's last drag ended
-        at (one finer when that drag's bakes had room for four times the work; the first
-        drag guesses from the last exact bake), and drops a level when two bakes in a row
-        take more than the budget.
+        keeps the frame in budget: a drag starts at the finest level whose bake is predicted
+        to fit (:meth:`_choose`) and drops a level when two bakes in a row take more than the
+        budget.
         """
         fixed = int(state.view.drag_resolution)
         if fixed >= 0:
@@ -201,36 +205,43 @@ class Baking:
         drag_id = (id(state.drag), name)
         if self._drag_seen != drag_id:
             self._drag_seen, self._drag_ms, self._over = drag_id, [], 0
-            level = self.drag_levels.get(name)
-            if level is None or level not in levels:
-                level = self._guess(name, levels)
-            elif self._last_median is not None and 4.0 * self._last_median < 0.8 * self.budget_ms:
-                level = levels[max(0, levels.index(level) - 1)]
-            self.drag_levels[name] = level
-        level = self.drag_levels[name]
+            self.drag_levels[name] = self._choose(name, levels)
+        level = self.drag_levels.get(name, levels[-1])
         return 0 if level == levels[0] else level
 
-    _last_median: float | None = None  # median bake of the last drag, at its level
-
-    def _guess(self, name: str, levels: list[int]) -> int:
-        """The first drag's level: the finest whose share of the last exact bake (an upper
-        bound: a drag re-bakes one triangle) fits the budget."""
-        full_ms = self.last_ms.get(name)
-        if full_ms is None:
+    def _choose(self, name: str, levels: list[int]) -> int:
+        """The finest level whose predicted drag bake fits the budget. Predicted, coarse to
+        fine: the median of the last drag at that level when there was one, else four times
+        the next coarser level's (four times the texels), else the level's share of the last
+        exact bake (an upper bound: a drag re-bakes only what it touched)."""
+        known = self.level_ms.get(name, {})
+        exact = self.exact_ms.get(name)
+        predicted: dict[int, float] = {}
+        for k in range(len(levels) - 1, -1, -1):
+            level = levels[k]
+            if level in known:
+                predicted[level] = known[level]
+            elif k + 1 < len(levels):
+                predicted[level] = 4.0 * predicted[levels[k + 1]]
+            elif exact is not None:
+                predicted[level] = exact * (level / levels[0]) ** 2
+        if not predicted:
             return levels[min(1, len(levels) - 1)]
         for level in levels:
-            if full_ms * (level / levels[0]) ** 2 <= self.budget_ms:
+            if predicted[level] <= self.budget_ms:
                 return level
         return levels[-1]
 
     def _adapt(self, name: str, sphere, level: int, ms: float) -> None:
+        """After a drag bake at ``level``: remember its cost, drop a level when two bakes in a
+        row were over budget."""
         self._drag_ms.append(ms)
-        self._last_median = float(np.median(self._drag_ms))
+        self.level_ms.setdefault(name, {})[level] = float(np.median(self._drag_ms))
         self._over = self._over + 1 if ms > self.budget_ms else 0
         levels = self.levels(sphere)
         if self._over >= 2 and level in levels and level != levels[-1]:
             self.drag_levels[name] = levels[levels.index(level) + 1]
-            self._drag_ms, self._over, self._last_median = [], 0, None
+            self._drag_ms, self._over = [], 0
 
     def full(self, name: str) -> bool:
         """Whether the result of ``name`` is at the sphere's own resolution (not a drag preview)."""

@@ -266,6 +266,7 @@ class SceneRenderer:
         background: tuple[float, float, float] = (0.0, 0.0, 0.0),
         *,
         reuse_geometry: bool = False,
+        draft: bool = False,
     ):
         """Draw the scene; returns the colour ``moderngl.Texture`` (RGBA8, sRGB-encoded values).
 
@@ -287,6 +288,9 @@ class SceneRenderer:
             whose geometry (view, projection, size, samples, lookup, ortho, meshes and their
             parts) is unchanged draws no mesh and only re-shades it through the current spheres
             and assignment. False: the normal frame, no lookup buffer.
+        draft : bool
+            With ``reuse_geometry`` and msaa > 1: re-shade one sample per pixel instead of all
+            (edges alias; the editor's drag frames). Ignored otherwise.
         """
         check_lookup(lookup)
         w, h = int(size[0]), int(size[1])
@@ -304,7 +308,7 @@ class SceneRenderer:
             key = geometry_key(view, proj, (w, h), samples, lookup, camera.ortho,
                                self._generation, self.meshes)
             done = self._reshade_frame(plan, key, (lookup, camera.ortho), view, proj, (w, h),
-                                       samples, target, background)
+                                       samples, target, background, draft)
             if done is not None:
                 return self._finish(done, view, proj, (w, h), target)
         bg = [float(c) for c in background]
@@ -334,7 +338,8 @@ class SceneRenderer:
         self._pick_valid = False
         return target.colour
 
-    def _reshade_frame(self, plan, key, lookup_ortho, view, proj, size, samples, target, background):
+    def _reshade_frame(self, plan, key, lookup_ortho, view, proj, size, samples, target, background,
+                       draft=False):
         """A re-shadable frame into ``target``: the meshes into the lookup buffer unless ``key``
         is the buffer's, then the re-shade pass. Returns its plan, or None when the scene uses
         more lit spheres or parts than the pass takes (the caller draws the normal way)."""
@@ -359,7 +364,7 @@ class SceneRenderer:
             self.ctx.disable(self.ctx.CULL_FACE)
             buf.stored(key, self.meshes)
         spheres = [d.sphere for d in plan.draws]  # one per part id - 1, in draw order
-        buf.shade(target.fbo, size, samples, spheres, self._spheres, background, SOLID_GREY)
+        buf.shade(target.fbo, size, samples, spheres, self._spheres, background, SOLID_GREY, draft)
         return plan
 
     @with_current_context

@@ -124,8 +124,12 @@ class LookupBuffer:
         """Record that the buffer now holds the frame of ``key``."""
         self.key, self._keep = key, meshes
 
-    def shade(self, fbo, size, samples, part_spheres, spheres, background_srgb, solid) -> None:
+    def shade(self, fbo, size, samples, part_spheres, spheres, background_srgb, solid,
+              draft: bool = False) -> None:
         """Re-shade the buffer into ``fbo`` (the frame's plain RGBA8 target).
+
+        draft : with a multisample buffer, shade only its first sample per pixel (the edges
+            alias like a single-sample frame; a quarter of the work at 4 samples).
 
         part_spheres : list of sphere name or None per part id - 1 (None: solid grey)
         spheres : dict name -> sphere texture
@@ -146,6 +150,8 @@ class LookupBuffer:
                              f"{MAX_IDS - 1} parts")
         slot_of = {name: k + 2 for k, name in enumerate(names)}
         defines: dict[str, object] = {"N_SPHERES": len(names), "SAMPLES": self.samples}
+        if self.samples > 1:
+            defines["SHADE_SAMPLES"] = 1 if draft else self.samples
         if len(part_spheres) < MASK_IDS:  # one bit mask of part ids per sphere
             table = np.zeros(max(1, len(names)), np.uint32)
             for i, name in enumerate(part_spheres, start=1):
