@@ -84,7 +84,7 @@ def _gaussian(planes: np.ndarray, sigma: float) -> np.ndarray:
     h = img.shape[1]
     radius = gaussian_radius(sigma)
     k = parallel.parts(h, img.size, PARALLEL_GAUSSIAN)
-    if k == 1 or h < 4 * radius * k:  # small, or margins would double the work
+    if k == 1 or (h < 4 * radius * k and not parallel.always()):  # margins: twice the work
         return ndimage.gaussian_filter(img, (0.0, sigma, sigma), mode="constant", truncate=TRUNCATE)
     out = np.empty_like(img)
 

@@ -27,6 +27,7 @@ _local = threading.local()
 _pool: ThreadPoolExecutor | None = None
 _pool_size = 0
 _threads: int | None = None  # set_threads(); None: LITSPHERE_THREADS or os.cpu_count()
+_always = False  # using_threads(..., always=True): split even small steps (tests)
 
 
 def _env_threads() -> int:
@@ -53,14 +54,23 @@ def set_threads(n: int | None) -> None:
 
 
 @contextlib.contextmanager
-def using_threads(n: int | None) -> Iterator[None]:
-    """``with using_threads(1): ...`` runs the block with n threads (tests, the bench)."""
-    old = _threads
+def using_threads(n: int | None, *, always: bool = False) -> Iterator[None]:
+    """``with using_threads(1): ...`` runs the block with n threads (tests, the bench); with
+    ``always`` every step that can be split is split, however small (tests of exactness)."""
+    global _always
+    old, old_always = _threads, _always
     set_threads(n)
+    _always = always
     try:
         yield
     finally:
         set_threads(old)
+        _always = old_always
+
+
+def always() -> bool:
+    """Whether small steps are split too (``using_threads(..., always=True)``)."""
+    return _always
 
 
 def in_pool_thread() -> bool:
@@ -118,7 +128,7 @@ def parts(n: int, work: float, min_work: float) -> int:
     """How many parts to split ``n`` items into: 1 when the step's ``work`` (any unit) is below
     ``min_work`` or threads are off; else up to :func:`active` parts, at most n."""
     k = active()
-    if k <= 1 or work < min_work or n < 2:
+    if k <= 1 or (work < min_work and not _always) or n < 2:
         return 1
     return min(k, n)
 

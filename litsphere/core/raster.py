@@ -230,10 +230,14 @@ def rasterize_many(
     # The inside tests: big boxes are cut into row bands; the pieces are shared out in order.
     n_par = parallel.parts(len(work) * 2, sum(t[5] * t[6] for t in work), PARALLEL_INSIDE)
     if n_par > 1:
+        split = [
+            n_par if parallel.always() else max(1, min(n_par, t[5] * t[6] // PARALLEL_INSIDE))
+            for t in work
+        ]
         work = [
             (*t[:4], t[4] + lo, t[4] + hi, t[6])
-            for t in work
-            for lo, hi in parallel.bands(t[5], max(1, min(n_par, t[5] * t[6] // PARALLEL_INSIDE)))
+            for t, n_bands in zip(work, split, strict=True)
+            for lo, hi in parallel.bands(t[5], n_bands)
         ]
     tests32 = prep.tests.astype(np.float32)
     found = [
