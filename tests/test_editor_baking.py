@@ -155,6 +155,7 @@ def test_auto_drag_resolution_follows_the_frame_budget(setup, monkeypatch):
 
     state, images = setup
     state.view.drag_resolution = -1
+    monkeypatch.setattr(Baking, "MIN_DRAG_RESOLUTION", 64)
     cost = {RES: 40.0, RES // 2: 10.0}  # ms by bake resolution; the budget is 0.9 * 33 = 29.7
     real = baking_module._bake
 
@@ -187,8 +188,8 @@ def test_auto_drag_resolution_follows_the_frame_budget(setup, monkeypatch):
     state.select_spherical(0)
     assert drag_frames(3, 1) == [RES // 2] * 3  # 40 ms at full resolution would not fit
     cost.update({RES: 12.0, RES // 2: 3.0})
-    assert drag_frames(3, 4) == [RES // 2] * 3  # the last drag's 10 ms leave no room for 4x
-    assert drag_frames(3, 7) == [RES] * 3  # 4 x 3 ms fits: one level finer, the full one
+    assert drag_frames(3, 4) == [RES // 2] * 3  # the last drag's 10 ms leave no room for 3x
+    assert drag_frames(3, 7) == [RES] * 3  # 3 x 3 ms fits: one level finer, the full one
     cost[RES] = 40.0
     assert drag_frames(4, 10) == [RES, RES, RES // 2, RES // 2]  # two slow bakes: one down
     assert b.level_ms[name] == {RES: 40.0, RES // 2: 3.0}
@@ -196,3 +197,15 @@ def test_auto_drag_resolution_follows_the_frame_budget(setup, monkeypatch):
     b.other_ms = 40.0  # a slow machine: the budget is the 2 ms floor, nothing fits
     assert drag_frames(2, 16) == [RES // 2] * 2  # the coarsest level, however slow
     np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, RES))
+
+
+def test_the_budget_comes_from_measured_drag_frames_robustly():
+    b = Baking()
+    for ms in (900.0, 400.0, 12.0, 11.0, 13.0):  # start-up frames, then idle ones
+        b.note_frame(ms, 0.0, dragging=False)
+    assert b.other_ms == 13.0 + b.DRAG_EXTRA_MS  # the median, not thrown off by the slow ones
+    for ms in (30.0, 31.0, 29.0, 30.0):  # drag frames with a 12 ms bake each
+        b.note_frame(ms, 12.0, dragging=True)
+    assert b.other_ms == 13.0 + b.DRAG_EXTRA_MS  # fewer than 5 drag frames: still the estimate
+    b.note_frame(30.0, 12.0, dragging=True)
+    assert b.other_ms == 18.0 and b.budget_ms == 0.9 * 33.0 - 18.0

@@ -188,8 +188,8 @@ class App:
             del self.frame_log[:-4000]
             ms = self.state.frame_ms
             self.state.frame_ms = 0.9 * ms + 0.1 * dt * 1000.0 if ms else dt * 1000.0
-            other = dt * 1000.0 - self.frame_work.get("bake", 0.0)  # the frame but the bake
-            self.baking.other_ms = 0.8 * self.baking.other_ms + 0.2 * other
+            self.baking.note_frame(dt * 1000.0, self.frame_work.get("bake", 0.0),
+                                   self.frame_work.get("dragged", False))
         self.frame_work = {}
         self._last_frame, self._last_cpu = now, cpu
         self.frame_count += 1
@@ -232,6 +232,7 @@ class App:
         state, gpu = self.state, self.gpu
         images = self.images
         t0 = time.perf_counter()
+        self.frame_work["dragged"] = state.drag is not None
         changed = self.baking.update(state, images)
         self.frame_work["rebaked"] = float(len(changed))
         self.frame_work["worker"] = self.baking.worker_ms

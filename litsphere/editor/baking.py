@@ -32,10 +32,17 @@ class Baking:
 
     #: The frame time a drag should stay under (issue 4: 33 ms), and the smallest drag bake.
     FRAME_BUDGET_MS = 33.0
-    MIN_DRAG_RESOLUTION = 64
+    MIN_DRAG_RESOLUTION = 128
+    #: Predicted cost of a level against the next coarser one, before it was measured: four
+    #: times the texels, measured 2-3x the time here (a bake has fixed costs too).
+    LEVEL_COST_RATIO = 3.0
+    #: What a drag frame adds to an idle one besides the bake (uploads, the re-shade), until
+    #: drag frames have been measured.
+    DRAG_EXTRA_MS = 5.0
 
     def __init__(self, asynchronous: bool = True):
-        self.other_ms = 15.0  # what a frame costs besides the bake (the App keeps it measured)
+        self.other_ms = 15.0  # what a drag frame costs besides the bake (see note_frame)
+        self._frames: dict[bool, list[float]] = {False: [], True: []}
         self.drag_levels: dict[str, int] = {}  # auto mode: the drag resolution of each sphere
         self.level_ms: dict[str, dict[int, float]] = {}  # auto: median drag bake by level
         self.exact_ms: dict[str, float] = {}  # the last bake of each sphere at its own size
@@ -178,6 +185,19 @@ class Baking:
             self._adapt(name, sphere, lod or sphere.resolution, ms)
 
     # ------------------------------------------------------------------ drag resolution
+    def note_frame(self, frame_ms: float, bake_ms: float, dragging: bool) -> None:
+        """Measure what a drag frame costs besides its bake: the median of the last 30 drag
+        frames once there are 5, else of the last 30 other frames plus DRAG_EXTRA_MS (medians:
+        a slow frame, a file load or the first bakes, does not throw it off)."""
+        recent = self._frames[bool(dragging)]
+        recent.append(frame_ms - bake_ms)
+        del recent[:-30]
+        drags = self._frames[True]
+        if len(drags) >= 5:
+            self.other_ms = float(np.median(drags))
+        elif self._frames[False]:
+            self.other_ms = float(np.median(self._frames[False])) + self.DRAG_EXTRA_MS
+
     @property
     def budget_ms(self) -> float:
         """What one drag bake may take so that the frame stays under FRAME_BUDGET_MS."""
@@ -211,8 +231,8 @@ class Baking:
 
     def _choose(self, name: str, levels: list[int]) -> int:
         """The finest level whose predicted drag bake fits the budget. Predicted, coarse to
-        fine: the median of the last drag at that level when there was one, else four times
-        the next coarser level's (four times the texels), else the level's share of the last
+        fine: the median of the last drag at that level when there was one, else
+        LEVEL_COST_RATIO times the next coarser level's, else the level's share of the last
         exact bake (an upper bound: a drag re-bakes only what it touched)."""
         known = self.level_ms.get(name, {})
         exact = self.exact_ms.get(name)
@@ -222,7 +242,7 @@ class Baking:
             if level in known:
                 predicted[level] = known[level]
             elif k + 1 < len(levels):
-                predicted[level] = 4.0 * predicted[levels[k + 1]]
+                predicted[level] = self.LEVEL_COST_RATIO * predicted[levels[k + 1]]
             elif exact is not None:
                 predicted[level] = exact * (level / levels[0]) ** 2
         if not predicted:
