@@ -16,7 +16,7 @@ from scipy import ndimage
 from litsphere.core import parallel, raster, synthetic
 from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
 from litsphere.core.blur import _gaussian
-from litsphere.core.fill import pull_push_planes
+from litsphere.core.fill import PullPushCache, pull_push_planes
 from tests.test_core_incremental import apply_edit, assert_same, demo_skin, edits, holey_sphere
 
 
@@ -111,16 +111,35 @@ def test_gaussian_bands_equal_scipy_bit_for_bit(shape, sigma):
             assert np.array_equal(bits(_gaussian(img, sigma)), bits(want)), n
 
 
-def test_pull_push_planes_threads_equal_serial():
+@pytest.mark.parametrize("hole_share", [0.1, 0.7])  # the holes-only and the whole-image push
+def test_pull_push_planes_threads_equal_serial(hole_share):
     rng = np.random.default_rng(4)
-    for shape in [(3, 512, 512), (3, 97, 64), (4, 33, 200)]:
-        w = (rng.random(shape[1:]) > 0.6).astype(np.float32) * rng.random(shape[1:], np.float32)
+    for shape in [(3, 512, 512), (3, 97, 64), (4, 33, 200), (2, 1, 50)]:
+        w = np.where(rng.random(shape[1:]) < hole_share, rng.random(shape[1:]) * 0.5, 1.0)
+        w = w.astype(np.float32)
         p = rng.random(shape, dtype=np.float32) * w
+        where = rng.random(shape[1:]) < 0.8
+        # A drag: the same cache, a changed rectangle, the pull redone only there.
+        p2 = p.copy()
+        p2[:, : shape[1] // 2, 5:20] *= 0.5
+        dirty = (slice(0, shape[1] // 2), slice(5, 20))
         with parallel.using_threads(1):
-            want = pull_push_planes(p, w)
+            cache = PullPushCache()
+            want = [pull_push_planes(p, w), pull_push_planes(p, w, where=where)]
+            want += [
+                pull_push_planes(p, w, cache=cache),
+                pull_push_planes(p2, w, cache=cache, dirty=dirty),
+            ]
         for n in (2, 3):
             with parallel.using_threads(n, always=True):
-                assert np.array_equal(bits(pull_push_planes(p, w)), bits(want))
+                cache = PullPushCache()
+                got = [pull_push_planes(p, w), pull_push_planes(p, w, where=where)]
+                got += [
+                    pull_push_planes(p, w, cache=cache),
+                    pull_push_planes(p2, w, cache=cache, dirty=dirty),
+                ]
+            for g, x in zip(got, want, strict=True):
+                assert np.array_equal(bits(g), bits(x)), (shape, n)
 
 
 @settings(max_examples=30, deadline=None)

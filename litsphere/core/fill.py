@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from litsphere.core import parallel
+
 
 def _axis(a: np.ndarray, axis: int, sl: slice) -> np.ndarray:
     idx = [slice(None)] * a.ndim
@@ -136,17 +138,50 @@ class PullPushCache:
         return self.levels
 
 
+#: Samples (channels × rows × columns) of a pull or push step from which it runs on threads,
+#: split by channels (each channel's arithmetic is the same alone as in the stack).
+PARALLEL_FILL = 50_000
+
+
+def _by_channels(a: np.ndarray, fn, out: np.ndarray) -> np.ndarray:
+    """``out[g] = fn(a[g])`` for groups g of a's channels (first axis), on threads when big;
+    fn must work channel by channel. Returns out."""
+    k = parallel.parts(a.shape[0], a.size, PARALLEL_FILL)
+
+    def run(lo: int, hi: int) -> None:
+        out[lo:hi] = fn(a[lo:hi])
+
+    parallel.run_all([lambda lo=lo, hi=hi: run(lo, hi) for lo, hi in parallel.bands(a.shape[0], k)])
+    return out
+
+
 def _clamp(q: np.ndarray) -> None:
     """Clamp the weight (last channel) at 1 and scale the colour with it, in place: x·min(w, 1)."""
     den = q[-1]
-    q *= np.minimum(den, 1.0) / np.where(den > 0.0, den, 1.0)
+    factor = np.minimum(den, 1.0) / np.where(den > 0.0, den, 1.0)
+
+    def scale(g: np.ndarray) -> np.ndarray:
+        g *= factor
+        return g
+
+    _by_channels(q, scale, q)
+
+
+def _reduce2(g: np.ndarray) -> np.ndarray:
+    """2:1 tent reduction of (C, h, w) along rows and columns (those of length > 1)."""
+    for axis in (1, 2):
+        if g.shape[axis] > 1:
+            g = _down(g, axis)
+    return g
+
+
+def _half(shape: tuple[int, ...]) -> tuple[int, ...]:
+    return (shape[0], *((n + 1) // 2 for n in shape[1:]))
 
 
 def _down2(q: np.ndarray) -> np.ndarray:
-    for axis in (1, 2):
-        if q.shape[axis] > 1:
-            q = _down(q, axis)
-    return q
+    """:func:`_reduce2`, by groups of channels on threads when big."""
+    return _by_channels(q, _reduce2, np.empty(_half(q.shape), dtype=np.float32))
 
 
 def _span(changed: slice, n: int) -> tuple[int, int, int, int]:
@@ -161,12 +196,20 @@ def _span(changed: slice, n: int) -> tuple[int, int, int, int]:
 
 
 def _first_reduction(p0: np.ndarray, w0: np.ndarray) -> np.ndarray:
-    """(C, H, W), (H, W) -> (C + 1, ceil(H/2), ceil(W/2)): premultiplied colour and weight, reduced."""
-    p, w = p0, w0
-    for axis in (1, 2):
-        if p.shape[axis] > 1:
-            p, w = _down(p, axis), _down(w[None], axis)[0]
-    return np.concatenate([p, w[None]])
+    """(C, H, W), (H, W) -> (C + 1, ceil(H/2), ceil(W/2)): premultiplied colour and weight, reduced
+    (the C + 1 channels by groups on threads when big)."""
+    c = p0.shape[0]
+    out = np.empty(_half((c + 1, *w0.shape)), dtype=np.float32)
+    k = parallel.parts(c + 1, (c + 1) * w0.size, PARALLEL_FILL)
+
+    def run(lo: int, hi: int) -> None:
+        if lo < c:
+            out[lo : min(hi, c)] = _reduce2(p0[lo : min(hi, c)])
+        if hi > c:
+            out[c] = _reduce2(w0[None])[0]
+
+    parallel.run_all([lambda lo=lo, hi=hi: run(lo, hi) for lo, hi in parallel.bands(c + 1, k)])
+    return out
 
 
 def pull_push_planes(
@@ -201,24 +244,45 @@ def pull_push_planes(
         return p0.copy()
     # Pull: a pyramid of (premultiplied colour, clamped weight); level 0 is the input itself.
     levels = (cache or PullPushCache()).pull(p0, w0, dirty)
-    # Push: x = p + (1 − w)·up(coarser x), from the top down to level 1.
-    top = levels[-1]
-    x = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
-    for q in reversed(levels[:-1]):
-        x = _blend(q[:c], q[c], _up2(x, q.shape[1:]))
-    # Level 0: texels of weight 1 are the input, bit for bit; only the others need the coarse level.
-    if where is None and len(holes) > 0.5 * w0.size:
-        return _blend(p0, w0, _up2(x, w0.shape))
-    out = p0.copy()
-    if cache is not None:
-        up = _up_at(x, cache.taps_for(holes, w0.shape, x.shape[1:]))
+    # Push: x = p + (1 − w)·up(coarser x), from the top down to level 1, then level 0. Each
+    # colour channel pushes alone, so groups of channels run on threads when the image is big.
+    full = where is None and len(holes) > 0.5 * w0.size
+    n_par = parallel.parts(c, c * w0.size, PARALLEL_FILL)
+    if full:
+        out = None if n_par == 1 else np.empty_like(p0)
     else:
-        up = _up_at(x, _tap_indices(*np.divmod(holes, w0.shape[1]), x.shape[1:]))
-    keep = 1.0 - w0.ravel().take(holes)
-    for k in range(c):
-        plane = out[k].reshape(-1)
-        plane[holes] = plane.take(holes) + keep * up[k]
-    return out
+        out = p0.copy()
+        fine, coarse = w0.shape, levels[0].shape[1:]
+        if cache is not None:
+            taps = cache.taps_for(holes, fine, coarse)
+        else:
+            taps = _tap_indices(*np.divmod(holes, fine[1]), coarse)
+        keep = 1.0 - w0.ravel().take(holes)
+    top = levels[-1]
+    top_w = np.where(top[c] > 0.0, top[c], 1.0)
+
+    def push(lo: int, hi: int) -> np.ndarray | None:
+        x = top[lo:hi] / top_w
+        for q in reversed(levels[:-1]):
+            x = _blend(q[lo:hi], q[c], _up2(x, q.shape[1:]))
+        # Level 0: texels of weight 1 are the input, bit for bit; only the others need the coarse
+        # level.
+        if full:
+            x = _blend(p0[lo:hi], w0, _up2(x, w0.shape))
+            if out is None:
+                return x
+            out[lo:hi] = x
+            return None
+        up = _up_at(x, taps)
+        for k in range(lo, hi):
+            plane = out[k].reshape(-1)
+            plane[holes] = plane.take(holes) + keep * up[k - lo]
+        return None
+
+    done = parallel.run_all(
+        [lambda lo=lo, hi=hi: push(lo, hi) for lo, hi in parallel.bands(c, n_par)]
+    )
+    return done[0] if out is None else out
 
 
 def _up2(x: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
