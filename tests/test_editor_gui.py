@@ -177,6 +177,45 @@ def test_every_drag_frame_shows_the_sphere_and_preview_of_that_frames_mouse(disp
     assert full and same and res == want == 512 and preview_now
 
 
+def test_holding_a_slider_bakes_like_a_drag_and_is_one_undo_step(display, tmp_path):
+    from litsphere.editor import inspector
+
+    out = {}
+
+    def body(ctx, app):
+        frames(ctx, 3)
+        st = app.state
+        st.select_sphere("skin")
+        st.select_planar(st.sphere.planar[0].id)
+        st.view.drag_resolution = 128
+        frames(ctx, 3)
+        undo0 = len(st.history.undo_stack)
+        t0 = float(st.planar.midpoints[0])
+        ctx.set_ref(inspector.TITLE)
+        ctx.mouse_move("**/midpoint t01")
+        ctx.mouse_down(0)
+        frames(ctx, 1)
+        start = np.array(imgui.get_mouse_pos())
+        for k in range(1, 5):
+            ctx.mouse_move_to_pos(vec(start + np.array([12.0 * k, 0.0])))
+            frames(ctx, 1)
+        out["held"] = (st.drag is not None and st.drag.kind == "slider",
+                       app.baking.rgb("skin").shape[0], float(st.planar.midpoints[0]) - t0)
+        ctx.mouse_up(0)
+        for _ in range(100):
+            frames(ctx, 1)
+            if not app.baking.busy:
+                break
+        frames(ctx, 2)
+        out["after"] = (st.drag is None, app.baking.full("skin"), app.baking.rgb("skin").shape[0],
+                        len(st.history.undo_stack) - undo0)
+
+    run_editor(Project.load(copy_demo(tmp_path, resolution=512)), body)
+    held, res, moved = out["held"]
+    assert held and res == 128 and moved > 0.02
+    assert out["after"] == (True, True, 512, 1)
+
+
 def ctx_key(letter: str, shift: bool = False):
     from imgui_bundle import imgui
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from imgui_bundle import imgui
 
+from litsphere.editor.state import Drag
+
 TITLE = "Inspector"
 FILLS = ["pull-push", "none", "nearest"]
 SUPERSAMPLES = [1, 2, 3, 4]
@@ -30,6 +32,7 @@ def gui(app) -> None:
     if blur != sphere.blur:
         sphere.blur = round(max(0.0, float(blur)), 4)
         state.changed()
+    _slider_drag(state)
     if imgui.is_item_deactivated_after_edit():
         state.commit("Set blur")
     imgui.set_next_item_width(w)
@@ -70,6 +73,16 @@ def gui(app) -> None:
     _image(app)
 
 
+def _slider_drag(state) -> None:
+    """A slider held down is a drag, like a handle's: the sphere bakes at the drag resolution
+    while it moves and exactly once it is let go."""
+    if imgui.is_item_active() and state.drag is None:
+        state.drag = Drag("slider")
+    elif imgui.is_item_deactivated() and state.drag is not None and state.drag.kind == "slider":
+        state.drag = None
+        state.changed()  # the exact bake
+
+
 def _edited(state, label: str) -> None:
     state.changed()
     if not imgui.is_item_active():
@@ -103,6 +116,7 @@ def _planar(app) -> None:
         if changed:
             planar.midpoints[i] = round(float(np.clip(t, 0.0, 1.0)), 6)
             state.changed()
+        _slider_drag(state)
         if imgui.is_item_deactivated_after_edit():
             state.commit("Slide midpoint")
     problem = app.planar_problem(planar)
