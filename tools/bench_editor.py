@@ -117,6 +117,11 @@ def main(argv=None) -> int:
             p = hemisphere.vertex_positions(app, st.spherical)[0]
             k = app.frame_count
             phases[f"spherical vertex, {tag}"] = (k, drag(ctx, p, circle(p, 40.0, args.frames)))
+        # orbiting the preview: every frame draws the meshes (half size, no MSAA while it moves)
+        x, y, pw, ph = app.preview_rect
+        c = np.array([x + pw / 2, y + ph / 2])
+        k = app.frame_count
+        phases["orbit the preview"] = (k, drag(ctx, c, circle(c, 60.0, args.frames)))
         # the same drag with the Preview window closed: what the 75k-face preview costs
         render = app.render_preview
         app.render_preview = lambda *a, **k: None
@@ -134,7 +139,7 @@ def main(argv=None) -> int:
     print("the GUI thread's bake and upload; preview: its draw calls; CPU: process CPU time per")
     print("frame, all threads (llvmpipe's too). own edit: share of the drag frames that showed the")
     print("sphere and preview of their own edit. release: from mouse-up until the exact bake (in")
-    print("the worker thread) is on screen.")
+    print("the worker thread) is on screen. orbit: every frame of an orbit of the preview.")
     print(" ".join(f"{c:>{32 if i == 0 else 9}s}" if i else f"{c:32s}" for i, c in enumerate(HEADER)))
     base = None
     phases["release (exact bake in worker)"] = (0, 0)
@@ -147,7 +152,7 @@ def main(argv=None) -> int:
         else:
             rows = rows_of(k0, k1)
             frames = range(k0 + 1, k1 + 1)
-        if name != "idle (baseline)" and not name.startswith("release"):
+        if name not in ("idle (baseline)", "orbit the preview") and not name.startswith("release"):
             keep = rows[:, 3] > 0  # frames in which the drag re-baked the sphere
             frames = [f for f, kp in zip(frames, keep, strict=False) if kp]
             rows = rows[keep]
