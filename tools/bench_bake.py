@@ -3,13 +3,16 @@
     .venv/bin/python tools/bench_bake.py            # times (about a minute on 2 cores)
     .venv/bin/python tools/bench_bake.py --quick    # fewer repeats
     .venv/bin/python tools/bench_bake.py --accuracy # + error against the analytic lit sphere
-    .venv/bin/python tools/bench_bake.py --drag     # only the editor-drag table (re-blur)
+    .venv/bin/python tools/bench_bake.py --drag     # only the editor-drag tables (re-blur, threads)
 
 Every time is the best of several runs (the machine is shared; the best run is the one least
 disturbed), with the median wall time and the best CPU time of this process beside it. The ratio column compares each row with the *plain* bake
 of the same sphere (no fill, no blur, 1 sample per texel) measured in the same run, so the table
 says what each feature costs on whatever machine runs it. With ``--gpu`` a row for
 ``litsphere.render.gpu_bake`` (moderngl, headless EGL) is added: what would reach the targets.
+Those tables run serially; the last table times the editor's drags and full bakes on threads
+(``litsphere.core.parallel``) against serial, frame by frame alternately, with a probe of how
+free the second core was before and after it.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import warnings
 
 import numpy as np
 
-from litsphere.core import synthetic
+from litsphere.core import parallel, synthetic
 from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
 
 # sectors x (2 rings - 1) triangles: 16, 84, 456
@@ -206,6 +209,121 @@ def print_drag_rows(rows: list[tuple], res: int = 512) -> None:
         )
 
 
+def ab_time(step, repeats: int) -> tuple[list[float], list[float]]:
+    """Wall times (ms) of ``step`` serial (threads off) and on threads, alternating frame by frame
+    so that both see the same load on a shared machine."""
+    with parallel.using_threads(1):
+        step()
+    step()  # warm both paths
+    serial, threaded = [], []
+    for _ in range(repeats):
+        for n, out in ((1, serial), (None, threaded)):
+            with parallel.using_threads(n):
+                t = time.perf_counter()
+                step()
+                out.append((time.perf_counter() - t) * 1e3)
+    return serial, threaded
+
+
+def drag_step(baker, sph, st: BakeSettings, edit: str):
+    """A step that moves one spherical vertex (S0 of the middle triangle, 0.02 rad) or one planar
+    vertex (P0 of the first planar triangle, 2 px) back and forth and re-bakes."""
+    if edit == "spherical":
+        tri = sph.spherical[len(sph.spherical) // 2]
+        start = tri.normals.copy()
+        moved = start.copy()
+        c, s = np.cos(0.02), np.sin(0.02)
+        moved[0] = np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]]) @ start[0]
+        obj, attr = tri, "normals"
+    else:
+        planar = sph.planar[0]
+        start = planar.points.copy()
+        moved = start.copy()
+        moved[0] += (2.0, 1.0)
+        obj, attr = planar, "points"
+    state = {"i": 0}
+
+    def step():
+        state["i"] += 1
+        setattr(obj, attr, (moved if state["i"] % 2 else start).copy())
+        baker.bake(sph, st)
+
+    return step
+
+
+def thread_rows(repeats: int) -> list[tuple]:
+    """(case, serial ms list, threaded ms list) for the editor's drags and a full bake, fill
+    pull-push + blur σ=2."""
+    rows = []
+    for res, name, edit in (
+        (512, "demo skin", "spherical"),
+        (512, "demo skin", "planar"),
+        (256, "demo skin", "planar"),
+        (512, "84 triangles", "spherical"),
+        (256, "84 triangles", "spherical"),
+    ):
+        sph, images = dict((n, (s, i)) for n, s, i in drag_spheres(res))[name]
+        st = BakeSettings(resolution=res, blur=2.0, fill="pull-push")
+        baker = IncrementalBaker(images)
+        baker.bake(sph, st)
+        layers = "4 layers" if edit == "planar" and name == "demo skin" else "1 layer"
+        label = f"{name}: {edit}-vertex drag ({layers})"
+        rows.append((label, res, *ab_time(drag_step(baker, sph, st, edit), repeats * 3)))
+    for name, sph, images in drag_spheres(512):
+        st = BakeSettings(resolution=512, blur=2.0, fill="pull-push")
+        full = lambda sph=sph, images=images, st=st: bake_sphere(sph, images, st)  # noqa: E731
+        rows.append((f"{name}: full bake", 512, *ab_time(full, repeats)))
+    return rows
+
+
+def headroom(repeats: int = 5) -> float:
+    """How much faster two threads run a plain numpy workload than one, now: about 1.8-2 on an
+    idle 2-core machine, about 1 when another process holds the second core."""
+    x = np.random.default_rng(0).random(1 << 15)
+    idx = np.random.default_rng(1).integers(0, len(x), len(x))
+
+    def work() -> None:
+        for _ in range(40):
+            y = x * 1.5 + x.take(idx)
+            np.sqrt(y, out=y)
+
+    ratios = []
+    with parallel.using_threads(2):
+        for _ in range(repeats):
+            t = time.perf_counter()
+            work()
+            work()
+            serial = time.perf_counter() - t
+            t = time.perf_counter()
+            parallel.run_all([work, work])
+            ratios.append(serial / (time.perf_counter() - t))
+    return statistics.median(ratios)
+
+
+def print_thread_rows(rows: list[tuple], before: float, after: float) -> None:
+    print(
+        f"\nBake on threads (litsphere.core.parallel, {parallel.threads()} threads) against serial "
+        "(LITSPHERE_THREADS=1), fill pull-push + blur σ=2; frames alternate serial / threaded; "
+        "ms wall; results bit-identical. Second-core headroom (2 threads on plain numpy work, "
+        f"× over 1 thread): {before:.2f} before, {after:.2f} after the table\n"
+    )
+    print(
+        "| case | R | serial, median | threaded, median | serial, best | threaded, best | × (medians) |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for label, res, ser, par in rows:
+        ms, mp = statistics.median(ser), statistics.median(par)
+        print(
+            f"| {label} | {res}² | {ms:.1f} | {mp:.1f} | {min(ser):.1f} | {min(par):.1f} | {ms / mp:.2f} |"
+        )
+
+
+def print_threads(repeats: int) -> None:
+    before = headroom()
+    rows = thread_rows(repeats)
+    print_thread_rows(rows, before, headroom())
+
+
 def accuracy_rows(res: int) -> list[tuple]:
     truth, inside = synthetic.analytic_sphere(res)
     rows = []
@@ -241,9 +359,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     repeats = 3 if args.quick else 7
     if args.drag:
-        print_drag_rows(drag_rows(repeats))
+        with parallel.using_threads(1):
+            print_drag_rows(drag_rows(repeats))
+        print_threads(repeats)
         return 0
-    rows = speed_rows(repeats, big=not args.quick, gpu=args.gpu)
+    with parallel.using_threads(1):  # the feature tables: serial (the threads get their own)
+        rows = speed_rows(repeats, big=not args.quick, gpu=args.gpu)
     print(
         "| bake | R | triangles | ms wall, best | ms wall, median | ms CPU, best | × plain (CPU) | target (CPU) |"
     )
@@ -256,7 +377,9 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"| {label} | {res}² | {n} | {best:.1f} | {med:.1f} | {cpu:.1f} | {cpu / plain:.2f} | {verdict} |"
         )
-    print_drag_rows(drag_rows(repeats))
+    with parallel.using_threads(1):
+        print_drag_rows(drag_rows(repeats))
+    print_threads(repeats)
     if args.accuracy:
         res = 256
         print(

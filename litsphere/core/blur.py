@@ -66,7 +66,7 @@ def _dilate(box: Box, radius: int, shape: tuple[int, int]) -> Box:
 
 
 #: Samples (planes × rows × columns) from which a Gaussian is split into row bands on threads.
-PARALLEL_GAUSSIAN = 40_000
+PARALLEL_GAUSSIAN = 100_000
 
 
 def _gaussian(planes: np.ndarray, sigma: float) -> np.ndarray:

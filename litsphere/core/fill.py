@@ -138,15 +138,16 @@ class PullPushCache:
         return self.levels
 
 
-#: Samples (channels × rows × columns) of a pull or push step from which it runs on threads,
-#: split by channels (each channel's arithmetic is the same alone as in the stack).
-PARALLEL_FILL = 50_000
+#: Samples (channels × texels) of a push level, or of a pull step's input, from which it runs on
+#: threads, split by channels (each channel's arithmetic is the same alone as in the stack).
+PARALLEL_FILL = 150_000
+PARALLEL_PULL = 500_000
 
 
 def _by_channels(a: np.ndarray, fn, out: np.ndarray) -> np.ndarray:
-    """``out[g] = fn(a[g])`` for groups g of a's channels (first axis), on threads when big;
-    fn must work channel by channel. Returns out."""
-    k = parallel.parts(a.shape[0], a.size, PARALLEL_FILL)
+    """``out[g] = fn(a[g])`` for groups g of a's channels (first axis), on threads when big
+    (PARALLEL_PULL); fn must work channel by channel. Returns out."""
+    k = parallel.parts(a.shape[0], a.size, PARALLEL_PULL)
 
     def run(lo: int, hi: int) -> None:
         out[lo:hi] = fn(a[lo:hi])
@@ -200,7 +201,7 @@ def _first_reduction(p0: np.ndarray, w0: np.ndarray) -> np.ndarray:
     (the C + 1 channels by groups on threads when big)."""
     c = p0.shape[0]
     out = np.empty(_half((c + 1, *w0.shape)), dtype=np.float32)
-    k = parallel.parts(c + 1, (c + 1) * w0.size, PARALLEL_FILL)
+    k = parallel.parts(c + 1, (c + 1) * w0.size, PARALLEL_PULL)
 
     def run(lo: int, hi: int) -> None:
         if lo < c:
@@ -247,7 +248,7 @@ def pull_push_planes(
     # Push: x = p + (1 − w)·up(coarser x), from the top down to level 1, then level 0. Each
     # colour channel pushes alone, so groups of channels run on threads when the image is big.
     full = where is None and len(holes) > 0.5 * w0.size
-    n_par = parallel.parts(c, c * w0.size, PARALLEL_FILL)
+    n_par = parallel.parts(c, c * (w0.size if full else len(holes)), PARALLEL_FILL)
     if full:
         out = None if n_par == 1 else np.empty_like(p0)
     else:
@@ -259,11 +260,20 @@ def pull_push_planes(
             taps = _tap_indices(*np.divmod(holes, fine[1]), coarse)
         keep = 1.0 - w0.ravel().take(holes)
     top = levels[-1]
-    top_w = np.where(top[c] > 0.0, top[c], 1.0)
+    x_top = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
+    # The coarse levels push all channels together (small: one thread); the big ones by groups.
+    small = [
+        q
+        for q in levels[:-1]
+        if n_par == 1 or (q[:c].size < PARALLEL_FILL and not parallel.always())
+    ]
+    for q in reversed(small):
+        x_top = _blend(q[:c], q[c], _up2(x_top, q.shape[1:]))
+    big = levels[: len(levels) - 1 - len(small)]
 
     def push(lo: int, hi: int) -> np.ndarray | None:
-        x = top[lo:hi] / top_w
-        for q in reversed(levels[:-1]):
+        x = x_top[lo:hi]
+        for q in reversed(big):
             x = _blend(q[lo:hi], q[c], _up2(x, q.shape[1:]))
         # Level 0: texels of weight 1 are the input, bit for bit; only the others need the coarse
         # level.

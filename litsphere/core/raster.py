@@ -216,7 +216,6 @@ def rasterize_many(
     """
     r, k = int(resolution), int(supersample)
     ax, _, _, _ = _axes(r, k)
-    n_grid = r * k
     boxes: list[tuple[int, int, int, int] | None] = []
     work = []  # (slot, index, j0, i0, rows start, rows stop, columns) in sub-samples
     for slot, (index, _) in enumerate(items):
@@ -250,14 +249,18 @@ def rasterize_many(
         )
         for p in group
     ]
-    parts_idx = [f for f in found if len(f)]
+    parts_idx = [f for f in found if len(f[0])]
     parts_tri = [
-        np.full(len(f), t[0], dtype=np.intp) for t, f in zip(work, found, strict=True) if len(f)
+        np.full(len(f[0]), t[0], dtype=np.intp)
+        for t, f in zip(work, found, strict=True)
+        if len(f[0])
     ]
     out: list[Layer | None] = [None] * len(items)
     if not parts_idx:
         return out
-    gidx = np.concatenate(parts_idx)  # sub-sample index on the (R k)² grid
+    # Sub-sample rows and columns on the (R k)² grid of the covered samples, triangle by triangle.
+    grow = np.concatenate([f[0] for f in parts_idx])
+    gcol = np.concatenate([f[1] for f in parts_idx])
     slot = np.concatenate(parts_tri)
     index_of = np.array([index for index, _ in items], dtype=np.intp)
     images = {id(img): img for _, img in items}
@@ -271,7 +274,7 @@ def rasterize_many(
     def run_chunks(spans: list[tuple[int, int]]) -> np.ndarray:
         covered = np.zeros(len(items), dtype=bool)
         for lo, hi in spans:
-            gj, gi = np.divmod(gidx[lo:hi], n_grid)
+            gj, gi = grow[lo:hi], gcol[lo:hi]
             sl = slot[lo:hi]
             rgba, keep = _map_and_sample(
                 prep, index_of.take(sl), sl, ax[gi], ay_all[gj], images, image_number, filter
@@ -286,7 +289,7 @@ def rasterize_many(
         return covered
 
     ay_all = _axes(r, k)[1]
-    n = len(gidx)
+    n = len(grow)
     n_par = parallel.parts(n, n, PARALLEL_SAMPLES)
     # Chunks keep numpy's temporaries in cache; with threads, at least two per thread.
     step = CHUNK if n_par == 1 else max(min(CHUNK, -(-n // (2 * n_par))), 1)
@@ -305,9 +308,11 @@ def rasterize_many(
     return out
 
 
-def _inside(prep: Prepared, tests32: np.ndarray, task: tuple, r: int, k: int) -> np.ndarray:
-    """Sub-sample indices on the (R k)² grid of the samples inside a triangle, for rows
-    ``lo:hi`` of its box (in sub-samples), in row-major order. task: (slot, index, j0, i0, lo,
+def _inside(
+    prep: Prepared, tests32: np.ndarray, task: tuple, r: int, k: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sub-sample rows and columns (m,) intp on the (R k)² grid of the samples inside a
+    triangle, for rows ``lo:hi`` of its box (in sub-samples), in row-major order. task: (slot, index, j0, i0, lo,
     hi, w) with j0, i0 the box's first sub-sample row and column."""
     ax, ay, anz, ainside = _axes(r, k)
     ax32, ay32 = _axes32(r, k)
@@ -331,11 +336,10 @@ def _inside(prep: Prepared, tests32: np.ndarray, task: tuple, r: int, k: int) ->
         d = (tests[0, c] * x)[None, :] + (tests[1, c] * y)[:, None]
         d += tests[2, c] * nz
         inside &= d >= tol
-    flat = np.flatnonzero(inside)
-    if not len(flat):
-        return flat
-    jj, ii = np.divmod(flat, w)
-    return (jj + rows.start) * (r * k) + (ii + i0)
+    jj, ii = np.nonzero(inside)  # row-major, as flatnonzero
+    jj += rows.start
+    ii += i0
+    return jj, ii
 
 
 def _groups(tasks: list, sizes: list[int], n: int) -> list[list]:
@@ -355,8 +359,8 @@ def _groups(tasks: list, sizes: list[int], n: int) -> list[list]:
 
 #: Box samples (all triangles) from which the inside tests run on threads, and the least a
 #: row band of one box gets; samples mapped and sampled from which that runs on threads.
-PARALLEL_INSIDE = 16_384
-PARALLEL_SAMPLES = 16_384
+PARALLEL_INSIDE = 150_000
+PARALLEL_SAMPLES = 64_000
 #: Samples mapped and sampled per step of rasterize_many (so that its temporaries stay in cache).
 CHUNK = 1 << 15
 
