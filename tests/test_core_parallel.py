@@ -71,16 +71,24 @@ def test_run_all_returns_in_order_and_raises_after_all_finished():
 
 
 def test_threads_switch_env_and_function(monkeypatch):
-    monkeypatch.setenv("LITSPHERE_THREADS", "1")
-    assert parallel.threads() == 1 and parallel.parts(100, 1e9, 1) == 1
-    monkeypatch.setenv("LITSPHERE_THREADS", "3")
-    assert parallel.threads() == 3
-    monkeypatch.setenv("LITSPHERE_THREADS", "many")  # a bad value: the default, not a failure
-    assert parallel.threads() >= 1
-    with parallel.using_threads(1):
-        assert parallel.threads() == 1
-    with pytest.raises(ValueError):
-        parallel.set_threads(0)
+    try:
+        monkeypatch.setenv("LITSPHERE_THREADS", "1")
+        parallel.set_threads(None)  # read the environment again
+        assert parallel.threads() == 1 and parallel.parts(100, 1e9, 1) == 1
+        monkeypatch.setenv("LITSPHERE_THREADS", "3")
+        parallel.set_threads(None)
+        assert parallel.threads() == 3
+        with parallel.using_threads(1):
+            assert parallel.threads() == 1 and parallel.active() == 1
+        assert parallel.threads() == 3
+        monkeypatch.setenv("LITSPHERE_THREADS", "many")  # a bad value: the default, no failure
+        parallel.set_threads(None)
+        assert parallel.threads() >= 1
+        with pytest.raises(ValueError):
+            parallel.set_threads(0)
+    finally:
+        monkeypatch.undo()
+        parallel.set_threads(None)
 
 
 def test_no_nesting_inside_a_pool_thread():

@@ -211,13 +211,14 @@ def print_drag_rows(rows: list[tuple], res: int = 512) -> None:
 
 def ab_time(step, repeats: int) -> tuple[list[float], list[float]]:
     """Wall times (ms) of ``step`` serial (threads off) and on threads, alternating frame by frame
-    so that both see the same load on a shared machine."""
+    (in both orders) so that both see the same load on a shared machine."""
     with parallel.using_threads(1):
         step()
     step()  # warm both paths
     serial, threaded = [], []
-    for _ in range(repeats):
-        for n, out in ((1, serial), (None, threaded)):
+    for i in range(repeats):
+        order = ((1, serial), (None, threaded))
+        for n, out in order if i % 2 else order[::-1]:  # each sees both states of a drag
             with parallel.using_threads(n):
                 t = time.perf_counter()
                 step()

@@ -7,8 +7,8 @@ the same arithmetic per element as the serial code, so results are bit for bit t
 threads on or off. Small steps stay serial (a hand-off costs ~50-100 µs); so does any call made
 from a pool thread (no nesting, so no deadlock when a bake runs inside a worker of this pool).
 
-Threads: ``os.cpu_count()`` by default; ``LITSPHERE_THREADS=1`` in the environment (read when
-the pool is first needed) or :func:`set_threads` (``1`` = serial, ``None`` = the default).
+Threads: ``os.cpu_count()`` by default; ``LITSPHERE_THREADS=1`` in the environment (read once,
+when first needed, and again by ``set_threads(None)``) or :func:`set_threads` (``1`` = serial).
 """
 
 from __future__ import annotations
@@ -27,6 +27,9 @@ _local = threading.local()
 _pool: ThreadPoolExecutor | None = None
 _pool_size = 0
 _threads: int | None = None  # set_threads(); None: LITSPHERE_THREADS or os.cpu_count()
+_default: int | None = (
+    None  # LITSPHERE_THREADS or os.cpu_count(), read once (cpu_count reads a file)
+)
 _always = False  # using_threads(..., always=True): split even small steps (tests)
 
 
@@ -42,30 +45,40 @@ def _env_threads() -> int:
 
 def threads() -> int:
     """How many threads a split step uses (1: everything runs serially on the calling thread)."""
-    return _threads if _threads is not None else _env_threads()
+    global _default
+    if _threads is not None:
+        return _threads
+    if _default is None:
+        _default = _env_threads()
+    return _default
 
 
 def set_threads(n: int | None) -> None:
-    """Use n threads from now on (1: serial); None goes back to the environment's default."""
-    global _threads
+    """Use n threads from now on (1: serial); None goes back to the default, LITSPHERE_THREADS
+    (read again) or os.cpu_count()."""
+    global _threads, _default
     if n is not None and int(n) < 1:
         raise ValueError(f"threads must be >= 1, got {n!r}")
     _threads = None if n is None else int(n)
+    if n is None:
+        _default = None
 
 
 @contextlib.contextmanager
 def using_threads(n: int | None, *, always: bool = False) -> Iterator[None]:
     """``with using_threads(1): ...`` runs the block with n threads (tests, the bench); with
     ``always`` every step that can be split is split, however small (tests of exactness)."""
-    global _always
+    global _always, _threads
     old, old_always = _threads, _always
-    set_threads(n)
+    if n is not None:
+        set_threads(n)
+    else:
+        _threads = None  # the default, without reading the environment again
     _always = always
     try:
         yield
     finally:
-        set_threads(old)
-        _always = old_always
+        _threads, _always = old, old_always
 
 
 def always() -> bool:
