@@ -4,6 +4,8 @@ nor deadlocks when bakes run on several threads at once."""
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import threading
 import warnings
 
@@ -107,6 +109,28 @@ def test_no_nesting_inside_a_pool_thread():
     assert a0 == 2 and a1 == 1  # the pool thread bakes serially: no task waits on the pool
     assert_same(r0, want)
     assert_same(r1, want)
+
+
+def _bake_in_child(queue) -> None:
+    sph, images = sphere_for("84", 128)
+    with parallel.using_threads(2, always=True):
+        queue.put(bake_sphere(sph, images, BakeSettings(resolution=128, blur=1.0)).rgb)
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+def test_a_forked_child_bakes_on_threads():
+    sph, images = sphere_for("84", 128)
+    with parallel.using_threads(2, always=True):  # the parent's pool exists before the fork
+        want = bake_sphere(sph, images, BakeSettings(resolution=128, blur=1.0)).rgb
+    ctx = multiprocessing.get_context("fork")
+    queue = ctx.Queue()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # fork with threads: we mean it
+        child = ctx.Process(target=_bake_in_child, args=(queue,))
+        child.start()
+    got = queue.get(timeout=60)  # a child waiting on the parent's dead pool would time out
+    child.join(timeout=30)
+    assert child.exitcode == 0 and np.array_equal(got, want)
 
 
 @pytest.mark.parametrize("sigma", [0.5, 1.0, 2.0, 2.5, 6.0])

@@ -86,6 +86,17 @@ def always() -> bool:
     return _always
 
 
+def _after_fork_in_child() -> None:
+    """A forked child has none of the parent's pool threads: forget the pool (a new one is made
+    when needed), or tasks would wait for ever."""
+    global _pool, _pool_size, _lock
+    _pool, _pool_size, _lock = None, 0, threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
+
+
 def in_pool_thread() -> bool:
     return getattr(_local, "worker", False)
 
