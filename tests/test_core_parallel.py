@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
-from litsphere.core import parallel, raster, synthetic
+from litsphere.core import parallel, synthetic
 from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
 from litsphere.core.blur import _gaussian
 from litsphere.core.fill import PullPushCache, pull_push_planes
@@ -48,11 +48,11 @@ def test_bands_cover_the_range_in_order():
 def test_groups_keep_order_and_balance():
     tasks = list(range(20))
     sizes = [1] * 10 + [10] * 10
-    groups = raster._groups(tasks, sizes, 2)
+    groups = parallel.groups(tasks, sizes, 2)
     assert [t for g in groups for t in g] == tasks and len(groups) == 2
     total = [sum(sizes[t] for t in g) for g in groups]
     assert abs(total[0] - total[1]) <= 10
-    assert raster._groups(tasks, sizes, 1) == [tasks]
+    assert parallel.groups(tasks, sizes, 1) == [tasks]
 
 
 def test_run_all_returns_in_order_and_raises_after_all_finished():

@@ -166,3 +166,18 @@ def bands(n: int, k: int, align: int = 1) -> list[tuple[int, int]]:
         cuts.append(max(c, cuts[-1]))
     cuts.append(n)
     return [(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
+
+
+def groups(tasks: list, sizes: list[int], n: int) -> list[list]:
+    """The tasks cut, in order, into at most n contiguous groups of about equal total size."""
+    if n <= 1 or len(tasks) <= 1:
+        return [tasks]
+    total = float(sum(sizes)) or 1.0
+    groups: list[list] = [[]]
+    done = 0.0
+    for task, size in zip(tasks, sizes, strict=True):
+        if groups[-1] and done >= total * len(groups) / n and len(groups) < n:
+            groups.append([])
+        groups[-1].append(task)
+        done += size
+    return groups

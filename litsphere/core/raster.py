@@ -244,7 +244,7 @@ def rasterize_many(
         for group in parallel.run_all(
             [
                 lambda g=g: [_inside(prep, tests32, t, r, k) for t in g]
-                for g in _groups(work, [t[6] * (t[5] - t[4]) for t in work], n_par)
+                for g in parallel.groups(work, [t[6] * (t[5] - t[4]) for t in work], n_par)
             ]
         )
         for p in group
@@ -296,7 +296,10 @@ def rasterize_many(
     spans = [(lo, min(lo + step, n)) for lo in range(0, n, step)]
     covered = np.zeros(len(items), dtype=bool)
     for part in parallel.run_all(
-        [lambda g=g: run_chunks(g) for g in _groups(spans, [b - a for a, b in spans], n_par)]
+        [
+            lambda g=g: run_chunks(g)
+            for g in parallel.groups(spans, [b - a for a, b in spans], n_par)
+        ]
     ):
         covered |= part
     for s_, b in enumerate(boxes):
@@ -340,21 +343,6 @@ def _inside(
     jj += rows.start
     ii += i0
     return jj, ii
-
-
-def _groups(tasks: list, sizes: list[int], n: int) -> list[list]:
-    """The tasks cut, in order, into at most n contiguous groups of about equal total size."""
-    if n <= 1 or len(tasks) <= 1:
-        return [tasks]
-    total = float(sum(sizes)) or 1.0
-    groups: list[list] = [[]]
-    done = 0.0
-    for task, size in zip(tasks, sizes, strict=True):
-        if groups[-1] and done >= total * len(groups) / n and len(groups) < n:
-            groups.append([])
-        groups[-1].append(task)
-        done += size
-    return groups
 
 
 #: Box samples (all triangles) from which the inside tests run on threads, and the least a
