@@ -156,7 +156,7 @@ def test_auto_drag_resolution_follows_the_frame_budget(setup, monkeypatch):
     state, images = setup
     state.view.drag_resolution = -1
     monkeypatch.setattr(Baking, "MIN_DRAG_RESOLUTION", 64)
-    cost = {RES: 40.0, RES // 2: 10.0}  # ms by bake resolution; the budget is 0.9 * 33 = 29.7
+    cost = {RES: 40.0, RES // 2: 10.0}  # ms by bake resolution; the budget is 0.75 * 33 = 24.75
     real = baking_module._bake
 
     def timed(baker, sphere, settings):
@@ -208,4 +208,4 @@ def test_the_budget_comes_from_measured_drag_frames_robustly():
         b.note_frame(ms, 12.0, dragging=True)
     assert b.other_ms == 13.0 + b.DRAG_EXTRA_MS  # fewer than 5 drag frames: still the estimate
     b.note_frame(30.0, 12.0, dragging=True)
-    assert b.other_ms == 18.0 and b.budget_ms == 0.9 * 33.0 - 18.0
+    assert b.other_ms == 18.0 and b.budget_ms == 0.75 * 33.0 - 18.0

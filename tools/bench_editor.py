@@ -25,7 +25,7 @@ from imgui_bundle.immapp import testing
 REPO = Path(__file__).resolve().parents[1]
 BUNNY = REPO.parent / "shared" / "data" / "meshes" / "bunny00.off"
 HEADER = ("phase", "frames", "p50 ms", "p90 ms", "p99 ms", "max ms", "bake p90", "preview p90",
-          "p50 / idle", "<33ms", "CPU p50", "own edit")
+          "p50 / idle", "<33ms", "CPU p50", "own edit", "px")
 
 
 def build_project(resolution: int):
@@ -60,12 +60,14 @@ def main(argv=None) -> int:
     phases: dict[str, tuple[int, int]] = {}
     releases: list[tuple[int, int]] = []  # from each mouse-up to the exact bake being in
     own_edit: dict[int, bool] = {}  # drag frame -> it showed the bake and preview of its state
+    shown_res: dict[int, int] = {}  # drag frame -> resolution of the sphere it showed
 
     def frame_end(a) -> None:
         st, name = a.state, a.state.sphere_name
         if st.drag is not None and name in a.baking.keys:
             own_edit[a.frame_count] = (a.baking.keys[name][0] == sphere_key(st.sphere)
                                        and a.preview_uploads == a.gpu.uploads)
+            shown_res[a.frame_count] = a.baking.rgb(name).shape[0]
 
     app.on_frame_end = frame_end
 
@@ -140,6 +142,7 @@ def main(argv=None) -> int:
     print("frame, all threads (llvmpipe's too). own edit: share of the drag frames that showed the")
     print("sphere and preview of their own edit. release: from mouse-up until the exact bake (in")
     print("the worker thread) is on screen. orbit: every frame of an orbit of the preview.")
+    print("px: the resolution(s) the drag frames showed the sphere at.")
     print(" ".join(f"{c:>{32 if i == 0 else 9}s}" if i else f"{c:32s}" for i, c in enumerate(HEADER)))
     base = None
     phases["release (exact bake in worker)"] = (0, 0)
@@ -163,10 +166,12 @@ def main(argv=None) -> int:
         base = p50 if base is None else base
         own = [own_edit[f] for f in frames if f in own_edit and "no preview" not in name]
         own_s = f"{100.0 * np.mean(own):8.0f}%" if own else f"{'-':>9s}"
+        res = sorted({shown_res[f] for f in frames if f in shown_res})
+        res_s = "/".join(str(r) for r in res) if res else "-"
         print(f"{name:32s} {len(rows):9d} {p50:9.1f} {p90:9.1f} {p99:9.1f} {ft.max():9.1f}"
               f" {np.percentile(rows[:, 1], 90):9.1f} {np.percentile(rows[:, 2], 90):9.1f}"
               f" {p50 / base:9.2f} {100.0 * np.mean(ft < 33.0):8.0f}% {np.percentile(rows[:, 4], 50):9.1f}"
-              f" {own_s}")
+              f" {own_s} {res_s:>9s}")
     return 0
 
 

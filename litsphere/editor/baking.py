@@ -32,6 +32,9 @@ class Baking:
 
     #: The frame time a drag should stay under (issue 4: 33 ms), and the smallest drag bake.
     FRAME_BUDGET_MS = 33.0
+    #: The share of it that auto mode plans for: the rest is headroom for the jitter of a shared
+    #: machine (with 0.9, the 99th percentile went over).
+    BUDGET_SHARE = 0.75
     MIN_DRAG_RESOLUTION = 128
     #: Predicted cost of a level against the next coarser one, before it was measured: four
     #: times the texels, measured 2-3x the time here (a bake has fixed costs too).
@@ -201,7 +204,7 @@ class Baking:
     @property
     def budget_ms(self) -> float:
         """What one drag bake may take so that the frame stays under FRAME_BUDGET_MS."""
-        return max(2.0, 0.9 * self.FRAME_BUDGET_MS - self.other_ms)
+        return max(2.0, self.BUDGET_SHARE * self.FRAME_BUDGET_MS - self.other_ms)
 
     def levels(self, sphere) -> list[int]:
         """Drag resolutions of a sphere, finest first: its own, halved down to the minimum."""
