@@ -209,3 +209,29 @@ def test_the_budget_comes_from_measured_drag_frames_robustly():
     assert b.other_ms == 13.0 + b.DRAG_EXTRA_MS  # fewer than 5 drag frames: still the estimate
     b.note_frame(30.0, 12.0, dragging=True)
     assert b.other_ms == 18.0 and b.budget_ms == 0.75 * 33.0 - 18.0
+
+
+def test_an_export_right_after_a_drag_gets_the_exact_sphere(setup):
+    state, images = setup
+    b = Baking()
+    b.update(state, images)
+    name = state.sphere_name
+    state.select_spherical(0)
+    state.drag = Drag("spherical_vertex", 0)
+    nudge(state, 1)
+    b.update(state, images)
+    assert not b.full(name)
+    assert b.exact_rgb(state, images, name).shape == (RES, RES, 3)  # even mid-drag: exact
+    assert b.update(state, images) == [name]  # taken in by the export: shown next update
+    nudge(state, 2)
+    b.update(state, images)
+    state.drag = None
+    state.commit("Move spherical vertex")
+    b.update(state, images)  # the exact bake is in the worker now
+    assert b.busy
+    rgb = b.exact_rgb(state, images, name)
+    np.testing.assert_array_equal(rgb, fresh(state.sphere, images, RES))
+    assert b.full(name) and not b.busy
+    assert b.update(state, images) == [name]  # taken in by the export: the next update shows it
+    assert b.update(state, images) == []
+    assert b.exact_rgb(state, images, "no such sphere") is None

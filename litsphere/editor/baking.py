@@ -65,6 +65,7 @@ class Baking:
         # the bake in flight: (future, sphere name, baker slot, key, generation of the name)
         self._job: tuple[Future, str, str, tuple, int] | None = None
         self._generation: dict[str, int] = {}  # bumped by every synchronous bake of a sphere
+        self._unreported: list[str] = []  # spheres re-baked outside update() (exact_rgb)
 
     @property
     def busy(self) -> bool:
@@ -109,7 +110,7 @@ class Baking:
 
     def update(self, state, images: dict) -> list[str]:
         """Bake what changed; returns the names of the spheres whose image changed."""
-        changed: list[str] = []
+        changed, self._unreported = self._unreported, []  # results taken in since: upload them
         self.worker_ms = 0.0
         if id(images) != self.images_id:
             if self._job is not None:
@@ -122,7 +123,7 @@ class Baking:
         self._take_job(state, changed)
         if (state.revision == self.revision and self._job is None
                 and name_set(state) == set(self.results) | set(self.failed)):
-            return changed
+            return list(dict.fromkeys(changed))
         self.revision = state.revision
         for name, sphere in state.project.spheres.items():
             self._update_sphere(state, images, name, sphere, changed)
@@ -139,11 +140,28 @@ class Baking:
             state.bake_ms = sum(self.last_ms.get(n, 0.0) for n in changed)
         return list(dict.fromkeys(changed))  # an update may take a worker's bake, then bake
 
-    def _update_sphere(self, state, images, name: str, sphere, changed: list[str]) -> None:
+    def exact_rgb(self, state, images: dict, name: str) -> np.ndarray | None:
+        """The sphere ``name`` at its own resolution as it is now, for exports: the result
+        shown when it is that, else the exact bake, waited for (the worker's) or made now."""
+        sphere = state.project.spheres.get(name)
+        if sphere is None:
+            return None
+        if not self._exact_shown(name, sphere):
+            self._take_job(state, self._unreported, block=True)
+        if not self._exact_shown(name, sphere):
+            self._update_sphere(state, images, name, sphere, self._unreported, synchronous=True)
+        return self.rgb(name) if self._exact_shown(name, sphere) else None
+
+    def _exact_shown(self, name: str, sphere) -> bool:
+        key = self.keys.get(name)
+        return self.full(name) and key is not None and key[0] == sphere_key(sphere)
+
+    def _update_sphere(self, state, images, name: str, sphere, changed: list[str],
+                       synchronous: bool = False) -> None:
         from litsphere.core.bake import BakeSettings, IncrementalBaker
 
         knobs = {"supersample": int(state.view.supersample)}
-        dragged = state.drag is not None and name == state.sphere_name
+        dragged = state.drag is not None and name == state.sphere_name and not synchronous
         lod = self.drag_resolution(state, name, sphere) if dragged else 0
         fast = bool(lod) and sphere.resolution > lod
         key = (sphere_key(sphere), tuple(sorted(knobs.items())), lod if fast else False)
@@ -171,7 +189,7 @@ class Baking:
             baker = self.bakers[slot] = IncrementalBaker(images)
         shown = self.keys.get(name)
         after_drag = not dragged and shown is not None and shown[2] and name in self.results
-        if after_drag and self.asynchronous and self._job is None:
+        if after_drag and self.asynchronous and self._job is None and not synchronous:
             if self._pool is None:
                 self._pool = ThreadPoolExecutor(1, thread_name_prefix="litsphere-bake")
             job = self._pool.submit(_bake, baker, copy.deepcopy(sphere), settings)

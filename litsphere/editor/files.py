@@ -240,7 +240,7 @@ def export_sphere(app, path: Path, name: str | None = None) -> bool:
     from litsphere.core.images import save_png
 
     name = name or app.state.sphere_name
-    rgb = app.baking.rgb(name)
+    rgb = app.baking.exact_rgb(app.state, app.images, name)  # not a drag's preview
     if rgb is None:
         app.fail(f"Lit sphere {name!r} is not baked")
         return False
