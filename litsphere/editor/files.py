@@ -274,6 +274,9 @@ def export_render(app, path: Path, size: tuple[int, int] = (1200, 900)) -> bool:
         app.fail("Nothing to render: load a mesh first")
         return False
     path = _png(path)
+    for name in app.state.project.spheres:  # the exact spheres, not a drag's preview
+        app.baking.exact_rgb(app.state, app.images, name)
+    app.guard(app._sync_scene)  # uploads them
     try:
         app.render_preview(*size)
         pixels = app.gpu.renderer.read()
