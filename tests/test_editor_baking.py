@@ -47,6 +47,24 @@ def nudge(state, k: int) -> None:
     state.changed()
 
 
+def mid_drag(setup, asynchronous: bool = True):
+    """(state, images, Baking, edited sphere name), all baked, one drag frame of spherical
+    vertex 0 done."""
+    state, images = setup
+    b = Baking(asynchronous=asynchronous)
+    b.update(state, images)
+    state.select_spherical(0)
+    state.drag = Drag("spherical_vertex", 0)
+    nudge(state, 1)
+    b.update(state, images)
+    return state, images, b, state.sphere_name
+
+
+def release(state) -> None:
+    state.drag = None
+    state.commit("Move spherical vertex")
+
+
 def test_each_drag_update_shows_that_frames_edit_and_the_release_bake_runs_in_the_worker(setup):
     state, images = setup
     b = Baking()
@@ -61,8 +79,7 @@ def test_each_drag_update_shows_that_frames_edit_and_the_release_bake_runs_in_th
         np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, LOD))
     assert b.update(state, images) == []  # nothing new: nothing baked
     # release: the exact bake goes to the worker; the drag's image stays until it is in
-    state.drag = None
-    state.commit("Move spherical vertex")
+    release(state)
     assert b.update(state, images) == [] and b.busy and not b.full(name)
     b.wait()
     assert b.update(state, images) == [name] and not b.busy
@@ -72,16 +89,8 @@ def test_each_drag_update_shows_that_frames_edit_and_the_release_bake_runs_in_th
 
 
 def test_a_new_drag_supersedes_the_exact_bake_still_running(setup):
-    state, images = setup
-    b = Baking()
-    b.update(state, images)
-    name = state.sphere_name
-    state.select_spherical(0)
-    state.drag = Drag("spherical_vertex", 0)
-    nudge(state, 1)
-    b.update(state, images)
-    state.drag = None
-    state.commit("Move spherical vertex")
+    state, images, b, name = mid_drag(setup)
+    release(state)
     b.update(state, images)
     assert b.busy
     state.drag = Drag("spherical_vertex", 0)  # grabbed again before the exact bake is in
@@ -90,8 +99,7 @@ def test_a_new_drag_supersedes_the_exact_bake_still_running(setup):
     b.wait()
     b.update(state, images)  # the outdated exact bake is dropped: the drag's image stays
     np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, LOD))
-    state.drag = None
-    state.commit("Move spherical vertex")
+    release(state)
     for _ in range(3):
         b.update(state, images)
         b.wait()
@@ -101,16 +109,8 @@ def test_a_new_drag_supersedes_the_exact_bake_still_running(setup):
 
 
 def test_an_edit_after_release_waits_for_the_worker_and_bakes_exactly(setup):
-    state, images = setup
-    b = Baking()
-    b.update(state, images)
-    name = state.sphere_name
-    state.select_spherical(0)
-    state.drag = Drag("spherical_vertex", 0)
-    nudge(state, 1)
-    b.update(state, images)
-    state.drag = None
-    state.commit("Move spherical vertex")
+    state, images, b, name = mid_drag(setup)
+    release(state)
     b.update(state, images)
     nudge(state, 2)  # e.g. a typed value while the exact bake runs: same baker, so it waits
     assert name in b.update(state, images)
@@ -127,8 +127,7 @@ def test_synchronous_mode_bakes_the_release_on_the_calling_thread(setup):
     nudge(state, 1)
     assert b.update(state, images) == [state.sphere_name]
     np.testing.assert_array_equal(b.rgb(state.sphere_name), fresh(state.sphere, images, LOD))
-    state.drag = None
-    state.commit("Move spherical vertex")
+    release(state)
     assert b.update(state, images) == [state.sphere_name] and b.full(state.sphere_name)
     np.testing.assert_array_equal(b.rgb(state.sphere_name), fresh(state.sphere, images, RES))
 
@@ -142,8 +141,7 @@ def test_full_resolution_drag_needs_no_bake_on_release(setup):
     state.drag = Drag("spherical_vertex", 0)
     nudge(state, 1)
     assert b.update(state, images) == [state.sphere_name] and b.full(state.sphere_name)
-    state.drag = None
-    state.commit("Move spherical vertex")
+    release(state)
     assert b.update(state, images) == [] and not b.busy
     np.testing.assert_array_equal(b.rgb(state.sphere_name), fresh(state.sphere, images, RES))
 
@@ -212,21 +210,13 @@ def test_the_budget_comes_from_measured_drag_frames_robustly():
 
 
 def test_an_export_right_after_a_drag_gets_the_exact_sphere(setup):
-    state, images = setup
-    b = Baking()
-    b.update(state, images)
-    name = state.sphere_name
-    state.select_spherical(0)
-    state.drag = Drag("spherical_vertex", 0)
-    nudge(state, 1)
-    b.update(state, images)
+    state, images, b, name = mid_drag(setup)
     assert not b.full(name)
     assert b.exact_rgb(state, images, name).shape == (RES, RES, 3)  # even mid-drag: exact
     assert b.update(state, images) == [name]  # taken in by the export: shown next update
     nudge(state, 2)
     b.update(state, images)
-    state.drag = None
-    state.commit("Move spherical vertex")
+    release(state)
     b.update(state, images)  # the exact bake is in the worker now
     assert b.busy
     rgb = b.exact_rgb(state, images, name)
