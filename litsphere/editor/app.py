@@ -261,9 +261,10 @@ class App:
 
         A steady camera keeps the frame's lookup buffer (``reuse_geometry``): a sphere edit,
         a drag included, then re-shades the preview at full size without drawing the meshes
-        again (while a handle is held, one sample per pixel: ``draft``). While the camera orbits, every frame draws the meshes, so it renders
-        without MSAA and at ``interactive_scale`` of its size (software GL pays per fragment),
-        and at full quality again once the orbit ends.
+        again (while a handle is held, one sample per pixel: ``draft``). While the camera
+        orbits, every frame draws the meshes, so it renders without MSAA and at
+        ``interactive_scale`` of its size (software GL pays per fragment), and at full quality
+        again once the orbit ends.
         """
         gpu = self.gpu
         if gpu is None or not gpu.renderer.meshes:
@@ -274,15 +275,15 @@ class App:
         if interactive and self.interactive_scale < 1.0:  # fewer fragments while orbiting
             w = max(16, int(w * self.interactive_scale))
             h = max(16, int(h * self.interactive_scale))
+        draft = self.state.drag is not None  # one sample a pixel while a handle is held
         key = (w, h, v.yaw, v.pitch, v.ortho, v.distance_scale, v.pan, v.lookup, v.background,
-               msaa, self.state.drag is not None, gpu.uploads,
+               msaa, draft, gpu.uploads,
                tuple(id(m) for m in gpu.renderer.meshes),
                tuple(sorted(self._assigned.items())))
         if cached and key == self._preview_key and self._preview_tex is not None:
             return self._preview_tex
         t0 = time.perf_counter()
         cam = preview.camera(self)
-        draft = self.state.drag is not None  # one sample a pixel while a handle is held
         tex = gpu.renderer.render(cam, size=(w, h), lookup=v.lookup, msaa=msaa,
                                   background=v.background, reuse_geometry=not interactive,
                                   draft=draft)
