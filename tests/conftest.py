@@ -1,4 +1,4 @@
-"""Shared fixtures: paths to the shared data, a headless GL context, a display check.
+"""Shared fixtures: the path to the test data (tests/data, with its licences), a headless GL context, a display check.
 
 GL and GUI tests skip on a developer machine that lacks them, but *fail* in CI, where
 `.ci/run` sets LITSPHERE_REQUIRE_GL=1 and LITSPHERE_REQUIRE_GUI=1.
@@ -12,8 +12,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-SHARED_DATA = SHARED / "data"
+TEST_DATA = REPO / "tests" / "data"
 
 
 def _unavailable(what: str, env: str, reason: str):
@@ -23,10 +22,11 @@ def _unavailable(what: str, env: str, reason: str):
 
 
 @pytest.fixture(scope="session")
-def shared_data() -> Path:
-    if not SHARED_DATA.is_dir():
-        pytest.fail(f"shared data not found at {SHARED_DATA}", pytrace=False)
-    return SHARED_DATA
+def test_data() -> Path:
+    """Real art, meshes and MatCaps copied into the repository (tests/data/LICENSES.md)."""
+    if not (TEST_DATA / "meshes" / "bunny00.off").is_file():
+        pytest.fail(f"test data not found at {TEST_DATA}", pytrace=False)
+    return TEST_DATA
 
 
 @pytest.fixture(scope="session")

@@ -92,7 +92,7 @@ def test_gpu_bake_agreement_in_the_table(quick_run):
 def test_render_bounds(quick_run):
     rows = quick_run[3]
     meshes = sorted({r["group"] for r in rows if r["group"].startswith("render: ") and " at " not in r["group"]})
-    assert len(meshes) == 2  # the sphere and a real mesh (the bunny, or the demo figure)
+    assert len(meshes) == 2  # the sphere and a real mesh (the bunny bundled with the demo)
     small = [r for r in rows if r["group"].startswith("render: sphere at ")]
     assert [r["setting"] for r in small] == ["mips", "no mipmaps"] and all(r["rms"] < 10 for r in small)
     for mesh in meshes:

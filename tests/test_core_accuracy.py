@@ -67,8 +67,8 @@ def test_a_lit_sphere_captured_densely_comes_back_as_itself():
     assert coarse[0] > 2 * rms
 
 
-def test_a_real_matcap_comes_back_as_itself(shared_data):
-    rgb = load_sphere_png(shared_data / "matcaps" / "jade.png")
+def test_a_real_matcap_comes_back_as_itself(test_data):
+    rgb = load_sphere_png(test_data / "matcaps" / "jade.png")
     r = rgb.shape[0]
     art = SourceImage(rgb, np.ones(rgb.shape[:2], np.float32), None, "lit")
     got = _self_capture(art, 12, 48, r)

@@ -35,9 +35,9 @@ def test_texel_normal_roundtrip(r):
     assert np.array_equal(np.floor(texel).astype(int), np.argwhere(inside)[:, ::-1])
 
 
-def test_convention_matches_reference_matcap(shared_data):
+def test_convention_matches_reference_matcap(test_data):
     """check_normal+y.png stores pixel/255 = n·0.5 + 0.5 as sRGB-encoded codes (conventions §1)."""
-    img = load_image(shared_data / "matcaps" / "check_normal+y.png")
+    img = load_image(test_data / "matcaps" / "check_normal+y.png")
     r = img.size[0]
     n, inside = spheremap.texel_normals(r)
     encoded = linear_to_srgb(img.rgb)

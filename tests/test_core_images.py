@@ -36,8 +36,8 @@ def test_png_with_alpha_and_16bit_alpha(tmp_path):
         assert np.abs(img.alpha - alpha).max() < 1 / 255 + 1e-6
 
 
-def test_load_rgba_art(shared_data):
-    img = load_image(shared_data / "art" / "apple.png")
+def test_load_rgba_art(test_data):
+    img = load_image(test_data / "art" / "apple.png")
     assert img.size == (533, 533)
     assert img.alpha.min() == 0.0 and img.alpha.max() == 1.0
     assert img.rgb.dtype == np.float32 and 0 <= img.rgb.min() and img.rgb.max() <= 1

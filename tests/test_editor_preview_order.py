@@ -10,12 +10,12 @@ from litsphere.render.meshes import load_mesh
 from litsphere.render.renderer import SceneRenderer, cache_friendly
 
 
-def bunny(shared_data):
-    return load_mesh(shared_data / "meshes" / "bunny00.off")
+def bunny(test_data):
+    return load_mesh(test_data / "meshes" / "bunny00.off")
 
 
-def test_cache_friendly_is_a_permutation_of_the_faces_sorted_by_lowest_vertex(shared_data):
-    idx = bunny(shared_data).parts[0].indices
+def test_cache_friendly_is_a_permutation_of_the_faces_sorted_by_lowest_vertex(test_data):
+    idx = bunny(test_data).parts[0].indices
     out = cache_friendly(idx)
     assert out.dtype == np.uint32 and out.shape == idx.shape
     assert sorted(map(tuple, out.tolist())) == sorted(map(tuple, np.asarray(idx).tolist()))
@@ -26,8 +26,8 @@ def test_cache_friendly_is_a_permutation_of_the_faces_sorted_by_lowest_vertex(sh
 
 
 @pytest.mark.gl
-def test_reordered_faces_render_the_same_picture(gl_ctx, shared_data):
-    mesh = bunny(shared_data)
+def test_reordered_faces_render_the_same_picture(gl_ctx, test_data):
+    mesh = bunny(test_data)
     sphere = np.random.default_rng(3).random((64, 64, 3)).astype(np.float32)
     r = SceneRenderer(gl_ctx)
     r.set_meshes([mesh])

@@ -42,9 +42,9 @@ def run(*args) -> int:
     return main(["render", *map(str, args)])
 
 
-def test_mesh_with_sphere(files, shared_data):
+def test_mesh_with_sphere(files, test_data):
     out = files / "cow.png"
-    rc = run(shared_data / "meshes" / "cow.off", "--sphere", shared_data / "matcaps" / "jade.png",
+    rc = run(test_data / "meshes" / "cow.off", "--sphere", test_data / "matcaps" / "jade.png",
              "-o", out, "--size", "96x64", "--background", "#102030", "--yaw", "45")
     assert rc == 0
     img = np.asarray(Image.open(out))

@@ -28,11 +28,11 @@ CASES = [
 
 @pytest.mark.parametrize(("mesh", "matcap", "yaw", "pitch", "lookup", "flat", "ortho"), CASES,
                          ids=[c[0] for c in CASES])
-def test_shared_mesh_matches_golden(gl_ctx, shared_data, mesh, matcap, yaw, pitch, lookup, flat, ortho):
+def test_shared_mesh_matches_golden(gl_ctx, test_data, mesh, matcap, yaw, pitch, lookup, flat, ortho):
     r = SceneRenderer(gl_ctx)
     try:
-        r.set_meshes([load_mesh(shared_data / "meshes" / f"{mesh}.off", flat=flat)])
-        r.set_sphere("m", load_sphere_png(shared_data / "matcaps" / f"{matcap}.png"))
+        r.set_meshes([load_mesh(test_data / "meshes" / f"{mesh}.off", flat=flat)])
+        r.set_sphere("m", load_sphere_png(test_data / "matcaps" / f"{matcap}.png"))
         r.assign(None, "*", "m")
         cam = OrbitCamera(yaw=yaw, pitch=pitch, ortho=ortho)
         r.render(cam, (128, 128), lookup=lookup, msaa=4, background=(0.2, 0.2, 0.22))

@@ -48,10 +48,10 @@ def render_identity(renderer, mesh, png):
     return renderer.read(), np.asarray(Image.open(png).convert("RGB"))
 
 
-def test_identity_sphere_reproduces_the_lit_sphere(renderer, shared_data):
+def test_identity_sphere_reproduces_the_lit_sphere(renderer, test_data):
     """Measured (llvmpipe, 512² metal_shiny, icosphere 6 = 81,920 faces), inside r < 0.97 of
     the disk: mean |error| 0.011 levels of 255, 99th percentile 1, max 2."""
-    img, codes = render_identity(renderer, icosphere_mesh(6), shared_data / "matcaps" / "metal_shiny.png")
+    img, codes = render_identity(renderer, icosphere_mesh(6), test_data / "matcaps" / "metal_shiny.png")
     inside = disk_radius(img.shape[0]) < 0.97
     err = np.abs(img.astype(int) - codes.astype(int))[inside]
     assert err.mean() < 0.05
@@ -59,8 +59,8 @@ def test_identity_sphere_reproduces_the_lit_sphere(renderer, shared_data):
     assert err.max() <= 4
 
 
-def test_identity_error_falls_as_the_sphere_is_refined(renderer, shared_data):
-    png = shared_data / "matcaps" / "metal_shiny.png"
+def test_identity_error_falls_as_the_sphere_is_refined(renderer, test_data):
+    png = test_data / "matcaps" / "metal_shiny.png"
     means = []
     for sub in (3, 4, 5):
         img, codes = render_identity(renderer, icosphere_mesh(sub), png)
@@ -70,12 +70,12 @@ def test_identity_error_falls_as_the_sphere_is_refined(renderer, shared_data):
 
 
 @pytest.mark.parametrize("ortho", [True, False])
-def test_check_normal_decodes_to_view_space_normals(renderer, shared_data, ortho):
+def test_check_normal_decodes_to_view_space_normals(renderer, test_data, ortho):
     """check_normal+y.png holds n*0.5+0.5 (2.2 gamma); the rendered colours decode to the
     sphere's own view-space normals. Measured median 0.51 degrees (the PNG itself is within
     0.6 degrees, LICENSES.md), 95th percentile < 1 degree, away from the silhouette."""
     renderer.set_meshes([icosphere_mesh(5)])
-    renderer.set_sphere("n", load_sphere_png(shared_data / "matcaps" / "check_normal+y.png"))
+    renderer.set_sphere("n", load_sphere_png(test_data / "matcaps" / "check_normal+y.png"))
     renderer.assign(None, "*", "n")
     cam = OrbitCamera(yaw=20, pitch=10, ortho=ortho).fit((0, 0, 0), 1.0)
     renderer.render(cam, (256, 256), lookup="plain", msaa=1)

@@ -82,8 +82,8 @@ def test_gltf_parts_by_node_with_materials(tmp_path):
     np.testing.assert_allclose(mesh.centre, [1.75, 0, 0], atol=1e-6)
 
 
-def test_shared_off_meshes_load(shared_data):
-    mesh = load_mesh(shared_data / "meshes" / "cow.off")
+def test_shared_off_meshes_load(test_data):
+    mesh = load_mesh(test_data / "meshes" / "cow.off")
     assert mesh.face_count == 5804 and mesh.part_names() == ["cow"]
     n = mesh.parts[0].normals
     np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-6)

@@ -25,13 +25,13 @@ BG = (0.2, 0.25, 0.3)
 
 
 @pytest.fixture(scope="module")
-def bunny(shared_data):
-    return load_mesh(shared_data / "meshes" / "bunny00.off")
+def bunny(test_data):
+    return load_mesh(test_data / "meshes" / "bunny00.off")
 
 
 @pytest.fixture(scope="module")
-def spheres(shared_data):
-    m = shared_data / "matcaps"
+def spheres(test_data):
+    m = test_data / "matcaps"
     return {n: load_sphere_png(m / f"{n}.png") for n in ("clay_studio", "jade", "toon")}
 
 
@@ -91,9 +91,9 @@ def test_sphere_edit_reshades_like_a_fresh_render(renderer, bunny, spheres, look
 
 
 @pytest.mark.parametrize("msaa", [1, 4])
-def test_flat_normals_mesh(renderer, shared_data, spheres, msaa):
+def test_flat_normals_mesh(renderer, test_data, spheres, msaa):
     r = renderer
-    r.set_meshes([load_mesh(shared_data / "meshes" / "cow.off", flat=True)])
+    r.set_meshes([load_mesh(test_data / "meshes" / "cow.off", flat=True)])
     r.set_sphere("s", spheres["toon"])
     r.assign(None, "*", "s")
     cam = OrbitCamera(yaw=-40, pitch=20)
@@ -154,7 +154,7 @@ def test_sphere_resolution_change_mipmap_level(renderer, bunny):
         assert_close(img, ref, f"{res}²")
 
 
-def test_geometry_changes_redraw(renderer, bunny, spheres, shared_data):
+def test_geometry_changes_redraw(renderer, bunny, spheres, test_data):
     """Camera, size, lookup, meshes, a part added: the meshes are drawn again (the result is
     the fresh render's, not the stale buffer's)."""
     r = renderer
@@ -180,7 +180,7 @@ def test_geometry_changes_redraw(renderer, bunny, spheres, shared_data):
     redrawn(cam, size=(64, 48))
     redrawn(cam, lookup="perspective")
     redrawn(cam, msaa=1)
-    r.set_meshes([load_mesh(shared_data / "meshes" / "cow.off")])
+    r.set_meshes([load_mesh(test_data / "meshes" / "cow.off")])
     cow = redrawn(OrbitCamera(yaw=40))
     r.set_meshes([bunny, icosphere_mesh(2, offset=(0.3, 0.0, 0.0))])
     both = redrawn(OrbitCamera(yaw=40))

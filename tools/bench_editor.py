@@ -1,6 +1,6 @@
 """Frame times of the editor while dragging (issue 4, item 2), scripted through the Test Engine.
 
-The scene: the 75k-face bunny from the shared data wearing the demo's 'skin' lit sphere at 512²
+The scene: the 75k-face bunny bundled with the demo wearing the demo's 'skin' lit sphere at 512²
 (the other demo spheres stay, as in a real session). The Test Engine drags a planar vertex, an
 edge midpoint and a spherical vertex, each over many frames. Every drag frame moves the handle
 to that frame's mouse, re-bakes what the edit touched (at the drag resolution, on the GUI
@@ -23,7 +23,7 @@ from imgui_bundle import imgui  # before glfw
 from imgui_bundle.immapp import testing
 
 REPO = Path(__file__).resolve().parents[1]
-BUNNY = REPO.parent / "shared" / "data" / "meshes" / "bunny00.off"
+BUNNY = REPO / "examples" / "demo" / "bunny00.off"
 HEADER = ("phase", "frames", "p50 ms", "p90 ms", "p99 ms", "max ms", "bake p90", "preview p90",
           "p50 / idle", "<33ms", "CPU p50", "own edit", "px")
 

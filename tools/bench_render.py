@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared" / "data"
+DATA = REPO / "tests" / "data"  # real art, meshes and MatCaps (tests/data/LICENSES.md)
 
 from litsphere.core.images import load_sphere_png  # noqa: E402
 from litsphere.render.camera import OrbitCamera  # noqa: E402
@@ -61,7 +61,7 @@ def interleaved_ms(renderer, camera, size, frames, configs, pick=False) -> list[
 def subdivided_bunny(times: int):
     import trimesh
 
-    bunny = trimesh.load(str(SHARED / "meshes" / "bunny00.off"), process=False)
+    bunny = trimesh.load(str(DATA / "meshes" / "bunny00.off"), process=False)
     v, f = np.asarray(bunny.vertices), np.asarray(bunny.faces)
     for _ in range(times):
         v, f = trimesh.remesh.subdivide(v, f)
@@ -78,8 +78,8 @@ def table(title: str, header: list[str], rows: list[list[str]]) -> None:
 
 
 def bench_frames(ctx, size, frames, quick) -> None:
-    matcap = load_sphere_png(SHARED / "matcaps" / "clay_studio.png")
-    bunny = load_mesh(SHARED / "meshes" / "bunny00.off")
+    matcap = load_sphere_png(DATA / "matcaps" / "clay_studio.png")
+    bunny = load_mesh(DATA / "meshes" / "bunny00.off")
     v, f = subdivided_bunny(1 if quick else 2)
     big = build_mesh([("bunny", v, f, None)])
     rows = []
@@ -140,7 +140,7 @@ def bench_normals(quick) -> None:
 def bench_features(ctx, size, frames) -> None:
     fig = REPO / "examples" / "demo" / "figure.obj"
     names = ["skin", "jade", "toon", "clay_studio", "metal_shiny"]
-    spheres = {n: load_sphere_png(SHARED / "matcaps" / f"{n}.png") for n in names}
+    spheres = {n: load_sphere_png(DATA / "matcaps" / f"{n}.png") for n in names}
     rows = []
     for label, flat, lookup, msaa, many in (
         ("plain: 1 sphere, plain lookup, smooth, msaa 1", False, "plain", 1, False),
@@ -173,9 +173,9 @@ def bench_features(ctx, size, frames) -> None:
 def bench_reshade(ctx, size, frames) -> None:
     """Table 4: per frame a new lit sphere (two alternating textures, uploaded outside the
     timing), then a full render or a re-shade; ctx.finish() around each, in turns."""
-    bunny = load_mesh(SHARED / "meshes" / "bunny00.off")
-    a = load_sphere_png(SHARED / "matcaps" / "clay_studio.png")
-    b = load_sphere_png(SHARED / "matcaps" / "jade.png")
+    bunny = load_mesh(DATA / "meshes" / "bunny00.off")
+    a = load_sphere_png(DATA / "matcaps" / "clay_studio.png")
+    b = load_sphere_png(DATA / "matcaps" / "jade.png")
     r = SceneRenderer(ctx)
     r.set_meshes([bunny])
     r.assign(None, "*", "s")

@@ -12,7 +12,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared" / "data"
+DATA = REPO / "tests" / "data"  # real art, meshes and MatCaps (tests/data/LICENSES.md)
 OUT = REPO / "docs" / "images"
 BACKGROUND = (48 / 255, 48 / 255, 54 / 255)
 
@@ -26,7 +26,7 @@ from litsphere.render.renderer import SceneRenderer  # noqa: E402
 
 
 def matcap(name: str) -> np.ndarray:
-    return load_sphere_png(SHARED / "matcaps" / f"{name}.png")
+    return load_sphere_png(DATA / "matcaps" / f"{name}.png")
 
 
 def shot(r: SceneRenderer, mesh, sphere: str, size: int, **kw) -> Image.Image:
@@ -60,7 +60,7 @@ def row(images: list[Image.Image]) -> Image.Image:
 def main() -> int:
     OUT.mkdir(parents=True, exist_ok=True)
     r = SceneRenderer(create_headless_context())
-    meshes = SHARED / "meshes"
+    meshes = DATA / "meshes"
 
     gallery = [
         ("bunny00", "clay_studio", {}),
@@ -86,13 +86,13 @@ def main() -> int:
 
     # The identity behind the tests: an orthographic unit sphere reproduces its lit sphere.
     sphere = sphere_mesh(6)
-    lit = Image.open(SHARED / "matcaps" / "metal_shiny.png").convert("RGB").resize((256, 256), Image.LANCZOS)
+    lit = Image.open(DATA / "matcaps" / "metal_shiny.png").convert("RGB").resize((256, 256), Image.LANCZOS)
     r.set_meshes([sphere])
-    r.set_sphere("s", load_sphere_png(SHARED / "matcaps" / "metal_shiny.png"))
+    r.set_sphere("s", load_sphere_png(DATA / "matcaps" / "metal_shiny.png"))
     r.assign(None, "*", "s")
     r.render(OrbitCamera(ortho=True, distance_scale=1 / FIT_MARGIN), (512, 512), msaa=1)
     rendered = r.read()
-    src = np.asarray(Image.open(SHARED / "matcaps" / "metal_shiny.png").convert("RGB"))
+    src = np.asarray(Image.open(DATA / "matcaps" / "metal_shiny.png").convert("RGB"))
     diff = np.clip(np.abs(rendered.astype(int) - src.astype(int)) * 32, 0, 255).astype(np.uint8)
     row([label(lit, "lit sphere (metal_shiny)"),
          label(Image.fromarray(rendered).resize((256, 256)), "rendered unit sphere"),
@@ -104,7 +104,7 @@ def main() -> int:
     demo = REPO / "examples" / "demo" / "demo.litsphere.json"
     rc = cli(["render", str(demo), "-o", str(OUT / "render_demo_parts.png"), "--size", "480x480",
               "--lookup", "perspective", "--yaw", "25", "--pitch", "10"])
-    rc |= cli(["render", str(meshes / "cow.off"), "--sphere", str(SHARED / "matcaps" / "jade.png"),
+    rc |= cli(["render", str(meshes / "cow.off"), "--sphere", str(DATA / "matcaps" / "jade.png"),
                "-o", str(OUT / "render_turntable.gif"), "--size", "200x200", "--turntable", "36",
                "--pitch", "15", "--lookup", "perspective"])
     return rc

@@ -15,8 +15,6 @@ import numpy as np
 from litsphere.bench import bake_knobs, render_knobs
 from litsphere.bench.report import Progress, Row, markdown, plot, relate, write_csv
 
-SHARED_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
-
 
 @dataclass
 class BenchResult:
@@ -55,11 +53,7 @@ def _mesh_list(quick: bool):
     from litsphere.render.meshes import load_mesh
 
     meshes = [("sphere", render_knobs.sphere_mesh(4 if quick else 5))]
-    bunny = SHARED_DATA / "meshes" / "bunny00.off"
-    if bunny.is_file():
-        meshes.append(("bunny", load_mesh(bunny)))
-    elif (demo := Path(str(files("litsphere.demo") / "figure.obj"))).is_file():  # the packaged demo
-        meshes.append(("demo figure", load_mesh(demo)))
+    meshes.append(("bunny", load_mesh(Path(str(files("litsphere.demo") / "bunny00.off")))))
     return meshes
 
 
