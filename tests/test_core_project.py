@@ -179,7 +179,7 @@ def test_bad_files(tmp_path):
     with pytest.raises(InputError, match="must be an object"):
         Project.load(tmp_path / "c.json")
     (tmp_path / "d.json").write_bytes(b"\xff\xfe\x00")
-    with pytest.raises(InputError, match="cannot read"):
+    with pytest.raises(InputError, match="not UTF-8 text"):
         Project.load(tmp_path / "d.json")
 
 
