@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from litsphere.core.images import atomic_write_bytes
+from litsphere.core.options import LOOKUPS
 from litsphere.errors import InputError
 
 DEFAULT_SIZE = (1024, 1024)
@@ -44,7 +45,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--fov", type=float, default=30.0, metavar="DEG",
                    help="perspective field of view across the shorter side (default 30)")
     p.add_argument("--ortho", action="store_true", help="orthographic camera")
-    p.add_argument("--lookup", choices=("plain", "perspective"), default="plain",
+    p.add_argument("--lookup", choices=LOOKUPS, default=LOOKUPS[0],
                    help="plain: uv from n.xy (the paper); perspective: corrected so that "
                         "silhouettes meet the rim of the map (default %(default)s)")
     p.add_argument("--background", default=DEFAULT_BACKGROUND, metavar="COLOUR",
@@ -127,6 +128,12 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
             if name not in project.spheres:
                 raise InputError(f"a mesh part refers to sphere {name!r}, which the project lacks", src)
             renderer.set_sphere(name, project.bake(name))
+        every = set().union(*({p.name for p in m.parts} | {p.material for p in m.parts if p.material}
+                              for m in meshes))
+        for name, _ in parts:  # as with a mesh: an unknown --part is refused, not ignored
+            if name not in every:
+                raise InputError(f"--part {name}: no mesh of the project has such a part "
+                                 f"(parts: {', '.join(sorted(n for n in every if n))})", src)
         for mi, ref in enumerate(project.meshes):
             names = {p.name for p in meshes[mi].parts} | {p.material for p in meshes[mi].parts}
             for part, sphere in ref.parts.items():

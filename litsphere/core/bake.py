@@ -17,11 +17,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from litsphere.core import capture
+from litsphere.core import capture, limits
 from litsphere.core.blur import BlurCache, disk_blur_planes, disk_region, gaussian_planes
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
+from litsphere.core.degenerate import planar_warnings
 from litsphere.core.fill import PullPushCache, nearest_fill_planes, pull_push_planes, to_hwc
 from litsphere.core.images import SourceImage
+from litsphere.core.options import BAKE_FILLS, COLOURS, FILTERS
 from litsphere.core.raster import (  # re-exported: other layers import them from here
     Layer,
     bake_layer,
@@ -31,7 +33,6 @@ from litsphere.core.raster import (  # re-exported: other layers import them fro
     rasterize,
     rasterize_many,
 )
-from litsphere.core.sampling import FILTERS
 from litsphere.errors import DegenerateWarning
 
 if TYPE_CHECKING:
@@ -52,11 +53,10 @@ __all__ = [
     "rasterize",
 ]
 
-FILLS = ("pull-push", "none", "nearest")
+FILLS = BAKE_FILLS
 #: Supersampled bakes composite on a (R k)² grid of sub-samples (16 bytes each, plus the cached
 #: layers): R·k is limited to this (256 MiB per grid).
 MAX_SUBSAMPLE_GRID = 4096
-COLOURS = ("linear", "srgb")
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,7 @@ class BakeSettings:
             raise ValueError(f"filter must be one of {FILTERS}, got {self.filter!r}")
         if self.colour not in COLOURS:
             raise ValueError(f"colour must be one of {COLOURS}, got {self.colour!r}")
+        limits.check_bake_memory(int(self.resolution), int(self.supersample))  # InputError
 
     @classmethod
     def for_sphere(cls, sphere: Sphere, **knobs) -> BakeSettings:
@@ -245,6 +246,9 @@ def usable_triangles(
         warnings.warn(msg, DegenerateWarning, stacklevel=3)
         msgs.append(msg)
         skipped.append(index)
+    for msg in planar_warnings(name, (planar for _, _, planar in usable), images):
+        warnings.warn(msg, DegenerateWarning, stacklevel=3)  # baked all the same
+        msgs.append(msg)
     return usable, msgs, skipped
 
 

@@ -16,6 +16,7 @@ Each bound is what is still meaningful, so a real project never meets one:
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 
@@ -35,6 +36,15 @@ BAKE_BYTES_PER_SUBSAMPLE = 64
 BAKE_BYTES_ALWAYS_OK = 512 * 1024 * 1024
 #: The share of the available memory one bake may take.
 BAKE_MEMORY_SHARE = 0.8
+
+
+def blur_in_bounds(blur: float, resolution: int) -> float:
+    """A blur typed into the editor, made one that the file accepts: from 0 to the resolution
+    (NaN: 0), rounded to 4 decimals."""
+    b = float(blur)
+    if math.isnan(b):
+        return 0.0
+    return round(min(max(b, 0.0), float(resolution)), 4)
 
 
 def bake_bytes(resolution: int, supersample: int = 1) -> int:

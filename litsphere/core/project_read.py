@@ -86,6 +86,14 @@ def read_bytes(path: Path) -> bytes:
     return data
 
 
+#: Longer integers are refused (Python's own limit, 4300, would give a message about Python).
+MAX_INT_DIGITS = 400
+
+
+class _TooLong(ValueError):
+    pass
+
+
 def _os_reason(exc: Exception) -> str:
     return getattr(exc, "strerror", None) or str(exc)
 
@@ -109,8 +117,15 @@ def parse_json(data: bytes, path: Path | None) -> Any:
             duplicates.extend(k for k, _ in items if k in seen or seen.add(k))
         return out
 
+    def integer(digits: str) -> int:
+        if len(digits) > MAX_INT_DIGITS:
+            raise _TooLong(f"not a project file: a number of {len(digits)} digits")
+        return int(digits)
+
     try:
-        value = json.loads(text, object_pairs_hook=pairs)
+        value = json.loads(text, object_pairs_hook=pairs, parse_int=integer)
+    except _TooLong as exc:
+        raise InputError(str(exc), path) from None
     except json.JSONDecodeError as exc:
         raise InputError(f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
                          path) from None

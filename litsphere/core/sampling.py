@@ -10,8 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from litsphere.core.images import SourceImage
-
-FILTERS = ("bilinear", "nearest")
+from litsphere.core.options import FILTERS
 
 
 def sample(image: SourceImage, points: np.ndarray, filter: str = "bilinear") -> np.ndarray:

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from litsphere.core.images import atomic_write_bytes
+from litsphere.core.options import DEFAULT_FILL, DEFAULT_RESOLUTION
 from litsphere.editor import userdirs
 from litsphere.editor.dialogs import ConfirmDialog, PathDialog
 from litsphere.errors import LitsphereError
@@ -37,7 +38,7 @@ def _project_mod():
 def empty_project():
     """A new project: one empty lit sphere, no images, no meshes."""
     data = {"litsphere": 1, "images": {},
-            "spheres": {"sphere": {"resolution": 512, "blur": 0.0, "fill": "pull-push",
+            "spheres": {"sphere": {"resolution": DEFAULT_RESOLUTION, "blur": 0.0, "fill": DEFAULT_FILL,
                                    "planar": [], "spherical": []}},
             "meshes": []}
     return _project_mod().Project.from_dict(data, Path.cwd())

@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 from imgui_bundle import imgui
 
+from litsphere.core.limits import MAX_COORDINATE, blur_in_bounds
+from litsphere.core.options import DRAG_LABELS, LOOKUPS, SUPERSAMPLES
+from litsphere.core.options import DRAG_RESOLUTIONS as DRAG_RES
+from litsphere.core.options import FILE_FILLS as FILLS
 from litsphere.editor.state import Drag
 
 TITLE = "Inspector"
-FILLS = ["pull-push", "none", "nearest"]
-SUPERSAMPLES = [1, 2, 3, 4]
-DRAG_RES = [-1, 0, 256, 128]
-DRAG_LABELS = {-1: "auto (33 ms frames)", 0: "full resolution", 256: "256 px, then full",
-               128: "128 px, then full"}
 
 
 def gui(app) -> None:
@@ -26,18 +25,18 @@ def gui(app) -> None:
     imgui.set_next_item_width(w)
     _, res = imgui.input_int("Resolution", int(sphere.resolution), 64, 256)
     if res != sphere.resolution:
-        state.set_sphere_field("resolution", int(np.clip(res, 16, 8192)))
+        state.set_resolution(res)
     imgui.set_next_item_width(w)
     _, blur = imgui.slider_float("Blur (sigma, texels)", float(sphere.blur), 0.0, 16.0, "%.2f")
-    if blur != sphere.blur:
-        sphere.blur = round(max(0.0, float(blur)), 4)
+    if blur != sphere.blur:  # Ctrl+click types any number: bounded like the file's (core.limits)
+        sphere.blur = blur_in_bounds(blur, sphere.resolution)
         state.changed()
     _slider_drag(state)
     if imgui.is_item_deactivated_after_edit():
         state.commit("Set blur")
     imgui.set_next_item_width(w)
     fi = FILLS.index(sphere.fill) if sphere.fill in FILLS else 0
-    changed, fi = imgui.combo("Fill", fi, FILLS)
+    changed, fi = imgui.combo("Fill", fi, list(FILLS))
     if changed:
         state.set_sphere_field("fill", FILLS[fi])
     imgui.set_next_item_width(w)
@@ -47,11 +46,10 @@ def gui(app) -> None:
         state.view.supersample = SUPERSAMPLES[si]
         state.changed()
     imgui.set_next_item_width(w)
-    lookups = ["plain", "perspective"]
-    li = lookups.index(state.view.lookup) if state.view.lookup in lookups else 0
-    changed, li = imgui.combo("Preview lookup", li, lookups)
+    li = LOOKUPS.index(state.view.lookup) if state.view.lookup in LOOKUPS else 0
+    changed, li = imgui.combo("Preview lookup", li, list(LOOKUPS))
     if changed:
-        state.view.lookup = lookups[li]
+        state.view.lookup = LOOKUPS[li]
     if imgui.is_item_hovered():
         imgui.set_tooltip("plain: the view-space normal picks the texel (MatCap); perspective: "
                           "corrected for the direction to the eye")
@@ -106,8 +104,9 @@ def _planar(app) -> None:
             state.commit("Change image")
     for i in range(3):
         changed, v = imgui.input_float2(f"P{i} (px)", [float(x) for x in planar.points[i]], "%.2f")
-        if changed:
-            planar.points[i] = np.round(np.asarray(v, dtype=np.float64), 4)
+        p = np.asarray(v, dtype=np.float64)
+        if changed and np.all(np.abs(p) <= MAX_COORDINATE):  # finite and what a file accepts
+            planar.points[i] = np.round(p, 4)
             state.changed()
         if imgui.is_item_deactivated_after_edit():
             state.commit("Edit point")
@@ -137,7 +136,9 @@ def _spherical(app) -> None:
         if changed:
             n = np.array(v, dtype=np.float64)
             n[2] = max(n[2], 0.0)
-            if np.linalg.norm(n) > 1e-9:
+            big = float(np.max(np.abs(n)))
+            if np.isfinite(big) and big > 1e-9:  # scaled first: 1e308 stays a direction
+                n = n / big
                 sph.normals[i] = n / np.linalg.norm(n)
                 state.changed()
         if imgui.is_item_deactivated_after_edit():

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 from imgui_bundle import imgui
 
+from litsphere.core.options import LOOKUPS
 from litsphere.editor import draw
 
 TITLE = "Preview"
 CANVAS = "preview_canvas"
-LOOKUPS = ["plain", "perspective"]
 
 
 def camera(app):
@@ -42,7 +42,7 @@ def gui(app) -> None:
     _, v.ortho = imgui.checkbox("Orthographic", v.ortho)
     imgui.same_line()
     imgui.set_next_item_width(imgui.get_font_size() * 8)
-    changed, k = imgui.combo("Lookup", LOOKUPS.index(v.lookup) if v.lookup in LOOKUPS else 0, LOOKUPS)
+    changed, k = imgui.combo("Lookup", LOOKUPS.index(v.lookup) if v.lookup in LOOKUPS else 0, list(LOOKUPS))
     if changed:
         v.lookup = LOOKUPS[k]
     imgui.same_line()

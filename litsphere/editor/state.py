@@ -16,6 +16,14 @@ from typing import Any
 
 import numpy as np
 
+from litsphere.core.limits import blur_in_bounds
+from litsphere.core.options import (
+    DEFAULT_FILL,
+    DEFAULT_RESOLUTION,
+    LOOKUPS,
+    MAX_RESOLUTION,
+    MIN_RESOLUTION,
+)
 from litsphere.editor import geometry
 from litsphere.editor.history import History
 
@@ -47,7 +55,7 @@ class ViewSettings:
 
     supersample: int = 1
     drag_resolution: int = -1  # bake resolution while dragging (0: full, < 0: auto)
-    lookup: str = "plain"
+    lookup: str = LOOKUPS[0]
     ortho: bool = False
     yaw: float = 25.0
     pitch: float = 10.0
@@ -305,6 +313,18 @@ class EditorState:
         self.commit("Delete triangle")
         return True
 
+    def set_resolution(self, resolution: int) -> None:
+        """The edited sphere's resolution, clamped to what the file accepts (16..8192); its blur
+        is lowered with it when it would exceed the new resolution (``core.limits``)."""
+        sphere = self.sphere
+        if sphere is None:
+            return
+        res = int(min(max(int(resolution), MIN_RESOLUTION), MAX_RESOLUTION))
+        if res != sphere.resolution:
+            sphere.resolution = res
+            sphere.blur = blur_in_bounds(sphere.blur, res)
+            self.commit("Set resolution")
+
     def set_sphere_field(self, name: str, value) -> None:
         sphere = self.sphere
         if sphere is not None and getattr(sphere, name) != value:
@@ -322,7 +342,7 @@ class EditorState:
         _, project_mod = _core()
         name = self.unique_sphere_name(base)
         self.project.spheres[name] = project_mod.Sphere(
-            resolution=512, blur=0.0, fill="pull-push", planar=[], spherical=[], name=name
+            resolution=DEFAULT_RESOLUTION, blur=0.0, fill=DEFAULT_FILL, planar=[], spherical=[], name=name
         )
         self.select_sphere(name)
         self.commit("Add lit sphere")

@@ -31,10 +31,10 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from litsphere.core.options import LOOKUPS
 from litsphere.render.shaders import preprocess
 
 PROGRAM = "matcap.glsl"
-LOOKUPS = ("plain", "perspective")
 
 
 @dataclass(frozen=True)
