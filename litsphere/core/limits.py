@@ -28,9 +28,10 @@ MAX_PROJECT_BYTES = 256 * 1024 * 1024
 MAX_NESTING = 64
 
 #: Peak bytes of a bake per texel of the R² output (the layers, the composite, the pull-push
-#: pyramid, the blur's planes and the result), measured with tracemalloc at 2048² with a blur
-#: (153 B) and rounded up; and per sub-sample of the (R k)² grid of a supersampled bake.
-BAKE_BYTES_PER_TEXEL = 160
+#: pyramid, the blur's planes and the result), measured with tracemalloc with fill and blur
+#: (163 B at 1024², 153 B at 2048²; an 8192² bake was seen at 9.1 GB, 135 B) and rounded up;
+#: and per sub-sample of the (R k)² grid of a supersampled bake.
+BAKE_BYTES_PER_TEXEL = 192
 BAKE_BYTES_PER_SUBSAMPLE = 64
 #: Estimates below this are never refused (nor is memory looked up for them).
 BAKE_BYTES_ALWAYS_OK = 512 * 1024 * 1024

@@ -1,0 +1,452 @@
+"""Bad project files through `litsphere bake`, `litsphere render` and the Python API (issue 9,
+items 4-7): each gives exit 2 and one `error:` line naming the file and the problem, never an
+internal error, a hang or a traceback; plus a hypothesis fuzz of the project loader.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from PIL import Image
+
+from litsphere import Project
+from litsphere.cli import main
+from litsphere.core import limits
+from litsphere.core.bake import BakeSettings
+from litsphere.core.options import FILE_FILLS
+from litsphere.errors import DegenerateWarning, InputError
+
+REPO = Path(__file__).resolve().parents[1]
+EXAMPLES = [REPO / "examples/apple/apple.litsphere.json", REPO / "examples/demo/demo.litsphere.json"]
+
+
+def good() -> dict:
+    """A small valid project: one 16x16 image, one sphere with one triangle, no mesh."""
+    return {
+        "litsphere": 1,
+        "images": {"art": "art.png"},
+        "spheres": {"skin": {
+            "resolution": 32, "blur": 0.0, "fill": "pull-push",
+            "planar": [{"id": "t0", "image": "art", "points": [[1, 1], [15, 1], [8, 14]],
+                        "midpoints": [0.5, 0.5, 0.5]}],
+            "spherical": [{"planar": "t0", "normals": [[0, 0, 1], [0.7, 0, 0.7], [0, 0.7, 0.7]]}],
+        }},
+    }
+
+
+def edit(path: str, value):
+    """A case: ``good()`` with the value at ``path`` ("spheres.skin.blur", list indices as
+    numbers) replaced (``DELETE``: removed)."""
+
+    def make() -> str:
+        data = good()
+        keys = [int(k) if k.isdigit() else k for k in path.split(".")]
+        node = data
+        for k in keys[:-1]:
+            node = node[k]
+        if value is DELETE:
+            del node[keys[-1]]
+        else:
+            node[keys[-1]] = value
+        return json.dumps(data)
+
+    return make
+
+
+DELETE = object()
+P0 = "spheres.skin.planar.0"
+S0 = "spheres.skin.spherical.0"
+
+#: (id, file content (text, bytes or a callable making text), expected words of the message)
+CASES = [
+    ("empty", "", "is empty"),
+    ("blank", "  \n\t ", "is empty"),
+    ("truncated", '{"litsphere": 1, "spheres": {', "not valid JSON"),
+    ("binary", bytes(range(256)) * 4, "not UTF-8"),
+    ("list", "[1, 2, 3]", "must be an object"),
+    ("no-version", '{"spheres": {}}', "no 'litsphere' version key"),
+    ("newer", '{"litsphere": 2}', "newer litsphere"),
+    ("version-string", '{"litsphere": "1"}', "file version 1"),
+    ("nested-100000", "[" * 100_000 + "]" * 100_000, "nested more than"),
+    ("nested-500-in-unknown-key", lambda: json.dumps({**good(), "x": json.loads("[" * 500 + "]" * 500)}),
+     "nested more than"),
+    ("long-integer", '{"litsphere": 1, "x": ' + "9" * 5000 + "}", "a number of 5000 digits"),
+    ("resolution-0", edit("spheres.skin.resolution", 0), "from 16 to 8192"),
+    ("resolution-huge", edit("spheres.skin.resolution", 10**9), "from 16 to 8192"),
+    ("resolution-fraction", edit("spheres.skin.resolution", 32.5), "whole number"),
+    ("resolution-bool", edit("spheres.skin.resolution", True), "whole number"),
+    ("blur-negative", edit("spheres.skin.blur", -1), "'blur': must be at least 0"),
+    ("blur-1e6", edit("spheres.skin.blur", 1e6), "at most the sphere's resolution, 32 texels"),
+    ("blur-1e300", edit("spheres.skin.blur", 1e300), "at most the sphere's resolution"),
+    ("blur-nan", lambda: edit("spheres.skin.blur", 0)().replace('"blur": 0', '"blur": NaN'),
+     "'blur': must be a finite number"),
+    ("blur-text", edit("spheres.skin.blur", "soft"), "'blur': must be a number"),
+    ("blur-huge-int", edit("spheres.skin.blur", 10**350), "'blur': must be a finite number"),
+    ("fill-nearest", edit("spheres.skin.fill", "nearest"), "'pull-push' or 'none'"),
+    ("points-nan", lambda: edit(P0 + ".points", [[0, 0], [1, 0], [0, 1]])().replace(
+        "[0, 0], [1, 0]", "[NaN, 0], [1, 0]"), "'points': must be a finite number"),
+    ("points-1e308", edit(P0 + ".points", [[1e308, 0], [1, 0], [0, 1]]), "'points': must be from -1e+07"),
+    ("points-shape", edit(P0 + ".points", [[1, 2, 3], [1, 0], [0, 1]]), "3 lists of 2 numbers"),
+    ("points-missing", edit(P0 + ".points", DELETE), "3 lists of 2 numbers"),
+    ("midpoint-2", edit(P0 + ".midpoints", [0.5, 2, 0.5]), "'midpoints': must be from 0 to 1"),
+    ("midpoints-short", edit(P0 + ".midpoints", [0.5]), "3 numbers from 0 to 1"),
+    ("normals-inf", lambda: edit(S0 + ".normals", [[0, 0, 1], [1, 0, 1], [0, 1, 1]])().replace(
+        "[1, 0, 1]", "[Infinity, 0, 1]"), "'normals': must be a finite number"),
+    ("normals-1e308", edit(S0 + ".normals", [[0, 0, 1e308], [1, 0, 1], [0, 1, 1]]), "'normals': must be from"),
+    ("normal-zero", edit(S0 + ".normals", [[0, 0, 0], [1, 0, 1], [0, 1, 1]]), "normal 0 is zero"),
+    ("normal-back", edit(S0 + ".normals", [[0, 0, -1], [1, 0, 1], [0, 1, 1]]), "faces away"),
+    ("spherical-dangling", edit(S0 + ".planar", "t9"), "names planar triangle \"t9\""),
+    ("planar-image-missing", edit(P0 + ".image", "paint"), "names image \"paint\""),
+    ("planar-id-duplicate", lambda: json.dumps({**good(), "spheres": {"skin": {
+        **good()["spheres"]["skin"], "planar": good()["spheres"]["skin"]["planar"] * 2}}}),
+     "used by an earlier planar triangle"),
+    ("planar-id-empty", edit(P0 + ".id", ""), "'id': must be a non-empty string"),
+    ("mesh-part-dangling", edit("meshes", [{"path": "m.obj", "parts": {"*": "gold"}}]),
+     "names sphere \"gold\""),
+    ("mesh-path-nul", edit("meshes", [{"path": "m\0.obj"}]), "NUL character"),
+    ("mesh-path-missing", edit("meshes", [{"parts": {}}]), "'path': must be a file path"),
+    ("image-path-empty", edit("images.art", ""), "path is empty"),
+    ("image-path-nul", edit("images.art", "a\0b.png"), "NUL character"),
+    ("spheres-list", edit("spheres", []), "'spheres': must be an object"),
+    ("swatch-kind", edit("images.art", {"swatch": "plaid"}), "'swatch' must be one of"),
+]
+
+
+def write_case(tmp_path: Path, content) -> Path:
+    (tmp_path / "art.png").parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(np.full((16, 16, 3), 180, np.uint8)).save(tmp_path / "art.png")
+    path = tmp_path / "case.litsphere.json"
+    content = content() if callable(content) else content
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        path.write_text(content, encoding="utf-8")
+    return path
+
+
+def one_error_line(capsys, path: Path, words: str) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    errors = [line for line in err if line.startswith("error:")]
+    assert len(errors) == 1 and len(err) == 1, err
+    line = errors[0]
+    assert "internal error" not in line and "Traceback" not in line
+    assert str(path) in line, line
+    assert words in line, line
+    return line
+
+
+@pytest.mark.parametrize("case_id, content, words", CASES, ids=[c[0] for c in CASES])
+def test_bad_project_cli_bake(tmp_path, capsys, case_id, content, words):
+    path = write_case(tmp_path, content)
+    assert main(["bake", str(path), "-o", str(tmp_path / "out")]) == 2
+    one_error_line(capsys, path, words)
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+@pytest.mark.parametrize("case_id, content, words", CASES, ids=[c[0] for c in CASES])
+def test_bad_project_cli_render(tmp_path, capsys, case_id, content, words):
+    path = write_case(tmp_path, content)
+    assert main(["render", str(path), "-o", str(tmp_path / "out.png"), "--size", "32x32"]) == 2
+    one_error_line(capsys, path, words)
+    assert not (tmp_path / "out.png").exists()
+
+
+@pytest.mark.parametrize("case_id, content, words", CASES, ids=[c[0] for c in CASES])
+def test_bad_project_api(tmp_path, case_id, content, words):
+    path = write_case(tmp_path, content)
+    with pytest.raises(InputError) as info:
+        Project.load(path)
+    assert info.value.path == path and words in str(info.value)
+
+
+def special_files(tmp_path: Path) -> list[tuple[Path, str]]:
+    fifo = tmp_path / "fifo.litsphere.json"
+    os.mkfifo(fifo)
+    folder = tmp_path / "folder.litsphere.json"
+    folder.mkdir()
+    return [(tmp_path / "missing.litsphere.json", "project file not found"),
+            (folder, "is a folder"),
+            (fifo, "not a regular file"),  # would block for ever on open without the check
+            (Path("/dev/zero"), "not a regular file")]  # would read for ever
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="FIFOs and /dev/zero are POSIX")
+def test_special_files_never_block(tmp_path, capsys):
+    for path, words in special_files(tmp_path):
+        assert main(["bake", str(path)]) == 2
+        one_error_line(capsys, path, words)
+        with pytest.raises(InputError, match=words):
+            Project.load(path)
+
+
+def test_oversized_file_refused_before_reading(tmp_path, monkeypatch):
+    path = write_case(tmp_path, json.dumps(good()))
+    monkeypatch.setattr(limits, "MAX_PROJECT_BYTES", 100)
+    with pytest.raises(InputError, match="at most 0 MB"):
+        Project.load(path)
+
+
+def test_missing_image_names_the_image(tmp_path, capsys):
+    path = write_case(tmp_path, json.dumps(good()))
+    (tmp_path / "art.png").unlink()
+    assert main(["bake", str(path), "-o", str(tmp_path / "o.png")]) == 2
+    one_error_line(capsys, tmp_path / "art.png", "image 'art' not found")
+
+
+def test_bake_memory_refused_before_allocating(tmp_path, capsys, monkeypatch):
+    """An 8192² sphere needs ~10 GB: on a machine with 4 GB available it is refused with the
+    estimate, before anything is allocated; 512² is never refused."""
+    data = good()
+    data["spheres"]["skin"]["resolution"] = 8192
+    path = write_case(tmp_path, json.dumps(data))
+    monkeypatch.setattr(limits, "available_memory", lambda: 4 * 10**9)
+    assert main(["bake", str(path), "-o", str(tmp_path / "o.png")]) == 2
+    line = capsys.readouterr().err.strip()
+    assert line.startswith("error:") and "8192²" in line and "12.9 GB" in line and "4.0 GB" in line
+    with pytest.raises(InputError, match="lower the resolution"):
+        Project.load(path).bake("skin")
+    BakeSettings(resolution=512)  # far under the floor: no look-up, no refusal
+    monkeypatch.setattr(limits, "available_memory", lambda: None)  # unknown: not refused
+    BakeSettings(resolution=8192)
+
+
+def test_bake_memory_estimate_covers_a_real_bake():
+    """The estimate is an upper bound of the peak that tracemalloc sees for a 1024² bake with
+    fill and blur, and within 3x of it (so it refuses nothing that would fit)."""
+    import tracemalloc
+
+    from litsphere.core import synthetic
+    from litsphere.core.bake import bake_sphere
+
+    sph, images = synthetic.synthetic_sphere(4, 12, resolution=1024, art_size=64)
+    tracemalloc.start()
+    bake_sphere(sph, images, BakeSettings(resolution=1024, blur=2.0))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    estimate = limits.bake_bytes(1024)
+    assert peak <= estimate <= 3 * peak, (peak, estimate)
+
+
+def test_duplicate_keys_warn_naming_key_and_file(tmp_path):
+    text = json.dumps(good()).replace('"blur": 0.0', '"blur": 4.0, "blur": 0.0')
+    path = write_case(tmp_path, text)
+    with pytest.warns(DegenerateWarning, match=r"case\.litsphere\.json: key 'blur' appears twice"):
+        project = Project.load(path)
+    assert project.spheres["skin"].blur == 0.0  # the last value, as JSON readers do
+
+
+def test_human_range_messages():
+    from litsphere.core.project_read import range_text
+
+    assert range_text(0.0, None, "texels") == "at least 0 texels"
+    assert range_text(0.0, 1.0) == "from 0 to 1"
+    assert range_text(None, 5.0) == "at most 5"
+
+
+@pytest.mark.parametrize("points, words", [
+    ([[4, 4], [4, 4], [9, 12]], "points P0 and P1 coincide"),
+    ([[1, 1], [8, 8], [15, 15]], "collinear"),
+    ([[100, 100], [120, 100], [110, 120]], "lies outside its image"),
+    ([[1, 1], [7, 1], [4, 7]], "samples only transparent or out-of-image pixels"),
+])
+def test_degenerate_planar_triangles_warn_and_bake(tmp_path, capsys, points, words):
+    """Each warns once, naming the sphere, the triangle id and the problem; the bake succeeds."""
+    rgba = np.full((16, 16, 4), 200, np.uint8)
+    rgba[:8, :8, 3] = 0  # the top-left quarter is transparent
+    data = good()
+    data["spheres"]["skin"]["planar"][0]["points"] = points
+    path = write_case(tmp_path, json.dumps(data))
+    Image.fromarray(rgba, "RGBA").save(tmp_path / "art.png")
+    with pytest.warns(DegenerateWarning, match=f"sphere 'skin': planar triangle 't0': .*{words}"):
+        result = Project.load(path).bake_result("skin")
+    assert result.rgb.shape == (32, 32, 3) and not result.skipped
+    assert sum(words in m for m in result.warnings) == 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert main(["bake", str(path), "-o", str(tmp_path / "o.png")]) == 0
+    err = capsys.readouterr().err
+    assert "planar triangle 't0': " in err and words in err and (tmp_path / "o.png").is_file()
+
+
+def test_one_pixel_source_warns(tmp_path):
+    path = write_case(tmp_path, json.dumps(good()))
+    Image.fromarray(np.full((1, 1, 3), 90, np.uint8)).save(tmp_path / "art.png")
+    with pytest.warns(DegenerateWarning, match="planar triangle 't0': its image 'art' is 1×1 pixel"):
+        rgb = Project.load(path).bake("skin")
+    assert np.ptp(rgb) < 1e-6  # one colour everywhere
+
+
+def test_a_good_triangle_does_not_warn(tmp_path):
+    path = write_case(tmp_path, json.dumps(good()))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DegenerateWarning)
+        assert Project.load(path).bake_result("skin").warnings == []
+
+
+def test_every_value_the_editor_offers_saves_loads_and_bakes(tmp_path):
+    """The Inspector's fills and the CLI's --lookup choices come from core.options; every fill
+    survives save -> load -> bake, with the look the fill promises (holes black with 'none')."""
+    from litsphere.cli import build_parser
+    from litsphere.editor import inspector
+    from litsphere.editor.state import EditorState
+
+    assert tuple(inspector.FILLS) == FILE_FILLS
+    lookup = next(a for a in build_parser()._subparsers._group_actions[0].choices["render"]._actions
+                  if "--lookup" in a.option_strings)
+    assert tuple(lookup.choices) == inspector.LOOKUPS
+    path = write_case(tmp_path, json.dumps(good()))
+    state = EditorState(Project.load(path))
+    for fill in inspector.FILLS:
+        state.set_sphere_field("fill", fill)
+        for k in inspector.SUPERSAMPLES:
+            state.project.save(tmp_path / "walk.litsphere.json")
+            back = Project.load(tmp_path / "walk.litsphere.json")
+            assert back.spheres["skin"].fill == fill
+            result = back.bake_result("skin", BakeSettings.for_sphere(back.spheres["skin"],
+                                                                       supersample=k))
+            corner = result.rgb[0, 0]
+            if fill == "none":
+                assert np.all(corner == 0.0)  # a hole outside every triangle
+            else:
+                assert corner.max() > 0.1  # filled from the triangle's colour
+    for res, blur in ((16, 1e6), (8192, -3.0), (64, float("nan"))):  # typed into the Inspector
+        state.set_resolution(res)
+        state.sphere.blur = limits.blur_in_bounds(blur, state.sphere.resolution)
+        state.project.save(tmp_path / "walk.litsphere.json")
+        back = Project.load(tmp_path / "walk.litsphere.json").spheres["skin"]
+        assert 0.0 <= back.blur <= back.resolution and 16 <= back.resolution <= 8192
+
+
+# -- fuzz --------------------------------------------------------------------------------------
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4),
+    max_leaves=20,
+)
+FUZZ = settings(max_examples=150, deadline=2000, suppress_health_check=[HealthCheck.too_slow,
+                                                                       HealthCheck.function_scoped_fixture])
+
+
+def load_or_refuse(path: Path) -> None:
+    """Only InputError or success; a success saves and loads back to the same JSON."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DegenerateWarning)
+        try:
+            project = Project.load(path)
+        except InputError as exc:
+            assert exc.path == path and "\n" not in str(exc)
+            return
+        again = path.with_name("again.litsphere.json")
+        project.save(again)
+        assert Project.load(again).to_dict() == project.to_dict()
+
+
+@FUZZ
+@given(data=st.binary(max_size=400))
+def test_fuzz_random_bytes(tmp_path, data):
+    path = tmp_path / "fuzz.litsphere.json"
+    path.write_bytes(data)
+    load_or_refuse(path)
+
+
+@FUZZ
+@given(value=json_values)
+def test_fuzz_random_json(tmp_path, value):
+    path = tmp_path / "fuzz.litsphere.json"
+    path.write_text(json.dumps(value))
+    load_or_refuse(path)
+
+
+def _mutate(data, draw):
+    """Walk to a random node of ``data`` and replace, delete or wrap it."""
+    node = data
+    while True:
+        keys = list(node) if isinstance(node, dict) else list(range(len(node)))
+        if not keys:
+            break
+        key = draw(st.sampled_from(keys))
+        child = node[key]
+        if isinstance(child, (dict, list)) and child and draw(st.booleans()):
+            node = child
+            continue
+        action = draw(st.sampled_from(["replace", "delete", "wrap", "number"]))
+        if action == "replace":
+            node[key] = draw(json_values)
+        elif action == "delete":
+            del node[key]
+        elif action == "wrap":
+            node[key] = [child]
+        else:
+            node[key] = draw(st.sampled_from([0, -1, 1e308, -1e308, 1e-320, 10**30, 8193, 0.5]))
+        break
+    return data
+
+
+@FUZZ
+@given(example=st.sampled_from(EXAMPLES), data=st.data())
+def test_fuzz_mutated_examples(tmp_path, example, data):
+    original = json.loads(example.read_text())
+    mutated = _mutate(copy.deepcopy(original), data.draw)
+    path = tmp_path / "fuzz.litsphere.json"
+    text = json.dumps(mutated)  # loading reads no image: relative paths may dangle
+    path.write_text(text)
+    load_or_refuse(path)
+
+
+@FUZZ
+@given(example=st.sampled_from(EXAMPLES), data=st.data())
+def test_fuzz_mutated_example_bytes(tmp_path, example, data):
+    raw = bytearray(example.read_bytes())
+    for _ in range(data.draw(st.integers(1, 4))):
+        i = data.draw(st.integers(0, len(raw) - 1))
+        op = data.draw(st.sampled_from(["flip", "delete", "insert"]))
+        if op == "flip":
+            raw[i] = data.draw(st.integers(0, 255))
+        elif op == "delete":
+            del raw[i]
+        else:
+            raw.insert(i, data.draw(st.sampled_from(b'[]{}",:0-e.9 \\')))
+    path = tmp_path / "fuzz.litsphere.json"
+    path.write_bytes(bytes(raw))
+    load_or_refuse(path)
+
+
+@pytest.mark.parametrize("content, words", [
+    ("[" * 100_000 + "]" * 100_000, "nested more than"),
+    (edit("spheres.skin.blur", 1e300), "at most the sphere's resolution"),
+    (edit("spheres.skin.fill", "nearest"), "'pull-push' or 'none'"),
+], ids=["nested-100000", "blur-1e300", "fill-nearest"])
+def test_editor_open_shows_a_message_and_keeps_the_project(tmp_path, content, words):
+    """The editor's File > Open on a bad file: one message naming the file and the problem,
+    the open project intact (the same object, unchanged)."""
+    from litsphere.editor import files
+    from litsphere.editor.state import EditorState
+
+    class FakeApp:  # files.open_path needs .state, .recent, .fail and .reset_views
+        recent: list = []
+
+        def __init__(self, state):
+            self.state, self.failures = state, []
+
+        def fail(self, text):
+            self.failures.append(text)
+
+        def reset_views(self):
+            raise AssertionError("a bad file must not replace the project")
+
+    state = EditorState(Project.load(write_case(tmp_path / "ok", json.dumps(good()))))
+    before = state.project.to_dict()
+    app = FakeApp(state)
+    bad = write_case(tmp_path, content)
+    assert files.open_path(app, bad) is False
+    assert len(app.failures) == 1 and str(bad) in app.failures[0] and words in app.failures[0]
+    assert state.project.to_dict() == before
