@@ -37,7 +37,11 @@ def copy_demo(tmp: Path, resolution: int | None = 256) -> Path:
 
 def run_editor(project, test_fn, *, size=(1024, 720), recover: bool = False, autosave: bool = False,
                setup=None):
-    """Run the editor on ``project`` and drive it with ``test_fn(ctx, app)``; returns the App."""
+    """Run the editor on ``project`` and drive it with ``test_fn(ctx, app)``; returns the App.
+
+    Raises what ``test_fn`` raised, or RuntimeError when the Test Engine reported a failure
+    (an item not found, say), with the engine's log.
+    """
     from litsphere.editor.app import App
 
     app = App(project, recover=recover, autosave=autosave)
@@ -45,7 +49,7 @@ def run_editor(project, test_fn, *, size=(1024, 720), recover: bool = False, aut
         setup(app)
     params = app.runner_params(size=size, ini=False)
     testing.run(test_function=lambda ctx: test_fn(ctx, app), runner_params=params,
-                run_speed=testing.TestRunSpeed.fast)
+                run_speed=testing.TestRunSpeed.fast, raise_on_error=True)
     return app
 
 
