@@ -22,6 +22,8 @@ class Tolerances:
     inside_slack: float = 1e-9
     #: float32 and float64 inputs must bake to the same 8-bit image within this (fraction of 1).
     dtype_agreement: float = 1.0 / 255.0
+    #: ... and cover the same texels: mean |coverage difference| over the map (edge texels only).
+    dtype_coverage_agreement: float = 1e-4
     #: Agreement required between the GPU bake and the numpy bake (fraction of 1).
     gpu_bake_agreement: float = 1.0 / 255.0
     #: A mesh face whose twice-area is below this times the mesh radius squared has zero area;

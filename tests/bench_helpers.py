@@ -35,13 +35,33 @@ def rgba_image(h: int, w: int, seed: int = 0, alpha: bool = False) -> np.ndarray
     return img
 
 
-def const_image(h: int, w: int, colour, seed: int | None = None):
-    """A SourceImage of one colour (alpha 1); ``seed`` adds nothing (kept for call symmetry)."""
+def const_image(h: int, w: int, colour):
+    """A SourceImage of one colour (alpha 1)."""
     from litsphere.core.images import SourceImage
 
     rgb = np.empty((h, w, 3), np.float32)
     rgb[...] = np.asarray(colour, np.float32)
     return SourceImage(rgb, np.ones((h, w), np.float32), None, "a")
+
+
+def textured_rgb(h: int, w: int, seed: int = 0, dtype=np.float32) -> np.ndarray:
+    """(h, w, 3) smooth random texture in [0.1, 0.9] (a few sinusoids per channel, a period of
+    4-12 pixels): every sample position shows in the bake, unlike a constant colour."""
+    rng = np.random.default_rng(seed)
+    y, x = np.mgrid[0:h, 0:w].astype(np.float64) + 0.5
+    rgb = np.empty((h, w, 3), np.float64)
+    for c in range(3):
+        fx, fy = 2 * np.pi / rng.uniform(4, 12, 2)
+        phase = rng.uniform(0, 2 * np.pi, 2)
+        rgb[..., c] = 0.5 + 0.2 * np.sin(fx * x + phase[0]) + 0.2 * np.cos(fy * y + phase[1])
+    return rgb.astype(dtype)
+
+
+def textured_image(h: int, w: int, seed: int = 0):
+    """A SourceImage of :func:`textured_rgb` (alpha 1)."""
+    from litsphere.core.images import SourceImage
+
+    return SourceImage(textured_rgb(h, w, seed), np.ones((h, w), np.float32), None, "a")
 
 
 def sphere_of(items, resolution: int = 32, image: str = "a"):

@@ -154,7 +154,7 @@ def test_renderer_and_gpu_bake_survive_a_second_context(gl_ctx):
 
     tri = np.array([[1.0, 0, 0], [0.6, 0.8, 0], [0, 0, 1.0]])
     sphere = sphere_of([(tri, np.array([[4.0, 4], [20, 6], [10, 20]]), None)], resolution=32)
-    images = {"a": const_image(32, 32, (0.5, 0.3, 0.2), seed=1)}
+    images = {"a": const_image(32, 32, (0.5, 0.3, 0.2))}
     matcap = uniform_matcap((0.2, 0.6, 0.9))
     bake_before = gpu_bake(sphere, images, ctx=gl_ctx).rgb
     frame_before = render_mesh(gl_ctx, "sphere", matcap)[0]

@@ -12,7 +12,7 @@ import warnings
 
 import numpy as np
 import pytest
-from bench_helpers import const_image, render_mesh, sphere_of, unit
+from bench_helpers import const_image, render_mesh, sphere_of, textured_image, textured_rgb, unit
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from strategies import near_degenerate_spherical_triangles, planar_triangles
@@ -58,7 +58,7 @@ def assert_finite_pair(a, b):
 @given(near_degenerate_spherical_triangles(), planar_triangles(size=32), st.sampled_from([1, 2]))
 def test_near_degenerate_triangles_bake_and_render(gl_ctx, tri, planar, k):
     points, mids = planar
-    img = const_image(32, 32, GREY, seed=1)
+    img = textured_image(32, 32, seed=1)
     sphere = sphere_of([(tri, points, mids)], resolution=32)
     a, b, wa, wb = both_bakes(gl_ctx, sphere, {"a": img}, BakeSettings(resolution=32, supersample=k))
     assert_finite_pair(a, b)
@@ -83,7 +83,7 @@ def test_degenerate_triangle_skipped_by_both_bakes(gl_ctx, normals, reason):
     good = unit(np.array([[0, 0, 1.0], [0.6, 0, 0.8], [0, 0.6, 0.8]]))
     pts = np.array([[2.0, 2.0], [14.0, 3.0], [6.0, 13.0]])
     sphere = sphere_of([(np.array(normals, float), pts, None), (good, pts, None)], resolution=32)
-    a, b, wa, wb = both_bakes(gl_ctx, sphere, {"a": const_image(16, 16, GREY)})
+    a, b, wa, wb = both_bakes(gl_ctx, sphere, {"a": textured_image(16, 16)})
     assert a.skipped == b.skipped == [0]
     assert reason in a.warnings[0] and b.warnings == a.warnings
     assert any(w.category is DegenerateWarning for w in wa) and any(w.category is DegenerateWarning for w in wb)
@@ -255,7 +255,7 @@ def test_nan_in_planar_points_and_midpoints(gl_ctx):
     pts = np.array([[2.0, 2.0], [np.nan, 3.0], [6.0, 13.0]])
     sphere = sphere_of([(tri, pts, None), (tri, pts[[0, 0, 2]] + [[0, 0], [5, 0], [0, 0]], [0.5, np.nan, 0.5])],
                        resolution=32)
-    a, b, _, _ = both_bakes(gl_ctx, sphere, {"a": const_image(16, 16, GREY)})
+    a, b, _, _ = both_bakes(gl_ctx, sphere, {"a": textured_image(16, 16)})
     assert_finite_pair(a, b)
 
 
@@ -323,18 +323,27 @@ def test_nan_camera_settings_are_refused(field):
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.integers(0, 2**31 - 1))
 def test_float32_and_float64_inputs_agree_through_both_bakes(gl_ctx, seed):
+    """Geometry and art handed over in float32 (as a user's numpy data may be) bake like the
+    same numbers in float64, in both bakes: the colours of a textured image (every sample
+    position shows) where both cover, and the coverage itself."""
     rng = np.random.default_rng(seed)
     tris = rings_sectors(2, 4)
-    img = const_image(24, 24, GREY, seed=seed)
-    # Same geometry in both precisions: the float32 copy of the float64 numbers.
     pts = [rng.random((3, 2)) * 24 for _ in tris]
+    rgb64 = textured_rgb(24, 24, seed, dtype=np.float64)
+    img64 = SourceImage(rgb64, np.ones((24, 24)), None, "a")
+    img32 = SourceImage(rgb64.astype(np.float32), np.ones((24, 24), np.float32), None, "a")
     s64 = sphere_of([(t, p, None) for t, p in zip(tris, pts, strict=True)], resolution=40)
     s32 = sphere_of([(t.astype(np.float32), p.astype(np.float32), None) for t, p in zip(tris, pts, strict=True)],
                     resolution=40)
-    a64, b64, _, _ = both_bakes(gl_ctx, s64, {"a": img})
-    a32, b32, _, _ = both_bakes(gl_ctx, s32, {"a": img})
+    st = BakeSettings(resolution=40, fill="none")
+    a64, b64, _, _ = both_bakes(gl_ctx, s64, {"a": img64}, st)
+    a32, b32, _, _ = both_bakes(gl_ctx, s32, {"a": img32}, st)
+    assert a64.coverage.sum() > 100  # the texture is really sampled
     for x in (a32, b32, b64):
-        assert np.abs(x.rgb - a64.rgb).max() <= TOL.dtype_agreement
+        both = (x.coverage > 0.999) & (a64.coverage > 0.999)
+        assert both.sum() > 0.9 * (a64.coverage > 0.999).sum()
+        assert np.abs(x.rgb[both] - a64.rgb[both]).max() <= TOL.dtype_agreement
+        assert np.abs(x.coverage - a64.coverage).mean() <= TOL.dtype_coverage_agreement
 
 
 # --------------------------------------------------------------------------- seams
