@@ -171,3 +171,22 @@ def test_planar_problem_flags_collinear_and_coincident_points_only():
     eps = TOL.planar_area  # twice the area: just above and just below the threshold
     assert planar_problem([[0, 0], [1, 0], [0, 2 * eps]]) is None
     assert planar_problem([[0, 0], [1, 0], [0, eps / 2]]) == "the points are collinear"
+
+
+@pytest.mark.parametrize("r, k", [(1, 1), (4, 1), (5, 3), (64, 2)])
+def test_texel_axes_own_the_grid(r, k):
+    """Known answers of the texel grid (conventions §1), its sub-samples and its sub-ranges."""
+    from litsphere.core.spheremap import texel_axes, texel_centres
+
+    x, y = texel_axes(r, k)
+    assert x.shape == y.shape == (r * k,)
+    assert x[0] == -1.0 + 1.0 / (r * k) and y[0] == 1.0 - 1.0 / (r * k)  # first sub-sample centre
+    assert np.allclose(x, -y)  # columns run right as rows run down
+    # Sub-samples of a texel average to its centre, which texel_centres reports.
+    centres = texel_centres(r)
+    assert np.allclose(x.reshape(r, k).mean(axis=1), centres[0, :, 0], atol=1e-15)
+    assert np.allclose(y.reshape(r, k).mean(axis=1), centres[:, 0, 1], atol=1e-15)
+    # A range of columns/rows is that slice of the whole axis, bit for bit.
+    lo, hi = r // 3, r
+    xs, ys = texel_axes(r, k, columns=(lo, hi), rows=(0, hi - lo))
+    assert np.array_equal(xs, x[lo * k:hi * k]) and np.array_equal(ys, y[:(hi - lo) * k])

@@ -18,7 +18,7 @@ import numpy as np
 
 from litsphere.core.images import SourceImage
 from litsphere.core.project import Sphere
-from litsphere.core.spheremap import texel_centres, xy_to_normal
+from litsphere.core.spheremap import texel_axes, texel_centres, xy_to_normal
 from litsphere.core.synthetic import exact_capture, painted_sphere, rings_sectors
 
 _LIGHT = np.array([-0.45, 0.6, 0.66]) / np.linalg.norm([-0.45, 0.6, 0.66])
@@ -51,11 +51,10 @@ def truth_map(resolution: int, sub: int = 4, stripes: float = 24.0) -> np.ndarra
     r = int(resolution)
     out = np.zeros((r, r, 3), dtype=np.float64)
     cnt = np.zeros((r, r, 1), dtype=np.float64)
-    c = np.arange(r, dtype=np.float64)
+    xs, ys = (axis.reshape(r, sub) for axis in texel_axes(r, sub))
     for a in range(sub):
         for b in range(sub):
-            x = 2.0 * (c + (a + 0.5) / sub) / r - 1.0
-            y = 1.0 - 2.0 * (c + (b + 0.5) / sub) / r
+            x, y = xs[:, a], ys[:, b]
             xy = np.stack(np.broadcast_arrays(x[None, :], y[:, None]), axis=-1)
             n, inside = xy_to_normal(xy)
             out += np.where(inside[..., None], shade(n, stripes), 0.0)

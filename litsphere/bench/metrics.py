@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from litsphere.core.colour import linear_to_srgb
+from litsphere.core.spheremap import texel_axes
 
 #: Texels whose centre lies at disk radius >= this form the "outer ring" (rim) of the disk.
 #: 0.9 is the last ~26 degrees before the silhouette, where the sphere map is most compressed.
@@ -27,8 +28,8 @@ class Error:
 
 def disk_radius(resolution: int) -> np.ndarray:
     """Disk radius of every texel centre of an R x R sphere map: (R, R) float64."""
-    c = 2.0 * (np.arange(resolution, dtype=np.float64) + 0.5) / resolution - 1.0
-    return np.hypot(c[None, :], c[:, None])
+    x, y = texel_axes(resolution)
+    return np.hypot(x[None, :], y[:, None])
 
 
 def masked_error(diff: np.ndarray, mask: np.ndarray, rim: np.ndarray) -> Error:

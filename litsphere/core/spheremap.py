@@ -12,6 +12,39 @@ from functools import lru_cache
 import numpy as np
 
 
+def texel_axes(resolution: int, supersample: int = 1, columns: tuple[int, int] | None = None,
+               rows: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Disk coordinates of the sample centres along the two axes: the one owner of the texel grid.
+
+    Texel i of an R-texel axis, split into k sub-samples, has its sub-sample a at
+    u = (i + (a + 1/2) / k) / R; x = 2u - 1 across the columns, y = 1 - 2u down the rows.
+
+    Parameters
+    ----------
+    resolution : int
+        R, texels on a side.
+    supersample : int
+        k, sub-samples per texel along each axis.
+    columns, rows : (start, stop) or None
+        The texel columns and rows to cover (default: all R).
+
+    Returns
+    -------
+    x : ((stop - start) k,) float64
+        Across the columns, left to right: sub-sample a of column i at index (i - start) k + a.
+    y : ((stop - start) k,) float64
+        Down the rows, top to bottom, likewise.
+    """
+    r, k = int(resolution), int(supersample)
+    sub = (np.arange(k, dtype=np.float64) + 0.5) / k
+
+    def axis(span: tuple[int, int] | None) -> np.ndarray:
+        lo, hi = (0, r) if span is None else span
+        return (np.arange(lo, hi, dtype=np.float64)[:, None] + sub[None, :]).ravel() / r
+
+    return 2.0 * axis(columns) - 1.0, 1.0 - 2.0 * axis(rows)
+
+
 def texel_centres(resolution: int) -> np.ndarray:
     """Disk coordinates of the texel centres.
 
@@ -21,9 +54,7 @@ def texel_centres(resolution: int) -> np.ndarray:
         ``xy[j, i] = (x, y)`` of texel (i, j).
     """
     r = int(resolution)
-    c = (np.arange(r, dtype=np.float64) + 0.5) / r
-    x = 2.0 * c - 1.0
-    y = 1.0 - 2.0 * c
+    x, y = texel_axes(r)
     xy = np.empty((r, r, 2), dtype=np.float64)
     xy[..., 0] = x[None, :]
     xy[..., 1] = y[:, None]
@@ -79,9 +110,8 @@ def texel_normals(resolution: int) -> tuple[np.ndarray, np.ndarray]:
 @lru_cache(maxsize=8)
 def disk_mask(resolution: int) -> np.ndarray:
     """``inside`` of :func:`texel_normals` (without the normals): (R, R) bool, read-only."""
-    r = int(resolution)
-    c = 2.0 * (np.arange(r, dtype=np.float64) + 0.5) / r - 1.0
-    mask = (c * c)[:, None] + (c * c)[None, :] <= 1.0
+    x, y = texel_axes(resolution)
+    mask = (y * y)[:, None] + (x * x)[None, :] <= 1.0
     mask.setflags(write=False)
     return mask
 

@@ -10,6 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
+
+from litsphere.core.spheremap import texel_axes
 
 
 @dataclass
@@ -169,12 +172,10 @@ def free_spot(coverage: np.ndarray | None) -> tuple[np.ndarray, float]:
     """
     if coverage is None or coverage.size == 0:
         return np.zeros(2), 0.5
-    from scipy import ndimage
 
     r = coverage.shape[0]
-    c = (np.arange(r) + 0.5) / r
-    x = 2.0 * c[None, :] - 1.0
-    y = 1.0 - 2.0 * c[:, None]
+    x, y = texel_axes(r)
+    x, y = x[None, :], y[:, None]
     inside = x * x + y * y < 0.97
     free = inside & (coverage < 0.5)
     if not free.any():
