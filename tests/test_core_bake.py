@@ -325,3 +325,32 @@ def test_non_finite_source_pixels_are_holes():
     assert (res.coverage[octant] == 0).any() and (res.coverage[octant] == 1).any()
     filled = bake_sphere(sphere_of([OCTANT], ((0, 0), (64, 0), (0, 64))), {"art": img})
     assert np.isfinite(filled.rgb).all()
+
+
+def test_naive_srgb_bakes_encode_each_source_image_once(monkeypatch):
+    """The "srgb" knob samples an sRGB copy of the art, made once per image and shared by every
+    baker (one-shot bake_sphere calls included), and dropped with the image."""
+    import gc
+
+    from litsphere.core import bake as bake_module
+
+    calls = []
+    real = bake_module.linear_to_srgb
+
+    def counting(x):
+        calls.append(np.shape(x))
+        return real(x)
+
+    monkeypatch.setattr(bake_module, "linear_to_srgb", counting)
+    planar, spherical = synthetic.exact_capture(synthetic.rings_sectors(2, 4), 16.0, (16.0, 16.0), "a")
+    sphere = Sphere(resolution=32, planar=planar, spherical=spherical, name="s")
+    image = SourceImage(np.full((32, 32, 3), 0.25, np.float32), np.ones((32, 32), np.float32), None, "a")
+    st = BakeSettings(resolution=32, colour="srgb")
+    first = bake_sphere(sphere, {"a": image}, st)
+    second = bake_sphere(sphere, {"a": image}, st)
+    assert calls.count((32, 32, 3)) == 1  # the art was encoded once for both bakes
+    np.testing.assert_array_equal(first.rgb, second.rgb)
+    n = len(bake_module._SRGB_VIEWS)
+    del image
+    gc.collect()
+    assert len(bake_module._SRGB_VIEWS) == n - 1

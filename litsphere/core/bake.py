@@ -11,6 +11,7 @@ pull-push fill, then the disk-respecting blur.
 from __future__ import annotations
 
 import warnings
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -200,13 +201,18 @@ def finish(
     return rgb, coverage
 
 
-def _srgb_view(image: SourceImage, cache: dict) -> SourceImage:
-    key = id(image)
-    hit = cache.get(key)
-    if hit is None or hit[0] is not image:
-        hit = (image, SourceImage(linear_to_srgb(image.rgb), image.alpha, image.path, image.name))
-        cache[key] = hit
-    return hit[1]
+#: The sRGB-encoded copy of each source image the "srgb" colour knob has sampled, kept as long
+#: as the image lives: every baker shares it, so a one-shot ``bake_sphere`` does not re-encode
+#: the art on each call (the bench's naive-sRGB rows timed that: 1.2-2.3 s for a 2048² painting).
+_SRGB_VIEWS: weakref.WeakKeyDictionary[SourceImage, SourceImage] = weakref.WeakKeyDictionary()
+
+
+def _srgb_view(image: SourceImage) -> SourceImage:
+    view = _SRGB_VIEWS.get(image)
+    if view is None:
+        view = SourceImage(linear_to_srgb(image.rgb), image.alpha, image.path, image.name)
+        _SRGB_VIEWS[image] = view
+    return view
 
 
 def usable_triangles(
@@ -269,7 +275,6 @@ class IncrementalBaker:
         #: False: re-blur the whole image every call (what the bench compares the re-blur with).
         self.reblur = reblur
         self._layers: dict[tuple, Layer | None] = {}
-        self._srgb: dict = {}
         self._last: tuple | None = None  # (resolution, keys, layers, total (4, R, R))
         self._split: tuple | None = None  # (index, other keys, below, above)
         self._problems: dict[bytes, str | None] = {}
@@ -306,7 +311,7 @@ class IncrementalBaker:
         for _, tri, planar in usable:
             image = self.images[planar.image]
             if st.colour == "srgb":
-                image = _srgb_view(image, self._srgb)
+                image = _srgb_view(image)
             key = (
                 tri.normals.tobytes(),
                 planar.points.tobytes(),
