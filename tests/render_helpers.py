@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from litsphere.render.camera import OrbitCamera
+from litsphere.bench.figures import pixel_rays, silhouette_pixels, sphere_view_normals  # noqa: F401 (re-exported)
 from litsphere.render.meshes import Mesh, build_mesh
 
 TESTS = Path(__file__).resolve().parent
@@ -50,49 +50,6 @@ def normal_matcap(resolution: int = 256) -> np.ndarray:
 def uniform_matcap(rgb, resolution: int = 16) -> np.ndarray:
     """A lit sphere of one linear colour (R, R, 3)."""
     return np.broadcast_to(np.asarray(rgb, np.float32), (resolution, resolution, 3)).copy()
-
-
-def pixel_rays(camera: OrbitCamera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """Per-pixel view-space ray origins and unit directions, each (H, W, 3) float64.
-
-    Pixel (i, j): column i from the left, row j from the top, through its centre.
-    """
-    w, h = size
-    ndc_x = (np.arange(w) + 0.5) / w * 2 - 1
-    ndc_y = 1 - (np.arange(h) + 0.5) / h * 2
-    X, Y = np.meshgrid(ndc_x, ndc_y)
-    if camera.ortho:
-        hw, hh = camera.half_extents(w / h)
-        origin = np.stack([X * hw, Y * hh, np.zeros_like(X)], axis=-1)
-        direction = np.broadcast_to([0.0, 0.0, -1.0], origin.shape).copy()
-    else:
-        tx, ty = camera.tan_half_fovs(w / h)
-        direction = np.stack([X * tx, Y * ty, -np.ones_like(X)], axis=-1)
-        direction /= np.linalg.norm(direction, axis=-1, keepdims=True)
-        origin = np.zeros_like(direction)
-    return origin, direction
-
-
-def sphere_view_normals(camera: OrbitCamera, size, centre=(0, 0, 0), radius=1.0):
-    """Exact view-space normals of a sphere per pixel: (normals (H, W, 3), hit (H, W) bool)."""
-    view = camera.view()
-    c = view[:3, :3] @ np.asarray(centre, np.float64) + view[:3, 3]
-    o, d = pixel_rays(camera, size)
-    oc = o - c
-    b = (oc * d).sum(-1)
-    disc = b * b - ((oc * oc).sum(-1) - radius * radius)
-    hit = disc > 0
-    t = -b - np.sqrt(np.where(hit, disc, 0))
-    p = o + t[..., None] * d
-    n = (p - c) / radius
-    return n, hit
-
-
-def silhouette_pixels(hit: np.ndarray) -> np.ndarray:
-    """Pixels inside the mask that touch a pixel outside it (4-neighbours): the silhouette."""
-    pad = np.pad(hit, 1, constant_values=False)
-    inner = pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:]
-    return hit & ~inner
 
 
 def compare_golden(

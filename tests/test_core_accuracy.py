@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from litsphere.bench import figures
 from litsphere.core import synthetic
 from litsphere.core.bake import bake_sphere
-from litsphere.core.images import SourceImage, load_sphere_png
-from litsphere.core.project import Sphere
+from litsphere.core.images import load_sphere_png
 
 DENSITIES = [(2, 6), (3, 9), (4, 12), (6, 18), (8, 24), (12, 36)]
 
@@ -44,34 +44,16 @@ def test_whole_disk_error_falls_too():
     assert e[0] > e[1] > e[2]
 
 
-def _self_capture(image: SourceImage, rings: int, sectors: int, resolution: int) -> np.ndarray:
-    w, h = image.size
-    planar, spherical = synthetic.exact_capture(
-        synthetic.rings_sectors(rings, sectors),
-        w / 2.0,
-        (w / 2.0, h / 2.0),
-        "lit",
-        midpoints="projected",
-    )
-    return bake_sphere(Sphere(resolution, 0.0, "pull-push", planar, spherical), {"lit": image}).rgb
-
-
 def test_a_lit_sphere_captured_densely_comes_back_as_itself():
-    r = 128
-    truth, inside = synthetic.analytic_sphere(r)
-    art = SourceImage(truth, np.ones((r, r), np.float32), None, "lit")
-    got = _self_capture(art, 12, 48, r)
-    rms, mx = synthetic.disk_error(got, truth, inside, rim=0.97)
-    assert rms < 0.3 and mx < 3.0, (rms, mx)
-    coarse = synthetic.disk_error(_self_capture(art, 3, 12, r), truth, inside, rim=0.97)
-    assert coarse[0] > 2 * rms
+    """tools/figures.py: RMS 0.11, max 0.86 steps at 12×48; 1.7 at 3×12."""
+    truth, _ = synthetic.analytic_sphere(128)
+    fine = figures.self_capture(truth, 12, 48)
+    assert fine.rms < 0.13 and fine.max < 1.0, fine
+    coarse = figures.self_capture(truth, 3, 12)
+    assert coarse.rms > 10 * fine.rms
 
 
 def test_a_real_matcap_comes_back_as_itself(test_data):
-    rgb = load_sphere_png(test_data / "matcaps" / "jade.png")
-    r = rgb.shape[0]
-    art = SourceImage(rgb, np.ones(rgb.shape[:2], np.float32), None, "lit")
-    got = _self_capture(art, 12, 48, r)
-    _, inside = synthetic.analytic_sphere(r)
-    rms, _ = synthetic.disk_error(got, rgb, inside, rim=0.97)
-    assert rms < 1.0, rms
+    """tools/figures.py: RMS 0.22 steps for Blender's jade at 512², 12×48."""
+    err = figures.self_capture(load_sphere_png(test_data / "matcaps" / "jade.png"), 12, 48)
+    assert err.rms < 0.25, err

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from PIL import Image
 from render_helpers import (
     icosphere_mesh,
     normal_matcap,
@@ -14,9 +13,10 @@ from render_helpers import (
     uniform_matcap,
 )
 
+from litsphere.bench import figures
 from litsphere.core.colour import srgb8_to_linear
 from litsphere.core.images import load_sphere_png
-from litsphere.render.camera import FIT_MARGIN, OrbitCamera
+from litsphere.render.camera import OrbitCamera
 from litsphere.render.meshes import build_mesh
 from litsphere.render.renderer import SceneRenderer
 
@@ -30,62 +30,28 @@ def renderer(gl_ctx):
     r.release()
 
 
-def disk_radius(size: int) -> np.ndarray:
-    c = (np.arange(size) + 0.5) / size * 2 - 1
-    x, y = np.meshgrid(c, -c)
-    return np.hypot(x, y)
-
-
-def render_identity(renderer, mesh, png):
-    """An orthographic render of a unit sphere whose disk spans the image, texel for pixel."""
-    lit = load_sphere_png(png)
-    size = lit.shape[0]
-    renderer.set_meshes([mesh])
-    renderer.set_sphere("s", lit)
-    renderer.assign(0, "*", "s")
-    cam = OrbitCamera(ortho=True, distance_scale=1 / FIT_MARGIN).fit(mesh.centre, mesh.radius)
-    renderer.render(cam, (size, size), msaa=1)
-    return renderer.read(), np.asarray(Image.open(png).convert("RGB"))
-
-
 def test_identity_sphere_reproduces_the_lit_sphere(renderer, test_data):
-    """Measured (llvmpipe, 512² metal_shiny, icosphere 6 = 81,920 faces), inside r < 0.97 of
-    the disk: mean |error| 0.011 levels of 255, 99th percentile 1, max 2."""
-    img, codes = render_identity(renderer, icosphere_mesh(6), test_data / "matcaps" / "metal_shiny.png")
-    inside = disk_radius(img.shape[0]) < 0.97
-    err = np.abs(img.astype(int) - codes.astype(int))[inside]
-    assert err.mean() < 0.05
-    assert np.percentile(err, 99) <= 1
-    assert err.max() <= 4
+    """tools/figures.py (llvmpipe, 512² metal_shiny, icosphere 6 = 81,920 faces), inside r < 0.97
+    of the disk: mean |error| 0.011 codes, 99th percentile 1, max 2."""
+    err = figures.identity(renderer, load_sphere_png(test_data / "matcaps" / "metal_shiny.png"), 6)
+    assert err.mean < 0.015 and err.p99 <= 1 and err.max <= 2, err
 
 
 def test_identity_error_falls_as_the_sphere_is_refined(renderer, test_data):
-    png = test_data / "matcaps" / "metal_shiny.png"
-    means = []
-    for sub in (3, 4, 5):
-        img, codes = render_identity(renderer, icosphere_mesh(sub), png)
-        inside = disk_radius(img.shape[0]) < 0.97
-        means.append(np.abs(img.astype(int) - codes.astype(int))[inside].mean())
-    assert means[0] > means[1] > means[2], means
+    lit = load_sphere_png(test_data / "matcaps" / "metal_shiny.png")
+    means = [figures.identity(renderer, lit, sub).mean for sub in (3, 4, 5)]
+    assert means[0] > 2 * means[1] > 4 * means[2], means
 
 
 @pytest.mark.parametrize("ortho", [True, False])
 def test_check_normal_decodes_to_view_space_normals(renderer, test_data, ortho):
     """check_normal+y.png holds n*0.5+0.5 (2.2 gamma); the rendered colours decode to the
-    sphere's own view-space normals. Measured median 0.51 degrees (the PNG itself is within
-    0.6 degrees, LICENSES.md), 95th percentile < 1 degree, away from the silhouette."""
-    renderer.set_meshes([icosphere_mesh(5)])
-    renderer.set_sphere("n", load_sphere_png(test_data / "matcaps" / "check_normal+y.png"))
-    renderer.assign(None, "*", "n")
-    cam = OrbitCamera(yaw=20, pitch=10, ortho=ortho).fit((0, 0, 0), 1.0)
-    renderer.render(cam, (256, 256), lookup="plain", msaa=1)
-    dec = renderer.read().astype(np.float64) / 255 * 2 - 1
-    dec /= np.linalg.norm(dec, axis=-1, keepdims=True)
-    normals, hit = sphere_view_normals(cam, (256, 256))
-    inner = hit & ~silhouette_pixels(hit)
-    angle = np.degrees(np.arccos(np.clip((dec * normals).sum(-1), -1, 1)))[inner]
-    assert np.median(angle) < 0.7
-    assert np.percentile(angle, 95) < 1.2
+    sphere's own view-space normals. tools/figures.py: median 0.53° (ortho) and 0.52°
+    (perspective), 95th percentile 0.97° (the PNG itself is within 0.6°, tests/data/LICENSES.md),
+    away from the silhouette."""
+    err = figures.normal_decode(renderer, load_sphere_png(test_data / "matcaps" / "check_normal+y.png"), ortho)
+    assert err.median < 0.6 and err.p95 < 1.05, err
+    _, hit = sphere_view_normals(OrbitCamera(yaw=20, pitch=10, ortho=ortho).fit((0, 0, 0), 1.0), (256, 256))
     assert (renderer.read()[~hit] == (0, 0, 0)).all()  # background untouched
 
 
