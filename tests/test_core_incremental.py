@@ -5,13 +5,12 @@ stays near the edit."""
 from __future__ import annotations
 
 import warnings
-from importlib.resources import files
-from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from litsphere.demo import demo_path
 
 from litsphere.core import spheremap, synthetic
 from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
@@ -25,7 +24,7 @@ from litsphere.core.blur import (
 from litsphere.core.fill import nearest_fill_planes, pull_push_planes
 from litsphere.core.project import Project
 
-DEMO = Path(str(files("litsphere.demo") / "demo.litsphere.json"))  # the bundled demo project
+DEMO = demo_path()  # the bundled demo project
 
 
 def holey_sphere(resolution: int, fill: str = "pull-push", blur: float = 0.0):

@@ -140,12 +140,12 @@ def rebake_time(
 def drag_spheres(res: int) -> list[tuple[str, object, dict]]:
     """The editor's spheres for the drag rows: the demo's skin (4 spherical triangles instancing
     one planar one) and the 84-triangle synthetic capture, both at ``res``."""
-    from importlib.resources import files
-    from pathlib import Path
+
+    from litsphere.demo import demo_path
 
     from litsphere.core.project import Project
 
-    project = Project.load(Path(str(files("litsphere.demo") / "demo.litsphere.json")))
+    project = Project.load(demo_path())
     skin = project.spheres["skin"]
     sph, images = synthetic.synthetic_sphere(*DENSITIES[84], resolution=res, art_size=512)
     return [("demo skin", skin, project.source_images()), ("84 triangles", sph, images)]

@@ -14,6 +14,7 @@ import numpy as np
 
 from litsphere.bench import bake_knobs, render_knobs
 from litsphere.bench.report import Progress, Row, markdown, plot, relate, write_csv
+from litsphere.demo import bunny_path
 
 
 @dataclass
@@ -48,12 +49,10 @@ def _machine(ctx) -> str:
 
 
 def _mesh_list(quick: bool):
-    from importlib.resources import files
-
     from litsphere.render.meshes import load_mesh
 
     meshes = [("sphere", render_knobs.sphere_mesh(4 if quick else 5))]
-    meshes.append(("bunny", load_mesh(Path(str(files("litsphere.demo") / "bunny00.off")))))
+    meshes.append(("bunny", load_mesh(bunny_path())))
     return meshes
 
 

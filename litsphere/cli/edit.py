@@ -7,6 +7,7 @@ import os
 import sys
 from pathlib import Path
 
+from litsphere.demo import demo_path
 from litsphere.errors import InputError
 
 NO_DISPLAY = ("error: no display to open the editor on: run `litsphere edit` in a desktop "
@@ -25,12 +26,6 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--select", type=int, metavar="INDEX", help="select this spherical triangle")
     p.add_argument("--walkthrough", action="store_true", help="open the walkthrough window")
     return p
-
-
-def demo_path() -> Path:
-    from importlib.resources import files
-
-    return Path(str(files("litsphere.demo") / "demo.litsphere.json"))
 
 
 def _size(text: str) -> tuple[int, int]:

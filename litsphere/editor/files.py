@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from litsphere.core.images import atomic_write_bytes
+from litsphere.demo import demo_path
 from litsphere.editor import userdirs
 from litsphere.editor.dialogs import ConfirmDialog, PathDialog
 from litsphere.errors import LitsphereError
@@ -156,10 +157,8 @@ def save(app, path: Path | None = None) -> bool:
 
 def is_bundled_demo(path: Path) -> bool:
     try:
-        from litsphere.cli.edit import demo_path
-
         return Path(path).resolve() == demo_path().resolve()
-    except (OSError, ImportError):
+    except OSError:
         return False
 
 
