@@ -68,7 +68,7 @@ def sphere_of(items, resolution: int = 32, image: str = "a"):
     """A Sphere with one planar + spherical triangle per (normals (3, 3), points (3, 2),
     midpoints (3,) or None) item, all on ``image``."""
     from litsphere.core.capture import PlanarTriangle, SphericalTriangle
-    from litsphere.core.project import Sphere
+    from litsphere.core.model import Sphere
 
     planar, spherical = [], []
     for k, (normals, points, mids) in enumerate(items):

@@ -6,7 +6,7 @@ import numpy as np
 
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.images import SourceImage
-from litsphere.core.project import Sphere
+from litsphere.core.model import Sphere
 
 
 def flat_image(colour=(0.2, 0.5, 0.8), size=(64, 64), alpha=1.0, name="art") -> SourceImage:

@@ -122,7 +122,7 @@ def test_gpu_bake_agrees_with_numpy_bake(gl_ctx, overlapping_case, knobs):
 def test_gpu_bake_skips_like_numpy(gl_ctx):
     from litsphere.core.bake import bake_sphere
     from litsphere.core.capture import PlanarTriangle, SphericalTriangle
-    from litsphere.core.project import Sphere
+    from litsphere.core.model import Sphere
     from litsphere.errors import DegenerateWarning
     from litsphere.render.gpu_bake import gpu_bake
 
@@ -146,7 +146,7 @@ def test_gpu_bake_skips_like_numpy(gl_ctx):
 @pytest.mark.gl
 def test_gpu_bake_all_hole_sphere(gl_ctx):
     from litsphere.core.bake import bake_sphere
-    from litsphere.core.project import Sphere
+    from litsphere.core.model import Sphere
     from litsphere.render.gpu_bake import gpu_bake
 
     sphere = Sphere(resolution=16, name="empty")

@@ -11,7 +11,7 @@ from litsphere.core import capture, spheremap, synthetic
 from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere, projected_bounds
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.images import SourceImage
-from litsphere.core.project import Sphere
+from litsphere.core.model import Sphere
 from tests.core_helpers import OCTANT, flat_image, ramp_image, sphere_of
 
 

@@ -20,7 +20,8 @@ from strategies import near_degenerate_spherical_triangles, planar_triangles
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.colour import linear_to_srgb
 from litsphere.core.images import SourceImage
-from litsphere.core.project import Project, Sphere
+from litsphere.core.model import Sphere
+from litsphere.core.project import Project
 from litsphere.core.synthetic import exact_capture, rings_sectors
 from litsphere.errors import DegenerateWarning, InputError
 from litsphere.tolerances import TOL

@@ -17,7 +17,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from litsphere.core import synthetic
-from litsphere.core.project import ImageRef, Project, Sphere
+from litsphere.core.model import ImageRef, Sphere
+from litsphere.core.project import Project
 
 HERE = Path(__file__).resolve().parent
 CENTRE, RADIUS = (245.0, 298.0), 168.0

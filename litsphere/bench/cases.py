@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from litsphere.core.images import SourceImage
-from litsphere.core.project import Sphere
+from litsphere.core.model import Sphere
 from litsphere.core.spheremap import texel_axes, texel_centres, xy_to_normal
 from litsphere.core.synthetic import exact_capture, painted_sphere, rings_sectors
 

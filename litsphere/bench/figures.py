@@ -17,7 +17,7 @@ from litsphere.core import synthetic
 from litsphere.core.bake import bake_sphere
 from litsphere.core.colour import linear_to_srgb8
 from litsphere.core.images import SourceImage
-from litsphere.core.project import Sphere
+from litsphere.core.model import Sphere
 from litsphere.render.camera import FIT_MARGIN, OrbitCamera
 
 #: Figures are taken inside this disk radius (the outermost texels are half outside the disk).

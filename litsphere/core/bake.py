@@ -14,7 +14,6 @@ import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +23,7 @@ from litsphere.core.colour import linear_to_srgb, srgb_to_linear
 from litsphere.core.degenerate import planar_warnings
 from litsphere.core.fill import PullPushCache, nearest_fill_planes, pull_push_planes, to_hwc
 from litsphere.core.images import SourceImage
+from litsphere.core.model import Sphere
 from litsphere.core.options import BAKE_FILLS, COLOURS, FILTERS
 from litsphere.core.raster import (  # re-exported: other layers import them from here
     Layer,
@@ -35,9 +35,6 @@ from litsphere.core.raster import (  # re-exported: other layers import them fro
     rasterize_many,
 )
 from litsphere.errors import DegenerateWarning
-
-if TYPE_CHECKING:
-    from litsphere.core.project import Sphere
 
 __all__ = [
     "BakeResult",

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from litsphere.core.bake import bake_sphere
 from litsphere.core.images import SourceImage, atomic_write_bytes, load_image
 from litsphere.core.model import ImageRef, MeshRef, PlanarTriangle, Sphere, SphericalTriangle
 from litsphere.core.options import FILE_FILLS
@@ -211,8 +212,6 @@ class Project:
 
     def bake_result(self, name: str, settings=None):
         """Bake sphere ``name`` -> BakeResult (rgb, coverage, warnings, skipped)."""
-        from litsphere.core.bake import bake_sphere
-
         sphere = self.sphere(name)
         used = {p.image for p in sphere.planar}
         return bake_sphere(sphere, self.source_images(used), settings)

@@ -16,6 +16,7 @@ import numpy as np
 
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.images import SourceImage
+from litsphere.core.model import Sphere
 from litsphere.core.spheremap import texel_normals
 
 Shading = Callable[[np.ndarray], np.ndarray]
@@ -155,8 +156,6 @@ def synthetic_sphere(
 
     Returns (sphere, {"art": SourceImage}).
     """
-    from litsphere.core.project import Sphere
-
     radius, centre = 0.45 * art_size, (art_size / 2.0, art_size / 2.0)
     planar, spherical = exact_capture(
         rings_sectors(rings, sectors), radius, centre, "art", midpoints
