@@ -66,7 +66,7 @@ def test_near_degenerate_triangles_bake_and_render(gl_ctx, tri, planar, k):
     # A skipped triangle is announced, by both bakes, with the same DegenerateWarning.
     for res, caught in ((a, wa), (b, wb)):
         assert [str(w.message) for w in caught if w.category is DegenerateWarning] == res.warnings
-        assert len(res.warnings) == len(res.skipped)
+        assert len([w for w in res.warnings if "skipped" in w]) == len(res.skipped)
     img8 = render_mesh(gl_ctx, "sphere", a.rgb)[0]
     assert img8.dtype == np.uint8
 

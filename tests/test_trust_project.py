@@ -152,6 +152,7 @@ def test_bad_project_cli_bake(tmp_path, capsys, case_id, content, words):
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
+@pytest.mark.gl  # render makes its GL context before it reads the project
 @pytest.mark.parametrize("case_id, content, words", CASES, ids=[c[0] for c in CASES])
 def test_bad_project_cli_render(tmp_path, capsys, case_id, content, words):
     path = write_case(tmp_path, content)
@@ -166,6 +167,26 @@ def test_bad_project_api(tmp_path, case_id, content, words):
     with pytest.raises(InputError) as info:
         Project.load(path)
     assert info.value.path == path and words in str(info.value)
+
+
+@pytest.mark.gl
+def test_unknown_part_with_a_project_is_refused_like_with_a_mesh(tmp_path, capsys):
+    """`render PROJECT --part NAME=PNG` with a NAME no mesh of the project has: exit 2 and one
+    line, as `render MESH --part` does (it was ignored in silence)."""
+    from litsphere.core.images import save_png
+
+    (tmp_path / "two.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\ng left\nf 1 2 3\n")
+    save_png(tmp_path / "red.png", np.full((16, 16, 3), 0.5, np.float32))
+    data = good()
+    data["meshes"] = [{"path": "two.obj", "parts": {"*": "skin"}}]
+    path = write_case(tmp_path, json.dumps(data))
+    out = tmp_path / "out.png"
+    common = ["-o", str(out), "--size", "16x16"]
+    assert main(["render", str(path), "--part", f"torso={tmp_path / 'red.png'}", *common]) == 2
+    line = one_error_line(capsys, path, "--part torso: no mesh of the project has such a part")
+    assert "left" in line and not out.exists()
+    assert main(["render", str(path), "--part", f"left={tmp_path / 'red.png'}", *common]) == 0
+    assert out.is_file()
 
 
 def special_files(tmp_path: Path) -> list[tuple[Path, str]]:
@@ -203,37 +224,41 @@ def test_missing_image_names_the_image(tmp_path, capsys):
 
 
 def test_bake_memory_refused_before_allocating(tmp_path, capsys, monkeypatch):
-    """An 8192² sphere needs ~10 GB: on a machine with 4 GB available it is refused with the
-    estimate, before anything is allocated; 512² is never refused."""
+    """An 8192² sphere with pull-push needs ~8.3 GB: on a machine with 4 GB available it is
+    refused with the estimate, before anything is allocated; small bakes are never refused."""
     data = good()
     data["spheres"]["skin"]["resolution"] = 8192
     path = write_case(tmp_path, json.dumps(data))
     monkeypatch.setattr(limits, "available_memory", lambda: 4 * 10**9)
     assert main(["bake", str(path), "-o", str(tmp_path / "o.png")]) == 2
     line = capsys.readouterr().err.strip()
-    assert line.startswith("error:") and "8192²" in line and "12.9 GB" in line and "4.0 GB" in line
+    assert line.startswith("error:") and "8192²" in line and "8.3 GB" in line and "4.0 GB" in line
+    assert not (tmp_path / "o.png").exists()
     with pytest.raises(InputError, match="lower the resolution"):
         Project.load(path).bake("skin")
-    BakeSettings(resolution=512)  # far under the floor: no look-up, no refusal
+    limits.check_bake_memory(BakeSettings(resolution=1024))  # under the floor: no look-up
     monkeypatch.setattr(limits, "available_memory", lambda: None)  # unknown: not refused
-    BakeSettings(resolution=8192)
+    limits.check_bake_memory(BakeSettings(resolution=8192, blur=4.0))
 
 
-def test_bake_memory_estimate_covers_a_real_bake():
-    """The estimate is an upper bound of the peak that tracemalloc sees for a 1024² bake with
-    fill and blur, and within 3x of it (so it refuses nothing that would fit)."""
+@pytest.mark.parametrize("knobs", [dict(blur=2.0), dict(fill="none"), dict(supersample=2)],
+                         ids=["fill+blur", "none", "supersample-2"])
+def test_bake_memory_estimate_covers_a_real_bake(knobs):
+    """The estimate bounds the peak that tracemalloc sees for a 1024² bake from above, and
+    within 1.6x (so it refuses little that would fit)."""
     import tracemalloc
 
     from litsphere.core import synthetic
     from litsphere.core.bake import bake_sphere
 
     sph, images = synthetic.synthetic_sphere(4, 12, resolution=1024, art_size=64)
+    st = BakeSettings(resolution=1024, **knobs)
     tracemalloc.start()
-    bake_sphere(sph, images, BakeSettings(resolution=1024, blur=2.0))
+    bake_sphere(sph, images, st)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    estimate = limits.bake_bytes(1024)
-    assert peak <= estimate <= 3 * peak, (peak, estimate)
+    estimate = limits.bake_bytes(1024, st.supersample, st.fill != "none", st.blur > 0)
+    assert peak <= estimate <= 1.6 * peak, (peak, estimate)
 
 
 def test_duplicate_keys_warn_naming_key_and_file(tmp_path):
@@ -327,9 +352,12 @@ def test_every_value_the_editor_offers_saves_loads_and_bakes(tmp_path):
 
 
 # -- fuzz --------------------------------------------------------------------------------------
+def _containers(inner):
+    return st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4)
+
+
 json_values = st.recursive(
-    st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8),
-    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4),
+    st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8), _containers,
     max_leaves=20,
 )
 FUZZ = settings(max_examples=150, deadline=2000, suppress_health_check=[HealthCheck.too_slow,

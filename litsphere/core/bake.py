@@ -104,7 +104,6 @@ class BakeSettings:
             raise ValueError(f"filter must be one of {FILTERS}, got {self.filter!r}")
         if self.colour not in COLOURS:
             raise ValueError(f"colour must be one of {COLOURS}, got {self.colour!r}")
-        limits.check_bake_memory(int(self.resolution), int(self.supersample))  # InputError
 
     @classmethod
     def for_sphere(cls, sphere: Sphere, **knobs) -> BakeSettings:
@@ -296,6 +295,7 @@ class IncrementalBaker:
 
     def bake(self, sphere: Sphere, settings: BakeSettings | None = None) -> BakeResult:
         st = settings or BakeSettings.for_sphere(sphere)
+        limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
         r = st.resolution
         problems: dict[bytes, str | None] = {}
 

@@ -9,6 +9,7 @@ The checks run on every bake (the editor's drag frames included), so results are
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Iterable, Mapping
 
 import numpy as np
@@ -20,7 +21,7 @@ from litsphere.core.sampling import sample
 #: Barycentric grid of the probe points of a triangle: (n + 1)(n + 2) / 2 of them (66).
 PROBE_STEPS = 10
 _CACHE_SIZE = 8192
-_cache: dict[tuple, tuple[SourceImage, str | None]] = {}
+_cache: dict[tuple, tuple[weakref.ref, str | None]] = {}  # weak: an image dies with its users
 
 
 def _probe_weights(n: int = PROBE_STEPS) -> np.ndarray:
@@ -62,10 +63,10 @@ def triangle_problem(planar: PlanarTriangle, image: SourceImage) -> str | None:
         return geometry
     key = (p.tobytes(), id(image))
     hit = _cache.get(key)
-    if hit is None or hit[0] is not image:
+    if hit is None or hit[0]() is not image:
         if len(_cache) >= _CACHE_SIZE:
             _cache.clear()
-        hit = (image, sampling_problem(p, image))
+        hit = (weakref.ref(image), sampling_problem(p, image))
         _cache[key] = hit
     return hit[1]
 

@@ -8,8 +8,8 @@ Each bound is what is still meaningful, so a real project never meets one:
 - planar points: pixel coordinates within ±``MAX_COORDINATE`` (about 100 times the side of the
   largest image a reader accepts); far beyond, the subdivision's arithmetic overflows.
 - normals: directions whose length is within [``TOL.zero_normal``, ``MAX_NORMAL_LENGTH``].
-- the bake's memory: estimated from the (sub-)sample grid and refused, before anything is
-  allocated, when it exceeds what the machine has available.
+- the bake's memory: estimated from the (sub-)sample grid, the fill and the blur, and refused,
+  before anything is allocated, when it exceeds what the machine has available now.
 - project files: at most ``MAX_PROJECT_BYTES`` and nested at most ``MAX_NESTING`` deep (a real
   project nests 6 deep).
 """
@@ -27,16 +27,17 @@ MAX_NORMAL_LENGTH = 1.0e6
 MAX_PROJECT_BYTES = 256 * 1024 * 1024
 MAX_NESTING = 64
 
-#: Peak bytes of a bake per texel of the R² output (the layers, the composite, the pull-push
-#: pyramid, the blur's planes and the result), measured with tracemalloc with fill and blur
-#: (163 B at 1024², 153 B at 2048²; an 8192² bake was seen at 9.1 GB, 135 B) and rounded up;
-#: and per sub-sample of the (R k)² grid of a supersampled bake.
-BAKE_BYTES_PER_TEXEL = 192
-BAKE_BYTES_PER_SUBSAMPLE = 64
+#: Peak bytes of a bake per texel of the R² output, measured with tracemalloc (which counts
+#: zeroed pages not yet touched, so it bounds the resident size) at 1024² and 2048²: the layers,
+#: composite and result (90 B with fill "none"), plus the pull-push pyramid (+25 B), plus the
+#: blur's planes (+50 B); each rounded up by about 10%. A supersampled bake adds its (R k)²
+#: grid of sub-samples (86 B per sub-sample at 1024², k = 2, all in).
+BAKE_BYTES_BASE = 96
+BAKE_BYTES_FILL = 28
+BAKE_BYTES_BLUR = 56
+BAKE_BYTES_PER_SUBSAMPLE = 72
 #: Estimates below this are never refused (nor is memory looked up for them).
 BAKE_BYTES_ALWAYS_OK = 512 * 1024 * 1024
-#: The share of the available memory one bake may take.
-BAKE_MEMORY_SHARE = 0.8
 
 
 def blur_in_bounds(blur: float, resolution: int) -> float:
@@ -48,11 +49,13 @@ def blur_in_bounds(blur: float, resolution: int) -> float:
     return round(min(max(b, 0.0), float(resolution)), 4)
 
 
-def bake_bytes(resolution: int, supersample: int = 1) -> int:
-    """Estimated peak bytes of one bake at ``resolution``² with k x k sub-samples."""
+def bake_bytes(resolution: int, supersample: int = 1, fill: bool = True, blur: bool = True) -> int:
+    """Estimated peak bytes of one bake at ``resolution``² with k x k sub-samples, with a hole
+    fill (pull-push or nearest) and a blur or without."""
     r = int(resolution)
+    per_texel = BAKE_BYTES_BASE + BAKE_BYTES_FILL * bool(fill) + BAKE_BYTES_BLUR * bool(blur)
     sub = (r * int(supersample)) ** 2 if supersample > 1 else 0
-    return BAKE_BYTES_PER_TEXEL * r * r + BAKE_BYTES_PER_SUBSAMPLE * sub
+    return per_texel * r * r + BAKE_BYTES_PER_SUBSAMPLE * sub
 
 
 def available_memory() -> int | None:
@@ -77,13 +80,15 @@ def gb(n: float) -> str:
     return f"{n / 1e9:.1f} GB"
 
 
-def check_bake_memory(resolution: int, supersample: int = 1, what: str = "the bake") -> None:
-    """Raise InputError before a bake whose estimated memory the machine does not have."""
-    need = bake_bytes(resolution, supersample)
+def check_bake_memory(settings, what: str = "the bake") -> None:
+    """Raise InputError before a bake (``core.bake.BakeSettings``) whose estimated memory the
+    machine does not have available now."""
+    resolution, supersample = int(settings.resolution), int(settings.supersample)
+    need = bake_bytes(resolution, supersample, settings.fill != "none", settings.blur > 0)
     if need <= BAKE_BYTES_ALWAYS_OK:
         return
     have = available_memory()
-    if have is None or need <= BAKE_MEMORY_SHARE * have:
+    if have is None or need <= have:
         return
     grid = f"{resolution}²" + (f" with {supersample}×{supersample} sub-samples" if supersample > 1 else "")
     raise InputError(
