@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
         rows = [("this", measure(n, args.repeats))]
         if args.baseline is not None:
             estimate = 0.0 if last_base is None else last_base[1] * (n / last_base[0]) ** 2
-            if estimate * (2 * args.repeats + 1) <= args.baseline_limit:
+            if estimate * (args.repeats + 1) <= args.baseline_limit:
                 base = measure_in(args.baseline.resolve(), n, args.repeats)
                 rows.append((str(args.baseline), base))
                 last_base = (n, base[0] + base[1])

@@ -21,7 +21,6 @@ import numpy as np
 from litsphere.core.bake import bake_sphere
 from litsphere.core.images import SourceImage, atomic_write_bytes, load_image
 from litsphere.core.model import ImageRef, MeshRef, PlanarTriangle, Sphere, SphericalTriangle
-from litsphere.core.options import FILE_FILLS
 from litsphere.core.project_read import (
     VERSION,
     parse_json,
@@ -32,11 +31,8 @@ from litsphere.core.project_read import (
 from litsphere.core.swatches import make_swatch
 from litsphere.errors import InputError
 
-__all__ = ["FILLS", "VERSION", "ImageRef", "MeshRef", "PlanarTriangle", "Project", "Sphere",
+__all__ = ["VERSION", "ImageRef", "MeshRef", "PlanarTriangle", "Project", "Sphere",
            "SphericalTriangle", "dumps"]
-
-FILLS = FILE_FILLS  # the fills a file may name (kept for callers of the old name)
-
 
 class Project:
     """A whole editing session: images, spheres, meshes (conventions §4, §6)."""

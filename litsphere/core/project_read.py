@@ -190,7 +190,8 @@ class Checker:
             self.fail(where, f"must be {range_text(lo, hi, unit)}, got {short(value)}")
         return v
 
-    def vectors(self, value: Any, where: str, rows: int, cols: int, bound: float) -> np.ndarray:
+    def vectors(self, value: Any, where: str, rows: int, cols: int, bound: float,
+                unit: str = "") -> np.ndarray:
         """(rows, cols) float64 of finite numbers within ±bound."""
         if (
             not isinstance(value, list)
@@ -207,7 +208,7 @@ class Checker:
             if arr is not None and bool(np.all(np.abs(arr) <= bound)):  # NaN fails too
                 return arr.reshape(rows, cols)
         for v in flat:  # the first bad number, named
-            self.number(v, where, -bound, bound)
+            self.number(v, where, -bound, bound, unit)
         return np.array(flat, dtype=np.float64).reshape(rows, cols)
 
     def path(self, value: Any, where: str) -> Path:
@@ -320,7 +321,8 @@ def read_sphere(ck: Checker, name: str, sd: Any, images: dict[str, ImageRef]) ->
         if not isinstance(img, str) or img not in images:
             ck.fail(f"{pw}, field 'image'",
                     f"names image {short(img)}, which the project does not have")
-        pts = ck.vectors(pd.get("points"), f"{pw}, field 'points'", 3, 2, limits.MAX_COORDINATE)
+        pts = ck.vectors(pd.get("points"), f"{pw}, field 'points'", 3, 2, limits.MAX_COORDINATE,
+                          "pixels")
         mids = pd.get("midpoints", [0.5, 0.5, 0.5])
         if not isinstance(mids, list) or len(mids) != 3:
             ck.fail(f"{pw}, field 'midpoints'", f"must be 3 numbers from 0 to 1, got {short(mids)}")
