@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass, field
 from typing import Any
+
+from litsphere.core.project_read import copy_json
 
 Snapshot = dict[str, Any]
 
@@ -29,7 +30,7 @@ class History:
             return False
         self.undo_stack.append((label, self.current))
         del self.undo_stack[: max(0, len(self.undo_stack) - self.limit)]
-        self.current = copy.deepcopy(snapshot)
+        self.current = copy_json(snapshot)
         self.redo_stack.clear()
         return True
 
@@ -40,7 +41,7 @@ class History:
         label, previous = self.undo_stack.pop()
         self.redo_stack.append((label, self.current))
         self.current = previous
-        return copy.deepcopy(previous)
+        return copy_json(previous)
 
     def redo(self) -> Snapshot | None:
         """Step forward again after an undo; None when there is nothing to redo."""
@@ -49,11 +50,11 @@ class History:
         label, following = self.redo_stack.pop()
         self.undo_stack.append((label, self.current))
         self.current = following
-        return copy.deepcopy(following)
+        return copy_json(following)
 
     def reset(self, snapshot: Snapshot) -> None:
         """Forget every step (a new or newly opened project)."""
-        self.current = copy.deepcopy(snapshot)
+        self.current = copy_json(snapshot)
         self.undo_stack.clear()
         self.redo_stack.clear()
 

@@ -24,6 +24,7 @@ from litsphere.core.options import (
     MAX_RESOLUTION,
     MIN_RESOLUTION,
 )
+from litsphere.core.project_read import copy_json
 from litsphere.editor import geometry
 from litsphere.editor.history import History
 
@@ -94,7 +95,7 @@ class EditorState:
         self.project = project
         snap = project.to_dict()
         self.history = History(snap)
-        self.saved = copy.deepcopy(snap)
+        self.saved = copy_json(snap)
         names = list(project.spheres)
         self.sphere_name = sphere if sphere in project.spheres else (names[0] if names else "")
         self.selected_planar: str | None = None
@@ -124,7 +125,7 @@ class EditorState:
         return self.saved != self.history.current or self.drag is not None
 
     def mark_saved(self) -> None:
-        self.saved = copy.deepcopy(self.history.current)
+        self.saved = copy_json(self.history.current)
 
     def changed(self) -> None:
         """The live project changed (a drag frame, an edit): re-bake and redraw."""
