@@ -207,7 +207,7 @@ def finish(
 _SRGB_VIEWS: weakref.WeakKeyDictionary[SourceImage, SourceImage] = weakref.WeakKeyDictionary()
 
 
-def _srgb_view(image: SourceImage) -> SourceImage:
+def srgb_view(image: SourceImage) -> SourceImage:
     view = _SRGB_VIEWS.get(image)
     if view is None:
         view = SourceImage(linear_to_srgb(image.rgb), image.alpha, image.path, image.name)
@@ -311,7 +311,7 @@ class IncrementalBaker:
         for _, tri, planar in usable:
             image = self.images[planar.image]
             if st.colour == "srgb":
-                image = _srgb_view(image)
+                image = srgb_view(image)
             key = (
                 tri.normals.tobytes(),
                 planar.points.tobytes(),

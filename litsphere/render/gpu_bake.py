@@ -301,7 +301,7 @@ def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
     one, created once). Returns a ``BakeResult`` (rgb (R, R, 3) float32 linear, coverage (R, R),
     warnings, skipped). Skipped triangles warn with ``DegenerateWarning`` as in the core.
     """
-    from litsphere.core.bake import BakeResult, BakeSettings, _srgb_view, finish, usable_triangles
+    from litsphere.core.bake import BakeResult, BakeSettings, finish, srgb_view, usable_triangles
 
     st = settings or BakeSettings.for_sphere(sphere)
     if ctx is None:
@@ -311,13 +311,12 @@ def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
     baker = baker_for(ctx)
     jobs: list[RasterJob] = []
     sources: dict[str, np.ndarray] = {}
-    srgb_cache: dict = {}
     usable, msgs, skipped = usable_triangles(sphere, images)
     for _, tri, planar in usable:
         if planar.image not in sources:
             image = images[planar.image]
             if st.colour == "srgb":
-                image = _srgb_view(image, srgb_cache)
+                image = srgb_view(image)
             sources[planar.image] = baker.cached_rgba(planar.image, image)
         jobs.append(RasterJob(tri.normals, planar.points, planar.midpoints, planar.image))
     r = st.resolution
