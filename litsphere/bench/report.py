@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 import sys
 from collections.abc import Sequence
@@ -10,6 +11,8 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
+
+from litsphere.core.atomic import atomic_write_bytes
 
 
 @dataclass
@@ -60,11 +63,12 @@ def markdown(rows: Sequence[Row], title: str = "") -> str:
 
 def write_csv(rows: Sequence[Row], path: Path) -> None:
     names = [f.name for f in fields(Row)]
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=names)
-        w.writeheader()
-        for r in rows:
-            w.writerow(asdict(r))
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, fieldnames=names)
+    w.writeheader()
+    for r in rows:
+        w.writerow(asdict(r))
+    atomic_write_bytes(path, text.getvalue().encode("utf-8"))
 
 
 def pareto(points: Sequence[tuple[float, float]]) -> list[int]:
@@ -131,8 +135,10 @@ def plot(rows: Sequence[Row], path: Path, title: str = "litsphere bench") -> Non
             fronts = [front_of([r for r in rs if r.group == g]) for g in dict.fromkeys(r.group for r in rs)]
         _panel(ax, rs, fronts, f"{title}: {name}")
     fig.tight_layout()
-    fig.savefig(path)
+    png = io.BytesIO()
+    fig.savefig(png, format="png")
     plt.close(fig)
+    atomic_write_bytes(path, png.getvalue())
 
 
 class Progress:

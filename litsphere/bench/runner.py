@@ -14,6 +14,7 @@ import numpy as np
 
 from litsphere.bench import bake_knobs, render_knobs
 from litsphere.bench.report import Progress, Row, markdown, plot, relate, write_csv
+from litsphere.core.atomic import atomic_write_bytes
 
 
 @dataclass
@@ -33,7 +34,7 @@ class BenchResult:
 
     def write(self, out: Path) -> None:
         out = Path(out)
-        (out / "bench.md").write_text(self.markdown(), encoding="utf-8")
+        atomic_write_bytes(out / "bench.md", self.markdown().encode("utf-8"))
         write_csv(self.rows, out / "bench.csv")
         plot(self.rows, out / "bench.png", title=f"litsphere bench ({'quick' if self.config.quick else 'full'})")
 

@@ -11,6 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from litsphere.core.atomic import ensure_folder
+from litsphere.core.filenames import output_paths, safe_stem
 from litsphere.errors import InputError
 
 
@@ -50,6 +52,43 @@ def _stem(project: Path) -> str:
     return project.stem
 
 
+def _targets(
+    output: str | None, project_path: Path, every: list[str], names: list[str], single: bool
+) -> dict[str, Path]:
+    """Sphere name -> PNG path: ``-o FILE`` for one sphere, else one safe name per sphere in the
+    folder (``-o DIR`` or the project's), made from the project's sphere names
+    (core/filenames.py: nothing a name says can leave the folder)."""
+    if output is None:
+        prefix = f"{_stem(project_path)}_" if single else ""
+        paths = output_paths(project_path.parent, every, prefix=prefix)
+    elif single and not Path(output).is_dir():
+        out = Path(output)
+        if out.suffix.lower() != ".png":
+            raise InputError(
+                "output for one sphere must be a .png file (or an existing folder)", out
+            )
+        if not out.parent.resolve().is_dir():
+            raise InputError("output folder does not exist", out.parent)
+        return {names[0]: out}
+    else:
+        folder = Path(output)
+        if folder.suffix.lower() == ".png" and not folder.is_dir():
+            raise InputError(f"{len(names)} spheres need an output folder, not a .png file", folder)
+        paths = output_paths(ensure_folder(folder), every)
+    return {n: paths[n] for n in names}
+
+
+def _say_renamed(project_path: Path, name: str, target: Path, chosen: bool) -> None:
+    """A warning when a sphere's file is not simply ``<name>.png`` (its name is no safe file name,
+    or another sphere's would give the same file)."""
+    if chosen or (target.name.endswith(f"{name}.png") and safe_stem(name) == name):
+        return
+    why = ("its name is not a safe file name" if safe_stem(name) != name
+           else "another sphere's name gives the same file")
+    print(f"warning: {project_path}: sphere {name!r} is written as {target.name!r} ({why})",
+          file=sys.stderr)
+
+
 def run(args: argparse.Namespace) -> int:
     import warnings
 
@@ -83,24 +122,9 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     names = [n for n in names if n not in empty]
-    if args.output is None:
-        folder = project_path.parent
-        targets = {
-            n: folder / (f"{_stem(project_path)}_{n}.png" if single else f"{n}.png") for n in names
-        }
-    elif single and not Path(args.output).is_dir():
-        out = Path(args.output)
-        if out.suffix.lower() != ".png":
-            raise InputError(
-                "output for one sphere must be a .png file (or an existing folder)", out
-            )
-        targets = {names[0]: out}
-    else:
-        folder = Path(args.output)
-        if folder.suffix.lower() == ".png":
-            raise InputError(f"{len(names)} spheres need an output folder, not a .png file", folder)
-        folder.mkdir(parents=True, exist_ok=True)
-        targets = {n: folder / f"{n}.png" for n in names}
+    targets = _targets(args.output, project_path, list(project.spheres), names, single)
+    for n in names:
+        _say_renamed(project_path, n, targets[n], args.output is not None and single)
     images = project.source_images({p.image for n in names for p in project.spheres[n].planar})
     for n in names:
         sphere = project.spheres[n]

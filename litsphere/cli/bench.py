@@ -10,6 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from litsphere.core.atomic import check_writable, ensure_folder
 from litsphere.errors import InputError
 
 
@@ -35,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("is not a folder (bench writes bench.md, bench.csv, bench.png into it)", out)
     if args.repeats is not None and args.repeats < 1:
         raise InputError(f"--repeats must be at least 1, got {args.repeats}")
-    out.mkdir(parents=True, exist_ok=True)
+    check_writable(ensure_folder(out))  # before the run, not after it
     result = run_bench(quick=args.quick, use_gl=not args.no_gl, repeats=args.repeats)
     text = result.markdown()
     sys.stdout.write(text)

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.core.images import atomic_write_bytes
+from litsphere.core.atomic import atomic_write_bytes
+from litsphere.core.images import save_pixels
 from litsphere.errors import InputError
 
 DEFAULT_SIZE = (1024, 1024)
@@ -188,8 +189,6 @@ def save_animation(path: Path, frames: list[np.ndarray], frame_ms: int) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from PIL import Image
-
     from litsphere.render.camera import OrbitCamera
     from litsphere.render.context import create_headless_context
     from litsphere.render.renderer import SceneRenderer
@@ -235,10 +234,6 @@ def run(args: argparse.Namespace) -> int:
             _progress(k + 1, args.turntable)
         save_animation(out, frames, args.frame_ms)
     else:
-        import io
-
-        buf = io.BytesIO()
-        Image.fromarray(frame(args.yaw)).save(buf, format="PNG")
-        atomic_write_bytes(out, buf.getvalue())
+        save_pixels(out, frame(args.yaw))
     print(f"wrote {out}")
     return 0

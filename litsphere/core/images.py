@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from litsphere.core.atomic import atomic_write_bytes  # the one writer (also re-exported)
 from litsphere.core.colour import linear_to_srgb, srgb8_to_linear, srgb_to_linear
 from litsphere.errors import InputError
 
@@ -244,32 +243,6 @@ def _png16_bytes(codes: np.ndarray) -> bytes:
     )
 
 
-def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write a file atomically: temp file in the same folder, fsync, os.replace.
-
-    The file gets the permissions a plain ``open`` would give it (0666 less the umask), not
-    the owner-only 0600 of the temporary file.
-    """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
 def save_png(
     path: str | Path, rgb_linear: np.ndarray, *, bits: int = 8, alpha: np.ndarray | None = None
 ) -> None:
@@ -292,3 +265,39 @@ def save_png(
         Image.fromarray(codes, "RGBA" if codes.shape[2] == 4 else "RGB").save(buf, format="PNG")
         data = buf.getvalue()
     atomic_write_bytes(path, data)
+
+
+def image_format(path: str | Path) -> str:
+    """Pillow's format name for ``path``'s suffix (``"PNG"``...); InputError naming ``path``."""
+    from PIL import Image
+
+    path = Path(path)
+    fmt = Image.registered_extensions().get(path.suffix.lower())
+    if fmt is None or fmt not in Image.SAVE:
+        raise InputError(f"cannot write images of type {path.suffix or '(no suffix)'!r}: use .png",
+                         path)
+    return fmt
+
+
+def encode_pixels(pixels: np.ndarray, path: str | Path) -> bytes:
+    """``(H, W, 3|4) uint8`` sRGB pixels -> the bytes of an image file in the format of
+    ``path``'s suffix (.png, .jpg, ...)."""
+    import io
+
+    from PIL import Image
+
+    fmt = image_format(path)
+    image = Image.fromarray(np.ascontiguousarray(pixels))
+    if fmt == "JPEG" and image.mode == "RGBA":
+        image = image.convert("RGB")
+    buf = io.BytesIO()
+    try:
+        image.save(buf, format=fmt)
+    except (OSError, ValueError, KeyError) as exc:
+        raise InputError(f"cannot encode as {fmt} ({exc})", path) from exc
+    return buf.getvalue()
+
+
+def save_pixels(path: str | Path, pixels: np.ndarray) -> None:
+    """Write ``(H, W, 3|4) uint8`` sRGB pixels (a render, a screenshot) atomically."""
+    atomic_write_bytes(path, encode_pixels(pixels, path))

@@ -17,8 +17,9 @@ from typing import Any
 
 import numpy as np
 
+from litsphere.core.atomic import atomic_write_bytes
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
-from litsphere.core.images import SourceImage, atomic_write_bytes, load_image
+from litsphere.core.images import SourceImage, load_image
 from litsphere.errors import InputError
 from litsphere.tolerances import TOL
 

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import io
 import os
 import shutil
 import time
 from pathlib import Path
 
-from litsphere.core.images import atomic_write_bytes
+from litsphere.core.atomic import ensure_folder
+from litsphere.core.filenames import output_paths
+from litsphere.core.images import save_pixels
 from litsphere.editor import userdirs
 from litsphere.editor.dialogs import ConfirmDialog, PathDialog
 from litsphere.errors import LitsphereError
@@ -138,8 +139,8 @@ def save(app, path: Path | None = None) -> bool:
     old_base = state.project.base_dir
     try:
         state.project.save(target)
-    except (LitsphereError, OSError, ValueError) as exc:
-        app.fail(f"Could not save {target}: {exc}")
+    except (LitsphereError, OSError, ValueError) as exc:  # the project and its undo stay as they are
+        app.fail(f"Could not save {target}: {problem(exc, target)}")
         return False
     state.project.path = Path(target)
     new_base = state.project.base_dir
@@ -248,28 +249,27 @@ def export_sphere(app, path: Path, name: str | None = None) -> bool:
     try:
         save_png(path, rgb)
     except (LitsphereError, OSError, ValueError) as exc:
-        app.fail(f"Could not write {path}: {exc}")
+        app.fail(f"Could not write {path}: {problem(exc, path)}")
         return False
     app.state.info(f"Exported lit sphere {name!r} to {path}")
     return True
 
 
 def export_all(app, folder: Path) -> int:
+    """One PNG per lit sphere in ``folder``, named safely from the sphere names (core/filenames)."""
     folder = Path(folder)
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        app.fail(f"Could not create {folder}: {exc}")
+        targets = output_paths(ensure_folder(folder), app.state.project.spheres)
+    except LitsphereError as exc:
+        app.fail(f"Could not export to {folder}: {problem(exc, folder)}")
         return 0
-    n = sum(export_sphere(app, folder / f"{name}.png", name) for name in app.state.project.spheres)
+    n = sum(export_sphere(app, path, name) for name, path in targets.items())
     app.state.info(f"Exported {n} lit spheres to {folder}")
     return n
 
 
 def export_render(app, path: Path, size: tuple[int, int] = (1200, 900)) -> bool:
     """Render the preview's view at ``size`` and write it as a PNG (on the GUI thread)."""
-    from PIL import Image
-
     if app.gpu is None or not app.gpu.meshes:
         app.fail("Nothing to render: load a mesh first")
         return False
@@ -281,15 +281,20 @@ def export_render(app, path: Path, size: tuple[int, int] = (1200, 900)) -> bool:
         app.render_preview(*size)
         pixels = app.gpu.renderer.read()
         app.gpu.ctx.screen.use()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        buf = io.BytesIO()
-        Image.fromarray(pixels).save(buf, format="PNG")
-        atomic_write_bytes(path, buf.getvalue())
+        ensure_folder(path.parent)
+        save_pixels(path, pixels)
     except (LitsphereError, OSError, ValueError) as exc:
-        app.fail(f"Could not write {path}: {exc}")
+        app.fail(f"Could not write {path}: {problem(exc, path)}")
         return False
     app.state.info(f"Exported render to {path}")
     return True
+
+
+def problem(exc: Exception, path: Path) -> str:
+    """What went wrong, without the path again when the message already starts with it."""
+    if isinstance(exc, LitsphereError) and getattr(exc, "path", None) == Path(path):
+        return exc.reason
+    return str(exc)
 
 
 def _png(path: Path) -> Path:
@@ -327,7 +332,7 @@ def autosave(app, now: float | None = None) -> None:
         base = state.path.parent if state.path else Path.cwd()
         userdirs.write_recovery(state.history.current, state.path, base)
         app.autosaved = state.history.current
-    except OSError as exc:
+    except (LitsphereError, OSError) as exc:  # tried again at the next interval
         state.warn(f"Autosave failed: {exc}")
 
 

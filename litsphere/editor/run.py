@@ -6,6 +6,16 @@ from pathlib import Path
 
 from imgui_bundle import hello_imgui, immapp
 
+from litsphere.core.atomic import ensure_folder
+from litsphere.core.images import save_pixels
+
+
+def write_screenshot(path: Path, pixels) -> None:
+    """The window's pixels ``(H, W, 3|4) uint8`` -> ``path`` (type by suffix), atomically; a
+    WriteError naming ``path`` when it cannot be written."""
+    ensure_folder(path.parent)
+    save_pixels(path, pixels)
+
 
 def run_editor(project=None, *, screenshot: Path | None = None, frames: int = 10,
                size: tuple[int, int] = (1440, 900), sphere: str | None = None,
@@ -32,11 +42,8 @@ def run_editor(project=None, *, screenshot: Path | None = None, frames: int = 10
         app.on_frame = count
     immapp.run(params, immapp.AddOnsParams())
     if scripted:
-        from PIL import Image
-
         pixels = hello_imgui.final_app_window_screenshot()
-        Path(screenshot).parent.mkdir(parents=True, exist_ok=True)
-        Image.fromarray(pixels).save(screenshot)
+        write_screenshot(Path(screenshot), pixels)
         print(f"wrote {screenshot} ({pixels.shape[1]}x{pixels.shape[0]})")
     else:
         from litsphere.editor import userdirs

@@ -12,6 +12,9 @@ import time
 from pathlib import Path
 from typing import Any
 
+from litsphere.core.atomic import atomic_write_bytes, ensure_folder
+from litsphere.errors import LitsphereError
+
 RECENT_MAX = 10
 
 
@@ -24,9 +27,8 @@ def config_dir() -> Path:
 
 
 def _write_json(path: Path, data: Any) -> None:
-    from litsphere.core.images import atomic_write_bytes
-
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Atomically; a WriteError (core/atomic.py) naming the file when it cannot be written."""
+    ensure_folder(path.parent)
     atomic_write_bytes(path, json.dumps(data, indent=1).encode("utf-8"))
 
 
@@ -44,7 +46,7 @@ def add_recent(path: Path) -> list[Path]:
     items = items[:RECENT_MAX]
     try:
         _write_json(config_dir() / "recent.json", [str(p) for p in items])
-    except OSError:
+    except (LitsphereError, OSError):  # the list of recent files is a convenience
         pass
     return items
 
