@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from litsphere.core.atomic import ensure_folder
+from litsphere.core.atomic import ensure_folder, is_folder
 from litsphere.core.filenames import output_paths, safe_stem
 from litsphere.errors import InputError
 
@@ -61,7 +61,7 @@ def _targets(
     if output is None:
         prefix = f"{_stem(project_path)}_" if single else ""
         paths = output_paths(project_path.parent, every, prefix=prefix)
-    elif single and not Path(output).is_dir():
+    elif single and not is_folder(Path(output)):
         out = Path(output)
         if out.suffix.lower() != ".png":
             raise InputError(
@@ -72,7 +72,7 @@ def _targets(
         return {names[0]: out}
     else:
         folder = Path(output)
-        if folder.suffix.lower() == ".png" and not folder.is_dir():
+        if folder.suffix.lower() == ".png" and not is_folder(folder):
             raise InputError(f"{len(names)} spheres need an output folder, not a .png file", folder)
         paths = output_paths(ensure_folder(folder), every)
     return {n: paths[n] for n in names}
@@ -150,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
         if not args.quiet:
             cov = float((result.coverage > 0).mean())
             print(
-                f"{n}: {settings.resolution}x{settings.resolution}, {len(sphere.spherical) - len(result.skipped)} triangles, "
+                f"{n if n.isprintable() else repr(n)}: {settings.resolution}x{settings.resolution}, {len(sphere.spherical) - len(result.skipped)} triangles, "
                 f"{cov:.0%} of the square covered -> {targets[n]}"
             )
     return 0

@@ -75,10 +75,12 @@ def run(args: argparse.Namespace) -> int:
     if args.sphere is not None and project is not None and args.sphere not in project.spheres:
         have = ", ".join(project.spheres) or "none"
         raise InputError(f"--sphere: no lit sphere named {args.sphere!r} (the project has: {have})")
-    if args.screenshot:  # a bad name fails now, not after the frames
+    if args.screenshot:  # a bad name or folder fails now, not after the frames
+        from litsphere.core.atomic import ensure_folder
         from litsphere.core.images import image_format
 
         image_format(args.screenshot)
+        ensure_folder(Path(args.screenshot).parent)
     if not has_display():
         print(NO_DISPLAY, file=sys.stderr)
         return 2

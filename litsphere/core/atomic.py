@@ -150,6 +150,8 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
     except OSError as exc:
         raise write_error(path, exc) from exc
+    except ValueError as exc:  # a NUL byte in the path
+        raise WriteError(f"not a usable file name ({exc})", path) from exc
     try:
         try:
             view = memoryview(data)
@@ -196,12 +198,20 @@ def _fsync_folder(folder: Path) -> None:
         os.close(fd)
 
 
+def is_folder(path: str | Path) -> bool:
+    """``Path.is_dir`` that says False, not raises, for a path it cannot look at (too long...)."""
+    try:
+        return Path(path).is_dir()
+    except (OSError, ValueError):
+        return False
+
+
 def ensure_folder(folder: str | Path) -> Path:
     """Create ``folder`` (and its parents) for output; a ``WriteError`` naming it on failure."""
     folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise WriteError("is a file, not a folder", folder, errno.EEXIST)
     try:
+        if folder.exists() and not folder.is_dir():
+            raise WriteError("is a file, not a folder", folder, errno.EEXIST)
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise write_error(folder, exc) from exc
