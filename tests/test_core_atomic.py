@@ -209,3 +209,20 @@ def test_real_read_only_file_system(tmp_path):
 def test_temp_names_are_recognisable():
     p = Path("/x/skin.png")
     assert temp_prefix(p) == f".skin.png{TEMP_MARK}"
+
+
+def test_every_writer_in_the_package_goes_through_the_atomic_writer():
+    """No module but core/atomic.py opens a file for writing, makes a folder or a temp file (a
+    new writer must use atomic_write_bytes / ensure_folder, so that it gets this file's tests)."""
+    import re
+
+    import litsphere
+
+    direct = re.compile(r"\.write_(text|bytes)\(|\bopen\([^)]*['\"][wax]b?\+?['\"]|\bos\.(open|replace|"
+                        r"rename)\(|\.mkdir\(|\btempfile\b|\.savefig\((?!png\b)|(\)|\bim\w*(\[\d+\])?)\.save\((?!buf\b)")
+    root = Path(litsphere.__file__).parent
+    found = [f"{p.relative_to(root)}:{i}: {line.strip()}"
+             for p in sorted(root.rglob("*.py")) if p.name != "atomic.py" or p.parent.name != "core"
+             for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+             if direct.search(line)]
+    assert found == []
