@@ -237,3 +237,16 @@ def test_write_case(name, tmp_path, monkeypatch, capsys, request):
 
 def test_the_battery_is_big_enough():
     assert len(CASES) >= 20
+
+
+def test_stdout_closed_early_is_not_an_internal_error(tmp_path):
+    """`litsphere bake ... | head -1`: the reader goes; the bake stops quietly, no traceback."""
+    project = make_project(tmp_path, [f"s{i}" for i in range(300)])
+    code = f"import sys; from litsphere.cli import main; sys.exit(main(['bake', {str(project)!r}]))"
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE)
+    child.stdout.readline()
+    child.stdout.close()  # like `head -1` exiting
+    err = child.stderr.read().decode()
+    assert child.wait(timeout=120) == 1
+    assert "error" not in err and "Traceback" not in err and "Exception" not in err, err
