@@ -60,7 +60,7 @@ def test_any_names_are_written_inside_the_folder_each_to_its_own_file(tmp_path, 
         path.write_bytes(name.encode("utf-8", "surrogatepass"))
     files = list(folder.iterdir())  # each name its own file: none overwrote another
     assert len(files) == len(names)
-    assert {unicodedata.normalize("NFKC", f.name).casefold() for f in files}.__len__() == len(names)
+    assert len({unicodedata.normalize("NFKC", f.name).casefold() for f in files}) == len(names)
     assert all(f.parent == folder for f in files) and not list(tmp_path.glob("*.png"))
 
 
