@@ -18,8 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from litsphere.core.atomic import atomic_write_bytes
 from litsphere.core.bake import bake_sphere
-from litsphere.core.images import SourceImage, atomic_write_bytes, load_image
+from litsphere.core.images import SourceImage, load_image
 from litsphere.core.model import ImageRef, MeshRef, PlanarTriangle, Sphere, SphericalTriangle
 from litsphere.core.project_read import (
     VERSION,
