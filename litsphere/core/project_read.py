@@ -77,7 +77,9 @@ def _copy(v: Any) -> Any:
 
 # -- bytes and JSON ---------------------------------------------------------------------------
 def read_bytes(path: Path) -> bytes:
-    """The bytes of a regular file of at most ``limits.MAX_PROJECT_BYTES``; never blocks."""
+    """The bytes of a regular file of at most ``limits.MAX_PROJECT_BYTES``. Anything else (a
+    FIFO, a device, a socket, a folder) is refused from its ``stat``, before it is opened, so
+    reading never blocks."""
     try:
         st = os.stat(path)
     except FileNotFoundError:
@@ -92,9 +94,8 @@ def read_bytes(path: Path) -> bytes:
     if st.st_size > cap:
         raise InputError(f"is {st.st_size / 1e6:.0f} MB; a project file may be at most "
                          f"{cap / 1e6:.0f} MB", path)
-    try:  # O_NONBLOCK: should a FIFO replace the file after the stat, open does not wait
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-        with os.fdopen(fd, "rb") as fh:
+    try:  # the stat above refused FIFOs and devices before any open (which could block)
+        with open(path, "rb") as fh:
             if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
                 raise InputError("is not a regular file, not a project file", path)
             data = fh.read(cap + 1)
