@@ -14,7 +14,7 @@ import traceback
 from litsphere import __version__
 from litsphere.errors import InputError
 
-SUBCOMMANDS = ("edit", "bake", "render", "bench")
+SUBCOMMANDS = ("edit", "bake", "render", "bench", "capture")
 
 
 def build_parser() -> argparse.ArgumentParser:

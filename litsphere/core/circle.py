@@ -25,6 +25,7 @@ import numpy as np
 from litsphere.core import circle_fit
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.images import SourceImage
+from litsphere.core.project import Sphere
 
 #: Sane bounds for a capture's density: at the upper corner a capture is 64·(2·64 − 1) = 8128
 #: triangles, far past where the bake's error stops falling (see docs/capture.md).
@@ -219,6 +220,21 @@ def circle_capture(
         planar.append(PlanarTriangle(pid, image, points[i], t[i]))
         spherical.append(SphericalTriangle(pid, tris[i]))
     return planar, spherical
+
+
+def circle_sphere(
+    image: str,
+    circle: Circle,
+    rings: int = DEFAULT_RINGS,
+    sectors: int = DEFAULT_SECTORS,
+    *,
+    resolution: int = 512,
+    name: str = "",
+    midpoints: str = "arc",
+) -> Sphere:
+    """A new Sphere (pull-push fill, no blur) holding :func:`circle_capture` of ``circle``."""
+    planar, spherical = circle_capture(image, circle, rings, sectors, midpoints=midpoints)
+    return Sphere(resolution, 0.0, "pull-push", planar, spherical, name=name)
 
 
 def _check_density(rings: int, sectors: int) -> None:
