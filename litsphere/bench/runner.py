@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.bench import bake_knobs, render_knobs
+from litsphere.bench import bake_knobs, capture, render_knobs
 from litsphere.bench.report import Progress, Row, markdown, plot, relate, write_csv
 
 
@@ -74,7 +74,7 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
     if ctx is not None:
         if "llvmpipe" in ctx.info.get("GL_RENDERER", "").lower():
             notes.append("OpenGL here is Mesa llvmpipe (software): GPU and render times are CPU times.")
-    steps = 5 + (2 if ctx is not None else 0)
+    steps = 6 + (2 if ctx is not None else 0)
     bar = progress or Progress(steps)
     rows: list[Row] = []
     inp = bake_knobs.Inputs(cfg)
@@ -87,6 +87,8 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
     ):
         rows.extend(gen(inp))
         bar.step(label)
+    rows.extend(capture.capture_rows(quick, cfg.repeats))
+    bar.step("circle capture")
     if ctx is not None:
         rows.extend(bake_knobs.gpu_rows(inp, ctx))
         bar.step("GPU bake")

@@ -15,6 +15,7 @@ from collections.abc import Callable
 import numpy as np
 
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
+from litsphere.core.circle import arc_midpoints, disk_triangles
 from litsphere.core.images import SourceImage
 from litsphere.core.spheremap import texel_normals
 
@@ -78,32 +79,14 @@ def painted_sphere(
 
 
 def rings_sectors(rings: int, sectors: int) -> np.ndarray:
-    """Spherical triangles that tile the front hemisphere exactly.
+    """Spherical triangles that tile the front hemisphere exactly: the circle capture's
+    (:func:`litsphere.core.circle.disk_triangles`), polar angles k/rings·90°, azimuths
+    j/sectors·360°, a fan around the pole then two triangles per quad.
 
-    Polar angles k/rings·90° (k = 0..rings), azimuths j/sectors·360°: a fan around the pole, then
-    two triangles per quad. Returns (sectors·(2·rings − 1), 3, 3) float64 unit normals, every
-    triangle counter-clockwise seen from the viewer.
+    Returns (sectors·(2·rings − 1), 3, 3) float64 unit normals, every triangle counter-clockwise
+    seen from the viewer.
     """
-    theta = np.linspace(0.0, np.pi / 2, rings + 1)
-    phi = np.linspace(0.0, 2 * np.pi, sectors + 1)[:-1]
-
-    def p(k: int, j: int) -> np.ndarray:
-        j %= sectors
-        if k == 0:
-            return np.array([0.0, 0.0, 1.0])
-        t, f = theta[k], phi[j]
-        return np.array(
-            [np.sin(t) * np.cos(f), np.sin(t) * np.sin(f), np.cos(t) if k < rings else 0.0]
-        )
-
-    tris = []
-    for j in range(sectors):
-        tris.append([p(0, 0), p(1, j), p(1, j + 1)])
-    for k in range(1, rings):
-        for j in range(sectors):
-            tris.append([p(k, j), p(k + 1, j), p(k + 1, j + 1)])
-            tris.append([p(k, j), p(k + 1, j + 1), p(k, j + 1)])
-    return np.array(tris)
+    return disk_triangles(rings, sectors)
 
 
 def project_to_art(normals: np.ndarray, radius: float, centre: tuple[float, float]) -> np.ndarray:
@@ -123,21 +106,15 @@ def exact_capture(
 
     triangles : (n, 3, 3) unit normals. midpoints : "half" (t = 0.5, the default of the file
     format) or "projected" (t places each planar midpoint at the projection of the arc midpoint,
-    as near as the edge allows -- what a careful user does with the sliders).
+    as near as the edge allows -- what a careful user does with the sliders; the circle
+    capture's ``midpoints="arc"``, :func:`litsphere.core.circle.arc_midpoints`).
     """
+    tris = np.asarray(triangles, dtype=np.float64)
+    t_all = arc_midpoints(tris) if midpoints == "projected" else np.full((len(tris), 3), 0.5)
     planar, spherical = [], []
-    for i, tri in enumerate(np.asarray(triangles, dtype=np.float64)):
-        pts = project_to_art(tri, radius, centre)
-        t = np.full(3, 0.5)
-        if midpoints == "projected":
-            for e, (a, b) in enumerate(((0, 1), (1, 2), (2, 0))):
-                q = tri[a] + tri[b]
-                q = project_to_art(q / np.linalg.norm(q), radius, centre)
-                d = pts[b] - pts[a]
-                dd = float(d @ d)
-                t[e] = 0.5 if dd == 0.0 else float(np.clip((q - pts[a]) @ d / dd, 0.0, 1.0))
+    for i, tri in enumerate(tris):
         pid = f"t{i}"
-        planar.append(PlanarTriangle(pid, image, pts, t))
+        planar.append(PlanarTriangle(pid, image, project_to_art(tri, radius, centre), t_all[i]))
         spherical.append(SphericalTriangle(pid, tri))
     return planar, spherical
 
