@@ -4,9 +4,10 @@ Two ways in, both ending in the same robust geometric fit:
 
 - **Transparency** (the art has an alpha mask): the largest opaque region; its area and centroid
   give a first circle (r = √(A/π)), then a trimmed least-squares fit to the mask's boundary drops
-  what sticks out (a stem, a leaf) -- unless too little of the boundary is round, when the moment
-  circle stands.
-- **Edges** (opaque art): the gradient-directed Hough transform of the luminance edges (every
+  what sticks out (a stem, a leaf) -- unless too little of the boundary is round (a pear, a
+  lemon), when the largest circle inside the region is taken.
+  (The disk of the fit must be 95% opaque: a capture that samples the background is a poor one.)
+- **Edges** (opaque art): the gradient-directed Hough transform of the colour edges (every
   edge pixel votes for centres along its gradient line; the peak is the centre), the radius from
   a histogram of the edge pixels' distances (weighted by how radial their gradient is), then the
   fit to the edge pixels near that circle weighted by gradient magnitude.
@@ -28,6 +29,9 @@ SEARCH_SIZE = 640
 MAX_VOTERS = 6000
 #: An edge pixel is one whose gradient magnitude is above this fraction of the 99.5th percentile.
 EDGE_FRACTION = 0.25
+#: A mask is round when the disk of its trimmed circle fit is at least this opaque (mean alpha
+#: over the disk's pixels in the image); otherwise the capture takes the largest circle inside it.
+ROUND_COVERAGE = 0.95
 #: Smallest circle searched, as a fraction of the image's shorter side.
 MIN_RADIUS_FRACTION = 0.05
 
@@ -122,33 +126,77 @@ def circle_from_alpha(alpha: np.ndarray) -> tuple[float, float, float]:
     out = bpts - np.array(moment[:2])
     out /= np.maximum(np.hypot(out[:, 0], out[:, 1]), 1e-9)[:, None]
     bpts += (a[bidx] - 0.5)[:, None] * out
-    fitted, kept = robust_fit(bpts, np.ones(len(bpts)), moment)
-    return moment if kept < 0.6 else fitted
+    fitted, _ = robust_fit(bpts, np.ones(len(bpts)), moment)
+    if disk_coverage(a, fitted) >= ROUND_COVERAGE:
+        return fitted
+    return inscribed_circle(region)
 
 
-def _luminance(rgb_linear: np.ndarray) -> np.ndarray:
-    """(H, W, 3) linear -> (H, W) float64 sRGB-encoded luma (edges as the eye sees them)."""
-    enc = linear_to_srgb(np.clip(np.nan_to_num(rgb_linear), 0.0, 1.0)).astype(np.float64)
-    return enc @ np.array([0.2126, 0.7152, 0.0722])
+def disk_coverage(alpha: np.ndarray, circle: tuple[float, float, float]) -> float:
+    """Mean alpha (H, W) over the pixels of the image whose centres lie in the circle."""
+    cx, cy, r = circle
+    h, w = alpha.shape
+    x0, x1 = max(0, int(cx - r)), min(w, int(cx + r) + 1)
+    y0, y1 = max(0, int(cy - r)), min(h, int(cy + r) + 1)
+    if x0 >= x1 or y0 >= y1:
+        return 0.0
+    yy, xx = np.mgrid[y0:y1, x0:x1] + 0.5
+    inside = np.hypot(xx - cx, yy - cy) <= r
+    return float(alpha[y0:y1, x0:x1][inside].mean()) if inside.any() else 0.0
 
 
-def _shrink(lum: np.ndarray, factor: int) -> np.ndarray:
+def inscribed_circle(region: np.ndarray) -> tuple[float, float, float]:
+    """The largest circle inside a boolean region (H, W): (cx, cy, r), to a pixel (the peak of
+    its Euclidean distance transform). What a shape that is not round (a pear, a lemon) gives:
+    the capture stays on the shape instead of sampling the background."""
+    dist = ndimage.distance_transform_edt(np.pad(region, 1))[1:-1, 1:-1]
+    top = float(dist.max())
+    # The peak is often a ridge (a lemon's long axis): take the middle of its top half pixel,
+    # within the largest connected piece of it.
+    ridge, count = ndimage.label(dist >= top - 0.5, structure=np.ones((3, 3)))
+    if count > 1:
+        sizes = ndimage.sum_labels(np.ones_like(dist), ridge, index=np.arange(1, count + 1))
+        ridge = ridge == 1 + int(np.argmax(sizes))
+    j, i = ndimage.center_of_mass(ridge > 0)
+    jj, ii = int(round(j)), int(round(i))
+    r = float(dist[jj, ii]) if region[jj, ii] else top
+    return float(i + 0.5), float(j + 0.5), r
+
+
+def _encoded(rgb_linear: np.ndarray) -> np.ndarray:
+    """(H, W, 3) linear -> (H, W, 3) float64 sRGB-encoded (edges as the eye sees them)."""
+    return linear_to_srgb(np.clip(np.nan_to_num(rgb_linear), 0.0, 1.0)).astype(np.float64)
+
+
+def _shrink(img: np.ndarray, factor: int) -> np.ndarray:
+    """Box-average (H, W, C) by an integer factor (the remainder rows/columns dropped)."""
     if factor == 1:
-        return lum
-    h, w = (lum.shape[0] // factor) * factor, (lum.shape[1] // factor) * factor
-    return lum[:h, :w].reshape(h // factor, factor, w // factor, factor).mean(axis=(1, 3))
+        return img
+    h, w = (img.shape[0] // factor) * factor, (img.shape[1] // factor) * factor
+    c = img.shape[2]
+    return img[:h, :w].reshape(h // factor, factor, w // factor, factor, c).mean(axis=(1, 3))
 
 
-def _gradients(lum: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    gx = ndimage.gaussian_filter(lum, sigma, order=(0, 1))
-    gy = ndimage.gaussian_filter(lum, sigma, order=(1, 0))
-    return gx, gy, np.hypot(gx, gy)
+def _gradients(img: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Derivative-of-Gaussian gradient of a colour image (H, W, C): per pixel, the gradient of
+    the channel that changes most (a red ball on a blue ground of equal luma still has an edge).
+    Returns gx, gy, magnitude, each (H, W) float64."""
+    gx = np.stack(
+        [ndimage.gaussian_filter(img[..., k], sigma, order=(0, 1)) for k in range(img.shape[2])]
+    )
+    gy = np.stack(
+        [ndimage.gaussian_filter(img[..., k], sigma, order=(1, 0)) for k in range(img.shape[2])]
+    )
+    mag = np.hypot(gx, gy)
+    best = np.argmax(mag, axis=0)[None]
+    pick = lambda a: np.take_along_axis(a, best, axis=0)[0]  # noqa: E731
+    return pick(gx), pick(gy), pick(mag)
 
 
-def hough_centre(lum: np.ndarray, rmin: float, rmax: float) -> tuple[float, float, float]:
-    """Gradient-directed Hough transform on a luminance image (H, W): (cx, cy, r) in its pixels."""
-    h, w = lum.shape
-    gx, gy, mag = _gradients(lum, 1.0)
+def hough_centre(img: np.ndarray, rmin: float, rmax: float) -> tuple[float, float, float]:
+    """Gradient-directed Hough transform on an image (H, W, C): (cx, cy, r) in its pixels."""
+    h, w = img.shape[:2]
+    gx, gy, mag = _gradients(img, 1.0)
     top = float(np.percentile(mag, 99.5))
     if not top > 1e-4:
         raise NoCircle("the image has no edges (it is flat)")
@@ -183,17 +231,17 @@ def hough_centre(lum: np.ndarray, rmin: float, rmax: float) -> tuple[float, floa
 
 def circle_from_edges(rgb_linear: np.ndarray) -> tuple[float, float, float]:
     """The dominant circle of an opaque image (H, W, 3) linear: (cx, cy, r) in pixels."""
-    lum = _luminance(rgb_linear)
-    h, w = lum.shape
+    img = _encoded(rgb_linear)
+    h, w = img.shape[:2]
     factor = max(1, int(np.ceil(max(h, w) / SEARCH_SIZE)))
-    small = _shrink(lum, factor)
-    sh, sw = small.shape
+    small = _shrink(img, factor)
+    sh, sw = small.shape[:2]
     rmin = max(4.0, MIN_RADIUS_FRACTION * min(sh, sw))
     rmax = 0.5 * float(np.hypot(sh, sw))
     cx, cy, r = hough_centre(small, rmin, rmax)
     cx, cy, r = cx * factor, cy * factor, r * factor
     # Refine at full size: edge pixels within a band around the circle, gradient nearly radial.
-    gx, gy, mag = _gradients(lum, 1.0)
+    gx, gy, mag = _gradients(img, 1.0)
     band = max(3.0, 0.04 * r, 2.0 * factor)
     yy, xx = np.mgrid[0:h, 0:w]
     px, py = xx + 0.5 - cx, yy + 0.5 - cy
