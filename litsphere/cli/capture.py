@@ -162,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
             ) from None
         how = "alpha mask" if not source.opaque else "edges"
         found = f" (found from the {how})"
-        print(f"circle: --circle {circle.cx:.1f},{circle.cy:.1f},{circle.r:.1f}{found}")
+        print(f"circle: --circle {circle.cx:.2f},{circle.cy:.2f},{circle.r:.2f}{found}")
     why = circle.problem(w, h)
     if why is not None:
         raise InputError(why, image_path)
