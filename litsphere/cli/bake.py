@@ -2,7 +2,9 @@
 
 One sphere -> one file (``-o sphere.png``, default ``<project>_<sphere>.png`` next to the
 project); several -> a folder (``-o DIR``, default the project's folder), one ``<sphere>.png``
-each.
+each. ``--blender`` also installs each as ``<project>_<sphere>.png`` into the newest Blender's
+user MatCap folder (``core.blender``) and prints where; a size that is not a power of two gets a
+note (MatCap tools expect 256, 512, 1024...).
 """
 
 from __future__ import annotations
@@ -38,6 +40,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="K x K samples per texel (default 1)",
     )
     p.add_argument("--resolution", type=int, metavar="R", help="override every sphere's resolution")
+    p.add_argument(
+        "--blender",
+        action="store_true",
+        help="also install each PNG into the newest Blender's user MatCap folder",
+    )
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     return p
 
@@ -55,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from litsphere.core import blender
     from litsphere.core.bake import MAX_SUBSAMPLE_GRID, BakeSettings, bake_sphere
     from litsphere.core.images import save_png
     from litsphere.core.project import Project
@@ -101,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"{len(names)} spheres need an output folder, not a .png file", folder)
         folder.mkdir(parents=True, exist_ok=True)
         targets = {n: folder / f"{n}.png" for n in names}
+    config = blender.newest_config() if args.blender else None  # no Blender: fail before baking
     images = project.source_images({p.image for n in names for p in project.spheres[n].planar})
     for n in names:
         sphere = project.spheres[n]
@@ -123,6 +132,15 @@ def run(args: argparse.Namespace) -> int:
         if alpha is not None:  # straight colour for a PNG with alpha
             rgb = rgb / np.where(alpha > 0, alpha, 1.0)[..., None]
         save_png(targets[n], rgb, bits=args.bits, alpha=alpha)
+        if config is not None:
+            _, installed = blender.install_matcap(rgb, f"{_stem(project_path)}_{n}", bits=args.bits)
+            print(f"{n}: installed into {config.label}'s MatCaps -> {installed}")
+        if res & (res - 1) and not args.quiet:
+            print(
+                f"note: {n}: {res}x{res} is not a power of two; MatCap tools (Blender, ZBrush, "
+                "three.js) expect 256, 512, 1024... (--resolution)",
+                file=sys.stderr,
+            )
         if not args.quiet:
             cov = float((result.coverage > 0).mean())
             print(
