@@ -107,3 +107,16 @@ def test_bad_output_folder(tmp_path, capsys):
     assert main(["bench", "--quick", "-o", str(f)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "file.txt" in err and "Traceback" not in err
+
+
+def test_circle_capture_rows_fall_and_arc_beats_half(quick_run):
+    rows = quick_run[3]
+    arc = pick(rows, "circle capture, arc midpoints")
+    half = pick(rows, "circle capture, half midpoints")
+    assert [r["setting"] for r in arc] == [r["setting"] for r in half]
+    assert len(arc) == 4  # 2×8, 4×16, 6×24 (the default), 8×32
+    rms = [r["rms"] for r in arc]
+    assert all(a > b for a, b in zip(rms, rms[1:], strict=False))
+    assert all(h["rms"] > a["rms"] for a, h in zip(arc, half, strict=True))
+    default = next(r for r in arc if r["default"] == "True")
+    assert default["setting"].startswith("6×24") and default["rms"] < 0.6

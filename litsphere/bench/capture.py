@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.bench.metrics import interleaved_ms
+from litsphere.bench.metrics import RIM_RADIUS, interleaved_ms
 from litsphere.bench.report import Row
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.circle import (
@@ -47,6 +47,8 @@ class Convergence:
     midpoints: str
     rms: float
     max: float
+    rim_rms: float  # the outer ring of the inner disk, radius RIM_RADIUS to INNER
+    rim_max: float
     ms: float
 
 
@@ -71,11 +73,16 @@ def convergence(
     timed = interleaved_ms(
         [lambda s=s: bake_sphere(s, {"art": art}, st) for s in spheres], repeats, warmup=1
     )
-    inner = texel_radius(resolution) <= INNER
+    radius = texel_radius(resolution)
+    inner = radius <= INNER
+    rim = inner & (radius >= RIM_RADIUS)
+    ref = 255.0 * linear_to_srgb(truth)
     out = []
     for (k, m), s, (ms, res) in zip(densities, spheres, timed, strict=True):
-        rms, mx = code_error(255.0 * linear_to_srgb(res.rgb), 255.0 * linear_to_srgb(truth), inner)
-        out.append(Convergence(k, m, len(s.spherical), midpoints, rms, mx, ms))
+        got = 255.0 * linear_to_srgb(res.rgb)
+        rms, mx = code_error(got, ref, inner)
+        rim_rms, rim_max = code_error(got, ref, rim)
+        out.append(Convergence(k, m, len(s.spherical), midpoints, rms, mx, rim_rms, rim_max, ms))
     return out
 
 
@@ -176,18 +183,19 @@ def art_circles(folder: str | Path) -> Iterator[tuple[str, tuple[int, int], Circ
 
 
 def capture_rows(quick: bool, repeats: int) -> Iterator[Row]:
-    """Rows for ``litsphere bench``: :func:`convergence` with arc and with half midpoints."""
-    dens = DENSITIES[:3] if quick else DENSITIES
+    """Rows for ``litsphere bench``: :func:`convergence` with arc and with half midpoints, the
+    issue's densities and the default one (the row the times are relative to)."""
+    dens = sorted({*(DENSITIES[:3] if quick else DENSITIES), (DEFAULT_RINGS, DEFAULT_SECTORS)})
     for mid in ("arc", "half"):
         for c in convergence(dens, midpoints=mid, repeats=repeats):
             yield Row(
                 f"circle capture, {mid} midpoints",
                 f"{c.rings}×{c.sectors} ({c.triangles} tri)",
-                (c.rings, c.sectors) == (4, 16),
+                (c.rings, c.sectors) == (DEFAULT_RINGS, DEFAULT_SECTORS),
                 c.rms,
                 c.max,
-                float("nan"),
-                float("nan"),
+                c.rim_rms,
+                c.rim_max,
                 c.ms,
-                "painted sphere 256², inner 95% of the disk, vs analytic",
+                "painted sphere 256², disk r ≤ 0.95 (rim 0.9–0.95), vs analytic",
             )
