@@ -15,20 +15,13 @@ import math
 import re
 from pathlib import Path
 
-from litsphere.core.circle import (
+from litsphere.core.circle_density import (
     DEFAULT_RINGS,
     DEFAULT_SECTORS,
+    RESOLUTION_RANGE,
     RINGS_RANGE,
     SECTORS_RANGE,
-    Circle,
-    circle_sphere,
-    find_circle,
-    matcap_circle,
 )
-from litsphere.core.circle_fit import NoCircle
-from litsphere.core.images import load_image
-from litsphere.core.matcap import RESOLUTION_RANGE
-from litsphere.core.project import ImageRef, Project
 from litsphere.errors import InputError
 
 #: A sphere name becomes part of the PNG name ``litsphere bake`` writes: keep it a plain word.
@@ -90,8 +83,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def parse_circle(text: str) -> Circle:
-    """``CX,CY,R`` or ``CX,CY,RX,RY,ANGLE`` -> Circle; InputError on anything else."""
+def parse_circle(text: str) -> tuple[float, ...]:
+    """``CX,CY,R`` or ``CX,CY,RX,RY,ANGLE`` -> the Circle's fields; InputError on anything else."""
     parts = [s.strip() for s in text.split(",")]
     if len(parts) not in (3, 5):
         raise InputError(f"--circle must be CX,CY,R (or CX,CY,RX,RY,ANGLE), got {text!r}")
@@ -101,10 +94,7 @@ def parse_circle(text: str) -> Circle:
         raise InputError(f"--circle must be numbers, got {text!r}") from None
     if not all(math.isfinite(v) for v in values):
         raise InputError(f"--circle must be finite numbers, got {text!r}")
-    if len(values) == 3:
-        return Circle(*values)
-    cx, cy, rx, ry, angle = values
-    return Circle(cx, cy, rx, ry, angle)
+    return tuple(values)
 
 
 def _sphere_name(args: argparse.Namespace, image: Path) -> str:
@@ -138,10 +128,16 @@ def _check_args(args: argparse.Namespace, output: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # Lazy: every `litsphere` command builds this parser; numpy and scipy would double start-up.
+    from litsphere.core.circle import Circle, circle_sphere, find_circle, matcap_circle
+    from litsphere.core.circle_fit import NoCircle
+    from litsphere.core.images import load_image
+    from litsphere.core.project import ImageRef, Project
+
     image_path = Path(args.image)
     output = Path(args.output)
     _check_args(args, output)
-    circle = parse_circle(args.circle) if args.circle is not None else None
+    circle = Circle(*parse_circle(args.circle)) if args.circle is not None else None
     name = _sphere_name(args, image_path)
     source = load_image(image_path, IMAGE_KEY)  # InputError naming the file if unreadable
     w, h = source.size

@@ -24,19 +24,16 @@ import numpy as np
 
 from litsphere.core import circle_fit
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
+from litsphere.core.circle_density import (
+    DEFAULT_RINGS,
+    DEFAULT_SECTORS,
+    RINGS_RANGE,
+    SECTORS_RANGE,
+)
 from litsphere.core.images import SourceImage
 from litsphere.core.project import Sphere
 
-#: Sane bounds for a capture's density: at the upper corner a capture is 64·(2·64 − 1) = 8128
-#: triangles, far past where the bake's error stops falling (see docs/capture.md).
-RINGS_RANGE = (1, 64)
-SECTORS_RANGE = (3, 256)
 MIDPOINTS = ("arc", "half")
-#: Default density: 6 rings x 24 sectors = 264 triangles. Measured (``litsphere bench``, MatCap
-#: round trip at 512², inner 95% of the disk): median RMS about 1.1 of 255 over the test MatCaps
-#: where 4 x 16 gives 1.7 and 8 x 32 gives 0.55 -- the bake costs about the same at all three.
-DEFAULT_RINGS = 6
-DEFAULT_SECTORS = 24
 
 
 @dataclass(frozen=True)

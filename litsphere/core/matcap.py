@@ -19,12 +19,10 @@ from litsphere.core.circle import (
     circle_sphere,
     matcap_circle,
 )
+from litsphere.core.circle_density import RESOLUTION_RANGE
 from litsphere.core.images import SourceImage, load_image
 from litsphere.core.project import ImageRef, Sphere
 from litsphere.errors import InputError
-
-#: Sphere resolutions the file format allows (conventions §4).
-RESOLUTION_RANGE = (16, 8192)
 
 
 @dataclass
