@@ -240,10 +240,16 @@ def circle_from_edges(rgb_linear: np.ndarray) -> tuple[float, float, float]:
     rmax = 0.5 * float(np.hypot(sh, sw))
     cx, cy, r = hough_centre(small, rmin, rmax)
     cx, cy, r = cx * factor, cy * factor, r * factor
-    # Refine at full size: edge pixels within a band around the circle, gradient nearly radial.
-    gx, gy, mag = _gradients(img, 1.0)
+    # Refine at full size, in the circle's bounding box only: edge pixels within a band around
+    # the circle whose gradient is nearly radial.
     band = max(3.0, 0.04 * r, 2.0 * factor)
-    yy, xx = np.mgrid[0:h, 0:w]
+    pad = int(band) + 4
+    x0, x1 = max(0, int(cx - r) - pad), min(w, int(cx + r) + pad + 1)
+    y0, y1 = max(0, int(cy - r) - pad), min(h, int(cy + r) + pad + 1)
+    if x0 >= x1 or y0 >= y1:
+        return cx, cy, r
+    gx, gy, mag = _gradients(img[y0:y1, x0:x1].astype(np.float32), 1.0)
+    yy, xx = np.mgrid[y0:y1, x0:x1]
     px, py = xx + 0.5 - cx, yy + 0.5 - cy
     dist = np.hypot(px, py)
     radial = np.abs(px * gx + py * gy) / np.maximum(dist * mag, 1e-12)
@@ -251,5 +257,5 @@ def circle_from_edges(rgb_linear: np.ndarray) -> tuple[float, float, float]:
     if sel.sum() < 16:
         return cx, cy, r
     pts = np.column_stack([xx[sel] + 0.5, yy[sel] + 0.5]).astype(np.float64)
-    fitted, _ = robust_fit(pts, mag[sel], (cx, cy, r))
+    fitted, _ = robust_fit(pts, mag[sel].astype(np.float64), (cx, cy, r))
     return fitted
