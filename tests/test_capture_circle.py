@@ -106,6 +106,8 @@ def test_matcap_circle_is_the_inscribed_disk():
         (Circle(float("nan"), 10, 5), "cx must be finite"),
         (Circle(10, 10, float("inf")), "r must be finite"),
         (Circle(10, 10, 5, 5, float("nan")), "angle must be finite"),
+        (Circle(10, 10, 5, "wide"), "ry must be a number"),
+        (Circle(None, 10, 5), "cx must be a number"),
     ],
 )
 def test_bad_circles_are_refused(circle, why):

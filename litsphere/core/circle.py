@@ -77,7 +77,7 @@ class Circle:
             "cx": self.cx,
             "cy": self.cy,
             "r": self.r,
-            "ry": self.radius_y,
+            "ry": self.r if self.ry is None else self.ry,
             "angle": self.angle,
         }
         for key, v in values.items():
