@@ -39,7 +39,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
             "Then `litsphere bake PROJECT` writes the lit sphere."
         ),
     )
-    p.add_argument("image", help="source image (PNG, JPEG, ...)")
+    p.add_argument("image", metavar="IMAGE", help="source image (PNG, JPEG, ...)")
     p.add_argument(
         "-o",
         "--output",
