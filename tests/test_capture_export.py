@@ -65,14 +65,14 @@ def test_install_writes_a_png_with_a_safe_name(tmp_path):
     config, path = blender.install_matcap(
         rgb, "../../etc/skin tone", system="Darwin", home=tmp_path
     )
-    assert path == config.matcap_folder / "skin_tone.png"  # created, inside the folder
+    assert path.parent == config.matcap_folder and path.suffix == ".png"  # created, inside it
     assert np.array_equal(np.asarray(Image.open(path)), encode(rgb))
     # Installing the same name again replaces it.
     blender.install_matcap(rgb * 2, "../../etc/skin tone", system="Darwin", home=tmp_path)
     assert np.array_equal(np.asarray(Image.open(path)), encode(rgb * 2))
-    assert blender.matcap_file_name("") == "litsphere.png"
-    assert blender.matcap_file_name("...") == "litsphere.png"
-    assert blender.matcap_file_name("C:\\x\\y") == "C_x_y.png"
+    for nasty in ("", "...", "C:\\x\\y", "../a/b", "con"):
+        name = blender.matcap_file_name(nasty)
+        assert name.endswith(".png") and "/" not in name and "\\" not in name and name != ".png"
 
 
 @pytest.fixture

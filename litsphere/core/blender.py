@@ -18,17 +18,18 @@ import platform
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path, PurePath
+from pathlib import Path
 
 import numpy as np
 
+from litsphere.core.atomic import ensure_folder
+from litsphere.core.filenames import safe_stem
 from litsphere.core.images import save_png
 from litsphere.errors import InputError
 
 SYSTEMS = ("Linux", "Darwin", "Windows")
 MATCAP_SUBFOLDER = ("datafiles", "studiolights", "matcap")
 _VERSION = re.compile(r"(\d+)\.(\d+)")
-_UNSAFE = re.compile(r"[^A-Za-z0-9_.-]+")
 
 
 class BlenderNotFound(InputError):
@@ -101,13 +102,9 @@ def newest_config(
 
 
 def matcap_file_name(name: str) -> str:
-    """A safe PNG name for a sphere: letters, digits, '_', '-', '.' only, no leading dot.
-
-    The name comes from project data, which never decides where we write: whatever it holds,
-    the result is one plain file name inside the MatCap folder.
-    """
-    stem = _UNSAFE.sub("_", PurePath(name).name if name else "").strip("._-")[:100]
-    return f"{stem or 'litsphere'}.png"
+    """``<name>.png`` made safe (core/filenames.py): whatever the name holds -- it may come from
+    project data, which never decides where we write -- one plain file name in the folder."""
+    return f"{safe_stem(name)}.png"
 
 
 def install_matcap(
@@ -123,8 +120,6 @@ def install_matcap(
     (created when missing) as ``<name>.png``, atomically, replacing an earlier install of the same
     name. Returns (the config, the file written). Raises BlenderNotFound."""
     config = newest_config(system, home, env)
-    folder = config.matcap_folder
-    folder.mkdir(parents=True, exist_ok=True)
-    target = folder / matcap_file_name(name)
+    target = ensure_folder(config.matcap_folder) / matcap_file_name(name)
     save_png(target, rgb, bits=bits)
     return config, target
