@@ -158,7 +158,8 @@ def run(args: argparse.Namespace) -> int:
         save_png(targets[n], rgb, bits=args.bits, alpha=alpha)
         if config is not None:
             _, installed = blender.install_matcap(rgb, targets[n].stem, bits=args.bits)
-            print(f"{n}: installed into {config.label}'s MatCaps -> {installed}")
+            if not args.quiet:
+                print(f"{n}: installed into {config.label}'s MatCaps -> {installed}")
         if res & (res - 1) and not args.quiet:
             print(
                 f"note: {n}: {res}x{res} is not a power of two; MatCap tools (Blender, ZBrush, "
