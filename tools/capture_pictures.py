@@ -55,7 +55,7 @@ def main() -> int:
     sheet = Image.new("RGB", (w, len(tiles) * (TILE + 8) - 8), (48, 48, 54))
     for i, t in enumerate(tiles):
         sheet.paste(t, (0, i * (TILE + 8)))
-    sheet.save(OUT)
+    sheet.save(OUT, optimize=True)
     print(f"wrote {OUT}")
     return 0
 
