@@ -31,7 +31,8 @@ from litsphere.core.circle_density import (
     SECTORS_RANGE,
 )
 from litsphere.core.images import SourceImage
-from litsphere.core.project import Sphere
+from litsphere.core.model import Sphere
+from litsphere.core.options import DEFAULT_FILL
 
 MIDPOINTS = ("arc", "half")
 
@@ -231,7 +232,7 @@ def circle_sphere(
 ) -> Sphere:
     """A new Sphere (pull-push fill, no blur) holding :func:`circle_capture` of ``circle``."""
     planar, spherical = circle_capture(image, circle, rings, sectors, midpoints=midpoints)
-    return Sphere(resolution, 0.0, "pull-push", planar, spherical, name=name)
+    return Sphere(resolution, 0.0, DEFAULT_FILL, planar, spherical, name=name)
 
 
 def _check_density(rings: int, sectors: int) -> None:

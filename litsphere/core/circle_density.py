@@ -3,6 +3,8 @@ CLI can show them in ``--help`` without paying for the core's imports at start-u
 
 from __future__ import annotations
 
+from litsphere.core.options import MAX_RESOLUTION, MIN_RESOLUTION
+
 #: Sane bounds for a capture's density: at the upper corner a capture is 256·(2·64 − 1) = 32512
 #: triangles, far past where the bake's error stops falling (docs/capture.md).
 RINGS_RANGE = (1, 64)
@@ -13,4 +15,4 @@ SECTORS_RANGE = (3, 256)
 DEFAULT_RINGS = 6
 DEFAULT_SECTORS = 24
 #: Sphere resolutions the file format allows (conventions §4).
-RESOLUTION_RANGE = (16, 8192)
+RESOLUTION_RANGE = (MIN_RESOLUTION, MAX_RESOLUTION)
