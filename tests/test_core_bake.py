@@ -269,7 +269,10 @@ def test_source_image_premultiplied_cache():
     img = SourceImage(np.full((2, 2, 3), 0.5, np.float32), np.array([[1, 0], [0.5, 1]], np.float32))
     pm = img.premultiplied()
     assert np.allclose(pm[0, 1], 0) and np.allclose(pm[1, 0], [0.25, 0.25, 0.25, 0.5])
-    assert img.premultiplied() is pm
+    planes = img.premultiplied_planes()
+    assert img.premultiplied_planes() is planes  # cached
+    assert np.shares_memory(pm, planes)  # the (H, W, 4) view costs no second copy
+    assert np.array_equal(planes, pm.reshape(-1, 4).T)
 
 
 def test_large_grids_bake_the_same_without_the_cached_z_plane(monkeypatch):

@@ -64,10 +64,7 @@ class Gpu:
         have = self.image_tex.get(name)
         if have is not None and have[0] == key:
             return have[1]
-        rgba = np.concatenate(
-            [linear_to_srgb8_fast(image.rgb), np.round(np.clip(image.alpha, 0, 1) * 255).astype(np.uint8)[..., None]],
-            axis=-1,
-        )
+        rgba = image.srgb8_rgba()
         tex = self._texture(have[1] if have else None, rgba, 4)
         self.image_tex[name] = (key, tex)
         return tex
@@ -76,7 +73,7 @@ class Gpu:
         """Whether a SourceImage has any pixel with alpha < 1 (worth a backdrop), cached."""
         key = id(image)
         if key not in self._transparent:
-            self._transparent[key] = bool(np.any(np.asarray(image.alpha) < 1.0))
+            self._transparent[key] = not image.opaque
         return self._transparent[key]
 
     # ------------------------------------------------------------------ meshes

@@ -159,7 +159,7 @@ def _image(app) -> None:
         return
     image = app.images.get(name)
     if image is not None:
-        w, h = image.rgb.shape[1], image.rgb.shape[0]
+        w, h = image.size
         imgui.text_disabled(f"{w} x {h} px")
     if ref.swatch is None:
         imgui.text_wrapped(str(ref.path))

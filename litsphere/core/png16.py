@@ -1,0 +1,140 @@
+"""A reader for 16-bit PNG files, which Pillow reduces to 8 bits (RGB, RGBA, grey + alpha).
+
+Only non-interlaced 16-bit files of colour type 0 (grey), 2 (RGB), 4 (grey + alpha) and
+6 (RGBA) are read here; :func:`read_png16` returns None for anything else, and the caller falls
+back to Pillow. The size in the header is checked by the caller's ``check_size`` before anything
+the size of the image is allocated, and the decompression is bounded by that size (a stream that
+inflates beyond it is refused, not followed).
+
+Unfiltering: rows whose filters are None/Sub/Up are done a row at a time; when any row uses
+Average or Paeth (which depend on the pixel to the left as it is being decoded), the whole image
+is decoded along anti-diagonals (a pixel needs its left, upper and upper-left neighbours, all on
+earlier diagonals), so numpy works on up to min(W, H) pixels at a time instead of one.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from litsphere.errors import InputError
+
+SIGNATURE = b"\x89PNG\r\n\x1a\n"
+CHANNELS = {0: 1, 2: 3, 4: 2, 6: 4}  # PNG colour type -> samples per pixel
+
+
+def header(head: bytes) -> tuple[int, int, int, int, int] | None:
+    """(width, height, bit depth, colour type, interlace) from a file's first 33 bytes, or None."""
+    if len(head) < 33 or head[:8] != SIGNATURE or head[12:16] != b"IHDR":
+        return None
+    w, h, depth, ctype, _, _, interlace = struct.unpack(">IIBBBBB", head[16:29])
+    return w, h, depth, ctype, interlace
+
+
+def read_png16(path: Path, check_size: Callable[[int, int], None]) -> np.ndarray | None:
+    """(H, W, C) uint16 samples of a 16-bit PNG (C = 1 grey, 2 grey+alpha, 3 RGB, 4 RGBA).
+
+    None when the file is not a non-interlaced 16-bit PNG of those colour types. Raises
+    InputError naming the file when it is one but is truncated or corrupt; ``check_size(w, h)``
+    raises before the image's memory is allocated.
+    """
+    with open(path, "rb") as fh:
+        info = header(fh.read(33))
+        if info is None:
+            return None
+        w, h, depth, ctype, interlace = info
+        if depth != 16 or ctype not in CHANNELS or interlace != 0:
+            return None
+        check_size(w, h)
+        ch = CHANNELS[ctype]
+        stride = w * ch * 2
+        expected = h * (stride + 1)
+        fh.seek(8)
+        raw = _inflate_idat(fh, expected, path)
+    if len(raw) < expected:
+        raise InputError("truncated PNG: the image data ends early", path)
+    rows = np.frombuffer(raw, dtype=np.uint8, count=expected).reshape(h, stride + 1)
+    kinds = rows[:, 0]
+    if kinds.max(initial=0) > 4:
+        raise InputError(f"corrupt PNG: unknown row filter {int(kinds.max())}", path)
+    data = rows[:, 1:]
+    bpp = ch * 2
+    if np.isin(kinds, (3, 4)).any():
+        out = _unfilter_diagonal(data, kinds, bpp)
+    else:
+        out = _unfilter_rows(data, kinds, bpp)
+    pairs = out.reshape(h, w * ch, 2)
+    return ((pairs[..., 0].astype(np.uint16) << 8) | pairs[..., 1]).reshape(h, w, ch)
+
+
+def _inflate_idat(fh, expected: int, path: Path) -> bytes:
+    """The IDAT chunks of an open PNG (after the signature), inflated to at most ``expected``+1 bytes."""
+    inflater = zlib.decompressobj()
+    parts: list[bytes] = []
+    got = 0
+    while True:
+        head = fh.read(8)
+        if len(head) < 8:
+            break
+        length, kind = struct.unpack(">I", head[:4])[0], head[4:]
+        if kind == b"IEND":
+            break
+        if kind != b"IDAT":
+            fh.seek(length + 4, 1)
+            continue
+        body = fh.read(length)
+        fh.read(4)  # CRC
+        try:
+            piece = inflater.decompress(body, expected + 1 - got)
+        except zlib.error as exc:
+            raise InputError(f"corrupt PNG image data ({exc})", path) from exc
+        parts.append(piece)
+        got += len(piece)
+        if got > expected:
+            raise InputError("corrupt PNG: more image data than the header declares", path)
+        if len(body) < length:
+            break
+    return b"".join(parts)
+
+
+def _unfilter_rows(data: np.ndarray, kinds: np.ndarray, bpp: int) -> np.ndarray:
+    """Rows filtered with None (0), Sub (1) or Up (2) only: (H, stride) uint8, a row at a time."""
+    h, stride = data.shape
+    out = np.empty_like(data)
+    prev = np.zeros(stride, np.uint8)
+    for y in range(h):
+        line = data[y]
+        if kinds[y] == 1:  # running sum of the pixel to the left, mod 256 (uint8 wraps)
+            cur = np.cumsum(line.reshape(-1, bpp), axis=0, dtype=np.uint8).reshape(-1)
+        elif kinds[y] == 2:
+            cur = line + prev
+        else:
+            cur = line
+        out[y] = cur
+        prev = out[y]
+    return out
+
+
+def _unfilter_diagonal(data: np.ndarray, kinds: np.ndarray, bpp: int) -> np.ndarray:
+    """Any mix of the five filters, decoded along anti-diagonals x + y = t (pixel units)."""
+    h, stride = data.shape
+    w = stride // bpp
+    line = data.reshape(h, w, bpp)
+    cur = np.zeros((h + 1, w + 1, bpp), np.uint8)  # a zero row above, a zero column to the left
+    kinds = kinds.astype(np.intp)
+    for t in range(w + h - 1):
+        y = np.arange(max(0, t - w + 1), min(h - 1, t) + 1)
+        x = t - y
+        a = cur[y + 1, x].astype(np.int16)  # left
+        b = cur[y, x + 1].astype(np.int16)  # up
+        c = cur[y, x].astype(np.int16)  # upper left
+        k = kinds[y][:, None]
+        pa, pb, pc = np.abs(b - c), np.abs(a - c), np.abs(a + b - 2 * c)
+        paeth = np.where((pa <= pb) & (pa <= pc), a, np.where(pb <= pc, b, c))
+        pred = np.choose(k, (np.zeros_like(a), a, b, (a + b) >> 1, paeth))
+        cur[y + 1, x + 1] = (line[y, x] + pred) & 255
+    return np.ascontiguousarray(cur[1:, 1:]).reshape(h, stride)
