@@ -12,6 +12,7 @@ OFF give one part named after the file.
 
 from __future__ import annotations
 
+import re
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,10 +20,16 @@ from pathlib import Path
 import numpy as np
 
 from litsphere.errors import DegenerateWarning, InputError
+from litsphere.render.meshfiles import read_off, read_stl
 from litsphere.render.objfile import read_obj
 from litsphere.tolerances import TOL
 
 SUFFIXES = (".obj", ".ply", ".stl", ".off", ".gltf", ".glb")
+#: Coordinates the renderer draws faithfully: positions and the camera are float32 on the GPU,
+#: whose range ends near 3e38 and whose normal numbers begin near 1e-38 (a mesh of extent 1e-40
+#: or 1e38 draws blank). A mesh beyond these bounds is refused, with the bound named.
+MAX_COORDINATE = 1e30
+MIN_RADIUS = 1e-30
 
 
 @dataclass
@@ -162,6 +169,29 @@ def _clean_part(name: str, vertices, faces, path: Path | None) -> tuple[np.ndarr
     return v, remapped.reshape(-1, 3).astype(np.int64)
 
 
+def _extent(points: np.ndarray, path: Path | None) -> tuple[np.ndarray, float]:
+    """(centre (3,), radius) of finite ``points (n, 3)``; InputError when out of the drawable range."""
+    biggest = float(np.abs(points).max())
+    if biggest > MAX_COORDINATE:
+        raise InputError(
+            f"coordinates up to {biggest:.3g} are too large to draw (at most {MAX_COORDINATE:g}): "
+            "rescale the model",
+            path,
+        )
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = (lo + hi) / 2.0
+    radius = float(np.sqrt(((points - centre) ** 2).sum(axis=1).max()))
+    if radius <= 0:
+        raise InputError("all vertices coincide (the mesh has no extent)", path)
+    if radius < MIN_RADIUS:
+        raise InputError(
+            f"the mesh is {radius:.3g} across, too small to draw (at least {MIN_RADIUS:g}): "
+            "rescale the model",
+            path,
+        )
+    return centre, radius
+
+
 def build_mesh(
     parts: list[tuple[str, np.ndarray, np.ndarray, str | None]],
     path: str | Path | None = None,
@@ -182,11 +212,7 @@ def build_mesh(
     if not cleaned:
         raise InputError("the mesh has no faces", path)
     used_pts = np.concatenate([v for _, v, _, _ in cleaned])
-    lo, hi = used_pts.min(axis=0), used_pts.max(axis=0)
-    centre = (lo + hi) / 2.0
-    radius = float(np.sqrt(((used_pts - centre) ** 2).sum(axis=1).max()))
-    if not np.isfinite(radius) or radius <= 0:
-        raise InputError("all vertices coincide (the mesh has no extent)", path)
+    centre, radius = _extent(used_pts, path)
 
     out: list[MeshPart] = []
     dropped = 0
@@ -239,10 +265,15 @@ def _trimesh_parts(path: Path) -> list[tuple[str, np.ndarray, np.ndarray, str | 
     """Parts of a non-OBJ file through trimesh: scene nodes (glTF) or the one mesh."""
     import trimesh
 
+    kind = path.suffix.lower().lstrip(".").upper()
     try:
         loaded = trimesh.load(str(path), process=False, force="scene")
     except Exception as exc:  # noqa: BLE001 - trimesh raises many kinds on corrupt files
-        raise InputError(f"cannot read the mesh ({type(exc).__name__}: {exc})", path) from exc
+        # Its text fallbacks fail with ImportError (a missing charset module) on binary junk:
+        # the truth for the user is that the file is damaged, not that a package is missing.
+        detail = "" if isinstance(exc, ImportError) else f": {type(exc).__name__}: {str(exc)[:120]}"
+        raise InputError(f"cannot read {kind}: the file is corrupt, truncated or not {kind}{detail}",
+                         path) from exc
     parts = []
     graph = loaded.graph
     for node in graph.nodes_geometry:
@@ -260,13 +291,29 @@ def _trimesh_parts(path: Path) -> list[tuple[str, np.ndarray, np.ndarray, str | 
                 geom_faces = np.asarray(geom.faces)
         else:
             geom_faces = np.asarray(geom.faces)
-        if path.suffix.lower() == ".stl":
-            v, geom_faces = merge_duplicates(v, geom_faces)  # STL never shares a vertex
         material = getattr(getattr(geom.visual, "material", None), "name", None)
-        name = path.stem if len(graph.nodes_geometry) == 1 and path.suffix.lower() in (
-            ".ply", ".stl", ".off") else str(node)
+        name = path.stem if len(graph.nodes_geometry) == 1 and kind == "PLY" else str(node)
         parts.append((name, v, geom_faces, material))
+    if kind == "PLY":
+        _check_ply_counts(path, parts)
     return parts
+
+
+def _check_ply_counts(path: Path, parts: list) -> None:
+    """Refuse a PLY file that holds fewer vertices or faces than its header declares (trimesh
+    reads a truncated ASCII one silently)."""
+    with open(path, "rb") as fh:
+        head = fh.read(4096).split(b"end_header", 1)[0].decode("ascii", errors="replace")
+    declared = dict(re.findall(r"element\s+(vertex|face)\s+(\d+)", head))
+    got_v = sum(len(v) for _, v, _, _ in parts)
+    got_f = sum(len(f) for _, _, f, _ in parts)
+    want_v, want_f = int(declared.get("vertex", 0)), int(declared.get("face", 0))
+    if got_v < want_v or got_f < want_f:
+        raise InputError(
+            f"cannot read PLY: truncated, the header declares {want_v} vertices and {want_f} faces, "
+            f"the file holds {got_v} and {got_f}",
+            path,
+        )
 
 
 def merge_duplicates(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -298,10 +345,23 @@ def load_mesh(path: str | Path, *, flat: bool = False) -> Mesh:
         of range, or only zero-area faces; the message names the file.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise InputError("no such mesh file", path)
+    if path.is_dir():
+        raise InputError("is a folder, not a mesh file", path)
+    if not path.is_file():
+        raise InputError("is not a regular file (a device, pipe or socket), not a mesh", path)
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
         raise InputError(f"unknown mesh format {suffix!r} (expected one of {', '.join(SUFFIXES)})", path)
-    parts = read_obj(path) if suffix == ".obj" else _trimesh_parts(path)
-    return build_mesh(parts, path, flat=flat)
+    if suffix == ".obj":
+        parts = read_obj(path)
+    elif suffix == ".stl":
+        v, f = merge_duplicates(*read_stl(path))  # STL never shares a vertex
+        parts = [(path.stem, v, f, None)]
+    elif suffix == ".off":
+        parts = [(path.stem, *read_off(path), None)]
+    else:
+        parts = _trimesh_parts(path)
+    with np.errstate(all="ignore"):  # overflow is checked, not warned about
+        return build_mesh(parts, path, flat=flat)
