@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import sys
 import traceback
+import warnings
 
 from litsphere import __version__
 from litsphere.errors import InputError
@@ -32,6 +34,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: numpy's floating-point RuntimeWarnings: a sign of our bug, not news for the user (--debug shows).
+_NUMPY_FP = r"(overflow|underflow|invalid value|divide by zero) encountered"
+
+
+def route_warnings(debug: bool = False) -> None:
+    """Every warning reaches the user as one line ``warning: <message>`` (not Python's two-line
+    format with a file and source line); numpy's floating-point RuntimeWarnings are silenced
+    unless ``debug``, and trimesh's log lines are kept out of the terminal."""
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        text = " ".join(str(message).split())
+        if debug:
+            text += f" ({category.__name__} at {filename}:{lineno})"
+        print(f"warning: {text}", file=sys.stderr if file is None else file)
+
+    warnings.showwarning = show
+    if not debug:
+        warnings.filterwarnings("ignore", message=_NUMPY_FP, category=RuntimeWarning)
+    trimesh_log = logging.getLogger("trimesh")
+    trimesh_log.addHandler(logging.NullHandler())
+    trimesh_log.propagate = debug
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -42,6 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
+    route_warnings(args.debug)
     try:
         return int(args._run(args) or 0)
     except InputError as exc:

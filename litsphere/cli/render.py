@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import re
 import sys
 from pathlib import Path
@@ -16,6 +17,16 @@ DEFAULT_SIZE = (1024, 1024)
 DEFAULT_BACKGROUND = "48,48,54"
 #: Largest side accepted by --size (a 4-sample 8192² target already needs ~1 GB).
 MAX_SIZE = 8192
+#: Largest --msaa (GPUs offer 4 to 16 samples; the renderer rounds down to what it has).
+MAX_MSAA = 16
+#: Largest |--yaw| and |--pitch| in degrees (beyond, a float no longer holds a fraction of a degree).
+MAX_ANGLE = 1e6
+#: --frame-ms from 1 ms to one minute (GIF and APNG store frame times in 16 bits).
+MAX_FRAME_MS = 60_000
+#: --turntable: at most this many frames, and frames x width x height x 3 bytes (the frames are
+#: kept until the animation is written) at most MAX_TURNTABLE_BYTES.
+MAX_TURNTABLE = 3600
+MAX_TURNTABLE_BYTES = 2 * 1024**3
 PROJECT_SUFFIXES = (".json",)
 
 
@@ -51,10 +62,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="R,G,B in 0-255 or #RRGGBB (default %(default)s)")
     p.add_argument("--msaa", type=int, default=4, metavar="N", help="samples per pixel (default 4)")
     p.add_argument("--flat", action="store_true", help="facet normals instead of smooth ones")
-    p.add_argument("--turntable", type=int, default=0, metavar="N",
-                   help="write an animation of N frames turning once around (GIF or APNG)")
+    p.add_argument("--turntable", type=int, default=None, metavar="N",
+                   help=f"write an animation of N frames (1 to {MAX_TURNTABLE}) turning once "
+                        "around (GIF or APNG)")
     p.add_argument("--frame-ms", type=int, default=40, metavar="MS",
-                   help="turntable frame duration (default 40)")
+                   help=f"turntable frame duration, 1 to {MAX_FRAME_MS} (default 40)")
     return p
 
 
@@ -67,6 +79,31 @@ def parse_size(text: str) -> tuple[int, int]:
     if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
         raise InputError(f"--size must be between 1x1 and {MAX_SIZE}x{MAX_SIZE}, got {text!r}")
     return w, h
+
+
+def check_flags(args: argparse.Namespace, size: tuple[int, int]) -> None:
+    """Refuse a camera or animation flag out of its range, naming the flag (InputError)."""
+    for flag, value in (("--yaw", args.yaw), ("--pitch", args.pitch)):
+        if not math.isfinite(value) or abs(value) > MAX_ANGLE:
+            raise InputError(f"{flag} must be a finite angle in degrees (|{flag}| <= {MAX_ANGLE:g}), "
+                             f"got {value}")
+    if not (math.isfinite(args.fov) and 0.0 < args.fov < 180.0):
+        raise InputError(f"--fov must be between 0 and 180 degrees, got {args.fov}")
+    if not 1 <= args.msaa <= MAX_MSAA:
+        raise InputError(f"--msaa must be from 1 to {MAX_MSAA}, got {args.msaa}")
+    if not 1 <= args.frame_ms <= MAX_FRAME_MS:
+        raise InputError(f"--frame-ms must be from 1 to {MAX_FRAME_MS}, got {args.frame_ms}")
+    n = args.turntable
+    if n is None:
+        return
+    if not 1 <= n <= MAX_TURNTABLE:
+        raise InputError(f"--turntable must be a frame count from 1 to {MAX_TURNTABLE}, got {n}")
+    need = n * size[0] * size[1] * 3
+    if need > MAX_TURNTABLE_BYTES:
+        raise InputError(
+            f"--turntable {n} at --size {size[0]}x{size[1]} would hold {need / 2**30:.1f} GiB of "
+            f"frames (at most {MAX_TURNTABLE_BYTES / 2**30:.0f} GiB): fewer frames or a smaller size"
+        )
 
 
 def parse_colour(text: str) -> tuple[float, float, float]:
@@ -200,16 +237,16 @@ def run(args: argparse.Namespace) -> int:
     if not out.parent.resolve().is_dir():
         raise InputError("output folder does not exist", out.parent)
     suffix = out.suffix.lower()
-    if args.turntable < 0:
-        raise InputError(f"--turntable must be a positive frame count, got {args.turntable}")
+    check_flags(args, size)
     if suffix not in ((".png", ".gif") if args.turntable else (".png",)):
         raise InputError("output must be .png (or .gif / .png with --turntable)", out)
-    if not 0.0 < args.fov < 180.0:
-        raise InputError(f"--fov must be between 0 and 180 degrees, got {args.fov}")
-    if args.msaa < 1:
-        raise InputError(f"--msaa must be at least 1, got {args.msaa}")
-    if not Path(args.input).is_file():
-        raise InputError("no such file", args.input)
+    src = Path(args.input)
+    if not src.exists():
+        raise InputError("no such file", src)
+    if src.is_dir():
+        raise InputError("is a folder, not a mesh or project file", src)
+    if not src.is_file():
+        raise InputError("is not a regular file (a device, pipe or socket)", src)
 
     ctx = create_headless_context()
     renderer = SceneRenderer(ctx)

@@ -11,6 +11,7 @@ from their header, before any of their memory is allocated.
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 import threading
 import warnings
@@ -203,6 +204,13 @@ class SourceImage:
 MAX_SPHERE_SIDE = 8192
 
 
+def _limit(max_pixels: int) -> str:
+    if max_pixels == MAX_SPHERE_SIDE**2:
+        return f"a lit sphere image may be at most {MAX_SPHERE_SIDE}x{MAX_SPHERE_SIDE} pixels"
+    return (f"the limit is {max_pixels / 1e6:.0f} megapixels "
+            f"(about {max_pixels * 20 / 1e9:.0f} GB of working memory)")
+
+
 def check_size(w: int, h: int, path: Path, max_pixels: int = MAX_IMAGE_PIXELS) -> None:
     """Refuse (InputError naming the file) an empty image or one of over ``max_pixels``."""
     if w < 1 or h < 1:
@@ -210,8 +218,7 @@ def check_size(w: int, h: int, path: Path, max_pixels: int = MAX_IMAGE_PIXELS) -
     if w * h > max_pixels:
         raise InputError(
             f"image is {w}x{h} ({w * h / 1e6:.0f} megapixels), larger than litsphere reads: "
-            f"the limit is {max_pixels / 1e6:.0f} megapixels "
-            f"(about {max_pixels * 20 / 1e9:.0f} GB of working memory)",
+            + _limit(max_pixels),
             path,
         )
 
@@ -236,11 +243,11 @@ def _open(path: Path, max_pixels: int):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
             im = Image.open(path)
-    except Image.DecompressionBombError as exc:
-        raise InputError(
-            f"image is larger than litsphere reads: the limit is {max_pixels / 1e6:.0f} megapixels",
-            path,
-        ) from exc
+    except Image.DecompressionBombError as exc:  # over twice the limit: Pillow gives the count
+        found = re.search(r"\((\d+) pixels\)", str(exc))
+        size = f" ({int(found.group(1)) / 1e6:.0f} megapixels)" if found else ""
+        raise InputError(f"image{size} is larger than litsphere reads: {_limit(max_pixels)}",
+                         path) from exc
     except Exception as exc:  # noqa: BLE001 - Pillow's plugins raise many kinds on corrupt files
         raise InputError(f"cannot read image ({_why(exc)})", path) from exc
     check_size(im.width, im.height, path, max_pixels)

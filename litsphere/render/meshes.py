@@ -185,7 +185,7 @@ def _extent(points: np.ndarray, path: Path | None) -> tuple[np.ndarray, float]:
         raise InputError("all vertices coincide (the mesh has no extent)", path)
     if radius < MIN_RADIUS:
         raise InputError(
-            f"the mesh is {radius:.3g} across, too small to draw (at least {MIN_RADIUS:g}): "
+            f"the mesh's radius is {radius:.3g}, too small to draw (at least {MIN_RADIUS:g}): "
             "rescale the model",
             path,
         )
