@@ -59,3 +59,20 @@ def header_only_png(w: int, h: int, depth: int = 8, ctype: int = 2) -> bytes:
     """A PNG whose header declares w x h, with a tiny (wrong) image data chunk."""
     return SIGNATURE + ihdr(w, h, depth, ctype) + chunk(b"IDAT", zlib.compress(b"\0" * 64)) + chunk(
         b"IEND", b"")
+
+
+def blank_png(w: int, h: int) -> bytes:
+    """A complete, valid 1-bit grey PNG of w x h zeros (compressed a row block at a time, so a
+    20000² file costs little memory to make)."""
+    row = b"\0" * (1 + (w + 7) // 8)
+    z = zlib.compressobj(9)
+    block = row * max(1, 1_000_000 // len(row))
+    rows_per_block = len(block) // len(row)
+    parts = []
+    done = 0
+    while done < h:
+        n = min(rows_per_block, h - done)
+        parts.append(z.compress(block if n == rows_per_block else row * n))
+        done += n
+    parts.append(z.flush())
+    return SIGNATURE + ihdr(w, h, 1, 0) + chunk(b"IDAT", b"".join(parts)) + chunk(b"IEND", b"")

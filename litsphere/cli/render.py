@@ -256,7 +256,8 @@ def run(args: argparse.Namespace) -> int:
         warnings.simplefilter("always")
         build_scene(args, renderer)
     for w in caught:  # one line each (e.g. zero-area faces skipped), not Python's format
-        print(f"warning: {w.message}", file=sys.stderr)
+        if not issubclass(w.category, RuntimeWarning):  # numpy's float noise is not the user's
+            print(f"warning: {w.message}", file=sys.stderr)
     camera = OrbitCamera(yaw=args.yaw, pitch=args.pitch, fov=args.fov, ortho=args.ortho)
     camera.fit(*renderer.bounds())
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from litsphere.core.colour import linear_to_srgb, srgb8_to_linear, srgb_to_linear
 from litsphere.core.png16 import read_png16
-from litsphere.errors import InputError
+from litsphere.errors import DegenerateWarning, InputError
 
 #: Largest source image read, in pixels (width x height): 200 megapixels, e.g. 14142², at about
 #: 20 bytes a pixel of working memory (codes + premultiplied float32 planes) some 4 GB. Checked
@@ -300,15 +300,21 @@ def load_image(
     except OSError as exc:
         raise InputError(f"cannot read image ({exc.strerror or exc})", path) from exc
     if deep is not None:
-        return SourceImage.from_codes(deep, path, name)
-    im = _open(path, max_pixels)
-    try:
-        got = _codes(im)
-    finally:
-        im.close()
-    if isinstance(got, tuple):
-        return SourceImage(got[0], got[1], path=path, name=name)
-    return SourceImage.from_codes(got, path, name)
+        image = SourceImage.from_codes(deep, path, name)
+    else:
+        im = _open(path, max_pixels)
+        try:
+            got = _codes(im)
+        finally:
+            im.close()
+        if isinstance(got, tuple):
+            image = SourceImage(got[0], got[1], path=path, name=name)
+        else:
+            image = SourceImage.from_codes(got, path, name)
+    if image.size == (1, 1):
+        warnings.warn(f"{path}: the image is 1x1 pixel: whatever samples it gets that one colour",
+                      DegenerateWarning, stacklevel=2)
+    return image
 
 
 def load_sphere_png(path: str | Path) -> np.ndarray:

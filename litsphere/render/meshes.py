@@ -266,6 +266,8 @@ def _trimesh_parts(path: Path) -> list[tuple[str, np.ndarray, np.ndarray, str | 
     import trimesh
 
     kind = path.suffix.lower().lstrip(".").upper()
+    if kind == "PLY":
+        _check_ply_counts(path, None)
     try:
         loaded = trimesh.load(str(path), process=False, force="scene")
     except Exception as exc:  # noqa: BLE001 - trimesh raises many kinds on corrupt files
@@ -299,15 +301,26 @@ def _trimesh_parts(path: Path) -> list[tuple[str, np.ndarray, np.ndarray, str | 
     return parts
 
 
-def _check_ply_counts(path: Path, parts: list) -> None:
-    """Refuse a PLY file that holds fewer vertices or faces than its header declares (trimesh
-    reads a truncated ASCII one silently)."""
+def _check_ply_counts(path: Path, parts: list | None) -> None:
+    """Refuse a PLY file that holds fewer vertices or faces than its header declares: before
+    loading (``parts`` None), a header whose counts the file's size cannot hold (every element
+    takes a byte at least), so no count in a header makes trimesh allocate; after, what was read
+    (trimesh reads a truncated ASCII file silently)."""
     with open(path, "rb") as fh:
         head = fh.read(4096).split(b"end_header", 1)[0].decode("ascii", errors="replace")
     declared = dict(re.findall(r"element\s+(vertex|face)\s+(\d+)", head))
+    want_v, want_f = int(declared.get("vertex", 0)), int(declared.get("face", 0))
+    if parts is None:
+        size = path.stat().st_size
+        if want_v + want_f > size:
+            raise InputError(
+                f"cannot read PLY: truncated, the header declares {want_v} vertices and {want_f} "
+                f"faces, more than a file of {size} bytes can hold",
+                path,
+            )
+        return
     got_v = sum(len(v) for _, v, _, _ in parts)
     got_f = sum(len(f) for _, _, f, _ in parts)
-    want_v, want_f = int(declared.get("vertex", 0)), int(declared.get("face", 0))
     if got_v < want_v or got_f < want_f:
         raise InputError(
             f"cannot read PLY: truncated, the header declares {want_v} vertices and {want_f} faces, "
