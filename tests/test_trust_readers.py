@@ -472,3 +472,65 @@ def test_a_device_is_not_an_image(tmp_path):
         load_image(os.devnull)
     with pytest.raises(InputError, match="not a regular file"):
         load_mesh(os.devnull)
+
+
+# -- projects rendered, the editor's image cache ---------------------------------------------------
+def _project_with_mesh(folder: Path, image: Path) -> Path:
+    path = _project(folder, image)
+    data = json.loads(path.read_text())
+    data["meshes"] = [{"path": "m.off", "parts": {"*": "s"}}]
+    (folder / "m.off").write_bytes(_scaled_off(1.0))
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("case", ["huge header", "truncated", "random", "folder"])
+def test_bad_image_in_a_rendered_project(tmp_path, capsys, case):
+    image = _write_image(tmp_path, case)
+    rc = main(["render", str(_project_with_mesh(tmp_path, image)), "-o", str(tmp_path / "o.png"),
+               "--size", "32x32"])
+    assert_one_error(rc, capsys.readouterr().err, image.name, IMAGES[case][2][1])
+
+
+@pytest.mark.gl
+def test_rendered_project_with_good_art(tmp_path, capsys):
+    image = _write_image(tmp_path, "palette")
+    assert main(["render", str(_project_with_mesh(tmp_path, image)), "-o", str(tmp_path / "o.png"),
+                 "--size", "32x32"]) == 0
+    assert np.asarray(Image.open(tmp_path / "o.png")).std() > 0
+
+
+def test_editor_image_cache_reports_a_bomb_and_keeps_the_rest(tmp_path, bomb):
+    from litsphere.core.project import Project
+    from litsphere.editor.imagecache import ImageCache
+
+    good = _write_image(tmp_path, "rgb")
+    data = json.loads(_project(tmp_path, good).read_text())
+    data["images"]["bomb"] = str(bomb)
+    project = Project.from_dict(data, tmp_path)
+    errors: list[str] = []
+    images = ImageCache().get(project, errors.append)
+    assert set(images) == {"art"} and images["art"].size == (32, 32)
+    assert len(errors) == 1 and "bomb.png" in errors[0] and "larger than litsphere reads" in errors[0]
+
+
+ROUTED = """
+import warnings, numpy as np
+from litsphere.cli import route_warnings
+from litsphere.errors import DegenerateWarning
+route_warnings(debug={debug})
+warnings.warn("mesh.obj: skipped 3\\n zero-area faces", DegenerateWarning)
+np.array([1e38], np.float32) * np.float32(1e38)  # overflow
+np.array([0.0]) / 0.0  # invalid value
+"""
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_warnings_reach_the_user_as_one_line_each(debug):
+    proc = subprocess.run([sys.executable, "-c", ROUTED.format(debug=debug)],
+                          capture_output=True, text=True, check=True)
+    lines = proc.stderr.strip().splitlines()
+    assert all(line.startswith("warning: ") for line in lines), lines
+    assert lines[0].startswith("warning: mesh.obj: skipped 3 zero-area faces")
+    assert len(lines) == (3 if debug else 1), lines  # numpy's float noise only with --debug
