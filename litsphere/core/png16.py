@@ -120,21 +120,34 @@ def _unfilter_rows(data: np.ndarray, kinds: np.ndarray, bpp: int) -> np.ndarray:
 
 
 def _unfilter_diagonal(data: np.ndarray, kinds: np.ndarray, bpp: int) -> np.ndarray:
-    """Any mix of the five filters, decoded along anti-diagonals x + y = t (pixel units)."""
+    """Any mix of the five filters, decoded along anti-diagonals x + y = t (pixel units).
+
+    The decoded bytes live in a buffer with a zero row above and a zero column to the left, so
+    the left, upper and upper-left neighbours of every pixel exist; a diagonal of it (and of the
+    filtered data) is a strided view: no index arrays.
+    """
     h, stride = data.shape
     w = stride // bpp
-    line = data.reshape(h, w, bpp)
-    cur = np.zeros((h + 1, w + 1, bpp), np.uint8)  # a zero row above, a zero column to the left
+    cur = np.zeros((h + 1) * (w + 1) * bpp, np.uint8)
+    line = np.ascontiguousarray(data).reshape(-1)
     kinds = kinds.astype(np.intp)
+    step = w * bpp  # from one pixel of a diagonal to the next, in the padded buffer
     for t in range(w + h - 1):
-        y = np.arange(max(0, t - w + 1), min(h - 1, t) + 1)
-        x = t - y
-        a = cur[y + 1, x].astype(np.int16)  # left
-        b = cur[y, x + 1].astype(np.int16)  # up
-        c = cur[y, x].astype(np.int16)  # upper left
-        k = kinds[y][:, None]
+        y0, y1 = max(0, t - w + 1), min(h - 1, t)
+        n = y1 - y0 + 1
+        here = (w + 2 + t + y0 * w) * bpp  # padded (y0 + 1, t - y0 + 1)
+        a = _diagonal(cur, here - bpp, n, bpp, step).astype(np.int16)  # left
+        b = _diagonal(cur, here - (w + 1) * bpp, n, bpp, step).astype(np.int16)  # up
+        c = _diagonal(cur, here - (w + 2) * bpp, n, bpp, step).astype(np.int16)  # upper left
+        k = kinds[y0 : y1 + 1, None]
         pa, pb, pc = np.abs(b - c), np.abs(a - c), np.abs(a + b - 2 * c)
         paeth = np.where((pa <= pb) & (pa <= pc), a, np.where(pb <= pc, b, c))
         pred = np.choose(k, (np.zeros_like(a), a, b, (a + b) >> 1, paeth))
-        cur[y + 1, x + 1] = (line[y, x] + pred) & 255
-    return np.ascontiguousarray(cur[1:, 1:]).reshape(h, stride)
+        src = _diagonal(line, (t + y0 * (w - 1)) * bpp, n, bpp, (w - 1) * bpp)
+        _diagonal(cur, here, n, bpp, step)[...] = (src + pred) & 255
+    return cur.reshape(h + 1, w + 1, bpp)[1:, 1:].reshape(h, stride)
+
+
+def _diagonal(buf: np.ndarray, offset: int, n: int, bpp: int, step: int) -> np.ndarray:
+    """(n, bpp) view of flat uint8 ``buf``: n runs of bpp bytes, ``step`` bytes apart."""
+    return np.lib.stride_tricks.as_strided(buf[offset:], shape=(n, bpp), strides=(step, 1))
