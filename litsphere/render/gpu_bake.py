@@ -311,13 +311,12 @@ def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
     baker = baker_for(ctx)
     jobs: list[RasterJob] = []
     sources: dict[str, np.ndarray] = {}
-    srgb_cache: dict = {}
     usable, msgs, skipped = usable_triangles(sphere, images)
     for _, tri, planar in usable:
         if planar.image not in sources:
             image = images[planar.image]
             if st.colour == "srgb":
-                image = _srgb_view(image, srgb_cache)
+                image = _srgb_view(image)
             sources[planar.image] = baker.cached_rgba(planar.image, image)
         jobs.append(RasterJob(tri.normals, planar.points, planar.midpoints, planar.image))
     r = st.resolution
