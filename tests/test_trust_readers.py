@@ -1,13 +1,13 @@
-"""Bad and awkward images and meshes through `bake`, `render`, `render --sphere` and the API.
+"""Bad and awkward images through `bake`, `render --sphere`, rendered projects, the editor's image
+cache and the API; render flag misuse; how warnings reach the user; peak memory of a big source.
 
 Each case has its expected outcome: exit 2 and one line ``error: <file>: <what is wrong>``, or
 success (with a ``warning:`` line where the input is degenerate). Never ``internal error``, never
-a traceback, never a raw Python or numpy warning line.
+a traceback, never a raw Python or numpy warning line. Meshes: test_trust_readers_meshes.py.
 """
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import subprocess
@@ -16,75 +16,22 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import trimesh
 from PIL import Image
-from png_helpers import blank_png, header_only_png, png16_bytes
+from png_helpers import blank_png, png16_bytes
+from trust_cases import (
+    IMAGES,
+    RNG,
+    assert_one_error,
+    cli,
+    project_file,
+    project_with_mesh,
+    write_image,
+)
 
 from litsphere.cli import main
 from litsphere.core.images import SourceImage, load_image
 from litsphere.errors import DegenerateWarning, InputError
 from litsphere.render.meshes import load_mesh
-
-RNG = np.random.default_rng(9)
-ART = Path(__file__).resolve().parent / "data" / "art" / "apple.png"
-
-
-# -- images ------------------------------------------------------------------------------------
-def _pil_bytes(im: Image.Image, fmt: str, **kw) -> bytes:
-    buf = io.BytesIO()
-    im.save(buf, format=fmt, **kw)
-    return buf.getvalue()
-
-
-def _rgb(size: int = 32) -> Image.Image:
-    a = RNG.integers(0, 256, size=(size, size, 3), dtype=np.uint8)
-    return Image.fromarray(a, "RGB")
-
-
-def _paeth16() -> bytes:
-    s = RNG.integers(0, 65536, size=(32, 32, 3), dtype=np.uint16)
-    return png16_bytes(s, list(RNG.integers(0, 5, 32)))
-
-
-def _truncated16() -> bytes:
-    return png16_bytes(RNG.integers(0, 65536, size=(32, 32, 4), dtype=np.uint16))[:300]
-
-
-def _grey16() -> bytes:
-    return _pil_bytes(Image.fromarray(RNG.integers(0, 65536, size=(32, 32), dtype=np.uint16)), "PNG")
-
-
-# name -> (file name, bytes or None (missing) or "dir", expected: ("error", words) | ("ok", warning))
-IMAGES = {
-    "missing": ("missing.png", None, ("error", ["not found"])),
-    "folder": ("folder.png", "dir", ("error", ["is a folder"])),
-    "empty": ("empty.png", b"", ("error", ["cannot read image"])),
-    "text": ("text.png", b"hello, not an image\n", ("error", ["cannot read image"])),
-    "random": ("random.png", RNG.bytes(4000), ("error", ["cannot read image"])),
-    "truncated": ("truncated.png", ART.read_bytes()[: ART.stat().st_size // 2],
-                  ("error", ["cannot read image", "truncated"])),
-    "header only": ("header.png", ART.read_bytes()[:60], ("error", ["cannot read image"])),
-    "huge header": ("huge.png", header_only_png(60000, 60000),
-                    ("error", ["larger than litsphere reads"])),
-    "zero width": ("zero.png", header_only_png(0, 32), ("error", ["cannot read image", "empty"])),
-    "16-bit truncated": ("t16.png", _truncated16(), ("error", ["truncated"])),
-    "rgb": ("rgb.png", _pil_bytes(_rgb(), "PNG"), ("ok", None)),
-    "grey": ("grey.png", _pil_bytes(_rgb().convert("L"), "PNG"), ("ok", None)),
-    "grey+alpha": ("la.png", _pil_bytes(_rgb().convert("LA"), "PNG"), ("ok", None)),
-    "palette": ("pal.png", _pil_bytes(_rgb().quantize(16), "PNG"), ("ok", None)),
-    "palette+transparency": ("palt.gif", _pil_bytes(_rgb().quantize(16), "GIF", transparency=3),
-                             ("ok", None)),
-    "1-bit": ("bits.png", _pil_bytes(_rgb().convert("1"), "PNG"), ("ok", None)),
-    "CMYK": ("cmyk.jpg", _pil_bytes(_rgb().convert("CMYK"), "JPEG"), ("ok", None)),
-    "16-bit RGB Paeth": ("p16.png", _paeth16(), ("ok", None)),
-    "16-bit grey": ("g16.png", _grey16(), ("ok", None)),
-    "16-bit grey TIFF": ("g16.tif", _pil_bytes(Image.open(io.BytesIO(_grey16())), "TIFF"),
-                         ("ok", None)),
-    "float TIFF": ("f.tif", _pil_bytes(Image.fromarray(RNG.random((32, 32), np.float32), "F"),
-                                       "TIFF"), ("ok", None)),
-    "1x1": ("one.png", _pil_bytes(Image.new("RGB", (1, 1), (200, 30, 30)), "PNG"),
-            ("ok", "1x1 pixel")),
-}
 
 
 @pytest.fixture(scope="module")
@@ -95,51 +42,9 @@ def bomb(tmp_path_factory) -> Path:
     return path
 
 
-def _write_image(folder: Path, case: str) -> Path:
-    name, data, _ = IMAGES[case]
-    path = folder / name
-    if data == "dir":
-        path.mkdir()
-    elif data is not None:
-        path.write_bytes(data)
-    return path
-
-
-def _project(folder: Path, image: Path) -> Path:
-    proj = {
-        "litsphere": 1,
-        "images": {"art": str(image)},
-        "spheres": {"s": {"resolution": 32, "planar": [
-            {"id": "p", "image": "art", "points": [[0.2, 0.9], [0.9, 0.9], [0.5, 0.1]],
-             "midpoints": [0.5, 0.5, 0.5]}],
-            "spherical": [{"planar": "p",
-                           "normals": [[-0.8, -0.3, 0.52], [0.8, -0.3, 0.52], [0.0, 0.8, 0.6]]}]}},
-        "meshes": [],
-    }
-    path = folder / "p.litsphere.json"
-    path.write_text(json.dumps(proj))
-    return path
-
-
-def assert_one_error(rc: int, err: str, names: str, words: list[str]) -> None:
-    """Exit 2 and one line ``error: ...`` naming ``names`` and one of ``words``."""
-    lines = err.strip().splitlines()
-    assert rc == 2, err
-    assert len(lines) == 1 and lines[0].startswith("error: "), err
-    assert "internal error" not in err and "Traceback" not in err, err
-    assert names in lines[0], err
-    assert any(w in lines[0] for w in words), err
-
-
-def cli(*args) -> subprocess.CompletedProcess:
-    """The real command in a child process (what a user sees, warnings included)."""
-    return subprocess.run([sys.executable, "-m", "litsphere.cli", *map(str, args)],
-                          capture_output=True, text=True, timeout=120)
-
-
 @pytest.mark.parametrize("case", list(IMAGES))
 def test_image_through_the_api(tmp_path, case):
-    path = _write_image(tmp_path, case)
+    path = write_image(tmp_path, case)
     kind, what = IMAGES[case][2]
     if kind == "error":
         with pytest.raises(InputError) as info:
@@ -169,8 +74,8 @@ class _no_warning:
 
 @pytest.mark.parametrize("case", [c for c in IMAGES if IMAGES[c][2][0] == "error"])
 def test_bad_image_in_a_project_bake(tmp_path, capsys, case):
-    path = _write_image(tmp_path, case)
-    rc = main(["bake", str(_project(tmp_path, path)), "-o", str(tmp_path / "o.png")])
+    path = write_image(tmp_path, case)
+    rc = main(["bake", str(project_file(tmp_path, path)), "-o", str(tmp_path / "o.png")])
     assert_one_error(rc, capsys.readouterr().err, path.name, IMAGES[case][2][1])
     assert not (tmp_path / "o.png").exists()
 
@@ -178,22 +83,22 @@ def test_bad_image_in_a_project_bake(tmp_path, capsys, case):
 def test_bomb_is_refused_everywhere(tmp_path, capsys, bomb):
     with pytest.raises(InputError, match="20000x20000 .* larger than litsphere reads"):
         load_image(bomb)
-    rc = main(["bake", str(_project(tmp_path, bomb)), "-o", str(tmp_path / "o.png")])
+    rc = main(["bake", str(project_file(tmp_path, bomb)), "-o", str(tmp_path / "o.png")])
     assert_one_error(rc, capsys.readouterr().err, "bomb.png", ["limit is 200 megapixels"])
 
 
 @pytest.mark.parametrize("case", ["rgb", "palette", "16-bit RGB Paeth", "CMYK"])
 def test_good_images_bake(tmp_path, capsys, case):
-    path = _write_image(tmp_path, case)
-    assert main(["bake", str(_project(tmp_path, path)), "-o", str(tmp_path / "o.png")]) == 0
+    path = write_image(tmp_path, case)
+    assert main(["bake", str(project_file(tmp_path, path)), "-o", str(tmp_path / "o.png")]) == 0
     out = np.asarray(Image.open(tmp_path / "o.png"))
     assert out.shape == (32, 32, 3) and out.std() > 0
     assert capsys.readouterr().err == ""
 
 
 def test_one_pixel_source_bakes_with_one_warning_line(tmp_path):
-    path = _write_image(tmp_path, "1x1")
-    proc = cli("bake", _project(tmp_path, path), "-o", tmp_path / "o.png")
+    path = write_image(tmp_path, "1x1")
+    proc = cli("bake", project_file(tmp_path, path), "-o", tmp_path / "o.png")
     assert proc.returncode == 0, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("warning: ") and "1x1" in lines[0], lines
@@ -260,152 +165,11 @@ def test_peak_memory_of_a_big_source_is_near_its_planes(tmp_path):
     assert grew > 16 * side * side  # it did build the planes (the measure measures)
 
 
-# -- meshes --------------------------------------------------------------------------------------
-def _box() -> trimesh.Trimesh:
-    return trimesh.creation.icosphere(subdivisions=2)
-
-
-def _export(mesh: trimesh.Trimesh, file_type: str, **kw) -> bytes:
-    data = mesh.export(file_type=file_type, **kw)
-    return data.encode() if isinstance(data, str) else data
-
-
-def _scaled_off(scale: float) -> bytes:
-    m = _box()
-    v = m.vertices * scale
-    lines = ["OFF", f"{len(v)} {len(m.faces)} 0"]
-    lines += [f"{x!r} {y!r} {z!r}" for x, y, z in v.tolist()]
-    lines += [f"3 {a} {b} {c}" for a, b, c in m.faces.tolist()]
-    return ("\n".join(lines) + "\n").encode()
-
-
-GOOD = {
-    "stl": _export(_box(), "stl"),
-    "ascii.stl": _export(_box(), "stl_ascii"),
-    "ply": _export(_box(), "ply"),
-    "ascii.ply": _export(_box(), "ply", encoding="ascii"),
-    "glb": _export(_box(), "glb"),
-    "off": _scaled_off(1.0),
-    "obj": _export(_box(), "obj"),
-}
-
-MESHES = {
-    "missing obj": ("missing.obj", None, ("error", ["no such mesh file"])),
-    "folder named x.obj": ("x.obj", "dir", ("error", ["is a folder"])),
-    "empty obj": ("e.obj", b"", ("error", ["no vertices"])),
-    "obj vertices only": ("v.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n", ("error", ["no faces"])),
-    "obj bad face": ("f.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", ("error", ["line 4"])),
-    "obj face out of range": ("r.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
-                              ("error", ["does not exist"])),
-    "obj NaN vertex": ("n.obj", b"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", ("error", ["NaN"])),
-    "obj coincident": ("c.obj", b"v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n", ("error", ["coincide"])),
-    "obj random bytes": ("rb.obj", RNG.bytes(3000), ("error", ["no vertices", "line"])),
-    "empty stl": ("e.stl", b"", ("error", ["cannot read STL"])),
-    "random stl": ("rb.stl", RNG.bytes(3000), ("error", ["cannot read STL"])),
-    "binary stl half": ("h.stl", GOOD["stl"][: len(GOOD["stl"]) // 2],
-                        ("error", ["truncated or corrupt"])),
-    "ascii stl half": ("ha.stl", GOOD["ascii.stl"][: len(GOOD["ascii.stl"]) // 2],
-                       ("error", ["truncated or corrupt"])),
-    "empty off": ("e.off", b"", ("error", ["cannot read OFF"])),
-    "off half": ("h.off", GOOD["off"][: len(GOOD["off"]) // 2], ("error", ["truncated"])),
-    "off 1e308": ("big.off", _scaled_off(1e308), ("error", ["too large"])),
-    "off 1e38": ("b38.off", _scaled_off(1e38), ("error", ["too large"])),
-    "off 1e-40": ("t40.off", _scaled_off(1e-40), ("error", ["too small"])),
-    "off huge counts": ("hc.off", b"OFF\n999999999 999999999 0\n0 0 0\n", ("error", ["truncated"])),
-    "empty ply": ("e.ply", b"", ("error", ["cannot read PLY"])),
-    "random ply": ("rb.ply", RNG.bytes(3000), ("error", ["cannot read PLY"])),
-    "binary ply half": ("h.ply", GOOD["ply"][: len(GOOD["ply"]) // 2], ("error", ["PLY"])),
-    "ascii ply half": ("ha.ply", GOOD["ascii.ply"][: len(GOOD["ascii.ply"]) * 3 // 4],
-                       ("error", ["truncated"])),
-    "ply huge counts": ("hc.ply", b"ply\nformat ascii 1.0\nelement vertex 999999999\n"
-                        b"property float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n",
-                        ("error", ["truncated"])),
-    "random glb": ("rb.glb", RNG.bytes(3000), ("error", ["cannot read GLB"])),
-    "glb half": ("h.glb", GOOD["glb"][: len(GOOD["glb"]) // 2], ("error", ["cannot read GLB"])),
-    "unknown suffix": ("m.xyz", b"1 2 3\n", ("error", ["unknown mesh format"])),
-    "off 1e-20 renders": ("t20.off", _scaled_off(1e-20), ("ok", None)),
-    "off 1e20 renders": ("b20.off", _scaled_off(1e20), ("ok", None)),
-    **{f"good {k}": (f"good.{k}", v, ("ok", None)) for k, v in GOOD.items()},
-}
-
-
-def _write_mesh(folder: Path, case: str) -> Path:
-    name, data, _ = MESHES[case]
-    path = folder / name
-    if data == "dir":
-        path.mkdir()
-    elif data is not None:
-        path.write_bytes(data)
-    return path
-
-
-@pytest.mark.parametrize("case", list(MESHES))
-def test_mesh_through_the_api(tmp_path, case):
-    path = _write_mesh(tmp_path, case)
-    kind, what = MESHES[case][2]
-    if kind == "error":
-        with pytest.raises(InputError) as info:
-            load_mesh(path)
-        assert info.value.path == path and any(w in str(info.value) for w in what), info.value
-        assert "ModuleNotFoundError" not in str(info.value)
-        return
-    mesh = load_mesh(path)
-    assert mesh.face_count == len(_box().faces)
-    for part in mesh.parts:
-        assert np.isfinite(part.positions).all()
-        assert np.allclose(np.linalg.norm(part.normals, axis=1), 1, atol=1e-5)
-        # recentred and intact: the icosphere's radius relative to the mesh radius is 1
-        assert np.allclose(np.linalg.norm(part.positions.astype(np.float64), axis=1) / mesh.radius,
-                           1.0, atol=1e-4)
-
-
-@pytest.mark.gl
-@pytest.mark.parametrize("case", [c for c in MESHES if MESHES[c][2][0] == "error"])
-def test_bad_mesh_render(tmp_path, capsys, case, test_data):
-    path = _write_mesh(tmp_path, case)
-    rc = main(["render", str(path), "--sphere", str(test_data / "matcaps" / "jade.png"),
-               "-o", str(tmp_path / "o.png"), "--size", "32x32"])
-    words = MESHES[case][2][1] + (["no such file", "is a folder"] if "obj" in case else [])
-    assert_one_error(rc, capsys.readouterr().err, path.name, words)
-    assert not (tmp_path / "o.png").exists()
-
-
-@pytest.mark.gl
-@pytest.mark.parametrize("case", ["off 1e-20 renders", "off 1e20 renders", "good stl", "good glb"])
-def test_meshes_at_any_drawable_scale_render_the_same(tmp_path, case, test_data):
-    """A unit icosphere drawn 1e-20 or 1e20 large fills the same pixels as at scale 1."""
-    ref = tmp_path / "ref.off"
-    ref.write_bytes(_scaled_off(1.0))
-    path = _write_mesh(tmp_path, case)
-    jade = test_data / "matcaps" / "jade.png"
-    for src, out in ((ref, "a.png"), (path, "b.png")):
-        assert main(["render", str(src), "--sphere", str(jade), "-o", str(tmp_path / out),
-                     "--size", "48x48", "--ortho"]) == 0
-    a = np.asarray(Image.open(tmp_path / "a.png")).astype(int)
-    b = np.asarray(Image.open(tmp_path / "b.png")).astype(int)
-    bg = np.array([48, 48, 54])
-    covered = np.abs(a - bg).sum(-1) > 10
-    assert 0.3 < covered.mean() < 0.9
-    assert (covered == (np.abs(b - bg).sum(-1) > 10)).mean() > 0.99
-    assert np.abs(a - b).mean() < 2.0
-
-
-@pytest.mark.gl
-def test_degenerate_mesh_renders_with_one_warning_line(tmp_path, test_data):
-    obj = GOOD["obj"] + b"\nv 5 5 5\nf 1 1 2\n"
-    (tmp_path / "d.obj").write_bytes(obj)
-    proc = cli("render", tmp_path / "d.obj", "--sphere", test_data / "matcaps" / "jade.png",
-               "-o", tmp_path / "o.png", "--size", "16x16")
-    assert proc.returncode == 0, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("warning: ") and "zero-area" in lines[0]
-
-
 # -- render --sphere with bad images, render flags -------------------------------------------------
 @pytest.mark.gl
 @pytest.mark.parametrize("case", [c for c in IMAGES if IMAGES[c][2][0] == "error"])
 def test_bad_sphere_image_render(tmp_path, capsys, case, test_data):
-    path = _write_image(tmp_path, case)
+    path = write_image(tmp_path, case)
     rc = main(["render", str(test_data / "meshes" / "nefertiti.off"), "--sphere", str(path),
                "-o", str(tmp_path / "o.png"), "--size", "32x32"])
     words = IMAGES[case][2][1] + ["may be at most 8192x8192"]
@@ -475,28 +239,19 @@ def test_a_device_is_not_an_image(tmp_path):
 
 
 # -- projects rendered, the editor's image cache ---------------------------------------------------
-def _project_with_mesh(folder: Path, image: Path) -> Path:
-    path = _project(folder, image)
-    data = json.loads(path.read_text())
-    data["meshes"] = [{"path": "m.off", "parts": {"*": "s"}}]
-    (folder / "m.off").write_bytes(_scaled_off(1.0))
-    path.write_text(json.dumps(data))
-    return path
-
-
 @pytest.mark.gl
 @pytest.mark.parametrize("case", ["huge header", "truncated", "random", "folder"])
 def test_bad_image_in_a_rendered_project(tmp_path, capsys, case):
-    image = _write_image(tmp_path, case)
-    rc = main(["render", str(_project_with_mesh(tmp_path, image)), "-o", str(tmp_path / "o.png"),
+    image = write_image(tmp_path, case)
+    rc = main(["render", str(project_with_mesh(tmp_path, image)), "-o", str(tmp_path / "o.png"),
                "--size", "32x32"])
     assert_one_error(rc, capsys.readouterr().err, image.name, IMAGES[case][2][1])
 
 
 @pytest.mark.gl
 def test_rendered_project_with_good_art(tmp_path, capsys):
-    image = _write_image(tmp_path, "palette")
-    assert main(["render", str(_project_with_mesh(tmp_path, image)), "-o", str(tmp_path / "o.png"),
+    image = write_image(tmp_path, "palette")
+    assert main(["render", str(project_with_mesh(tmp_path, image)), "-o", str(tmp_path / "o.png"),
                  "--size", "32x32"]) == 0
     assert np.asarray(Image.open(tmp_path / "o.png")).std() > 0
 
@@ -505,8 +260,8 @@ def test_editor_image_cache_reports_a_bomb_and_keeps_the_rest(tmp_path, bomb):
     from litsphere.core.project import Project
     from litsphere.editor.imagecache import ImageCache
 
-    good = _write_image(tmp_path, "rgb")
-    data = json.loads(_project(tmp_path, good).read_text())
+    good = write_image(tmp_path, "rgb")
+    data = json.loads(project_file(tmp_path, good).read_text())
     data["images"]["bomb"] = str(bomb)
     project = Project.from_dict(data, tmp_path)
     errors: list[str] = []
