@@ -24,3 +24,17 @@ class InputError(LitsphereError, ValueError):
 
 class DegenerateWarning(UserWarning):
     """A triangle (or other geometry) was skipped or clamped because it is degenerate."""
+
+
+def require_file(path: str | Path, kind: str, missing: str) -> Path:
+    """``path`` as a Path if it is a regular file; else InputError naming it: ``missing`` when
+    nothing is there, "is a folder, not a <kind>" or "is not a regular file ..., not a <kind>"
+    (reading a FIFO or a device would block or never end)."""
+    path = Path(path)
+    if not path.exists():
+        raise InputError(missing, path)
+    if path.is_dir():
+        raise InputError(f"is a folder, not {kind}", path)
+    if not path.is_file():
+        raise InputError(f"is not a regular file (a device, pipe or socket), not {kind}", path)
+    return path

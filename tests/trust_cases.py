@@ -144,24 +144,23 @@ MESHES = {
 }
 
 
-def write_mesh(folder: Path, case: str) -> Path:
-    name, data, _ = MESHES[case]
+def _write(folder: Path, spec: tuple) -> Path:
+    """Make the file of a case: bytes, a folder ("dir") or nothing (None: missing)."""
+    name, data, _ = spec
     path = folder / name
     if data == "dir":
         path.mkdir()
     elif data is not None:
         path.write_bytes(data)
     return path
+
+
+def write_mesh(folder: Path, case: str) -> Path:
+    return _write(folder, MESHES[case])
 
 
 def write_image(folder: Path, case: str) -> Path:
-    name, data, _ = IMAGES[case]
-    path = folder / name
-    if data == "dir":
-        path.mkdir()
-    elif data is not None:
-        path.write_bytes(data)
-    return path
+    return _write(folder, IMAGES[case])
 
 
 def project_file(folder: Path, image: Path) -> Path:

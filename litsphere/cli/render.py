@@ -12,7 +12,7 @@ import numpy as np
 
 from litsphere.core.atomic import atomic_write_bytes
 from litsphere.core.images import save_pixels
-from litsphere.errors import InputError
+from litsphere.errors import InputError, require_file
 
 DEFAULT_SIZE = (1024, 1024)
 DEFAULT_BACKGROUND = "48,48,54"
@@ -239,13 +239,7 @@ def run(args: argparse.Namespace) -> int:
     check_flags(args, size)
     if suffix not in ((".png", ".gif") if args.turntable else (".png",)):
         raise InputError("output must be .png (or .gif / .png with --turntable)", out)
-    src = Path(args.input)
-    if not src.exists():
-        raise InputError("no such file", src)
-    if src.is_dir():
-        raise InputError("is a folder, not a mesh or project file", src)
-    if not src.is_file():
-        raise InputError("is not a regular file (a device, pipe or socket)", src)
+    require_file(args.input, "a mesh or project file", "no such file")
 
     ctx = create_headless_context()
     renderer = SceneRenderer(ctx)

@@ -17,7 +17,7 @@ from litsphere.core.atomic import atomic_write_bytes  # the one writer (also re-
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
 from litsphere.core.png16 import read_png16
 from litsphere.core.sourceimage import SourceImage
-from litsphere.errors import DegenerateWarning, InputError
+from litsphere.errors import DegenerateWarning, InputError, require_file
 
 #: Largest source image read, in pixels (width x height): 200 megapixels, e.g. 14142², at about
 #: 20 bytes a pixel of working memory (codes + premultiplied float32 planes) some 4 GB. Checked
@@ -45,15 +45,6 @@ def check_size(w: int, h: int, path: Path, max_pixels: int = MAX_IMAGE_PIXELS) -
             + _limit(max_pixels),
             path,
         )
-
-
-def _check_file(path: Path) -> None:
-    if not path.exists():
-        raise InputError("image file not found", path)
-    if path.is_dir():
-        raise InputError("is a folder, not an image file", path)
-    if not path.is_file():
-        raise InputError("is not a regular file (a device, pipe or socket), not an image", path)
 
 
 def _open(path: Path, max_pixels: int):
@@ -120,8 +111,7 @@ def load_image(
 
     Refuses, before decoding its pixels, an image over ``max_pixels`` (:data:`MAX_IMAGE_PIXELS`).
     """
-    path = Path(path)
-    _check_file(path)
+    path = require_file(path, "an image file", "image file not found")
     try:
         deep = read_png16(path, lambda w, h: check_size(w, h, path, max_pixels))
     except OSError as exc:

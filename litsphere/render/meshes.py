@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.errors import DegenerateWarning, InputError
+from litsphere.errors import DegenerateWarning, InputError, require_file
 from litsphere.render.meshfiles import read_off, read_stl
 from litsphere.render.objfile import read_obj
 from litsphere.tolerances import TOL
@@ -357,13 +357,7 @@ def load_mesh(path: str | Path, *, flat: bool = False) -> Mesh:
         Missing or unreadable file, unknown format, no faces, non-finite coordinates, indices out
         of range, or only zero-area faces; the message names the file.
     """
-    path = Path(path)
-    if not path.exists():
-        raise InputError("no such mesh file", path)
-    if path.is_dir():
-        raise InputError("is a folder, not a mesh file", path)
-    if not path.is_file():
-        raise InputError("is not a regular file (a device, pipe or socket), not a mesh", path)
+    path = require_file(path, "a mesh file", "no such mesh file")
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
         raise InputError(f"unknown mesh format {suffix!r} (expected one of {', '.join(SUFFIXES)})", path)
