@@ -42,6 +42,13 @@ class Tolerances:
     #: GPU's own sRGB encode of each stored sample and its resolve round differently from ours).
     reshade_max_codes: int = 2
     reshade_mean_codes: float = 0.15
+    #: Ridge damping of the lighting fit of ``core.detail`` (times the Gram matrix's mean
+    #: diagonal): small enough to leave the fit unchanged where the disk holds it, large enough
+    #: that orders up to 24 do not ring at the rim.
+    detail_ridge: float = 1e-7
+    #: Lighting + detail against the original lit sphere, read back from their PNGs: largest
+    #: difference in 8-bit sRGB codes.
+    detail_reconstruction_codes: int = 1
 
 
 TOL = Tolerances()

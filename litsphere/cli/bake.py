@@ -38,6 +38,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="K x K samples per texel (default 1)",
     )
     p.add_argument("--resolution", type=int, metavar="R", help="override every sphere's resolution")
+    p.add_argument("--split", action="store_true",
+                   help="also write each sphere's lighting and detail (<out>_lighting.png, "
+                        "8-bit; <out>_detail.png, 16-bit: 0.5 + 0.5 x detail; docs/detail.md)")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     return p
 
@@ -123,6 +126,12 @@ def run(args: argparse.Namespace) -> int:
         if alpha is not None:  # straight colour for a PNG with alpha
             rgb = rgb / np.where(alpha > 0, alpha, 1.0)[..., None]
         save_png(targets[n], rgb, bits=args.bits, alpha=alpha)
+        if args.split:
+            from litsphere.core.detail import save_split, split_sphere
+
+            written = save_split(targets[n], split_sphere(result.rgb))
+            if not args.quiet:
+                print(f"{n}: lighting -> {written[0]}, detail -> {written[1]}")
         if not args.quiet:
             cov = float((result.coverage > 0).mean())
             print(

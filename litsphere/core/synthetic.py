@@ -46,6 +46,25 @@ def analytic_sphere(resolution: int, shading: Shading = shade) -> tuple[np.ndarr
     return shading(n).astype(np.float32), inside
 
 
+def textured_sphere(
+    resolution: int, feature: float = 1.0, amplitude: float = 0.04, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A lit sphere with a known lighting / detail split (core.detail's measurement): the
+    lighting is :func:`shade`, the detail band-limited noise (white noise under a Gaussian of
+    ``feature`` texels, RMS ``amplitude`` in linear light), added to it.
+
+    Returns (lighting, detail, inside): (R, R, 3) float32 twice and (R, R) bool; the sphere is
+    ``clip(lighting + detail, 0, 1)``.
+    """
+    from scipy import ndimage
+
+    lighting, inside = analytic_sphere(resolution)
+    noise = np.random.default_rng(seed).standard_normal((resolution, resolution, 3))
+    noise = ndimage.gaussian_filter(noise, (feature, feature, 0))
+    detail = (amplitude * noise / noise.std()).astype(np.float32)
+    return lighting, detail, inside
+
+
 def painted_sphere(
     size: int = 512,
     radius: float | None = None,
