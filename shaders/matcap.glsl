@@ -12,6 +12,10 @@
 //   ENCODE_SRGB         the shader encodes its linear colour (single-sample frames, into plain
 //                       RGBA8); without it the colour stays linear and an sRGB multisample
 //                       target encodes it, so that the resolve averages in linear light
+//   STICK_DETAIL        texture that sticks: u_sphere holds the lighting layer, looked up by the
+//                       view-space normal; u_detail the signed detail layer (linear, RGBA16F),
+//                       looked up by the normal as seen from the part's reference view
+//                       (u_view_to_ref), and added (litsphere.core.detail)
 //   LOOKUP_BUFFER       the geometry pass of a re-shadable frame: instead of a colour, writes
 //                       the sample's lookup (uv after the lookup, its screen footprint, the
 //                       part id) into an RG32UI target; reshade.glsl shades from it later
@@ -101,6 +105,10 @@ void main() {
 #if !defined(LOOKUP_BUFFER)
 uniform sampler2D u_sphere;  // sRGB texture: texture() returns linear light
 #endif
+#if defined(STICK_DETAIL)
+uniform sampler2D u_detail;   // lighting + detail = the lit sphere (linear, signed)
+uniform mat3 u_view_to_ref;   // view space -> the reference view's (a rotation)
+#endif
 #if defined(FLAT_NORMALS)
 in vec3 v_position;
 #else
@@ -145,7 +153,15 @@ void main() {
 #if defined(LOOKUP_BUFFER)
     write_lookup(uv);
 #else
+#if defined(STICK_DETAIL)
+    // The detail's normal as the reference view saw it. Normals facing away from that view
+    // read the front hemisphere mirrored (continuous at its rim): the map has no back.
+    vec3 r = u_view_to_ref * n;
+    vec2 ruv = vec2(0.5 + 0.5 * r.x, 0.5 - 0.5 * r.y);
+    write_colour(max(texture(u_sphere, uv).rgb + texture(u_detail, ruv).rgb, vec3(0.0)));
+#else
     write_colour(texture(u_sphere, uv).rgb);
+#endif
 #endif
 }
 #endif

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from litsphere.core.images import atomic_write_bytes
+from litsphere.core.stick import StickView, read_stick
 from litsphere.errors import InputError
 
 DEFAULT_SIZE = (1024, 1024)
@@ -53,6 +54,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--flat", action="store_true", help="facet normals instead of smooth ones")
     p.add_argument("--turntable", type=int, default=0, metavar="N",
                    help="write an animation of N frames turning once around (GIF or APNG)")
+    p.add_argument("--stick-detail", action="store_true",
+                   help="texture that sticks: every part's detail stays on the surface as at "
+                        "the first frame's view while its lighting follows the camera "
+                        "(docs/detail.md); a project's parts may also set it themselves")
     p.add_argument("--frame-ms", type=int, default=40, metavar="MS",
                    help="turntable frame duration (default 40)")
     return p
@@ -129,6 +134,8 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
             renderer.set_sphere(name, project.bake(name))
         for mi, ref in enumerate(project.meshes):
             names = {p.name for p in meshes[mi].parts} | {p.material for p in meshes[mi].parts}
+            for part, view in read_stick(ref.extra).items():  # checked when loaded
+                renderer.stick_detail(mi, part, view.rotation())
             for part, sphere in ref.parts.items():
                 renderer.assign(mi, part, sphere)
                 if part != "*" and part not in names:
@@ -220,6 +227,10 @@ def run(args: argparse.Namespace) -> int:
         build_scene(args, renderer)
     for w in caught:  # one line each (e.g. zero-area faces skipped), not Python's format
         print(f"warning: {w.message}", file=sys.stderr)
+    if args.stick_detail:
+        if not (np.isfinite(args.yaw) and np.isfinite(args.pitch)):
+            raise InputError(f"--yaw and --pitch must be finite, got {args.yaw}, {args.pitch}")
+        renderer.stick_detail(None, "*", StickView(args.yaw, args.pitch).rotation())
     camera = OrbitCamera(yaw=args.yaw, pitch=args.pitch, fov=args.fov, ortho=args.ortho)
     camera.fit(*renderer.bounds())
 

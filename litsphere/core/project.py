@@ -19,6 +19,7 @@ import numpy as np
 
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.images import SourceImage, atomic_write_bytes, load_image
+from litsphere.core.stick import read_stick
 from litsphere.errors import InputError
 from litsphere.tolerances import TOL
 
@@ -227,6 +228,7 @@ class Project:
                         f"names sphere {_short(sname)}, which the project does not have",
                     )
             meshes.append(MeshRef(Path(mpath), dict(parts), _known(md, ("path", "parts"))))
+            read_stick(meshes[-1].extra, f"{where} ({mpath})", ck.source)  # issue 13, optional
 
         extra = _known(data, ("litsphere", "images", "spheres", "meshes"))
         return cls(

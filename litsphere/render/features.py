@@ -17,6 +17,11 @@ Features:
   colour, and a full-screen ``reshade`` pass shades it (:mod:`litsphere.render.reshade`); a
   later frame with the same geometry runs the ``reshade`` pass alone. Without
   ``reuse_geometry`` there is no such pass and no lookup target;
+- ``stick``: texture that sticks (issue 13, :mod:`litsphere.core.detail`): the part's lit
+  sphere is split into lighting and detail; the lighting is looked up by the view-space normal,
+  the detail by the normal in the part's reference view (``u_view_to_ref``), and added. Only a
+  part given a reference view (``SceneRenderer.stick_detail``) gets it: its two textures
+  (``NAME#lighting``, ``NAME#detail``) replace the sphere's, in the same colour pass;
 - MSAA: only when ``msaa > 1``: a multisample sRGB target the shader writes linear colour to
   (``encode`` off), a resolve pass that averages in linear light, and a copy of the encoded
   bytes into the plain RGBA8 texture; single-sample frames encode in the shader instead.
@@ -35,6 +40,9 @@ from litsphere.render.shaders import preprocess
 
 PROGRAM = "matcap.glsl"
 LOOKUPS = ("plain", "perspective")
+#: Suffixes of the two textures a sticky part samples instead of its sphere's.
+LIGHTING = "#lighting"
+DETAIL = "#detail"
 
 
 @dataclass(frozen=True)
@@ -47,6 +55,7 @@ class Variant:
     pick: bool = False
     encode: bool = True
     lookup_buffer: bool = False
+    stick: bool = False
 
     def defines(self) -> dict[str, object]:
         """The feature defines of this variant (absent features are not defined at all)."""
@@ -63,6 +72,7 @@ class Variant:
             "SOLID_COLOUR": self.solid and not self.pick,
             "PICK_ID": self.pick,
             "ENCODE_SRGB": self.encode and not self.pick,
+            "STICK_DETAIL": self.stick and not (self.solid or self.pick),
         }
         return {k: True for k, on in names.items() if on}
 
@@ -82,13 +92,15 @@ class Variant:
 @dataclass(frozen=True)
 class Draw:
     """One draw call: part ``part`` of mesh ``mesh`` with ``variant`` and sphere (None: solid);
-    ``cull``: back faces culled (closed part)."""
+    ``cull``: back faces culled (closed part); ``stick``: the reference view's world-to-view
+    rotation, 9 floats row by row, for a part whose detail sticks (``variant.stick``)."""
 
     mesh: int
     part: int
     variant: Variant
     sphere: str | None
     cull: bool = False
+    stick: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -110,8 +122,14 @@ class ScenePlan:
 
     @property
     def textures(self) -> tuple[str, ...]:
-        """Distinct lit spheres sampled, in first-use order."""
-        return tuple(dict.fromkeys(d.sphere for d in self.draws if d.sphere is not None))
+        """Distinct textures sampled, in first-use order: lit sphere names, and for a part whose
+        detail sticks its sphere's ``NAME#lighting`` and ``NAME#detail`` instead."""
+        names = []
+        for d in self.draws:
+            if d.sphere is not None:
+                names.extend((d.sphere + LIGHTING, d.sphere + DETAIL) if d.variant.stick
+                             else (d.sphere,))
+        return tuple(dict.fromkeys(names))
 
     @property
     def passes(self) -> tuple[str, ...]:
@@ -152,6 +170,7 @@ def plan_scene(
     pick: bool = False,
     reshade: bool = False,
     geometry: bool = True,
+    stick_of: Callable[[int, object], tuple[float, ...] | None] | None = None,
 ) -> ScenePlan:
     """The plan of a frame.
 
@@ -169,6 +188,9 @@ def plan_scene(
         A re-shadable frame: every draw writes the lookup buffer (``Variant.lookup_buffer``,
         whatever its sphere, so that a later assignment needs no redraw) and its ``sphere`` is
         the one the re-shade uses; ``geometry=False``: the buffer is reused, nothing is drawn.
+    stick_of : callable (mesh index, part) -> 9 floats or None, optional
+        The reference rotation of a part whose detail sticks (None, or no callable: it does
+        not). Not in re-shadable frames (the renderer draws those the normal way).
     """
     check_lookup(lookup)
     if int(msaa) < 1:
@@ -190,7 +212,9 @@ def plan_scene(
             elif sphere is None:
                 draws.append(Draw(mi, pi, Variant(solid=True, encode=encode), None, cull))
             else:
-                variant = Variant(perspective=perspective, flat=bool(mesh.flat), encode=encode)
-                draws.append(Draw(mi, pi, variant, sphere, cull))
+                stick = stick_of(mi, part) if stick_of is not None else None
+                variant = Variant(perspective=perspective, flat=bool(mesh.flat), encode=encode,
+                                  stick=stick is not None)
+                draws.append(Draw(mi, pi, variant, sphere, cull, stick))
     return ScenePlan(draws=tuple(draws), msaa=1 if pick else int(msaa), pick=pick,
                      reshade=bool(reshade) and not pick, geometry=bool(geometry) or not reshade)

@@ -21,6 +21,7 @@ from litsphere.render.features import PROGRAM, ScenePlan, Variant, check_lookup,
 from litsphere.render.meshes import Mesh
 from litsphere.render.reshade import MAX_IDS, MAX_SPHERES, LookupBuffer, geometry_key
 from litsphere.render.shaders import build_program
+from litsphere.render.stick import SplitTextures, view_to_ref
 
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_FRAMEBUFFER_SRGB = 0x8DB9
@@ -85,6 +86,8 @@ class SceneRenderer:
         self.last_plan: ScenePlan | None = None
         self._lookup: LookupBuffer | None = None  # made by the first reuse_geometry frame
         self._generation = 0  # set_meshes count (part of the lookup buffer's key)
+        self._stick: dict[tuple[int | None, str], tuple[float, ...]] = {}
+        self.splits = SplitTextures(ctx)  # lighting/detail of spheres worn by sticky parts
 
     # -- scene content ------------------------------------------------------------------------------
     @with_current_context
@@ -143,6 +146,7 @@ class SceneRenderer:
         else:
             tex.write(data.tobytes())
         tex.build_mipmaps()
+        self.splits.sphere_set(name, rgb)
 
     def assign(self, mesh_index: int | None, part_name: str, sphere_name: str | None) -> None:
         """Give part ``part_name`` of mesh ``mesh_index`` the lit sphere ``sphere_name``.
@@ -155,6 +159,28 @@ class SceneRenderer:
             self._assign.pop(key, None)
         else:
             self._assign[key] = str(sphere_name)
+
+    def stick_detail(self, mesh_index: int | None, part_name: str, reference) -> None:
+        """Make the detail of a part stick to the surface (issue 13, :mod:`render.stick`):
+        ``reference (3, 3)`` is the world-to-view rotation of the view at which it was glued
+        (``core.stick.StickView.rotation()``); None: the ordinary lookup again. Parts resolve
+        as in :meth:`assign` (name, material, ``"*"``; ``mesh_index=None``: every mesh)."""
+        key = (mesh_index, str(part_name))
+        if reference is None:
+            self._stick.pop(key, None)
+            return
+        rot = np.asarray(reference, dtype=np.float64)
+        if rot.shape != (3, 3) or not np.all(np.isfinite(rot)):
+            raise ValueError(f"reference must be a finite (3, 3) rotation, got {rot.shape}")
+        self._stick[key] = tuple(float(v) for v in rot.ravel())
+
+    def stick_of(self, mesh_index: int, part) -> tuple[float, ...] | None:
+        """The reference rotation (9 floats) of a sticky part, or None."""
+        for key in ((mesh_index, part.name), (mesh_index, part.material), (None, part.name),
+                    (None, part.material), (mesh_index, "*"), (None, "*")):
+            if key[1] is not None and key in self._stick:
+                return self._stick[key]
+        return None
 
     def sphere_of(self, mesh_index: int, part) -> str | None:
         """The lit sphere a part is drawn with (name, material, mesh's ``*``, global ``*``)."""
@@ -188,7 +214,8 @@ class SceneRenderer:
     def plan(self, camera: OrbitCamera, lookup: str = "plain", msaa: int = 4, pick: bool = False):
         """The :class:`ScenePlan` a frame with these settings uses."""
         return plan_scene(
-            self.meshes, self.sphere_of, lookup=lookup, ortho=camera.ortho, msaa=msaa, pick=pick
+            self.meshes, self.sphere_of, lookup=lookup, ortho=camera.ortho, msaa=msaa, pick=pick,
+            stick_of=self.stick_of if self._stick else None,
         )
 
     def _vao(self, mi: int, pi: int, variant: Variant, program):
@@ -247,6 +274,13 @@ class SceneRenderer:
                 program["u_part"].value = self._pick_id(d.mesh, d.part)
             elif d.variant.solid:
                 program["u_colour"].value = SOLID_GREY
+            elif d.variant.stick:
+                lighting, detail = self.splits.textures(d.sphere)
+                lighting.use(location=0)
+                detail.use(location=1)
+                program["u_sphere"].value = 0
+                program["u_detail"].value = 1
+                program["u_view_to_ref"].write(view_to_ref(d.stick, view).astype("f4").T.tobytes())
             else:
                 self._spheres[d.sphere].use(location=0)
                 program["u_sphere"].value = 0
@@ -304,7 +338,8 @@ class SceneRenderer:
         plan = self.plan(camera, lookup, samples)
         view, proj = camera.view(), camera.projection(w / h)
         target = self._target((w, h), samples)
-        if reuse_geometry:
+        if reuse_geometry and not any(d.variant.stick for d in plan.draws):
+            # (a sticky part needs two lookups a pixel: such frames are drawn the normal way)
             key = geometry_key(view, proj, (w, h), samples, lookup, camera.ortho,
                                self._generation, self.meshes)
             done = self._reshade_frame(plan, key, (lookup, camera.ortho), view, proj, (w, h),
@@ -429,6 +464,7 @@ class SceneRenderer:
         for tex in self._spheres.values():
             tex.release()
         self._spheres.clear()
+        self.splits.release()
         for t in self._targets.values():
             self._release_target(t)
         self._targets.clear()
