@@ -11,6 +11,7 @@ import numpy as np
 from imgui_bundle import hello_imgui, imgui  # imported before glfw (stack notes)
 
 from litsphere.editor import (
+    detail_panel,
     dialogs,
     files,
     geometry,
@@ -104,6 +105,7 @@ class App:
         self._last_cpu = 0.0
         self.image_cache = ImageCache()
         self._assigned: dict = {}
+        self._stick_key: tuple = ()
         self._problems: dict = {}
         self.last_autosave = time.time()
         self.autosaved = None
@@ -255,6 +257,7 @@ class App:
             if self._assigned.get(key) != sphere:
                 r.assign(key[0], key[1], sphere)
         self._assigned = wanted
+        self._stick_key = detail_panel.sync(self, gpu.loaded_index(paths))  # issue 13
 
     def render_preview(self, w: int, h: int, *, cached: bool = False):
         """Render the scene at w x h; with ``cached``, reuse the last frame when nothing changed.
@@ -279,7 +282,7 @@ class App:
         key = (w, h, v.yaw, v.pitch, v.ortho, v.distance_scale, v.pan, v.lookup, v.background,
                msaa, draft, gpu.uploads,
                tuple(id(m) for m in gpu.renderer.meshes),
-               tuple(sorted(self._assigned.items())))
+               tuple(sorted(self._assigned.items())), self._stick_key)
         if cached and key == self._preview_key and self._preview_tex is not None:
             return self._preview_tex
         t0 = time.perf_counter()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from imgui_bundle import imgui
 
+from litsphere.editor import detail_panel
 from litsphere.editor.state import Drag
 
 TITLE = "Inspector"
@@ -68,6 +69,7 @@ def gui(app) -> None:
         imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.7, 0.3, 1.0))
         imgui.text_wrapped(line)
         imgui.pop_style_color()
+    detail_panel.gui(app)
     _planar(app)
     _spherical(app)
     _image(app)
