@@ -10,7 +10,9 @@ a one-colour program, measured in the same run):
   4. re-shade (``render(..., reuse_geometry=True)`` with the geometry unchanged, the lit sphere
      replaced between frames as the editor's drag does) vs a full render, bunny at 640x520.
 
-``--reshade-only`` prints table 4 alone (a few seconds).
+  5. texture that sticks (issue 13): every part sticky vs none, and the split's one-off cost.
+
+``--reshade-only`` prints table 4 alone (a few seconds), ``--stick-only`` table 5.
 """
 
 from __future__ import annotations
@@ -229,12 +231,57 @@ def bench_reshade(ctx, size, frames) -> None:
            "geometry changed ms", "its ratio", "half size msaa 1 ms", "reshade / half"], rows)
 
 
+def bench_stick(ctx, size, frames) -> None:
+    """Texture that sticks (issue 13): a frame with every part sticky vs none, in turns, and
+    the one-off split a sticky part's sphere costs whenever it changes."""
+    from litsphere.core.detail import split_sphere
+    from litsphere.core.stick import StickView
+
+    mesh = load_mesh(DATA / "meshes" / "bunny00.off")
+    sphere = load_sphere_png(DATA / "matcaps" / "clay_studio.png")
+    r = SceneRenderer(ctx)
+    r.set_meshes([mesh])
+    r.set_sphere("s", sphere)
+    r.assign(None, "*", "s")
+    cam = OrbitCamera()
+    rows, times = [], {False: [], True: []}
+    plans = {}
+    for k in range(frames + 2):
+        cam.yaw = 3.0 * k
+        for on in (False, True):
+            r.stick_detail(None, "*", StickView(0.0, 0.0).rotation() if on else None)
+            t = time.perf_counter()
+            r.render(cam, size, msaa=1)
+            ctx.finish()
+            if k >= 2:
+                times[on].append(time.perf_counter() - t)
+            plans[on] = r.last_plan
+    base = statistics.median(times[False])
+    for on, label in ((False, "no sticky part (today)"), (True, "every part sticky")):
+        plan, ms = plans[on], statistics.median(times[on])
+        rows.append([label, str(len(plan.variants)), str(len(plan.textures)),
+                     "+".join(plan.passes), f"{ms * 1000:.1f}", f"{1000 * min(times[on]):.1f}",
+                     f"{ms / base:.2f}"])
+    split = []
+    for _ in range(3):
+        t = time.perf_counter()
+        split_sphere(sphere)
+        split.append(time.perf_counter() - t)
+    rows.append(["split of the 512² sphere (once per change)", "-", "-", "-",
+                 f"{1000 * min(split):.0f}", f"{1000 * min(split):.0f}", "-"])
+    r.release()
+    table(f"Texture that sticks (bunny00.off, {mesh.face_count:,} faces, {size[0]}x{size[1]}, "
+          "plain lookup, msaa 1)",
+          ["scene", "programs", "textures", "passes", "median ms", "best ms", "ratio"], rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="fewer frames, 300k-face mesh instead of 1.2M")
     p.add_argument("--size", type=int, default=1024)
     p.add_argument("--frames", type=int, default=20)
     p.add_argument("--reshade-only", action="store_true", help="only the re-shade table")
+    p.add_argument("--stick-only", action="store_true", help="only the texture-that-sticks table")
     args = p.parse_args(argv)
     frames = 5 if args.quick else args.frames
     ctx = create_headless_context()
@@ -247,10 +294,14 @@ def main(argv: list[str] | None = None) -> int:
         bench_reshade(ctx, (640, 520), frames)
         return 0
     size = (args.size, args.size)
+    if args.stick_only:
+        bench_stick(ctx, size, frames)
+        return 0
     bench_frames(ctx, size, frames, args.quick)
     bench_normals(args.quick)
     bench_features(ctx, size, frames)
     bench_reshade(ctx, (640, 520), frames)
+    bench_stick(ctx, size, frames)
     return 0
 
 

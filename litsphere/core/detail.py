@@ -39,7 +39,7 @@ from litsphere.tolerances import TOL
 DEFAULT_ORDER = 12
 MAX_ORDER = 24
 #: At most this many disk texels enter the fit (a regular subset): the lighting is smooth.
-FIT_POINTS = 24000
+FIT_POINTS = 8000
 
 
 @dataclass
@@ -108,8 +108,14 @@ def fit_lighting(rgb: np.ndarray, order: int = DEFAULT_ORDER) -> np.ndarray:
     gram[np.diag_indices_from(gram)] += TOL.detail_ridge * np.trace(gram) / len(gram)
     coef = np.linalg.solve(gram, a.T @ b)  # ((order + 1)², 3)
     out = _evaluate_grid(coef, order, r)
-    outside = ~inside  # rim normals there: no longer separable in (x, y)
-    out[outside] = basis(n[outside], order) @ coef
+    # Outside the disk the normal is the rim's in the same direction: a function of the angle
+    # alone, so the fit is evaluated along the rim once (8R angles) and interpolated.
+    outside = ~inside
+    rim_angles = np.linspace(-np.pi, np.pi, 8 * r + 1)
+    rim = basis(np.stack([np.cos(rim_angles), np.sin(rim_angles), 0.0 * rim_angles], -1),
+                order) @ coef
+    phi = np.arctan2(n[outside][:, 1], n[outside][:, 0])
+    out[outside] = np.stack([np.interp(phi, rim_angles, rim[:, c]) for c in range(3)], -1)
     return np.clip(out, 0.0, 1.0).astype(np.float32)
 
 

@@ -241,7 +241,7 @@ class App:
         for name in changed:
             rgb = self.baking.rgb(name)
             if rgb is not None:
-                gpu.upload_sphere(name, rgb)
+                gpu.upload_sphere(name, rgb, draft=state.drag is not None)
         self.frame_work["bake"] = (time.perf_counter() - t0) * 1000.0
         paths = self.mesh_paths()
         for err in gpu.sync_meshes(paths):

@@ -51,11 +51,12 @@ class Gpu:
         tex.swizzle = "RGB1" if components == 3 else "RGBA"
         return tex
 
-    def upload_sphere(self, name: str, rgb_linear: np.ndarray) -> None:
-        """Show the baked sphere rgb_linear : (R, R, 3) float32 in the hemisphere and preview."""
+    def upload_sphere(self, name: str, rgb_linear: np.ndarray, draft: bool = False) -> None:
+        """Show the baked sphere rgb_linear : (R, R, 3) float32 in the hemisphere and preview
+        (``draft``: a drag frame; a sticky part keeps its lighting fit, render.stick)."""
         codes = linear_to_srgb8_fast(rgb_linear)  # once, for both textures
         self.sphere_tex[name] = self._texture(self.sphere_tex.get(name), codes, 3)
-        self.renderer.set_sphere(name, rgb_linear, srgb8=codes)
+        self.renderer.set_sphere(name, rgb_linear, srgb8=codes, draft=draft)
         self.uploads += 1
 
     def image_texture(self, name: str, image) -> object:

@@ -119,12 +119,14 @@ class SceneRenderer:
         self._pick_valid = False
 
     @with_current_context
-    def set_sphere(self, name: str, rgb_linear: np.ndarray, srgb8: np.ndarray | None = None) -> None:
+    def set_sphere(self, name: str, rgb_linear: np.ndarray, srgb8: np.ndarray | None = None,
+                   *, draft: bool = False) -> None:
         """Upload (or replace) lit sphere ``name``: ``rgb_linear (R, R, 3) float32`` in [0, 1].
 
         ``srgb8 (R, R, 3) uint8``: its sRGB codes, when the caller has them already (the editor
         encodes once for its own texture too). Reuses the texture when the resolution is
-        unchanged; builds mipmaps.
+        unchanged; builds mipmaps. ``draft`` (a drag frame): a part whose detail sticks keeps
+        the sphere's last lighting fit (:mod:`litsphere.render.stick`).
         """
         rgb = np.asarray(rgb_linear)
         if rgb.ndim != 3 or rgb.shape[2] not in (3, 4) or rgb.shape[0] != rgb.shape[1]:
@@ -146,7 +148,7 @@ class SceneRenderer:
         else:
             tex.write(data.tobytes())
         tex.build_mipmaps()
-        self.splits.sphere_set(name, rgb)
+        self.splits.sphere_set(name, rgb, draft)
 
     def assign(self, mesh_index: int | None, part_name: str, sphere_name: str | None) -> None:
         """Give part ``part_name`` of mesh ``mesh_index`` the lit sphere ``sphere_name``.
