@@ -58,7 +58,7 @@ def split_picture(rgb: np.ndarray, path: Path, size: int = 256) -> None:
 
 
 def turntable(r: SceneRenderer, rgb: np.ndarray, mesh: str, path: Path, frames: int = 36,
-              size: int = 220, pitch: float = 10.0) -> None:
+              size: int = 180, pitch: float = 10.0) -> None:
     r.set_meshes([load_mesh(DATA / "meshes" / mesh)])
     r.set_sphere("wood", rgb)
     r.assign(None, "*", "wood")
