@@ -14,6 +14,8 @@ import numpy as np
 
 from litsphere.bench import bake_knobs, render_knobs
 from litsphere.bench.report import Progress, Row, markdown, plot, relate, write_csv
+from litsphere.core.atomic import atomic_write_bytes
+from litsphere.demo import bunny_path
 
 
 @dataclass
@@ -33,7 +35,7 @@ class BenchResult:
 
     def write(self, out: Path) -> None:
         out = Path(out)
-        (out / "bench.md").write_text(self.markdown(), encoding="utf-8")
+        atomic_write_bytes(out / "bench.md", self.markdown().encode("utf-8"))
         write_csv(self.rows, out / "bench.csv")
         plot(self.rows, out / "bench.png", title=f"litsphere bench ({'quick' if self.config.quick else 'full'})")
 
@@ -48,12 +50,10 @@ def _machine(ctx) -> str:
 
 
 def _mesh_list(quick: bool):
-    from importlib.resources import files
-
     from litsphere.render.meshes import load_mesh
 
     meshes = [("sphere", render_knobs.sphere_mesh(4 if quick else 5))]
-    meshes.append(("bunny", load_mesh(Path(str(files("litsphere.demo") / "bunny00.off")))))
+    meshes.append(("bunny", load_mesh(bunny_path())))
     return meshes
 
 

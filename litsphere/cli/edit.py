@@ -7,6 +7,7 @@ import os
 import sys
 from pathlib import Path
 
+from litsphere.demo import demo_path
 from litsphere.errors import InputError
 
 NO_DISPLAY = ("error: no display to open the editor on: run `litsphere edit` in a desktop "
@@ -25,12 +26,6 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--select", type=int, metavar="INDEX", help="select this spherical triangle")
     p.add_argument("--walkthrough", action="store_true", help="open the walkthrough window")
     return p
-
-
-def demo_path() -> Path:
-    from importlib.resources import files
-
-    return Path(str(files("litsphere.demo") / "demo.litsphere.json"))
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -75,6 +70,12 @@ def run(args: argparse.Namespace) -> int:
     if args.sphere is not None and project is not None and args.sphere not in project.spheres:
         have = ", ".join(project.spheres) or "none"
         raise InputError(f"--sphere: no lit sphere named {args.sphere!r} (the project has: {have})")
+    if args.screenshot:  # a bad name or folder fails now, not after the frames
+        from litsphere.core.atomic import ensure_folder
+        from litsphere.core.images import image_format
+
+        image_format(args.screenshot)
+        ensure_folder(Path(args.screenshot).parent)
     if not has_display():
         print(NO_DISPLAY, file=sys.stderr)
         return 2
