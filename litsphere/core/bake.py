@@ -33,6 +33,8 @@ from litsphere.core.raster import (  # re-exported: other layers import them fro
     rasterize_many,
 )
 from litsphere.core.sampling import FILTERS
+from litsphere.core.seams import apply as soften_seams
+from litsphere.core.seams import seam_width
 from litsphere.errors import DegenerateWarning
 
 if TYPE_CHECKING:
@@ -342,9 +344,10 @@ class IncrementalBaker:
         self._layers = {k: self._layers[k] for k in keys}
         self._problems = problems
         self.last_rebaked = len(todo)
+        width = seam_width(sphere)  # issue 13: soft seams, 0 = off
         if (
             self._result is not None
-            and self._result[0] == (keys, st, msgs)
+            and self._result[0] == (keys, st, msgs, width)
             and self._last is not None
         ):
             self.last_reblurred = (slice(0, 0), slice(0, 0))
@@ -364,8 +367,11 @@ class IncrementalBaker:
             blur_cache=self._blur_cache if self.reblur else None,
         )
         self.last_reblurred = self._blur_cache.last_box if st.blur > 0.0 and self.reblur else None
+        if width > 0.0:
+            rgb = soften_seams(sphere, rgb, [i for i in range(len(sphere.spherical))
+                                             if i not in skipped])
         result = BakeResult(rgb, coverage, msgs, skipped)
-        self._result = ((keys, st, msgs), result)
+        self._result = ((keys, st, msgs, width), result)
         return result
 
     def _texels(self, grid: np.ndarray, k: int, dirty: tuple[slice, slice] | None):

@@ -20,6 +20,7 @@ import numpy as np
 from litsphere.core.atomic import atomic_write_bytes
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.images import SourceImage, load_image
+from litsphere.core.seams import seam_width
 from litsphere.core.stick import read_stick
 from litsphere.errors import InputError
 from litsphere.tolerances import TOL
@@ -213,6 +214,7 @@ class Project:
         spheres: dict[str, Sphere] = {}
         for name, sd in ck.obj(data.get("spheres", {}), "field 'spheres'").items():
             spheres[name] = _read_sphere(ck, name, sd, images)
+            seam_width(spheres[name], ck.source)  # issue 13: optional soft seams
 
         meshes: list[MeshRef] = []
         for i, md in enumerate(ck.list(data.get("meshes", []), "field 'meshes'")):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from imgui_bundle import imgui
 
+from litsphere.core.seams import KEY as SEAM_KEY
 from litsphere.editor import detail_panel
 from litsphere.editor.state import Drag
 
@@ -36,6 +37,7 @@ def gui(app) -> None:
     _slider_drag(state)
     if imgui.is_item_deactivated_after_edit():
         state.commit("Set blur")
+    _seams(state, w)
     imgui.set_next_item_width(w)
     fi = FILLS.index(sphere.fill) if sphere.fill in FILLS else 0
     changed, fi = imgui.combo("Fill", fi, FILLS)
@@ -73,6 +75,27 @@ def gui(app) -> None:
     _planar(app)
     _spherical(app)
     _image(app)
+
+
+def _seams(state, w: float) -> None:
+    """Soft seams (issue 13, core.seams): the sphere's optional ``seam_width`` in degrees."""
+    sphere = state.sphere
+    imgui.set_next_item_width(w)
+    width = float(sphere.extra.get(SEAM_KEY, 0.0))
+    _, new = imgui.slider_float("Soft seams (degrees)", width, 0.0, 20.0, "%.1f")
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("Blend neighbouring triangles across their shared edges over this "
+                          "width; detail away from the seams is kept (0: off)")
+    if new != width:
+        new = round(max(0.0, float(new)), 2)
+        if new > 0.0:
+            sphere.extra[SEAM_KEY] = new
+        else:
+            sphere.extra.pop(SEAM_KEY, None)
+        state.changed()
+    _slider_drag(state)
+    if imgui.is_item_deactivated_after_edit():
+        state.commit("Set soft seams")
 
 
 def _slider_drag(state) -> None:
