@@ -90,3 +90,18 @@ def test_the_key_round_trips_and_is_absent_when_unused(tmp_path):
     p.spheres["skin"].extra[KEY] = 4.5
     q = Project.load(p.save(tmp_path / "q.litsphere.json"))
     assert q.spheres["skin"].extra[KEY] == 4.5
+
+
+def test_without_the_key_the_bake_runs_no_seam_step(wood, monkeypatch):
+    import litsphere.core.bake as bake
+
+    def boom(*a, **k):
+        raise AssertionError("seam step ran")
+
+    monkeypatch.setattr(bake, "soften_seams", boom)
+    sphere, images = wood
+    bake_sphere(sphere, images)  # no seam_width: the step is not even called
+    on = copy.deepcopy(sphere)
+    on.extra[KEY] = 2.0
+    with pytest.raises(AssertionError, match="seam step"):
+        bake_sphere(on, images)
