@@ -13,6 +13,7 @@ import numpy as np
 from litsphere.core.atomic import atomic_write_bytes
 from litsphere.core.images import save_pixels
 from litsphere.core.options import LOOKUPS
+from litsphere.core.stick import StickView, read_stick
 from litsphere.errors import InputError, require_file
 
 DEFAULT_SIZE = (1024, 1024)
@@ -67,6 +68,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--turntable", type=int, default=None, metavar="N",
                    help=f"write an animation of N frames (1 to {MAX_TURNTABLE}) turning once "
                         "around (GIF or APNG)")
+    p.add_argument("--stick-detail", action="store_true",
+                   help="texture that sticks: every part's detail stays on the surface as at "
+                        "the first frame's view while its lighting follows the camera "
+                        "(docs/detail.md); a project's parts may also set it themselves")
     p.add_argument("--frame-ms", type=int, default=40, metavar="MS",
                    help=f"turntable frame duration, 1 to {MAX_FRAME_MS} (default 40)")
     return p
@@ -174,6 +179,8 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
                                  f"(parts: {', '.join(sorted(n for n in every if n))})", src)
         for mi, ref in enumerate(project.meshes):
             names = {p.name for p in meshes[mi].parts} | {p.material for p in meshes[mi].parts}
+            for part, view in read_stick(ref.extra).items():  # checked when loaded
+                renderer.stick_detail(mi, part, view.rotation())
             for part, sphere in ref.parts.items():
                 renderer.assign(mi, part, sphere)
                 if part != "*" and part not in names:
@@ -258,6 +265,8 @@ def run(args: argparse.Namespace) -> int:
     for w in caught:  # one line each (e.g. zero-area faces skipped), not Python's format
         if not issubclass(w.category, RuntimeWarning):  # numpy's float noise is not the user's
             print(f"warning: {w.message}", file=sys.stderr)
+    if args.stick_detail:
+        renderer.stick_detail(None, "*", StickView(args.yaw, args.pitch).rotation())
     camera = OrbitCamera(yaw=args.yaw, pitch=args.pitch, fov=args.fov, ortho=args.ortho)
     camera.fit(*renderer.bounds())
 

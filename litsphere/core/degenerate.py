@@ -1,7 +1,7 @@
 """Warnings for input that bakes but cannot be what the user meant (issue 9, item 6): a planar
 triangle whose points coincide or are collinear, one that samples only transparent or
-out-of-image pixels, a 1×1 source image. The bake goes on; each problem is one line naming the
-sphere, the planar triangle's id and the problem.
+out-of-image pixels (a 1×1 source warns where it is read, in core/images.py). The bake goes on;
+each problem is one line naming the sphere, the planar triangle's id and the problem.
 
 The checks run on every bake (the editor's drag frames included), so results are cached per
 (points, image): a frame whose triangles did not change costs one dictionary lookup each.
@@ -40,8 +40,6 @@ def sampling_problem(points: np.ndarray, image: SourceImage) -> str | None:
     points (a barycentric grid, corners included) samples any opacity.
     """
     w, h = image.size
-    if w * h == 1:
-        return f"its image {image.name!r} is 1×1 pixel: the whole triangle is one colour"
     p = np.asarray(points, dtype=np.float64).reshape(3, 2)
     if p[:, 0].max() < 0 or p[:, 0].min() > w or p[:, 1].max() < 0 or p[:, 1].min() > h:
         return f"lies outside its image {image.name!r} ({w}×{h}): it bakes as a hole"

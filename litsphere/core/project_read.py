@@ -33,6 +33,8 @@ from litsphere.core.options import (
     MIN_RESOLUTION,
     choice_text,
 )
+from litsphere.core.seams import seam_width
+from litsphere.core.stick import read_stick
 from litsphere.core.swatches import validate_swatch
 from litsphere.errors import DegenerateWarning, InputError
 from litsphere.tolerances import TOL
@@ -306,6 +308,7 @@ def read_meshes(ck: Checker, value: Any, spheres: dict[str, Sphere]) -> list[Mes
                 ck.fail(f"{where} ({mpath.as_posix()}), part {part!r}",
                         f"names sphere {short(sname)}, which the project does not have")
         meshes.append(MeshRef(mpath, dict(parts), known(md, ("path", "parts"), ck.source)))
+        read_stick(meshes[-1].extra, f"{where} ({mpath.as_posix()})", ck.source)  # optional key
     return meshes
 
 
@@ -383,5 +386,7 @@ def read_project_dict(data: Any, source: Path | None):
     images = read_images(ck, data.get("images", {}))
     spheres = {name: read_sphere(ck, name, sd, images)
                for name, sd in ck.obj(data.get("spheres", {}), "field 'spheres'").items()}
+    for sphere in spheres.values():
+        seam_width(sphere, ck.source)  # the optional soft-seams key
     meshes = read_meshes(ck, data.get("meshes", []), spheres)
     return images, spheres, meshes, known(data, TOP_KEYS, source)
