@@ -12,6 +12,15 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
+
+# The suite bakes on the numpy reference unless LITSPHERE_KERNEL says otherwise
+# (LITSPHERE_KERNEL=compiled runs it all on the compiled kernels; test_core_kernels compares the
+# two either way), and builds the kernels into a cache of its own: a cold one every session.
+os.environ.setdefault("LITSPHERE_KERNEL", "numpy")
+if "LITSPHERE_CACHE_DIR" not in os.environ:
+    import tempfile
+
+    os.environ["LITSPHERE_CACHE_DIR"] = tempfile.mkdtemp(prefix="litsphere-test-cache-")
 TEST_DATA = REPO / "tests" / "data"
 
 

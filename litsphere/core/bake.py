@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from litsphere.core import capture
+from litsphere.core import capture, compiled, kernels
 from litsphere.core.blur import BlurCache, disk_blur_planes, disk_region, gaussian_planes
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
 from litsphere.core.fill import PullPushCache, nearest_fill_planes, pull_push_planes, to_hwc
@@ -144,16 +144,26 @@ def composite(layers: Sequence[Layer | None], resolution: int, supersample: int 
 def _composite_grid(layers: Sequence[Layer | None], n: int) -> np.ndarray:
     """'over' of the layers on an n x n grid -> (4, n, n) float32."""
     total = np.zeros((4, n, n), dtype=np.float32)
-    for layer in layers:
-        if layer is None:
-            continue
-        rows, cols = layer.slices
-        _over(total[:, rows, cols], layer.rgba.transpose(2, 0, 1))
+    pairs = [
+        (total[:, layer.slices[0], layer.slices[1]], layer.rgba.transpose(2, 0, 1))
+        for layer in layers
+        if layer is not None
+    ]
+    lib = kernels.get()
+    if lib is not None:  # one call for all layers, the same bits
+        compiled.over(lib, pairs)
+        return total
+    for dst, src in pairs:
+        _over(dst, src)
     return total
 
 
 def _over(dst: np.ndarray, src: np.ndarray) -> None:
     """dst = src 'over' dst, in place; both (4, h, w) premultiplied (dst may be a view)."""
+    lib = kernels.get()
+    if lib is not None and dst.dtype == src.dtype == np.float32:
+        compiled.over(lib, [(dst, src)])
+        return
     dst *= 1.0 - src[3]
     dst += src
 

@@ -15,7 +15,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from litsphere.core import parallel
+from litsphere.core import compiled, kernels, parallel
 from litsphere.core.fill import PullPushCache, pull_push, pull_push_planes, to_hwc
 from litsphere.core.spheremap import disk_mask, texel_normals
 
@@ -83,6 +83,9 @@ def _gaussian(planes: np.ndarray, sigma: float) -> np.ndarray:
     img = np.asarray(planes, dtype=np.float32)
     h = img.shape[1]
     radius = gaussian_radius(sigma)
+    lib = kernels.get()
+    if lib is not None:
+        return compiled.gaussian(lib, img, sigma, radius)
     k = parallel.parts(h, img.size, PARALLEL_GAUSSIAN)
     if k == 1 or (h < 4 * radius * k and not parallel.always()):  # margins: twice the work
         return ndimage.gaussian_filter(img, (0.0, sigma, sigma), mode="constant", truncate=TRUNCATE)
@@ -117,13 +120,19 @@ def _reblur(
     radius = gaussian_radius(sigma)
     out_box = _dilate(box, radius, shape)
     win = _dilate(out_box, radius, shape)
-    src = img[:, win[0], win[1]]
-    if weight is not None:
-        src = src * weight[win]
-    part = _gaussian(src, sigma)
     inner = tuple(
         slice(o.start - w.start, o.stop - w.start) for o, w in zip(out_box, win, strict=True)
     )
+    src = img[:, win[0], win[1]]
+    lib = kernels.get()
+    if lib is not None:  # img · weight folded in; only the rows kept are computed
+        mult = None if weight is None else weight[win]
+        rows = (inner[0].start, inner[0].stop)
+        part = compiled.gaussian(lib, src, sigma, radius, mult=mult, rows=rows)
+    else:
+        if weight is not None:
+            src = src * weight[win]
+        part = _gaussian(src, sigma)
     cache.blurred[:, out_box[0], out_box[1]] = part[:, inner[0], inner[1]]
     cache.source[:, box[0], box[1]] = img[:, box[0], box[1]]
     return out_box
@@ -163,8 +172,12 @@ def disk_blur_planes(
     key = ("disk", img.shape, float(sigma))
     dirty: Box | None = None
     if cache is None or cache.key != key:
-        blurred = _gaussian(img * m, sigma)
-        blurred *= inv_den  # normalized convolution, zero outside the disk
+        lib = kernels.get()
+        if lib is not None:  # the same products, folded into the kernel's passes
+            blurred = compiled.gaussian(lib, img, sigma, gaussian_radius(sigma), m, inv_den)
+        else:
+            blurred = _gaussian(img * m, sigma)
+            blurred *= inv_den  # normalized convolution, zero outside the disk
         if cache is not None:
             cache.key, cache.source, cache.blurred, cache.last_box = key, img.copy(), blurred, None
     else:

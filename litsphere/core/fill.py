@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from litsphere.core import parallel
+from litsphere.core import compiled, kernels, parallel
 
 
 def _axis(a: np.ndarray, axis: int, sl: slice) -> np.ndarray:
@@ -158,6 +158,10 @@ def _by_channels(a: np.ndarray, fn, out: np.ndarray) -> np.ndarray:
 
 def _clamp(q: np.ndarray) -> None:
     """Clamp the weight (last channel) at 1 and scale the colour with it, in place: x·min(w, 1)."""
+    lib = kernels.get()
+    if lib is not None and q[0].flags.c_contiguous:
+        compiled.clamp(lib, q)
+        return
     den = q[-1]
     factor = np.minimum(den, 1.0) / np.where(den > 0.0, den, 1.0)
 
@@ -182,6 +186,9 @@ def _half(shape: tuple[int, ...]) -> tuple[int, ...]:
 
 def _down2(q: np.ndarray) -> np.ndarray:
     """:func:`_reduce2`, by groups of channels on threads when big."""
+    lib = kernels.get()
+    if lib is not None:
+        return compiled.reduce2(lib, q)
     return _by_channels(q, _reduce2, np.empty(_half(q.shape), dtype=np.float32))
 
 
@@ -200,6 +207,9 @@ def _first_reduction(p0: np.ndarray, w0: np.ndarray) -> np.ndarray:
     """(C, H, W), (H, W) -> (C + 1, ceil(H/2), ceil(W/2)): premultiplied colour and weight, reduced
     (the C + 1 channels by groups on threads when big)."""
     c = p0.shape[0]
+    lib = kernels.get()
+    if lib is not None:
+        return np.concatenate([compiled.reduce2(lib, p0), compiled.reduce2(lib, w0[None])])
     out = np.empty(_half((c + 1, *w0.shape)), dtype=np.float32)
     k = parallel.parts(c + 1, (c + 1) * w0.size, PARALLEL_PULL)
 
@@ -243,6 +253,7 @@ def pull_push_planes(
         if cache is not None:
             cache.levels = None
         return p0.copy()
+    lib = kernels.get()
     # Pull: a pyramid of (premultiplied colour, clamped weight); level 0 is the input itself.
     levels = (cache or PullPushCache()).pull(p0, w0, dirty)
     # Push: x = p + (1 − w)·up(coarser x), from the top down to level 1, then level 0. Each
@@ -251,6 +262,8 @@ def pull_push_planes(
     n_par = parallel.parts(c, c * (w0.size if full else len(holes)), PARALLEL_FILL)
     if full:
         out = None if n_par == 1 else np.empty_like(p0)
+    elif lib is not None:  # the kernel finds the taps and the weights itself
+        out = p0.copy()
     else:
         out = p0.copy()
         fine, coarse = w0.shape, levels[0].shape[1:]
@@ -268,20 +281,23 @@ def pull_push_planes(
         if n_par == 1 or (q[:c].size < PARALLEL_FILL and not parallel.always())
     ]
     for q in reversed(small):
-        x_top = _blend(q[:c], q[c], _up2(x_top, q.shape[1:]))
+        x_top = _push_level(lib, x_top, q[:c], q[c], q.shape[1:])
     big = levels[: len(levels) - 1 - len(small)]
 
     def push(lo: int, hi: int) -> np.ndarray | None:
         x = x_top[lo:hi]
         for q in reversed(big):
-            x = _blend(q[lo:hi], q[c], _up2(x, q.shape[1:]))
+            x = _push_level(lib, x, q[lo:hi], q[c], q.shape[1:])
         # Level 0: texels of weight 1 are the input, bit for bit; only the others need the coarse
         # level.
         if full:
-            x = _blend(p0[lo:hi], w0, _up2(x, w0.shape))
+            x = _push_level(lib, x, p0[lo:hi], w0, w0.shape)
             if out is None:
                 return x
             out[lo:hi] = x
+            return None
+        if lib is not None:
+            compiled.push_holes(lib, x, holes, w0, out[lo:hi])
             return None
         up = _up_at(x, taps)
         for k in range(lo, hi):
@@ -293,6 +309,14 @@ def pull_push_planes(
         [lambda lo=lo, hi=hi: push(lo, hi) for lo, hi in parallel.bands(c, n_par)]
     )
     return done[0] if out is None else out
+
+
+def _push_level(lib, x: np.ndarray, p: np.ndarray, w: np.ndarray, shape: tuple) -> np.ndarray:
+    """One push step, p + (1 − w)·up(x): x (C, h', w') coarse, p (C, h, w), w (h, w); on the
+    compiled kernel when ``lib`` is not None (the same bits)."""
+    if lib is not None:
+        return compiled.up2_blend(lib, x, p, w, tuple(shape))
+    return _blend(p, w, _up2(x, tuple(shape)))
 
 
 def _up2(x: np.ndarray, shape: tuple[int, int]) -> np.ndarray:

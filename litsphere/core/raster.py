@@ -15,7 +15,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from litsphere.core import parallel
+from litsphere.core import compiled, kernels, parallel
 from litsphere.core.capture import PIECE_INDEX, PlanarTriangle, cross, piece_homographies
 from litsphere.core.images import SourceImage
 from litsphere.core.sampling import sample_planes
@@ -226,6 +226,9 @@ def rasterize_many(
         h, w = (j1 - j0) * k, (i1 - i0) * k
         boxes.append((j0 * k, i0 * k, h, w))
         work.append((slot, index, j0 * k, i0 * k, 0, h, w))
+    lib = kernels.get()
+    if lib is not None:
+        return _rasterize_compiled(lib, prep, items, boxes, work, r, k, filter)
     # The inside tests: big boxes are cut into row bands; the pieces are shared out in order.
     n_par = parallel.parts(len(work) * 2, sum(t[5] * t[6] for t in work), PARALLEL_INSIDE)
     if n_par > 1:
@@ -255,9 +258,8 @@ def rasterize_many(
         for t, f in zip(work, found, strict=True)
         if len(f[0])
     ]
-    out: list[Layer | None] = [None] * len(items)
     if not parts_idx:
-        return out
+        return [None] * len(items)
     # Sub-sample rows and columns on the (R k)² grid of the covered samples, triangle by triangle.
     grow = np.concatenate([f[0] for f in parts_idx])
     gcol = np.concatenate([f[1] for f in parts_idx])
@@ -302,6 +304,14 @@ def rasterize_many(
         ]
     ):
         covered |= part
+    return _cut_layers(boxes, starts, buffer, covered)
+
+
+def _cut_layers(
+    boxes: list, starts: np.ndarray, buffer: np.ndarray, covered: np.ndarray
+) -> list[Layer | None]:
+    """The layers: views of the (4, total) buffer, one box per item (None: nothing covered)."""
+    out: list[Layer | None] = [None] * len(boxes)
     for s_, b in enumerate(boxes):
         if b is None or not covered[s_]:
             continue
@@ -309,6 +319,34 @@ def rasterize_many(
         acc = buffer[:, starts[s_] : starts[s_] + h * w].reshape(4, h, w)
         out[s_] = Layer(j0, i0, acc.transpose(1, 2, 0))
     return out
+
+
+def _rasterize_compiled(
+    lib, prep: Prepared, items: Sequence, boxes: list, work: list, r: int, k: int, filter: str
+) -> list[Layer | None]:
+    """rasterize_many on the compiled kernel (``kernel.c: ls_raster``): the same layers, bit for
+    bit. work: (slot, index, j0, i0, 0, h, w) per item with a box, in sub-samples."""
+    images = {id(img): img for _, img in items}
+    number = {key: n for n, key in enumerate(images)}
+    sizes = np.array([0 if b is None else b[2] * b[3] for b in boxes], dtype=np.intp)
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
+    buffer = np.zeros((4, int(sizes.sum())), dtype=np.float32)
+    if not work:
+        return [None] * len(items)
+    rows = [
+        (t[0], t[1], number[id(items[t[0]][1])], t[2], t[3], t[4], t[5], t[6], int(starts[t[0]]))
+        for t in work
+    ]
+    n_par = parallel.parts(len(rows) * 2, sum(t[5] * t[6] for t in work), compiled.PARALLEL_WORK)
+    table = np.array(compiled.band_rows(rows, n_par), dtype=np.int64).reshape(-1, 9)
+    x, y, _, _ = _axes(r, k)
+    axes = (x, y, *_axes32(r, k))
+    small = prep.size < SMALL_TRIANGLE
+    tol = (-TOL.inside_slack, float(np.float32(-TOL.inside_slack_f32)))
+    hit = compiled.raster(lib, table, prep, small, axes, list(images.values()), filter, tol, buffer)
+    covered = np.zeros(len(items), dtype=bool)
+    covered[table[hit, 0]] = True
+    return _cut_layers(boxes, starts, buffer, covered)
 
 
 def _inside(

@@ -1,0 +1,224 @@
+"""numpy arrays in, the compiled kernels (``kernel.c`` via ``kernels.get()``) out: one wrapper per
+kernel, each the drop-in for a numpy step of raster.py, bake.py, fill.py or blur.py, bit for bit.
+
+Every wrapper takes the library ``lib`` (from ``kernels.get()``, not None) first. Steps big
+enough are cut into row bands or groups run on ``litsphere.core.parallel``'s threads (ctypes
+releases the GIL during a call); the bands write disjoint outputs.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Sequence
+
+import numpy as np
+
+from litsphere.core import parallel
+
+#: Work (texels, any step) from which a kernel call is cut into parts for the threads.
+PARALLEL_WORK = 60_000
+
+
+def _p(a: np.ndarray | None) -> int | None:
+    return None if a is None else a.ctypes.data
+
+
+def _f32(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float32)
+
+
+def raster(
+    lib: ctypes.CDLL,
+    work: np.ndarray,
+    prep,
+    small: np.ndarray,
+    axes: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    images: Sequence,
+    filter: str,
+    tolerances: tuple[float, float],
+    buffer: np.ndarray,
+) -> np.ndarray:
+    """``ls_raster`` over ``work`` (n, 9) int64 rows (see kernel.c), writing ``buffer`` (4, total)
+    float32; returns covered (n,) bool per row. axes: x, y float64, x, y float32 (R k,);
+    images: SourceImage per image number (read through ``premultiplied()``, (H, W, 4)); prep: raster.Prepared; small: (n,) bool, the
+    triangles whose inside test runs in float64."""
+    planes = [np.ascontiguousarray(img.premultiplied(), dtype=np.float32) for img in images]
+    ptr = np.array([p.ctypes.data for p in planes], dtype=np.int64)
+    w = np.array([img.size[0] for img in images], dtype=np.int64)
+    h = np.array([img.size[1] for img in images], dtype=np.int64)
+    opaque = np.array([bool(img.opaque) for img in images], dtype=np.int64)
+    tests64 = np.ascontiguousarray(prep.tests, dtype=np.float64)
+    tests32 = np.ascontiguousarray(prep.tests, dtype=np.float32)
+    corners = np.ascontiguousarray(prep.corners, dtype=np.float64)
+    hom = np.ascontiguousarray(prep.hom, dtype=np.float64)
+    small = np.ascontiguousarray(small, dtype=np.uint8)
+    ax, ay, ax32, ay32 = (np.ascontiguousarray(a) for a in axes)
+    covered = np.zeros(len(work), dtype=np.uint8)
+    total = buffer.shape[1]
+    flt = 1 if filter == "nearest" else 0
+
+    def run(lo: int, hi: int) -> None:
+        part = np.ascontiguousarray(work[lo:hi])
+        out = np.zeros(hi - lo, dtype=np.uint8)
+        scratch = np.empty(2 * int(part[:, 7].max()) + 1, dtype=np.float64)
+        lib.ls_raster(hi - lo, _p(part), _p(tests64), _p(tests32), _p(corners), _p(hom),
+                      _p(small), _p(ax), _p(ay), _p(ax32), _p(ay32), _p(ptr), _p(w), _p(h),
+                      _p(opaque), flt, tolerances[0], tolerances[1], _p(buffer), total, _p(out),
+                      _p(scratch))
+        covered[lo:hi] = out
+
+    sizes = ((work[:, 6] - work[:, 5]) * work[:, 7]).tolist()
+    n_par = parallel.parts(len(work), sum(sizes), PARALLEL_WORK)
+    spans = _spans(sizes, n_par)
+    parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in spans])
+    return covered.astype(bool)
+
+
+def _spans(sizes: list[int], n: int) -> list[tuple[int, int]]:
+    """[0, len(sizes)) cut, in order, into at most n contiguous spans of about equal size."""
+    groups = parallel.groups(list(range(len(sizes))), sizes, n)
+    return [(g[0], g[-1] + 1) for g in groups if g]
+
+
+def band_rows(work: list[tuple], n_par: int, min_rows: int = 8) -> list[tuple]:
+    """The (.., lo, hi, ..) raster work rows with big boxes cut into up to n_par row bands, so
+    that the threads get about equal parts (fields 5 and 6 are the band's rows)."""
+    if n_par <= 1:
+        return work
+    total = sum((t[6] - t[5]) * t[7] for t in work) or 1
+    out = []
+    for t in work:
+        area = (t[6] - t[5]) * t[7]
+        k = min(n_par, max(1, (t[6] - t[5]) // min_rows)) if area * n_par > total else 1
+        for lo, hi in parallel.bands(t[6] - t[5], k):
+            out.append((*t[:5], t[5] + lo, t[5] + hi, *t[7:]))
+    return out
+
+
+def over(lib: ctypes.CDLL, pairs: Sequence[tuple[np.ndarray, np.ndarray]]) -> None:
+    """dst = src 'over' dst in place for (dst, src) pairs of (4, h, w) float32 views."""
+    n = len(pairs)
+    if n == 0:
+        return
+    ptr = np.empty((n, 2), dtype=np.int64)
+    strides = np.empty((n, 6), dtype=np.int64)
+    shape = np.empty((n, 2), dtype=np.int64)
+    for k, (dst, src) in enumerate(pairs):
+        if dst.dtype != np.float32 or src.dtype != np.float32 or dst.shape != src.shape:
+            raise ValueError("over: float32 views of one shape expected")
+        ptr[k] = dst.ctypes.data, src.ctypes.data
+        strides[k, :3] = [s // 4 for s in dst.strides]
+        strides[k, 3:] = [s // 4 for s in src.strides]
+        shape[k] = dst.shape[1:]
+    lib.ls_over(n, _p(ptr), _p(strides), _p(shape))
+
+
+def _rows_ok(a: np.ndarray) -> bool:
+    return a.dtype == np.float32 and a.ndim == 3 and (a.shape[2] <= 1 or a.strides[2] == 4)
+
+
+def reduce2(lib: ctypes.CDLL, g: np.ndarray) -> np.ndarray:
+    """fill._reduce2: (C, h, w) float32 -> (C, ceil(h/2), ceil(w/2)) (axes of length 1 kept)."""
+    if not _rows_ok(g):
+        g = _f32(g)
+    c, h, w = g.shape
+    out = np.empty((c, (h + 1) // 2 if h > 1 else h, (w + 1) // 2 if w > 1 else w), np.float32)
+    sc, sr = g.strides[0] // 4, g.strides[1] // 4
+
+    def run(lo: int, hi: int) -> None:
+        line = np.empty(max(w, 1), dtype=np.float32)
+        lib.ls_reduce2(_p(g), lo, hi, h, w, sc, sr, _p(out), out.strides[0] // 4,
+                       out.strides[1] // 4, _p(line))
+
+    k = parallel.parts(c, g.size, PARALLEL_WORK * 4)
+    parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in parallel.bands(c, k)])
+    return out
+
+
+def clamp(lib: ctypes.CDLL, q: np.ndarray) -> None:
+    """fill._clamp in place: q (C + 1, h, w) float32, contiguous per plane."""
+    if not (q.dtype == np.float32 and q[0].flags.c_contiguous):
+        raise ValueError("clamp: float32 planes, each contiguous, expected")
+    lib.ls_clamp(_p(q), q.shape[0] - 1, q[0].size, q.strides[0] // 4)
+
+
+def up2_blend(
+    lib: ctypes.CDLL, x: np.ndarray, p: np.ndarray, w: np.ndarray, shape: tuple[int, int]
+) -> np.ndarray:
+    """fill._blend(p, w, fill._up2(x, shape)): x (C, hc, wc), p (C, h, w), w (h, w) -> new
+    (C, h, w) float32."""
+    x = _f32(x)
+    if not _rows_ok(p):
+        p = _f32(p)
+    if not (w.dtype == np.float32 and (w.shape[1] <= 1 or w.strides[1] == 4)):
+        w = _f32(w)
+    c, hc, wc = x.shape
+    h, wd = shape
+    out = np.empty((c, h, wd), dtype=np.float32)
+
+    def run(lo: int, hi: int) -> None:
+        scratch = np.empty(max(hc * wd, 1), dtype=np.float32)
+        lib.ls_up2_blend(_p(x), lo, hi, hc, wc, _p(p), p.strides[0] // 4, p.strides[1] // 4,
+                         _p(w), w.strides[0] // 4, _p(out), out.strides[0] // 4,
+                         out.strides[1] // 4, h, wd, _p(scratch))
+
+    k = parallel.parts(c, c * h * wd, PARALLEL_WORK * 2)
+    parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in parallel.bands(c, k)])
+    return out
+
+
+def push_holes(
+    lib: ctypes.CDLL, x: np.ndarray, holes: np.ndarray, w0: np.ndarray, out: np.ndarray
+) -> None:
+    """The push at the holes only: out[c].flat[holes] += (1 − w0) · (fill._up_at(x, taps))[c]
+    with fill._tap_indices' taps, in place. x (C, hc, wc) float32; w0 (H, W) float32; out
+    (C, H, W) float32, each plane contiguous; holes (N,) flat indices."""
+    x = _f32(x)
+    w0 = _f32(w0)
+    hl = np.ascontiguousarray(holes, dtype=np.int64)
+    if not out[0].flags.c_contiguous:
+        raise ValueError("push_holes: contiguous output planes expected")
+    c, hc, wc = x.shape
+    lib.ls_push_holes(_p(x), 0, c, hc, wc, w0.shape[1], len(hl), _p(hl), _p(w0), _p(out),
+                      out.strides[0] // 4)
+
+
+def gaussian_weights(sigma: float, radius: int) -> np.ndarray:
+    """scipy's Gaussian taps for offsets 0..radius (float64), read off its impulse response:
+    the filtered impulse is each weight exactly (one non-zero product, the rest adds zeros)."""
+    from scipy import ndimage
+
+    impulse = np.zeros(2 * radius + 1)
+    impulse[radius] = 1.0
+    resp = ndimage.gaussian_filter1d(impulse, sigma, mode="constant", truncate=4.0)
+    return np.ascontiguousarray(resp[radius:])
+
+
+def gaussian(
+    lib: ctypes.CDLL,
+    img: np.ndarray,
+    sigma: float,
+    radius: int,
+    mult: np.ndarray | None = None,
+    scale: np.ndarray | None = None,
+    rows: tuple[int, int] | None = None,
+) -> np.ndarray:
+    """blur._gaussian(img · mult) · scale (float32 products, as numpy) of (C, H, W) float32
+    planes: new (C, H, W) array, filled only in ``rows`` (all by default)."""
+    if not _rows_ok(img):
+        img = _f32(img)
+    c, h, w = img.shape
+    fw = gaussian_weights(sigma, radius)
+    out = np.zeros((c, h, w), dtype=np.float32) if rows else np.empty((c, h, w), np.float32)
+    lo, hi = rows or (0, h)
+    mult = None if mult is None else _f32(mult)
+    scale = None if scale is None else _f32(scale)
+
+    def run(a: int, b: int) -> None:
+        scratch = np.empty(2 * (w + 2 * radius) + 1, dtype=np.float64)
+        lib.ls_gaussian(_p(img), c, h, w, img.strides[0] // 4, img.strides[1] // 4, _p(mult),
+                        w, _p(fw), radius, _p(out), h * w, w, _p(scale), w, a, b, _p(scratch))
+
+    k = parallel.parts(hi - lo, c * (hi - lo) * w, PARALLEL_WORK)
+    parallel.run_all([lambda a=a, b=b: run(lo + a, lo + b) for a, b in parallel.bands(hi - lo, k)])
+    return out

@@ -1,0 +1,389 @@
+/* The bake's per-texel loops, compiled (litsphere.core.kernels builds and loads this file).
+ *
+ * Every function does, element by element, the very float operations of the numpy code it
+ * replaces, in the same order and the same precision (float32 where numpy uses float32, double
+ * where it uses float64, scipy's double line buffers for the Gaussian), so the results are bit
+ * for bit those of numpy. That needs -ffp-contract=off (no fused multiply-add) and no fast-math;
+ * vectorizing element-wise loops does not change a bit. Arrays are float32 / float64 / int64 with
+ * strides in elements. No function allocates, keeps state or calls back into Python: ctypes
+ * releases the GIL around each call, so two threads can run two bands of one step.
+ */
+#include <math.h>
+#include <stdint.h>
+
+typedef int64_t i64;
+
+/* ------------------------------------------------------------------ sampling (sampling.py) */
+
+/* Premultiplied rgba of one image at pixel position (x, y): sample_planes for one point.
+ * px: (h, w, 4) float32 pixels (SourceImage.premultiplied()); filter 0 bilinear, 1 nearest. */
+static inline void sample(const float *px, i64 w, i64 h, int opaque, int filter, double x,
+                          double y, float out[4]) {
+    if (!(x >= 0.0 && x <= (double)w && y >= 0.0 && y <= (double)h)) { /* NaN: outside */
+        out[0] = out[1] = out[2] = out[3] = 0.0f;
+        return;
+    }
+    if (filter == 1) {
+        i64 i = (i64)x, j = (i64)y;
+        if (i > w - 1) i = w - 1;
+        if (j > h - 1) j = h - 1;
+        const float *p = px + 4 * (j * w + i);
+        for (int c = 0; c < 4; c++) out[c] = p[c];
+        return;
+    }
+    double fx = x - 0.5, fy = y - 0.5;
+    if (!(fx >= 0.0)) fx = 0.0; /* np.maximum(x - 0.5, 0.0) */
+    if (!(fy >= 0.0)) fy = 0.0;
+    i64 i0 = (i64)fx, j0 = (i64)fy;
+    float ax = (float)(fx - (double)i0), ay = (float)(fy - (double)j0);
+    i64 di = i0 < w - 1 ? 4 : 0, dj = j0 < h - 1 ? 4 * w : 0;
+    const float *p0 = px + 4 * (j0 * w + i0), *p2 = p0 + dj;
+    int channels = 4;
+    if (opaque) {
+        out[3] = 1.0f;
+        channels = 3;
+    }
+    for (int c = 0; c < channels; c++) {
+        float top = p0[c];
+        top += ax * (p0[di + c] - top);
+        float bot = p2[c];
+        bot += ax * (p2[di + c] - bot);
+        bot -= top;
+        bot *= ay;
+        bot += top;
+        out[c] = bot;
+    }
+}
+
+/* ------------------------------------------------------------------ raster (raster.py) */
+
+/* The layers of rasterize_many: for each work item (one triangle's box, or a row band of it) the
+ * inside test per sub-sample, then per covered sample the antipode test, the piece, the
+ * homography and the sample, written channel-first into ``buffer`` (4 planes of ``total``).
+ *
+ * work: (n_work, 9) int64 rows: item, triangle, image, box row j0, box column i0 (sub-samples
+ *   on the (R k)² grid), first and last + 1 row of the band (within the box), box width, offset
+ *   of the box in a buffer plane.
+ * tests64, tests32: (n, 3, 4) edge planes (Prepared.tests) in float64 and float32; corners:
+ *   (n, 3, 3); hom: (n, 4, 3, 3); small: (n,) 1 where the inside test runs in float64.
+ * ax, ay: (N,) float64 sub-sample coordinates; ax32, ay32 their float32 copies.
+ * images: n_img addresses of (h, w, 4) float32 pixels, their widths, heights, opaque flags.
+ * covered: (n_work,) set to 1 when the band kept a sample.
+ * scratch: 9 · (widest box) bytes.
+ */
+void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *tests32,
+               const double *corners, const double *hom, const uint8_t *small, const double *ax,
+               const double *ay, const float *ax32, const float *ay32, const i64 *img_ptr,
+               const i64 *img_w, const i64 *img_h, const i64 *img_opaque, int filter,
+               double tol64, float tol32, float *buffer, i64 total, uint8_t *covered,
+               double *scratch) {
+    double *nzrow = scratch;
+    for (i64 k = 0; k < n_work; k++) {
+        const i64 *wk = work + 9 * k;
+        const i64 t = wk[1], im = wk[2], j0 = wk[3], i0 = wk[4], lo = wk[5], hi = wk[6];
+        const i64 bw = wk[7], start = wk[8];
+        const double *T = tests64 + 12 * t;
+        const float *T32 = tests32 + 12 * t;
+        const double *G = corners + 9 * t;
+        const double *H = hom + 36 * t;
+        const float *pix = (const float *)(intptr_t)img_ptr[im];
+        const i64 iw = img_w[im], ih = img_h[im];
+        const int opq = (int)img_opaque[im];
+        const int use64 = small[t] != 0;
+        uint8_t *mask = (uint8_t *)(nzrow + bw);
+        const double *xs = ax + i0;
+        const float *xs32 = ax32 + i0;
+        uint8_t any = 0;
+        for (i64 rr = lo; rr < hi; rr++) {
+            const double y = ay[j0 + rr];
+            const float y32 = ay32[j0 + rr];
+            /* pass 1, branch-free (vectorized): nz and the inside test of the whole box row */
+            if (use64) {
+                for (i64 cc = 0; cc < bw; cc++) {
+                    const double x = xs[cc], r2 = y * y + x * x, m = 1.0 - r2;
+                    const double nz = sqrt(m > 0.0 ? m : 0.0);
+                    double d0 = T[0] * x + T[4] * y, d1 = T[1] * x + T[5] * y;
+                    double d2 = T[2] * x + T[6] * y;
+                    d0 += T[8] * nz;
+                    d1 += T[9] * nz;
+                    d2 += T[10] * nz;
+                    nzrow[cc] = nz;
+                    mask[cc] = (r2 <= 1.0) & (d0 >= tol64) & (d1 >= tol64) & (d2 >= tol64);
+                }
+            } else {
+                for (i64 cc = 0; cc < bw; cc++) {
+                    const double x = xs[cc], r2 = y * y + x * x, m = 1.0 - r2;
+                    const double nz = sqrt(m > 0.0 ? m : 0.0);
+                    const float x32 = xs32[cc], nz32 = (float)nz;
+                    float d0 = T32[0] * x32 + T32[4] * y32, d1 = T32[1] * x32 + T32[5] * y32;
+                    float d2 = T32[2] * x32 + T32[6] * y32;
+                    d0 += T32[8] * nz32;
+                    d1 += T32[9] * nz32;
+                    d2 += T32[10] * nz32;
+                    nzrow[cc] = nz;
+                    mask[cc] = (r2 <= 1.0) & (d0 >= tol32) & (d1 >= tol32) & (d2 >= tol32);
+                }
+            }
+            /* pass 2: the covered samples */
+            float *out = buffer + start + rr * bw;
+            for (i64 cc = 0; cc < bw; cc++) {
+                if (!mask[cc]) continue;
+                const double px = xs[cc], py = y, pz = nzrow[cc];
+                if (pz < 1e-3) { /* the antipodal triangle: only at the very rim */
+                    double s = T[3] * px;
+                    s += T[7] * py;
+                    s += T[11] * pz;
+                    if (s <= 0.0) continue;
+                }
+                any = 1;
+                int piece = 3;
+                for (int c = 2; c >= 0; c--) {
+                    double g = G[c] * px + G[3 + c] * py + G[6 + c] * pz;
+                    if (g > 0.0) piece = c;
+                }
+                const double *P = H + 9 * piece;
+                const double hx = P[0] * px + P[3] * py + P[6] * pz;
+                const double hy = P[1] * px + P[4] * py + P[7] * pz;
+                const double hw = P[2] * px + P[5] * py + P[8] * pz;
+                float rgba[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+                if (hw > 0.0) sample(pix, iw, ih, opq, filter, hx / hw, hy / hw, rgba);
+                for (int c = 0; c < 4; c++) out[c * total + cc] = rgba[c];
+            }
+        }
+        covered[k] = any;
+    }
+}
+
+/* ------------------------------------------------------------------ composite (bake.py) */
+
+/* dst = src 'over' dst for n pairs of (4, h, w) views: dst *= 1 - src[3]; dst += src.
+ * ptr: (n, 2) addresses (dst, src); strides: (n, 6) channel, row, column strides of dst and src
+ * in floats; shape: (n, 2) h, w. */
+void ls_over(i64 n, const i64 *ptr, const i64 *strides, const i64 *shape) {
+    for (i64 k = 0; k < n; k++) {
+        float *dst = (float *)(intptr_t)ptr[2 * k];
+        const float *src = (const float *)(intptr_t)ptr[2 * k + 1];
+        const i64 *s = strides + 6 * k;
+        const i64 h = shape[2 * k], w = shape[2 * k + 1];
+        if (s[2] == 1 && s[5] == 1) { /* contiguous rows: vectorized */
+            for (i64 r = 0; r < h; r++) {
+                const float *sa = src + 3 * s[3] + r * s[4];
+                for (int c = 0; c < 4; c++) {
+                    float *d = dst + c * s[0] + r * s[1];
+                    const float *sc = src + c * s[3] + r * s[4];
+                    for (i64 q = 0; q < w; q++) {
+                        float v = d[q] * (1.0f - sa[q]);
+                        d[q] = v + sc[q];
+                    }
+                }
+            }
+            continue;
+        }
+        for (i64 r = 0; r < h; r++) {
+            const float *sa = src + 3 * s[3] + r * s[4];
+            for (int c = 0; c < 4; c++) {
+                float *d = dst + c * s[0] + r * s[1];
+                const float *sc = src + c * s[3] + r * s[4];
+                for (i64 q = 0; q < w; q++) {
+                    float v = d[q * s[2]] * (1.0f - sa[q * s[5]]);
+                    d[q * s[2]] = v + sc[q * s[5]];
+                }
+            }
+        }
+    }
+}
+
+/* ------------------------------------------------------------------ pull-push (fill.py) */
+
+/* _reduce2 of channels [c0, c1) of src (ch, h, w) with strides (sc, sr) (columns contiguous) into
+ * dst (ch, ceil(h/2), ceil(w/2)) with strides (dc, dr); an axis of length 1 is left as it is.
+ * Rows first (float32 line in ``line``, w floats), then columns: taps (1, 3, 3, 1) / 4. */
+void ls_reduce2(const float *src, i64 c0, i64 c1, i64 h, i64 w, i64 sc, i64 sr, float *dst,
+                i64 dc, i64 dr, float *line) {
+    const float q3 = 0.75f, q1 = 0.25f;
+    const i64 mh = h > 1 ? (h + 1) / 2 : h, mw = w > 1 ? (w + 1) / 2 : w;
+    for (i64 c = c0; c < c1; c++) {
+        for (i64 i = 0; i < mh; i++) {
+            const float *e = src + c * sc + (h > 1 ? 2 * i : i) * sr;
+            const float *row = e;
+            if (h > 1) {
+                for (i64 x = 0; x < w; x++) line[x] = e[x] * q3;
+                if (2 * i + 1 < h)
+                    for (i64 x = 0; x < w; x++) line[x] += e[sr + x] * q3;
+                if (i >= 1)
+                    for (i64 x = 0; x < w; x++) line[x] += e[x - sr] * q1;
+                if (i + 1 < mh)
+                    for (i64 x = 0; x < w; x++) line[x] += e[2 * sr + x] * q1;
+                row = line;
+            }
+            float *out = dst + c * dc + i * dr;
+            if (w == 1) {
+                out[0] = row[0];
+                continue;
+            }
+            for (i64 x = 0; x < mw; x++) {
+                float v = row[2 * x] * q3;
+                if (2 * x + 1 < w) v += row[2 * x + 1] * q3;
+                if (x >= 1) v += row[2 * x - 1] * q1;
+                if (x + 1 < mw) v += row[2 * x + 2] * q1;
+                out[x] = v;
+            }
+        }
+    }
+}
+
+/* _clamp: q (ch + 1, n) with plane stride s; the weight (last plane) at most 1, the colour
+ * scaled with it: factor = min(w, 1) / (w > 0 ? w : 1), every plane times it. */
+void ls_clamp(float *q, i64 ch, i64 n, i64 s) {
+    float *den = q + ch * s;
+    for (i64 i = 0; i < n; i++) {
+        const float d = den[i];
+        const float f = (d > 1.0f ? 1.0f : d) / (d > 0.0f ? d : 1.0f);
+        for (i64 c = 0; c <= ch; c++) q[c * s + i] *= f;
+    }
+}
+
+static inline i64 other_tap(i64 f, i64 m) {
+    i64 o = (f >> 1) - 1 + 2 * (f & 1);
+    return o < 0 ? 0 : (o > m - 1 ? m - 1 : o);
+}
+
+/* _blend(p, wgt, _up2(x, (h, w))) for channels [c0, c1): the bilinear 1:2 expansion of coarse
+ * x (ch, hc, wc) (contiguous; columns first, then rows; an axis already of its length is left)
+ * times 1 − wgt, plus p; p (ch, h, w) strides (pc, pr), wgt (h, w) stride wr, out (ch, h, w)
+ * strides (oc, orow). scratch: hc·w floats. */
+void ls_up2_blend(const float *x, i64 c0, i64 c1, i64 hc, i64 wc, const float *p, i64 pc, i64 pr,
+                  const float *wgt, i64 wr, float *out, i64 oc, i64 orow, i64 h, i64 w,
+                  float *scratch) {
+    const float q3 = 0.75f, q1 = 0.25f;
+    for (i64 c = c0; c < c1; c++) {
+        const float *xc = x + c * hc * wc;
+        const float *cols = xc; /* (hc, w) after the column expansion */
+        if (wc != w) {
+            for (i64 r = 0; r < hc; r++) {
+                const float *a = xc + r * wc;
+                float *o = scratch + r * w;
+                for (i64 f = 0; f < w; f++) {
+                    float v = a[f >> 1] * q3;
+                    v += a[other_tap(f, wc)] * q1;
+                    o[f] = v;
+                }
+            }
+            cols = scratch;
+        }
+        for (i64 r = 0; r < h; r++) {
+            const float *pw = wgt + r * wr;
+            const float *pp = p + c * pc + r * pr;
+            float *o = out + c * oc + r * orow;
+            if (hc != h) {
+                const float *a = cols + (r >> 1) * w, *b = cols + other_tap(r, hc) * w;
+                for (i64 f = 0; f < w; f++) {
+                    float v = a[f] * q3;
+                    v += b[f] * q1;
+                    v *= 1.0f - pw[f];
+                    o[f] = v + pp[f];
+                }
+            } else {
+                const float *a = cols + r * w;
+                for (i64 f = 0; f < w; f++) {
+                    float v = a[f] * (1.0f - pw[f]);
+                    o[f] = v + pp[f];
+                }
+            }
+        }
+    }
+}
+
+static inline i64 tap_near(i64 f, i64 m) { return (f >> 1) < m - 1 ? (f >> 1) : m - 1; }
+
+static inline i64 tap_other(i64 near, i64 f, i64 m) {
+    i64 o = near - 1 + 2 * (f & 1);
+    return o < 0 ? 0 : (o > m - 1 ? m - 1 : o);
+}
+
+/* The push at n holes only (_tap_indices, _up_at and the hole update): for channels [c0, c1)
+ * of coarse x (ch, hc, wc) and of out (ch, plane stride os), with w0 the fine (·, wf) weight,
+ * out[c][hole] += (1 − w0[hole]) · up, where up is the bilinear expansion at the hole from its
+ * four coarse taps. holes: n flat indices into the fine (hf, wf) level. */
+void ls_push_holes(const float *x, i64 c0, i64 c1, i64 hc, i64 wc, i64 wf, i64 n,
+                   const i64 *holes, const float *w0, float *out, i64 os) {
+    const float q3 = 0.75f, q1 = 0.25f;
+    for (i64 k = 0; k < n; k++) {
+        const i64 hole = holes[k], j = hole / wf, i = hole % wf;
+        const i64 jn = tap_near(j, hc), jo = tap_other(jn, j, hc);
+        const i64 in = tap_near(i, wc), io = tap_other(in, i, wc);
+        const i64 t0 = jn * wc + in, t1 = jn * wc + io, t2 = jo * wc + in, t3 = jo * wc + io;
+        const float keep = 1.0f - w0[hole];
+        for (i64 c = c0; c < c1; c++) {
+            const float *xc = x + c * hc * wc;
+            float near = xc[t0] * q3;
+            near += xc[t1] * q1;
+            float oth = xc[t2] * q3;
+            oth += xc[t3] * q1;
+            near *= q3;
+            oth *= q1;
+            near += oth;
+            float *o = out + c * os;
+            o[hole] = o[hole] + keep * near;
+        }
+    }
+}
+
+/* ------------------------------------------------------------------ Gaussian (blur.py) */
+
+/* scipy.ndimage.gaussian_filter(img, (0, σ, σ), mode="constant") for output rows [lo, hi):
+ * the vertical pass then the horizontal one, each as scipy's correlate1d with a symmetric
+ * kernel: double line buffers, out = in[0]·f[0], then += (in[−d] + in[d])·f[d] for
+ * d = r .. 1, rounded to float32 after each pass. img (ch, h, w) strides (sc, sr); mult: if not
+ * NULL, (h, w) stride mr, the input is img·mult (float32) first; out (ch, h, w) strides
+ * (oc, orow), times oscale (h, w) stride osr after the rounding when not NULL.
+ * fw: r + 1 weights, fw[d] for offset ±d. scratch: 2·(w + 2r) doubles + w floats. */
+void ls_gaussian(const float *img, i64 ch, i64 h, i64 w, i64 sc, i64 sr, const float *mult,
+                 i64 mr, const double *fw, i64 r, float *out, i64 oc, i64 orow,
+                 const float *oscale, i64 osr, i64 lo, i64 hi, double *scratch) {
+    double *acc = scratch;          /* w */
+    double *line = scratch + w + 2 * r; /* w + 2r, zero-padded */
+    for (i64 i = 0; i < r; i++) line[i] = line[r + w + i] = 0.0;
+    double *lc = line + r;
+    for (i64 c = 0; c < ch; c++) {
+        const float *ic = img + c * sc;
+        for (i64 row = lo; row < hi; row++) {
+            /* vertical pass at this row, in double, rounded to float32 into lc (as double) */
+            const float *a0 = ic + row * sr;
+            if (mult) {
+                const float *m0 = mult + row * mr;
+                for (i64 x = 0; x < w; x++) acc[x] = (double)(a0[x] * m0[x]) * fw[0];
+            } else {
+                for (i64 x = 0; x < w; x++) acc[x] = (double)a0[x] * fw[0];
+            }
+            for (i64 d = r; d >= 1; d--) {
+                const double f = fw[d];
+                const i64 up = row - d, dn = row + d;
+                const float *au = up >= 0 ? ic + up * sr : 0;
+                const float *ad = dn < h ? ic + dn * sr : 0;
+                const float *mu = (mult && up >= 0) ? mult + up * mr : 0;
+                const float *md = (mult && dn < h) ? mult + dn * mr : 0;
+                for (i64 x = 0; x < w; x++) {
+                    double u = 0.0, v = 0.0;
+                    if (au) u = mult ? (double)(au[x] * mu[x]) : (double)au[x];
+                    if (ad) v = mult ? (double)(ad[x] * md[x]) : (double)ad[x];
+                    acc[x] += (u + v) * f;
+                }
+            }
+            for (i64 x = 0; x < w; x++) lc[x] = (double)(float)acc[x];
+            /* horizontal pass */
+            for (i64 x = 0; x < w; x++) acc[x] = lc[x] * fw[0];
+            for (i64 d = r; d >= 1; d--) {
+                const double f = fw[d];
+                for (i64 x = 0; x < w; x++) acc[x] += (lc[x - d] + lc[x + d]) * f;
+            }
+            float *o = out + c * oc + row * orow;
+            if (oscale) {
+                const float *s = oscale + row * osr;
+                for (i64 x = 0; x < w; x++) o[x] = (float)acc[x] * s[x];
+            } else {
+                for (i64 x = 0; x < w; x++) o[x] = (float)acc[x];
+            }
+        }
+    }
+}
