@@ -11,9 +11,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from core_helpers import ramp_image
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
+from test_core_incremental import apply_edit, assert_same, demo_skin, edits, holey_sphere
 
 from litsphere.core import kernels, parallel, synthetic
 from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere, prepare
@@ -21,9 +23,6 @@ from litsphere.core.blur import BlurCache, _gaussian, disk_blur_planes, gaussian
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.fill import PullPushCache, pull_push_planes
 from litsphere.core.raster import rasterize_many
-
-from core_helpers import ramp_image
-from test_core_incremental import apply_edit, assert_same, demo_skin, edits, holey_sphere
 
 
 @pytest.fixture(scope="module", autouse=True)
