@@ -50,12 +50,57 @@ def _stem(project: Path) -> str:
     return project.stem
 
 
+#: What the numpy bake costs per texel (ms, this 2-core machine, quiet): the raster, composite
+#: and fill per sub-sample, the blur per texel. Only used to decide what pays.
+NUMPY_MS_PER_SAMPLE = 1.2e-4
+NUMPY_BLUR_MS_PER_TEXEL = 0.8e-4
+#: Predicted numpy time from which building the kernels (0.3-3 s, once per machine) pays off in
+#: this very run; from which a GL context and the CPU/GPU trial (about 0.5 s) do.
+BUILD_PAYS_MS = 3000.0
+TRIAL_PAYS_MS = 5000.0
+
+
+def predicted_numpy_ms(jobs: list[tuple[int, int, float]]) -> float:
+    """jobs: (resolution, supersample, blur) per sphere -> predicted numpy bake time, ms."""
+    return sum(
+        r * r * (k * k * NUMPY_MS_PER_SAMPLE + (NUMPY_BLUR_MS_PER_TEXEL if blur > 0 else 0.0))
+        for r, k, blur in jobs
+    )
+
+
+def choose_bake(predicted_ms: float):
+    """(bake function (sphere, images, settings) -> BakeResult, label): the GPU bake when a
+    remembered (or, for a long bake, a new) trial chose it, else the CPU bake on the compiled
+    kernels when they are built (or building pays), else numpy. A one-shot bake of a small
+    project pays for none of this: it loads a built library (about 1 ms) and reads one file."""
+    from litsphere.core import kernels
+    from litsphere.core.bake import bake_sphere
+    from litsphere.render import bake_choice
+
+    if kernels.get() is None and predicted_ms > BUILD_PAYS_MS:
+        kernels.ensure()
+    if bake_choice.any_gpu_wins() or predicted_ms > TRIAL_PAYS_MS:
+        try:
+            from litsphere.render.context import create_headless_context
+            from litsphere.render.gpu_bake import gpu_bake
+
+            ctx = create_headless_context()
+            choice = bake_choice.choose(
+                bake_choice.renderer_of(ctx), lambda: bake_choice.run_trial(ctx)
+            )
+        except Exception:  # noqa: BLE001 - no GL here: the CPU bakes
+            choice = None
+        if choice is not None and choice.use_gpu:
+            return (lambda sphere, images, st: gpu_bake(sphere, images, st, ctx=ctx)), "GPU"
+    return bake_sphere, kernels.label()
+
+
 def run(args: argparse.Namespace) -> int:
     import warnings
 
     import numpy as np
 
-    from litsphere.core.bake import MAX_SUBSAMPLE_GRID, BakeSettings, bake_sphere
+    from litsphere.core.bake import MAX_SUBSAMPLE_GRID, BakeSettings
     from litsphere.core.images import save_png
     from litsphere.core.project import Project
     from litsphere.errors import DegenerateWarning
@@ -102,6 +147,11 @@ def run(args: argparse.Namespace) -> int:
         folder.mkdir(parents=True, exist_ok=True)
         targets = {n: folder / f"{n}.png" for n in names}
     images = project.source_images({p.image for n in names for p in project.spheres[n].planar})
+    jobs = [
+        (args.resolution or project.spheres[n].resolution, args.supersample, project.spheres[n].blur)
+        for n in names
+    ]
+    bake, path = choose_bake(predicted_numpy_ms(jobs))
     for n in names:
         sphere = project.spheres[n]
         res = args.resolution or sphere.resolution
@@ -115,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
         )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DegenerateWarning)
-            result = bake_sphere(sphere, images, settings)
+            result = bake(sphere, images, settings)
         for msg in result.warnings:
             print(f"warning: {project_path}: {msg}", file=sys.stderr)
         alpha = result.coverage if sphere.fill == "none" else None
@@ -127,6 +177,6 @@ def run(args: argparse.Namespace) -> int:
             cov = float((result.coverage > 0).mean())
             print(
                 f"{n}: {settings.resolution}x{settings.resolution}, {len(sphere.spherical) - len(result.skipped)} triangles, "
-                f"{cov:.0%} of the square covered -> {targets[n]}"
+                f"{cov:.0%} of the square covered -> {targets[n]} (bake: {path})"
             )
     return 0

@@ -3,12 +3,14 @@
  * Every function does, element by element, the very float operations of the numpy code it
  * replaces, in the same order and the same precision (float32 where numpy uses float32, double
  * where it uses float64, scipy's double line buffers for the Gaussian), so the results are bit
- * for bit those of numpy. That needs -ffp-contract=off (no fused multiply-add) and no fast-math;
+ * for bit those of numpy. That needs -ffp-contract=off (no fused multiply-add) and no fast-math
+ * (-fno-trapping-math only lets comparisons be vectorized: no result changes);
  * vectorizing element-wise loops does not change a bit. Arrays are float32 / float64 / int64 with
  * strides in elements. No function allocates, keeps state or calls back into Python: ctypes
  * releases the GIL around each call, so two threads can run two bands of one step.
  */
 #include <math.h>
+#include <string.h>
 #include <stdint.h>
 
 typedef int64_t i64;
@@ -68,7 +70,8 @@ static inline void sample(const float *px, i64 w, i64 h, int opaque, int filter,
  *   (n, 3, 3); hom: (n, 4, 3, 3); small: (n,) 1 where the inside test runs in float64.
  * ax, ay: (N,) float64 sub-sample coordinates; ax32, ay32 their float32 copies.
  * images: n_img addresses of (h, w, 4) float32 pixels, their widths, heights, opaque flags.
- * covered: (n_work,) set to 1 when the band kept a sample.
+ * covered: (n_work,) set to 1 when the band kept a sample. Every texel of the bands is written
+ *   (0 where nothing is covered), so ``buffer`` need not be zeroed.
  * scratch: 9 · (widest box) bytes.
  */
 void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *tests32,
@@ -108,7 +111,11 @@ void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *
                     d1 += T[9] * nz;
                     d2 += T[10] * nz;
                     nzrow[cc] = nz;
-                    mask[cc] = (r2 <= 1.0) & (d0 >= tol64) & (d1 >= tol64) & (d2 >= tol64);
+                    int ok = r2 <= 1.0;
+                    ok &= d0 >= tol64;
+                    ok &= d1 >= tol64;
+                    ok &= d2 >= tol64;
+                    mask[cc] = (uint8_t)ok;
                 }
             } else {
                 for (i64 cc = 0; cc < bw; cc++) {
@@ -121,11 +128,16 @@ void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *
                     d1 += T32[9] * nz32;
                     d2 += T32[10] * nz32;
                     nzrow[cc] = nz;
-                    mask[cc] = (r2 <= 1.0) & (d0 >= tol32) & (d1 >= tol32) & (d2 >= tol32);
+                    int ok = r2 <= 1.0;
+                    ok &= d0 >= tol32;
+                    ok &= d1 >= tol32;
+                    ok &= d2 >= tol32;
+                    mask[cc] = (uint8_t)ok;
                 }
             }
-            /* pass 2: the covered samples */
+            /* pass 2: the covered samples (the row is zeroed first, while it is in cache) */
             float *out = buffer + start + rr * bw;
+            for (int c = 0; c < 4; c++) memset(out + c * total, 0, (size_t)bw * sizeof(float));
             for (i64 cc = 0; cc < bw; cc++) {
                 if (!mask[cc]) continue;
                 const double px = xs[cc], py = y, pz = nzrow[cc];
@@ -361,13 +373,27 @@ void ls_gaussian(const float *img, i64 ch, i64 h, i64 w, i64 sc, i64 sr, const f
                 const i64 up = row - d, dn = row + d;
                 const float *au = up >= 0 ? ic + up * sr : 0;
                 const float *ad = dn < h ? ic + dn * sr : 0;
-                const float *mu = (mult && up >= 0) ? mult + up * mr : 0;
-                const float *md = (mult && dn < h) ? mult + dn * mr : 0;
-                for (i64 x = 0; x < w; x++) {
-                    double u = 0.0, v = 0.0;
-                    if (au) u = mult ? (double)(au[x] * mu[x]) : (double)au[x];
-                    if (ad) v = mult ? (double)(ad[x] * md[x]) : (double)ad[x];
-                    acc[x] += (u + v) * f;
+                /* the terms beyond the edges are zeros: (0 + v) = v exactly */
+                if (mult) {
+                    const float *mu = au ? mult + up * mr : 0, *md = ad ? mult + dn * mr : 0;
+                    if (au && ad)
+                        for (i64 x = 0; x < w; x++)
+                            acc[x] += ((double)(au[x] * mu[x]) + (double)(ad[x] * md[x])) * f;
+                    else if (au)
+                        for (i64 x = 0; x < w; x++) acc[x] += ((double)(au[x] * mu[x]) + 0.0) * f;
+                    else if (ad)
+                        for (i64 x = 0; x < w; x++) acc[x] += (0.0 + (double)(ad[x] * md[x])) * f;
+                    else
+                        for (i64 x = 0; x < w; x++) acc[x] += (0.0 + 0.0) * f;
+                } else {
+                    if (au && ad)
+                        for (i64 x = 0; x < w; x++) acc[x] += ((double)au[x] + (double)ad[x]) * f;
+                    else if (au)
+                        for (i64 x = 0; x < w; x++) acc[x] += ((double)au[x] + 0.0) * f;
+                    else if (ad)
+                        for (i64 x = 0; x < w; x++) acc[x] += (0.0 + (double)ad[x]) * f;
+                    else
+                        for (i64 x = 0; x < w; x++) acc[x] += (0.0 + 0.0) * f;
                 }
             }
             for (i64 x = 0; x < w; x++) lc[x] = (double)(float)acc[x];

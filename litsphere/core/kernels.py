@@ -33,14 +33,15 @@ from pathlib import Path
 SOURCE = Path(__file__).with_name("kernel.c")
 #: No fused multiply-add and no fast-math (bit-identity with numpy); -march=native is safe
 #: because the library is built on, and named after, the machine that runs it.
-FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared",
-         "-std=c99")
+FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fno-math-errno", "-fno-trapping-math",
+         "-fPIC", "-shared", "-std=c99")
 FALLBACK_FLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared", "-std=c99")
 MODES = ("auto", "numpy", "compiled")
 #: Seconds a build may take before it is given up.
 BUILD_TIMEOUT_S = 120.0
 
-_lock = threading.Lock()
+_lock = threading.Lock()  # held only for moments: get() never waits on a build
+_build_lock = threading.Lock()  # one build at a time
 _lib: ctypes.CDLL | None = None
 _tried_load = False  # get() looked in the cache once (found nothing or something broken)
 _failure: str | None = None  # why ensure() could not build (then the numpy code runs)
@@ -154,13 +155,15 @@ def get() -> ctypes.CDLL | None:
         return _lib
     if m == "compiled":
         return ensure()
-    if not _tried_load:
-        with _lock:
+    if not _tried_load and _lock.acquire(blocking=False):  # busy: whatever is ready (nothing)
+        try:
             if _lib is None and not _tried_load:
                 path = _cached_path()
                 if path is not None and path.is_file():
                     _lib = _open(path)
                 _tried_load = True
+        finally:
+            _lock.release()
     return _lib
 
 
@@ -200,32 +203,41 @@ def ensure() -> ctypes.CDLL | None:
     global _lib, _failure, _tried_load
     if _lib is not None:
         return _lib
-    with _lock:
+    with _build_lock:
         if _lib is not None or _failure is not None:
             return _lib
-        cc = _compiler()
-        if cc is None:
-            _failure = "no C compiler (cc, gcc or clang) found"
-            return None
-        path = cache_dir() / "kernels" / library_name(cc, FLAGS)
-        lib = _open(path) if path.is_file() else None
-        why = None
-        if lib is None:
-            try:
-                why = _build(cc, path)
-            except OSError as exc:  # the cache cannot be written: build in a private folder
-                why = f"cache {path.parent}: {exc.strerror or exc}"
-            if why is None:
-                lib = _open(path)
-                why = None if lib is not None else f"{path}: cannot be loaded"
-        if lib is None:
-            private = Path(tempfile.mkdtemp(prefix="litsphere-kernel-")) / path.name
-            retry = _build(cc, private)
-            lib = _open(private) if retry is None else None
-            if lib is None:
-                _failure = retry or why or "the built library cannot be loaded"
-        _lib, _tried_load = lib, True
+        lib, failure = _load_or_build()
+        with _lock:
+            _lib, _failure, _tried_load = lib, failure, True
         return _lib
+
+
+def _load_or_build() -> tuple[ctypes.CDLL | None, str | None]:
+    """(library, None) or (None, why not): the cached library, else built into the cache, else
+    (the cache cannot be written, or its file cannot be loaded) built into a private folder."""
+    cc = _compiler()
+    if cc is None:
+        return None, "no C compiler (cc, gcc or clang) found"
+    path = cache_dir() / "kernels" / library_name(cc, FLAGS)
+    lib = _open(path) if path.is_file() else None
+    if lib is not None:
+        return lib, None
+    try:
+        why = _build(cc, path)
+    except OSError as exc:  # the cache cannot be written
+        why = f"cache {path.parent}: {exc.strerror or exc}"
+    if why is None:
+        lib = _open(path)
+        if lib is not None:
+            return lib, None
+        why = f"{path}: cannot be loaded"
+    try:
+        private = Path(tempfile.mkdtemp(prefix="litsphere-kernel-")) / path.name
+        retry = _build(cc, private)
+    except OSError as exc:
+        return None, f"{why}; temporary folder: {exc.strerror or exc}"
+    lib = _open(private) if retry is None else None
+    return (lib, None) if lib is not None else (None, retry or why)
 
 
 def warm_async() -> threading.Thread:
@@ -233,10 +245,24 @@ def warm_async() -> threading.Thread:
     subprocess, so the caller's frames do not wait on it."""
     global _warm
     with _lock:
-        if _warm is None:
+        if _warm is None and mode() == "numpy":
+            _warm = threading.Thread(target=lambda: None, name="litsphere-kernel-warm")
+            _warm.start()  # nothing to warm: the kernels are off
+        elif _warm is None:
             _warm = threading.Thread(target=ensure, name="litsphere-kernel-warm", daemon=True)
             _warm.start()
         return _warm
+
+
+def settled() -> bool:
+    """Whether the bake path is decided for this process: the kernels are loaded, cannot be had,
+    or are off (the GPU trial waits for this, so that it times the CPU path that will bake)."""
+    return mode() == "numpy" or _lib is not None or _failure is not None
+
+
+def label() -> str:
+    """A word for the status bar: 'kernels' when the compiled kernels bake, else 'numpy'."""
+    return "kernels" if mode() != "numpy" and _lib is not None else "numpy"
 
 
 def status() -> str:
@@ -253,5 +279,5 @@ def status() -> str:
 def _reset_for_tests() -> None:
     """Forget the loaded library and any failure (tests of the cache handling)."""
     global _lib, _tried_load, _failure, _warm
-    with _lock:
+    with _build_lock, _lock:
         _lib, _tried_load, _failure, _warm = None, False, None, None

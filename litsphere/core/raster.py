@@ -330,9 +330,9 @@ def _rasterize_compiled(
     number = {key: n for n, key in enumerate(images)}
     sizes = np.array([0 if b is None else b[2] * b[3] for b in boxes], dtype=np.intp)
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
-    buffer = np.zeros((4, int(sizes.sum())), dtype=np.float32)
     if not work:
         return [None] * len(items)
+    buffer = np.empty((4, int(sizes.sum())), dtype=np.float32)  # the kernel writes every texel
     rows = [
         (t[0], t[1], number[id(items[t[0]][1])], t[2], t[3], t[4], t[5], t[6], int(starts[t[0]]))
         for t in work

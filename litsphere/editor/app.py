@@ -200,6 +200,7 @@ class App:
 
             self.gpu = Gpu()
             self._install_glfw_callbacks()
+        self.guard(self.baking.choose_bake, self.gpu.ctx)  # once: CPU or GPU bake
         while self.drops:
             self.guard(files.handle_drop, self, self.drops.pop(0))
         files.poll_native(self)

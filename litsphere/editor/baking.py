@@ -9,6 +9,8 @@ from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 
+from litsphere.core import kernels
+
 
 class Baking:
     """One IncrementalBaker per sphere; a sphere is re-baked only when its JSON or knobs change.
@@ -43,7 +45,7 @@ class Baking:
     #: drag frames have been measured.
     DRAG_EXTRA_MS = 5.0
 
-    def __init__(self, asynchronous: bool = True):
+    def __init__(self, asynchronous: bool = True, warm: bool = True):
         self.other_ms = 15.0  # what a drag frame costs besides the bake (see note_frame)
         self._frames: dict[bool, list[float]] = {False: [], True: []}
         self.drag_levels: dict[str, int] = {}  # auto mode: the drag resolution of each sphere
@@ -66,6 +68,15 @@ class Baking:
         self._job: tuple[Future, str, str, tuple, int] | None = None
         self._generation: dict[str, int] = {}  # bumped by every synchronous bake of a sphere
         self._unreported: list[str] = []  # spheres re-baked outside update() (exact_rgb)
+        # The compiled kernels are built or loaded in a background thread (a compile runs in a
+        # subprocess: no frame waits on it); bakes use them from the frame they are ready in.
+        self._path = kernels.label()
+        #: The CPU-or-GPU decision (render.bake_choice), made once the CPU path is settled.
+        self.choice = None
+        #: With the GPU chosen: fn(sphere, images, settings) -> BakeResult, run synchronously.
+        self.gpu_bake = None
+        if warm:
+            kernels.warm_async()
 
     @property
     def busy(self) -> bool:
@@ -125,6 +136,7 @@ class Baking:
                 and name_set(state) == set(self.results) | set(self.failed)):
             return list(dict.fromkeys(changed))
         self.revision = state.revision
+        self._note_path()
         for name, sphere in state.project.spheres.items():
             self._update_sphere(state, images, name, sphere, changed)
         for name in list(self.results):
@@ -187,9 +199,13 @@ class Baking:
         baker = self.bakers.get(slot)
         if baker is None:
             baker = self.bakers[slot] = IncrementalBaker(images)
+        if self.gpu_bake is not None:  # the GPU bakes on this (the GL) thread, from scratch
+            gpu = self.gpu_bake
+            baker = _Whole(lambda sphere, st: gpu(sphere, images, st))
         shown = self.keys.get(name)
         after_drag = not dragged and shown is not None and shown[2] and name in self.results
-        if after_drag and self.asynchronous and self._job is None and not synchronous:
+        if (after_drag and self.asynchronous and self._job is None and not synchronous
+                and self.gpu_bake is None):
             if self._pool is None:
                 self._pool = ThreadPoolExecutor(1, thread_name_prefix="litsphere-bake")
             job = self._pool.submit(_bake, baker, copy.deepcopy(sphere), settings)
@@ -204,6 +220,40 @@ class Baking:
         changed.append(name)
         if dragged and state.view.drag_resolution < 0:
             self._adapt(name, sphere, lod or sphere.resolution, ms)
+
+    @property
+    def path(self) -> str:
+        """What bakes now: 'GPU', 'kernels' (compiled) or 'numpy' (shown in the status bar)."""
+        return "GPU" if self.gpu_bake is not None else kernels.label()
+
+    def choose_bake(self, ctx, trial=None) -> None:
+        """Once the CPU path is settled (the kernels loaded, or not to be had): take the GPU bake
+        if it measured faster here (``render.bake_choice``: remembered per GL renderer, else a
+        short trial on ``ctx`` on this thread, about 0.1 s once). trial: () -> (cpu ms, gpu ms),
+        for tests."""
+        if self.choice is not None or not kernels.settled():
+            return
+        from litsphere.render import bake_choice
+
+        run = trial or (lambda: bake_choice.run_trial(ctx))
+        self.choice = bake_choice.choose(bake_choice.renderer_of(ctx), run)
+        if trial is None and self.choice.measured:
+            ctx.screen.use()  # the trial bound its own framebuffers
+        if self.choice.use_gpu:
+            from litsphere.render.gpu_bake import gpu_bake
+
+            self.gpu_bake = lambda sphere, images, st: gpu_bake(sphere, images, st, ctx=ctx)
+            self.level_ms.clear()
+            self.exact_ms.clear()
+
+    def _note_path(self) -> None:
+        """When the kernels come in, the bake times measured so far are stale: auto mode
+        learns the drag levels again (it then reaches the finer ones)."""
+        path = kernels.label()
+        if path != self._path:
+            self._path = path
+            self.level_ms.clear()
+            self.exact_ms.clear()
 
     # ------------------------------------------------------------------ drag resolution
     def note_frame(self, frame_ms: float, bake_ms: float, dragging: bool) -> None:
@@ -293,6 +343,13 @@ class Baking:
     def rgb(self, name: str) -> np.ndarray | None:
         result = self.results.get(name)
         return None if result is None else result.rgb
+
+
+class _Whole:
+    """A bake function with IncrementalBaker's ``bake(sphere, settings)`` (the GPU bake)."""
+
+    def __init__(self, fn):
+        self.bake = fn
 
 
 def _bake(baker, sphere, settings) -> tuple[object, Exception | None, float]:

@@ -1,0 +1,184 @@
+"""CPU or GPU bake (render.bake_choice), driven by faked trial timings: the faster one is chosen,
+remembered per GL renderer and CPU path, re-measured when the cache is unreadable, and used by
+the editor's Baking and by `litsphere bake`; the editor warms the kernels without waiting."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+
+import numpy as np
+import pytest
+from editor_helpers import DEMO
+
+from litsphere.cli import bake as cli_bake
+from litsphere.core import kernels, synthetic
+from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core.project import Project
+from litsphere.editor.baking import Baking
+from litsphere.editor.imagecache import ImageCache
+from litsphere.editor.state import EditorState
+from litsphere.render import bake_choice
+
+
+@pytest.fixture
+def cache(monkeypatch, tmp_path):
+    monkeypatch.setenv("LITSPHERE_CACHE_DIR", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+class Trial:
+    """A fake trial returning fixed (cpu ms, gpu ms), counting its calls."""
+
+    def __init__(self, cpu: float, gpu: float):
+        self.timings, self.calls = (cpu, gpu), 0
+
+    def __call__(self) -> tuple[float, float]:
+        self.calls += 1
+        return self.timings
+
+
+def test_the_faster_bake_is_chosen_and_remembered_per_renderer(cache):
+    fast_gpu = Trial(cpu=30.0, gpu=5.0)
+    choice = bake_choice.choose("NVIDIA RTX", fast_gpu)
+    assert choice.use_gpu and choice.measured and choice.label == "GPU"
+    again = bake_choice.choose("NVIDIA RTX", fast_gpu)  # read back, not measured again
+    assert fast_gpu.calls == 1 and again.use_gpu and not again.measured
+    assert (again.cpu_ms, again.gpu_ms) == (30.0, 5.0)
+    slow_gpu = Trial(cpu=10.0, gpu=35.0)
+    llvmpipe = bake_choice.choose("llvmpipe (LLVM 15.0.6, 256 bits)", slow_gpu)
+    assert not llvmpipe.use_gpu and llvmpipe.label == kernels.label() and slow_gpu.calls == 1
+    assert bake_choice.any_gpu_wins()
+    saved = json.loads((cache / bake_choice.FILE).read_text())
+    assert len(saved) == 2
+
+
+def test_a_tie_keeps_the_cpu(cache):
+    assert not bake_choice.choose("tie", Trial(cpu=10.0, gpu=9.5)).use_gpu
+    assert bake_choice.choose("gpu by far", Trial(cpu=10.0, gpu=8.0)).use_gpu
+
+
+def test_the_cpu_path_is_part_of_the_key(cache):
+    with kernels.using("numpy"):
+        bake_choice.choose("GPU X", Trial(cpu=40.0, gpu=10.0))
+        assert bake_choice.remembered("GPU X", "numpy").use_gpu
+    assert bake_choice.remembered("GPU X", "kernels") is None
+
+
+@pytest.mark.parametrize("content", [b"{not json", b"[1, 2]", b'{"GPU X | cpu: numpy": 7}'])
+def test_an_unreadable_cache_is_measured_again(cache, content):
+    cache.mkdir(parents=True)
+    (cache / bake_choice.FILE).write_bytes(content)
+    trial = Trial(cpu=10.0, gpu=3.0)
+    with kernels.using("numpy"):
+        assert bake_choice.choose("GPU X", trial).use_gpu
+        assert trial.calls == 1
+        assert bake_choice.remembered("GPU X").use_gpu  # and written over
+
+
+def test_an_unwritable_cache_still_chooses(cache):
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    cache.write_text("a file where the cache folder should be")
+    trial = Trial(cpu=10.0, gpu=3.0)
+    assert bake_choice.choose("GPU X", trial).use_gpu
+    assert bake_choice.choose("GPU X", trial).use_gpu and trial.calls == 2  # not remembered
+
+
+def test_the_editor_uses_the_chosen_bake_and_says_so(cache, monkeypatch):
+    from litsphere.render import gpu_bake as gpu_module
+
+    calls = []
+
+    def fake_gpu_bake(sphere, images, settings=None, *, ctx=None):
+        calls.append(ctx)
+        return bake_sphere(sphere, images, settings)
+
+    monkeypatch.setattr(gpu_module, "gpu_bake", fake_gpu_bake)
+    monkeypatch.setattr(bake_choice, "renderer_of", lambda ctx: f"renderer of {ctx}")
+    with kernels.using("numpy"):
+        baking = Baking(warm=False)
+        assert baking.path == "numpy"
+        baking.choose_bake("the ctx", trial=Trial(cpu=30.0, gpu=5.0))
+        assert baking.path == "GPU" and baking.choice.use_gpu
+        project = Project.load(DEMO / "demo.litsphere.json")
+        for sphere in project.spheres.values():
+            sphere.resolution = 64
+        state = EditorState(project)
+        images = ImageCache().get(project, lambda msg: pytest.fail(msg))
+        changed = baking.update(state, images)
+        assert sorted(changed) == sorted(project.spheres) and len(calls) == len(changed)
+        assert set(calls) == {"the ctx"}
+        for name, sphere in project.spheres.items():
+            want = bake_sphere(sphere, images, BakeSettings.for_sphere(sphere, supersample=1))
+            assert np.array_equal(baking.rgb(name), want.rgb)
+        other = Baking(warm=False)
+        other.choose_bake("ctx", trial=Trial(cpu=5.0, gpu=30.0))
+        assert other.path == "numpy" and other.gpu_bake is None
+
+
+def test_the_choice_waits_for_the_cpu_path(cache, monkeypatch):
+    monkeypatch.setattr(kernels, "settled", lambda: False)
+    baking = Baking(warm=False)
+    trial = Trial(cpu=30.0, gpu=5.0)
+    baking.choose_bake("ctx", trial=trial)
+    assert baking.choice is None and trial.calls == 0
+
+
+def test_the_editor_warms_the_kernels_in_the_background(cache, monkeypatch):
+    """Baking() returns at once while the kernels build; bakes run (on numpy) meanwhile."""
+    if kernels._compiler() is None:
+        pytest.skip("no C compiler")
+    gate = threading.Event()
+    real = kernels._load_or_build
+
+    def slow_build():
+        gate.wait(10.0)
+        return real()
+
+    monkeypatch.setenv("LITSPHERE_KERNEL", "auto")
+    monkeypatch.setattr(kernels, "_load_or_build", slow_build)
+    kernels._reset_for_tests()
+    try:
+        t = time.perf_counter()
+        Baking()
+        assert time.perf_counter() - t < 0.5
+        assert kernels.get() is None and not kernels.settled()  # not ready: numpy bakes
+        sph, images = synthetic.synthetic_sphere(2, 6, 64, 64)
+        bake_sphere(sph, images)
+        gate.set()
+        kernels._warm.join(30.0)
+        assert kernels.ready() and kernels.label() == "kernels"
+    finally:
+        gate.set()
+        kernels._reset_for_tests()
+
+
+def test_the_cli_opens_no_gl_context_for_a_small_bake_on_a_cpu_machine(cache, monkeypatch):
+    import litsphere.render.context as context
+
+    def no_gl():
+        raise AssertionError("a GL context was made")
+
+    monkeypatch.setattr(context, "create_headless_context", no_gl)
+    with kernels.using("numpy"):
+        bake, label = cli_bake.choose_bake(cli_bake.predicted_numpy_ms([(512, 1, 0.0)]))
+    assert label == "numpy" and bake is bake_sphere
+
+
+def test_the_cli_bakes_on_the_gpu_when_a_trial_chose_it(cache, monkeypatch):
+    import litsphere.render.context as context
+
+    monkeypatch.setattr(context, "create_headless_context", lambda: "ctx")
+    monkeypatch.setattr(bake_choice, "renderer_of", lambda ctx: "GPU X")
+    with kernels.using("numpy"):
+        bake_choice.choose("GPU X", Trial(cpu=40.0, gpu=4.0))
+        _, label = cli_bake.choose_bake(10.0)
+    assert label == "GPU"
+
+
+def test_the_cli_predicts_what_pays():
+    small = cli_bake.predicted_numpy_ms([(512, 1, 0.0)])
+    assert small < cli_bake.BUILD_PAYS_MS
+    big = cli_bake.predicted_numpy_ms([(4096, 1, 2.0), (2048, 2, 0.0)])
+    assert big > cli_bake.TRIAL_PAYS_MS

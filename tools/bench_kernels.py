@@ -1,0 +1,187 @@
+"""The compiled kernels against the numpy bake, in the same run (issue 12): prints Markdown tables.
+
+    .venv/bin/python tools/bench_kernels.py             # bakes, blur, drags (about a minute)
+    .venv/bin/python tools/bench_kernels.py --cli       # + one-shot `litsphere bake` processes
+    .venv/bin/python tools/bench_kernels.py --quick     # fewer repeats
+
+Each row runs numpy (serial), the kernels on one thread and the kernels on two threads in turn,
+repeat after repeat, so all three see the same load on a shared machine; the best of N wall
+times is reported with the median, and the ratios are against numpy's best in the same run.
+Results are bit-identical (tests/test_core_kernels.py). ``--cli`` times whole processes
+(``litsphere bake`` of the apple example): numpy (``LITSPHERE_KERNEL=numpy``), the kernels
+loaded from a warm cache, and a cold cache (which a small bake does not build), alternating.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from litsphere.core import kernels, parallel, synthetic
+from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
+from litsphere.core.blur import disk_blur_planes
+
+REPO = Path(__file__).resolve().parents[1]
+DENSITIES = {84: (4, 12), 456: (10, 24)}
+#: The issue's targets, ms wall on 2 cores (the kernels' best, two threads).
+TARGETS = {"fill, 512², 84": 8.0, "fill, 1024², 456": 40.0, "blur σ=2 alone, 512²": 4.0}
+PATHS = (("numpy", 1), ("compiled", 1), ("compiled", 2))
+
+
+def interleaved(fns: list, repeats: int) -> list[list[float]]:
+    """Wall ms of each fn, run in turn repeat after repeat (after one warm-up run each)."""
+    for fn in fns:
+        fn()
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeats):
+        for fn, out in zip(fns, times, strict=True):
+            t = time.perf_counter()
+            fn()
+            out.append((time.perf_counter() - t) * 1e3)
+    return times
+
+
+def on(path: tuple[str, int], fn):
+    """fn run on one code path: (kernel mode, threads)."""
+    mode, threads = path
+
+    def run():
+        with kernels.using(mode), parallel.using_threads(threads):
+            return fn()
+
+    return run
+
+
+def drag(sph, images, st: BakeSettings, edit: str):
+    """A step of an editor drag (one spherical vertex, or the first planar vertex, back and
+    forth), on an IncrementalBaker of its own per code path."""
+    baker = IncrementalBaker(images)
+    if edit == "spherical":
+        obj, attr = sph.spherical[len(sph.spherical) // 2], "normals"
+        start = obj.normals.copy()
+        moved = start.copy()
+        c, s = np.cos(0.02), np.sin(0.02)
+        moved[0] = np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]]) @ start[0]
+    else:
+        obj, attr = sph.planar[0], "points"
+        start = obj.points.copy()
+        moved = start + np.array([[2.0, 1.0], [0, 0], [0, 0]])
+    state = {"i": 0}
+
+    def step():
+        state["i"] += 1
+        setattr(obj, attr, (moved if state["i"] % 2 else start).copy())
+        baker.bake(sph, st)
+
+    return step
+
+
+def cases(quick: bool) -> list[tuple[str, object]]:
+    """(label, factory) pairs: factory() -> a function that does the work once."""
+    from litsphere.core.project import Project
+
+    out = []
+    for res, n in [(512, 84), (1024, 456)]:
+        sph, images = synthetic.synthetic_sphere(*DENSITIES[n], resolution=res, art_size=512)
+        for label, kw in [("plain", dict(fill="none")), ("fill", dict()),
+                          ("fill + blur σ=2", dict(blur=2.0)), ("fill + supersample 2×2",
+                                                               dict(supersample=2))]:
+            if res == 1024 and label not in ("fill", "fill + blur σ=2"):
+                continue
+            st = BakeSettings(resolution=res, **kw)
+            out.append((f"{label}, {res}², {n}",
+                        lambda sph=sph, images=images, st=st: (
+                            lambda: bake_sphere(sph, images, st))))
+    filled = bake_sphere(*synthetic.synthetic_sphere(4, 12, 512, 512)).rgb
+    planes = np.ascontiguousarray(filled.transpose(2, 0, 1))
+    out.append(("blur σ=2 alone, 512²", lambda: (lambda: disk_blur_planes(planes, 2.0))))
+    demo = REPO / "examples" / "demo" / "demo.litsphere.json"
+    for edit in ("planar", "spherical"):
+        def make(edit=edit):
+            project = Project.load(demo)
+            st = BakeSettings(resolution=512, blur=2.0)
+            return drag(project.spheres["skin"], project.source_images(), st, edit)
+        layers = "4 layers" if edit == "planar" else "1 layer"
+        out.append((f"drag demo skin, {edit} vertex ({layers}), 512², blur 2", make))
+    return out
+
+
+def print_table(repeats: int, quick: bool) -> None:
+    print("| case | numpy best | numpy median | kernels 1 thread best | kernels 2 threads best "
+          "| kernels 2 threads median | × numpy (1 thread) | × numpy (2 threads) | target |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for label, factory in cases(quick):
+        fns = [on(p, factory()) for p in PATHS]  # each path its own baker (drags)
+        (n, k1, k2) = interleaved(fns, repeats)
+        target = TARGETS.get(label)
+        verdict = "" if target is None else f"≤ {target:g} ms: {'met' if min(k2) <= target else 'missed'}"
+        print(f"| {label} | {min(n):.1f} | {statistics.median(n):.1f} | {min(k1):.1f} | "
+              f"{min(k2):.1f} | {statistics.median(k2):.1f} | {min(n) / min(k1):.2f} | "
+              f"{min(n) / min(k2):.2f} | {verdict} |", flush=True)
+
+
+def cli_rows(repeats: int) -> None:
+    """Whole `litsphere bake` processes of the apple example, alternating the three setups."""
+    exe = Path(sys.executable).with_name("litsphere")
+    project = REPO / "examples" / "apple" / "apple.litsphere.json"
+    warm = tempfile.mkdtemp(prefix="bench-warm-cache-")
+    env = dict(os.environ, LITSPHERE_CACHE_DIR=warm, LITSPHERE_KERNEL="compiled")
+    subprocess.run([str(exe), "bake", str(project), "-o", os.path.join(warm, "a.png"),
+                    "--quiet"], env=env, check=True)  # builds the kernels into the warm cache
+    setups = {
+        "numpy (LITSPHERE_KERNEL=numpy)": dict(LITSPHERE_KERNEL="numpy"),
+        "kernels loaded from a warm cache": dict(LITSPHERE_CACHE_DIR=warm, LITSPHERE_KERNEL="auto"),
+        "cold cache (small bake: nothing built)": dict(LITSPHERE_KERNEL="auto"),
+    }
+    times: dict[str, list[float]] = {k: [] for k in setups}
+    for _ in range(repeats):
+        for name, extra in setups.items():
+            cold = tempfile.mkdtemp(prefix="bench-cold-cache-")
+            env = {**os.environ, "LITSPHERE_CACHE_DIR": cold, **extra}
+            out = os.path.join(cold, "a.png")
+            t = time.perf_counter()
+            subprocess.run([str(exe), "bake", str(project), "-o", out, "--quiet"], env=env,
+                           check=True)
+            times[name].append((time.perf_counter() - t) * 1e3)
+    base = min(times["numpy (LITSPHERE_KERNEL=numpy)"])
+    print(f"\n`litsphere bake examples/apple/apple.litsphere.json` (512², 18 triangles), whole "
+          f"process, {repeats} runs each, alternating; ms wall\n")
+    print("| setup | best | median | × numpy (best) |")
+    print("|---|---|---|---|")
+    for name, ts in times.items():
+        print(f"| {name} | {min(ts):.0f} | {statistics.median(ts):.0f} | {min(ts) / base:.2f} |")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats")
+    ap.add_argument("--cli", action="store_true", help="also time whole CLI processes")
+    args = ap.parse_args(argv)
+    warnings.simplefilter("ignore")
+    if kernels.ensure() is None:
+        print(f"error: the kernels cannot be built here: {kernels.status()}", file=sys.stderr)
+        return 2
+    load = os.getloadavg()
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"numpy {np.__version__}, load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} "
+          "(1 / 5 / 15 min) at start\n")
+    repeats = 5 if args.quick else 15
+    print_table(repeats, args.quick)
+    if args.cli:
+        cli_rows(5 if args.quick else 10)
+    print(f"\nload average at the end: {os.getloadavg()[0]:.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
