@@ -215,7 +215,7 @@ def gaussian(
     scale = None if scale is None else _f32(scale)
 
     def run(a: int, b: int) -> None:
-        scratch = np.empty(2 * (w + 2 * radius) + 1, dtype=np.float64)
+        scratch = np.empty((b - a + 2 * radius) * w + 2 * (w + 2 * radius) + 1, np.float64)
         lib.ls_gaussian(_p(img), c, h, w, img.strides[0] // 4, img.strides[1] // 4, _p(mult),
                         w, _p(fw), radius, _p(out), h * w, w, _p(scale), w, a, b, _p(scratch))
 

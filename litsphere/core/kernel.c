@@ -349,52 +349,47 @@ void ls_push_holes(const float *x, i64 c0, i64 c1, i64 hc, i64 wc, i64 wf, i64 n
  * d = r .. 1, rounded to float32 after each pass. img (ch, h, w) strides (sc, sr); mult: if not
  * NULL, (h, w) stride mr, the input is img·mult (float32) first; out (ch, h, w) strides
  * (oc, orow), times oscale (h, w) stride osr after the rounding when not NULL.
- * fw: r + 1 weights, fw[d] for offset ±d. scratch: 2·(w + 2r) doubles + w floats. */
+ * fw: r + 1 weights, fw[d] for offset ±d. scratch: (hi − lo + 2r)·w + 2·(w + 2r) doubles (the
+ * band's input rows as doubles, once, then the accumulator and the padded line). */
 void ls_gaussian(const float *img, i64 ch, i64 h, i64 w, i64 sc, i64 sr, const float *mult,
                  i64 mr, const double *fw, i64 r, float *out, i64 oc, i64 orow,
                  const float *oscale, i64 osr, i64 lo, i64 hi, double *scratch) {
-    double *acc = scratch;          /* w */
-    double *line = scratch + w + 2 * r; /* w + 2r, zero-padded */
+    const i64 a = lo - r > 0 ? lo - r : 0, b = hi + r < h ? hi + r : h; /* input rows */
+    double *rows = scratch;                           /* (b − a, w) */
+    double *acc = scratch + (hi - lo + 2 * r) * w;    /* w */
+    double *line = acc + w;                           /* w + 2r, zero-padded */
     for (i64 i = 0; i < r; i++) line[i] = line[r + w + i] = 0.0;
     double *lc = line + r;
     for (i64 c = 0; c < ch; c++) {
         const float *ic = img + c * sc;
-        for (i64 row = lo; row < hi; row++) {
-            /* vertical pass at this row, in double, rounded to float32 into lc (as double) */
-            const float *a0 = ic + row * sr;
+        for (i64 y = a; y < b; y++) {
+            const float *src = ic + y * sr;
+            double *dst = rows + (y - a) * w;
             if (mult) {
-                const float *m0 = mult + row * mr;
-                for (i64 x = 0; x < w; x++) acc[x] = (double)(a0[x] * m0[x]) * fw[0];
+                const float *m = mult + y * mr;
+                for (i64 x = 0; x < w; x++) dst[x] = (double)(src[x] * m[x]);
             } else {
-                for (i64 x = 0; x < w; x++) acc[x] = (double)a0[x] * fw[0];
+                for (i64 x = 0; x < w; x++) dst[x] = (double)src[x];
             }
+        }
+        for (i64 row = lo; row < hi; row++) {
+            /* vertical pass at this row, rounded to float32 into lc (as double) */
+            const double *a0 = rows + (row - a) * w;
+            for (i64 x = 0; x < w; x++) acc[x] = a0[x] * fw[0];
             for (i64 d = r; d >= 1; d--) {
                 const double f = fw[d];
                 const i64 up = row - d, dn = row + d;
-                const float *au = up >= 0 ? ic + up * sr : 0;
-                const float *ad = dn < h ? ic + dn * sr : 0;
                 /* the terms beyond the edges are zeros: (0 + v) = v exactly */
-                if (mult) {
-                    const float *mu = au ? mult + up * mr : 0, *md = ad ? mult + dn * mr : 0;
-                    if (au && ad)
-                        for (i64 x = 0; x < w; x++)
-                            acc[x] += ((double)(au[x] * mu[x]) + (double)(ad[x] * md[x])) * f;
-                    else if (au)
-                        for (i64 x = 0; x < w; x++) acc[x] += ((double)(au[x] * mu[x]) + 0.0) * f;
-                    else if (ad)
-                        for (i64 x = 0; x < w; x++) acc[x] += (0.0 + (double)(ad[x] * md[x])) * f;
-                    else
-                        for (i64 x = 0; x < w; x++) acc[x] += (0.0 + 0.0) * f;
-                } else {
-                    if (au && ad)
-                        for (i64 x = 0; x < w; x++) acc[x] += ((double)au[x] + (double)ad[x]) * f;
-                    else if (au)
-                        for (i64 x = 0; x < w; x++) acc[x] += ((double)au[x] + 0.0) * f;
-                    else if (ad)
-                        for (i64 x = 0; x < w; x++) acc[x] += (0.0 + (double)ad[x]) * f;
-                    else
-                        for (i64 x = 0; x < w; x++) acc[x] += (0.0 + 0.0) * f;
-                }
+                const double *au = up >= 0 ? rows + (up - a) * w : 0;
+                const double *ad = dn < h ? rows + (dn - a) * w : 0;
+                if (au && ad)
+                    for (i64 x = 0; x < w; x++) acc[x] += (au[x] + ad[x]) * f;
+                else if (au)
+                    for (i64 x = 0; x < w; x++) acc[x] += (au[x] + 0.0) * f;
+                else if (ad)
+                    for (i64 x = 0; x < w; x++) acc[x] += (0.0 + ad[x]) * f;
+                else
+                    for (i64 x = 0; x < w; x++) acc[x] += (0.0 + 0.0) * f;
             }
             for (i64 x = 0; x < w; x++) lc[x] = (double)(float)acc[x];
             /* horizontal pass */

@@ -35,6 +35,8 @@ SOURCE = Path(__file__).with_name("kernel.c")
 #: because the library is built on, and named after, the machine that runs it.
 FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fno-math-errno", "-fno-trapping-math",
          "-fPIC", "-shared", "-std=c99")
+if platform.machine().lower() in ("x86_64", "amd64"):  # AVX-512 machines: 8 doubles a step
+    FLAGS = (*FLAGS, "-mprefer-vector-width=512")
 FALLBACK_FLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared", "-std=c99")
 MODES = ("auto", "numpy", "compiled")
 #: Seconds a build may take before it is given up.
