@@ -101,3 +101,23 @@ def test_gains_and_knee():
     assert knee([r for r in rows if r.group == "res"]).setting == "128"
     rows[2].rms = 0.9  # 512 now 36: the knee
     assert knee([r for r in rows if r.group == "res"]).setting == "512"
+
+
+def test_the_plot_has_one_panel_per_knob_titled_with_its_reference(tmp_path):
+    from PIL import Image
+
+    from litsphere.bench.report import Row, plot
+
+    rows = [
+        Row("resolution", "256", False, 0.9, 9.0, 2.0, 9.0, 40.0, "look-up vs analytic"),
+        Row("resolution", "512", True, 0.5, 5.0, 1.0, 5.0, 100.0, "look-up vs analytic"),
+        Row("bake code", "numpy", True, 0.3, 3.0, 0.6, 3.0, 60.0, "vs analytic blurred"),
+        Row("bake code", "compiled kernels", False, 0.3, 3.0, 0.6, 3.0, 15.0, "vs analytic blurred"),
+        Row("blur", "nan row", True, float("nan"), 0.0, 0.0, 0.0, 5.0, "angular"),
+    ]
+    titles = plot(rows, tmp_path / "bench.png")
+    assert [t.split(",")[0] for t in titles] == ["resolution", "bake code"]  # no NaN panel
+    assert "look-up vs analytic" in titles[0] and "default 100 ms" in titles[0]
+    assert "vs analytic blurred" in titles[1] and "default 60 ms" in titles[1]
+    with Image.open(tmp_path / "bench.png") as im:
+        assert im.size[0] == 1100 and im.size[1] > 300

@@ -4,6 +4,7 @@ measured knee and the best accuracy per millisecond).
 
     .venv/bin/python tools/bench_readme.py            # the full run (about 1.5 min on 2 cores)
     .venv/bin/python tools/bench_readme.py --quick    # a check that the tool works (not for the README)
+    .venv/bin/python tools/bench_readme.py --kernel-rows  # only the compiled-kernel rows, then the plot
 
 Everything between ``<!-- bench:BEGIN name -->`` and ``<!-- bench:END name -->`` in docs/bench.md is
 replaced; the prose around it is kept. The README's copy of the table block is replaced too.
@@ -45,6 +46,10 @@ def defaults_text(res) -> str:
         lines.append(f"- **{name}**: {_series(group(rows, name))}.")
     for mesh in sorted({r.group for r in rows if r.group.startswith("render: ")}):
         lines.append(f"- **{mesh}**: {_series(group(rows, mesh))}.")
+    code = group(rows, "bake code")
+    if code:
+        lines.append("- **bake code** (the same bits): " + ", ".join(
+            f"{r.setting}: {r.ms:.0f} ms ({r.rel:.2f}x)" for r in code) + ".")
     gpu = [r for r in rows if r.group.startswith("GPU") and not r.default]
     for r in gpu:
         lines.append(f"- **{r.group}**: GPU at {r.rel:.2f}x the numpy time; {r.note}.")
@@ -86,6 +91,24 @@ def from_csv(out: Path) -> int:
     return 0
 
 
+def kernel_rows_into_csv(out: Path) -> int:
+    """Measure only the 'bake code' rows (numpy against the compiled kernels, in one run) and
+    put them into docs/images/bench.csv in place of the old ones, then rebuild the plot."""
+    from litsphere.bench import bake_knobs
+    from litsphere.bench.report import relate
+
+    path = out / "images" / "bench.csv"
+    rows = [r for r in read_rows(path) if r.group != "bake code"]
+    new = list(bake_knobs.kernel_rows(bake_knobs.Inputs(bake_knobs.Config.make(False))))
+    if not new:
+        raise SystemExit("error: the compiled kernels cannot be built here")
+    at = next((i for i, r in enumerate(rows) if r.group.startswith("GPU")), len(rows))
+    rows[at:at] = new
+    relate(rows)
+    write_csv(rows, path)
+    return from_csv(out)
+
+
 def replace_block(text: str, name: str, body: str) -> str:
     pat = re.compile(rf"(<!-- bench:BEGIN {name} -->\n).*?(<!-- bench:END {name} -->)", re.S)
     if not pat.search(text):
@@ -99,7 +122,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=REPO / "docs", help="docs folder (default: docs/)")
     ap.add_argument("--from-csv", action="store_true",
                     help="measure nothing: rebuild the plot and the defaults block from docs/images/bench.csv")
+    ap.add_argument("--kernel-rows", action="store_true",
+                    help="measure only the compiled-kernel rows into docs/images/bench.csv, rebuild the plot")
     args = ap.parse_args(argv)
+    if args.kernel_rows:
+        return kernel_rows_into_csv(args.out)
     if args.from_csv:
         return from_csv(args.out)
     res = run_bench(quick=args.quick)

@@ -11,6 +11,7 @@ from litsphere.bench.cases import Case, exact_painting, grid_capture, painting, 
 from litsphere.bench.footprint import footprint_bake
 from litsphere.bench.metrics import Error, disk_radius, interleaved_ms, map_error
 from litsphere.bench.report import Row
+from litsphere.core import kernels, parallel
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.blur import angular_blur, disk_blur
 
@@ -180,3 +181,26 @@ def gpu_rows(inp: Inputs, ctx) -> Iterator[Row]:
         yield _row(group, "numpy", True, map_error(a.rgb, truth), ms_np, "sphere map vs analytic")
         yield _row(group, "GPU (moderngl)", False, map_error(b.rgb, truth), ms_gl, "sphere map vs analytic",
                    note=f"max |GPU − numpy| = {agree:.3f}/255 (linear); {renderer}")
+
+
+def kernel_rows(inp: Inputs) -> Iterator[Row]:
+    """The default bake (with a blur σ = 2) on numpy (serial, the default), on the compiled
+    kernels serial and on two threads: the same bits, so the same error, at another time.
+    Nothing when the kernels cannot be built here."""
+    if kernels.ensure() is None:
+        return
+    cfg, case = inp.cfg, inp.case
+    st = BakeSettings(resolution=cfg.resolution, blur=2.0 * cfg.resolution / 512)
+    truth = disk_blur(inp.truth(cfg.resolution), st.blur)
+
+    def on(mode: str, threads: int) -> Callable[[], object]:
+        def run():
+            with kernels.using(mode), parallel.using_threads(threads):
+                return bake_sphere(case.sphere, case.images, st)
+        return run
+
+    yield from _bake_rows(inp, "bake code", [
+        ("numpy", True, on("numpy", 1)),
+        ("compiled kernels", False, on("compiled", 1)),
+        ("kernels, 2 threads", False, on("compiled", 2)),
+    ], truth, "vs analytic blurred (bit-identical bakes)")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import math
 import sys
+import textwrap
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -78,27 +79,76 @@ def pareto(points: Sequence[tuple[float, float]]) -> list[int]:
     return front
 
 
-def _panel(ax, rows: Sequence[Row], fronts: list[list[Row]], title: str) -> None:
-    groups = list(dict.fromkeys(r.group for r in rows))
-    markers = "osD^v<>pPX*h"
-    for gi, g in enumerate(groups):
-        rs = [r for r in rows if r.group == g]
-        ax.scatter([r.ms for r in rs], [r.rms for r in rs], marker=markers[gi % len(markers)], label=g, s=36)
-        for r in rs:
-            ax.annotate(r.setting, (r.ms, r.rms), fontsize=6, xytext=(3, 3), textcoords="offset points")
-    for k, front in enumerate(fronts):
-        if not front:
-            continue
-        ax.step([r.ms for r in front], [r.rms for r in front], where="post", color="k", lw=1, alpha=0.6)
-        ax.scatter([r.ms for r in front], [r.rms for r in front], s=140, facecolors="none",
-                   edgecolors="k", label="Pareto front" if k == 0 else None)
+#: Label positions tried, in points from the marker, until one overlaps no label placed before.
+_OFFSETS = [(5, 4), (5, -11), (-5, 4), (-5, -11), (5, 14), (5, -21), (-5, 14), (-5, -21),
+            *((dx, dy) for d in (26, 38, 50, 62) for dx in (12, -12) for dy in (d - 4, -d - 7))]
+
+
+def _place_labels(ax, rows: Sequence[Row]) -> None:
+    """Label each point with its setting (bold for the default), greedily at the first offset
+    whose text box (estimated from its length) overlaps no earlier label nor marker."""
+    import matplotlib.pyplot as plt
+
+    fig = ax.figure
+    scale = fig.dpi / 72.0
+    placed: list[tuple[float, float, float, float]] = []
+    pts = [ax.transData.transform((r.ms, r.rms)) for r in rows]
+    markers = [(x - 4, y - 4, x + 4, y + 4) for x, y in pts]
+    order = sorted(range(len(rows)), key=lambda i: (not rows[i].default, rows[i].ms))
+    frame = ax.bbox.extents
+    for i in order:
+        r, (x, y) = rows[i], pts[i]
+        text = r.setting
+        w, h = 4.6 * len(text) * scale, 9.0 * scale
+        for dx, dy in [*_OFFSETS, _OFFSETS[0]]:  # none fits: the first
+            x0 = x + dx * scale - (w if dx < 0 else 0.0)
+            y0 = y + dy * scale
+            box = (x0, y0, x0 + w, y0 + h)
+            others = placed + [m for j, m in enumerate(markers) if j != i]
+            inside = frame[0] <= box[0] and box[2] <= frame[2] and frame[1] <= box[1] and box[3] <= frame[3]
+            if inside and not any(box[0] < o[2] and o[0] < box[2] and box[1] < o[3] and o[1] < box[3]
+                       for o in others):
+                break
+        placed.append(box)
+        far = abs(dy) > 24  # a label moved away from a crowd gets a leader line
+        ax.annotate(text, (r.ms, r.rms), xytext=(dx, dy), textcoords="offset points",
+                    fontsize=8, ha="right" if dx < 0 else "left", va="bottom",
+                    fontweight="bold" if r.default else "normal",
+                    arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5") if far else None)
+    plt.setp(ax.get_xticklabels(minor=True), visible=False)
+
+
+def _panel(ax, rows: Sequence[Row], title: str) -> None:
+    """One knob family: error against time, the default red and ringed, the family's Pareto
+    front stepped in grey; ``title`` names the family and its reference."""
+    from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+
+    front = front_of(rows)
+    xs, ys = [r.ms for r in rows], [r.rms for r in rows]
+    ax.step([r.ms for r in front], [r.rms for r in front], where="post", color="0.6", lw=1,
+            zorder=1)
+    for r in rows:
+        ax.scatter([r.ms], [r.rms], s=60 if r.default else 34, zorder=3,
+                   color="tab:red" if r.default else "tab:blue",
+                   edgecolors="k" if r.default else "none", linewidths=1.2)
     ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("time (ms, median; log)")
-    ax.set_ylabel("RMS error over the disk / object (8-bit sRGB units; log)")
-    ax.set_title(title, fontsize=10)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=6, ncol=2)
+    ax.set_xlim(min(xs) / 1.8, max(xs) * 3.5)  # room for the labels
+    lo, hi = min(ys), max(ys)
+    if lo > 0 and hi / lo > 4:
+        ax.set_yscale("log")
+        ax.set_ylim(lo / 2.0, hi * 2.5)
+    else:
+        pad = max(hi - lo, 0.05 * hi, 1e-6)
+        ax.set_ylim(lo - 0.6 * pad, hi + 0.8 * pad)
+    for axis, (a, b) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        if axis.get_scale() == "log":
+            subs = (1.0,) if b / a > 300 else (1.0, 2.0, 5.0)  # ticks that do not collide
+            axis.set_major_locator(LogLocator(base=10.0, subs=subs))
+            axis.set_major_formatter(ScalarFormatter())
+            axis.set_minor_formatter(NullFormatter())
+    ax.set_title(title, fontsize=8.5, loc="left")
+    ax.tick_params(labelsize=7.5)
+    ax.grid(True, which="major", alpha=0.3)
 
 
 def front_of(rows: Sequence[Row]) -> list[Row]:
@@ -106,33 +156,48 @@ def front_of(rows: Sequence[Row]) -> list[Row]:
     return [rows[i] for i in pareto([(r.ms, r.rms) for r in rows])]
 
 
-#: The bake rows that share one error measure and whose Pareto front the plot marks.
+#: The bake rows that share one error measure (the analytic sphere map at the default size).
 BAKE_MEASURE = "sphere map vs analytic"
 
 
-def plot(rows: Sequence[Row], path: Path, title: str = "litsphere bench") -> None:
-    """Error (RMS, 8-bit) against time (ms) as a PNG: the bake knobs (left, the Pareto front of the
-    rows measured against the analytic map at the default resolution marked) and the render knobs
-    (right, one front per mesh)."""
+def plot(rows: Sequence[Row], path: Path, title: str = "litsphere bench") -> list[str]:
+    """Small multiples as a PNG: one panel per knob family (the bake's and the render's), error
+    (RMS, 8-bit sRGB units) against time (ms, log), each titled with the family, its error
+    reference and the default's time, the default marked; legible at README width (three
+    panels a row, 8-point labels). Returns the panels' titles, in order."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     ok = [r for r in rows if r.ms > 0 and np.isfinite(r.rms) and r.rms > 0]
-    bake = [r for r in ok if not r.group.startswith("render")]
-    render = [r for r in ok if r.group.startswith("render")]
-    panels = [p for p in ((bake, "bake knobs"), (render, "render knobs")) if p[0]]
-    fig, axes = plt.subplots(1, len(panels), figsize=(7 * len(panels), 5.5), dpi=110, squeeze=False)
-    for ax, (rs, name) in zip(axes[0], panels, strict=True):
-        if name == "bake knobs":
-            fronts = [front_of([r for r in rs if r.measure == BAKE_MEASURE])]
-        else:
-            fronts = [front_of([r for r in rs if r.group == g]) for g in dict.fromkeys(r.group for r in rs)]
-        _panel(ax, rs, fronts, f"{title}: {name}")
-    fig.tight_layout()
+    families = list(dict.fromkeys(r.group for r in ok))
+    titles = []
+    cols = 3
+    n_rows = max(1, -(-len(families) // cols))
+    fig, axes = plt.subplots(n_rows, cols, figsize=(11, 3.1 * n_rows + 0.5), dpi=100,
+                             squeeze=False)
+    for ax, fam in zip(axes.flat, families, strict=False):
+        rs = [r for r in ok if r.group == fam]
+        ref = next((r.measure for r in rs if r.default), rs[0].measure)
+        base = next((r for r in rs if r.default), None)
+        when = f", default {base.ms:.0f} ms" if base is not None else ""
+        titles.append(f"{fam}{when}\n" + "\n".join(textwrap.wrap(f"error: {ref}", 52)))
+        _panel(ax, rs, titles[-1])
+    for ax in list(axes.flat)[len(families):]:
+        ax.axis("off")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("RMS error (8-bit)", fontsize=8)
+    for ax in axes[-1, :]:
+        ax.set_xlabel("time (ms, median; log)", fontsize=8)
+    fig.suptitle(f"{title}: error against time, one panel per knob (red ringed: the default; "
+                 "grey: the Pareto front)", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.98))
+    for ax, fam in zip(axes.flat, families, strict=False):  # once the layout is final
+        _place_labels(ax, [r for r in ok if r.group == fam])
     fig.savefig(path)
     plt.close(fig)
+    return titles
 
 
 class Progress:

@@ -73,7 +73,7 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
     if ctx is not None:
         if "llvmpipe" in ctx.info.get("GL_RENDERER", "").lower():
             notes.append("OpenGL here is Mesa llvmpipe (software): GPU and render times are CPU times.")
-    steps = 5 + (2 if ctx is not None else 0)
+    steps = 6 + (2 if ctx is not None else 0)
     bar = progress or Progress(steps)
     rows: list[Row] = []
     inp = bake_knobs.Inputs(cfg)
@@ -83,6 +83,7 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
         ("density", bake_knobs.density_rows),
         ("supersample, filter, colour, fill", bake_knobs.knob_rows),
         ("blur", bake_knobs.blur_rows),
+        ("compiled kernels", bake_knobs.kernel_rows),
     ):
         rows.extend(gen(inp))
         bar.step(label)
