@@ -3,6 +3,7 @@
     .venv/bin/python tools/bench_kernels.py             # bakes, blur, drags (about a minute)
     .venv/bin/python tools/bench_kernels.py --cli       # + one-shot `litsphere bake` processes
     .venv/bin/python tools/bench_kernels.py --quick     # fewer repeats
+    .venv/bin/python tools/bench_kernels.py --only-cli --before ../main/.venv/bin/litsphere
 
 Each row runs numpy (serial), the kernels on one thread and the kernels on two threads in turn,
 repeat after repeat, so all three see the same load on a shared machine; the best of N wall
@@ -130,8 +131,11 @@ def print_table(repeats: int, quick: bool) -> None:
               f"{min(n) / min(k2):.2f} | {verdict} |", flush=True)
 
 
-def cli_rows(repeats: int) -> None:
-    """Whole `litsphere bake` processes of the apple example, alternating the three setups."""
+def cli_rows(repeats: int, before: str | None = None) -> None:
+    """Whole `litsphere bake` processes of the apple example, alternating the setups (and
+    ``before``, another installation's `litsphere` executable, e.g. the main branch's)."""
+    import resource
+
     exe = Path(sys.executable).with_name("litsphere")
     project = REPO / "examples" / "apple" / "apple.litsphere.json"
     warm = tempfile.mkdtemp(prefix="bench-warm-cache-")
@@ -143,29 +147,43 @@ def cli_rows(repeats: int) -> None:
         "kernels loaded from a warm cache": dict(LITSPHERE_CACHE_DIR=warm, LITSPHERE_KERNEL="auto"),
         "cold cache (small bake: nothing built)": dict(LITSPHERE_KERNEL="auto"),
     }
+    exes = dict.fromkeys(setups, exe)
+    if before:
+        setups = {f"before: {before}": {}, **setups}
+        exes[f"before: {before}"] = Path(before)
     times: dict[str, list[float]] = {k: [] for k in setups}
+    cpus: dict[str, list[float]] = {k: [] for k in setups}
     for _ in range(repeats):
         for name, extra in setups.items():
             cold = tempfile.mkdtemp(prefix="bench-cold-cache-")
-            env = {**os.environ, "LITSPHERE_CACHE_DIR": cold, **extra}
+            env = {**os.environ, "LITSPHERE_CACHE_DIR": cold, "PYTHONDONTWRITEBYTECODE": "1", **extra}
             out = os.path.join(cold, "a.png")
+            c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             t = time.perf_counter()
-            subprocess.run([str(exe), "bake", str(project), "-o", out, "--quiet"], env=env,
-                           check=True)
+            subprocess.run([str(exes[name]), "bake", str(project), "-o", out, "--quiet"],
+                           env=env, check=True)
             times[name].append((time.perf_counter() - t) * 1e3)
-    base = min(times["numpy (LITSPHERE_KERNEL=numpy)"])
+            c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpus[name].append(1e3 * (c1.ru_utime - c0.ru_utime + c1.ru_stime - c0.ru_stime))
+    first = next(iter(setups))
+    base, base_cpu = min(times[first]), min(cpus[first])
     print(f"\n`litsphere bake examples/apple/apple.litsphere.json` (512², 18 triangles), whole "
-          f"process, {repeats} runs each, alternating; ms wall\n")
-    print("| setup | best | median | × numpy (best) |")
-    print("|---|---|---|---|")
+          f"process, {repeats} runs each, alternating; ms wall and CPU (user + system) of the "
+          f"process; × against the first row\n")
+    print("| setup | wall best | wall median | CPU best | CPU median | × (wall best) | × (CPU best) |")
+    print("|---|---|---|---|---|---|---|")
     for name, ts in times.items():
-        print(f"| {name} | {min(ts):.0f} | {statistics.median(ts):.0f} | {min(ts) / base:.2f} |")
+        cs = cpus[name]
+        print(f"| {name} | {min(ts):.0f} | {statistics.median(ts):.0f} | {min(cs):.0f} | "
+              f"{statistics.median(cs):.0f} | {min(ts) / base:.2f} | {min(cs) / base_cpu:.2f} |")
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats")
     ap.add_argument("--cli", action="store_true", help="also time whole CLI processes")
+    ap.add_argument("--only-cli", action="store_true", help="only the CLI processes")
+    ap.add_argument("--before", metavar="EXE", help="with --cli: another `litsphere` to compare")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     if kernels.ensure() is None:
@@ -176,9 +194,10 @@ def main(argv: list[str] | None = None) -> int:
           f"numpy {np.__version__}, load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} "
           "(1 / 5 / 15 min) at start\n")
     repeats = 5 if args.quick else 15
-    print_table(repeats, args.quick)
-    if args.cli:
-        cli_rows(5 if args.quick else 10)
+    if not args.only_cli:
+        print_table(repeats, args.quick)
+    if args.cli or args.only_cli:
+        cli_rows(5 if args.quick else 10, args.before)
     print(f"\nload average at the end: {os.getloadavg()[0]:.1f}")
     return 0
 
