@@ -71,6 +71,7 @@ class Baking:
         # The compiled kernels are built or loaded in a background thread (a compile runs in a
         # subprocess: no frame waits on it); bakes use them from the frame they are ready in.
         self._path = kernels.label()
+        self.last_path = self._path  #: what baked the last result taken in (the status bar)
         #: The CPU-or-GPU decision (render.bake_choice), made once the CPU path is settled.
         self.choice = None
         #: With the GPU chosen: fn(sphere, images, settings) -> BakeResult, run synchronously.
@@ -104,8 +105,10 @@ class Baking:
         self.worker_ms += ms
         changed.append(name)
 
-    def _accept(self, state, name: str, key: tuple, result, ms: float) -> None:
+    def _accept(self, state, name: str, key: tuple, result, ms: float,
+                path: str | None = None) -> None:
         self.failed.discard(name)
+        self.last_path = path or self.path
         self.last_ms[name] = ms
         if not key[2]:
             self.exact_ms[name] = ms
@@ -212,11 +215,12 @@ class Baking:
             self._job = (job, name, slot, key, self._generation.get(name, 0))
             return
         self._generation[name] = self._generation.get(name, 0) + 1
+        path = self.path  # the kernels may come in during the bake: say what it started on
         result, exc, ms = _bake(baker, sphere, settings)
         if exc is not None:
             self._fail(state, name, key, exc)
             return
-        self._accept(state, name, key, result, ms)
+        self._accept(state, name, key, result, ms, path)
         changed.append(name)
         if dragged and state.view.drag_resolution < 0:
             self._adapt(name, sphere, lod or sphere.resolution, ms)

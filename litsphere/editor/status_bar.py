@@ -12,7 +12,7 @@ COLOURS = {"info": (0.75, 0.85, 0.75, 1.0), "warning": (1.0, 0.75, 0.3, 1.0),
 
 def gui(app) -> None:
     state = app.state
-    imgui.text(f"bake {state.bake_ms:6.1f} ms ({app.baking.path}) | frame {state.frame_ms:5.1f} ms")
+    imgui.text(f"bake {state.bake_ms:6.1f} ms ({app.baking.last_path}) | frame {state.frame_ms:5.1f} ms")
     imgui.same_line()
     name = str(state.path.name) if state.path else "untitled"
     imgui.text_disabled(f"| {name}{' *' if state.dirty else ''} |")
