@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 import sys
 import textwrap
@@ -11,6 +12,8 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
+
+from litsphere.core.atomic import atomic_write_bytes
 
 
 @dataclass
@@ -61,11 +64,12 @@ def markdown(rows: Sequence[Row], title: str = "") -> str:
 
 def write_csv(rows: Sequence[Row], path: Path) -> None:
     names = [f.name for f in fields(Row)]
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=names)
-        w.writeheader()
-        for r in rows:
-            w.writerow(asdict(r))
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, fieldnames=names)
+    w.writeheader()
+    for r in rows:
+        w.writerow(asdict(r))
+    atomic_write_bytes(path, text.getvalue().encode("utf-8"))
 
 
 def pareto(points: Sequence[tuple[float, float]]) -> list[int]:
@@ -195,8 +199,10 @@ def plot(rows: Sequence[Row], path: Path, title: str = "litsphere bench") -> lis
     fig.tight_layout(rect=(0, 0, 1, 0.98))
     for ax, fam in zip(axes.flat, families, strict=False):  # once the layout is final
         _place_labels(ax, [r for r in ok if r.group == fam])
-    fig.savefig(path)
+    png = io.BytesIO()
+    fig.savefig(png, format="png")
     plt.close(fig)
+    atomic_write_bytes(path, png.getvalue())
     return titles
 
 
