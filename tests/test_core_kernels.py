@@ -279,22 +279,28 @@ def test_xdg_cache_home_is_respected(monkeypatch, tmp_path):
 
 
 @pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root writes anyway")
-def test_a_read_only_cache_builds_in_a_private_folder(fresh):
+def test_a_read_only_cache_falls_back_to_numpy(fresh):
     fresh.mkdir(parents=True)
     fresh.chmod(0o500)
     try:
-        assert kernels.ensure() is not None
+        assert kernels.ensure() is None
+        assert kernels.status().startswith("numpy (the cache cannot be written")
         assert not (fresh / "kernels").exists()
+        with kernels.using("compiled"):
+            bakes_like_numpy()
     finally:
         fresh.chmod(0o700)
-    bakes_like_numpy()
 
 
-def test_an_unwritable_cache_path_builds_in_a_private_folder(fresh):
+def test_an_unwritable_cache_path_falls_back_to_numpy(fresh):
     fresh.parent.mkdir(parents=True, exist_ok=True)
-    fresh.write_text("a file where the cache folder should be")  # mkdir fails, as read-only
-    assert kernels.ensure() is not None
-    bakes_like_numpy()
+    fresh.write_text("a file where the cache folder should be")  # the folder cannot be made
+    assert kernels.ensure() is None
+    assert "cannot be written" in kernels.status()
+    with kernels.using("compiled"):
+        assert kernels.get() is None
+        bakes_like_numpy()
+    assert fresh.read_text().startswith("a file")  # left as it was
 
 
 def test_a_broken_cached_library_is_rebuilt(fresh):

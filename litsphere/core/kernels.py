@@ -4,9 +4,9 @@
 ``gcc`` or ``clang``) into ``<user cache>/kernels/`` (``$LITSPHERE_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/litsphere``, else ``~/.cache/litsphere``), named by a hash of the source, the
 flags, the compiler and the CPU, and loaded with ctypes: about 1 ms once built (0.3-1 s to build,
-in a subprocess, so no Python thread waits on the GIL). A cache that cannot be written gets the
-library built in a private temporary folder instead; a broken cached file is rebuilt; no compiler
-or a failed build leaves the numpy code in charge (``status()`` says why). The results are the
+in a subprocess, so no Python thread waits on the GIL). A broken cached file is rebuilt; a cache
+that cannot be written, no compiler or a failed build leaves the numpy code in charge
+(``status()`` says why). The results are the
 numpy code's bit for bit (tests/test_core_kernels.py).
 
 Who builds: nobody implicitly. :func:`get` loads an already built library (cheap) but never
@@ -23,12 +23,15 @@ import ctypes
 import hashlib
 import os
 import platform
+import secrets
 import shutil
 import subprocess
-import tempfile
 import threading
 from collections.abc import Iterator
 from pathlib import Path
+
+from litsphere.core.atomic import atomic_write_bytes, ensure_folder, temp_prefix
+from litsphere.errors import InputError
 
 SOURCE = Path(__file__).with_name("kernel.c")
 #: No fused multiply-add and no fast-math (bit-identity with numpy); -march=native is safe
@@ -175,22 +178,23 @@ def ready() -> bool:
 
 
 def _build(cc: str, target: Path) -> str | None:
-    """Compile SOURCE into target (atomically: a temporary file in its folder, then a rename);
-    None on success, else why not. -march=native is dropped if the compiler refuses it."""
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=target.parent)
-    os.close(fd)
+    """Compile SOURCE into target; None on success, else why not. The compiler writes a temp
+    file of ours beside the target (``atomic.temp_prefix``), which then goes in through the one
+    atomic writer (two processes building at once never see half a library). -march=native is
+    dropped if the compiler refuses it. Raises WriteError when the folder cannot be written."""
+    ensure_folder(target.parent)
+    tmp = target.parent / f"{temp_prefix(target)}{os.getpid()}-{secrets.token_hex(4)}.so"
     why = "?"
     try:
         for flags in (FLAGS, FALLBACK_FLAGS):
-            cmd = [*cc.split(), *flags, "-o", tmp, str(SOURCE), "-lm"]
+            cmd = [*cc.split(), *flags, "-o", str(tmp), str(SOURCE), "-lm"]
             try:
                 run = subprocess.run(cmd, capture_output=True, text=True, timeout=BUILD_TIMEOUT_S)
             except (OSError, subprocess.TimeoutExpired) as exc:
                 why = f"{cc}: {exc}"
                 continue
             if run.returncode == 0:
-                os.replace(tmp, target)
+                atomic_write_bytes(target, tmp.read_bytes())
                 return None
             why = f"{cc} failed: {(run.stderr or run.stdout).strip().splitlines()[-1:]}"
         return why
@@ -215,8 +219,9 @@ def ensure() -> ctypes.CDLL | None:
 
 
 def _load_or_build() -> tuple[ctypes.CDLL | None, str | None]:
-    """(library, None) or (None, why not): the cached library, else built into the cache, else
-    (the cache cannot be written, or its file cannot be loaded) built into a private folder."""
+    """(library, None) or (None, why not): the cached library, else built into the cache. A cache
+    that cannot be written, or whose library cannot be loaded, leaves the numpy code in charge
+    (a predictable folder elsewhere could be planted by another user: none is tried)."""
     cc = _compiler()
     if cc is None:
         return None, "no C compiler (cc, gcc or clang) found"
@@ -226,20 +231,12 @@ def _load_or_build() -> tuple[ctypes.CDLL | None, str | None]:
         return lib, None
     try:
         why = _build(cc, path)
-    except OSError as exc:  # the cache cannot be written
-        why = f"cache {path.parent}: {exc.strerror or exc}"
-    if why is None:
-        lib = _open(path)
-        if lib is not None:
-            return lib, None
-        why = f"{path}: cannot be loaded"
-    try:
-        private = Path(tempfile.mkdtemp(prefix="litsphere-kernel-")) / path.name
-        retry = _build(cc, private)
-    except OSError as exc:
-        return None, f"{why}; temporary folder: {exc.strerror or exc}"
-    lib = _open(private) if retry is None else None
-    return (lib, None) if lib is not None else (None, retry or why)
+    except (OSError, InputError) as exc:  # the cache cannot be written
+        return None, f"the cache cannot be written: {exc}"
+    if why is not None:
+        return None, why
+    lib = _open(path)
+    return (lib, None) if lib is not None else (None, f"{path}: cannot be loaded")
 
 
 def warm_async() -> threading.Thread:

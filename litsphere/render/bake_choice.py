@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from litsphere.core import kernels
+from litsphere.core.atomic import atomic_write_bytes, ensure_folder
+from litsphere.errors import InputError
 
 FILE = "bake-choice.json"
 #: The GPU must beat the CPU by this factor to be chosen (a tie keeps the simpler CPU path).
@@ -88,16 +88,9 @@ def _remember(choice: Choice) -> None:
     entry.pop("measured")
     data[_key(choice.renderer, choice.cpu_path)] = entry
     path = _path()
-    with contextlib.suppress(OSError):
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".choice-", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                json.dump(data, f, indent=1, sort_keys=True)
-            os.replace(tmp, path)
-        finally:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
+    with contextlib.suppress(OSError, InputError):
+        ensure_folder(path.parent)
+        atomic_write_bytes(path, json.dumps(data, indent=1, sort_keys=True).encode("utf-8"))
 
 
 def choose(renderer: str, trial: Callable[[], tuple[float, float]]) -> Choice:
