@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.bench import bake_knobs, render_knobs
+from litsphere.bench import bake_knobs, capture, render_knobs
 from litsphere.bench.report import Progress, Row, markdown, plot, relate, write_csv
 from litsphere.core.atomic import atomic_write_bytes
 from litsphere.demo import bunny_path
@@ -88,6 +88,8 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
     ):
         rows.extend(gen(inp))
         bar.step(label)
+    rows.extend(capture.capture_rows(quick, cfg.repeats))
+    bar.step("circle capture")
     if ctx is not None:
         rows.extend(bake_knobs.gpu_rows(inp, ctx))
         bar.step("GPU bake")

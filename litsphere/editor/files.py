@@ -10,6 +10,7 @@ from pathlib import Path
 from litsphere.core.atomic import ensure_folder
 from litsphere.core.filenames import output_paths
 from litsphere.core.images import save_pixels
+from litsphere.core.options import DEFAULT_FILL, DEFAULT_RESOLUTION
 from litsphere.demo import demo_path
 from litsphere.editor import userdirs
 from litsphere.editor.dialogs import ConfirmDialog, PathDialog
@@ -39,7 +40,7 @@ def _project_mod():
 def empty_project():
     """A new project: one empty lit sphere, no images, no meshes."""
     data = {"litsphere": 1, "images": {},
-            "spheres": {"sphere": {"resolution": 512, "blur": 0.0, "fill": "pull-push",
+            "spheres": {"sphere": {"resolution": DEFAULT_RESOLUTION, "blur": 0.0, "fill": DEFAULT_FILL,
                                    "planar": [], "spherical": []}},
             "meshes": []}
     return _project_mod().Project.from_dict(data, Path.cwd())
