@@ -84,6 +84,7 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
         ("density", bake_knobs.density_rows),
         ("supersample, filter, colour, fill", bake_knobs.knob_rows),
         ("blur", bake_knobs.blur_rows),
+        ("compiled kernels", bake_knobs.kernel_rows),
     ):
         rows.extend(gen(inp))
         bar.step(label)
