@@ -1,7 +1,8 @@
 """Shared fixtures: the path to the test data (tests/data, with its licences), a headless GL context, a display check.
 
 GL and GUI tests skip on a developer machine that lacks them, but *fail* in CI, where
-`.ci/run` sets LITSPHERE_REQUIRE_GL=1 and LITSPHERE_REQUIRE_GUI=1.
+`.ci/run` sets LITSPHERE_REQUIRE_GL=1 and LITSPHERE_REQUIRE_GUI=1 (and LITSPHERE_REQUIRE_KERNELS=1:
+the compiled-kernel tests fail there, rather than skip, without a C compiler).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ if "LITSPHERE_CACHE_DIR" not in os.environ:
 TEST_DATA = REPO / "tests" / "data"
 
 
-def _unavailable(what: str, env: str, reason: str):
+def unavailable(what: str, env: str, reason: str):
     if os.environ.get(env) == "1":
         pytest.fail(f"{what} is required here ({env}=1) but cannot run: {reason}", pytrace=False)
     pytest.skip(f"{what} unavailable: {reason}")
@@ -46,7 +47,7 @@ def gl_ctx():
 
         ctx = moderngl.create_standalone_context(backend="egl")
     except Exception as exc:  # noqa: BLE001
-        _unavailable("OpenGL (EGL)", "LITSPHERE_REQUIRE_GL", f"{type(exc).__name__}: {exc}")
+        unavailable("OpenGL (EGL)", "LITSPHERE_REQUIRE_GL", f"{type(exc).__name__}: {exc}")
     yield ctx
     ctx.release()
 
@@ -56,7 +57,7 @@ def display() -> str:
     """The X display the GUI tests run on (Xvfb in CI)."""
     name = os.environ.get("DISPLAY")
     if not name:
-        _unavailable("a display", "LITSPHERE_REQUIRE_GUI", "DISPLAY is not set (run under xvfb-run)")
+        unavailable("a display", "LITSPHERE_REQUIRE_GUI", "DISPLAY is not set (run under xvfb-run)")
     return name
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import unavailable
 from core_helpers import ramp_image
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -28,9 +29,10 @@ from litsphere.core.raster import rasterize_many
 @pytest.fixture(scope="module", autouse=True)
 def built():
     """The kernels, built (or loaded) once for this module; a machine without a C compiler skips
-    (the numpy code then bakes), a compiler that fails is an error."""
+    (the numpy code then bakes) except in CI (LITSPHERE_REQUIRE_KERNELS=1), where it fails; a
+    compiler that fails is an error."""
     if kernels._compiler() is None:
-        pytest.skip("no C compiler: the numpy code bakes (kernels.status())")
+        unavailable("the compiled kernels", "LITSPHERE_REQUIRE_KERNELS", "no C compiler found")
     lib = kernels.ensure()
     assert lib is not None, kernels.status()
     return lib
