@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from litsphere.bench.metrics import RIM_RADIUS, disk_radius, map_error, median_ms
-from litsphere.bench.report import Progress, Row, markdown, pareto, relate, write_csv
+from litsphere.bench.report import Row, markdown, pareto, relate, write_csv
 
 
 def test_map_error_known_answer():
@@ -62,16 +62,6 @@ def test_median_ms_counts_calls():
     calls = []
     ms, out = median_ms(lambda: calls.append(1) or len(calls), repeats=3, warmup=1)
     assert len(calls) == 4 and out == 4 and ms >= 0.0
-
-
-def test_progress_plain_lines(capsys):
-    import io
-
-    s = io.StringIO()
-    p = Progress(2, stream=s)
-    p.step("a")
-    p.step("b")
-    assert s.getvalue().splitlines()[-1].startswith("[" + "#" * 30 + "] 2/2 b")
 
 
 def test_interleaved_ms_runs_in_turns():

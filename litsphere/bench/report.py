@@ -1,10 +1,14 @@
-"""Bench output: the Row record, the Markdown table, the CSV, the error-vs-time plot, a progress bar."""
+"""Bench output: the Row record, the Markdown table, the CSV, the error-vs-time plot.
+
+The plot needs matplotlib (``pip install 'litsphere[bench]'``): :func:`can_plot` says whether it
+is there, so the bench can say so before it runs rather than fail after.
+"""
 
 from __future__ import annotations
 
 import csv
+import importlib.util
 import math
-import sys
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -110,6 +114,15 @@ def front_of(rows: Sequence[Row]) -> list[Row]:
 BAKE_MEASURE = "sphere map vs analytic"
 
 
+#: The one line that says how to get the plot when matplotlib is missing.
+PLOT_HINT = "bench.png needs matplotlib: pip install 'litsphere[bench]'"
+
+
+def can_plot() -> bool:
+    """Whether matplotlib is installed (without importing it: that takes a second)."""
+    return importlib.util.find_spec("matplotlib") is not None
+
+
 def plot(rows: Sequence[Row], path: Path, title: str = "litsphere bench") -> None:
     """Error (RMS, 8-bit) against time (ms) as a PNG: the bake knobs (left, the Pareto front of the
     rows measured against the analytic map at the default resolution marked) and the render knobs
@@ -133,25 +146,3 @@ def plot(rows: Sequence[Row], path: Path, title: str = "litsphere bench") -> Non
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
-
-
-class Progress:
-    """A one-line progress bar on stderr (a plain line per step when stderr is not a terminal)."""
-
-    def __init__(self, total: int, stream=None, width: int = 30):
-        self.total, self.done, self.width = max(1, total), 0, width
-        self.stream = stream or sys.stderr
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-
-    def step(self, label: str) -> None:
-        self.done += 1
-        fill = int(self.width * self.done / self.total)
-        bar = "#" * fill + "." * (self.width - fill)
-        line = f"[{bar}] {self.done}/{self.total} {label}"
-        if self.tty:
-            self.stream.write("\r" + line[:100].ljust(100))
-            if self.done >= self.total:
-                self.stream.write("\n")
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from litsphere.bench import bake_knobs, render_knobs
-from litsphere.bench.report import Progress, Row, markdown, plot, relate, write_csv
+from litsphere.bench.report import Row, markdown, plot, relate, write_csv
+from litsphere.progress import Steps
 
 
 @dataclass
@@ -31,11 +32,17 @@ class BenchResult:
         notes = "".join(f"- {n}\n" for n in self.notes)
         return head + markdown(self.rows) + ("\n" + notes if notes else "")
 
-    def write(self, out: Path) -> None:
+    def write(self, out: Path, plot_too: bool = True) -> list[Path]:
+        """bench.md, bench.csv and (``plot_too``, which needs matplotlib) bench.png in ``out``."""
         out = Path(out)
-        (out / "bench.md").write_text(self.markdown(), encoding="utf-8")
-        write_csv(self.rows, out / "bench.csv")
-        plot(self.rows, out / "bench.png", title=f"litsphere bench ({'quick' if self.config.quick else 'full'})")
+        written = [out / "bench.md", out / "bench.csv"]
+        written[0].write_text(self.markdown(), encoding="utf-8")
+        write_csv(self.rows, written[1])
+        if plot_too:
+            written.append(out / "bench.png")
+            plot(self.rows, written[2],
+                 title=f"litsphere bench ({'quick' if self.config.quick else 'full'})")
+        return written
 
 
 def _machine(ctx) -> str:
@@ -58,7 +65,7 @@ def _mesh_list(quick: bool):
 
 
 def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = None,
-              progress: Progress | None = None) -> BenchResult:
+              progress: Steps | None = None) -> BenchResult:
     """Measure every knob; returns the rows (``rel`` filled in) and a description of the machine."""
     cfg = bake_knobs.Config.make(quick, repeats)
     ctx = None
@@ -75,33 +82,34 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
         if "llvmpipe" in ctx.info.get("GL_RENDERER", "").lower():
             notes.append("OpenGL here is Mesa llvmpipe (software): GPU and render times are CPU times.")
     steps = 5 + (2 if ctx is not None else 0)
-    bar = progress or Progress(steps)
+    bar = progress or Steps(steps, "bench")
     rows: list[Row] = []
-    inp = bake_knobs.Inputs(cfg)
-    bar.step("inputs (painting, exact capture, truth)")
+    with bar.step("inputs (painting, exact capture, truth)"):
+        inp = bake_knobs.Inputs(cfg)
     for label, gen in (
         ("resolution", bake_knobs.resolution_rows),
         ("density", bake_knobs.density_rows),
         ("supersample, filter, colour, fill", bake_knobs.knob_rows),
         ("blur", bake_knobs.blur_rows),
     ):
-        rows.extend(gen(inp))
-        bar.step(label)
+        with bar.step(label):
+            rows.extend(gen(inp))
     if ctx is not None:
-        rows.extend(bake_knobs.gpu_rows(inp, ctx))
-        bar.step("GPU bake")
+        with bar.step("GPU bake"):
+            rows.extend(bake_knobs.gpu_rows(inp, ctx))
         from litsphere.core.bake import BakeSettings, bake_sphere
 
-        rgb = bake_sphere(inp.case.sphere, inp.case.images, BakeSettings(resolution=cfg.resolution)).rgb
-        rows.extend(render_knobs.render_rows(ctx, rgb, _mesh_list(quick), cfg.render_size,
-                                             cfg.render_ss, cfg.repeats))
-        bar.step("render")
+        with bar.step("render"):
+            rgb = bake_sphere(inp.case.sphere, inp.case.images,
+                              BakeSettings(resolution=cfg.resolution)).rgb
+            rows.extend(render_knobs.render_rows(ctx, rgb, _mesh_list(quick), cfg.render_size,
+                                                 cfg.render_ss, cfg.repeats))
     relate(rows)
     bad = [r for r in rows if not np.isfinite(r.rms)]
     if bad:
         notes.append("rows without an error figure: " + ", ".join(f"{r.group}/{r.setting}" for r in bad))
-    while bar.done < bar.total:
-        bar.step("done")
+    if progress is None:
+        bar.close()
     machine = _machine(ctx)
     if ctx is not None:
         ctx.release()

@@ -11,7 +11,7 @@ import importlib
 import sys
 import traceback
 
-from litsphere import __version__
+from litsphere import __version__, progress
 from litsphere.errors import InputError
 
 SUBCOMMANDS = ("edit", "bake", "render", "bench")
@@ -24,6 +24,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"litsphere {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    parser.add_argument("--progress", action="store_true",
+                        help="draw progress bars on stderr even when it is not a terminal")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in SUBCOMMANDS:
         module = importlib.import_module(f"litsphere.cli.{name}")
@@ -42,17 +44,21 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
+    progress.force(args.progress)
     try:
         return int(args._run(args) or 0)
     except InputError as exc:
+        progress.close_all()
         if args.debug:
             traceback.print_exc()
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        progress.close_all()
         print("error: interrupted", file=sys.stderr)
         return 1
     except Exception as exc:  # noqa: BLE001 - last line of defence: one line, exit 1
+        progress.close_all()
         if args.debug:
             traceback.print_exc()
         print(f"error: internal error: {type(exc).__name__}: {exc} (run with --debug for details)", file=sys.stderr)

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from litsphere.errors import InputError
+from litsphere.progress import Steps
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -101,7 +102,9 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"{len(names)} spheres need an output folder, not a .png file", folder)
         folder.mkdir(parents=True, exist_ok=True)
         targets = {n: folder / f"{n}.png" for n in names}
-    images = project.source_images({p.image for n in names for p in project.spheres[n].planar})
+    bar = Steps(1 + len(names), "bake")
+    with bar.step("reading images"):
+        images = project.source_images({p.image for n in names for p in project.spheres[n].planar})
     for n in names:
         sphere = project.spheres[n]
         res = args.resolution or sphere.resolution
@@ -113,11 +116,11 @@ def run(args: argparse.Namespace) -> int:
         settings = BakeSettings(
             resolution=res, blur=sphere.blur, fill=sphere.fill, supersample=args.supersample
         )
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), bar.step(f"{n} {res}²"):
             warnings.simplefilter("ignore", DegenerateWarning)
             result = bake_sphere(sphere, images, settings)
         for msg in result.warnings:
-            print(f"warning: {project_path}: {msg}", file=sys.stderr)
+            bar.print(f"warning: {project_path}: {msg}", file=sys.stderr)
         alpha = result.coverage if sphere.fill == "none" else None
         rgb = result.rgb
         if alpha is not None:  # straight colour for a PNG with alpha
@@ -125,8 +128,9 @@ def run(args: argparse.Namespace) -> int:
         save_png(targets[n], rgb, bits=args.bits, alpha=alpha)
         if not args.quiet:
             cov = float((result.coverage > 0).mean())
-            print(
+            bar.print(
                 f"{n}: {settings.resolution}x{settings.resolution}, {len(sphere.spherical) - len(result.skipped)} triangles, "
                 f"{cov:.0%} of the square covered -> {targets[n]}"
             )
+    bar.close()
     return 0

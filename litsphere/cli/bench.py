@@ -1,7 +1,10 @@
 """`litsphere bench [--quick] [-o DIR]`: what accuracy costs in time (issue 5).
 
 Prints a Markdown table (error against analytic or supersampled ground truth, median time, time
-relative to each knob's default) and writes DIR/bench.md, DIR/bench.csv and DIR/bench.png.
+relative to each knob's default) and writes DIR/bench.md, DIR/bench.csv and, when matplotlib is
+installed (``pip install 'litsphere[bench]'``), the plot DIR/bench.png. Without matplotlib the
+table and the CSV are written all the same and one line says how to get the plot: the check is
+made before the run, not after it.
 """
 
 from __future__ import annotations
@@ -21,13 +24,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--quick", action="store_true", help="small sizes, few repeats (under a minute)")
     p.add_argument("-o", "--output", metavar="DIR", type=Path, default=Path("bench-out"),
-                   help="folder for bench.md, bench.csv, bench.png (default: ./bench-out)")
+                   help="folder for bench.md, bench.csv and bench.png (the plot needs matplotlib; "
+                        "default: ./bench-out)")
     p.add_argument("--no-gl", action="store_true", help="skip the rows that need OpenGL")
     p.add_argument("--repeats", type=int, default=None, help="timed runs per row (median)")
     return p
 
 
 def run(args: argparse.Namespace) -> int:
+    from litsphere.bench.report import PLOT_HINT, can_plot
     from litsphere.bench.runner import run_bench
 
     out: Path = args.output
@@ -36,9 +41,13 @@ def run(args: argparse.Namespace) -> int:
     if args.repeats is not None and args.repeats < 1:
         raise InputError(f"--repeats must be at least 1, got {args.repeats}")
     out.mkdir(parents=True, exist_ok=True)
+    plot_too = can_plot()
+    if not plot_too:
+        print(f"note: {PLOT_HINT} (the table and bench.csv are written without it)",
+              file=sys.stderr)
     result = run_bench(quick=args.quick, use_gl=not args.no_gl, repeats=args.repeats)
     text = result.markdown()
     sys.stdout.write(text)
-    result.write(out)
-    print(f"wrote {out / 'bench.md'}, {out / 'bench.csv'}, {out / 'bench.png'}", file=sys.stderr)
+    written = result.write(out, plot_too=plot_too)
+    print(f"wrote {', '.join(str(p) for p in written)}", file=sys.stderr)
     return 0

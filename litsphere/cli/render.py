@@ -11,6 +11,7 @@ import numpy as np
 
 from litsphere.core.images import atomic_write_bytes
 from litsphere.errors import InputError
+from litsphere.progress import Steps
 
 DEFAULT_SIZE = (1024, 1024)
 DEFAULT_BACKGROUND = "48,48,54"
@@ -156,18 +157,6 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
             renderer.assign(mi, name, key)
 
 
-def _progress(done: int, total: int, width: int = 30) -> None:
-    """A one-line bar on stderr, redrawn only when it grows (short logs when not a terminal)."""
-    filled = int(width * done / total)
-    if done not in (1, total) and filled == int(width * (done - 1) / total):
-        return
-    bar = "#" * filled + "." * (width - filled)
-    sys.stderr.write(f"\rturntable [{bar}] {done}/{total}")
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
-
-
 def save_animation(path: Path, frames: list[np.ndarray], frame_ms: int) -> None:
     """Frames ``(H, W, 3) uint8`` -> animated GIF or APNG (by suffix), looping forever."""
     import io
@@ -215,9 +204,10 @@ def run(args: argparse.Namespace) -> int:
     renderer = SceneRenderer(ctx)
     import warnings
 
-    with warnings.catch_warnings(record=True) as caught:
+    with warnings.catch_warnings(record=True) as caught, Steps(1, "render") as loading:
         warnings.simplefilter("always")
-        build_scene(args, renderer)
+        with loading.step(f"loading {Path(args.input).name}"):
+            build_scene(args, renderer)
     for w in caught:  # one line each (e.g. zero-area faces skipped), not Python's format
         print(f"warning: {w.message}", file=sys.stderr)
     camera = OrbitCamera(yaw=args.yaw, pitch=args.pitch, fov=args.fov, ortho=args.ortho)
@@ -230,10 +220,12 @@ def run(args: argparse.Namespace) -> int:
 
     if args.turntable:
         frames = []
-        for k in range(args.turntable):
-            frames.append(frame(args.yaw + 360.0 * k / args.turntable))
-            _progress(k + 1, args.turntable)
-        save_animation(out, frames, args.frame_ms)
+        with Steps(args.turntable + 1, "turntable", unit="frame") as bar:
+            for k in range(args.turntable):
+                with bar.step(f"frame {k + 1}"):
+                    frames.append(frame(args.yaw + 360.0 * k / args.turntable))
+            with bar.step(f"writing {out.name}"):
+                save_animation(out, frames, args.frame_ms)
     else:
         import io
 
