@@ -1,15 +1,43 @@
-"""Undo/redo as a stack of ``Project.to_dict()`` snapshots; a drag is committed once, at its end."""
+"""Undo/redo over ``Project.to_dict()`` snapshots; a drag is committed once, at its end.
+
+The current snapshot is a live dict; the steps behind and ahead of it are kept packed (compact
+JSON, zlib-compressed): a snapshot is plain JSON data, so unpacking gives back an equal dict, bit
+for bit (floats round-trip through ``repr``), at a tenth of its size as Python objects or less.
+Two bounds hold the memory: at most ``limit`` steps, and at most ``max_bytes`` of packed
+snapshots (the oldest steps go first; the last one is always kept).
+"""
 
 from __future__ import annotations
 
-import copy
-from dataclasses import dataclass, field
-from typing import Any
+import json
+import zlib
+from typing import Any, NamedTuple
 
 Snapshot = dict[str, Any]
 
+#: Undo steps kept (the oldest are dropped beyond it).
+DEPTH_LIMIT = 200
+#: Packed bytes of undo and redo steps kept, each: bounds a project with many triangles.
+MAX_BYTES = 64 * 2**20
 
-@dataclass
+
+class Step(NamedTuple):
+    """One undo or redo step: its label and the packed snapshot on the other side of it."""
+
+    label: str
+    packed: bytes
+
+
+def pack(snapshot: Snapshot) -> bytes:
+    """A snapshot as compressed compact JSON (keys in their order, floats exact)."""
+    text = json.dumps(snapshot, separators=(",", ":"))
+    return zlib.compress(text.encode("utf-8"), 1)
+
+
+def unpack(packed: bytes) -> Snapshot:
+    return json.loads(zlib.decompress(packed).decode("utf-8"))
+
+
 class History:
     """Snapshots of the project around the current one.
 
@@ -18,50 +46,76 @@ class History:
     released, so the whole drag is one undo step. Commits that change nothing are ignored.
     """
 
-    current: Snapshot
-    undo_stack: list[tuple[str, Snapshot]] = field(default_factory=list)
-    redo_stack: list[tuple[str, Snapshot]] = field(default_factory=list)
-    limit: int = 200
+    def __init__(self, current: Snapshot, limit: int = DEPTH_LIMIT, max_bytes: int = MAX_BYTES):
+        self.undo_stack: list[Step] = []
+        self.redo_stack: list[Step] = []
+        self.limit = limit
+        self.max_bytes = max_bytes
+        self.current = current
+
+    @property
+    def current(self) -> Snapshot:
+        return self._current
+
+    @current.setter
+    def current(self, snapshot: Snapshot) -> None:
+        self._packed = pack(snapshot)
+        self._current = unpack(self._packed)  # our own copy
 
     def commit(self, snapshot: Snapshot, label: str) -> bool:
         """Record ``snapshot`` as the new current state; returns False when nothing changed."""
-        if snapshot == self.current:
+        packed = pack(snapshot)
+        if packed == self._packed:
             return False
-        self.undo_stack.append((label, self.current))
-        del self.undo_stack[: max(0, len(self.undo_stack) - self.limit)]
-        self.current = copy.deepcopy(snapshot)
+        self.undo_stack.append(Step(label, self._packed))
+        self._trim(self.undo_stack)
+        self._packed, self._current = packed, unpack(packed)
         self.redo_stack.clear()
         return True
+
+    def _trim(self, stack: list[Step]) -> None:
+        del stack[: max(0, len(stack) - self.limit)]
+        total = sum(len(s.packed) for s in stack)
+        drop = 0
+        while total > self.max_bytes and drop < len(stack) - 1:
+            total -= len(stack[drop].packed)
+            drop += 1
+        del stack[:drop]
 
     def undo(self) -> Snapshot | None:
         """Step back: returns the snapshot to restore, or None when there is nothing to undo."""
         if not self.undo_stack:
             return None
         label, previous = self.undo_stack.pop()
-        self.redo_stack.append((label, self.current))
-        self.current = previous
-        return copy.deepcopy(previous)
+        self.redo_stack.append(Step(label, self._packed))
+        self._packed, self._current = previous, unpack(previous)
+        return unpack(previous)  # the caller's own copy
 
     def redo(self) -> Snapshot | None:
         """Step forward again after an undo; None when there is nothing to redo."""
         if not self.redo_stack:
             return None
         label, following = self.redo_stack.pop()
-        self.undo_stack.append((label, self.current))
-        self.current = following
-        return copy.deepcopy(following)
+        self.undo_stack.append(Step(label, self._packed))
+        self._packed, self._current = following, unpack(following)
+        return unpack(following)
 
     def reset(self, snapshot: Snapshot) -> None:
         """Forget every step (a new or newly opened project)."""
-        self.current = copy.deepcopy(snapshot)
+        self.current = snapshot
         self.undo_stack.clear()
         self.redo_stack.clear()
 
     def rebase(self, convert) -> None:
         """Rewrite every snapshot with ``convert`` (the project moved: relative paths change)."""
         self.current = convert(self.current)
-        self.undo_stack = [(label, convert(s)) for label, s in self.undo_stack]
-        self.redo_stack = [(label, convert(s)) for label, s in self.redo_stack]
+        self.undo_stack = [Step(s.label, pack(convert(unpack(s.packed)))) for s in self.undo_stack]
+        self.redo_stack = [Step(s.label, pack(convert(unpack(s.packed)))) for s in self.redo_stack]
+
+    @property
+    def packed_bytes(self) -> int:
+        """Bytes the undo and redo steps hold, packed."""
+        return sum(len(s.packed) for s in self.undo_stack + self.redo_stack)
 
     @property
     def undo_label(self) -> str | None:
