@@ -96,6 +96,8 @@ def main(argv=None) -> int:
     def body(ctx):
         for _ in range(20):  # settle: first bakes, texture uploads
             ctx.yield_()
+        while app.loading():  # the bunny loads in the background
+            ctx.yield_()
         st = app.state
         st.select_sphere("skin")
         st.select_planar(st.sphere.planar[0].id)

@@ -140,6 +140,10 @@ class App:
         self.art_view.fitted_for = None
         self._problems.clear()
 
+    def loading(self) -> list[tuple[str, float]]:
+        """Files loading in the background: (name, seconds so far); empty when none."""
+        return self.gpu.loading() if self.gpu is not None else []
+
     def mesh_paths(self) -> list[Path]:
         project = self.state.project
         return [project.resolve(m.path).resolve() for m in project.meshes]

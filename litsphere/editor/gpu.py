@@ -2,16 +2,45 @@
 
 Everything here runs on the GUI thread, inside the runner's OpenGL context (moderngl attaches to
 it with ``moderngl.create_context()``); after drawing into a framebuffer we hand the screen back
-to ImGui with ``ctx.screen.use()``.
+to ImGui with ``ctx.screen.use()``. Only the reading of big mesh files (numpy, no GL) runs on a
+background thread, so that the editor keeps drawing and shows what it loads.
 """
 
 from __future__ import annotations
 
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from litsphere.core.colour import linear_to_srgb8_fast
+from litsphere.errors import LitsphereError
+from litsphere.render.meshes import load_mesh
+
+#: Mesh files larger than this (bytes) load on a background thread, the editor drawing on and
+#: saying so; smaller ones (the demo's figure: 0.7 MB, 0.1 s) load at once. The bundled
+#: 2.6 MB bunny takes 1-3 s here.
+ASYNC_BYTES = 1 << 20
+
+
+class _Job(NamedTuple):
+    future: Future
+    started: float
+
+
+def _file_size(path: Path) -> int:
+    try:
+        return path.stat().st_size
+    except OSError:
+        return 0  # missing: loaded at once, so that the error shows now
+
+
+def _mesh_error(exc: Exception) -> str:
+    if isinstance(exc, (LitsphereError, OSError, ValueError)):
+        return str(exc)
+    return f"{exc.__class__.__name__}: {exc}"
 
 
 class Gpu:
@@ -26,7 +55,9 @@ class Gpu:
         self.image_tex: dict[str, tuple[int, object]] = {}
         self.meshes: dict[Path, object] = {}
         self.mesh_errors: dict[Path, str] = {}
-        self._mesh_list: list[Path] | None = None
+        self._mesh_list: list[tuple[Path, int]] | None = None
+        self._loading: dict[Path, _Job] = {}
+        self._pool: ThreadPoolExecutor | None = None
         self._transparent: dict[int, bool] = {}
         self.uploads = 0  # counts sphere uploads, so the preview knows when to render again
 
@@ -81,22 +112,50 @@ class Gpu:
 
     # ------------------------------------------------------------------ meshes
     def sync_meshes(self, paths: list[Path]) -> list[str]:
-        """Load (once) and hand the renderer the meshes at ``paths``; returns new error lines."""
-        from litsphere.errors import LitsphereError
-        from litsphere.render.meshes import load_mesh
+        """Load (once) and hand the renderer the meshes at ``paths``; returns new error lines.
 
+        A file over ASYNC_BYTES loads on a background thread while the editor keeps drawing
+        (:meth:`loading` says which and for how long); the renderer gets it the frame it is done.
+        """
         errors = []
         for p in paths:
-            if p not in self.meshes and p not in self.mesh_errors:
-                try:
-                    self.meshes[p] = load_mesh(p)
-                except (LitsphereError, OSError, ValueError) as exc:
-                    self.mesh_errors[p] = str(exc)
-                    errors.append(str(exc))
-        if paths != self._mesh_list:
-            self._mesh_list = list(paths)
+            if p in self.meshes or p in self.mesh_errors:
+                continue
+            if p in self._loading:
+                job = self._loading[p]
+                if job.future.done():
+                    del self._loading[p]
+                    try:
+                        self.meshes[p] = job.future.result()
+                    except Exception as exc:  # noqa: BLE001 - a bad file, said once, not retried
+                        self.mesh_errors[p] = _mesh_error(exc)
+                        errors.append(self.mesh_errors[p])
+                continue
+            if _file_size(p) > ASYNC_BYTES:
+                self._loading[p] = _Job(self._executor().submit(load_mesh, p), time.monotonic())
+                continue
+            try:
+                self.meshes[p] = load_mesh(p)
+            except (LitsphereError, OSError, ValueError) as exc:
+                self.mesh_errors[p] = str(exc)
+                errors.append(str(exc))
+        for p in [p for p, job in self._loading.items() if p not in paths and job.future.done()]:
+            del self._loading[p]  # removed from the project while it loaded
+        shown = [(p, id(self.meshes[p])) for p in paths if p in self.meshes]
+        if shown != self._mesh_list:
+            self._mesh_list = shown
             self.renderer.set_meshes([self.meshes[p] for p in paths if p in self.meshes])
         return errors
+
+    def loading(self) -> list[tuple[str, float]]:
+        """The meshes loading in the background: (file name, seconds so far)."""
+        now = time.monotonic()
+        return [(p.name, now - job.started) for p, job in self._loading.items()]
+
+    def _executor(self) -> ThreadPoolExecutor:
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mesh-load")
+        return self._pool
 
     def loaded_index(self, paths: list[Path]) -> list[int | None]:
         """For each project mesh, its index in the renderer's list (None when it failed)."""

@@ -36,6 +36,12 @@ def scene_bounds(app) -> tuple[np.ndarray, float]:
     return cached[1]
 
 
+def busy_text(loading: list[tuple[str, float]]) -> str:
+    """What the preview says while meshes load: names, seconds, a spinner that turns."""
+    spin = "|/-\\"[int(max(t for _, t in loading) * 4) % 4]
+    return "\n".join(f"{spin} Loading {name}... {t:.0f} s" for name, t in loading)
+
+
 def gui(app) -> None:
     state = app.state
     v = state.view
@@ -63,6 +69,9 @@ def gui(app) -> None:
     if not app.mesh_paths():
         draw.label(imgui.get_window_draw_list(), (pos.x + 12, pos.y + 12),
                    "No mesh: File > Load mesh...\nor drop an OBJ, PLY, STL, OFF or glTF file")
+    loading = app.loading()
+    if loading:
+        draw.label(imgui.get_window_draw_list(), (pos.x + 12, pos.y + 12), busy_text(loading))
     io = imgui.get_io()
     if imgui.is_item_hovered() and not imgui.is_item_active() and io.mouse_delta.x == 0 == io.mouse_delta.y:
         imgui.set_item_tooltip("drag: orbit | right-drag: pan | wheel: zoom\n"

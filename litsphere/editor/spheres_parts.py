@@ -52,7 +52,9 @@ def gui(app) -> None:
             files.remove_mesh(app, mi)
             imgui.pop_id()
             break
-        if mesh is None:
+        if mesh is None and path.name in dict(app.loading()):
+            imgui.text_disabled("loading...")
+        elif mesh is None:
             err = app.gpu.mesh_errors.get(path) if app.gpu else None
             imgui.text_colored(imgui.ImVec4(1, 0.4, 0.35, 1), err or "not loaded")
         parts = (["*"] + [p for p in mesh.part_names() if p != "*"]) if mesh else list(mesh_ref.parts)

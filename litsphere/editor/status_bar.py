@@ -16,6 +16,10 @@ def gui(app) -> None:
     imgui.same_line()
     name = str(state.path.name) if state.path else "untitled"
     imgui.text_disabled(f"| {name}{' *' if state.dirty else ''} |")
+    loading = app.loading()
+    if loading:
+        imgui.same_line()
+        imgui.text(f"loading {', '.join(n for n, _ in loading)}... |")
     msg = state.last_message
     if msg is not None and time.time() - msg.time < 30.0:
         imgui.same_line()
