@@ -108,7 +108,12 @@ def test_turntable(files, capsys, suffix):
         first = np.asarray(im.convert("RGB"))
         im.seek(2)  # a quarter turn later the two quads are seen edge-on: a different picture
         assert not np.array_equal(first, np.asarray(im.convert("RGB")))
-    assert "6/6" in capsys.readouterr().err
+    assert "turntable" not in capsys.readouterr().err  # no bar off a terminal
+    assert main(["--progress", "render", str(files / "two.obj"), "--sphere",
+                 str(files / "red.png"), "-o", str(out), "--size", "48x32",
+                 "--turntable", "6"]) == 0
+    err = capsys.readouterr().err
+    assert "turntable" in err and "7/7" in err and "writing" in err  # 6 frames, then the file
 
 
 @pytest.mark.parametrize(

@@ -63,6 +63,8 @@ def main(argv: list[str] | None = None) -> int:
             traceback.print_exc()
         print(f"error: internal error: {type(exc).__name__}: {exc} (run with --debug for details)", file=sys.stderr)
         return 1
+    finally:
+        progress.force(False)  # main() may run again in this process (tests, scripts)
 
 
 if __name__ == "__main__":
