@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import time
 
 import pytest
@@ -55,7 +56,7 @@ def test_a_big_mesh_loads_while_the_editor_draws_and_says_so(display, tmp_path, 
 
     run_editor(project, body)
     assert out["busy_frames"] >= 2  # frames went on while it loaded
-    assert out["texts"][0].endswith("Loading bunny00.off... 0 s")
+    assert re.fullmatch(r"[|/\\-] Loading bunny00\.off\.\.\. \d+ s", out["texts"][0]), out["texts"][0]
     assert out["meshes"] == 1 and out["faces"] == 75408 and out["preview"]
 
 
