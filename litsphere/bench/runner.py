@@ -14,6 +14,7 @@ import numpy as np
 
 from litsphere.bench import bake_knobs, render_knobs
 from litsphere.bench.report import Row, markdown, plot, relate, write_csv
+from litsphere.core.atomic import atomic_write_bytes
 from litsphere.demo import bunny_path
 from litsphere.progress import Steps
 
@@ -37,7 +38,7 @@ class BenchResult:
         """bench.md, bench.csv and (``plot_too``, which needs matplotlib) bench.png in ``out``."""
         out = Path(out)
         written = [out / "bench.md", out / "bench.csv"]
-        written[0].write_text(self.markdown(), encoding="utf-8")
+        atomic_write_bytes(written[0], self.markdown().encode("utf-8"))
         write_csv(self.rows, written[1])
         if plot_too:
             written.append(out / "bench.png")
