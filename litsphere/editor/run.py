@@ -36,7 +36,7 @@ def run_editor(project=None, *, screenshot: Path | None = None, frames: int = 10
     app.show_help = walkthrough
     if scripted:
         def count(a):
-            if a.frame_count >= frames and not a.loading():  # a screenshot shows the meshes
+            if a.frame_count >= frames and a.gpu is not None and not a.loading():  # meshes shown
                 hello_imgui.get_runner_params().app_shall_exit = True
 
         app.on_frame = count
