@@ -75,6 +75,17 @@ def test_bake_and_render(plain, tmp_path, test_data):
         assert im.n_frames == 3
 
 
+def test_capture_then_bake(plain, tmp_path, test_data):
+    project = tmp_path / "jade.litsphere.json"
+    r = run(plain, "capture", str(test_data / "matcaps" / "jade.png"), "--matcap",
+            "--rings", "3", "--sectors", "8", "--resolution", "64", "-o", str(project),
+            cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    r = run(plain, "bake", str(project), "-o", str(tmp_path / "jade64.png"), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert load_sphere_png(tmp_path / "jade64.png").shape == (64, 64, 3)
+
+
 def test_edit_screenshot(plain, display, tmp_path):
     shot = tmp_path / "editor.png"
     r = run(plain, "edit", "--screenshot", str(shot), "--frames", "3", "--size", "640x480",

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.bench import bake_knobs, render_knobs
+from litsphere.bench import bake_knobs, capture, render_knobs
 from litsphere.bench.report import Row, markdown, plot, relate, write_csv
 from litsphere.core.atomic import atomic_write_bytes
 from litsphere.demo import bunny_path
@@ -81,7 +81,7 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
     if ctx is not None:
         if "llvmpipe" in ctx.info.get("GL_RENDERER", "").lower():
             notes.append("OpenGL here is Mesa llvmpipe (software): GPU and render times are CPU times.")
-    steps = 5 + (2 if ctx is not None else 0)
+    steps = 6 + (2 if ctx is not None else 0)
     bar = progress or Steps(steps, "bench")
     rows: list[Row] = []
     with bar.step("inputs (painting, exact capture, truth)"):
@@ -94,6 +94,8 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
     ):
         with bar.step(label):
             rows.extend(gen(inp))
+    with bar.step("circle capture"):
+        rows.extend(capture.capture_rows(quick, cfg.repeats))
     if ctx is not None:
         with bar.step("GPU bake"):
             rows.extend(bake_knobs.gpu_rows(inp, ctx))

@@ -2,7 +2,9 @@
 
 One sphere -> one file (``-o sphere.png``, default ``<project>_<sphere>.png`` next to the
 project); several -> a folder (``-o DIR``, default the project's folder), one ``<sphere>.png``
-each.
+each. ``--blender`` also installs each as ``<project>_<sphere>.png`` into the newest Blender's
+user MatCap folder (``core.blender``) and prints where; a size that is not a power of two gets a
+note (MatCap tools expect 256, 512, 1024...).
 """
 
 from __future__ import annotations
@@ -41,6 +43,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="K x K samples per texel (default 1)",
     )
     p.add_argument("--resolution", type=int, metavar="R", help="override every sphere's resolution")
+    p.add_argument(
+        "--blender",
+        action="store_true",
+        help="also install each PNG into the newest Blender's user MatCap folder",
+    )
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     return p
 
@@ -95,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from litsphere.core import blender
     from litsphere.core.bake import MAX_SUBSAMPLE_GRID, BakeSettings, bake_sphere
     from litsphere.core.images import save_png
     from litsphere.core.project import Project
@@ -126,6 +134,7 @@ def run(args: argparse.Namespace) -> int:
     targets = _targets(args.output, project_path, list(project.spheres), names, single)
     for n in names:
         _say_renamed(project_path, n, targets[n], args.output is not None and single)
+    config = blender.newest_config() if args.blender else None  # no Blender: fail before baking
     bar = Steps(1 + len(names), "bake")
     with bar.step("reading images"):
         images = project.source_images({p.image for n in names for p in project.spheres[n].planar})
@@ -150,6 +159,16 @@ def run(args: argparse.Namespace) -> int:
         if alpha is not None:  # straight colour for a PNG with alpha
             rgb = rgb / np.where(alpha > 0, alpha, 1.0)[..., None]
         save_png(targets[n], rgb, bits=args.bits, alpha=alpha)
+        if config is not None:
+            _, installed = blender.install_matcap(rgb, targets[n].stem, bits=args.bits)
+            if not args.quiet:
+                bar.print(f"{n}: installed into {config.label}'s MatCaps -> {installed}")
+        if res & (res - 1) and not args.quiet:
+            bar.print(
+                f"note: {n}: {res}x{res} is not a power of two; MatCap tools (Blender, ZBrush, "
+                "three.js) expect 256, 512, 1024... (--resolution)",
+                file=sys.stderr,
+            )
         if not args.quiet:
             cov = float((result.coverage > 0).mean())
             bar.print(
