@@ -133,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
     from litsphere.core.circle_fit import NoCircle
     from litsphere.core.images import load_image
     from litsphere.core.project import ImageRef, Project
+    from litsphere.progress import Steps
 
     image_path = Path(args.image)
     output = Path(args.output)
@@ -151,7 +152,8 @@ def run(args: argparse.Namespace) -> int:
         circle = matcap_circle(w, h)
     elif circle is None:
         try:
-            circle = find_circle(source)
+            with Steps(1, "capture") as bar, bar.step(f"finding the circle in {image_path.name}"):
+                circle = find_circle(source)  # seconds on a big photo
         except NoCircle as exc:
             raise InputError(
                 f"no round region found ({exc}); give --circle CX,CY,R", image_path
