@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import re
 import sys
 from pathlib import Path
@@ -11,13 +12,25 @@ import numpy as np
 
 from litsphere.core.atomic import atomic_write_bytes
 from litsphere.core.images import save_pixels
-from litsphere.errors import InputError
+from litsphere.core.options import LOOKUPS
+from litsphere.core.stick import StickView, read_stick
+from litsphere.errors import InputError, require_file
 from litsphere.progress import Steps
 
 DEFAULT_SIZE = (1024, 1024)
 DEFAULT_BACKGROUND = "48,48,54"
 #: Largest side accepted by --size (a 4-sample 8192² target already needs ~1 GB).
 MAX_SIZE = 8192
+#: Largest --msaa (GPUs offer 4 to 16 samples; the renderer rounds down to what it has).
+MAX_MSAA = 16
+#: Largest |--yaw| and |--pitch| in degrees (beyond, a float no longer holds a fraction of a degree).
+MAX_ANGLE = 1e6
+#: --frame-ms from 1 ms to one minute (GIF and APNG store frame times in 16 bits).
+MAX_FRAME_MS = 60_000
+#: --turntable: at most this many frames, and frames x width x height x 3 bytes (the frames are
+#: kept until the animation is written) at most MAX_TURNTABLE_BYTES.
+MAX_TURNTABLE = 3600
+MAX_TURNTABLE_BYTES = 2 * 1024**3
 PROJECT_SUFFIXES = (".json",)
 
 
@@ -46,17 +59,22 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--fov", type=float, default=30.0, metavar="DEG",
                    help="perspective field of view across the shorter side (default 30)")
     p.add_argument("--ortho", action="store_true", help="orthographic camera")
-    p.add_argument("--lookup", choices=("plain", "perspective"), default="plain",
+    p.add_argument("--lookup", choices=LOOKUPS, default=LOOKUPS[0],
                    help="plain: uv from n.xy (the paper); perspective: corrected so that "
                         "silhouettes meet the rim of the map (default %(default)s)")
     p.add_argument("--background", default=DEFAULT_BACKGROUND, metavar="COLOUR",
                    help="R,G,B in 0-255 or #RRGGBB (default %(default)s)")
     p.add_argument("--msaa", type=int, default=4, metavar="N", help="samples per pixel (default 4)")
     p.add_argument("--flat", action="store_true", help="facet normals instead of smooth ones")
-    p.add_argument("--turntable", type=int, default=0, metavar="N",
-                   help="write an animation of N frames turning once around (GIF or APNG)")
+    p.add_argument("--turntable", type=int, default=None, metavar="N",
+                   help=f"write an animation of N frames (1 to {MAX_TURNTABLE}) turning once "
+                        "around (GIF or APNG)")
+    p.add_argument("--stick-detail", action="store_true",
+                   help="texture that sticks: every part's detail stays on the surface as at "
+                        "the first frame's view while its lighting follows the camera "
+                        "(docs/detail.md); a project's parts may also set it themselves")
     p.add_argument("--frame-ms", type=int, default=40, metavar="MS",
-                   help="turntable frame duration (default 40)")
+                   help=f"turntable frame duration, 1 to {MAX_FRAME_MS} (default 40)")
     return p
 
 
@@ -69,6 +87,31 @@ def parse_size(text: str) -> tuple[int, int]:
     if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
         raise InputError(f"--size must be between 1x1 and {MAX_SIZE}x{MAX_SIZE}, got {text!r}")
     return w, h
+
+
+def check_flags(args: argparse.Namespace, size: tuple[int, int]) -> None:
+    """Refuse a camera or animation flag out of its range, naming the flag (InputError)."""
+    for flag, value in (("--yaw", args.yaw), ("--pitch", args.pitch)):
+        if not math.isfinite(value) or abs(value) > MAX_ANGLE:
+            raise InputError(f"{flag} must be a finite angle in degrees (|{flag}| <= {MAX_ANGLE:g}), "
+                             f"got {value}")
+    if not (math.isfinite(args.fov) and 0.0 < args.fov < 180.0):
+        raise InputError(f"--fov must be between 0 and 180 degrees, got {args.fov}")
+    if not 1 <= args.msaa <= MAX_MSAA:
+        raise InputError(f"--msaa must be from 1 to {MAX_MSAA}, got {args.msaa}")
+    if not 1 <= args.frame_ms <= MAX_FRAME_MS:
+        raise InputError(f"--frame-ms must be from 1 to {MAX_FRAME_MS}, got {args.frame_ms}")
+    n = args.turntable
+    if n is None:
+        return
+    if not 1 <= n <= MAX_TURNTABLE:
+        raise InputError(f"--turntable must be a frame count from 1 to {MAX_TURNTABLE}, got {n}")
+    need = n * size[0] * size[1] * 3
+    if need > MAX_TURNTABLE_BYTES:
+        raise InputError(
+            f"--turntable {n} at --size {size[0]}x{size[1]} would hold {need / 2**30:.1f} GiB of "
+            f"frames (at most {MAX_TURNTABLE_BYTES / 2**30:.0f} GiB): fewer frames or a smaller size"
+        )
 
 
 def parse_colour(text: str) -> tuple[float, float, float]:
@@ -129,8 +172,16 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
             if name not in project.spheres:
                 raise InputError(f"a mesh part refers to sphere {name!r}, which the project lacks", src)
             renderer.set_sphere(name, project.bake(name))
+        every = set().union(*({p.name for p in m.parts} | {p.material for p in m.parts if p.material}
+                              for m in meshes))
+        for name, _ in parts:  # as with a mesh: an unknown --part is refused, not ignored
+            if name not in every:
+                raise InputError(f"--part {name}: no mesh of the project has such a part "
+                                 f"(parts: {', '.join(sorted(n for n in every if n))})", src)
         for mi, ref in enumerate(project.meshes):
             names = {p.name for p in meshes[mi].parts} | {p.material for p in meshes[mi].parts}
+            for part, view in read_stick(ref.extra).items():  # checked when loaded
+                renderer.stick_detail(mi, part, view.rotation())
             for part, sphere in ref.parts.items():
                 renderer.assign(mi, part, sphere)
                 if part != "*" and part not in names:
@@ -188,16 +239,10 @@ def run(args: argparse.Namespace) -> int:
     if not out.parent.resolve().is_dir():
         raise InputError("output folder does not exist", out.parent)
     suffix = out.suffix.lower()
-    if args.turntable < 0:
-        raise InputError(f"--turntable must be a positive frame count, got {args.turntable}")
+    check_flags(args, size)
     if suffix not in ((".png", ".gif") if args.turntable else (".png",)):
         raise InputError("output must be .png (or .gif / .png with --turntable)", out)
-    if not 0.0 < args.fov < 180.0:
-        raise InputError(f"--fov must be between 0 and 180 degrees, got {args.fov}")
-    if args.msaa < 1:
-        raise InputError(f"--msaa must be at least 1, got {args.msaa}")
-    if not Path(args.input).is_file():
-        raise InputError("no such file", args.input)
+    require_file(args.input, "a mesh or project file", "no such file")
 
     ctx = create_headless_context()
     renderer = SceneRenderer(ctx)
@@ -208,7 +253,10 @@ def run(args: argparse.Namespace) -> int:
         with loading.step(f"loading {Path(args.input).name}"):
             build_scene(args, renderer)
     for w in caught:  # one line each (e.g. zero-area faces skipped), not Python's format
-        print(f"warning: {w.message}", file=sys.stderr)
+        if not issubclass(w.category, RuntimeWarning):  # numpy's float noise is not the user's
+            print(f"warning: {w.message}", file=sys.stderr)
+    if args.stick_detail:
+        renderer.stick_detail(None, "*", StickView(args.yaw, args.pitch).rotation())
     camera = OrbitCamera(yaw=args.yaw, pitch=args.pitch, fov=args.fov, ortho=args.ortho)
     camera.fit(*renderer.bounds())
 

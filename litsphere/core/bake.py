@@ -14,15 +14,17 @@ import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from litsphere.core import capture
+from litsphere.core import capture, limits
 from litsphere.core.blur import BlurCache, disk_blur_planes, disk_region, gaussian_planes
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
+from litsphere.core.degenerate import planar_warnings
 from litsphere.core.fill import PullPushCache, nearest_fill_planes, pull_push_planes, to_hwc
 from litsphere.core.images import SourceImage
+from litsphere.core.model import Sphere
+from litsphere.core.options import BAKE_FILLS, COLOURS, FILTERS
 from litsphere.core.raster import (  # re-exported: other layers import them from here
     Layer,
     bake_layer,
@@ -32,11 +34,9 @@ from litsphere.core.raster import (  # re-exported: other layers import them fro
     rasterize,
     rasterize_many,
 )
-from litsphere.core.sampling import FILTERS
+from litsphere.core.seams import apply as soften_seams
+from litsphere.core.seams import seam_width
 from litsphere.errors import DegenerateWarning
-
-if TYPE_CHECKING:
-    from litsphere.core.project import Sphere
 
 __all__ = [
     "BakeResult",
@@ -53,11 +53,10 @@ __all__ = [
     "rasterize",
 ]
 
-FILLS = ("pull-push", "none", "nearest")
+FILLS = BAKE_FILLS
 #: Supersampled bakes composite on a (R k)² grid of sub-samples (16 bytes each, plus the cached
 #: layers): R·k is limited to this (256 MiB per grid).
 MAX_SUBSAMPLE_GRID = 4096
-COLOURS = ("linear", "srgb")
 
 
 @dataclass(frozen=True)
@@ -251,6 +250,9 @@ def usable_triangles(
         warnings.warn(msg, DegenerateWarning, stacklevel=3)
         msgs.append(msg)
         skipped.append(index)
+    for msg in planar_warnings(name, (planar for _, _, planar in usable), images):
+        warnings.warn(msg, DegenerateWarning, stacklevel=3)  # baked all the same
+        msgs.append(msg)
     return usable, msgs, skipped
 
 
@@ -295,6 +297,7 @@ class IncrementalBaker:
 
     def bake(self, sphere: Sphere, settings: BakeSettings | None = None) -> BakeResult:
         st = settings or BakeSettings.for_sphere(sphere)
+        limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
         r = st.resolution
         problems: dict[bytes, str | None] = {}
 
@@ -342,9 +345,10 @@ class IncrementalBaker:
         self._layers = {k: self._layers[k] for k in keys}
         self._problems = problems
         self.last_rebaked = len(todo)
+        width = seam_width(sphere)  # issue 13: soft seams, 0 = off
         if (
             self._result is not None
-            and self._result[0] == (keys, st, msgs)
+            and self._result[0] == (keys, st, msgs, width)
             and self._last is not None
         ):
             self.last_reblurred = (slice(0, 0), slice(0, 0))
@@ -364,8 +368,11 @@ class IncrementalBaker:
             blur_cache=self._blur_cache if self.reblur else None,
         )
         self.last_reblurred = self._blur_cache.last_box if st.blur > 0.0 and self.reblur else None
+        if width > 0.0:
+            rgb = soften_seams(sphere, rgb, [i for i in range(len(sphere.spherical))
+                                             if i not in skipped])
         result = BakeResult(rgb, coverage, msgs, skipped)
-        self._result = ((keys, st, msgs), result)
+        self._result = ((keys, st, msgs, width), result)
         return result
 
     def _texels(self, grid: np.ndarray, k: int, dirty: tuple[slice, slice] | None):

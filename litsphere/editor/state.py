@@ -16,6 +16,15 @@ from typing import Any
 
 import numpy as np
 
+from litsphere.core.limits import blur_in_bounds
+from litsphere.core.options import (
+    DEFAULT_FILL,
+    DEFAULT_RESOLUTION,
+    LOOKUPS,
+    MAX_RESOLUTION,
+    MIN_RESOLUTION,
+)
+from litsphere.core.project_read import copy_json
 from litsphere.editor import geometry
 from litsphere.editor.history import History
 
@@ -47,7 +56,7 @@ class ViewSettings:
 
     supersample: int = 1
     drag_resolution: int = -1  # bake resolution while dragging (0: full, < 0: auto)
-    lookup: str = "plain"
+    lookup: str = LOOKUPS[0]
     ortho: bool = False
     yaw: float = 25.0
     pitch: float = 10.0
@@ -86,7 +95,7 @@ class EditorState:
         self.project = project
         snap = project.to_dict()
         self.history = History(snap)
-        self.saved = copy.deepcopy(snap)
+        self.saved = copy_json(snap)
         names = list(project.spheres)
         self.sphere_name = sphere if sphere in project.spheres else (names[0] if names else "")
         self.selected_planar: str | None = None
@@ -116,7 +125,7 @@ class EditorState:
         return self.saved != self.history.current or self.drag is not None
 
     def mark_saved(self) -> None:
-        self.saved = copy.deepcopy(self.history.current)
+        self.saved = copy_json(self.history.current)
 
     def changed(self) -> None:
         """The live project changed (a drag frame, an edit): re-bake and redraw."""
@@ -305,6 +314,18 @@ class EditorState:
         self.commit("Delete triangle")
         return True
 
+    def set_resolution(self, resolution: int) -> None:
+        """The edited sphere's resolution, clamped to what the file accepts (16..8192); its blur
+        is lowered with it when it would exceed the new resolution (``core.limits``)."""
+        sphere = self.sphere
+        if sphere is None:
+            return
+        res = int(min(max(int(resolution), MIN_RESOLUTION), MAX_RESOLUTION))
+        if res != sphere.resolution:
+            sphere.resolution = res
+            sphere.blur = blur_in_bounds(sphere.blur, res)
+            self.commit("Set resolution")
+
     def set_sphere_field(self, name: str, value) -> None:
         sphere = self.sphere
         if sphere is not None and getattr(sphere, name) != value:
@@ -322,7 +343,7 @@ class EditorState:
         _, project_mod = _core()
         name = self.unique_sphere_name(base)
         self.project.spheres[name] = project_mod.Sphere(
-            resolution=512, blur=0.0, fill="pull-push", planar=[], spherical=[], name=name
+            resolution=DEFAULT_RESOLUTION, blur=0.0, fill=DEFAULT_FILL, planar=[], spherical=[], name=name
         )
         self.select_sphere(name)
         self.commit("Add lit sphere")

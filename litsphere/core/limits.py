@@ -1,0 +1,97 @@
+"""Bounds on what a file may ask for (issue 9, item 4): no size in a file makes us allocate, loop
+or recurse without a bound.
+
+Each bound is what is still meaningful, so a real project never meets one:
+
+- ``blur``: a Gaussian sigma wider than the sphere (sigma > resolution texels) makes the disk one
+  flat colour, and its cost grows with sigma (about 5 s at 512² for sigma = 512 on one core).
+- planar points: pixel coordinates within ±``MAX_COORDINATE`` (about 100 times the side of the
+  largest image a reader accepts); far beyond, the subdivision's arithmetic overflows.
+- normals: directions whose length is within [``TOL.zero_normal``, ``MAX_NORMAL_LENGTH``].
+- the bake's memory: estimated from the (sub-)sample grid, the fill and the blur, and refused,
+  before anything is allocated, when it exceeds what the machine has available now.
+- project files: at most ``MAX_PROJECT_BYTES`` and nested at most ``MAX_NESTING`` deep (a real
+  project nests 6 deep).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+
+from litsphere.errors import InputError
+
+MAX_COORDINATE = 1.0e7
+MAX_NORMAL_LENGTH = 1.0e6
+MAX_PROJECT_BYTES = 256 * 1024 * 1024
+MAX_NESTING = 64
+
+#: Peak bytes of a bake per texel of the R² output, measured with tracemalloc (which counts
+#: zeroed pages not yet touched, so it bounds the resident size) at 1024² and 2048²: the layers,
+#: composite and result (90 B with fill "none"), plus the pull-push pyramid (+25 B), plus the
+#: blur's planes (+50 B); each rounded up by about 10%. A supersampled bake adds its (R k)²
+#: grid of sub-samples (86 B per sub-sample at 1024², k = 2, all in).
+BAKE_BYTES_BASE = 96
+BAKE_BYTES_FILL = 28
+BAKE_BYTES_BLUR = 56
+BAKE_BYTES_PER_SUBSAMPLE = 72
+#: Estimates below this are never refused (nor is memory looked up for them).
+BAKE_BYTES_ALWAYS_OK = 512 * 1024 * 1024
+
+
+def blur_in_bounds(blur: float, resolution: int) -> float:
+    """A blur typed into the editor, made one that the file accepts: from 0 to the resolution
+    (NaN: 0), rounded to 4 decimals."""
+    b = float(blur)
+    if math.isnan(b):
+        return 0.0
+    return round(min(max(b, 0.0), float(resolution)), 4)
+
+
+def bake_bytes(resolution: int, supersample: int = 1, fill: bool = True, blur: bool = True) -> int:
+    """Estimated peak bytes of one bake at ``resolution``² with k x k sub-samples, with a hole
+    fill (pull-push or nearest) and a blur or without."""
+    r = int(resolution)
+    per_texel = BAKE_BYTES_BASE + BAKE_BYTES_FILL * bool(fill) + BAKE_BYTES_BLUR * bool(blur)
+    sub = (r * int(supersample)) ** 2 if supersample > 1 else 0
+    return per_texel * r * r + BAKE_BYTES_PER_SUBSAMPLE * sub
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation now (Linux: ``MemAvailable``), or None
+    where it cannot be read (then no bake is refused)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    if sys.platform != "win32" and hasattr(os, "sysconf"):
+        try:
+            return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+        except (OSError, ValueError):
+            return None
+    return None
+
+
+def gb(n: float) -> str:
+    return f"{n / 1e9:.1f} GB"
+
+
+def check_bake_memory(settings, what: str = "the bake") -> None:
+    """Raise InputError before a bake (``core.bake.BakeSettings``) whose estimated memory the
+    machine does not have available now."""
+    resolution, supersample = int(settings.resolution), int(settings.supersample)
+    need = bake_bytes(resolution, supersample, settings.fill != "none", settings.blur > 0)
+    if need <= BAKE_BYTES_ALWAYS_OK:
+        return
+    have = available_memory()
+    if have is None or need <= have:
+        return
+    grid = f"{resolution}²" + (f" with {supersample}×{supersample} sub-samples" if supersample > 1 else "")
+    raise InputError(
+        f"{what} at {grid} needs about {gb(need)} of memory and this machine has "
+        f"{gb(have)} available: lower the resolution"
+    )
