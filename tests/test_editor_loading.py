@@ -17,6 +17,8 @@ pytestmark = pytest.mark.gui
 
 #: Longest the test waits for the bunny (2.6 MB, 75k faces) to load.
 WAIT_S = 120.0
+#: How long the test's mesh load takes at least.
+SLOW_S = 1.5
 
 
 @pytest.fixture(autouse=True)
@@ -32,9 +34,17 @@ def _with_meshes(tmp_path, meshes: list[dict]) -> Project:
     return Project.load(project_file)
 
 
-def test_a_big_mesh_loads_while_the_editor_draws_and_says_so(display, tmp_path, test_data):
+def test_a_big_mesh_loads_while_the_editor_draws_and_says_so(display, tmp_path, test_data,
+                                                             monkeypatch):
     bunny = test_data / "meshes" / "bunny00.off"
     assert bunny.stat().st_size > gpu_mod.ASYNC_BYTES
+    real_load = gpu_mod.load_mesh
+
+    def slow_load(path):  # the bunny reads in 0.1-0.3 s now: make it a load worth showing
+        time.sleep(SLOW_S)
+        return real_load(path)
+
+    monkeypatch.setattr(gpu_mod, "load_mesh", slow_load)
     project = _with_meshes(tmp_path, [{"path": str(bunny), "parts": {"*": "skin"}}])
     out = {"busy_frames": 0, "texts": []}
 
@@ -55,7 +65,7 @@ def test_a_big_mesh_loads_while_the_editor_draws_and_says_so(display, tmp_path, 
         out["preview"] = app._preview_tex is not None  # the Preview window drew it
 
     run_editor(project, body)
-    assert out["busy_frames"] >= 2  # frames went on while it loaded
+    assert out["busy_frames"] >= 3  # frames went on, saying so, while it loaded
     assert re.fullmatch(r"[|/\\-] Loading bunny00\.off\.\.\. \d+ s", out["texts"][0]), out["texts"][0]
     assert out["meshes"] == 1 and out["faces"] == 75408 and out["preview"]
 

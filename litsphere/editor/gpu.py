@@ -20,8 +20,8 @@ from litsphere.errors import LitsphereError
 from litsphere.render.meshes import load_mesh
 
 #: Mesh files larger than this (bytes) load on a background thread, the editor drawing on and
-#: saying so; smaller ones (the demo's figure: 0.7 MB, 0.1 s) load at once. The bundled
-#: 2.6 MB bunny takes 1-3 s here.
+#: saying so; smaller ones (the demo's figure: 0.7 MB) load at once. The bundled 2.6 MB
+#: bunny reads in 0.1-0.3 s here; a mesh of millions of faces takes seconds.
 ASYNC_BYTES = 1 << 20
 
 
