@@ -16,6 +16,7 @@ from pathlib import Path
 from litsphere.core.atomic import ensure_folder, is_folder
 from litsphere.core.filenames import output_paths, safe_stem
 from litsphere.errors import InputError
+from litsphere.progress import Steps
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -182,7 +183,9 @@ def run(args: argparse.Namespace) -> int:
     for n in names:
         _say_renamed(project_path, n, targets[n], args.output is not None and single)
     config = blender.newest_config() if args.blender else None  # no Blender: fail before baking
-    images = project.source_images({p.image for n in names for p in project.spheres[n].planar})
+    bar = Steps(1 + len(names), "bake")
+    with bar.step("reading images"):
+        images = project.source_images({p.image for n in names for p in project.spheres[n].planar})
     jobs = [
         (args.resolution or project.spheres[n].resolution, args.supersample, project.spheres[n].blur)
         for n in names
@@ -199,11 +202,11 @@ def run(args: argparse.Namespace) -> int:
         settings = BakeSettings(
             resolution=res, blur=sphere.blur, fill=sphere.fill, supersample=args.supersample
         )
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), bar.step(f"{n} {res}²"):
             warnings.simplefilter("ignore", DegenerateWarning)
             result = bake(sphere, images, settings)
         for msg in result.warnings:
-            print(f"warning: {project_path}: {msg}", file=sys.stderr)
+            bar.print(f"warning: {project_path}: {msg}", file=sys.stderr)
         alpha = result.coverage if sphere.fill == "none" else None
         rgb = result.rgb
         if alpha is not None:  # straight colour for a PNG with alpha
@@ -218,17 +221,18 @@ def run(args: argparse.Namespace) -> int:
         if config is not None:
             _, installed = blender.install_matcap(rgb, targets[n].stem, bits=args.bits)
             if not args.quiet:
-                print(f"{n}: installed into {config.label}'s MatCaps -> {installed}")
+                bar.print(f"{n}: installed into {config.label}'s MatCaps -> {installed}")
         if res & (res - 1) and not args.quiet:
-            print(
+            bar.print(
                 f"note: {n}: {res}x{res} is not a power of two; MatCap tools (Blender, ZBrush, "
                 "three.js) expect 256, 512, 1024... (--resolution)",
                 file=sys.stderr,
             )
         if not args.quiet:
             cov = float((result.coverage > 0).mean())
-            print(
+            bar.print(
                 f"{n if n.isprintable() else repr(n)}: {settings.resolution}x{settings.resolution}, {len(sphere.spherical) - len(result.skipped)} triangles, "
                 f"{cov:.0%} of the square covered -> {targets[n]} (bake: {path})"
             )
+    bar.close()
     return 0
