@@ -11,12 +11,14 @@ import numpy as np
 from imgui_bundle import hello_imgui, imgui  # imported before glfw (stack notes)
 
 from litsphere.editor import (
+    captures,
     dialogs,
     files,
     geometry,
     layout,
     menus,
     preview,
+    shapes,
     status_bar,
     userdirs,
 )
@@ -38,9 +40,23 @@ class Actions:
         return self.app.state
 
     def toggle_add_tool(self) -> None:
+        self._toggle(Tool.ADD_TRIANGLE)
+
+    def toggle_circle_tool(self) -> None:
+        self._toggle(Tool.CIRCLE)
+
+    def _toggle(self, tool: Tool) -> None:
         s = self.state
-        s.tool = Tool.SELECT if s.tool == Tool.ADD_TRIANGLE else Tool.ADD_TRIANGLE
+        s.tool = Tool.SELECT if s.tool == tool else tool
         s.pending.clear()
+        s.gesture = None
+
+    def capture_circle(self, circle) -> None:
+        """Capture ``circle`` (core.circle.Circle, image pixels) of the shown image."""
+        captures.capture(self.state, circle)
+
+    def set_capture_density(self, rings: int | None = None, sectors: int | None = None) -> None:
+        captures.set_density(self.state, rings, sectors)
 
     def add_planar(self, points) -> None:
         self.state.add_planar(points)
@@ -61,8 +77,8 @@ class Actions:
 
     def cancel(self) -> None:
         s = self.state
-        if s.tool == Tool.ADD_TRIANGLE:
-            s.tool, s.pending = Tool.SELECT, []
+        if s.tool != Tool.SELECT:
+            s.tool, s.pending, s.gesture = Tool.SELECT, [], None
         else:
             s.select_planar(None)
 
@@ -109,6 +125,8 @@ class App:
         self.autosaved = None
         self.autosave_enabled = autosave
         self.drops: list[list[str]] = []
+        self.matcap_drops: list[list[str]] = []  # images dropped on the Hemisphere
+        self.hemisphere_rect: tuple[float, float, float, float] | None = None  # x, y, w, h
         self.window = None
         if recover:
             files.offer_recovery(self)
@@ -143,6 +161,18 @@ class App:
     def mesh_paths(self) -> list[Path]:
         project = self.state.project
         return [project.resolve(m.path).resolve() for m in project.meshes]
+
+    def preview_scene(self) -> tuple[list[Path], list[dict[str, str]]]:
+        """The meshes the Preview draws (paths) and their parts' spheres: the project's, or
+        with none the default shape wearing the edited sphere."""
+        project = self.state.project
+        if project.meshes:
+            return self.mesh_paths(), [m.parts for m in project.meshes]
+        name = self.state.view.default_shape
+        path = shapes.shape_path(name)
+        if self.gpu is not None and path not in self.gpu.meshes:
+            self.gpu.meshes[path] = shapes.load_shape(name)
+        return [path], [{"*": self.state.sphere_name}]
 
     def planar_problem(self, planar) -> str | None:
         from litsphere.core.capture import planar_problem
@@ -202,6 +232,9 @@ class App:
             self._install_glfw_callbacks()
         while self.drops:
             self.guard(files.handle_drop, self, self.drops.pop(0))
+        while self.matcap_drops:
+            self.guard(files.handle_drop, self, self.matcap_drops.pop(0), True)
+        self.hemisphere_rect = None  # the Hemisphere window sets it again if it is shown
         files.poll_native(self)
         self.guard(self._track_drag)
         self.guard(self._sync_scene)
@@ -241,14 +274,14 @@ class App:
             if rgb is not None:
                 gpu.upload_sphere(name, rgb)
         self.frame_work["bake"] = (time.perf_counter() - t0) * 1000.0
-        paths = self.mesh_paths()
+        paths, parts = self.preview_scene()
         for err in gpu.sync_meshes(paths):
             state.error(err)
         r = gpu.renderer
         wanted = {}
-        for ref, loaded in zip(state.project.meshes, gpu.loaded_index(paths), strict=True):
+        for mesh_parts, loaded in zip(parts, gpu.loaded_index(paths), strict=True):
             if loaded is not None:
-                wanted.update({(loaded, part): sphere for part, sphere in ref.parts.items()})
+                wanted.update({(loaded, part): sphere for part, sphere in mesh_parts.items()})
         for key in self._assigned.keys() - wanted.keys():
             r.assign(key[0], key[1], None)
         for key, sphere in wanted.items():
@@ -327,6 +360,15 @@ class App:
             glfw.set_window_title(self.window, title)
             self._title = title
 
+    def drop_files(self, paths: list[str], pos: tuple[float, float] | None = None) -> None:
+        """Files dropped on the window at ``pos`` (window pixels): handled next frame; on the
+        Hemisphere window an image is imported as a MatCap."""
+        rect = self.hemisphere_rect
+        on_hemisphere = (pos is not None and rect is not None
+                         and rect[0] <= pos[0] < rect[0] + rect[2]
+                         and rect[1] <= pos[1] < rect[1] + rect[3])
+        (self.matcap_drops if on_hemisphere else self.drops).append(list(paths))
+
     def _install_glfw_callbacks(self) -> None:
         try:
             import glfw
@@ -334,8 +376,8 @@ class App:
 
             win = glfw_utils.glfw_window_hello_imgui()
 
-            def on_drop(_w, paths):
-                self.drops.append([str(p) for p in paths])
+            def on_drop(w, paths):
+                self.drop_files([str(p) for p in paths], glfw.get_cursor_pos(w))
 
             def on_close(w):
                 if self.state.exit_now or not self.state.dirty:

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from litsphere.core.images import atomic_write_bytes
-from litsphere.editor import userdirs
+from litsphere.editor import captures, userdirs
 from litsphere.editor.dialogs import ConfirmDialog, PathDialog
 from litsphere.errors import LitsphereError
 
@@ -192,6 +192,28 @@ def load_image(app, path: Path) -> str | None:
     return name
 
 
+def import_matcap(app, path: Path) -> str | None:
+    """Open the MatCap at ``path`` as a source image and a new lit sphere at its size, with the
+    circle capture inscribed in it already fitted: one undo step. Returns the sphere's name."""
+    from litsphere.core.images import load_image as core_load
+
+    state = app.state
+    try:
+        image = core_load(path)
+    except (LitsphereError, OSError, ValueError) as exc:
+        app.fail(f"Could not import the MatCap: {exc}")
+        return None
+    stem = Path(path).stem or "matcap"
+    name = _unique(stem, state.project.images)
+    state.project.images[name] = _project_mod().ImageRef(path=Path(path).resolve())
+    app.images_cache_put(name, image)
+    h, w = image.rgb.shape[:2]
+    sphere = captures.import_matcap(state, name, (w, h), stem)
+    state.commit(f"Import MatCap {stem}")
+    state.info(f"Imported the MatCap {path} as the lit sphere {sphere!r} ({w} x {h} px)")
+    return sphere
+
+
 def add_swatch(app, label: str) -> str:
     state = app.state
     spec = dict(SWATCHES[label])
@@ -298,13 +320,16 @@ def _png(path: Path) -> Path:
 
 
 # ---------------------------------------------------------------------- drops, autosave
-def handle_drop(app, paths: list[str]) -> None:
-    """Files dropped on the window: projects open, images and meshes are added."""
+def handle_drop(app, paths: list[str], on_hemisphere: bool = False) -> None:
+    """Files dropped on the window: projects open, images and meshes are added; an image
+    dropped on the Hemisphere window is imported as a MatCap."""
     for raw in paths:
         p = Path(raw)
         low = p.name.lower()
         if low.endswith(PROJECT_EXT):
             open_recent(app, p)
+        elif low.endswith(IMAGE_EXT) and on_hemisphere:
+            import_matcap(app, p)
         elif low.endswith(IMAGE_EXT):
             load_image(app, p)
         elif low.endswith(MESH_EXT):

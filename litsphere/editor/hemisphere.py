@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from imgui_bundle import imgui
 
-from litsphere.editor import draw, geometry
+from litsphere.editor import captures, draw, geometry
 from litsphere.editor.state import Drag
 
 TITLE = "Hemisphere"
@@ -14,6 +14,8 @@ CANVAS = "sphere_canvas"
 
 def gui(app) -> None:
     state = app.state
+    wp, ws = imgui.get_window_pos(), imgui.get_window_size()
+    app.hemisphere_rect = (wp.x, wp.y, ws.x, ws.y)  # where a dropped image becomes a MatCap
     _toolbar(app)
     avail = imgui.get_content_region_avail()
     size = imgui.ImVec2(max(avail.x, 50.0), max(avail.y, 50.0))
@@ -110,11 +112,16 @@ def _draw_triangles(app, dl) -> None:
     order = [k for k in range(len(sphere.spherical)) if k != state.selected_spherical]
     if state.selected_spherical is not None and state.selected_spherical < len(sphere.spherical):
         order.append(state.selected_spherical)  # the selection is drawn on top
+    in_sets = tuple(captures.sets_of(sphere))  # their many triangles go unlabelled
     for k in order:
         sph = sphere.spherical[k]
         sel = k == state.selected_spherical
         bad = app.spherical_problem(sph)
         sub, edges, pts, centre = _outline(view, np.asarray(sph.normals, dtype=np.float64))
+        if not (sel or bad) and sph.planar.startswith(in_sets):  # a capture's: edges only
+            for arc in edges:
+                draw.polyline(dl, arc, draw.CAPTURE_EDGE, 1.0)
+            continue
         for arc in sub:  # the uniform 4-1 subdivision, faint
             draw.polyline(dl, arc, draw.SUBDIVISION_SELECTED if sel else draw.SUBDIVISION, 1.0)
         col = draw.WARNING if bad else (draw.SELECTED if sel else draw.EDGE)
@@ -138,7 +145,10 @@ def _press(app, mouse: np.ndarray) -> None:
     if state.selected_spherical is not None and state.selected_spherical in order:
         order.remove(state.selected_spherical)
         order.insert(0, state.selected_spherical)
+    in_sets = tuple(captures.sets_of(sphere))
     for k in order:
+        if k != state.selected_spherical and sphere.spherical[k].planar.startswith(in_sets):
+            continue  # a capture's triangles show their handles once selected
         i = geometry.nearest(vertex_positions(app, sphere.spherical[k]), mouse, draw.GRAB_RADIUS)
         if i is not None:
             state.select_spherical(k)

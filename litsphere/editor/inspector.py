@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from imgui_bundle import imgui
 
+from litsphere.editor import captures
 from litsphere.editor.state import Drag
 
 TITLE = "Inspector"
@@ -68,6 +69,7 @@ def gui(app) -> None:
         imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.7, 0.3, 1.0))
         imgui.text_wrapped(line)
         imgui.pop_style_color()
+    _capture(app)
     _planar(app)
     _spherical(app)
     _image(app)
@@ -87,6 +89,32 @@ def _edited(state, label: str) -> None:
     state.changed()
     if not imgui.is_item_active():
         state.commit(label)
+
+
+def _capture(app) -> None:
+    """The selected circle capture: its circle, and its rings and sectors (made again on
+    every change, one undo step each)."""
+    cs = captures.selected(app.state)
+    if cs is None:
+        return
+    imgui.separator_text(f"Circle capture {cs.prefix.rstrip('_')!r}")
+    c = cs.circle
+    ry = c.radius_y
+    shape = f"r {c.r:.1f}" if ry == c.r else f"r {c.r:.1f} x {ry:.1f}, {c.angle:.0f} deg"
+    imgui.text_disabled(f"{cs.image}: centre ({c.cx:.1f}, {c.cy:.1f}) px, {shape}")
+    w = imgui.get_font_size() * 10
+    imgui.set_next_item_width(w)
+    enter = imgui.InputTextFlags_.enter_returns_true  # a typed number is one change, not two
+    changed, rings = imgui.input_int("Rings", cs.rings, 1, 4, enter)
+    if changed:
+        app.guard(app.actions.set_capture_density, rings, None)
+    imgui.set_next_item_width(w)
+    changed, sectors = imgui.input_int("Sectors", cs.sectors, 1, 8, enter)
+    if changed:
+        app.guard(app.actions.set_capture_density, None, sectors)
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("Changing rings or sectors makes the set's triangles again "
+                          "(edits to them are replaced; Ctrl+Z brings them back)")
 
 
 def _planar(app) -> None:

@@ -20,7 +20,8 @@ def shortcuts(app) -> None:
         (CTRL | K.z, a.undo), (CTRL | SHIFT | K.z, a.redo), (CTRL | K.y, a.redo),
         (CTRL | K.s, lambda: files.save(app)), (CTRL | SHIFT | K.s, lambda: files.save_as(app)),
         (CTRL | K.o, lambda: files.open_dialog(app)), (CTRL | K.n, lambda: files.new(app)),
-        (CTRL | K.q, app.request_close), (K.t, a.toggle_add_tool), (K.i, a.instance),
+        (CTRL | K.q, app.request_close), (K.t, a.toggle_add_tool), (K.c, a.toggle_circle_tool),
+        (K.i, a.instance),
         (K.delete, a.delete), (K.escape, a.cancel),
     ]
     for chord, action in table:
@@ -48,6 +49,9 @@ def show(app) -> None:
         imgui.separator()
         if imgui.menu_item("Load image...", "", False)[0]:
             files.ask_path(app, "Load image", lambda p: files.load_image(app, p), files.IMAGE_EXT)
+        if imgui.menu_item("Import MatCap...", "", False)[0]:
+            files.ask_path(app, "Import MatCap", lambda p: files.import_matcap(app, p),
+                           files.IMAGE_EXT)
         if imgui.begin_menu("Add swatch"):
             for label in files.SWATCHES:
                 if imgui.menu_item(label, "", False)[0]:
@@ -78,6 +82,8 @@ def show(app) -> None:
         imgui.separator()
         if imgui.menu_item("Add triangle", "T", state.tool == Tool.ADD_TRIANGLE)[0]:
             app.guard(a.toggle_add_tool)
+        if imgui.menu_item("Circle capture", "C", state.tool == Tool.CIRCLE)[0]:
+            app.guard(a.toggle_circle_tool)
         if imgui.menu_item("Instance triangle", "I", False, state.planar is not None)[0]:
             app.guard(a.instance)
         if imgui.menu_item("Delete triangle", "Del", False,

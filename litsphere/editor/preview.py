@@ -6,6 +6,7 @@ import numpy as np
 from imgui_bundle import imgui
 
 from litsphere.editor import draw
+from litsphere.editor.shapes import SHAPES
 
 TITLE = "Preview"
 CANVAS = "preview_canvas"
@@ -39,6 +40,16 @@ def scene_bounds(app) -> tuple[np.ndarray, float]:
 def gui(app) -> None:
     state = app.state
     v = state.view
+    no_mesh = not app.state.project.meshes
+    if no_mesh:  # the edited sphere on a default shape
+        imgui.set_next_item_width(imgui.get_font_size() * 5)
+        k = SHAPES.index(v.default_shape) if v.default_shape in SHAPES else 0
+        changed, k = imgui.combo("##shape", k, list(SHAPES))
+        if changed:
+            v.default_shape = SHAPES[k]
+        if imgui.is_item_hovered():
+            imgui.set_tooltip("No mesh loaded: the shape that wears the edited lit sphere")
+        imgui.same_line()
     _, v.ortho = imgui.checkbox("Orthographic", v.ortho)
     imgui.same_line()
     imgui.set_next_item_width(imgui.get_font_size() * 8)
@@ -60,9 +71,10 @@ def gui(app) -> None:
     flags = (imgui.ButtonFlags_.mouse_button_left | imgui.ButtonFlags_.mouse_button_right
              | imgui.ButtonFlags_.mouse_button_middle)
     imgui.invisible_button(CANVAS, imgui.ImVec2(w, h), flags)
-    if not app.mesh_paths():
+    if no_mesh:
         draw.label(imgui.get_window_draw_list(), (pos.x + 12, pos.y + 12),
-                   "No mesh: File > Load mesh...\nor drop an OBJ, PLY, STL, OFF or glTF file")
+                   f"No mesh: the edited sphere on a {v.default_shape}.\n"
+                   "File > Load mesh... or drop an OBJ, PLY, STL, OFF or glTF file")
     io = imgui.get_io()
     if imgui.is_item_hovered() and not imgui.is_item_active() and io.mouse_delta.x == 0 == io.mouse_delta.y:
         imgui.set_item_tooltip("drag: orbit | right-drag: pan | wheel: zoom\n"

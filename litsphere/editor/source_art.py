@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 from imgui_bundle import imgui
 
-from litsphere.editor import draw, geometry
-from litsphere.editor.state import Drag, Tool
+from litsphere.core.circle import Circle
+from litsphere.editor import captures, draw, geometry
+from litsphere.editor.state import CircleGesture, Drag, Tool
 
 TITLE = "Source art"
 CANVAS = "art_canvas"
@@ -47,6 +48,7 @@ def gui(app) -> None:
     dl.add_image(imgui.ImTextureRef(tex.glo), draw.vec(p0), draw.vec(p1))
     _draw_triangles(app, dl)
     _draw_pending(app, dl)
+    _draw_circles(app, dl)
     dl.pop_clip_rect()
     mouse = np.array(imgui.get_mouse_pos())
     if hovered and imgui.get_io().mouse_wheel != 0.0:
@@ -56,6 +58,9 @@ def gui(app) -> None:
         d = imgui.get_io().mouse_delta
         view.pan(d.x, d.y)
         view.adjusted = True
+        return
+    if state.tool == Tool.CIRCLE:
+        _circle_gesture(app, view.to_image(mouse), activated, active, deactivated)
         return
     if activated and imgui.is_mouse_down(0):
         _press(app, view.to_image(mouse))
@@ -73,21 +78,19 @@ def _toolbar(app) -> None:
     names = list(state.project.images)
     if names:
         cur = names.index(state.image_name) if state.image_name in names else 0
-        imgui.set_next_item_width(hello_em(10))
+        imgui.set_next_item_width(hello_em(7))
         changed, cur = imgui.combo("##image", cur, names)
         if changed:
             state.image_name = names[cur]
             state.pending.clear()
         imgui.same_line()
     add = state.tool == Tool.ADD_TRIANGLE
-    if add:
-        imgui.push_style_color(imgui.Col_.button, imgui.get_style_color_vec4(imgui.Col_.button_active))
-    if imgui.button("Add triangle (T)"):
-        app.actions.toggle_add_tool()
-    if add:
-        imgui.pop_style_color()
-    if imgui.is_item_hovered():
-        imgui.set_tooltip("Click three points on the image to capture a triangle")
+    _tool_button(app, "Add triangle (T)", Tool.ADD_TRIANGLE, app.actions.toggle_add_tool,
+                 "Click three points on the image to capture a triangle")
+    imgui.same_line()
+    _tool_button(app, "Circle (C)", Tool.CIRCLE, app.actions.toggle_circle_tool,
+                 "Drag from the centre of a round, shaded region of the art to its rim: its "
+                 "triangles map it onto the hemisphere.\nShift while dragging: an ellipse.")
     imgui.same_line()
     imgui.begin_disabled(state.planar is None)
     if imgui.button("Instance (I)"):
@@ -101,10 +104,27 @@ def _toolbar(app) -> None:
         app.art_view.fitted_for, app.art_view.adjusted = None, False
     imgui.same_line()
     imgui.text_disabled(f"{app.art_view.zoom * 100:.0f}%")
+    hint = None
     if add:
+        hint = f"click point {len(state.pending) + 1} of 3 (Esc cancels)"
+    elif state.tool == Tool.CIRCLE:
+        hint = ("drag from the centre to the rim (Shift: ellipse, Esc cancels)"
+                if state.gesture is None else "r = {:.0f} x {:.0f} px".format(*state.gesture.radii()))
+    if hint:
         imgui.same_line()
-        imgui.text_colored(imgui.ImVec4(0.35, 0.78, 1.0, 1.0),
-                           f"click point {len(state.pending) + 1} of 3 (Esc cancels)")
+        imgui.text_colored(imgui.ImVec4(0.35, 0.78, 1.0, 1.0), hint)
+
+
+def _tool_button(app, label: str, tool: Tool, toggle, tip: str) -> None:
+    on = app.state.tool == tool
+    if on:
+        imgui.push_style_color(imgui.Col_.button, imgui.get_style_color_vec4(imgui.Col_.button_active))
+    if imgui.button(label):
+        toggle()
+    if on:
+        imgui.pop_style_color()
+    if imgui.is_item_hovered():
+        imgui.set_tooltip(tip)
 
 
 def hello_em(n: float) -> float:
@@ -127,9 +147,13 @@ def _draw_triangles(app, dl) -> None:
     view, state = app.art_view, app.state
     tris = _triangles_here(app)
     tris.sort(key=lambda t: t.id == state.selected_planar)  # the selection is drawn on top
+    in_sets = tuple(captures.sets_of(state.sphere))  # their many triangles go unlabelled
     for planar in tris:
         sel = planar.id == state.selected_planar
         pts = view.to_screen(planar.points)
+        if not sel and planar.id.startswith(in_sets):  # a capture's triangle: its edges only
+            draw.polyline(dl, pts, draw.CAPTURE_EDGE, 1.0, closed=True)
+            continue
         mids = view.to_screen(geometry.planar_midpoints(planar.points, planar.midpoints))
         sub = draw.SUBDIVISION_SELECTED if sel else draw.SUBDIVISION
         draw.polyline(dl, mids, sub, 1.0, closed=True)
@@ -178,8 +202,11 @@ def _press(app, p_img: np.ndarray) -> None:
         return
     mouse = app.art_view.to_screen(p_img)
     tris = _triangles_here(app)
+    in_sets = tuple(captures.sets_of(state.sphere))
     order = sorted(tris, key=lambda t: t.id != state.selected_planar)  # selected first
     for planar in order:
+        if planar.id != state.selected_planar and planar.id.startswith(in_sets):
+            continue  # a capture's triangles show their handles once selected
         verts, mids = handle_positions(app, planar)
         i = geometry.nearest(verts, mouse, draw.GRAB_RADIUS)
         if i is not None:
@@ -219,3 +246,45 @@ def drag_to(app, p_img: np.ndarray) -> None:
     if not (np.array_equal(points, planar.points) and np.array_equal(mids, planar.midpoints)):
         planar.points[:], planar.midpoints[:] = points, mids
         state.changed()
+
+
+# ---------------------------------------------------------------------- the circle tool
+def _circle_gesture(app, p_img: np.ndarray, activated: bool, active: bool,
+                    deactivated: bool) -> None:
+    """Press at the centre, drag to the rim, release: the circle is captured (one undo step)."""
+    state = app.state
+    shift = imgui.get_io().key_shift
+    if activated and imgui.is_mouse_down(0):
+        state.gesture = CircleGesture(p_img.copy(), p_img.copy(), shift)
+    elif active and state.gesture is not None:
+        state.gesture.end, state.gesture.ellipse = p_img.copy(), shift
+    if deactivated and state.gesture is not None:
+        gesture, state.gesture = state.gesture, None
+        rx, ry = gesture.radii()
+        state.tool = Tool.SELECT
+        app.actions.capture_circle(gesture_circle(gesture.start, rx, ry))
+
+
+def gesture_circle(centre, rx: float, ry: float):
+    """The core Circle of a drag: centre (2,) image pixels, radii along x and y."""
+    cx, cy = float(centre[0]), float(centre[1])
+    return Circle(cx, cy, rx) if rx == ry else Circle(cx, cy, rx, ry=ry, angle=0.0)
+
+
+def outline(circle: Circle, count: int = 96) -> np.ndarray:
+    """(count, 2) image points on the rim of ``circle`` (the projection of normals z = 0)."""
+    t = np.linspace(0.0, 2.0 * np.pi, count, endpoint=False)
+    return circle.project(np.stack([np.cos(t), np.sin(t), np.zeros_like(t)], axis=1))
+
+
+def _draw_circles(app, dl) -> None:
+    """The circle being dragged out, and the circle of the selected capture set."""
+    state, view = app.state, app.art_view
+    g = state.gesture
+    if g is not None:
+        draw.outlined_polyline(dl, view.to_screen(outline(gesture_circle(g.start, *g.radii()))),
+                               draw.PENDING, 2.0, closed=True)
+        draw.vertex_handle(dl, view.to_screen(g.start), draw.PENDING)
+    cs = captures.selected(state)
+    if cs is not None and cs.image == state.image_name:
+        draw.polyline(dl, view.to_screen(outline(cs.circle)), draw.SELECTED, 1.0, closed=True)

@@ -23,6 +23,7 @@ from litsphere.editor.history import History
 class Tool(str, Enum):
     SELECT = "select"
     ADD_TRIANGLE = "add"
+    CIRCLE = "circle"
 
 
 @dataclass
@@ -42,6 +43,23 @@ class Drag:
 
 
 @dataclass
+class CircleGesture:
+    """The circle tool's drag in image pixels: from the centre ``start`` (2,) to ``end`` (2,);
+    ``ellipse`` (Shift held) takes the two radii from the drag's x and y separately."""
+
+    start: np.ndarray
+    end: np.ndarray
+    ellipse: bool = False
+
+    def radii(self) -> tuple[float, float]:
+        d = np.abs(np.asarray(self.end, float) - np.asarray(self.start, float))
+        if self.ellipse:
+            return float(d[0]), float(d[1])
+        r = float(np.hypot(d[0], d[1]))
+        return r, r
+
+
+@dataclass
 class ViewSettings:
     """Preview and bake knobs that are not part of the project file."""
 
@@ -54,6 +72,7 @@ class ViewSettings:
     distance_scale: float = 1.0
     pan: tuple[float, float] = (0.0, 0.0)
     background: tuple[float, float, float] = (0.16, 0.16, 0.18)
+    default_shape: str = "sphere"  # what the preview shows with no mesh: "sphere" | "bunny"
 
 
 def _core():
@@ -70,6 +89,7 @@ class EditorState:
         self.view = ViewSettings()
         self.tool = Tool.SELECT
         self.pending: list[tuple[float, float]] = []  # clicks of the add-triangle tool
+        self.gesture: CircleGesture | None = None  # the circle tool's drag, while it lasts
         self.drag: Drag | None = None
         self.revision = 0  # bumped on every change of the live project (drag frames included)
         self.coverage: dict[str, np.ndarray] = {}  # last bake's coverage per sphere (placement)
@@ -93,6 +113,7 @@ class EditorState:
         self.selected_spherical: int | None = None
         self.image_name = self._default_image()
         self.pending.clear()
+        self.gesture = None
         self.drag = None
         self.coverage.clear()
         self.changed()
