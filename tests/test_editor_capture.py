@@ -13,7 +13,7 @@ from imgui_bundle import imgui
 from litsphere.core.colour import linear_to_srgb
 from litsphere.core.images import load_image
 from litsphere.core.project import ImageRef, Project
-from litsphere.editor import captures, files, hemisphere, inspector, source_art
+from litsphere.editor import captures, files, inspector, source_art
 
 pytestmark = pytest.mark.gui
 
