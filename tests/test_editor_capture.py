@@ -118,21 +118,21 @@ def test_circle_tool_drag_makes_a_fan_and_rings_one_undo_step_adjustable(display
 
     run_editor(_project_with(apple), body)
     assert out["tool"] == "circle" and out["tool_after"] == "select"
-    assert out["counts"] == (16 * (2 * 4 - 1),) * 2  # the default 4 rings x 16 sectors
+    assert out["counts"] == (24 * (2 * 6 - 1),) * 2  # the default 6 rings x 24 sectors
     assert out["undo_steps"] == 1 and out["label"] == "Circle capture"
     cx, cy, r, ry, rings, sectors = out["circle"]
     px = out["pixel"]
     assert np.allclose([cx, cy], centre_px, atol=2 * px) and abs(r - radius_px) < 2 * px and ry == r
-    assert (rings, sectors) == (4, 16)
+    assert (rings, sectors) == (6, 24)
     assert out["coverage"] > 0.99, out["coverage"]  # the capture covers the whole hemisphere
     # the sphere's pole is the art at the circle's centre
     art = load_image(apple)
     want = art.rgb[int(centre_px[1]), int(centre_px[0])]
     assert np.abs(out["centre_texel"] - want).max() < 0.05, (out["centre_texel"], want)
     assert out["moved"] > 10 * px and out["undo_move"]
-    assert out["rings2"] == (16 * 3, "Set rings", 2)
+    assert out["rings2"] == (24 * 3, "Set rings", 2)
     assert out["sectors8"] == (8 * 3, "Set sectors")
-    assert out["undo_sectors"] == 16 * 3 and out["undo_rings"] and out["undo_capture"]
+    assert out["undo_sectors"] == 24 * 3 and out["undo_rings"] and out["undo_capture"]
     rx, ry, px = out["ellipse"]
     assert abs(rx - 120 * px) < 2 * px and abs(ry - 60 * px) < 2 * px
 
@@ -219,12 +219,12 @@ def test_import_matcap_from_the_menu_and_by_a_drop_on_the_hemisphere(display, tm
 
     run_editor(_project_with(test_data / "art" / "apple.png"), body)
     name, res, n, image, circle, label, steps = out["menu"]
-    assert (name, res, n, image) == ("jade", 512, 112, "jade")
+    assert (name, res, n, image) == ("jade", 512, 264, "jade")
     assert circle == (256.0, 256.0, 256.0)
     assert label == "Import MatCap jade" and steps == 1
     assert out["rms"] < 4.0, out["rms"]  # the import bakes back to the MatCap
     assert out["undo"]
-    assert out["drop"] == ("toon", 112, "toon")
+    assert out["drop"] == ("toon", 264, "toon")
     assert out["drop_art"] == (0, "jade")
 
 

@@ -20,16 +20,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from litsphere.core.circle import RINGS_RANGE as RINGS
-from litsphere.core.circle import SECTORS_RANGE as SECTORS
 from litsphere.core.circle import (
+    DEFAULT_RINGS,
+    DEFAULT_SECTORS,
     Circle,
     circle_capture,
-    matcap_circle,
 )
+from litsphere.core.circle import RINGS_RANGE as RINGS
+from litsphere.core.circle import SECTORS_RANGE as SECTORS
+from litsphere.core.matcap import MatcapImport
 
 KEY = "captures"
-DEFAULT_RINGS, DEFAULT_SECTORS = 4, 16
 MIN_RADIUS_PX = 3.0  # a smaller circle is a click, not a capture
 
 
@@ -174,19 +175,19 @@ def set_density(state, rings: int | None = None, sectors: int | None = None) -> 
     return state.commit(label)
 
 
-def import_matcap(state, image_name: str, size: tuple[int, int], sphere_name: str) -> str:
-    """A new lit sphere ``sphere_name`` (unique), at the image's size, with the circle capture
-    inscribed in the MatCap image ``image_name`` of ``size`` (w, h); the caller commits."""
-    from litsphere.core import project as project_mod
-
-    w, h = size
-    name = state.unique_sphere_name(sphere_name)
-    res = int(np.clip(min(w, h), 16, 8192))
-    state.project.spheres[name] = project_mod.Sphere(
-        resolution=res, blur=0.0, fill="pull-push", planar=[], spherical=[], name=name)
+def add_matcap(state, imp: MatcapImport) -> str:
+    """Add an imported MatCap (core.matcap.import_matcap) to the project: its image, and a new
+    lit sphere (unique name) at its size whose circle capture fills the MatCap's inscribed disk,
+    remembered as a set (its rings and sectors adjustable). Returns the sphere's name; the
+    caller commits."""
+    sphere = imp.sphere
+    name = state.unique_sphere_name(sphere.name or imp.key)
+    state.project.images[imp.key] = imp.image
+    state.project.spheres[name] = type(sphere)(
+        resolution=sphere.resolution, blur=sphere.blur, fill=sphere.fill, planar=[],
+        spherical=[], name=name)
     state.select_sphere(name)
-    state.image_name = image_name
-    cs = CaptureSet(_new_prefix(state), image_name, matcap_circle(w, h),
-                    DEFAULT_RINGS, DEFAULT_SECTORS)
-    _place(state, cs, None)
+    state.image_name = imp.key
+    _place(state, CaptureSet(_new_prefix(state), imp.key, imp.circle, DEFAULT_RINGS,
+                             DEFAULT_SECTORS), None)
     return name

@@ -195,21 +195,19 @@ def load_image(app, path: Path) -> str | None:
 def import_matcap(app, path: Path) -> str | None:
     """Open the MatCap at ``path`` as a source image and a new lit sphere at its size, with the
     circle capture inscribed in it already fitted: one undo step. Returns the sphere's name."""
-    from litsphere.core.images import load_image as core_load
+    from litsphere.core.matcap import import_matcap as core_import
 
     state = app.state
+    key = _unique(Path(path).stem or "matcap", state.project.images)
     try:
-        image = core_load(path)
+        imp = core_import(path, key=key)
     except (LitsphereError, OSError, ValueError) as exc:
         app.fail(f"Could not import the MatCap: {exc}")
         return None
-    stem = Path(path).stem or "matcap"
-    name = _unique(stem, state.project.images)
-    state.project.images[name] = _project_mod().ImageRef(path=Path(path).resolve())
-    app.images_cache_put(name, image)
-    h, w = image.rgb.shape[:2]
-    sphere = captures.import_matcap(state, name, (w, h), stem)
-    state.commit(f"Import MatCap {stem}")
+    app.images_cache_put(key, imp.source)
+    sphere = captures.add_matcap(state, imp)
+    state.commit(f"Import MatCap {sphere}")
+    w, h = imp.source.size
     state.info(f"Imported the MatCap {path} as the lit sphere {sphere!r} ({w} x {h} px)")
     return sphere
 

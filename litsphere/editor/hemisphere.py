@@ -94,7 +94,7 @@ def _outline(view, normals: np.ndarray) -> tuple[list, list, np.ndarray, np.ndar
     key = (normals.tobytes(), view.canvas_pos, view.canvas_size)
     hit = _ARC_CACHE.get(key)
     if hit is None:
-        if len(_ARC_CACHE) > 256:
+        if len(_ARC_CACHE) > 4096:  # a circle capture alone is hundreds
             _ARC_CACHE.clear()
         q = np.array([normals[0] + normals[1], normals[1] + normals[2], normals[2] + normals[0]])
         hit = _ARC_CACHE[key] = ([a.tolist() for a in _arcs(view, q, 12)],
