@@ -297,6 +297,7 @@ def test_corrupt_files_show_an_error_and_the_editor_goes_on(display, tmp_path):
         # rim (it stays on the rim) lie on one great circle
         from litsphere.editor import hemisphere
 
+        st.select_sphere("skin")  # one planar triangle instanced onto four quadrants
         st.select_spherical(0)
         frames(ctx, 2)
         sph = st.spherical
@@ -412,40 +413,40 @@ def test_click_a_part_in_preview_drop_an_image_and_rename_a_sphere(display, tmp_
     def body(ctx, app):
         frames(ctx, 3)
         st = app.state
-        st.select_sphere("hair")
+        st.select_sphere("cherry")
         frames(ctx, 2)
         ctx.set_ref("Preview")
-        ctx.item_click("**/preview_canvas")  # the middle of the figure: its torso
+        ctx.item_click("**/preview_canvas")  # the middle of the still life: the bunny
         frames(ctx, 2)
-        out["parts"] = dict(st.project.meshes[0].parts)
+        out["parts"] = dict(st.project.meshes[1].parts)
         out["pick_undo"] = st.history.undo_label
         n_images = len(st.project.images)
         app.drops.append([str(DEMO / "art" / "apple.png")])
         frames(ctx, 3)
         out["images"] = (len(st.project.images) - n_images, st.image_name, st.image_name in app.images)
         ctx.set_ref("Spheres and parts")
-        ctx.item_input_value("**/##rename", "curls")
+        ctx.item_input_value("**/##rename", "glossy")
         frames(ctx, 2)
         out["spheres"] = list(st.project.spheres)
-        out["parts_after"] = dict(st.project.meshes[0].parts)
+        out["parts_after"] = {**st.project.meshes[0].parts, **st.project.meshes[1].parts}
         st.select_sphere("skin")
         frames(ctx, 2)
         from imgui_bundle import imgui
 
         ctx.set_ref("Preview")
-        ctx.key_down(imgui.Key.mod_alt)  # Alt+click: edit the sphere the torso wears
+        ctx.key_down(imgui.Key.mod_alt)  # Alt+click: edit the sphere the bunny wears
         ctx.item_click("**/preview_canvas")
         ctx.key_up(imgui.Key.mod_alt)
         frames(ctx, 2)
         out["editing"] = st.sphere_name
 
     run_editor(Project.load(copy_demo(tmp_path)), body)
-    assert out["parts"]["clothes"] == "hair", out["parts"]
-    assert out["pick_undo"].startswith("Give clothes")
+    assert out["parts"]["bunny00"] == "cherry", out["parts"]
+    assert out["pick_undo"].startswith("Give bunny00")
     assert out["images"] == (1, "apple_2", True)
-    assert "curls" in out["spheres"] and "hair" not in out["spheres"]
-    assert out["parts_after"]["clothes"] == "curls" and out["parts_after"]["hair"] == "curls"
-    assert out["editing"] == "curls"
+    assert "glossy" in out["spheres"] and "cherry" not in out["spheres"]
+    assert out["parts_after"]["cherries"] == "glossy" and out["parts_after"]["bunny00"] == "glossy"
+    assert out["editing"] == "glossy"
 
 
 def test_inspector_fields_swatches_and_export_all(display, tmp_path):

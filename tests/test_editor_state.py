@@ -89,7 +89,7 @@ def test_rename_and_delete_sphere_follow_mesh_parts(state):
     assert "skin" not in parts.values() and "flesh" in parts.values()
     assert state.delete_sphere("flesh")
     assert "flesh" not in state.project.meshes[0].parts.values()
-    assert not state.rename_sphere("hair", "eyes")  # taken
+    assert not state.rename_sphere("pear", "apple")  # taken
     assert state.last_message.level == "error"
 
 

@@ -1,10 +1,19 @@
 """Regenerate the bundled demo project, examples/demo/demo.litsphere.json.
 
-Five lit spheres captured from the shared art, one per part of the demo figure
-(tools/make_demo_figure.py): skin from the astronaut's cheek (a 256² crop of astronaut.png),
-one planar triangle instanced onto four spherical quadrants as in the paper's Figure 5; the
-rest as fans of planar triangles over a roughly spherical patch of each artwork, the eyes
-from a generated radial swatch.
+A still life after the paper's Cézanne (Figures 9-10): the Stanford bunny as a glazed figurine
+among fruit, a cup of coffee and a wooden tray (tools/make_demo_still_life.py), every element
+wearing a lit sphere captured from a real painting or photo (examples/demo/art, LICENSES.md):
+
+- circle captures (the editor's C tool, `litsphere.core.circle`) of the painted apple, orange,
+  pear, cherry and lemon (an ellipse), each circle set just inside the painting's black outline;
+- circle captures of photos: the coffee's crema (an ellipse), the red glaze of the saucer and
+  the wood of the table (coffee.jpg), the glossy black visor of a space helmet for the bunny;
+- skin, as in the paper's Figure 5, from one planar triangle on a cheek instanced onto the four
+  quadrants of the hemisphere (worn by the peach);
+- the stems from a generated palette (a radial swatch, the paper's Figures 11-12).
+
+The captures are made with the editor's own verbs, so the demo's sets keep their rings and
+sectors adjustable in the Inspector.
 
     python tools/make_demo_project.py
 """
@@ -12,81 +21,93 @@ from a generated radial swatch.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
-OUT = Path(__file__).resolve().parents[1] / "examples" / "demo" / "demo.litsphere.json"
+from litsphere.core.circle import Circle
+from litsphere.core.project import Project
+from litsphere.editor import captures
+from litsphere.editor.state import EditorState
+
+DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo"
+OUT = DEMO / "demo.litsphere.json"
+
+IMAGES = {
+    "apple": "art/apple.png", "orange": "art/orange.png", "pear": "art/green_pear_01.png",
+    "cherry": "art/cherry_jonathan_dietrich_01.png", "lemon": "art/lemon.png",
+    "coffee": "art/coffee.jpg", "helmet": "art/astronaut_helmet.png",
+    "face": "art/astronaut_face.png",
+    "stem_palette": {"swatch": "radial", "colors": [[0.55, 0.42, 0.2], [0.12, 0.08, 0.03]],
+                     "size": [256, 256]},
+}
+
+#: sphere -> (image, circle in its pixels, rings, sectors, blur)
+CAPTURES = {
+    "apple": ("apple", Circle(248.0, 298.0, 160.0), 4, 16, 1.5),
+    "orange": ("orange", Circle(262.0, 300.0, 170.0), 4, 16, 1.5),
+    "pear": ("pear", Circle(182.0, 232.0, 92.0), 4, 16, 1.5),
+    "cherry": ("cherry", Circle(158.0, 402.0, 122.0), 4, 16, 1.5),
+    "lemon": ("lemon", Circle(252.0, 262.0, 205.0, ry=150.0), 4, 16, 1.5),
+    "coffee": ("coffee", Circle(291.0, 150.0, 82.0, ry=46.0), 4, 16, 2.0),
+    "glaze": ("coffee", Circle(140.0, 250.0, 56.0), 4, 16, 2.0),
+    "wood": ("coffee", Circle(532.0, 300.0, 62.0), 4, 16, 2.0),
+    "visor": ("helmet", Circle(132.0, 200.0, 80.0), 4, 16, 2.0),
+}
+
+PARTS = {"apple": "apple", "orange": "orange", "pear": "pear", "cherries": "cherry",
+         "lemon": "lemon", "coffee": "coffee", "cup": "glaze", "tray": "wood", "peach": "skin",
+         "stems": "stems", "*": "wood"}
 
 
-def _fan(prefix: str, image: str, centre, radii, sectors: int, start_deg: float = 90.0):
-    """Planar fan over an ellipse in the art, mapped onto the hemisphere pole -> rim."""
-    cx, cy = centre
-    rx, ry = radii
-    planar, spherical = [], []
-    for k in range(sectors):
-        a0 = math.radians(start_deg + 360.0 * k / sectors)
-        a1 = math.radians(start_deg + 360.0 * (k + 1) / sectors)
-        tid = f"{prefix}{k}"
-        planar.append({
-            "id": tid,
-            "image": image,
-            "points": [[cx, cy],
-                       [round(cx + rx * math.cos(a0), 2), round(cy - ry * math.sin(a0), 2)],
-                       [round(cx + rx * math.cos(a1), 2), round(cy - ry * math.sin(a1), 2)]],
-            "midpoints": [0.5, 0.5, 0.5],
-        })
-        spherical.append({"planar": tid, "normals": [
-            [0.0, 0.0, 1.0],
-            [round(math.cos(a0), 6), round(math.sin(a0), 6), 0.0],
-            [round(math.cos(a1), 6), round(math.sin(a1), 6), 0.0]]})
-    return planar, spherical
-
-
-def _sphere(planar, spherical, blur=1.0):
-    return {"resolution": 512, "blur": blur, "fill": "pull-push",
-            "planar": planar, "spherical": spherical}
+def _skin() -> dict:
+    """Skin as in Figure 5: one planar triangle on a cheek, instanced onto the four quadrants of
+    the hemisphere; neighbouring instances are mirrored, so each shared arc maps to the same
+    planar edge and the lit sphere stays continuous across it."""
+    q = 0.70710678
+    return {"resolution": 512, "blur": 2.0, "fill": "pull-push",
+            "planar": [{"id": "cheek", "image": "face",
+                        "points": [[101.0, 121.0], [83.0, 103.0], [86.0, 142.0]],
+                        "midpoints": [0.5, 0.5, 0.5]}],
+            "spherical": [{"planar": "cheek", "normals": n} for n in (
+                [[0, 0, 1], [-q, q, 0], [-q, -q, 0]], [[0, 0, 1], [q, -q, 0], [-q, -q, 0]],
+                [[0, 0, 1], [q, -q, 0], [q, q, 0]], [[0, 0, 1], [-q, q, 0], [q, q, 0]])]}
 
 
 def build() -> dict:
-    # Skin, as in Figure 5: one planar triangle on a cheek, instanced onto the four quadrants of
-    # the hemisphere. Neighbouring instances are mirrored so that each shared arc maps to the
-    # same planar edge, which keeps the lit sphere continuous across it.
-    skin_planar = [
-        {"id": "cheek", "image": "face",
-         "points": [[101.0, 121.0], [83.0, 103.0], [86.0, 142.0]], "midpoints": [0.5, 0.5, 0.5]},
-    ]
-    q = 0.70710678
-    skin_spherical = [
-        {"planar": "cheek", "normals": [[0, 0, 1], [-q, q, 0], [-q, -q, 0]]},
-        {"planar": "cheek", "normals": [[0, 0, 1], [q, -q, 0], [-q, -q, 0]]},
-        {"planar": "cheek", "normals": [[0, 0, 1], [q, -q, 0], [q, q, 0]]},
-        {"planar": "cheek", "normals": [[0, 0, 1], [-q, q, 0], [q, q, 0]]},
-    ]
-    spheres = {
-        "skin": _sphere(skin_planar, skin_spherical, blur=2.0),
-        "clothes": _sphere(*_fan("pear", "pear", (172.0, 212.0), (92.0, 92.0), 6)),
-        "hair": _sphere(*_fan("cherry", "cherry", (152.0, 418.0), (115.0, 100.0), 6)),
-        # A generated palette, as in the paper's Figures 11-12: a radial swatch, bright to dark.
-        "eyes": _sphere(*_fan("iris", "iris_palette", (128.0, 128.0), (120.0, 120.0), 6)),
-        "trousers": _sphere(*_fan("apple", "apple", (247.0, 295.0), (160.0, 160.0), 6)),
-    }
-    return {
-        "litsphere": 1,
-        "images": {
-            "face": "art/astronaut_face.png",
-            "pear": "art/green_pear_01.png",
-            "cherry": "art/cherry_jonathan_dietrich_01.png",
-            "iris_palette": {"swatch": "radial", "colors": [[0.62, 0.42, 0.26], [0.10, 0.05, 0.03]],
-                             "size": [256, 256]},
-            "apple": "art/apple.png",
-        },
-        "spheres": spheres,
-        "meshes": [{"path": "figure.obj", "parts": {
-            "skin": "skin", "eyes": "eyes", "hair": "hair", "clothes": "clothes",
-            "trousers": "trousers", "*": "skin"}}],
-    }
+    data = {"litsphere": 1, "images": IMAGES,
+            "spheres": {"skin": _skin()},
+            "meshes": []}
+    state = EditorState(Project.from_dict(data, DEMO))
+    for name, (image, circle, rings, sectors, blur) in CAPTURES.items():
+        state.add_sphere(name)
+        state.image_name = image
+        captures.capture(state, circle, rings, sectors)
+        state.sphere.blur = blur
+    state.add_sphere("stems")
+    state.image_name = "stem_palette"
+    captures.capture(state, Circle(128.0, 128.0, 120.0), 2, 8)
+    out = state.project.to_dict()
+    out["meshes"] = [{"path": "still_life.obj", "parts": PARTS},
+                     {"path": "bunny00.off", "parts": {"*": "visor"}}]
+    order = ["apple", "orange", "pear", "lemon", "cherry", "coffee", "glaze", "wood", "visor",
+             "skin", "stems"]
+    out["spheres"] = {k: _rounded(out["spheres"][k]) for k in order}
+    return out
+
+
+def _rounded(sphere: dict) -> dict:
+    """Fewer digits in the file: points to 1/1000 px, normals and midpoints to 1e-7 (equal
+    values stay equal, so the triangles of a capture still share their edges exactly)."""
+    for p in sphere["planar"]:
+        p["points"] = [[round(v, 3) for v in pt] for pt in p["points"]]
+        p["midpoints"] = [round(v, 7) for v in p["midpoints"]]
+    for t in sphere["spherical"]:
+        t["normals"] = [[round(v, 7) + 0.0 for v in n] for n in t["normals"]]
+    return sphere
 
 
 if __name__ == "__main__":
-    OUT.write_text(json.dumps(build(), indent=2) + "\n")
+    from litsphere.core.project import dumps
+
+    OUT.write_text(dumps(build()) + "\n")
     print(f"wrote {OUT}")
+    json.loads(OUT.read_text())
