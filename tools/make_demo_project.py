@@ -8,6 +8,8 @@ wearing a lit sphere captured from a real painting or photo (examples/demo/art, 
   pear, cherry and lemon (an ellipse), each circle set just inside the painting's black outline;
 - circle captures of photos: the coffee's crema (an ellipse), the red glaze of the saucer and
   the wood of the table (coffee.jpg), the glossy black visor of a space helmet for the bunny;
+- refined with triangles: the glaze gets the sharp glint of the cup's handle as one more planar
+  triangle, on the upper left of its hemisphere;
 - skin, as in the paper's Figure 5, from one planar triangle on a cheek instanced onto the four
   quadrants of the hemisphere (worn by the peach);
 - the stems from a generated palette (a radial swatch, the paper's Figures 11-12).
@@ -22,6 +24,8 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+
+import numpy as np
 
 from litsphere.core.circle import Circle
 from litsphere.core.project import Project
@@ -72,6 +76,17 @@ def _skin() -> dict:
                 [[0, 0, 1], [q, -q, 0], [q, q, 0]], [[0, 0, 1], [-q, q, 0], [q, q, 0]])]}
 
 
+def _glint(state) -> None:
+    """Refine the saucer's glaze with a triangle: the sharp glint on the cup's handle, on the
+    upper left of the hemisphere, over the capture (later triangles cover earlier ones)."""
+    state.select_sphere("glaze")
+    state.image_name = "coffee"
+    state.add_planar([[218.0, 250.0], [238.0, 252.0], [226.0, 264.0]])
+    normals = np.array([[-0.55, 0.45, 0.70], [-0.25, 0.55, 0.80], [-0.40, 0.25, 0.88]])
+    state.sphere.spherical[-1].normals[:] = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    state.commit("Place the glint")
+
+
 def build() -> dict:
     data = {"litsphere": 1, "images": IMAGES,
             "spheres": {"skin": _skin()},
@@ -82,6 +97,7 @@ def build() -> dict:
         state.image_name = image
         captures.capture(state, circle, rings, sectors)
         state.sphere.blur = blur
+    _glint(state)
     state.add_sphere("stems")
     state.image_name = "stem_palette"
     captures.capture(state, Circle(128.0, 128.0, 120.0), 2, 8)

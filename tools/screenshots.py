@@ -58,6 +58,41 @@ def auto_placed() -> dict:
     return data
 
 
+def absolute(data: dict) -> dict:
+    """A project dict written relative to "/" with absolute image paths (the file goes elsewhere)."""
+    data["images"] = {k: ("/" + v if isinstance(v, str) else v) for k, v in data["images"].items()}
+    return data
+
+
+def circle_captured() -> dict:
+    """A circle capture of the apple (the C tool), no mesh: the preview shows the default sphere."""
+    from litsphere.core.circle import Circle
+    from litsphere.core.project import Project
+    from litsphere.editor import captures
+    from litsphere.editor.state import EditorState
+
+    data = project([], [])
+    data["meshes"] = []
+    state = EditorState(Project.from_dict(data, DEMO))
+    state.image_name = "apple"
+    captures.capture(state, Circle(248.0, 298.0, 160.0))
+    return absolute(state.project.to_dict(base_dir="/"))
+
+
+def matcap_imported() -> dict:
+    """File > Import MatCap... of a MatCap of the test data, no mesh (the default sphere)."""
+    from litsphere.core.matcap import import_matcap
+    from litsphere.editor import captures, files
+    from litsphere.editor.state import EditorState
+
+    state = EditorState(files.empty_project())
+    del state.project.spheres["sphere"]
+    captures.add_matcap(state, import_matcap(REPO / "tests" / "data" / "matcaps" / "jade.png",
+                                             key="jade"))
+    state.project.spheres[state.sphere_name].resolution = 256
+    return absolute(state.project.to_dict(base_dir="/"))
+
+
 SHOTS = {
     # (a) one planar triangle, its spherical triangle placed automatically
     "editor_fig5_a": (auto_placed(), 0),
@@ -78,8 +113,9 @@ def main() -> int:
             return 2
         cmd = ["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24"] + cmd
     with tempfile.TemporaryDirectory() as tmp:
-        jobs = [("editor_demo", str(DEMO / "demo.litsphere.json"), ["--sphere", "skin", "--select", "0"])]
-        for name, (data, select) in SHOTS.items():
+        jobs = [("editor_demo", str(DEMO / "demo.litsphere.json"), ["--sphere", "apple", "--select", "0"])]
+        shots = {**SHOTS, "editor_circle": (circle_captured(), 0), "editor_matcap": (matcap_imported(), 40)}
+        for name, (data, select) in shots.items():
             path = Path(tmp) / f"{name}.litsphere.json"
             path.write_text(json.dumps(data))
             jobs.append((name, str(path), ["--select", str(select)]))
