@@ -100,7 +100,7 @@ def main() -> int:
         OUT / "render_identity.png", optimize=True)
     r.release()
 
-    # Through the command line: a project with five parts, and a turntable.
+    # Through the command line: the demo's still life (ten parts and the bunny), and a turntable.
     demo = REPO / "examples" / "demo" / "demo.litsphere.json"
     rc = cli(["render", str(demo), "-o", str(OUT / "render_demo_parts.png"), "--size", "480x480",
               "--lookup", "perspective", "--yaw", "25", "--pitch", "10"])
