@@ -3,10 +3,10 @@ a sphere or the bunny bundled with the demo (so that capturing a MatCap needs no
 
 from __future__ import annotations
 
-from importlib.resources import files
 from pathlib import Path
 
 from litsphere.bench.render_knobs import sphere_mesh
+from litsphere.demo import bunny_path
 from litsphere.render.meshes import Mesh, load_mesh
 
 SHAPES = ("sphere", "bunny")
@@ -16,7 +16,7 @@ _SPHERE = Path("<default sphere>")  # not a file: the icosphere is made, not rea
 def shape_path(name: str) -> Path:
     """The key the preview's mesh cache knows default shape ``name`` by."""
     if name == "bunny":
-        return Path(str(files("litsphere.demo") / "bunny00.off")).resolve()
+        return bunny_path().resolve()
     return _SPHERE
 
 
