@@ -76,8 +76,12 @@ def build_parts() -> dict[str, trimesh.Trimesh]:
     }
 
 
-def write_obj(parts: dict[str, trimesh.Trimesh], path: Path) -> None:
-    lines = ["# litsphere demo figure: one group and one material per part", "mtllib figure.mtl"]
+def write_obj(parts: dict[str, trimesh.Trimesh], path: Path, colours=None,
+              title: str = "litsphere demo figure") -> None:
+    """Write ``parts`` as one OBJ group and material each, with a .mtl of their ``colours``."""
+    colours = COLOURS if colours is None else colours
+    lines = [f"# {title}: one group and one material per part",
+             f"mtllib {path.with_suffix('.mtl').name}"]
     offset = 1
     for name, mesh in parts.items():
         lines.append(f"o {name}")
@@ -87,7 +91,8 @@ def write_obj(parts: dict[str, trimesh.Trimesh], path: Path) -> None:
         offset += len(mesh.vertices)
     path.write_text("\n".join(lines) + "\n")
     mtl = []
-    for name, (r, g, b) in COLOURS.items():
+    for name in parts:
+        r, g, b = colours[name]
         mtl += [f"newmtl {name}", f"Kd {r:.3f} {g:.3f} {b:.3f}", ""]
     path.with_suffix(".mtl").write_text("\n".join(mtl))
 

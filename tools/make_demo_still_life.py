@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+from make_demo_figure import write_obj  # tools/ is on the path when run as a script
 
 OUT = Path(__file__).resolve().parents[1] / "examples" / "demo"
 FLOOR = -0.4934  # the bunny's base: the tray's top
@@ -170,26 +171,8 @@ def build_parts() -> dict[str, trimesh.Trimesh]:
     }
 
 
-def write_obj(parts: dict[str, trimesh.Trimesh], path: Path) -> None:
-    lines = ["# litsphere demo still life: one group and one material per part",
-             f"mtllib {path.with_suffix('.mtl').name}"]
-    offset = 1
-    for name, mesh in parts.items():
-        lines.append(f"o {name}")
-        lines += [f"v {x:.5f} {y:.5f} {z:.5f}" for x, y, z in mesh.vertices]
-        lines += [f"g {name}", f"usemtl {name}"]
-        lines += [f"f {a + offset} {b + offset} {c + offset}" for a, b, c in mesh.faces]
-        offset += len(mesh.vertices)
-    path.write_text("\n".join(lines) + "\n")
-    mtl = []
-    for name in parts:
-        r, g, b = COLOURS[name]
-        mtl += [f"newmtl {name}", f"Kd {r:.3f} {g:.3f} {b:.3f}", ""]
-    path.with_suffix(".mtl").write_text("\n".join(mtl))
-
-
 if __name__ == "__main__":
     parts = build_parts()
-    write_obj(parts, OUT / "still_life.obj")
+    write_obj(parts, OUT / "still_life.obj", COLOURS, "litsphere demo still life")
     total = sum(len(m.faces) for m in parts.values())
     print(f"wrote {OUT / 'still_life.obj'}: {len(parts)} parts, {total} faces")
