@@ -72,7 +72,8 @@ def gui(app) -> None:
              | imgui.ButtonFlags_.mouse_button_middle)
     imgui.invisible_button(CANVAS, imgui.ImVec2(w, h), flags)
     if no_mesh:
-        draw.label(imgui.get_window_draw_list(), (pos.x + 12, pos.y + 12),
+        line = imgui.get_text_line_height_with_spacing()  # at the bottom, below the shape
+        draw.label(imgui.get_window_draw_list(), (pos.x + 12, pos.y + h - 2 * line - 8),
                    f"No mesh: the edited sphere on a {v.default_shape}.\n"
                    "File > Load mesh... or drop an OBJ, PLY, STL, OFF or glTF file")
     io = imgui.get_io()
