@@ -305,7 +305,8 @@ def test_degenerate_planar_triangles_warn_and_bake(tmp_path, capsys, points, wor
 def test_one_pixel_source_warns(tmp_path):
     path = write_case(tmp_path, json.dumps(good()))
     Image.fromarray(np.full((1, 1, 3), 90, np.uint8)).save(tmp_path / "art.png")
-    with pytest.warns(DegenerateWarning, match="planar triangle 't0': its image 'art' is 1×1 pixel"):
+    # One warning, where the image is read, naming its file (core/images.py owns it).
+    with pytest.warns(DegenerateWarning, match=r"art\.png: the image is 1x1 pixel"):
         rgb = Project.load(path).bake("skin")
     assert np.ptp(rgb) < 1e-6  # one colour everywhere
 

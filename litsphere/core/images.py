@@ -1,207 +1,145 @@
-"""Source images and sphere-map files: load as linear-light float32 (+ alpha), save PNG atomically."""
+"""Source images and sphere-map files: read (bounded, kept as their codes), save PNG atomically.
+
+Reading: images over :data:`MAX_IMAGE_PIXELS` are refused from their header, before any of their
+memory is allocated; a file's pixels become a :class:`SourceImage` of its sRGB codes (see
+``sourceimage.py``); 16-bit PNGs go through ``png16.py`` (Pillow reduces them to 8 bits).
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from litsphere.core.atomic import atomic_write_bytes  # the one writer (also re-exported)
-from litsphere.core.colour import linear_to_srgb, srgb8_to_linear, srgb_to_linear
-from litsphere.errors import InputError
+from litsphere.core.colour import linear_to_srgb, srgb_to_linear
+from litsphere.core.png16 import read_png16
+from litsphere.core.sourceimage import SourceImage
+from litsphere.errors import DegenerateWarning, InputError, require_file
+
+#: Largest source image read, in pixels (width x height): 200 megapixels, e.g. 14142², at about
+#: 20 bytes a pixel of working memory (codes + premultiplied float32 planes) some 4 GB. Checked
+#: from the file's header, before its pixels are decoded; Pillow's own bomb limit is set to it.
+MAX_IMAGE_PIXELS = 200_000_000
+#: Largest side of a lit sphere image read (``render --sphere``, imported MatCaps): a texture
+#: beyond this is wider than any GPU samples it, and the bake's own limit is 8192.
+MAX_SPHERE_SIDE = 8192
 
 
-@dataclass(eq=False)
-class SourceImage:
-    """An artwork in linear light.
-
-    rgb : (H, W, 3) float32 linear, straight (not premultiplied) colour.
-    alpha : (H, W) float32 in [0, 1].
-    path : the file it came from (None for generated swatches).
-    name : key in the project's images.
-
-    Treat the arrays as read-only once the image has been sampled: the premultiplied copy and
-    the opacity are cached (make a new SourceImage to change them).
-    """
-
-    rgb: np.ndarray
-    alpha: np.ndarray
-    path: Path | None = None
-    name: str = ""
-    _premultiplied: np.ndarray | None = field(default=None, repr=False)
-    _planes: np.ndarray | None = field(default=None, repr=False)
-
-    def __post_init__(self) -> None:
-        self.rgb = np.ascontiguousarray(self.rgb, dtype=np.float32)
-        self.alpha = np.ascontiguousarray(self.alpha, dtype=np.float32)
-        if self.rgb.ndim != 3 or self.rgb.shape[2] != 3:
-            raise ValueError(f"rgb must have shape (H, W, 3), got {self.rgb.shape}")
-        if self.alpha.shape != self.rgb.shape[:2]:
-            raise ValueError(f"alpha must have shape {self.rgb.shape[:2]}, got {self.alpha.shape}")
-
-    @property
-    def size(self) -> tuple[int, int]:
-        """(width, height) in pixels."""
-        return int(self.rgb.shape[1]), int(self.rgb.shape[0])
-
-    def premultiplied(self) -> np.ndarray:
-        """(H, W, 4) float32: rgb·alpha and alpha, cached (what bilinear sampling reads)."""
-        if self._premultiplied is None:
-            # A pixel with a non-finite value carries nothing (a hole, like a transparent one);
-            # values are clamped to [0, 1].
-            bad = ~np.isfinite(self.rgb).all(axis=2) | ~np.isfinite(self.alpha)
-            alpha = np.clip(np.where(bad, 0.0, self.alpha), 0.0, 1.0).astype(np.float32)
-            rgb = np.clip(np.where(bad[..., None], 0.0, self.rgb), 0.0, 1.0)
-            pm = np.empty(self.rgb.shape[:2] + (4,), dtype=np.float32)
-            pm[..., :3] = rgb * alpha[..., None]
-            pm[..., 3] = alpha
-            self._premultiplied = pm
-        return self._premultiplied
-
-    @property
-    def opaque(self) -> bool:
-        """Whether alpha is 1 everywhere (cached; assign a new alpha array to change it)."""
-        hit = self.__dict__.get("_opaque")
-        if hit is None or hit[0] is not self.alpha:
-            hit = (self.alpha, bool(self.premultiplied()[..., 3].min() >= 1.0))
-            self.__dict__["_opaque"] = hit
-        return hit[1]
-
-    def premultiplied_planes(self) -> np.ndarray:
-        """(4, H·W) float32 channel-first copy of :meth:`premultiplied`, cached (fast gathers)."""
-        if self._planes is None:
-            pm = self.premultiplied()
-            self._planes = np.ascontiguousarray(pm.reshape(-1, 4).T)
-        return self._planes
+def _limit(max_pixels: int) -> str:
+    if max_pixels == MAX_SPHERE_SIDE**2:
+        return f"a lit sphere image may be at most {MAX_SPHERE_SIDE}x{MAX_SPHERE_SIDE} pixels"
+    return (f"the limit is {max_pixels / 1e6:.0f} megapixels "
+            f"(about {max_pixels * 20 / 1e9:.0f} GB of working memory)")
 
 
-def _open(path: Path):
-    from PIL import Image, UnidentifiedImageError
+def check_size(w: int, h: int, path: Path, max_pixels: int = MAX_IMAGE_PIXELS) -> None:
+    """Refuse (InputError naming the file) an empty image or one of over ``max_pixels``."""
+    if w < 1 or h < 1:
+        raise InputError(f"image is empty ({w}x{h} pixels)", path)
+    if w * h > max_pixels:
+        raise InputError(
+            f"image is {w}x{h} ({w * h / 1e6:.0f} megapixels), larger than litsphere reads: "
+            + _limit(max_pixels),
+            path,
+        )
 
-    if not path.exists():
-        raise InputError("image file not found", path)
-    if path.is_dir():
-        raise InputError("is a folder, not an image file", path)
-    try:
-        im = Image.open(path)
-        im.load()
-    except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
-        raise InputError(f"cannot read image ({exc})", path) from exc
+
+def _open(path: Path, max_pixels: int):
+    """The Pillow image of ``path``, its size checked before its pixels are decoded, loaded."""
+    from PIL import Image
+
+    # Pillow's bomb check, lifted to ours (it warns above it and refuses twice it): the size is
+    # checked here, from the header, with a message that says what the limit is.
+    Image.MAX_IMAGE_PIXELS = MAX_IMAGE_PIXELS
+    with warnings.catch_warnings(record=True) as caught:  # Pillow's, re-said naming the file
+        warnings.simplefilter("always")
+        try:
+            im = Image.open(path)
+        except Image.DecompressionBombError as exc:  # over twice the limit: Pillow gives the count
+            found = re.search(r"\((\d+) pixels\)", str(exc))
+            size = f" ({int(found.group(1)) / 1e6:.0f} megapixels)" if found else ""
+            raise InputError(f"image{size} is larger than litsphere reads: {_limit(max_pixels)}",
+                             path) from exc
+        except Exception as exc:  # noqa: BLE001 - Pillow's plugins raise many kinds on corrupt files
+            raise InputError(f"cannot read image ({_why(exc)})", path) from exc
+        check_size(im.width, im.height, path, max_pixels)
+        try:
+            im.load()
+        except Exception as exc:  # noqa: BLE001 - as above: truncated or corrupt pixel data
+            im.close()
+            raise InputError(f"cannot read image ({_why(exc)})", path) from exc
+    for w in caught:
+        if not issubclass(w.category, Image.DecompressionBombWarning):
+            warnings.warn(f"{path}: {w.message}", UserWarning, stacklevel=3)
     return im
 
 
-def _to_float(im) -> tuple[np.ndarray, np.ndarray]:
-    """PIL image -> (sRGB-encoded rgb (H, W, 3) in [0, 1] or uint8, alpha (H, W) float32)."""
+def _why(exc: Exception) -> str:
+    text = str(exc).strip() or type(exc).__name__
+    return text if isinstance(exc, OSError | ValueError | SyntaxError) else f"{type(exc).__name__}: {text}"
+
+
+def _codes(im) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    """Pillow image -> sRGB codes (H, W, C) uint8/uint16, or (rgb, alpha) floats for mode F."""
     mode = im.mode
-    if mode in ("I;16", "I;16B", "I;16L", "I"):
-        a = np.asarray(im, dtype=np.float64)
-        g = np.clip(a / 65535.0, 0.0, 1.0).astype(np.float32)
+    if "transparency" in im.info and mode in ("L", "RGB", "P"):
+        im = im.convert("RGBA" if mode != "L" else "LA")
+        mode = im.mode
+    if mode in ("L", "LA", "RGB", "RGBA"):
+        a = np.asarray(im)
+    elif mode.startswith("I;16"):
+        a = np.asarray(im).astype(np.uint16)
+    elif mode == "I":
+        a = np.clip(np.asarray(im), 0, 65535).astype(np.uint16)
+    elif mode == "F":
+        g = srgb_to_linear(np.clip(np.asarray(im, dtype=np.float32), 0.0, 1.0))
         return np.repeat(g[..., None], 3, axis=2), np.ones(g.shape, np.float32)
-    if mode == "F":
-        g = np.clip(np.asarray(im, dtype=np.float32), 0.0, 1.0)
-        return np.repeat(g[..., None], 3, axis=2), np.ones(g.shape, np.float32)
-    if mode not in ("RGB", "RGBA"):
-        im = im.convert("RGBA" if ("A" in mode or "transparency" in im.info) else "RGB")
-    a = np.asarray(im)
-    rgb = a[..., :3]
-    alpha = (
-        a[..., 3].astype(np.float32) / 255.0
-        if a.shape[2] == 4
-        else np.ones(a.shape[:2], np.float32)
-    )
-    return rgb, alpha
+    elif mode == "1":
+        a = np.asarray(im.convert("L"))
+    else:  # P, PA, CMYK, YCbCr, LAB, HSV, La, RGBa, RGBX, ...
+        a = np.asarray(im.convert("RGBA" if "A" in mode or "a" in mode else "RGB"))
+    return np.ascontiguousarray(a[..., None] if a.ndim == 2 else a)
 
 
-def _read_png16(path: Path) -> np.ndarray | None:
-    """16-bit RGB(A) PNG -> (H, W, C) uint16, or None if the file is not one (Pillow reads them as 8-bit)."""
-    import struct
-    import zlib
+def load_image(
+    path: str | Path, name: str = "", *, max_pixels: int = MAX_IMAGE_PIXELS
+) -> SourceImage:
+    """Read an image file as linear light (kept as its codes). Raises InputError naming the file.
 
-    data = path.read_bytes()
-    if data[:8] != b"\x89PNG\r\n\x1a\n":
-        return None
-    pos, idat, ihdr = 8, [], None
-    while pos + 8 <= len(data):
-        (length,) = struct.unpack(">I", data[pos : pos + 4])
-        kind = data[pos + 4 : pos + 8]
-        body = data[pos + 8 : pos + 8 + length]
-        if kind == b"IHDR":
-            ihdr = struct.unpack(">IIBBBBB", body)
-        elif kind == b"IDAT":
-            idat.append(body)
-        elif kind == b"IEND":
-            break
-        pos += 12 + length
-    if ihdr is None:
-        return None
-    w, h, depth, ctype, _, _, interlace = ihdr
-    if depth != 16 or ctype not in (2, 6) or interlace != 0:
-        return None
-    ch = 3 if ctype == 2 else 4
-    raw = np.frombuffer(zlib.decompress(b"".join(idat)), dtype=np.uint8)
-    stride = w * ch * 2
-    rows = raw.reshape(h, stride + 1)
-    out = np.zeros((h, stride), dtype=np.int32)
-    bpp = ch * 2
-    prev = np.zeros(stride, dtype=np.int32)
-    for y in range(h):
-        f, line = rows[y, 0], rows[y, 1:].astype(np.int32)
-        if f == 0:
-            cur = line
-        elif f == 2:
-            cur = (line + prev) & 255
-        else:
-            cur = np.zeros(stride, dtype=np.int32)
-            for x in range(stride):
-                left = cur[x - bpp] if x >= bpp else 0
-                up = prev[x]
-                if f == 1:
-                    pred = left
-                elif f == 3:
-                    pred = (left + up) >> 1
-                else:
-                    ul = prev[x - bpp] if x >= bpp else 0
-                    p = left + up - ul
-                    pa, pb, pc = abs(p - left), abs(p - up), abs(p - ul)
-                    pred = left if (pa <= pb and pa <= pc) else (up if pb <= pc else ul)
-                cur[x] = (line[x] + pred) & 255
-        out[y] = cur
-        prev = cur
-    b = out.astype(np.uint16).reshape(h, w * ch, 2)
-    return ((b[..., 0] << 8) | b[..., 1]).reshape(h, w, ch)
-
-
-def load_image(path: str | Path, name: str = "") -> SourceImage:
-    """Read an image file as linear light. Raises InputError naming the file."""
-    path = Path(path)
-    im = _open(path)
-    if im.width < 1 or im.height < 1:
-        raise InputError("image is empty", path)
-    deep = _maybe_png16(path) if im.format == "PNG" else None
+    Refuses, before decoding its pixels, an image over ``max_pixels`` (:data:`MAX_IMAGE_PIXELS`).
+    """
+    path = require_file(path, "an image file", "image file not found")
+    try:
+        deep = read_png16(path, lambda w, h: check_size(w, h, path, max_pixels))
+    except OSError as exc:
+        raise InputError(f"cannot read image ({exc.strerror or exc})", path) from exc
     if deep is not None:
-        v = deep.astype(np.float32) / 65535.0
-        rgb = srgb_to_linear(v[..., :3])
-        alpha = v[..., 3] if v.shape[2] == 4 else np.ones(v.shape[:2], np.float32)
-        return SourceImage(rgb, alpha, path=path, name=name)
-    rgb, alpha = _to_float(im)
-    lin = srgb8_to_linear(rgb) if rgb.dtype == np.uint8 else srgb_to_linear(rgb)
-    return SourceImage(lin, alpha, path=path, name=name)
-
-
-def _maybe_png16(path: Path) -> np.ndarray | None:
-    with open(path, "rb") as fh:
-        head = fh.read(33)
-    if len(head) < 33 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
-        return None
-    if head[24] != 16 or head[25] not in (2, 6):
-        return None
-    return _read_png16(path)
+        image = SourceImage.from_codes(deep, path, name)
+    else:
+        im = _open(path, max_pixels)
+        try:
+            got = _codes(im)
+        except Exception as exc:  # noqa: BLE001 - Pillow's conversions of odd modes
+            raise InputError(f"cannot read image ({_why(exc)})", path) from exc
+        finally:
+            im.close()
+        if isinstance(got, tuple):
+            image = SourceImage(got[0], got[1], path=path, name=name)
+        else:
+            image = SourceImage.from_codes(got, path, name)
+    if image.size == (1, 1):
+        warnings.warn(f"{path}: the image is 1x1 pixel: whatever samples it gets that one colour",
+                      DegenerateWarning, stacklevel=2)
+    return image
 
 
 def load_sphere_png(path: str | Path) -> np.ndarray:
-    """Import an existing lit sphere (MatCap) file: (R, R, 3) float32 linear. Must be square."""
-    img = load_image(path)
+    """Import an existing lit sphere (MatCap) file: (R, R, 3) float32 linear. Must be square,
+    at most :data:`MAX_SPHERE_SIDE` on a side."""
+    img = load_image(path, max_pixels=MAX_SPHERE_SIDE**2)
     w, h = img.size
     if w != h:
         raise InputError(f"a lit sphere image must be square, got {w}x{h}", path)

@@ -51,11 +51,12 @@ class Gpu:
         tex.swizzle = "RGB1" if components == 3 else "RGBA"
         return tex
 
-    def upload_sphere(self, name: str, rgb_linear: np.ndarray) -> None:
-        """Show the baked sphere rgb_linear : (R, R, 3) float32 in the hemisphere and preview."""
+    def upload_sphere(self, name: str, rgb_linear: np.ndarray, draft: bool = False) -> None:
+        """Show the baked sphere rgb_linear : (R, R, 3) float32 in the hemisphere and preview
+        (``draft``: a drag frame; a sticky part keeps its lighting fit, render.stick)."""
         codes = linear_to_srgb8_fast(rgb_linear)  # once, for both textures
         self.sphere_tex[name] = self._texture(self.sphere_tex.get(name), codes, 3)
-        self.renderer.set_sphere(name, rgb_linear, srgb8=codes)
+        self.renderer.set_sphere(name, rgb_linear, srgb8=codes, draft=draft)
         self.uploads += 1
 
     def image_texture(self, name: str, image) -> object:
@@ -64,10 +65,7 @@ class Gpu:
         have = self.image_tex.get(name)
         if have is not None and have[0] == key:
             return have[1]
-        rgba = np.concatenate(
-            [linear_to_srgb8_fast(image.rgb), np.round(np.clip(image.alpha, 0, 1) * 255).astype(np.uint8)[..., None]],
-            axis=-1,
-        )
+        rgba = image.srgb8_rgba()
         tex = self._texture(have[1] if have else None, rgba, 4)
         self.image_tex[name] = (key, tex)
         return tex
@@ -76,7 +74,7 @@ class Gpu:
         """Whether a SourceImage has any pixel with alpha < 1 (worth a backdrop), cached."""
         key = id(image)
         if key not in self._transparent:
-            self._transparent[key] = bool(np.any(np.asarray(image.alpha) < 1.0))
+            self._transparent[key] = not image.opaque
         return self._transparent[key]
 
     # ------------------------------------------------------------------ meshes
