@@ -290,7 +290,8 @@ class App:
             if self._assigned.get(key) != sphere:
                 r.assign(key[0], key[1], sphere)
         self._assigned = wanted
-        self._stick_key = detail_panel.sync(self, gpu.loaded_index(paths))  # issue 13
+        # issue 13; the project's meshes only (not the default shape shown without one)
+        self._stick_key = detail_panel.sync(self, gpu.loaded_index(self.mesh_paths()))
 
     def render_preview(self, w: int, h: int, *, cached: bool = False):
         """Render the scene at w x h; with ``cached``, reuse the last frame when nothing changed.
