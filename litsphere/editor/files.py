@@ -12,7 +12,7 @@ from litsphere.core.filenames import output_paths
 from litsphere.core.images import save_pixels
 from litsphere.core.options import DEFAULT_FILL, DEFAULT_RESOLUTION
 from litsphere.demo import demo_path
-from litsphere.editor import userdirs
+from litsphere.editor import captures, userdirs
 from litsphere.editor.dialogs import ConfirmDialog, PathDialog
 from litsphere.errors import LitsphereError
 
@@ -193,6 +193,26 @@ def load_image(app, path: Path) -> str | None:
     return name
 
 
+def import_matcap(app, path: Path) -> str | None:
+    """Open the MatCap at ``path`` as a source image and a new lit sphere at its size, with the
+    circle capture inscribed in it already fitted: one undo step. Returns the sphere's name."""
+    from litsphere.core.matcap import import_matcap as core_import
+
+    state = app.state
+    key = _unique(Path(path).stem or "matcap", state.project.images)
+    try:
+        imp = core_import(path, key=key)
+    except (LitsphereError, OSError, ValueError) as exc:
+        app.fail(f"Could not import the MatCap: {exc}")
+        return None
+    app.images_cache_put(key, imp.source)
+    sphere = captures.add_matcap(state, imp)
+    state.commit(f"Import MatCap {sphere}")
+    w, h = imp.source.size
+    state.info(f"Imported the MatCap {path} as the lit sphere {sphere!r} ({w} x {h} px)")
+    return sphere
+
+
 def add_swatch(app, label: str) -> str:
     state = app.state
     spec = dict(SWATCHES[label])
@@ -303,13 +323,16 @@ def _png(path: Path) -> Path:
 
 
 # ---------------------------------------------------------------------- drops, autosave
-def handle_drop(app, paths: list[str]) -> None:
-    """Files dropped on the window: projects open, images and meshes are added."""
+def handle_drop(app, paths: list[str], on_hemisphere: bool = False) -> None:
+    """Files dropped on the window: projects open, images and meshes are added; an image
+    dropped on the Hemisphere window is imported as a MatCap."""
     for raw in paths:
         p = Path(raw)
         low = p.name.lower()
         if low.endswith(PROJECT_EXT):
             open_recent(app, p)
+        elif low.endswith(IMAGE_EXT) and on_hemisphere:
+            import_matcap(app, p)
         elif low.endswith(IMAGE_EXT):
             load_image(app, p)
         elif low.endswith(MESH_EXT):

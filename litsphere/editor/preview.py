@@ -7,6 +7,7 @@ from imgui_bundle import imgui
 
 from litsphere.core.options import LOOKUPS
 from litsphere.editor import draw
+from litsphere.editor.shapes import SHAPES
 
 TITLE = "Preview"
 CANVAS = "preview_canvas"
@@ -45,6 +46,16 @@ def busy_text(loading: list[tuple[str, float]]) -> str:
 def gui(app) -> None:
     state = app.state
     v = state.view
+    no_mesh = not app.state.project.meshes
+    if no_mesh:  # the edited sphere on a default shape
+        imgui.set_next_item_width(imgui.get_font_size() * 5)
+        k = SHAPES.index(v.default_shape) if v.default_shape in SHAPES else 0
+        changed, k = imgui.combo("##shape", k, list(SHAPES))
+        if changed:
+            v.default_shape = SHAPES[k]
+        if imgui.is_item_hovered():
+            imgui.set_tooltip("No mesh loaded: the shape that wears the edited lit sphere")
+        imgui.same_line()
     _, v.ortho = imgui.checkbox("Orthographic", v.ortho)
     imgui.same_line()
     imgui.set_next_item_width(imgui.get_font_size() * 8)
@@ -66,9 +77,11 @@ def gui(app) -> None:
     flags = (imgui.ButtonFlags_.mouse_button_left | imgui.ButtonFlags_.mouse_button_right
              | imgui.ButtonFlags_.mouse_button_middle)
     imgui.invisible_button(CANVAS, imgui.ImVec2(w, h), flags)
-    if not app.mesh_paths():
-        draw.label(imgui.get_window_draw_list(), (pos.x + 12, pos.y + 12),
-                   "No mesh: File > Load mesh...\nor drop an OBJ, PLY, STL, OFF or glTF file")
+    if no_mesh:
+        line = imgui.get_text_line_height_with_spacing()  # at the bottom, below the shape
+        draw.label(imgui.get_window_draw_list(), (pos.x + 12, pos.y + h - 2 * line - 8),
+                   f"No mesh: the edited sphere on a {v.default_shape}.\n"
+                   "File > Load mesh... or drop an OBJ, PLY, STL, OFF or glTF file")
     loading = app.loading()
     if loading:
         draw.label(imgui.get_window_draw_list(), (pos.x + 12, pos.y + 12), busy_text(loading))
