@@ -86,8 +86,9 @@ def test_sigkill_then_restart_offers_the_last_edit(display, tmp_path, monkeypatc
     assert "did not close cleanly" in out["offer"] and str(project_file) in out["offer"]
     assert out["before"] == before  # the offer comes first; nothing is replaced unasked
     assert out["recovered"] == last
-    spheres = last["spheres"]["skin"]
+    edited = next(iter(before["spheres"]))  # the child edits the sphere the editor opens on
+    spheres = last["spheres"][edited]
     assert spheres["blur"] == 0.5 + 0.25 * 4 and len(spheres["spherical"]) == \
-        len(before["spheres"]["skin"]["spherical"]) + 2  # edits 0 and 3 instanced
+        len(before["spheres"][edited]["spherical"]) + 2  # edits 0 and 3 instanced
     assert out["dirty"] and Path(out["path"]) == project_file
     assert out["after_undo"] == last

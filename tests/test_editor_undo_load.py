@@ -4,6 +4,7 @@ every step kept undoes and redoes to exactly the project it recorded."""
 from __future__ import annotations
 
 import tracemalloc
+from pathlib import Path
 
 import pytest
 
@@ -25,7 +26,8 @@ def _edit(state: EditorState, k: int) -> None:
 
 @pytest.mark.slow
 def test_ten_thousand_edits_stay_bounded_and_undo_exactly(test_data):
-    state = EditorState(Project.load("examples/demo/demo.litsphere.json"))
+    # The apple example (18 triangles): the bounds, not the cost of snapshotting a big project.
+    state = EditorState(Project.load(Path(__file__).resolve().parents[1] / "examples" / "apple" / "apple.litsphere.json"))
     kept = []  # the snapshots the last DEPTH_LIMIT + 1 commits left behind
     for k in range(EDITS - 2 * WINDOW):
         _edit(state, k)

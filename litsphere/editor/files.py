@@ -349,12 +349,12 @@ def autosave(app, now: float | None = None) -> None:
     if not state.dirty or now - app.last_autosave < AUTOSAVE_SECONDS:
         return
     app.last_autosave = now
-    if state.history.current == app.autosaved:
+    if state.history.packed == app.autosaved:
         return
     try:
         base = state.path.parent if state.path else Path.cwd()
         userdirs.write_recovery(state.history.current, state.path, base)
-        app.autosaved = state.history.current
+        app.autosaved = state.history.packed
     except (LitsphereError, OSError) as exc:  # tried again at the next interval
         state.warn(f"Autosave failed: {exc}")
 

@@ -55,12 +55,19 @@ class History:
 
     @property
     def current(self) -> Snapshot:
+        """The project as of the last commit (unpacked when first asked for; do not modify)."""
+        if self._current is None:
+            self._current = unpack(self._packed)  # our own copy
         return self._current
 
     @current.setter
     def current(self, snapshot: Snapshot) -> None:
-        self._packed = pack(snapshot)
-        self._current = unpack(self._packed)  # our own copy
+        self._packed, self._current = pack(snapshot), None
+
+    @property
+    def packed(self) -> bytes:
+        """:attr:`current` packed: equal bytes mean equal projects (what "unsaved" compares)."""
+        return self._packed
 
     def commit(self, snapshot: Snapshot, label: str) -> bool:
         """Record ``snapshot`` as the new current state; returns False when nothing changed."""
@@ -69,7 +76,7 @@ class History:
             return False
         self.undo_stack.append(Step(label, self._packed))
         self._trim(self.undo_stack)
-        self._packed, self._current = packed, unpack(packed)
+        self._packed, self._current = packed, None
         self.redo_stack.clear()
         return True
 
@@ -88,7 +95,7 @@ class History:
             return None
         label, previous = self.undo_stack.pop()
         self.redo_stack.append(Step(label, self._packed))
-        self._packed, self._current = previous, unpack(previous)
+        self._packed, self._current = previous, None
         return unpack(previous)  # the caller's own copy
 
     def redo(self) -> Snapshot | None:
@@ -97,7 +104,7 @@ class History:
             return None
         label, following = self.redo_stack.pop()
         self.undo_stack.append(Step(label, self._packed))
-        self._packed, self._current = following, unpack(following)
+        self._packed, self._current = following, None
         return unpack(following)
 
     def reset(self, snapshot: Snapshot) -> None:

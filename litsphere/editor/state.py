@@ -24,7 +24,6 @@ from litsphere.core.options import (
     MAX_RESOLUTION,
     MIN_RESOLUTION,
 )
-from litsphere.core.project_read import copy_json
 from litsphere.editor import geometry
 from litsphere.editor.history import History
 
@@ -115,7 +114,7 @@ class EditorState:
         self.project = project
         snap = project.to_dict()
         self.history = History(snap)
-        self.saved = copy_json(snap)
+        self.saved: bytes | None = self.history.packed  # None: never saved (recovered work)
         names = list(project.spheres)
         self.sphere_name = sphere if sphere in project.spheres else (names[0] if names else "")
         self.selected_planar: str | None = None
@@ -143,10 +142,10 @@ class EditorState:
 
     @property
     def dirty(self) -> bool:
-        return self.saved != self.history.current or self.drag is not None
+        return self.saved != self.history.packed or self.drag is not None
 
     def mark_saved(self) -> None:
-        self.saved = copy_json(self.history.current)
+        self.saved = self.history.packed
 
     def changed(self) -> None:
         """The live project changed (a drag frame, an edit): re-bake and redraw."""
