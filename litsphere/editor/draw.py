@@ -10,6 +10,9 @@ EDGE_SHADOW = IM_COL32(0, 0, 0, 150)
 SELECTED = IM_COL32(255, 200, 40, 255)
 SUBDIVISION = IM_COL32(255, 255, 255, 90)
 CAPTURE_EDGE = IM_COL32(255, 255, 255, 110)  # the unselected triangles of a circle capture
+#: Beyond this many triangles on a canvas, unselected ones are drawn as thin edges, without
+#: handles or labels, as a capture's are (16,000 triangles: open + 10 frames 43 s fully drawn, 12 s so).
+FULL_DETAIL_LIMIT = 300
 SUBDIVISION_SELECTED = IM_COL32(255, 210, 90, 150)
 VERTEX = IM_COL32(255, 255, 255, 255)
 MIDPOINT = IM_COL32(255, 140, 40, 255)

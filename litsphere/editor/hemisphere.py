@@ -113,12 +113,13 @@ def _draw_triangles(app, dl) -> None:
     if state.selected_spherical is not None and state.selected_spherical < len(sphere.spherical):
         order.append(state.selected_spherical)  # the selection is drawn on top
     in_sets = tuple(captures.sets_of(sphere))  # their many triangles go unlabelled
+    plain = len(order) > draw.FULL_DETAIL_LIMIT
     for k in order:
         sph = sphere.spherical[k]
         sel = k == state.selected_spherical
         bad = app.spherical_problem(sph)
         sub, edges, pts, centre = _outline(view, np.asarray(sph.normals, dtype=np.float64))
-        if not (sel or bad) and sph.planar.startswith(in_sets):  # a capture's: edges only
+        if not (sel or bad) and (plain or sph.planar.startswith(in_sets)):  # edges only
             for arc in edges:
                 draw.polyline(dl, arc, draw.CAPTURE_EDGE, 1.0)
             continue

@@ -148,10 +148,11 @@ def _draw_triangles(app, dl) -> None:
     tris = _triangles_here(app)
     tris.sort(key=lambda t: t.id == state.selected_planar)  # the selection is drawn on top
     in_sets = tuple(captures.sets_of(state.sphere))  # their many triangles go unlabelled
+    plain = len(tris) > draw.FULL_DETAIL_LIMIT
     for planar in tris:
         sel = planar.id == state.selected_planar
         pts = view.to_screen(planar.points)
-        if not sel and planar.id.startswith(in_sets):  # a capture's triangle: its edges only
+        if not sel and (plain or planar.id.startswith(in_sets)):  # its edges only
             draw.polyline(dl, pts, draw.CAPTURE_EDGE, 1.0, closed=True)
             continue
         mids = view.to_screen(geometry.planar_midpoints(planar.points, planar.midpoints))
