@@ -29,6 +29,7 @@ from litsphere.core.bake import (
 )
 from litsphere.core.colour import linear_to_srgb
 from litsphere.core.images import SourceImage
+from litsphere.core.spheremap import texel_axes
 from litsphere.tolerances import TOL
 
 #: Added to log2(footprint) when picking the mip level. A box level of side 2^λ blended with the
@@ -102,9 +103,7 @@ def footprint_layer(normals: np.ndarray, planar: capture.PlanarTriangle, levels:
     if i1 <= i0 or j1 <= j0:
         return None
     h, w = j1 - j0, i1 - i0
-    sub = (np.arange(k) + 0.5) / k
-    x = 2.0 * ((np.arange(i0, i1)[:, None] + sub[None, :]).ravel() / r) - 1.0
-    y = 1.0 - 2.0 * ((np.arange(j0, j1)[:, None] + sub[None, :]).ravel() / r)
+    x, y = texel_axes(r, k, columns=(i0, i1), rows=(j0, j1))
     r2 = y[:, None] ** 2 + x[None, :] ** 2
     jj, ii = np.nonzero(r2 <= 1.0)
     if len(jj) == 0:

@@ -19,6 +19,7 @@ from litsphere.core import compiled, kernels, parallel
 from litsphere.core.capture import PIECE_INDEX, PlanarTriangle, cross, piece_homographies
 from litsphere.core.images import SourceImage
 from litsphere.core.sampling import sample_planes
+from litsphere.core.spheremap import texel_axes
 from litsphere.tolerances import TOL
 
 
@@ -146,10 +147,7 @@ def _axes(r: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np
     """Sub-sample coordinates for the whole map: x (R k,), y (R k,) float64 and, for grids up to
     CACHED_GRID, nz (R k, R k) float32 and inside (R k, R k); larger grids compute them per
     triangle."""
-    sub = (np.arange(k) + 0.5) / k
-    c = (np.arange(r)[:, None] + sub[None, :]).ravel() / r
-    x = 2.0 * c - 1.0
-    y = 1.0 - 2.0 * c
+    x, y = texel_axes(r, k)
     nz = inside = None
     if r * k <= CACHED_GRID:
         nz, inside = _z_plane(x, y)
