@@ -27,6 +27,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from bench_bake import drag_step  # tools/ is on the path of a script run from it
 
 from litsphere.core import kernels, parallel, synthetic
 from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
@@ -64,27 +65,9 @@ def on(path: tuple[str, int], fn):
 
 
 def drag(sph, images, st: BakeSettings, edit: str):
-    """A step of an editor drag (one spherical vertex, or the first planar vertex, back and
-    forth), on an IncrementalBaker of its own per code path."""
-    baker = IncrementalBaker(images)
-    if edit == "spherical":
-        obj, attr = sph.spherical[len(sph.spherical) // 2], "normals"
-        start = obj.normals.copy()
-        moved = start.copy()
-        c, s = np.cos(0.02), np.sin(0.02)
-        moved[0] = np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]]) @ start[0]
-    else:
-        obj, attr = sph.planar[0], "points"
-        start = obj.points.copy()
-        moved = start + np.array([[2.0, 1.0], [0, 0], [0, 0]])
-    state = {"i": 0}
-
-    def step():
-        state["i"] += 1
-        setattr(obj, attr, (moved if state["i"] % 2 else start).copy())
-        baker.bake(sph, st)
-
-    return step
+    """A step of an editor drag (bench_bake.drag_step), on an IncrementalBaker of its own per
+    code path."""
+    return drag_step(IncrementalBaker(images), sph, st, edit)
 
 
 def cases(quick: bool) -> list[tuple[str, object]]:
