@@ -38,7 +38,7 @@ def test_sync_gives_the_renderer_only_what_changed(tmp_path):
     project = Project.load(tmp_path / "p.json")
     r = FakeRenderer()
     app = SimpleNamespace(state=SimpleNamespace(project=project),
-                          gpu=SimpleNamespace(renderer=r))
+                          gpu=SimpleNamespace(renderer=r), stuck={})
     assert sync(app, [0]) == () and r.calls == []
     set_stick(project.meshes[0].extra, "face", StickView(10, 5))
     key = sync(app, [0])

@@ -122,6 +122,8 @@ class App:
         self.image_cache = ImageCache()
         self._assigned: dict = {}
         self._stick_key: tuple = ()
+        #: The sticky parts given to the renderer: {(mesh index, part): StickView} (detail_panel).
+        self.stuck: dict = {}
         self._problems: dict = {}
         self.last_autosave = time.time()
         self.autosaved = None

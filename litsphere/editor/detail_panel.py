@@ -123,11 +123,11 @@ def sync(app, loaded_index: list[int | None]) -> tuple:
         except ValueError:  # checked when loaded; an edit in the editor cannot make it bad
             table = {}
         wanted.update({(loaded, part): view for part, view in table.items()})
-    have = app.__dict__.setdefault("_stuck", {})
+    have = app.stuck
     for key in have.keys() - wanted.keys():
         r.stick_detail(key[0], key[1], None)
     for key, view in wanted.items():
         if have.get(key) != view:
             r.stick_detail(key[0], key[1], view.rotation())
-    app._stuck = wanted
+    app.stuck = wanted
     return tuple(sorted((k, (v.yaw, v.pitch)) for k, v in wanted.items()))
