@@ -236,6 +236,10 @@ def test_bake_memory_refused_before_allocating(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "o.png").exists()
     with pytest.raises(InputError, match="lower the resolution"):
         Project.load(path).bake("skin")
+    from litsphere.render.gpu_bake import gpu_bake  # the CLI may pick it: it refuses too
+
+    with pytest.raises(InputError, match="lower the resolution"):
+        gpu_bake(Project.load(path).spheres["skin"], {})
     limits.check_bake_memory(BakeSettings(resolution=1024))  # under the floor: no look-up
     monkeypatch.setattr(limits, "available_memory", lambda: None)  # unknown: not refused
     limits.check_bake_memory(BakeSettings(resolution=8192, blur=4.0))

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from litsphere.core import limits
 from litsphere.errors import LitsphereError
 from litsphere.render.context import with_current_context
 from litsphere.render.shaders import build_program
@@ -304,6 +305,7 @@ def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
     from litsphere.core.bake import BakeResult, BakeSettings, finish, srgb_view, usable_triangles
 
     st = settings or BakeSettings.for_sphere(sphere)
+    limits.check_bake_memory(st)  # as the CPU bake: the fill and blur run in the core
     if ctx is None:
         from litsphere.render.context import create_headless_context
 
