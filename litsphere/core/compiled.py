@@ -27,6 +27,77 @@ def _f32(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float32)
 
 
+def _raster_inputs(prep, small, axes, images) -> list:
+    """The ctypes arguments of ls_raster after the work table (see kernel.c), and the arrays they
+    point into (kept alive by the caller)."""
+    planes = [np.ascontiguousarray(img.premultiplied_planes(), dtype=np.float32) for img in images]
+    arrays = [
+        np.ascontiguousarray(prep.tests, dtype=np.float64),
+        np.ascontiguousarray(prep.tests, dtype=np.float32),
+        np.ascontiguousarray(prep.corners, dtype=np.float64),
+        np.ascontiguousarray(prep.hom, dtype=np.float64),
+        np.ascontiguousarray(small, dtype=np.uint8),
+        *(np.ascontiguousarray(a) for a in axes),
+        np.array([p.ctypes.data for p in planes], dtype=np.int64),
+        np.array([img.size[0] for img in images], dtype=np.int64),
+        np.array([img.size[1] for img in images], dtype=np.int64),
+        np.array([bool(img.opaque) for img in images], dtype=np.int64),
+    ]
+    return planes, arrays
+
+
+def raster_over(
+    lib: ctypes.CDLL,
+    work: np.ndarray,
+    prep,
+    small: np.ndarray,
+    axes: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    images: Sequence,
+    filter: str,
+    tolerances: tuple[float, float],
+    grid: np.ndarray,
+) -> np.ndarray:
+    """``ls_raster`` in composite mode: every covered sample of the ``work`` rows (as for
+    :func:`raster`, field 8 unused) goes 'over' ``grid`` (4, n, n) float32, in row order -- the
+    composite of the layers (bake._composite_grid), bit for bit, with no layer buffer. With
+    threads the grid is cut into row bands of about equal work, each band running every row in
+    order. Returns covered (len(work),) bool."""
+    if not (grid.dtype == np.float32 and grid.flags.c_contiguous and grid.ndim == 3):
+        raise ValueError("raster_over: a contiguous (4, n, n) float32 grid expected")
+    n = grid.shape[1]
+    planes, arrays = _raster_inputs(prep, small, axes, images)
+    flt = 1 if filter == "nearest" else 0
+    top = work[:, 3] + work[:, 5]
+    bottom = work[:, 3] + work[:, 6]
+    load = np.zeros(n + 1, dtype=np.float64)  # samples tested per grid row
+    np.add.at(load, top, work[:, 7])
+    np.add.at(load, bottom, -work[:, 7])
+    cum = np.cumsum(np.cumsum(load[:n]))  # samples tested in rows 0 .. j
+    k = parallel.parts(n, float(cum[-1]), PARALLEL_WORK)
+    cuts = np.searchsorted(cum, cum[-1] * np.arange(1, k) / k)
+    edges = [0, *(int(c) for c in cuts), n]
+
+    def run(b0: int, b1: int) -> tuple[np.ndarray, np.ndarray]:
+        lo = np.maximum(work[:, 5], b0 - work[:, 3])
+        hi = np.minimum(work[:, 6], b1 - work[:, 3])
+        pick = np.flatnonzero(lo < hi)
+        out = np.zeros(len(pick), dtype=np.uint8)
+        if len(pick):
+            part = work[pick]
+            part[:, 5], part[:, 6] = lo[pick], hi[pick]
+            scratch = np.empty(2 * int(part[:, 7].max()) + 1, dtype=np.float64)
+            lib.ls_raster(len(pick), _p(part), *(_p(a) for a in arrays), flt, tolerances[0],
+                          tolerances[1], _p(grid), n * n, n, _p(out), _p(scratch))
+        return pick, out
+
+    covered = np.zeros(len(work), dtype=bool)
+    bands = [(a, b) for a, b in zip(edges, edges[1:], strict=False) if b > a]
+    for pick, out in parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in bands]):
+        covered[pick[out != 0]] = True
+    del planes  # the pixels the kernel read
+    return covered
+
+
 def raster(
     lib: ctypes.CDLL,
     work: np.ndarray,
@@ -40,19 +111,10 @@ def raster(
 ) -> np.ndarray:
     """``ls_raster`` over ``work`` (n, 9) int64 rows (see kernel.c), writing ``buffer`` (4, total)
     float32; returns covered (n,) bool per row. axes: x, y float64, x, y float32 (R k,);
-    images: SourceImage per image number (read through ``premultiplied()``, (H, W, 4)); prep: raster.Prepared; small: (n,) bool, the
-    triangles whose inside test runs in float64."""
-    planes = [np.ascontiguousarray(img.premultiplied(), dtype=np.float32) for img in images]
-    ptr = np.array([p.ctypes.data for p in planes], dtype=np.int64)
-    w = np.array([img.size[0] for img in images], dtype=np.int64)
-    h = np.array([img.size[1] for img in images], dtype=np.int64)
-    opaque = np.array([bool(img.opaque) for img in images], dtype=np.int64)
-    tests64 = np.ascontiguousarray(prep.tests, dtype=np.float64)
-    tests32 = np.ascontiguousarray(prep.tests, dtype=np.float32)
-    corners = np.ascontiguousarray(prep.corners, dtype=np.float64)
-    hom = np.ascontiguousarray(prep.hom, dtype=np.float64)
-    small = np.ascontiguousarray(small, dtype=np.uint8)
-    ax, ay, ax32, ay32 = (np.ascontiguousarray(a) for a in axes)
+    images: SourceImage per image number (read as ``premultiplied_planes()``, (4, H·W), no
+    copy); prep: raster.Prepared; small: (n,) bool, the triangles whose inside test runs in
+    float64."""
+    planes, arrays = _raster_inputs(prep, small, axes, images)
     covered = np.zeros(len(work), dtype=np.uint8)
     total = buffer.shape[1]
     flt = 1 if filter == "nearest" else 0
@@ -61,16 +123,15 @@ def raster(
         part = np.ascontiguousarray(work[lo:hi])
         out = np.zeros(hi - lo, dtype=np.uint8)
         scratch = np.empty(2 * int(part[:, 7].max()) + 1, dtype=np.float64)
-        lib.ls_raster(hi - lo, _p(part), _p(tests64), _p(tests32), _p(corners), _p(hom),
-                      _p(small), _p(ax), _p(ay), _p(ax32), _p(ay32), _p(ptr), _p(w), _p(h),
-                      _p(opaque), flt, tolerances[0], tolerances[1], _p(buffer), total, _p(out),
-                      _p(scratch))
+        lib.ls_raster(hi - lo, _p(part), *(_p(a) for a in arrays), flt, tolerances[0],
+                      tolerances[1], _p(buffer), total, 0, _p(out), _p(scratch))
         covered[lo:hi] = out
 
     sizes = ((work[:, 6] - work[:, 5]) * work[:, 7]).tolist()
     n_par = parallel.parts(len(work), sum(sizes), PARALLEL_WORK)
     spans = _spans(sizes, n_par)
     parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in spans])
+    del planes  # the pixels the kernel read
     return covered.astype(bool)
 
 

@@ -18,19 +18,21 @@ typedef int64_t i64;
 /* ------------------------------------------------------------------ sampling (sampling.py) */
 
 /* Premultiplied rgba of one image at pixel position (x, y): sample_planes for one point.
- * px: (h, w, 4) float32 pixels (SourceImage.premultiplied()); filter 0 bilinear, 1 nearest. */
+ * px: (4, h·w) float32 channel planes (SourceImage.premultiplied_planes()); filter 0 bilinear,
+ * 1 nearest. */
 static inline void sample(const float *px, i64 w, i64 h, int opaque, int filter, double x,
                           double y, float out[4]) {
     if (!(x >= 0.0 && x <= (double)w && y >= 0.0 && y <= (double)h)) { /* NaN: outside */
         out[0] = out[1] = out[2] = out[3] = 0.0f;
         return;
     }
+    const i64 plane = w * h;
     if (filter == 1) {
         i64 i = (i64)x, j = (i64)y;
         if (i > w - 1) i = w - 1;
         if (j > h - 1) j = h - 1;
-        const float *p = px + 4 * (j * w + i);
-        for (int c = 0; c < 4; c++) out[c] = p[c];
+        const float *p = px + j * w + i;
+        for (int c = 0; c < 4; c++) out[c] = p[c * plane];
         return;
     }
     double fx = x - 0.5, fy = y - 0.5;
@@ -38,18 +40,19 @@ static inline void sample(const float *px, i64 w, i64 h, int opaque, int filter,
     if (!(fy >= 0.0)) fy = 0.0;
     i64 i0 = (i64)fx, j0 = (i64)fy;
     float ax = (float)(fx - (double)i0), ay = (float)(fy - (double)j0);
-    i64 di = i0 < w - 1 ? 4 : 0, dj = j0 < h - 1 ? 4 * w : 0;
-    const float *p0 = px + 4 * (j0 * w + i0), *p2 = p0 + dj;
+    i64 di = i0 < w - 1 ? 1 : 0, dj = j0 < h - 1 ? w : 0;
+    const float *p0 = px + j0 * w + i0;
     int channels = 4;
     if (opaque) {
         out[3] = 1.0f;
         channels = 3;
     }
     for (int c = 0; c < channels; c++) {
-        float top = p0[c];
-        top += ax * (p0[di + c] - top);
-        float bot = p2[c];
-        bot += ax * (p2[di + c] - bot);
+        const float *pc = p0 + c * plane, *p2 = pc + dj;
+        float top = pc[0];
+        top += ax * (pc[di] - top);
+        float bot = p2[0];
+        bot += ax * (p2[di] - bot);
         bot -= top;
         bot *= ay;
         bot += top;
@@ -69,7 +72,7 @@ static inline void sample(const float *px, i64 w, i64 h, int opaque, int filter,
  * tests64, tests32: (n, 3, 4) edge planes (Prepared.tests) in float64 and float32; corners:
  *   (n, 3, 3); hom: (n, 4, 3, 3); small: (n,) 1 where the inside test runs in float64.
  * ax, ay: (N,) float64 sub-sample coordinates; ax32, ay32 their float32 copies.
- * images: n_img addresses of (h, w, 4) float32 pixels, their widths, heights, opaque flags.
+ * images: n_img addresses of (4, h·w) float32 pixel planes, their widths, heights, opaque flags.
  * covered: (n_work,) set to 1 when the band kept a sample. Every texel of the bands is written
  *   (0 where nothing is covered), so ``buffer`` need not be zeroed.
  * scratch: 9 · (widest box) bytes.
@@ -78,8 +81,8 @@ void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *
                const double *corners, const double *hom, const uint8_t *small, const double *ax,
                const double *ay, const float *ax32, const float *ay32, const i64 *img_ptr,
                const i64 *img_w, const i64 *img_h, const i64 *img_opaque, int filter,
-               double tol64, float tol32, float *buffer, i64 total, uint8_t *covered,
-               double *scratch) {
+               double tol64, float tol32, float *buffer, i64 total, i64 grid_n,
+               uint8_t *covered, double *scratch) {
     double *nzrow = scratch;
     for (i64 k = 0; k < n_work; k++) {
         const i64 *wk = work + 9 * k;
@@ -135,9 +138,16 @@ void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *
                     mask[cc] = (uint8_t)ok;
                 }
             }
-            /* pass 2: the covered samples (the row is zeroed first, while it is in cache) */
-            float *out = buffer + start + rr * bw;
-            for (int c = 0; c < 4; c++) memset(out + c * total, 0, (size_t)bw * sizeof(float));
+            /* pass 2: the covered samples. Layers: the row is zeroed first, while it is in
+             * cache. Composite (grid_n > 0): each sample goes 'over' the grid's texel, the very
+             * operations of ls_over (a sample not covered would add 0 over 1 - 0: no change). */
+            float *out;
+            if (grid_n > 0) {
+                out = buffer + (j0 + rr) * grid_n + i0;
+            } else {
+                out = buffer + start + rr * bw;
+                for (int c = 0; c < 4; c++) memset(out + c * total, 0, (size_t)bw * sizeof(float));
+            }
             for (i64 cc = 0; cc < bw; cc++) {
                 if (!mask[cc]) continue;
                 const double px = xs[cc], py = y, pz = nzrow[cc];
@@ -159,7 +169,15 @@ void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *
                 const double hw = P[2] * px + P[5] * py + P[8] * pz;
                 float rgba[4] = {0.0f, 0.0f, 0.0f, 0.0f};
                 if (hw > 0.0) sample(pix, iw, ih, opq, filter, hx / hw, hy / hw, rgba);
-                for (int c = 0; c < 4; c++) out[c * total + cc] = rgba[c];
+                if (grid_n > 0) {
+                    const float keep = 1.0f - rgba[3];
+                    for (int c = 0; c < 4; c++) {
+                        const float v = out[c * total + cc] * keep;
+                        out[c * total + cc] = v + rgba[c];
+                    }
+                } else {
+                    for (int c = 0; c < 4; c++) out[c * total + cc] = rgba[c];
+                }
             }
         }
         covered[k] = any;

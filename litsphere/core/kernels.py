@@ -57,7 +57,7 @@ _P = ctypes.c_void_p
 _I = ctypes.c_int64
 SIGNATURES = {
     "ls_raster": [_I, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, ctypes.c_int,
-                  ctypes.c_double, ctypes.c_float, _P, _I, _P, _P],
+                  ctypes.c_double, ctypes.c_float, _P, _I, _I, _P, _P],
     "ls_over": [_I, _P, _P, _P],
     "ls_reduce2": [_P, _I, _I, _I, _I, _I, _I, _P, _I, _I, _P],
     "ls_clamp": [_P, _I, _I, _I],
