@@ -15,6 +15,7 @@ import traceback
 import warnings
 
 from litsphere import __version__, progress
+from litsphere.core import heap
 from litsphere.errors import InputError
 
 SUBCOMMANDS = ("edit", "bake", "render", "bench", "capture")
@@ -72,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     progress.force(args.progress)
     route_warnings(args.debug)
+    heap.keep_freed_memory()  # bakes reuse freed pages instead of faulting in fresh ones
     try:
         return int(args._run(args) or 0)
     except InputError as exc:
