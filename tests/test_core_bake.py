@@ -8,10 +8,12 @@ import numpy as np
 import pytest
 
 from litsphere.core import capture, spheremap, synthetic
-from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere, projected_bounds
+from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.images import SourceImage
+from litsphere.core.incremental import IncrementalBaker
 from litsphere.core.model import Sphere
+from litsphere.core.raster_setup import projected_bounds
 from tests.core_helpers import OCTANT, flat_image, ramp_image, sphere_of
 
 

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from litsphere.demo import demo_path
 
 from litsphere.core import spheremap, synthetic
-from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
+from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.blur import (
     BlurCache,
     changed_box,
@@ -22,6 +22,7 @@ from litsphere.core.blur import (
     gaussian_radius,
 )
 from litsphere.core.fill import nearest_fill_planes, pull_push_planes
+from litsphere.core.incremental import IncrementalBaker
 from litsphere.core.project import Project
 
 DEMO = demo_path()  # the bundled demo project

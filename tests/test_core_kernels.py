@@ -19,11 +19,13 @@ from scipy import ndimage
 from test_core_incremental import apply_edit, assert_same, demo_skin, edits, holey_sphere
 
 from litsphere.core import kernels, parallel, synthetic
-from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere, prepare
+from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.blur import BlurCache, _gaussian, disk_blur_planes, gaussian_planes
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.fill import PullPushCache, pull_push_planes
+from litsphere.core.incremental import IncrementalBaker
 from litsphere.core.raster import rasterize_many
+from litsphere.core.raster_setup import prepare
 
 
 @pytest.fixture(scope="module", autouse=True)

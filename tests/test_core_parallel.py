@@ -16,9 +16,10 @@ from hypothesis import strategies as st
 from scipy import ndimage
 
 from litsphere.core import parallel, synthetic
-from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
+from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.blur import _gaussian
 from litsphere.core.fill import PullPushCache, pull_push_planes
+from litsphere.core.incremental import IncrementalBaker
 from tests.test_core_incremental import apply_edit, assert_same, demo_skin, edits, holey_sphere
 
 

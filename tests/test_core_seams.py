@@ -8,9 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from litsphere.core.bake import IncrementalBaker, bake_sphere
+from litsphere.core.bake import bake_sphere
 from litsphere.core.blur import disk_blur
 from litsphere.core.images import load_image
+from litsphere.core.incremental import IncrementalBaker
 from litsphere.core.project import Project, Sphere
 from litsphere.core.seams import KEY, figures, geometry, owner_map
 from litsphere.core.synthetic import exact_capture, rings_sectors

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from editor_helpers import DEMO
 
-from litsphere.core.bake import BakeSettings, IncrementalBaker
+from litsphere.core.bake import BakeSettings
+from litsphere.core.incremental import IncrementalBaker
 from litsphere.core.project import Project
 from litsphere.editor.baking import Baking
 from litsphere.editor.imagecache import ImageCache

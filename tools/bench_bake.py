@@ -26,7 +26,8 @@ import warnings
 import numpy as np
 
 from litsphere.core import parallel, synthetic
-from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
+from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core.incremental import IncrementalBaker
 
 # sectors x (2 rings - 1) triangles: 16, 84, 456
 DENSITIES = {16: (1, 16), 84: (4, 12), 456: (10, 24)}

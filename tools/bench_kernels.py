@@ -30,8 +30,9 @@ import numpy as np
 from bench_bake import drag_step  # tools/ is on the path of a script run from it
 
 from litsphere.core import kernels, parallel, synthetic
-from litsphere.core.bake import BakeSettings, IncrementalBaker, bake_sphere
+from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.blur import disk_blur_planes
+from litsphere.core.incremental import IncrementalBaker
 
 REPO = Path(__file__).resolve().parents[1]
 DENSITIES = {84: (4, 12), 456: (10, 24)}

@@ -17,18 +17,11 @@ from collections.abc import Mapping
 import numpy as np
 
 from litsphere.core import capture
-from litsphere.core.bake import (
-    BakeResult,
-    BakeSettings,
-    Layer,
-    composite,
-    finish,
-    prepare_normals,
-    projected_bounds,
-    usable_triangles,
-)
+from litsphere.core.bake import BakeResult, BakeSettings, composite, finish, usable_triangles
 from litsphere.core.colour import linear_to_srgb
 from litsphere.core.images import SourceImage
+from litsphere.core.raster import Layer
+from litsphere.core.raster_setup import prepare_normals, projected_bounds
 from litsphere.core.spheremap import texel_axes
 from litsphere.tolerances import TOL
 

@@ -1,11 +1,14 @@
-"""The bake: spherical triangles -> a lit-sphere image (conventions §3), full and incremental.
+"""The bake: spherical triangles -> a lit-sphere image (conventions §3), from scratch.
 
-Per spherical triangle (a *layer*): only the texels inside its projected bounds; per texel (or
-each of k x k sub-samples) the inside test against the three edge planes, the piece by sign tests
-against the great circles through the arc midpoints, the gnomonic map to the planar point (one
-homography per piece, see ``capture.piece_homographies``), a bilinear sample of the source in
-linear light, premultiplied by its alpha. Layers composite 'over' in list order; then the
-pull-push fill, then the disk-respecting blur.
+Per spherical triangle (a *layer*, ``core.raster``): only the texels inside its projected
+bounds; per texel (or each of k x k sub-samples) the inside test against the three edge planes,
+the piece by sign tests against the great circles through the arc midpoints, the gnomonic map to
+the planar point (one homography per piece, see ``capture.piece_homographies``), a bilinear
+sample of the source in linear light, premultiplied by its alpha. Layers composite 'over' in
+list order; then the pull-push fill, then the disk-respecting blur, then the soft seams.
+
+``bake_sphere`` is that flow once; ``core.incremental.IncrementalBaker`` is the editor's
+repeated bake, made of the same steps with caches, and gives the same bits.
 """
 
 from __future__ import annotations
@@ -25,35 +28,12 @@ from litsphere.core.fill import PullPushCache, nearest_fill_planes, pull_push_pl
 from litsphere.core.images import SourceImage
 from litsphere.core.model import Sphere
 from litsphere.core.options import BAKE_FILLS, COLOURS, FILTERS
-from litsphere.core.raster import (  # re-exported: other layers import them from here
-    Layer,
-    bake_layer,
-    prepare,
-    prepare_normals,
-    projected_bounds,
-    rasterize,
-    rasterize_many,
-)
+from litsphere.core.raster import Layer, rasterize_many
+from litsphere.core.raster_setup import prepare
 from litsphere.core.seams import apply as soften_seams
 from litsphere.core.seams import seam_width
 from litsphere.errors import DegenerateWarning
 
-__all__ = [
-    "BakeResult",
-    "BakeSettings",
-    "IncrementalBaker",
-    "Layer",
-    "bake_layer",
-    "bake_sphere",
-    "composite",
-    "finish",
-    "prepare",
-    "prepare_normals",
-    "projected_bounds",
-    "rasterize",
-]
-
-FILLS = BAKE_FILLS
 #: Supersampled bakes composite on a (R k)² grid of sub-samples (16 bytes each, plus the cached
 #: layers): R·k is limited to this (256 MiB per grid).
 MAX_SUBSAMPLE_GRID = 4096
@@ -88,8 +68,8 @@ class BakeSettings:
             raise ValueError(f"resolution must be an integer in 1..8192, got {self.resolution!r}")
         if not np.isfinite(self.blur) or self.blur < 0:
             raise ValueError(f"blur must be a finite sigma >= 0, got {self.blur!r}")
-        if self.fill not in FILLS:
-            raise ValueError(f"fill must be one of {FILLS}, got {self.fill!r}")
+        if self.fill not in BAKE_FILLS:
+            raise ValueError(f"fill must be one of {BAKE_FILLS}, got {self.fill!r}")
         if (
             isinstance(self.supersample, bool)
             or not isinstance(self.supersample, (int, np.integer))
@@ -130,18 +110,19 @@ class BakeResult:
 def composite(layers: Sequence[Layer | None], resolution: int, supersample: int = 1) -> np.ndarray:
     """Layers 'over' in list order (a later one covers an earlier one) -> (R, R, 4) premultiplied.
 
-    With supersample k > 1 the layers are on the k-times finer sub-sample grid (as ``rasterize``
-    makes them): they composite per sub-sample, then each texel averages its k x k sub-samples,
-    so two triangles that share an edge inside a texel add up to full coverage.
+    With supersample k > 1 the layers are on the k-times finer sub-sample grid (as
+    ``raster.rasterize_many`` makes them): they composite per sub-sample, then each texel
+    averages its k x k sub-samples, so two triangles that share an edge inside a texel add up
+    to full coverage.
     (The result is a view of a channel-first array; pass it on as it is.)
     """
-    total = _composite_grid(layers, resolution * supersample)
+    total = composite_grid(layers, resolution * supersample)
     if supersample > 1:
         total = box_average(total, supersample)
     return total.transpose(1, 2, 0)
 
 
-def _composite_grid(layers: Sequence[Layer | None], n: int) -> np.ndarray:
+def composite_grid(layers: Sequence[Layer | None], n: int) -> np.ndarray:
     """'over' of the layers on an n x n grid -> (4, n, n) float32."""
     total = np.zeros((4, n, n), dtype=np.float32)
     pairs = [
@@ -154,11 +135,11 @@ def _composite_grid(layers: Sequence[Layer | None], n: int) -> np.ndarray:
         compiled.over(lib, pairs)
         return total
     for dst, src in pairs:
-        _over(dst, src)
+        over(dst, src)
     return total
 
 
-def _over(dst: np.ndarray, src: np.ndarray) -> None:
+def over(dst: np.ndarray, src: np.ndarray) -> None:
     """dst = src 'over' dst, in place; both (4, h, w) premultiplied (dst may be a view)."""
     lib = kernels.get()
     if lib is not None and dst.dtype == src.dtype == np.float32:
@@ -266,194 +247,55 @@ def usable_triangles(
     return usable, msgs, skipped
 
 
-class IncrementalBaker:
-    """Bakes spheres again and again, re-baking only the triangles whose content changed.
+def bake_layers(
+    items: Sequence[tuple[np.ndarray, capture.PlanarTriangle, SourceImage]], settings: BakeSettings
+) -> list[Layer | None]:
+    """One layer per (normals (3, 3), planar triangle, source) item, in order (None: it covers
+    no texel); on the sub-sample grid when settings.supersample > 1."""
+    if not items:
+        return []
+    prep = prepare(
+        np.stack([np.asarray(normals, np.float64) for normals, _, _ in items]),
+        np.stack([planar.points for _, planar, _ in items]),
+        np.stack([planar.midpoints for _, planar, _ in items]),
+    )
+    return rasterize_many(
+        prep,
+        [(i, image) for i, (_, _, image) in enumerate(items)],
+        settings.resolution,
+        settings.supersample,
+        settings.filter,
+    )
 
-    One layer per spherical triangle, keyed by (normals, planar points and midpoints, image,
-    resolution, supersample, filter, colour); every call recomposites in list order, refills and
-    reblurs. When only one triangle changed since the last call (an editor drag), the composite
-    is updated only inside that triangle's old and new bounds, from cached composites of the
-    layers below and above it. When nothing changed at all, the previous BakeResult itself is
-    returned (treat its arrays as read-only). ``images`` maps image names to SourceImage; assign
-    ``.images`` to change them.
 
-    The blur is redone only around the texels whose filled colour changed (``blur.BlurCache``),
-    and every result equals a bake from scratch bit for bit. Each call returns new arrays: a
-    result handed to another thread is never written to by a later call.
-    """
+def source_for(images: Mapping[str, SourceImage], key: str, settings: BakeSettings) -> SourceImage:
+    """The source a bake samples for image ``key``: the image, or its sRGB view for the "srgb"
+    colour knob."""
+    image = images[key]
+    return srgb_view(image) if settings.colour == "srgb" else image
 
-    def __init__(self, images: Mapping[str, SourceImage], *, reblur: bool = True):
-        self.images = images
-        #: False: re-blur the whole image every call (what the bench compares the re-blur with).
-        self.reblur = reblur
-        self._layers: dict[tuple, Layer | None] = {}
-        self._last: tuple | None = None  # (resolution, keys, layers, total (4, R, R))
-        self._split: tuple | None = None  # (index, other keys, below, above)
-        self._problems: dict[bytes, str | None] = {}
-        self._result: tuple | None = None  # ((keys, settings, msgs), BakeResult) of the last call
-        self._fill_cache = PullPushCache()
-        self._blur_cache = BlurCache()
-        self._texel_avg: np.ndarray | None = None  # (4, R, R) means of the sub-sample composite
-        self.last_rebaked = 0  #: how many layers the last call had to bake
-        #: The rectangle (rows, cols) the last call re-blurred; None: all of it (or no blur).
-        self.last_reblurred: tuple[slice, slice] | None = None
 
-    def clear(self) -> None:
-        self._layers.clear()
-        self._problems.clear()
-        self._last = self._split = self._result = self._texel_avg = None
-        self._fill_cache = PullPushCache()
-        self._blur_cache = BlurCache()
-
-    def bake(self, sphere: Sphere, settings: BakeSettings | None = None) -> BakeResult:
-        st = settings or BakeSettings.for_sphere(sphere)
-        limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
-        r = st.resolution
-        problems: dict[bytes, str | None] = {}
-
-        def problem(normals) -> str | None:  # cached: the editor re-checks every frame
-            arr = np.asarray(normals)
-            nkey = arr.tobytes() + arr.dtype.char.encode()
-            if nkey not in problems:
-                hit = self._problems.get(nkey, ...)
-                problems[nkey] = capture.spherical_problem(normals) if hit is ... else hit
-            return problems[nkey]
-
-        usable, msgs, skipped = usable_triangles(sphere, self.images, problem)
-        entries = []  # (key, normals, planar, image)
-        for _, tri, planar in usable:
-            image = self.images[planar.image]
-            if st.colour == "srgb":
-                image = srgb_view(image)
-            key = (
-                tri.normals.tobytes(),
-                planar.points.tobytes(),
-                planar.midpoints.tobytes(),
-                planar.image,
-                id(image),
-                r,
-                st.supersample,
-                st.filter,
-                st.colour,
-            )
-            entries.append((key, tri.normals, planar, image))
-        todo = {e[0]: e for e in entries if e[0] not in self._layers}
-        if todo:
-            items = list(todo.values())
-            prep = prepare(
-                np.stack([np.asarray(e[1], np.float64) for e in items]),
-                np.stack([e[2].points for e in items]),
-                np.stack([e[2].midpoints for e in items]),
-            )
-            made = rasterize_many(
-                prep, [(i, e[3]) for i, e in enumerate(items)], r, st.supersample, st.filter
-            )
-            for (key, _, _, _), layer in zip(items, made, strict=True):
-                self._layers[key] = layer
-        keys = [e[0] for e in entries]
-        layers = [self._layers[k] for k in keys]
-        self._layers = {k: self._layers[k] for k in keys}
-        self._problems = problems
-        self.last_rebaked = len(todo)
-        width = seam_width(sphere)  # issue 13: soft seams, 0 = off
-        if (
-            self._result is not None
-            and self._result[0] == (keys, st, msgs, width)
-            and self._last is not None
-        ):
-            self.last_reblurred = (slice(0, 0), slice(0, 0))
-            return self._result[1]  # nothing changed since the last call: the same result
-        previous = self._result[0][1] if self._result is not None else None
-        k = st.supersample
-        total, dirty = self._composite(r * k, keys, layers)
-        if k > 1:
-            total, dirty = self._texels(total, k, dirty)
-        if previous != st:
-            dirty = None  # other settings: the cached first pull level is stale
-        rgb, coverage = finish(
-            total.transpose(1, 2, 0),
-            st,
-            cache=self._fill_cache,
-            dirty=dirty,
-            blur_cache=self._blur_cache if self.reblur else None,
-        )
-        self.last_reblurred = self._blur_cache.last_box if st.blur > 0.0 and self.reblur else None
-        if width > 0.0:
-            rgb = soften_seams(sphere, rgb, [i for i in range(len(sphere.spherical))
-                                             if i not in skipped])
-        result = BakeResult(rgb, coverage, msgs, skipped)
-        self._result = ((keys, st, msgs, width), result)
-        return result
-
-    def _texels(self, grid: np.ndarray, k: int, dirty: tuple[slice, slice] | None):
-        """Texel means of the sub-sample composite, updated only inside ``dirty`` when it can be."""
-        r = grid.shape[1] // k
-        avg = self._texel_avg
-        if dirty is None or avg is None or avg.shape[1] != r:
-            self._texel_avg = box_average(grid, k)
-            return self._texel_avg, None
-        rows, cols = dirty
-        if rows.stop <= rows.start or cols.stop <= cols.start:
-            return avg, dirty
-        t_rows = slice(rows.start // k, -(-rows.stop // k))
-        t_cols = slice(cols.start // k, -(-cols.stop // k))
-        sub = grid[:, t_rows.start * k : t_rows.stop * k, t_cols.start * k : t_cols.stop * k]
-        avg[:, t_rows, t_cols] = box_average(sub, k)
-        return avg, (t_rows, t_cols)
-
-    def _composite(
-        self, r: int, keys: list, layers: list
-    ) -> tuple[np.ndarray, tuple[slice, slice] | None]:
-        """(4, n, n) premultiplied composite on the sub-sample grid (n = R k), updated in place
-        when one layer changed, and the rows and columns that changed (None: possibly all)."""
-        last = self._last
-        changed = None
-        if last is not None and last[0] == r and len(last[1]) == len(keys):
-            diff = [i for i, (a, b) in enumerate(zip(last[1], keys, strict=True)) if a != b]
-            if len(diff) == 1:
-                changed = diff[0]
-            elif not diff:
-                return last[3], (slice(0, 0), slice(0, 0))
-        dirty = None
-        if changed is None:
-            total = _composite_grid(layers, r)
-            self._split = None
-        else:
-            i = changed
-            others = tuple(keys[:i] + keys[i + 1 :])
-            if self._split is None or self._split[0] != i or self._split[1] != others:
-                below = _composite_grid(layers[:i], r)
-                above = _composite_grid(layers[i + 1 :], r)
-                self._split = (i, others, below, above)
-            _, _, below, above = self._split
-            total = last[3]
-            rects = [lay.slices for lay in (last[2][i], layers[i]) if lay is not None]
-            if rects:
-                rows = slice(min(a.start for a, _ in rects), max(a.stop for a, _ in rects))
-                cols = slice(min(b.start for _, b in rects), max(b.stop for _, b in rects))
-                region = below[:, rows, cols].copy()
-                lay = layers[i]
-                if lay is not None:
-                    sub = region[
-                        :,
-                        lay.j0 - rows.start : lay.j0 - rows.start + lay.rgba.shape[0],
-                        lay.i0 - cols.start : lay.i0 - cols.start + lay.rgba.shape[1],
-                    ]
-                    _over(sub, lay.rgba.transpose(2, 0, 1))
-                _over(region, above[:, rows, cols])
-                total[:, rows, cols] = region
-                dirty = (rows, cols)
-            else:
-                dirty = (slice(0, 0), slice(0, 0))
-        self._last = (r, keys, layers, total)
-        return total, dirty
+def with_seams(sphere: Sphere, rgb: np.ndarray, skipped: Sequence[int]) -> np.ndarray:
+    """The soft seams of issue 13 (``core.seams``) on a finished (R, R, 3) bake; unchanged when
+    the sphere has no seam_width."""
+    if seam_width(sphere) <= 0.0:
+        return rgb
+    return soften_seams(sphere, rgb, [i for i in range(len(sphere.spherical)) if i not in skipped])
 
 
 def bake_sphere(
     sphere: Sphere, images: Mapping[str, SourceImage], settings: BakeSettings | None = None
 ) -> BakeResult:
-    """Bake a sphere from scratch (see IncrementalBaker for the editor's repeated bakes).
+    """Bake a sphere from scratch (``core.incremental.IncrementalBaker`` for the editor's
+    repeated bakes: the same steps with caches, the same bits).
 
     settings : None uses the sphere's resolution, blur and fill with default knobs.
     """
-    return IncrementalBaker(images).bake(sphere, settings)
+    st = settings or BakeSettings.for_sphere(sphere)
+    limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
+    usable, msgs, skipped = usable_triangles(sphere, images)
+    layers = bake_layers(
+        [(tri.normals, planar, source_for(images, planar.image, st)) for _, tri, planar in usable], st
+    )
+    rgb, coverage = finish(composite(layers, st.resolution, st.supersample), st)
+    return BakeResult(with_seams(sphere, rgb, skipped), coverage, msgs, skipped)

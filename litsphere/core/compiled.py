@@ -40,7 +40,7 @@ def raster(
 ) -> np.ndarray:
     """``ls_raster`` over ``work`` (n, 9) int64 rows (see kernel.c), writing ``buffer`` (4, total)
     float32; returns covered (n,) bool per row. axes: x, y float64, x, y float32 (R k,);
-    images: SourceImage per image number (read through ``premultiplied()``, (H, W, 4)); prep: raster.Prepared; small: (n,) bool, the
+    images: SourceImage per image number (read through ``premultiplied()``, (H, W, 4)); prep: raster_setup.Prepared; small: (n,) bool, the
     triangles whose inside test runs in float64."""
     planes = [np.ascontiguousarray(img.premultiplied(), dtype=np.float32) for img in images]
     ptr = np.array([p.ctypes.data for p in planes], dtype=np.int64)
@@ -80,18 +80,18 @@ def _spans(sizes: list[int], n: int) -> list[tuple[int, int]]:
     return [(g[0], g[-1] + 1) for g in groups if g]
 
 
-def band_rows(work: list[tuple], n_par: int, min_rows: int = 8) -> list[tuple]:
-    """The (.., lo, hi, ..) raster work rows with big boxes cut into up to n_par row bands, so
-    that the threads get about equal parts (fields 5 and 6 are the band's rows)."""
+def band_rows(work: list, n_par: int, min_rows: int = 8) -> list:
+    """The raster work rows (``raster.KernelRow``) with big boxes cut into up to n_par row bands,
+    so that the threads get about equal parts (``lo``, ``hi``: the band's rows)."""
     if n_par <= 1:
         return work
-    total = sum((t[6] - t[5]) * t[7] for t in work) or 1
+    total = sum((t.hi - t.lo) * t.width for t in work) or 1
     out = []
     for t in work:
-        area = (t[6] - t[5]) * t[7]
-        k = min(n_par, max(1, (t[6] - t[5]) // min_rows)) if area * n_par > total else 1
-        for lo, hi in parallel.bands(t[6] - t[5], k):
-            out.append((*t[:5], t[5] + lo, t[5] + hi, *t[7:]))
+        area = (t.hi - t.lo) * t.width
+        k = min(n_par, max(1, (t.hi - t.lo) // min_rows)) if area * n_par > total else 1
+        for lo, hi in parallel.bands(t.hi - t.lo, k):
+            out.append(t._replace(lo=t.lo + lo, hi=t.lo + hi))
     return out
 
 

@@ -2,8 +2,9 @@
 bounds, the inside test, the piece, the gnomonic map to the planar point, the source sample.
 
 The per-triangle set-up (normalized vertices, bounds, planes, piece homographies) is computed for
-all triangles at once (``prepare``); ``rasterize`` then does the per-texel work of one triangle.
-Arrays per texel are channel-first and broadcast along rows and columns where they can be.
+all triangles at once (``raster_setup.prepare``); ``rasterize_many`` then does the per-texel work
+of several triangles, on the compiled kernel (``kernel.c: ls_raster``) or in numpy, bit for bit
+the same. Arrays per texel are channel-first and broadcast along rows and columns where they can.
 """
 
 from __future__ import annotations
@@ -12,12 +13,13 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
 from litsphere.core import compiled, kernels, parallel
-from litsphere.core.capture import PIECE_INDEX, PlanarTriangle, cross, piece_homographies
 from litsphere.core.images import SourceImage
+from litsphere.core.raster_setup import Prepared
 from litsphere.core.sampling import sample_planes
 from litsphere.core.spheremap import texel_axes
 from litsphere.tolerances import TOL
@@ -40,98 +42,6 @@ class Layer:
         return slice(self.j0, self.j0 + self.rgba.shape[0]), slice(
             self.i0, self.i0 + self.rgba.shape[1]
         )
-
-
-@dataclass
-class Prepared:
-    """Set-up of n triangles. s : (n, 3, 3) unit vertices; bounds : (n, 4) xmin, xmax, ymin, ymax;
-    tests : (n, 3, 4) columns = unit edge-plane normals e0..e2 and S0 + S1 + S2; corners : (n, 3, 3)
-    columns g0..g2 (corner piece k when n·gk > 0); hom : (n, 4, 3, 3) piece homographies;
-    size : (n,) longest chord."""
-
-    s: np.ndarray
-    bounds: np.ndarray
-    tests: np.ndarray
-    corners: np.ndarray
-    hom: np.ndarray
-    size: np.ndarray
-
-
-def _normalize(v: np.ndarray) -> np.ndarray:
-    length = np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
-    return v / np.where(length > 0.0, length, 1.0)
-
-
-def prepare_normals(normals: np.ndarray) -> np.ndarray:
-    """Normalize (..., 3, 3) normals and clamp slightly back-facing z (within TOL) to 0."""
-    s = _normalize(np.asarray(normals, dtype=np.float64))
-    if np.any(s[..., 2] < 0.0):
-        s[..., 2] = np.maximum(s[..., 2], 0.0)
-        s = _normalize(s)
-    return s
-
-
-def arc_bounds(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """[xmin, xmax, ymin, ymax] of the great-circle arcs a -> b, bulges included.
-
-    a, b : (m, 3) unit -> (m, 4). The coordinate c along the arc a·cos t + u·sin t is
-    A·cos(t − φ): its extremes at t = φ and φ ± π count when they fall inside (0, θ).
-    """
-    cosang = np.einsum("mi,mi->m", a, b)
-    u = b - cosang[:, None] * a
-    nu = np.sqrt(np.einsum("mi,mi->m", u, u))
-    ok = nu > 1e-12
-    u = u / np.where(ok, nu, 1.0)[:, None]
-    theta = np.arctan2(nu, cosang)
-    out = np.empty((len(a), 4))
-    for c in (0, 1):
-        lo = np.minimum(a[:, c], b[:, c])
-        hi = np.maximum(a[:, c], b[:, c])
-        phi = np.arctan2(u[:, c], a[:, c])
-        for t in (phi, phi + np.pi, phi - np.pi):
-            inner = ok & (t > 0.0) & (t < theta)
-            v = a[:, c] * np.cos(t) + u[:, c] * np.sin(t)
-            lo = np.where(inner, np.minimum(lo, v), lo)
-            hi = np.where(inner, np.maximum(hi, v), hi)
-        out[:, 2 * c] = lo
-        out[:, 2 * c + 1] = hi
-    return out
-
-
-def projected_bounds(normals: np.ndarray) -> np.ndarray:
-    """Bounds [xmin, xmax, ymin, ymax] of a spherical triangle's projection onto the disk.
-
-    normals : (3, 3) unit -> (4,). Not just the vertices' box: an arc can bulge outwards.
-    """
-    s = np.asarray(normals, dtype=np.float64).reshape(3, 3)
-    e = arc_bounds(s, s[[1, 2, 0]])
-    return np.array([e[:, 0].min(), e[:, 1].max(), e[:, 2].min(), e[:, 3].max()])
-
-
-def prepare(normals: np.ndarray, points: np.ndarray, midpoints: np.ndarray) -> Prepared:
-    """Set up n triangles at once. normals : (n, 3, 3) (any length), points : (n, 3, 2),
-    midpoints : (n, 3); the triangles must have passed ``capture.spherical_problem``."""
-    s = prepare_normals(np.asarray(normals, dtype=np.float64).reshape(-1, 3, 3))
-    n = len(s)
-    nxt, prv = s[:, [1, 2, 0]], s[:, [2, 0, 1]]
-    b = arc_bounds(s.reshape(-1, 3), nxt.reshape(-1, 3)).reshape(n, 3, 4)
-    bounds = np.stack(
-        [b[..., 0].min(1), b[..., 1].max(1), b[..., 2].min(1), b[..., 3].max(1)], axis=1
-    )
-    det = np.einsum("ni,ni->n", s[:, 0], cross(s[:, 1] - s[:, 0], s[:, 2] - s[:, 0]))
-    e = cross(nxt, prv) * np.where(det >= 0.0, 1.0, -1.0)[:, None, None]  # e_k = S(k+1) x S(k+2)
-    tests = np.concatenate([_normalize(e), s.sum(axis=1)[:, None, :]], axis=1).transpose(0, 2, 1)
-    q = _normalize(s + nxt)  # Q01, Q12, Q20
-    g = cross(q, q[:, [2, 0, 1]])  # g0 = Q01 x Q20, g1 = Q12 x Q01, g2 = Q20 x Q12
-    g *= np.where(np.einsum("nki,nki->nk", g, s) < 0.0, -1.0, 1.0)[..., None]
-    sph = np.concatenate([s, q], axis=1)[:, PIECE_INDEX]  # (n, 4, 3, 3)
-    p = np.asarray(points, dtype=np.float64).reshape(-1, 3, 2)
-    t = np.asarray(midpoints, dtype=np.float64).reshape(-1, 3, 1)
-    m = p + t * (p[:, [1, 2, 0]] - p)  # M01, M12, M20
-    pla = np.concatenate([p, m], axis=1)[:, PIECE_INDEX]  # (n, 4, 3, 2)
-    hom = piece_homographies(sph, pla)
-    size = np.sqrt(np.einsum("nki,nki->nk", s - nxt, s - nxt)).max(axis=1)
-    return Prepared(s, bounds, tests, g.transpose(0, 2, 1), hom, size)
 
 
 #: Sub-sample grids up to this many samples on a side keep their z plane cached (16 MiB at 2048).
@@ -172,21 +82,47 @@ def _z_plane(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.sqrt(np.maximum(1.0 - r2, 0.0)), r2 <= 1.0
 
 
-def rasterize(
-    prep: Prepared,
-    index: int,
-    planar_image: SourceImage,
-    resolution: int,
-    supersample: int = 1,
-    filter: str = "bilinear",
-) -> Layer | None:
-    """The layer of triangle ``index`` of ``prep``; None when it covers no texel.
+class Box(NamedTuple):
+    """A layer's bounding box on the (R k)² sub-sample grid: first row and column, rows, columns."""
 
-    With supersample k > 1 the layer lies on the k-times finer sub-sample grid (rows and columns
-    in sub-samples): ``bake.composite(..., supersample=k)`` composites per sub-sample, then
-    averages each texel.
-    """
-    return rasterize_many(prep, [(index, planar_image)], resolution, supersample, filter)[0]
+    row0: int
+    col0: int
+    height: int
+    width: int
+
+
+class BoxRows(NamedTuple):
+    """Rows ``lo:hi`` of the bounding box of item ``slot`` (triangle ``index`` of the Prepared),
+    whose first sub-sample row and column are ``row0``, ``col0``: a share of the inside tests.
+    Rows are relative to the box, all in sub-samples."""
+
+    slot: int
+    index: int
+    row0: int
+    col0: int
+    lo: int
+    hi: int
+    width: int
+
+    @property
+    def samples(self) -> int:
+        """Sub-samples this share tests."""
+        return (self.hi - self.lo) * self.width
+
+
+class KernelRow(NamedTuple):
+    """One row of ``kernel.c``'s ls_raster work table (int64, these fields in this order):
+    a BoxRows with the item's image number and the start of its box in the layer buffer."""
+
+    slot: int
+    index: int
+    image: int
+    row0: int
+    col0: int
+    lo: int
+    hi: int
+    width: int
+    start: int
 
 
 def _box(prep: Prepared, index: int, r: int) -> tuple[int, int, int, int]:
@@ -214,30 +150,30 @@ def rasterize_many(
     """
     r, k = int(resolution), int(supersample)
     ax, _, _, _ = _axes(r, k)
-    boxes: list[tuple[int, int, int, int] | None] = []
-    work = []  # (slot, index, j0, i0, rows start, rows stop, columns) in sub-samples
+    boxes: list[Box | None] = []
+    work: list[BoxRows] = []  # one per item with a box, all its rows
     for slot, (index, _) in enumerate(items):
         j0, j1, i0, i1 = _box(prep, index, r)
         if i1 <= i0 or j1 <= j0:
             boxes.append(None)
             continue
         h, w = (j1 - j0) * k, (i1 - i0) * k
-        boxes.append((j0 * k, i0 * k, h, w))
-        work.append((slot, index, j0 * k, i0 * k, 0, h, w))
+        boxes.append(Box(j0 * k, i0 * k, h, w))
+        work.append(BoxRows(slot, index, j0 * k, i0 * k, 0, h, w))
     lib = kernels.get()
     if lib is not None:
         return _rasterize_compiled(lib, prep, items, boxes, work, r, k, filter)
     # The inside tests: big boxes are cut into row bands; the pieces are shared out in order.
-    n_par = parallel.parts(len(work) * 2, sum(t[5] * t[6] for t in work), PARALLEL_INSIDE)
+    n_par = parallel.parts(len(work) * 2, sum(t.samples for t in work), PARALLEL_INSIDE)
     if n_par > 1:
         split = [
-            n_par if parallel.always() else max(1, min(n_par, t[5] * t[6] // PARALLEL_INSIDE))
+            n_par if parallel.always() else max(1, min(n_par, t.samples // PARALLEL_INSIDE))
             for t in work
         ]
         work = [
-            (*t[:4], t[4] + lo, t[4] + hi, t[6])
+            t._replace(lo=t.lo + lo, hi=t.lo + hi)
             for t, n_bands in zip(work, split, strict=True)
-            for lo, hi in parallel.bands(t[5], n_bands)
+            for lo, hi in parallel.bands(t.hi - t.lo, n_bands)
         ]
     tests32 = prep.tests.astype(np.float32)
     found = [
@@ -245,14 +181,14 @@ def rasterize_many(
         for group in parallel.run_all(
             [
                 lambda g=g: [_inside(prep, tests32, t, r, k) for t in g]
-                for g in parallel.groups(work, [t[6] * (t[5] - t[4]) for t in work], n_par)
+                for g in parallel.groups(work, [t.samples for t in work], n_par)
             ]
         )
         for p in group
     ]
     parts_idx = [f for f in found if len(f[0])]
     parts_tri = [
-        np.full(len(f[0]), t[0], dtype=np.intp)
+        np.full(len(f[0]), t.slot, dtype=np.intp)
         for t, f in zip(work, found, strict=True)
         if len(f[0])
     ]
@@ -266,7 +202,7 @@ def rasterize_many(
     images = {id(img): img for _, img in items}
     image_number = [list(images).index(id(img)) for _, img in items]
     # One buffer holds every layer's bounding box; it is cut into layers at the end.
-    sizes = np.array([0 if b is None else b[2] * b[3] for b in boxes], dtype=np.intp)
+    sizes = np.array([0 if b is None else b.height * b.width for b in boxes], dtype=np.intp)
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
     box_arr = np.array([(0, 0, 0, 1) if b is None else b for b in boxes], dtype=np.intp)
     buffer = np.zeros((4, int(sizes.sum())), dtype=np.float32)
@@ -306,7 +242,7 @@ def rasterize_many(
 
 
 def _cut_layers(
-    boxes: list, starts: np.ndarray, buffer: np.ndarray, covered: np.ndarray
+    boxes: list[Box | None], starts: np.ndarray, buffer: np.ndarray, covered: np.ndarray
 ) -> list[Layer | None]:
     """The layers: views of the (4, total) buffer, one box per item (None: nothing covered)."""
     out: list[Layer | None] = [None] * len(boxes)
@@ -320,43 +256,50 @@ def _cut_layers(
 
 
 def _rasterize_compiled(
-    lib, prep: Prepared, items: Sequence, boxes: list, work: list, r: int, k: int, filter: str
+    lib,
+    prep: Prepared,
+    items: Sequence,
+    boxes: list[Box | None],
+    work: list[BoxRows],
+    r: int,
+    k: int,
+    filter: str,
 ) -> list[Layer | None]:
     """rasterize_many on the compiled kernel (``kernel.c: ls_raster``): the same layers, bit for
-    bit. work: (slot, index, j0, i0, 0, h, w) per item with a box, in sub-samples."""
+    bit. work: all rows of the box of each item that has one."""
     images = {id(img): img for _, img in items}
     number = {key: n for n, key in enumerate(images)}
-    sizes = np.array([0 if b is None else b[2] * b[3] for b in boxes], dtype=np.intp)
+    sizes = np.array([0 if b is None else b.height * b.width for b in boxes], dtype=np.intp)
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
     if not work:
         return [None] * len(items)
     buffer = np.empty((4, int(sizes.sum())), dtype=np.float32)  # the kernel writes every texel
     rows = [
-        (t[0], t[1], number[id(items[t[0]][1])], t[2], t[3], t[4], t[5], t[6], int(starts[t[0]]))
+        KernelRow(t.slot, t.index, number[id(items[t.slot][1])], t.row0, t.col0, t.lo, t.hi,
+                  t.width, int(starts[t.slot]))
         for t in work
     ]
-    n_par = parallel.parts(len(rows) * 2, sum(t[5] * t[6] for t in work), compiled.PARALLEL_WORK)
-    table = np.array(compiled.band_rows(rows, n_par), dtype=np.int64).reshape(-1, 9)
+    n_par = parallel.parts(len(rows) * 2, sum(t.samples for t in work), compiled.PARALLEL_WORK)
+    table = np.array(compiled.band_rows(rows, n_par), dtype=np.int64).reshape(-1, len(KernelRow._fields))
     x, y, _, _ = _axes(r, k)
     axes = (x, y, *_axes32(r, k))
     small = prep.size < SMALL_TRIANGLE
     tol = (-TOL.inside_slack, float(np.float32(-TOL.inside_slack_f32)))
     hit = compiled.raster(lib, table, prep, small, axes, list(images.values()), filter, tol, buffer)
     covered = np.zeros(len(items), dtype=bool)
-    covered[table[hit, 0]] = True
+    covered[table[hit, KernelRow._fields.index("slot")]] = True
     return _cut_layers(boxes, starts, buffer, covered)
 
 
 def _inside(
-    prep: Prepared, tests32: np.ndarray, task: tuple, r: int, k: int
+    prep: Prepared, tests32: np.ndarray, task: BoxRows, r: int, k: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Sub-sample rows and columns (m,) intp on the (R k)² grid of the samples inside a
-    triangle, for rows ``lo:hi`` of its box (in sub-samples), in row-major order. task: (slot, index, j0, i0, lo,
-    hi, w) with j0, i0 the box's first sub-sample row and column."""
+    """Sub-sample rows and columns (m,) intp on the (R k)² grid of the samples inside triangle
+    ``task.index``, for rows ``task.lo:task.hi`` of its box, in row-major order."""
     ax, ay, anz, ainside = _axes(r, k)
     ax32, ay32 = _axes32(r, k)
-    _, index, j0, i0, lo, hi, w = task
-    rows, cols = slice(j0 + lo, j0 + hi), slice(i0, i0 + w)
+    index, i0 = task.index, task.col0
+    rows, cols = slice(task.row0 + task.lo, task.row0 + task.hi), slice(i0, i0 + task.width)
     if prep.size[index] < SMALL_TRIANGLE:
         # Small: float64 with the tight slack, so a tiny triangle is not grown by the slack.
         x, y = ax[cols], ay[rows]
@@ -438,16 +381,3 @@ def _map_and_sample(
         sel = np.flatnonzero(which == number)
         rgba[:, sel] = sample_planes(img, sx[sel], sy[sel], filter)
     return rgba, keep
-
-
-def bake_layer(
-    normals: np.ndarray,
-    planar: PlanarTriangle,
-    image: SourceImage,
-    resolution: int,
-    supersample: int = 1,
-    filter: str = "bilinear",
-) -> Layer | None:
-    """Bake one spherical triangle (normals (3, 3), checked by ``capture.spherical_problem``)."""
-    prep = prepare(normals[None], planar.points[None], planar.midpoints[None])
-    return rasterize(prep, 0, image, resolution, supersample, filter)

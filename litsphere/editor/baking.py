@@ -173,7 +173,8 @@ class Baking:
 
     def _update_sphere(self, state, images, name: str, sphere, changed: list[str],
                        synchronous: bool = False) -> None:
-        from litsphere.core.bake import BakeSettings, IncrementalBaker
+        from litsphere.core.bake import BakeSettings
+        from litsphere.core.incremental import IncrementalBaker
 
         knobs = {"supersample": int(state.view.supersample)}
         dragged = state.drag is not None and name == state.sphere_name and not synchronous

@@ -217,7 +217,7 @@ class GpuBaker:
 
     def _prepared(self, jobs: Sequence[RasterJob], margin: float) -> list[tuple[np.ndarray, np.ndarray]]:
         """(SSBO rows (19, 4), covering fan (m, 2)) per job, cached by content; the jobs not in
-        the cache are set up together by ``core.raster.prepare``."""
+        the cache are set up together by ``core.raster_setup.prepare``."""
         keys = [(job.key(), margin) for job in jobs]
         todo = [i for i, k in enumerate(keys) if k not in self._geometry]
         if todo:
@@ -256,12 +256,12 @@ def job_data(jobs: Sequence[RasterJob]) -> tuple[np.ndarray, np.ndarray]:
     """The shader's per-triangle rows and the unit vertices of several jobs.
 
     Returns (rows (T, 19, 4) float64 in the SSBO layout of shaders/gpu_bake.glsl, s (T, 3, 3)
-    float64), both from ``core.raster.prepare`` -- the very planes and homographies the numpy
+    float64), both from ``core.raster_setup.prepare`` -- the very planes and homographies the numpy
     bake uses.
     """
-    from litsphere.core import raster
+    from litsphere.core import raster, raster_setup
 
-    prep = raster.prepare(np.stack([np.asarray(j.normals, np.float64) for j in jobs]),
+    prep = raster_setup.prepare(np.stack([np.asarray(j.normals, np.float64) for j in jobs]),
                           np.stack([np.asarray(j.points, np.float64) for j in jobs]),
                           np.stack([np.asarray(j.midpoints, np.float64) for j in jobs]))
     t = len(jobs)

@@ -1,0 +1,249 @@
+"""The editor's repeated bake: ``bake.bake_sphere``'s steps with caches, the same bits.
+
+One layer per spherical triangle, kept by its content; a call re-bakes only the triangles whose
+content changed, updates the composite only where they lie, re-fills (``fill.PullPushCache``) and
+re-blurs (``blur.BlurCache``) only what changed. docs/core.md, "Re-baking while dragging".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import NamedTuple
+
+import numpy as np
+
+from litsphere.core import capture, limits
+from litsphere.core.bake import (
+    BakeResult,
+    BakeSettings,
+    bake_layers,
+    box_average,
+    composite_grid,
+    finish,
+    over,
+    source_for,
+    usable_triangles,
+    with_seams,
+)
+from litsphere.core.blur import BlurCache
+from litsphere.core.fill import PullPushCache
+from litsphere.core.images import SourceImage
+from litsphere.core.model import Sphere
+from litsphere.core.raster import Layer
+from litsphere.core.seams import seam_width
+
+Rect = tuple[slice, slice]  # rows, columns
+NOTHING: Rect = (slice(0, 0), slice(0, 0))
+
+
+class LayerKey(NamedTuple):
+    """What a layer's texels depend on: the layer cache's key (arrays as their bytes)."""
+
+    normals: bytes
+    points: bytes
+    midpoints: bytes
+    image: str
+    source: int  # id() of the SourceImage sampled (its sRGB view for the "srgb" knob)
+    resolution: int
+    supersample: int
+    filter: str
+    colour: str
+
+
+class Composite(NamedTuple):
+    """The last call's composite: on an ``grid``² sub-sample grid (R k), of ``layers`` (keyed by
+    ``keys``, in list order), ``total`` (4, grid, grid) premultiplied."""
+
+    grid: int
+    keys: list[LayerKey]
+    layers: list[Layer | None]
+    total: np.ndarray
+
+
+class Split(NamedTuple):
+    """Composites of the layers below and above layer ``index`` ((4, n, n) each), cached while
+    the same layer is dragged: ``others`` are the keys of the layers they hold."""
+
+    index: int
+    others: tuple[LayerKey, ...]
+    below: np.ndarray
+    above: np.ndarray
+
+
+class ResultInputs(NamedTuple):
+    """Everything a BakeResult depends on: equal inputs give the same result."""
+
+    keys: list[LayerKey]
+    settings: BakeSettings
+    messages: list[str]
+    seam_width: float
+
+
+class LastResult(NamedTuple):
+    inputs: ResultInputs
+    result: BakeResult
+
+
+class IncrementalBaker:
+    """Bakes spheres again and again, re-baking only the triangles whose content changed.
+
+    One layer per spherical triangle, keyed by its LayerKey; every call recomposites in list
+    order, refills and reblurs. When only one triangle changed since the last call (an editor
+    drag), the composite is updated only inside that triangle's old and new bounds, from cached
+    composites of the layers below and above it. When nothing changed at all, the previous
+    BakeResult itself is returned (treat its arrays as read-only). ``images`` maps image names to
+    SourceImage; assign ``.images`` to change them.
+
+    The blur is redone only around the texels whose filled colour changed (``blur.BlurCache``),
+    and every result equals ``bake.bake_sphere`` bit for bit. Each call returns new arrays: a
+    result handed to another thread is never written to by a later call.
+    """
+
+    def __init__(self, images: Mapping[str, SourceImage], *, reblur: bool = True):
+        self.images = images
+        #: False: re-blur the whole image every call (what the bench compares the re-blur with).
+        self.reblur = reblur
+        self._layers: dict[LayerKey, Layer | None] = {}
+        self._last: Composite | None = None
+        self._split: Split | None = None
+        self._problems: dict[bytes, str | None] = {}
+        self._result: LastResult | None = None
+        self._fill_cache = PullPushCache()
+        self._blur_cache = BlurCache()
+        self._texel_avg: np.ndarray | None = None  # (4, R, R) means of the sub-sample composite
+        self.last_rebaked = 0  #: how many layers the last call had to bake
+        #: The rectangle (rows, cols) the last call re-blurred; None: all of it (or no blur).
+        self.last_reblurred: Rect | None = None
+
+    def clear(self) -> None:
+        self._layers.clear()
+        self._problems.clear()
+        self._last = self._split = self._result = self._texel_avg = None
+        self._fill_cache = PullPushCache()
+        self._blur_cache = BlurCache()
+
+    def bake(self, sphere: Sphere, settings: BakeSettings | None = None) -> BakeResult:
+        st = settings or BakeSettings.for_sphere(sphere)
+        limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
+        r = st.resolution
+        problems: dict[bytes, str | None] = {}
+
+        def problem(normals) -> str | None:  # cached: the editor re-checks every frame
+            arr = np.asarray(normals)
+            nkey = arr.tobytes() + arr.dtype.char.encode()
+            if nkey not in problems:
+                hit = self._problems.get(nkey, ...)
+                problems[nkey] = capture.spherical_problem(normals) if hit is ... else hit
+            return problems[nkey]
+
+        usable, msgs, skipped = usable_triangles(sphere, self.images, problem)
+        keys: list[LayerKey] = []
+        todo: dict[LayerKey, tuple] = {}  # key -> (normals, planar, source) to rasterize
+        for _, tri, planar in usable:
+            image = source_for(self.images, planar.image, st)
+            key = LayerKey(
+                tri.normals.tobytes(),
+                planar.points.tobytes(),
+                planar.midpoints.tobytes(),
+                planar.image,
+                id(image),
+                r,
+                st.supersample,
+                st.filter,
+                st.colour,
+            )
+            keys.append(key)
+            if key not in self._layers:
+                todo.setdefault(key, (tri.normals, planar, image))
+        if todo:
+            made = bake_layers(list(todo.values()), st)
+            self._layers.update(zip(todo, made, strict=True))
+        layers = [self._layers[k] for k in keys]
+        self._layers = {k: self._layers[k] for k in keys}
+        self._problems = problems
+        self.last_rebaked = len(todo)
+        inputs = ResultInputs(keys, st, msgs, seam_width(sphere))  # issue 13: soft seams
+        if self._result is not None and self._result.inputs == inputs and self._last is not None:
+            self.last_reblurred = NOTHING
+            return self._result.result  # nothing changed since the last call: the same result
+        previous = self._result.inputs.settings if self._result is not None else None
+        k = st.supersample
+        total, dirty = self._composite(r * k, keys, layers)
+        if k > 1:
+            total, dirty = self._texels(total, k, dirty)
+        if previous != st:
+            dirty = None  # other settings: the cached first pull level is stale
+        rgb, coverage = finish(
+            total.transpose(1, 2, 0),
+            st,
+            cache=self._fill_cache,
+            dirty=dirty,
+            blur_cache=self._blur_cache if self.reblur else None,
+        )
+        self.last_reblurred = self._blur_cache.last_box if st.blur > 0.0 and self.reblur else None
+        result = BakeResult(with_seams(sphere, rgb, skipped), coverage, msgs, skipped)
+        self._result = LastResult(inputs, result)
+        return result
+
+    def _texels(self, grid: np.ndarray, k: int, dirty: Rect | None) -> tuple[np.ndarray, Rect | None]:
+        """Texel means of the sub-sample composite, updated only inside ``dirty`` when it can be."""
+        r = grid.shape[1] // k
+        avg = self._texel_avg
+        if dirty is None or avg is None or avg.shape[1] != r:
+            self._texel_avg = box_average(grid, k)
+            return self._texel_avg, None
+        rows, cols = dirty
+        if rows.stop <= rows.start or cols.stop <= cols.start:
+            return avg, dirty
+        t_rows = slice(rows.start // k, -(-rows.stop // k))
+        t_cols = slice(cols.start // k, -(-cols.stop // k))
+        sub = grid[:, t_rows.start * k : t_rows.stop * k, t_cols.start * k : t_cols.stop * k]
+        avg[:, t_rows, t_cols] = box_average(sub, k)
+        return avg, (t_rows, t_cols)
+
+    def _composite(
+        self, n: int, keys: list[LayerKey], layers: list[Layer | None]
+    ) -> tuple[np.ndarray, Rect | None]:
+        """(4, n, n) premultiplied composite on the sub-sample grid (n = R k), updated in place
+        when one layer changed, and the rows and columns that changed (None: possibly all)."""
+        last = self._last
+        changed = None
+        if last is not None and last.grid == n and len(last.keys) == len(keys):
+            diff = [i for i, (a, b) in enumerate(zip(last.keys, keys, strict=True)) if a != b]
+            if len(diff) == 1:
+                changed = diff[0]
+            elif not diff:
+                return last.total, NOTHING
+        dirty = None
+        if changed is None:
+            total = composite_grid(layers, n)
+            self._split = None
+        else:
+            i = changed
+            others = tuple(keys[:i] + keys[i + 1 :])
+            split = self._split
+            if split is None or split.index != i or split.others != others:
+                split = self._split = Split(
+                    i, others, composite_grid(layers[:i], n), composite_grid(layers[i + 1 :], n)
+                )
+            total = last.total
+            rects = [lay.slices for lay in (last.layers[i], layers[i]) if lay is not None]
+            if rects:
+                rows = slice(min(a.start for a, _ in rects), max(a.stop for a, _ in rects))
+                cols = slice(min(b.start for _, b in rects), max(b.stop for _, b in rects))
+                region = split.below[:, rows, cols].copy()
+                lay = layers[i]
+                if lay is not None:
+                    sub = region[
+                        :,
+                        lay.j0 - rows.start : lay.j0 - rows.start + lay.rgba.shape[0],
+                        lay.i0 - cols.start : lay.i0 - cols.start + lay.rgba.shape[1],
+                    ]
+                    over(sub, lay.rgba.transpose(2, 0, 1))
+                over(region, split.above[:, rows, cols])
+                total[:, rows, cols] = region
+                dirty = (rows, cols)
+            else:
+                dirty = NOTHING
+        self._last = Composite(n, keys, layers, total)
+        return total, dirty
