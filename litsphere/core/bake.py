@@ -28,7 +28,7 @@ from litsphere.core.fill import PullPushCache, nearest_fill_planes, pull_push_pl
 from litsphere.core.images import SourceImage
 from litsphere.core.model import Sphere
 from litsphere.core.options import BAKE_FILLS, COLOURS, FILTERS
-from litsphere.core.raster import Layer, rasterize_many
+from litsphere.core.raster import Layer, composite_compiled, rasterize_many
 from litsphere.core.raster_setup import prepare
 from litsphere.core.seams import apply as soften_seams
 from litsphere.core.seams import seam_width
@@ -247,6 +247,32 @@ def usable_triangles(
     return usable, msgs, skipped
 
 
+def _prepare_items(items: Sequence[tuple[np.ndarray, capture.PlanarTriangle, SourceImage]]):
+    return prepare(
+        np.stack([np.asarray(normals, np.float64) for normals, _, _ in items]),
+        np.stack([planar.points for _, planar, _ in items]),
+        np.stack([planar.midpoints for _, planar, _ in items]),
+    )
+
+
+def bake_composite(
+    items: Sequence[tuple[np.ndarray, capture.PlanarTriangle, SourceImage]], settings: BakeSettings
+) -> np.ndarray:
+    """``composite(bake_layers(items, settings), ...)`` -> (R, R, 4) premultiplied: on the
+    compiled kernel straight into the grid, without the layers a one-shot bake does not keep."""
+    lib = kernels.get()
+    r, k = settings.resolution, settings.supersample
+    if lib is None or not items:
+        return composite(bake_layers(items, settings), r, k)
+    total = composite_compiled(
+        lib, _prepare_items(items), [(i, image) for i, (_, _, image) in enumerate(items)], r, k,
+        settings.filter,
+    )
+    if k > 1:
+        total = box_average(total, k)
+    return total.transpose(1, 2, 0)
+
+
 def bake_layers(
     items: Sequence[tuple[np.ndarray, capture.PlanarTriangle, SourceImage]], settings: BakeSettings
 ) -> list[Layer | None]:
@@ -254,11 +280,7 @@ def bake_layers(
     no texel); on the sub-sample grid when settings.supersample > 1."""
     if not items:
         return []
-    prep = prepare(
-        np.stack([np.asarray(normals, np.float64) for normals, _, _ in items]),
-        np.stack([planar.points for _, planar, _ in items]),
-        np.stack([planar.midpoints for _, planar, _ in items]),
-    )
+    prep = _prepare_items(items)
     return rasterize_many(
         prep,
         [(i, image) for i, (_, _, image) in enumerate(items)],
@@ -294,8 +316,6 @@ def bake_sphere(
     st = settings or BakeSettings.for_sphere(sphere)
     limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
     usable, msgs, skipped = usable_triangles(sphere, images)
-    layers = bake_layers(
-        [(tri.normals, planar, source_for(images, planar.image, st)) for _, tri, planar in usable], st
-    )
-    rgb, coverage = finish(composite(layers, st.resolution, st.supersample), st)
+    items = [(tri.normals, planar, source_for(images, planar.image, st)) for _, tri, planar in usable]
+    rgb, coverage = finish(bake_composite(items, st), st)
     return BakeResult(with_seams(sphere, rgb, skipped), coverage, msgs, skipped)

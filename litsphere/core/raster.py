@@ -135,6 +135,70 @@ def _box(prep: Prepared, index: int, r: int) -> tuple[int, int, int, int]:
     return j0, j1, i0, i1
 
 
+def _boxes(
+    prep: Prepared, items: Sequence[tuple[int, SourceImage]], r: int, k: int
+) -> tuple[list[Box | None], list[BoxRows]]:
+    """Each item's box on the sub-sample grid (None: empty), and all rows of each box there is."""
+    boxes: list[Box | None] = []
+    work: list[BoxRows] = []
+    for slot, (index, _) in enumerate(items):
+        j0, j1, i0, i1 = _box(prep, index, r)
+        if i1 <= i0 or j1 <= j0:
+            boxes.append(None)
+            continue
+        h, w = (j1 - j0) * k, (i1 - i0) * k
+        boxes.append(Box(j0 * k, i0 * k, h, w))
+        work.append(BoxRows(slot, index, j0 * k, i0 * k, 0, h, w))
+    return boxes, work
+
+
+def composite_compiled(
+    lib,
+    prep: Prepared,
+    items: Sequence[tuple[int, SourceImage]],
+    resolution: int,
+    supersample: int = 1,
+    filter: str = "bilinear",
+) -> np.ndarray:
+    """The 'over' composite, in item order, of the layers ``rasterize_many`` makes, written by
+    the kernel straight into the grid (no layer is kept): (4, R k, R k) float32 premultiplied,
+    bit for bit ``bake.composite_grid(rasterize_many(...))``. A one-shot bake's path."""
+    r, k = int(resolution), int(supersample)
+    grid = np.zeros((4, r * k, r * k), dtype=np.float32)
+    _, work = _boxes(prep, items, r, k)
+    if not work:
+        return grid
+    table = _kernel_table(prep, items, work, [0] * len(items))
+    x, y, _, _ = _axes(r, k)
+    compiled.raster_over(lib, table, prep, prep.size < SMALL_TRIANGLE, (x, y, *_axes32(r, k)),
+                         _images(items), filter, _inside_tolerances(), grid)
+    return grid
+
+
+def _images(items: Sequence[tuple[int, SourceImage]]) -> list[SourceImage]:
+    """The distinct sources of the items, in order of first use (the kernel's image numbers)."""
+    return list({id(img): img for _, img in items}.values())
+
+
+def _kernel_table(
+    prep: Prepared, items: Sequence, work: list[BoxRows], starts: Sequence[int]
+) -> np.ndarray:
+    """The ls_raster work table: (len(work), 9) int64 KernelRow rows; ``starts``: where each
+    item's box begins in the layer buffer."""
+    number = {id(img): n for n, img in enumerate(_images(items))}
+    rows = [
+        KernelRow(t.slot, t.index, number[id(items[t.slot][1])], t.row0, t.col0, t.lo, t.hi,
+                  t.width, int(starts[t.slot]))
+        for t in work
+    ]
+    return np.array(rows, dtype=np.int64).reshape(-1, len(KernelRow._fields))
+
+
+def _inside_tolerances() -> tuple[float, float]:
+    """The inside test's slack in float64 and float32 (negative: edges count as inside)."""
+    return -TOL.inside_slack, float(np.float32(-TOL.inside_slack_f32))
+
+
 def rasterize_many(
     prep: Prepared,
     items: Sequence[tuple[int, SourceImage]],
@@ -150,16 +214,7 @@ def rasterize_many(
     """
     r, k = int(resolution), int(supersample)
     ax, _, _, _ = _axes(r, k)
-    boxes: list[Box | None] = []
-    work: list[BoxRows] = []  # one per item with a box, all its rows
-    for slot, (index, _) in enumerate(items):
-        j0, j1, i0, i1 = _box(prep, index, r)
-        if i1 <= i0 or j1 <= j0:
-            boxes.append(None)
-            continue
-        h, w = (j1 - j0) * k, (i1 - i0) * k
-        boxes.append(Box(j0 * k, i0 * k, h, w))
-        work.append(BoxRows(slot, index, j0 * k, i0 * k, 0, h, w))
+    boxes, work = _boxes(prep, items, r, k)
     lib = kernels.get()
     if lib is not None:
         return _rasterize_compiled(lib, prep, items, boxes, work, r, k, filter)
@@ -267,25 +322,19 @@ def _rasterize_compiled(
 ) -> list[Layer | None]:
     """rasterize_many on the compiled kernel (``kernel.c: ls_raster``): the same layers, bit for
     bit. work: all rows of the box of each item that has one."""
-    images = {id(img): img for _, img in items}
-    number = {key: n for n, key in enumerate(images)}
     sizes = np.array([0 if b is None else b.height * b.width for b in boxes], dtype=np.intp)
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
     if not work:
         return [None] * len(items)
     buffer = np.empty((4, int(sizes.sum())), dtype=np.float32)  # the kernel writes every texel
-    rows = [
-        KernelRow(t.slot, t.index, number[id(items[t.slot][1])], t.row0, t.col0, t.lo, t.hi,
-                  t.width, int(starts[t.slot]))
-        for t in work
-    ]
-    n_par = parallel.parts(len(rows) * 2, sum(t.samples for t in work), compiled.PARALLEL_WORK)
+    n_par = parallel.parts(len(work) * 2, sum(t.samples for t in work), compiled.PARALLEL_WORK)
+    rows = [KernelRow(*t) for t in _kernel_table(prep, items, work, starts).tolist()]
     table = np.array(compiled.band_rows(rows, n_par), dtype=np.int64).reshape(-1, len(KernelRow._fields))
     x, y, _, _ = _axes(r, k)
     axes = (x, y, *_axes32(r, k))
     small = prep.size < SMALL_TRIANGLE
-    tol = (-TOL.inside_slack, float(np.float32(-TOL.inside_slack_f32)))
-    hit = compiled.raster(lib, table, prep, small, axes, list(images.values()), filter, tol, buffer)
+    hit = compiled.raster(lib, table, prep, small, axes, _images(items), filter,
+                          _inside_tolerances(), buffer)
     covered = np.zeros(len(items), dtype=bool)
     covered[table[hit, KernelRow._fields.index("slot")]] = True
     return _cut_layers(boxes, starts, buffer, covered)
