@@ -24,7 +24,7 @@ from litsphere.core import capture, compiled, kernels, limits
 from litsphere.core.blur import BlurCache, disk_blur_planes, disk_region, gaussian_planes
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
 from litsphere.core.degenerate import planar_warnings
-from litsphere.core.fill import PullPushCache, nearest_fill_planes, pull_push_planes, to_hwc
+from litsphere.core.fill import PullPushCache, nearest_fill_planes, pull_push_planes
 from litsphere.core.images import SourceImage
 from litsphere.core.model import Sphere
 from litsphere.core.options import BAKE_FILLS, COLOURS, FILTERS
@@ -173,8 +173,14 @@ def finish(
     coverage = np.clip(planes[3], 0.0, 1.0)
     # The disk blur reads only the disk: with a blur, holes outside it may be left unfilled.
     where = disk_region(coverage.shape[0]) if settings.blur > 0.0 else None
+    # The step that makes the last planes writes them channel-last (and clamped unless an sRGB
+    # decode comes after) into ``rgb`` when it can: no separate transpose and clamp passes.
+    rgb = np.empty(coverage.shape + (3,), dtype=np.float32)
+    clip = settings.colour != "srgb"
+    last = settings.blur <= 0.0
     if settings.fill == "pull-push":
-        filled = pull_push_planes(planes[:3], coverage, cache=cache, dirty=dirty, where=where)
+        filled = pull_push_planes(planes[:3], coverage, cache=cache, dirty=dirty, where=where,
+                                  out=rgb if last else None, clip=clip and last)
     elif settings.fill == "nearest":
         filled = nearest_fill_planes(planes[:3], coverage, where=where)
     else:
@@ -183,11 +189,15 @@ def finish(
         if settings.fill == "none":
             filled = gaussian_planes(filled, settings.blur, cache=blur_cache)
         else:
-            filled = disk_blur_planes(filled, settings.blur, cache=blur_cache)
-    rgb = to_hwc(filled)
+            filled = disk_blur_planes(filled, settings.blur, cache=blur_cache, out=rgb, clip=clip)
+    if filled is not rgb:
+        for c in range(3):
+            rgb[..., c] = filled[c]
+        if clip:
+            np.clip(rgb, 0.0, 1.0, out=rgb)
     if settings.colour == "srgb":
         rgb = srgb_to_linear(rgb)
-    np.clip(rgb, 0.0, 1.0, out=rgb)
+        np.clip(rgb, 0.0, 1.0, out=rgb)
     return rgb, coverage
 
 

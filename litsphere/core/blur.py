@@ -16,7 +16,7 @@ from functools import lru_cache
 import numpy as np
 
 from litsphere.core import compiled, kernels, parallel
-from litsphere.core.fill import PullPushCache, pull_push, pull_push_planes, to_hwc
+from litsphere.core.fill import PullPushCache, deliver, pull_push, pull_push_planes, to_hwc
 from litsphere.core.spheremap import disk_mask, texel_normals
 
 Box = tuple[slice, slice]
@@ -156,9 +156,15 @@ def gaussian_planes(
 
 
 def disk_blur_planes(
-    planes: np.ndarray, sigma: float, *, cache: BlurCache | None = None
+    planes: np.ndarray,
+    sigma: float,
+    *,
+    cache: BlurCache | None = None,
+    out: np.ndarray | None = None,
+    clip: bool = False,
 ) -> np.ndarray:
-    """:func:`disk_blur` on channel-first data: (C, R, R) filled colour -> new (C, R, R) float32.
+    """:func:`disk_blur` on channel-first data: (C, R, R) filled colour -> new (C, R, R) float32
+    (or channel-last into ``out``, clamped to [0, 1] when ``clip``: ``fill.pull_push_planes``).
 
     cache : with the BlurCache of the previous call, the normalized convolution is recomputed only
     around the texels inside the disk whose input changed, and the outward extension re-pulls
@@ -166,7 +172,7 @@ def disk_blur_planes(
     """
     img = np.asarray(planes, dtype=np.float32)
     if sigma <= 0.0:
-        return img.copy()
+        return deliver(img.copy(), out, clip)
     r = img.shape[1]
     m, inv_den, inside = _disk_weights(r, float(sigma))
     key = ("disk", img.shape, float(sigma))
@@ -185,7 +191,9 @@ def disk_blur_planes(
         rows, cols = dirty
         cache.blurred[:, rows, cols] *= inv_den[rows, cols]
         blurred = cache.blurred
-    return pull_push_planes(blurred, m, cache=cache.extend if cache else None, dirty=dirty)
+    return pull_push_planes(
+        blurred, m, cache=cache.extend if cache else None, dirty=dirty, out=out, clip=clip
+    )
 
 
 def disk_blur(rgb: np.ndarray, sigma: float) -> np.ndarray:

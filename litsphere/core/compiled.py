@@ -244,6 +244,38 @@ def push_holes(
                       out.strides[0] // 4)
 
 
+def push_final(
+    lib: ctypes.CDLL,
+    x: np.ndarray,
+    p: np.ndarray,
+    w: np.ndarray,
+    where: np.ndarray | None,
+    out: np.ndarray,
+    clip: bool,
+) -> None:
+    """The last push step (``ls_push_final``): out (H, W, C) float32 = p + (1 − w)·up(x) where
+    w < 1 (and ``where``), else p; clamped to [0, 1] when ``clip``. x (C, hc, wc) coarse; p
+    (C, H, W) float32 planes with contiguous rows; w (H, W) float32; where (H, W) bool or None.
+    Row bands on threads."""
+    x = _f32(x)
+    if not _rows_ok(p):
+        p = _f32(p)
+    w = np.ascontiguousarray(w, dtype=np.float32)
+    mask = None if where is None else np.ascontiguousarray(where, dtype=np.uint8)
+    c, hc, wc = x.shape
+    h, wd = w.shape
+    if out.dtype != np.float32 or out.shape != (h, wd, c):
+        raise ValueError("push_final: an (H, W, C) float32 output expected")
+    so = [s // 4 for s in out.strides]
+
+    def run(lo: int, hi: int) -> None:
+        lib.ls_push_final(_p(x), c, hc, wc, _p(p), p.strides[0] // 4, p.strides[1] // 4, _p(w),
+                          wd, _p(mask), h, wd, _p(out), so[2], so[0], so[1], int(clip), lo, hi)
+
+    k = parallel.parts(h, c * h * wd, PARALLEL_WORK * 2)
+    parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in parallel.bands(h, k)])
+
+
 def gaussian_weights(sigma: float, radius: int) -> np.ndarray:
     """scipy's Gaussian taps for offsets 0..radius (float64), read off its impulse response:
     the filtered impulse is each weight exactly (one non-zero product, the rest adds zeros)."""

@@ -230,9 +230,15 @@ def pull_push_planes(
     cache: PullPushCache | None = None,
     dirty: tuple[slice, slice] | None = None,
     where: np.ndarray | None = None,
+    out: np.ndarray | None = None,
+    clip: bool = False,
 ) -> np.ndarray:
     """:func:`pull_push` on channel-first data: premultiplied (C, H, W), weight (H, W) ->
     filled (C, H, W) float32. Channel-first so that numpy's inner loops run along rows.
+
+    out : None, or an (H, W, C) float32 array that receives the result channel-last (and is
+        returned): the compiled kernel writes it in the last push step, with no second pass.
+    clip : clamp the result to [0, 1] (as ``np.clip``), in that same step.
 
     cache, dirty : with a PullPushCache from the previous call, only the rows and columns in
     ``dirty`` (slices of the fine level) are assumed to have changed.
@@ -244,16 +250,19 @@ def pull_push_planes(
     w0 = np.clip(np.asarray(weight, dtype=np.float32), 0.0, 1.0)
     c = p0.shape[0]
     if w0.shape[0] == 1 and w0.shape[1] == 1:
-        return p0 / np.where(w0 > 0.0, w0, 1.0)
+        return deliver(p0 / np.where(w0 > 0.0, w0, 1.0), out, clip)
     need = w0 < 1.0
     if where is not None:
         need &= where
+    lib = kernels.get()
+    if lib is not None and out is not None and need.any():
+        levels = (cache or PullPushCache()).pull(p0, w0, dirty)
+        return _push_compiled(lib, levels, p0, w0, where, out, clip)
     holes = np.flatnonzero(need)
     if len(holes) == 0:  # nothing to fill: no pull, and the cached pyramid is stale from now on
         if cache is not None:
             cache.levels = None
-        return p0.copy()
-    lib = kernels.get()
+        return deliver(p0.copy(), out, clip)
     # Pull: a pyramid of (premultiplied colour, clamped weight); level 0 is the input itself.
     levels = (cache or PullPushCache()).pull(p0, w0, dirty)
     # Push: x = p + (1 − w)·up(coarser x), from the top down to level 1, then level 0. Each
@@ -261,11 +270,11 @@ def pull_push_planes(
     full = where is None and len(holes) > 0.5 * w0.size
     n_par = parallel.parts(c, c * (w0.size if full else len(holes)), PARALLEL_FILL)
     if full:
-        out = None if n_par == 1 else np.empty_like(p0)
+        target = None if n_par == 1 else np.empty_like(p0)
     elif lib is not None:  # the kernel finds the taps and the weights itself
-        out = p0.copy()
+        target = p0.copy()
     else:
-        out = p0.copy()
+        target = p0.copy()
         fine, coarse = w0.shape, levels[0].shape[1:]
         if cache is not None:
             taps = cache.taps_for(holes, fine, coarse)
@@ -292,23 +301,50 @@ def pull_push_planes(
         # level.
         if full:
             x = _push_level(lib, x, p0[lo:hi], w0, w0.shape)
-            if out is None:
+            if target is None:
                 return x
-            out[lo:hi] = x
+            target[lo:hi] = x
             return None
         if lib is not None:
-            compiled.push_holes(lib, x, holes, w0, out[lo:hi])
+            compiled.push_holes(lib, x, holes, w0, target[lo:hi])
             return None
         up = _up_at(x, taps)
         for k in range(lo, hi):
-            plane = out[k].reshape(-1)
+            plane = target[k].reshape(-1)
             plane[holes] = plane.take(holes) + keep * up[k - lo]
         return None
 
     done = parallel.run_all(
         [lambda lo=lo, hi=hi: push(lo, hi) for lo, hi in parallel.bands(c, n_par)]
     )
-    return done[0] if out is None else out
+    return deliver(done[0] if target is None else target, out, clip)
+
+
+def deliver(planes: np.ndarray, out: np.ndarray | None, clip: bool) -> np.ndarray:
+    """The (C, H, W) result as pull_push_planes returns it: clamped if asked, channel-last into
+    ``out`` when given."""
+    if out is not None:
+        for c in range(planes.shape[0]):
+            out[..., c] = planes[c]
+        planes = out
+    if clip:
+        np.clip(planes, 0.0, 1.0, out=planes)
+    return planes
+
+
+def _push_compiled(
+    lib, levels: list[np.ndarray], p0: np.ndarray, w0: np.ndarray, where: np.ndarray | None,
+    out: np.ndarray, clip: bool,
+) -> np.ndarray:
+    """The push on the kernels: levels top .. 1 (all channels at once), then level 0 for every
+    texel straight into ``out`` (H, W, C), clamped when ``clip``, in row bands on threads."""
+    c = p0.shape[0]
+    top = levels[-1]
+    x = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
+    for q in reversed(levels[:-1]):
+        x = compiled.up2_blend(lib, x, q[:c], q[c], q.shape[1:])
+    compiled.push_final(lib, x, p0, w0, where, out, clip)
+    return out
 
 
 def _push_level(lib, x: np.ndarray, p: np.ndarray, w: np.ndarray, shape: tuple) -> np.ndarray:

@@ -359,6 +359,55 @@ void ls_push_holes(const float *x, i64 c0, i64 c1, i64 hc, i64 wc, i64 wf, i64 n
     }
 }
 
+/* The last push step over fine rows [lo, hi), written where the caller wants it: for channels
+ * [0, ch), out = p + (1 − wgt)·up(x) at the texels that are filled (wgt < 1 and, when ``where``
+ * is not NULL, where[texel] != 0), else p; clamped to [0, 1] when ``clip``. up(x) is the
+ * bilinear 1:2 expansion of ls_up2_blend (an axis already of its length is left), so each value
+ * is bit for bit that of ls_up2_blend or ls_push_holes. x (ch, hc, wc) contiguous; p (ch, h, w)
+ * strides (pc, pr); wgt and where (h, w) with row strides wr; out element (c, row, col) at
+ * out[c·oc + row·orow + col·ocol] (channel-last output: oc 1, ocol ch). */
+void ls_push_final(const float *x, i64 ch, i64 hc, i64 wc, const float *p, i64 pc, i64 pr,
+                   const float *wgt, i64 wr, const uint8_t *where, i64 h, i64 w, float *out,
+                   i64 oc, i64 orow, i64 ocol, int clip, i64 lo, i64 hi) {
+    const float q3 = 0.75f, q1 = 0.25f;
+    for (i64 r = lo; r < hi; r++) {
+        const float *pw = wgt + r * wr;
+        const uint8_t *pm = where ? where + r * wr : 0;
+        const i64 rn = hc != h ? r >> 1 : r, ro = hc != h ? other_tap(r, hc) : r;
+        for (i64 f = 0; f < w; f++) {
+            const int fill = pw[f] < 1.0f && (!pm || pm[f]);
+            const i64 fn = wc != w ? f >> 1 : f, fo = wc != w ? other_tap(f, wc) : f;
+            float *o = out + r * orow + f * ocol;
+            for (i64 c = 0; c < ch; c++) {
+                float v = p[c * pc + r * pr + f];
+                if (fill) {
+                    const float *xc = x + c * hc * wc;
+                    const float *an = xc + rn * wc, *ao = xc + ro * wc;
+                    float a = an[fn], b = ao[fn];
+                    if (wc != w) {
+                        a *= q3;
+                        a += an[fo] * q1;
+                        b *= q3;
+                        b += ao[fo] * q1;
+                    }
+                    float up = a;
+                    if (hc != h) {
+                        up = a * q3;
+                        up += b * q1;
+                    }
+                    up *= 1.0f - pw[f];
+                    v = up + v;
+                }
+                if (clip && v == v) { /* np.clip: NaN stays, max then min */
+                    v = v > 0.0f ? v : 0.0f;
+                    v = v < 1.0f ? v : 1.0f;
+                }
+                o[c * oc] = v;
+            }
+        }
+    }
+}
+
 /* ------------------------------------------------------------------ Gaussian (blur.py) */
 
 /* scipy.ndimage.gaussian_filter(img, (0, σ, σ), mode="constant") for output rows [lo, hi):
