@@ -62,6 +62,38 @@ static inline void sample(const float *px, i64 w, i64 h, int opaque, int filter,
 
 /* ------------------------------------------------------------------ raster (raster.py) */
 
+/* Pass 2a of ls_raster for one box row, element-wise over its bw texels (vectorized): the
+ * antipode test, the piece, its homography and the planar point (u, v) where it is in front.
+ * rim: 1 where the antipodal triangle would be taken; pos: 1 where w > 0 (u, v are used only
+ * there). The very operations, in the same order, of a per-sample loop. */
+static void row_points(i64 bw, const double *restrict xs, double y, const double *restrict nz,
+                       const double *restrict T, const double *restrict G,
+                       const double *restrict H, double *restrict us, double *restrict vs,
+                       double *restrict rim, double *restrict pos) {
+    double Hc[36], Gc[9];
+    const double Ta = T[3], Tb = T[7], Tc = T[11];
+    for (int e = 0; e < 36; e++) Hc[e] = H[e];
+    for (int e = 0; e < 9; e++) Gc[e] = G[e];
+    for (i64 cc = 0; cc < bw; cc++) {
+        const double px = xs[cc], py = y, pz = nz[cc];
+        double s = Ta * px;
+        s += Tb * py;
+        s += Tc * pz;
+        const double g0 = Gc[0] * px + Gc[3] * py + Gc[6] * pz;
+        const double g1 = Gc[1] * px + Gc[4] * py + Gc[7] * pz;
+        const double g2 = Gc[2] * px + Gc[5] * py + Gc[8] * pz;
+#define PIECE(j) (g0 > 0.0 ? Hc[j] : g1 > 0.0 ? Hc[9 + (j)] : g2 > 0.0 ? Hc[18 + (j)] : Hc[27 + (j)])
+        const double hx = PIECE(0) * px + PIECE(3) * py + PIECE(6) * pz;
+        const double hy = PIECE(1) * px + PIECE(4) * py + PIECE(7) * pz;
+        const double hw = PIECE(2) * px + PIECE(5) * py + PIECE(8) * pz;
+#undef PIECE
+        us[cc] = hx / hw;
+        vs[cc] = hy / hw;
+        rim[cc] = pz < 1e-3 && s <= 0.0 ? 1.0 : 0.0;
+        pos[cc] = hw > 0.0 ? 1.0 : 0.0;
+    }
+}
+
 /* The layers of rasterize_many: for each work item (one triangle's box, or a row band of it) the
  * inside test per sub-sample, then per covered sample the antipode test, the piece, the
  * homography and the sample, written channel-first into ``buffer`` (4 planes of ``total``).
@@ -75,7 +107,7 @@ static inline void sample(const float *px, i64 w, i64 h, int opaque, int filter,
  * images: n_img addresses of (4, h·w) float32 pixel planes, their widths, heights, opaque flags.
  * covered: (n_work,) set to 1 when the band kept a sample. Every texel of the bands is written
  *   (0 where nothing is covered), so ``buffer`` need not be zeroed.
- * scratch: 9 · (widest box) bytes.
+ * scratch: 6 · (widest box) doubles.
  */
 void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *tests32,
                const double *corners, const double *hom, const uint8_t *small, const double *ax,
@@ -97,6 +129,8 @@ void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *
         const int opq = (int)img_opaque[im];
         const int use64 = small[t] != 0;
         uint8_t *mask = (uint8_t *)(nzrow + bw);
+        double *us = nzrow + 2 * bw, *vs = nzrow + 3 * bw;
+        double *rim = nzrow + 4 * bw, *pos = nzrow + 5 * bw;
         const double *xs = ax + i0;
         const float *xs32 = ax32 + i0;
         uint8_t any = 0;
@@ -148,27 +182,13 @@ void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *
                 out = buffer + start + rr * bw;
                 for (int c = 0; c < 4; c++) memset(out + c * total, 0, (size_t)bw * sizeof(float));
             }
+            row_points(bw, xs, y, nzrow, T, G, H, us, vs, rim, pos);
+            /* 2c: the samples, into the layer or 'over' the grid */
             for (i64 cc = 0; cc < bw; cc++) {
-                if (!mask[cc]) continue;
-                const double px = xs[cc], py = y, pz = nzrow[cc];
-                if (pz < 1e-3) { /* the antipodal triangle: only at the very rim */
-                    double s = T[3] * px;
-                    s += T[7] * py;
-                    s += T[11] * pz;
-                    if (s <= 0.0) continue;
-                }
+                if (!mask[cc] || rim[cc] != 0.0) continue;
                 any = 1;
-                int piece = 3;
-                for (int c = 2; c >= 0; c--) {
-                    double g = G[c] * px + G[3 + c] * py + G[6 + c] * pz;
-                    if (g > 0.0) piece = c;
-                }
-                const double *P = H + 9 * piece;
-                const double hx = P[0] * px + P[3] * py + P[6] * pz;
-                const double hy = P[1] * px + P[4] * py + P[7] * pz;
-                const double hw = P[2] * px + P[5] * py + P[8] * pz;
                 float rgba[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-                if (hw > 0.0) sample(pix, iw, ih, opq, filter, hx / hw, hy / hw, rgba);
+                if (pos[cc] != 0.0) sample(pix, iw, ih, opq, filter, us[cc], vs[cc], rgba);
                 if (grid_n > 0) {
                     const float keep = 1.0f - rgba[3];
                     for (int c = 0; c < 4; c++) {
