@@ -85,7 +85,7 @@ def raster_over(
         if len(pick):
             part = work[pick]
             part[:, 5], part[:, 6] = lo[pick], hi[pick]
-            scratch = np.empty(6 * int(part[:, 7].max()) + 1, dtype=np.float64)
+            scratch = np.empty(7 * int(part[:, 7].max()) + 1, dtype=np.float64)
             lib.ls_raster(len(pick), _p(part), *(_p(a) for a in arrays), flt, tolerances[0],
                           tolerances[1], _p(grid), n * n, n, _p(out), _p(scratch))
         return pick, out
@@ -122,7 +122,7 @@ def raster(
     def run(lo: int, hi: int) -> None:
         part = np.ascontiguousarray(work[lo:hi])
         out = np.zeros(hi - lo, dtype=np.uint8)
-        scratch = np.empty(6 * int(part[:, 7].max()) + 1, dtype=np.float64)
+        scratch = np.empty(7 * int(part[:, 7].max()) + 1, dtype=np.float64)
         lib.ls_raster(hi - lo, _p(part), *(_p(a) for a in arrays), flt, tolerances[0],
                       tolerances[1], _p(buffer), total, 0, _p(out), _p(scratch))
         covered[lo:hi] = out

@@ -94,6 +94,83 @@ static void row_points(i64 bw, const double *restrict xs, double y, const double
     }
 }
 
+/* The bilinear sample of ``sample`` at (x, y) with every load in bounds (a point outside the
+ * image, or behind (front 0), reads pixel 0 and gives zeros); channels unrolled, no branch. */
+static inline void bilinear_at(const float *restrict px, i64 w, i64 h, int opaque, double x,
+                               double y, int front, float rgba[4]) {
+    const int smp = front & (x >= 0.0) & (x <= (double)w) & (y >= 0.0) & (y <= (double)h);
+    double fx = x - 0.5, fy = y - 0.5;
+    fx = fx >= 0.0 ? fx : 0.0; /* np.maximum(x - 0.5, 0.0) */
+    fy = fy >= 0.0 ? fy : 0.0;
+    fx = smp ? fx : 0.0;
+    fy = smp ? fy : 0.0;
+    const i64 i0 = (i64)fx, j0 = (i64)fy, plane = w * h;
+    const float ax = (float)(fx - (double)i0), ay = (float)(fy - (double)j0);
+    const i64 t0 = j0 * w + i0, t1 = t0 + (i0 < w - 1 ? 1 : 0);
+    const i64 t2 = t0 + (j0 < h - 1 ? w : 0), t3 = t2 + (t1 - t0);
+#define LERP2(c)                                                                               \
+    do {                                                                                       \
+        const float *pc = px + (c) * plane;                                                    \
+        float top = pc[t0];                                                                    \
+        top += ax * (pc[t1] - top);                                                            \
+        float bot = pc[t2];                                                                    \
+        bot += ax * (pc[t3] - bot);                                                            \
+        bot -= top;                                                                            \
+        bot *= ay;                                                                             \
+        bot += top;                                                                            \
+        rgba[c] = smp ? bot : 0.0f;                                                            \
+    } while (0)
+    LERP2(0);
+    LERP2(1);
+    LERP2(2);
+    LERP2(3);
+#undef LERP2
+    rgba[3] = opaque ? (smp ? 1.0f : 0.0f) : rgba[3];
+}
+
+/* Pass 2b-c of ls_raster, bilinear: the covered texels of a box row (mask set, not the
+ * antipode) compressed into cols, then per covered texel the sample (vectorized, gathers)
+ * written into the layer row or 'over' the grid row (out: 4 planes ``total`` apart). Returns
+ * how many texels were covered. */
+static i64 row_bilinear(i64 bw, const uint8_t *restrict mask, const double *restrict rim,
+                        const double *restrict pos, const double *restrict us,
+                        const double *restrict vs, const float *restrict px, i64 w, i64 h,
+                        int opaque, float *restrict out, i64 total, int over,
+                        int32_t *restrict cols) {
+    i64 m = 0;
+    for (i64 cc = 0; cc < bw; cc++) {
+        cols[m] = (int32_t)cc;
+        m += mask[cc] & (rim[cc] == 0.0);
+    }
+    if (over) {
+        for (i64 q = 0; q < m; q++) {
+            const int32_t cc = cols[q];
+            float rgba[4];
+            bilinear_at(px, w, h, opaque, us[cc], vs[cc], pos[cc] != 0.0, rgba);
+            const float keep = 1.0f - rgba[3];
+            float *o = out + cc;
+            const float v0 = o[0] * keep, v1 = o[total] * keep;
+            const float v2 = o[2 * total] * keep, v3 = o[3 * total] * keep;
+            o[0] = v0 + rgba[0];
+            o[total] = v1 + rgba[1];
+            o[2 * total] = v2 + rgba[2];
+            o[3 * total] = v3 + rgba[3];
+        }
+    } else {
+        for (i64 q = 0; q < m; q++) {
+            const int32_t cc = cols[q];
+            float rgba[4];
+            bilinear_at(px, w, h, opaque, us[cc], vs[cc], pos[cc] != 0.0, rgba);
+            float *o = out + cc;
+            o[0] = rgba[0];
+            o[total] = rgba[1];
+            o[2 * total] = rgba[2];
+            o[3 * total] = rgba[3];
+        }
+    }
+    return m;
+}
+
 /* The layers of rasterize_many: for each work item (one triangle's box, or a row band of it) the
  * inside test per sub-sample, then per covered sample the antipode test, the piece, the
  * homography and the sample, written channel-first into ``buffer`` (4 planes of ``total``).
@@ -107,7 +184,7 @@ static void row_points(i64 bw, const double *restrict xs, double y, const double
  * images: n_img addresses of (4, h·w) float32 pixel planes, their widths, heights, opaque flags.
  * covered: (n_work,) set to 1 when the band kept a sample. Every texel of the bands is written
  *   (0 where nothing is covered), so ``buffer`` need not be zeroed.
- * scratch: 6 · (widest box) doubles.
+ * scratch: 7 · (widest box) doubles.
  */
 void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *tests32,
                const double *corners, const double *hom, const uint8_t *small, const double *ax,
@@ -131,6 +208,7 @@ void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *
         uint8_t *mask = (uint8_t *)(nzrow + bw);
         double *us = nzrow + 2 * bw, *vs = nzrow + 3 * bw;
         double *rim = nzrow + 4 * bw, *pos = nzrow + 5 * bw;
+        int32_t *cols = (int32_t *)(nzrow + 6 * bw);
         const double *xs = ax + i0;
         const float *xs32 = ax32 + i0;
         uint8_t any = 0;
@@ -183,7 +261,12 @@ void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *
                 for (int c = 0; c < 4; c++) memset(out + c * total, 0, (size_t)bw * sizeof(float));
             }
             row_points(bw, xs, y, nzrow, T, G, H, us, vs, rim, pos);
-            /* 2c: the samples, into the layer or 'over' the grid */
+            /* 2b-c: the samples, into the layer or 'over' the grid */
+            if (filter == 0) {
+                any |= row_bilinear(bw, mask, rim, pos, us, vs, pix, iw, ih, opq, out, total,
+                                    grid_n > 0, cols) > 0;
+                continue;
+            }
             for (i64 cc = 0; cc < bw; cc++) {
                 if (!mask[cc] || rim[cc] != 0.0) continue;
                 any = 1;
