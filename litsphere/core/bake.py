@@ -236,6 +236,9 @@ def usable_triangles(
     by_id: dict[str, capture.PlanarTriangle] = {}
     for p in sphere.planar:
         by_id.setdefault(p.id, p)
+    batch = None  # the default check runs on all triangles at once
+    if problem is capture.spherical_problem:
+        batch = capture.spherical_problems([tri.normals for tri in sphere.spherical])
     for index, tri in enumerate(sphere.spherical):
         planar = by_id.get(tri.planar)
         if planar is None:
@@ -243,7 +246,7 @@ def usable_triangles(
         elif planar.image not in images:
             reason = f"its planar triangle {planar.id!r} uses image {planar.image!r}, which is not loaded"
         else:
-            reason = problem(tri.normals)
+            reason = problem(tri.normals) if batch is None else batch[index]
         if reason is None:
             usable.append((index, tri, planar))
             continue

@@ -11,6 +11,7 @@ wa·A + wb·B + wc·C with w ∝ (n·(b×c), n·(c×a), n·(a×b)). That map is 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -121,6 +122,33 @@ def planar_problem(points: np.ndarray) -> str | None:
     p = np.asarray(points, dtype=np.float64).reshape(3, 2)
     area2 = abs((p[1, 0] - p[0, 0]) * (p[2, 1] - p[0, 1]) - (p[1, 1] - p[0, 1]) * (p[2, 0] - p[0, 0]))
     return "the points are collinear" if not area2 >= TOL.planar_area else None
+
+
+def spherical_problems(normals: Sequence[np.ndarray]) -> list[str | None]:
+    """:func:`spherical_problem` of each (3, 3) normals, the same answers: numpy tests every
+    triangle at once with a margin over each tolerance, and only those near or past one are
+    asked again one by one (a bake of n triangles pays ~1 µs each instead of ~10)."""
+    try:
+        n = np.asarray(np.stack([np.asarray(t, dtype=np.float64) for t in normals]))
+    except ValueError:  # shapes differ: the one-by-one answers say which
+        return [spherical_problem(t) for t in normals]
+    if n.ndim != 3 or n.shape[1:] != (3, 3):
+        return [spherical_problem(t) for t in normals]
+    margin = 1.0 + 1e-6
+    with np.errstate(all="ignore"):
+        length = np.sqrt((n * n).sum(axis=2))  # (n, 3)
+        s = n / length[..., None]
+        a, b, c = s[:, 0], s[:, 1], s[:, 2]
+        chords = np.stack([np.linalg.norm(x - y, axis=1) for x, y in ((a, b), (b, c), (c, a))])
+        sums = np.stack([np.linalg.norm(x + y, axis=1) for x, y in ((a, b), (b, c), (c, a))])
+        det = np.einsum("ij,ij->i", a, np.cross(b - a, c - a))
+        suspect = ~np.isfinite(n).all(axis=(1, 2))
+        suspect |= (length < TOL.zero_normal * margin).any(axis=1)
+        suspect |= (s[..., 2] < -TOL.back_facing_z / margin).any(axis=1)
+        suspect |= (chords < TOL.coincident_chord * margin).any(axis=0)
+        suspect |= (sums < TOL.coincident_chord * margin).any(axis=0)
+        suspect |= ~(np.abs(det) >= TOL.spherical_shape * chords.max(axis=0) ** 2 * margin + 1e-300)
+    return [spherical_problem(n[i]) if suspect[i] else None for i in range(len(n))]
 
 
 def spherical_problem(normals: np.ndarray) -> str | None:

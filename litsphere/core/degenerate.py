@@ -51,22 +51,27 @@ def sampling_problem(points: np.ndarray, image: SourceImage) -> str | None:
 
 
 def triangle_problem(planar: PlanarTriangle, image: SourceImage) -> str | None:
-    """The first problem of a planar triangle: coincident or collinear points, then sampling."""
+    """The first problem of a planar triangle: coincident or collinear points, then sampling.
+    Remembered per (points, image) while the image lives: every editor frame asks again."""
     p = planar.points
+    key = (p.tobytes(), id(image))
+    hit = _cache.get(key)
+    if hit is None or hit[0]() is not image:
+        if len(_cache) >= _CACHE_SIZE:
+            _cache.clear()
+        hit = (weakref.ref(image), _first_problem(p, image))
+        _cache[key] = hit
+    return hit[1]
+
+
+def _first_problem(p: np.ndarray, image: SourceImage) -> str | None:
     for a, b in ((0, 1), (1, 2), (2, 0)):
         if np.array_equal(p[a], p[b]):
             return f"points P{a} and P{b} coincide"
     geometry = planar_problem(p)
     if geometry is not None:
         return geometry
-    key = (p.tobytes(), id(image))
-    hit = _cache.get(key)
-    if hit is None or hit[0]() is not image:
-        if len(_cache) >= _CACHE_SIZE:
-            _cache.clear()
-        hit = (weakref.ref(image), sampling_problem(p, image))
-        _cache[key] = hit
-    return hit[1]
+    return sampling_problem(p, image)
 
 
 def planar_warnings(
