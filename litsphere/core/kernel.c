@@ -260,14 +260,20 @@ void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *
                 out = buffer + start + rr * bw;
                 for (int c = 0; c < 4; c++) memset(out + c * total, 0, (size_t)bw * sizeof(float));
             }
-            row_points(bw, xs, y, nzrow, T, G, H, us, vs, rim, pos);
+            /* only the span of the row from its first to its last inside texel */
+            i64 c0 = 0, c1 = bw;
+            while (c0 < bw && !mask[c0]) c0++;
+            while (c1 > c0 && !mask[c1 - 1]) c1--;
+            if (c0 == c1) continue;
+            row_points(c1 - c0, xs + c0, y, nzrow + c0, T, G, H, us + c0, vs + c0, rim + c0,
+                       pos + c0);
             /* 2b-c: the samples, into the layer or 'over' the grid */
             if (filter == 0) {
-                any |= row_bilinear(bw, mask, rim, pos, us, vs, pix, iw, ih, opq, out, total,
-                                    grid_n > 0, cols) > 0;
+                any |= row_bilinear(c1 - c0, mask + c0, rim + c0, pos + c0, us + c0, vs + c0, pix,
+                                    iw, ih, opq, out + c0, total, grid_n > 0, cols) > 0;
                 continue;
             }
-            for (i64 cc = 0; cc < bw; cc++) {
+            for (i64 cc = c0; cc < c1; cc++) {
                 if (!mask[cc] || rim[cc] != 0.0) continue;
                 any = 1;
                 float rgba[4] = {0.0f, 0.0f, 0.0f, 0.0f};
@@ -462,51 +468,70 @@ void ls_push_holes(const float *x, i64 c0, i64 c1, i64 hc, i64 wc, i64 wf, i64 n
     }
 }
 
+/* One fine row of the last push step for one channel (vectorized): A, B the column-expanded
+ * coarse rows above and below (B unused when the rows were not halved, ``rows2`` 0). */
+static void push_row(i64 w, const float *restrict A, const float *restrict B, int rows2,
+                     const float *restrict p, const float *restrict pw,
+                     const uint8_t *restrict pm, int clip, float *restrict o, i64 ocol) {
+    const float q3 = 0.75f, q1 = 0.25f;
+    for (i64 f = 0; f < w; f++) {
+        float up = A[f];
+        if (rows2) {
+            up = A[f] * q3;
+            up += B[f] * q1;
+        }
+        up *= 1.0f - pw[f];
+        const float v0 = p[f];
+        const float filled = up + v0;
+        const int fill = (pw[f] < 1.0f) & (pm ? pm[f] != 0 : 1);
+        float v = fill ? filled : v0;
+        if (clip) { /* np.clip: NaN stays, max then min */
+            float cv = v > 0.0f ? v : 0.0f;
+            cv = cv < 1.0f ? cv : 1.0f;
+            v = v == v ? cv : v;
+        }
+        o[f * ocol] = v;
+    }
+}
+
 /* The last push step over fine rows [lo, hi), written where the caller wants it: for channels
  * [0, ch), out = p + (1 − wgt)·up(x) at the texels that are filled (wgt < 1 and, when ``where``
  * is not NULL, where[texel] != 0), else p; clamped to [0, 1] when ``clip``. up(x) is the
- * bilinear 1:2 expansion of ls_up2_blend (an axis already of its length is left), so each value
- * is bit for bit that of ls_up2_blend or ls_push_holes. x (ch, hc, wc) contiguous; p (ch, h, w)
- * strides (pc, pr); wgt and where (h, w) with row strides wr; out element (c, row, col) at
- * out[c·oc + row·orow + col·ocol] (channel-last output: oc 1, ocol ch). */
+ * bilinear 1:2 expansion of ls_up2_blend (columns, then rows; an axis already of its length is
+ * left), so each value is bit for bit that of ls_up2_blend or ls_push_holes. x (ch, hc, wc)
+ * contiguous; p (ch, h, w) strides (pc, pr); wgt and where (h, w) with row strides wr; out
+ * element (c, row, col) at out[c·oc + row·orow + col·ocol] (channel-last: oc 1, ocol ch).
+ * scratch: ch · (rows of x the band reads) · w floats, those rows column-expanded. */
 void ls_push_final(const float *x, i64 ch, i64 hc, i64 wc, const float *p, i64 pc, i64 pr,
                    const float *wgt, i64 wr, const uint8_t *where, i64 h, i64 w, float *out,
-                   i64 oc, i64 orow, i64 ocol, int clip, i64 lo, i64 hi) {
+                   i64 oc, i64 orow, i64 ocol, int clip, i64 lo, i64 hi, float *scratch) {
     const float q3 = 0.75f, q1 = 0.25f;
-    for (i64 r = lo; r < hi; r++) {
-        const float *pw = wgt + r * wr;
-        const uint8_t *pm = where ? where + r * wr : 0;
-        const i64 rn = hc != h ? r >> 1 : r, ro = hc != h ? other_tap(r, hc) : r;
-        for (i64 f = 0; f < w; f++) {
-            const int fill = pw[f] < 1.0f && (!pm || pm[f]);
-            const i64 fn = wc != w ? f >> 1 : f, fo = wc != w ? other_tap(f, wc) : f;
-            float *o = out + r * orow + f * ocol;
-            for (i64 c = 0; c < ch; c++) {
-                float v = p[c * pc + r * pr + f];
-                if (fill) {
-                    const float *xc = x + c * hc * wc;
-                    const float *an = xc + rn * wc, *ao = xc + ro * wc;
-                    float a = an[fn], b = ao[fn];
-                    if (wc != w) {
-                        a *= q3;
-                        a += an[fo] * q1;
-                        b *= q3;
-                        b += ao[fo] * q1;
-                    }
-                    float up = a;
-                    if (hc != h) {
-                        up = a * q3;
-                        up += b * q1;
-                    }
-                    up *= 1.0f - pw[f];
-                    v = up + v;
+    const int rows2 = hc != h;
+    const i64 c_lo = rows2 ? ((lo >> 1) - 1 > 0 ? (lo >> 1) - 1 : 0) : lo;
+    const i64 c_hi = rows2 ? (((hi - 1) >> 1) + 2 < hc ? ((hi - 1) >> 1) + 2 : hc) : hi;
+    const i64 nrows = c_hi - c_lo;
+    for (i64 c = 0; c < ch; c++) {
+        for (i64 cr = c_lo; cr < c_hi; cr++) {
+            const float *a = x + (c * hc + cr) * wc;
+            float *e = scratch + (c * nrows + cr - c_lo) * w;
+            if (wc != w) {
+                for (i64 f = 0; f < w; f++) {
+                    float v = a[f >> 1] * q3;
+                    v += a[other_tap(f, wc)] * q1;
+                    e[f] = v;
                 }
-                if (clip && v == v) { /* np.clip: NaN stays, max then min */
-                    v = v > 0.0f ? v : 0.0f;
-                    v = v < 1.0f ? v : 1.0f;
-                }
-                o[c * oc] = v;
+            } else {
+                for (i64 f = 0; f < w; f++) e[f] = a[f];
             }
+        }
+    }
+    for (i64 r = lo; r < hi; r++) {
+        const i64 rn = rows2 ? r >> 1 : r, ro = rows2 ? other_tap(r, hc) : r;
+        for (i64 c = 0; c < ch; c++) {
+            const float *A = scratch + (c * nrows + rn - c_lo) * w;
+            const float *B = scratch + (c * nrows + ro - c_lo) * w;
+            push_row(w, A, B, rows2, p + c * pc + r * pr, wgt + r * wr,
+                     where ? where + r * wr : 0, clip, out + c * oc + r * orow, ocol);
         }
     }
 }
