@@ -270,7 +270,7 @@ def push_final(
 
     def run(lo: int, hi: int) -> None:
         rows = (hi - lo) // 2 + 4 if hc != h else hi - lo
-        scratch = np.empty(c * rows * wd + 1, dtype=np.float32)
+        scratch = np.empty(c * (rows + 1) * wd + 1, dtype=np.float32)
         lib.ls_push_final(_p(x), c, hc, wc, _p(p), p.strides[0] // 4, p.strides[1] // 4, _p(w),
                           wd, _p(mask), h, wd, _p(out), so[2], so[0], so[1], int(clip), lo, hi,
                           _p(scratch))

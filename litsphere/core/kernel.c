@@ -494,6 +494,16 @@ static void push_row(i64 w, const float *restrict A, const float *restrict B, in
     }
 }
 
+/* o[3f + c] = line c [f] for c = 0, 1, 2 (vectorized). */
+static void interleave3(i64 w, const float *restrict a, const float *restrict b,
+                        const float *restrict c, float *restrict o) {
+    for (i64 f = 0; f < w; f++) {
+        o[3 * f] = a[f];
+        o[3 * f + 1] = b[f];
+        o[3 * f + 2] = c[f];
+    }
+}
+
 /* The last push step over fine rows [lo, hi), written where the caller wants it: for channels
  * [0, ch), out = p + (1 − wgt)·up(x) at the texels that are filled (wgt < 1 and, when ``where``
  * is not NULL, where[texel] != 0), else p; clamped to [0, 1] when ``clip``. up(x) is the
@@ -501,7 +511,8 @@ static void push_row(i64 w, const float *restrict A, const float *restrict B, in
  * left), so each value is bit for bit that of ls_up2_blend or ls_push_holes. x (ch, hc, wc)
  * contiguous; p (ch, h, w) strides (pc, pr); wgt and where (h, w) with row strides wr; out
  * element (c, row, col) at out[c·oc + row·orow + col·ocol] (channel-last: oc 1, ocol ch).
- * scratch: ch · (rows of x the band reads) · w floats, those rows column-expanded. */
+ * scratch: ch · (rows of x the band reads + 1) · w floats: those rows column-expanded, and
+ * one line per channel. */
 void ls_push_final(const float *x, i64 ch, i64 hc, i64 wc, const float *p, i64 pc, i64 pr,
                    const float *wgt, i64 wr, const uint8_t *where, i64 h, i64 w, float *out,
                    i64 oc, i64 orow, i64 ocol, int clip, i64 lo, i64 hi, float *scratch) {
@@ -525,14 +536,19 @@ void ls_push_final(const float *x, i64 ch, i64 hc, i64 wc, const float *p, i64 p
             }
         }
     }
+    /* rgb written channel-last: each channel into a line, then the three lines interleaved */
+    const int rgb_last = ch == 3 && oc == 1 && ocol == 3;
+    float *lines = scratch + ch * nrows * w;
     for (i64 r = lo; r < hi; r++) {
         const i64 rn = rows2 ? r >> 1 : r, ro = rows2 ? other_tap(r, hc) : r;
         for (i64 c = 0; c < ch; c++) {
             const float *A = scratch + (c * nrows + rn - c_lo) * w;
             const float *B = scratch + (c * nrows + ro - c_lo) * w;
+            float *o = rgb_last ? lines + c * w : out + c * oc + r * orow;
             push_row(w, A, B, rows2, p + c * pc + r * pr, wgt + r * wr,
-                     where ? where + r * wr : 0, clip, out + c * oc + r * orow, ocol);
+                     where ? where + r * wr : 0, clip, o, rgb_last ? 1 : ocol);
         }
+        if (rgb_last) interleave3(w, lines, lines + w, lines + 2 * w, out + r * orow);
     }
 }
 
