@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from litsphere.bench.metrics import RIM_RADIUS, disk_radius, map_error, median_ms
+from litsphere.bench.metrics import RIM_RADIUS, disk_radius, map_error
 from litsphere.bench.report import Row, markdown, pareto, relate, write_csv
 
 
@@ -56,12 +56,6 @@ def test_relate_and_outputs(tmp_path):
         back = list(csv.DictReader(fh))
     assert [float(b["ms"]) for b in back] == [5.0, 20.0, 30.0, 10.0]
     assert back[1]["default"] == "True"
-
-
-def test_median_ms_counts_calls():
-    calls = []
-    ms, out = median_ms(lambda: calls.append(1) or len(calls), repeats=3, warmup=1)
-    assert len(calls) == 4 and out == 4 and ms >= 0.0
 
 
 def test_interleaved_ms_runs_in_turns():

@@ -483,26 +483,3 @@ def test_editor_open_shows_a_message_and_keeps_the_project(tmp_path, content, wo
     assert files.open_path(app, bad) is False
     assert len(app.failures) == 1 and str(bad) in app.failures[0] and words in app.failures[0]
     assert state.project.to_dict() == before
-
-
-@settings(max_examples=100, deadline=None)
-@given(value=json_values)
-def test_copy_json_is_an_independent_equal_copy(value):
-    """The editor's snapshot copy: equal to the original, sharing no list or dict with it."""
-    from litsphere.core.project_read import copy_json
-
-    copied = copy_json(value)
-    assert json.dumps(copied) == json.dumps(value)  # equal, NaN included
-
-    def containers(v):
-        if isinstance(v, dict):
-            yield v
-            for x in v.values():
-                yield from containers(x)
-        elif isinstance(v, list):
-            yield v
-            for x in v:
-                yield from containers(x)
-
-    shared = {id(c) for c in containers(value)} & {id(c) for c in containers(copied)}
-    assert not shared

@@ -63,22 +63,6 @@ def image_error(img: np.ndarray, ref: np.ndarray, mask: np.ndarray, rim: np.ndar
     return masked_error(diff, mask, rim)
 
 
-def median_ms(fn: Callable[[], object], repeats: int = 3, warmup: int = 1) -> tuple[float, object]:
-    """Median wall time of ``fn()`` in milliseconds over ``repeats`` runs (after ``warmup``).
-
-    Returns (ms, the last result).
-    """
-    result = None
-    for _ in range(warmup):
-        result = fn()
-    times = []
-    for _ in range(max(1, repeats)):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return 1000.0 * float(np.median(times)), result
-
-
 def interleaved_ms(fns: Sequence[Callable[[], object]], repeats: int = 3, warmup: int = 0
                    ) -> list[tuple[float, object]]:
     """Median wall times (ms) of several functions timed in turns (f0, f1, ..., f0, f1, ...), so

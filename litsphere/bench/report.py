@@ -164,10 +164,6 @@ def front_of(rows: Sequence[Row]) -> list[Row]:
     return [rows[i] for i in pareto([(r.ms, r.rms) for r in rows])]
 
 
-#: The bake rows that share one error measure (the analytic sphere map at the default size).
-BAKE_MEASURE = "sphere map vs analytic"
-
-
 #: The one line that says how to get the plot when matplotlib is missing.
 PLOT_HINT = "bench.png needs matplotlib: pip install 'litsphere[bench]'"
 

@@ -58,25 +58,6 @@ def paused_gc() -> Iterator[None]:
             gc.enable()
 
 
-def copy_json(value: Any) -> Any:
-    """A deep copy of JSON-shaped data (dicts, lists and immutable leaves), 7x faster than
-    ``copy.deepcopy`` on a 16k-triangle snapshot (0.19 s against 1.3 s): the editor copies its
-    undo snapshots with it. Other containers (tuples, sets) are deep-copied the usual way."""
-    with paused_gc():
-        return _copy(value)
-
-
-def _copy(v: Any) -> Any:
-    t = type(v)
-    if t is dict:
-        return {k: _copy(x) for k, x in v.items()}
-    if t is list:
-        return [_copy(x) for x in v]
-    if t in (str, int, float, bool) or v is None:
-        return v
-    return copy.deepcopy(v)
-
-
 # -- bytes and JSON ---------------------------------------------------------------------------
 def read_bytes(path: Path) -> bytes:
     """The bytes of a regular file of at most ``limits.MAX_PROJECT_BYTES``. Anything else (a

@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from scipy import ndimage
@@ -170,9 +169,3 @@ def figures(rgb: np.ndarray, original: np.ndarray, geo: SeamGeometry, far: float
     kept = np.sqrt((high(rgb)[away] ** 2).mean()) / max(np.sqrt((high(original)[away] ** 2).mean()),
                                                          1e-12)
     return SeamFigures(jump, step, float(kept))
-
-
-def describe(extra: dict[str, Any]) -> str:
-    """One line for the bake's log: the seam width, or ''."""
-    v = extra.get(KEY)
-    return f"seams softened over {v:g}°" if v else ""
