@@ -7,7 +7,14 @@ import pytest
 from bench_helpers import rgba_image
 
 from litsphere.bench.cases import exact_painting, grid_capture, painting, shade, truth_map
-from litsphere.bench.footprint import footprint_bake, mip_pyramid, sample_footprint
+from litsphere.bench.footprint import (
+    FootprintSampler,
+    footprint_bake,
+    footprints,
+    mip_pyramid,
+    sample_footprint,
+)
+from litsphere.bench.metrics import map_error
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.images import SourceImage
 from litsphere.core.sampling import sample
@@ -82,3 +89,34 @@ def test_footprint_bake_matches_bilinear_without_minification():
     a = bake_sphere(case.sphere, case.images, BakeSettings(resolution=64))
     b = footprint_bake(case.sphere, case.images, BakeSettings(resolution=64))
     assert np.abs(a.rgb - b.rgb)[16:48, 16:48].max() < 0.02
+
+
+def test_footprint_is_the_source_pixels_one_sample_step_covers():
+    """At the centre of the map the orthographic capture of an S² painting maps one sample step
+    (2 / R disk units) onto S / R source pixels; the footprints the sampler sees say so."""
+    r, size = 64, 1024
+    case = grid_capture(4, 8, painting(size), resolution=r)
+    sampler, seen = FootprintSampler(), []
+
+    def spy(image, samples):
+        seen.append((samples.disk_x, samples.disk_y, footprints(samples)))
+        return sampler(image, samples)
+
+    bake_sphere(case.sphere, case.images, BakeSettings(resolution=r), sampler=spy)
+    x, y, foot = (np.concatenate(a) for a in zip(*seen, strict=True))
+    centre = np.hypot(x, y) < 0.3
+    assert centre.sum() > 100
+    assert np.abs(foot[centre] / (size / r) - 1.0).max() < 0.03
+
+
+def test_footprint_bake_beats_bilinear_where_the_source_is_minified():
+    """A 1024² painting baked to 64²: bilinear taps alias (RMS about 2 steps against the
+    analytic map), the mip levels the footprints pick do not (about 0.8)."""
+    r, size = 64, 1024
+    case = grid_capture(4, 8, painting(size), resolution=r)
+    case.images = {"painting": exact_painting(case, size)}
+    truth = truth_map(r, sub=4)
+    st = BakeSettings(resolution=r)
+    mip = map_error(footprint_bake(case.sphere, case.images, st).rgb, truth)
+    bilinear = map_error(bake_sphere(case.sphere, case.images, st).rgb, truth)
+    assert mip.rms < 0.45 * bilinear.rms and mip.max < 0.6 * bilinear.max

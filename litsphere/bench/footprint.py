@@ -6,24 +6,21 @@ parallelogram that one sample spacing of the sphere map covers (finite differenc
 piece's homography) -- picks a level of a box-filtered mip pyramid of the premultiplied source,
 and the sample blends the two nearest levels (isotropic, like GL's LINEAR_MIPMAP_LINEAR).
 
-``footprint_bake`` is ``core.bake.bake_sphere`` with that filter; it reuses the core's piece
-classification, homographies, compositing, fill and blur, so only the sampling differs.
+``footprint_bake`` is ``core.bake.bake_sphere`` with that filter as its sampler
+(``core.raster_sample.Sampler``): the core's texels, inside tests, pieces, homographies, source
+points, compositing, fill and blur, so only the sampling differs.
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Mapping
 
 import numpy as np
 
-from litsphere.core import capture
-from litsphere.core.bake import BakeResult, BakeSettings, composite, finish, usable_triangles
-from litsphere.core.colour import linear_to_srgb
+from litsphere.core.bake import BakeResult, BakeSettings, bake_sphere
 from litsphere.core.images import SourceImage
-from litsphere.core.raster import Layer
-from litsphere.core.raster_setup import prepare_normals, projected_bounds
-from litsphere.core.spheremap import texel_axes
-from litsphere.tolerances import TOL
+from litsphere.core.raster_sample import Samples
 
 #: Added to log2(footprint) when picking the mip level. A box level of side 2^λ blended with the
 #: next (trilinear) is about twice as wide as the footprint; -1 gives the best texel averages on the
@@ -83,72 +80,47 @@ def sample_footprint(levels: list[np.ndarray], points: np.ndarray, footprint: np
     return np.where(ok[:, None], out, 0.0).astype(np.float32)
 
 
-def footprint_layer(normals: np.ndarray, planar: capture.PlanarTriangle, levels: list[np.ndarray],
-                    resolution: int, supersample: int = 1) -> Layer | None:
-    """``core.bake.bake_layer`` with footprint-aware sampling (same texels, pieces, points)."""
-    r, k = int(resolution), int(supersample)
-    s = prepare_normals(normals)
-    xmin, xmax, ymin, ymax = projected_bounds(s)
-    i0 = max(int(np.floor((xmin + 1.0) * 0.5 * r)) - 1, 0)
-    i1 = min(int(np.floor((xmax + 1.0) * 0.5 * r)) + 2, r)
-    j0 = max(int(np.floor((1.0 - ymax) * 0.5 * r)) - 1, 0)
-    j1 = min(int(np.floor((1.0 - ymin) * 0.5 * r)) + 2, r)
-    if i1 <= i0 or j1 <= j0:
-        return None
-    h, w = j1 - j0, i1 - i0
-    x, y = texel_axes(r, k, columns=(i0, i1), rows=(j0, j1))
-    r2 = y[:, None] ** 2 + x[None, :] ** 2
-    jj, ii = np.nonzero(r2 <= 1.0)
-    if len(jj) == 0:
-        return None
-    xy = np.stack([x[ii], y[jj]], axis=1)
-    n = np.concatenate([xy, np.sqrt(1.0 - r2[jj, ii])[:, None]], axis=1)
-    planes = capture.classify_planes(s)
-    e = planes[:, :3] / np.linalg.norm(planes[:, :3], axis=0)
-    inside = (n @ e >= -TOL.inside_slack).all(axis=1) & (n @ s.sum(axis=0) > 0.0)
-    if not inside.any():
-        return None
-    n, xy, jj, ii = n[inside], xy[inside], jj[inside], ii[inside]
-    g = n @ planes[:, 3:]
-    piece = np.full(len(n), 3, dtype=np.intp)
-    for c in (2, 1, 0):
-        piece[g[:, c] > 0.0] = c
-    hom = capture.piece_homographies(capture.spherical_pieces(s), capture.planar_pieces(planar.points, planar.midpoints))[piece]
+def footprints(s: Samples) -> np.ndarray:
+    """Source pixels one sample step covers, (m,) float64: the longer side of the parallelogram
+    that the piece's homography makes of a step along x and along y (central differences, z
+    from the moved point, clamped to the disk); 1 where that is not finite."""
+    hom = s.homographies[s.piece]  # (m, 3, 3)
 
-    def project(q: np.ndarray) -> np.ndarray:
-        rr = np.minimum(q[:, 0] ** 2 + q[:, 1] ** 2, 1.0)
-        m = np.concatenate([q, np.sqrt(1.0 - rr)[:, None]], axis=1)
-        hh = np.einsum("ni,nij->nj", m, hom)
+    def project(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        z = np.sqrt(1.0 - np.minimum(x * x + y * y, 1.0))
+        hh = np.einsum("ni,nij->nj", np.stack([x, y, z], axis=1), hom)
         return hh[:, :2] / np.where(hh[:, 2:] > 0, hh[:, 2:], np.nan)
 
-    step = 2.0 / (r * k)  # one sample spacing in disk units
-    dx = np.array([0.5 * step, 0.0])
-    dy = np.array([0.0, 0.5 * step])
-    pts = project(xy)
-    jx = project(xy + dx) - project(xy - dx)
-    jy = project(xy + dy) - project(xy - dy)
+    half = 0.5 * s.spacing
+    jx = project(s.disk_x + half, s.disk_y) - project(s.disk_x - half, s.disk_y)
+    jy = project(s.disk_x, s.disk_y + half) - project(s.disk_x, s.disk_y - half)
     foot = np.maximum(np.hypot(jx[:, 0], jx[:, 1]), np.hypot(jy[:, 0], jy[:, 1]))
-    foot = np.where(np.isfinite(foot), foot, 1.0)
-    rgba = sample_footprint(levels, pts, foot)
-    acc = np.zeros((h * k, w * k, 4), dtype=np.float32)
-    acc[jj, ii] = rgba
-    if k > 1:
-        acc = acc.reshape(h, k, w, k, 4).mean(axis=(1, 3), dtype=np.float32)
-    return Layer(j0, i0, np.clip(acc, 0.0, 1.0))
+    return np.where(np.isfinite(foot), foot, 1.0)
 
 
-def footprint_bake(sphere, images: Mapping[str, SourceImage], settings: BakeSettings | None = None) -> BakeResult:
+class FootprintSampler:
+    """A ``core.raster_sample.Sampler``: each sample reads the mip pyramid of its source at the
+    level its footprint picks. One pyramid per source image, built on first use (under a lock:
+    the raster calls from several threads)."""
+
+    def __init__(self) -> None:
+        self._pyramids: dict[int, tuple[SourceImage, list[np.ndarray]]] = {}
+        self._lock = threading.Lock()
+
+    def levels(self, image: SourceImage) -> list[np.ndarray]:
+        with self._lock:
+            hit = self._pyramids.get(id(image))
+            if hit is None:  # the image is kept with it, so its id stays its own
+                hit = self._pyramids[id(image)] = (image, mip_pyramid(image.premultiplied()))
+            return hit[1]
+
+    def __call__(self, image: SourceImage, s: Samples) -> np.ndarray:
+        points = np.stack([s.x, s.y], axis=1)
+        return sample_footprint(self.levels(image), points, footprints(s)).T
+
+
+def footprint_bake(
+    sphere, images: Mapping[str, SourceImage], settings: BakeSettings | None = None
+) -> BakeResult:
     """Bake like ``core.bake.bake_sphere`` (settings.filter is ignored) with footprint sampling."""
-    st = settings or BakeSettings.for_sphere(sphere)
-    pyramids: dict[str, list[np.ndarray]] = {}
-    layers = []
-    usable, msgs, skipped = usable_triangles(sphere, images)
-    for _, tri, planar in usable:
-        if planar.image not in pyramids:
-            img = images[planar.image]
-            if st.colour == "srgb":
-                img = SourceImage(linear_to_srgb(img.rgb), img.alpha)
-            pyramids[planar.image] = mip_pyramid(img.premultiplied())
-        layers.append(footprint_layer(tri.normals, planar, pyramids[planar.image], st.resolution, st.supersample))
-    rgb, cov = finish(composite(layers, st.resolution), st)
-    return BakeResult(rgb, cov, msgs, skipped)
+    return bake_sphere(sphere, images, settings, sampler=FootprintSampler())

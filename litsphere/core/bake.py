@@ -29,6 +29,7 @@ from litsphere.core.images import SourceImage
 from litsphere.core.model import Sphere
 from litsphere.core.options import BAKE_FILLS, COLOURS, FILTERS
 from litsphere.core.raster import Layer, rasterize_many
+from litsphere.core.raster_sample import Sampler
 from litsphere.core.raster_setup import prepare
 from litsphere.core.seams import apply as soften_seams
 from litsphere.core.seams import seam_width
@@ -248,10 +249,13 @@ def usable_triangles(
 
 
 def bake_layers(
-    items: Sequence[tuple[np.ndarray, capture.PlanarTriangle, SourceImage]], settings: BakeSettings
+    items: Sequence[tuple[np.ndarray, capture.PlanarTriangle, SourceImage]],
+    settings: BakeSettings,
+    sampler: Sampler | None = None,
 ) -> list[Layer | None]:
     """One layer per (normals (3, 3), planar triangle, source) item, in order (None: it covers
-    no texel); on the sub-sample grid when settings.supersample > 1."""
+    no texel); on the sub-sample grid when settings.supersample > 1. sampler: see
+    ``raster.rasterize_many``."""
     if not items:
         return []
     prep = prepare(
@@ -265,6 +269,7 @@ def bake_layers(
         settings.resolution,
         settings.supersample,
         settings.filter,
+        sampler,
     )
 
 
@@ -284,18 +289,23 @@ def with_seams(sphere: Sphere, rgb: np.ndarray, skipped: Sequence[int]) -> np.nd
 
 
 def bake_sphere(
-    sphere: Sphere, images: Mapping[str, SourceImage], settings: BakeSettings | None = None
+    sphere: Sphere,
+    images: Mapping[str, SourceImage],
+    settings: BakeSettings | None = None,
+    *,
+    sampler: Sampler | None = None,
 ) -> BakeResult:
     """Bake a sphere from scratch (``core.incremental.IncrementalBaker`` for the editor's
     repeated bakes: the same steps with caches, the same bits).
 
     settings : None uses the sphere's resolution, blur and fill with default knobs.
+    sampler : a source filter in place of settings.filter (``raster_sample.Sampler``; the
+        bench's footprint filter), on the numpy raster.
     """
     st = settings or BakeSettings.for_sphere(sphere)
     limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
     usable, msgs, skipped = usable_triangles(sphere, images)
-    layers = bake_layers(
-        [(tri.normals, planar, source_for(images, planar.image, st)) for _, tri, planar in usable], st
-    )
+    items = [(tri.normals, planar, source_for(images, planar.image, st)) for _, tri, planar in usable]
+    layers = bake_layers(items, st, sampler)
     rgb, coverage = finish(composite(layers, st.resolution, st.supersample), st)
     return BakeResult(with_seams(sphere, rgb, skipped), coverage, msgs, skipped)

@@ -19,8 +19,8 @@ import numpy as np
 
 from litsphere.core import compiled, kernels, parallel
 from litsphere.core.images import SourceImage
+from litsphere.core.raster_sample import Sampler, map_and_sample
 from litsphere.core.raster_setup import Prepared
-from litsphere.core.sampling import sample_planes
 from litsphere.core.spheremap import texel_axes
 from litsphere.tolerances import TOL
 
@@ -141,12 +141,17 @@ def rasterize_many(
     resolution: int,
     supersample: int = 1,
     filter: str = "bilinear",
+    sampler: Sampler | None = None,
 ) -> list[Layer | None]:
     """Layers of several triangles of ``prep`` at once: items are (index, image) pairs.
 
     The inside tests run per triangle over its bounding box; everything after (piece, planar
     point, sample, scatter) runs once over the covered samples of all of them. Returns one
-    Layer (or None when it covers nothing) per item, in order.
+    Layer (or None when it covers nothing) per item, in order. With supersample k > 1 the layers
+    lie on the k-times finer sub-sample grid (``bake.composite`` averages them per texel).
+
+    sampler : None samples the source with ``filter``; else it is called instead (numpy path
+        only), e.g. the bench's footprint filter (``bench.footprint``).
     """
     r, k = int(resolution), int(supersample)
     ax, _, _, _ = _axes(r, k)
@@ -161,7 +166,7 @@ def rasterize_many(
         boxes.append(Box(j0 * k, i0 * k, h, w))
         work.append(BoxRows(slot, index, j0 * k, i0 * k, 0, h, w))
     lib = kernels.get()
-    if lib is not None:
+    if lib is not None and sampler is None:
         return _rasterize_compiled(lib, prep, items, boxes, work, r, k, filter)
     # The inside tests: big boxes are cut into row bands; the pieces are shared out in order.
     n_par = parallel.parts(len(work) * 2, sum(t.samples for t in work), PARALLEL_INSIDE)
@@ -212,8 +217,9 @@ def rasterize_many(
         for lo, hi in spans:
             gj, gi = grow[lo:hi], gcol[lo:hi]
             sl = slot[lo:hi]
-            rgba, keep = _map_and_sample(
-                prep, index_of.take(sl), sl, ax[gi], ay_all[gj], images, image_number, filter
+            rgba, keep = map_and_sample(
+                prep, index_of.take(sl), sl, ax[gi], ay_all[gj], images, image_number, filter,
+                sampler, 2.0 / (r * k),
             )
             if keep is not None:
                 gj, gi, sl = gj[keep], gi[keep], sl[keep]
@@ -330,54 +336,3 @@ PARALLEL_INSIDE = 150_000
 PARALLEL_SAMPLES = 64_000
 #: Samples mapped and sampled per step of rasterize_many (so that its temporaries stay in cache).
 CHUNK = 1 << 15
-
-
-def _map_and_sample(
-    prep: Prepared,
-    tri: np.ndarray,
-    slot: np.ndarray,
-    px: np.ndarray,
-    py: np.ndarray,
-    images: dict,
-    image_number: list[int],
-    filter: str,
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """Premultiplied rgba (4, m) of samples at disk coordinates (px, py) inside triangles ``tri``
-    (indices into prep; ``slot`` their item numbers); also the mask of the samples kept (None:
-    all), when some turned out to lie in a triangle's antipode."""
-    pz = np.sqrt(np.maximum(1.0 - ((py * py) + (px * px)), 0.0))  # as _z_plane, bit for bit
-    keep = None
-    # The edge planes also hold the antipodal triangle, which lies in z <= 0: only samples at the
-    # very rim (z within the slack) can be in it; test those against S0 + S1 + S2.
-    low = np.flatnonzero(pz < 1e-3)
-    if len(low):
-        t4 = prep.tests[:, :, 3].take(tri[low], axis=0)  # (m, 3)
-        back = np.einsum("mi,mi->m", t4, np.stack([px[low], py[low], pz[low]], axis=1)) <= 0.0
-        if back.any():
-            keep = np.ones(len(tri), dtype=bool)
-            keep[low[back]] = False
-            tri, slot, px, py, pz = tri[keep], slot[keep], px[keep], py[keep], pz[keep]
-    corner = prep.corners  # (n, 3, 3): column c is g_c
-    piece = np.full(len(tri), 3, dtype=np.intp)
-    for c in (2, 1, 0):
-        g = corner[:, :, c]
-        piece[g[:, 0].take(tri) * px + g[:, 1].take(tri) * py + g[:, 2].take(tri) * pz > 0.0] = c
-    hom = prep.hom.reshape(-1, 3, 3)  # (n·4, 3, 3)
-    hp = tri * 4 + piece
-    hx, hy, hw = (
-        hom[:, 0, j].take(hp) * px + hom[:, 1, j].take(hp) * py + hom[:, 2, j].take(hp) * pz
-        for j in range(3)
-    )
-    good = hw > 0.0
-    if not good.all():
-        hw = np.where(good, hw, 1.0)
-        hx = np.where(good, hx, np.nan)
-    sx, sy = hx / hw, hy / hw
-    if len(images) == 1:
-        return sample_planes(next(iter(images.values())), sx, sy, filter), keep
-    rgba = np.empty((4, len(tri)), dtype=np.float32)
-    which = np.array(image_number, dtype=np.intp).take(slot)
-    for number, img in enumerate(images.values()):
-        sel = np.flatnonzero(which == number)
-        rgba[:, sel] = sample_planes(img, sx[sel], sy[sel], filter)
-    return rgba, keep

@@ -1,0 +1,42 @@
+"""The raster's sampler hook (``rasterize_many(..., sampler=)``, ``bake_sphere(..., sampler=)``):
+the core's own sample handed in through it bakes the default bake's bits, on one source image
+or several, with sub-samples, both filters and the sRGB knob."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_core_kernels import two_images_sphere
+
+from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core.raster_sample import Samples
+from litsphere.core.sampling import sample_planes
+
+
+def core_sample(filter: str, seen: list[Samples]):
+    def sampler(image, samples: Samples) -> np.ndarray:
+        seen.append(samples)
+        return sample_planes(image, samples.x, samples.y, filter)
+
+    return sampler
+
+
+@pytest.mark.parametrize(
+    "knobs", [{}, {"supersample": 2}, {"filter": "nearest", "colour": "srgb", "blur": 1.5}]
+)
+def test_the_core_sample_through_the_hook_bakes_the_default_bits(knobs):
+    sphere, images = two_images_sphere(96)
+    st = BakeSettings(resolution=96, **knobs)
+    seen: list[Samples] = []
+    want = bake_sphere(sphere, images, st)
+    got = bake_sphere(sphere, images, st, sampler=core_sample(st.filter, seen))
+    assert np.array_equal(got.rgb, want.rgb) and np.array_equal(got.coverage, want.coverage)
+    # it was called, per image, with what the Samples say
+    assert len(seen) >= 2
+    for s in seen:
+        m = len(s.x)
+        assert all(len(a) == m for a in (s.y, s.disk_x, s.disk_y, s.piece))
+        assert s.spacing == pytest.approx(2.0 / (96 * st.supersample))
+        assert np.all(s.disk_x**2 + s.disk_y**2 <= 1.0)
+        assert s.homographies.shape[1:] == (3, 3) and s.piece.max() < len(s.homographies)
+
