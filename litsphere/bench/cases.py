@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from litsphere.core.capture import piece_homographies, planar_pieces, spherical_pieces
 from litsphere.core.images import SourceImage
 from litsphere.core.model import Sphere
 from litsphere.core.spheremap import texel_axes, texel_centres, xy_to_normal
@@ -100,8 +101,6 @@ def exact_painting(case: Case, size: int) -> SourceImage:
     (the inverse homography), so baking ``case`` with it is exact up to sampling and filtering.
     Pixels in no piece show the orthographic painting (alpha 1 inside the disk, 0 outside).
     """
-    from litsphere.core.capture import piece_homographies, planar_pieces, spherical_pieces
-
     base = painting(size, case.stripes)
     rgb = base.rgb.astype(np.float64)
     done = np.zeros(rgb.shape[:2], dtype=bool)

@@ -16,9 +16,10 @@ import numpy as np
 
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.circle import arc_midpoints, disk_triangles
+from litsphere.core.colour import linear_to_srgb
 from litsphere.core.images import SourceImage
 from litsphere.core.model import Sphere
-from litsphere.core.spheremap import texel_normals
+from litsphere.core.spheremap import texel_centres, texel_normals
 
 Shading = Callable[[np.ndarray], np.ndarray]
 
@@ -164,9 +165,6 @@ def disk_error(
     rgb: np.ndarray, truth: np.ndarray, inside: np.ndarray, rim: float = 1.0
 ) -> tuple[float, float]:
     """(RMS, max) of |rgb − truth| over texels with |xy| <= rim, in 8-bit sRGB steps (0..255)."""
-    from litsphere.core.colour import linear_to_srgb
-    from litsphere.core.spheremap import texel_centres
-
     r = rgb.shape[0]
     xy = texel_centres(r)
     sel = inside & (np.hypot(xy[..., 0], xy[..., 1]) <= rim)
