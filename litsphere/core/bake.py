@@ -17,6 +17,7 @@ import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -206,22 +207,28 @@ def srgb_view(image: SourceImage) -> SourceImage:
     return view
 
 
+class Usable(NamedTuple):
+    """A spherical triangle that can be baked: its index in the sphere's list, it, its planar."""
+
+    index: int
+    spherical: capture.SphericalTriangle
+    planar: capture.PlanarTriangle
+
+
 def usable_triangles(
     sphere: Sphere, images: Mapping, problem=capture.spherical_problem
-) -> tuple[
-    list[tuple[int, capture.SphericalTriangle, capture.PlanarTriangle]], list[str], list[int]
-]:
+) -> tuple[list[Usable], list[str], list[int]]:
     """Which spherical triangles of ``sphere`` can be baked: the rules every bake shares.
 
     A triangle is skipped, with a ``DegenerateWarning`` naming the sphere and its index, when its
     planar triangle does not exist, its image is not in ``images``, or ``problem(normals)`` (by
-    default ``capture.spherical_problem``) gives a reason. Returns (usable ``(index, spherical,
-    planar)`` in list order, messages, skipped indices); an empty sphere gives one message.
+    default ``capture.spherical_problem``) gives a reason. Returns (the usable triangles in list
+    order, messages, skipped indices); an empty sphere gives one message.
     """
     name = getattr(sphere, "name", "") or "?"
     msgs: list[str] = []
     skipped: list[int] = []
-    usable = []
+    usable: list[Usable] = []
     if not sphere.spherical:
         msgs.append(f"sphere {name!r} has no spherical triangles: the lit sphere is all hole")
     by_id: dict[str, capture.PlanarTriangle] = {}
@@ -236,7 +243,7 @@ def usable_triangles(
         else:
             reason = problem(tri.normals)
         if reason is None:
-            usable.append((index, tri, planar))
+            usable.append(Usable(index, tri, planar))
             continue
         msg = f"sphere {name!r}: spherical triangle {index} skipped: {reason}"
         warnings.warn(msg, DegenerateWarning, stacklevel=3)
@@ -248,24 +255,30 @@ def usable_triangles(
     return usable, msgs, skipped
 
 
+class LayerInput(NamedTuple):
+    """What one layer is baked from: normals (3, 3) of the spherical triangle, its planar
+    triangle, and the source it samples (``source_for``)."""
+
+    normals: np.ndarray
+    planar: capture.PlanarTriangle
+    source: SourceImage
+
+
 def bake_layers(
-    items: Sequence[tuple[np.ndarray, capture.PlanarTriangle, SourceImage]],
-    settings: BakeSettings,
-    sampler: Sampler | None = None,
+    items: Sequence[LayerInput], settings: BakeSettings, sampler: Sampler | None = None
 ) -> list[Layer | None]:
-    """One layer per (normals (3, 3), planar triangle, source) item, in order (None: it covers
-    no texel); on the sub-sample grid when settings.supersample > 1. sampler: see
-    ``raster.rasterize_many``."""
+    """One layer per item, in order (None: it covers no texel); on the sub-sample grid when
+    settings.supersample > 1. sampler: see ``raster.rasterize_many``."""
     if not items:
         return []
     prep = prepare(
-        np.stack([np.asarray(normals, np.float64) for normals, _, _ in items]),
-        np.stack([planar.points for _, planar, _ in items]),
-        np.stack([planar.midpoints for _, planar, _ in items]),
+        np.stack([np.asarray(item.normals, np.float64) for item in items]),
+        np.stack([item.planar.points for item in items]),
+        np.stack([item.planar.midpoints for item in items]),
     )
     return rasterize_many(
         prep,
-        [(i, image) for i, (_, _, image) in enumerate(items)],
+        [(i, item.source) for i, item in enumerate(items)],
         settings.resolution,
         settings.supersample,
         settings.filter,
@@ -305,7 +318,10 @@ def bake_sphere(
     st = settings or BakeSettings.for_sphere(sphere)
     limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
     usable, msgs, skipped = usable_triangles(sphere, images)
-    items = [(tri.normals, planar, source_for(images, planar.image, st)) for _, tri, planar in usable]
+    items = [
+        LayerInput(u.spherical.normals, u.planar, source_for(images, u.planar.image, st))
+        for u in usable
+    ]
     layers = bake_layers(items, st, sampler)
     rgb, coverage = finish(composite(layers, st.resolution, st.supersample), st)
     return BakeResult(with_seams(sphere, rgb, skipped), coverage, msgs, skipped)

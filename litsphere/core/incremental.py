@@ -16,6 +16,7 @@ from litsphere.core import capture, limits
 from litsphere.core.bake import (
     BakeResult,
     BakeSettings,
+    LayerInput,
     bake_layers,
     box_average,
     composite_grid,
@@ -138,8 +139,9 @@ class IncrementalBaker:
 
         usable, msgs, skipped = usable_triangles(sphere, self.images, problem)
         keys: list[LayerKey] = []
-        todo: dict[LayerKey, tuple] = {}  # key -> (normals, planar, source) to rasterize
-        for _, tri, planar in usable:
+        todo: dict[LayerKey, LayerInput] = {}  # the layers to rasterize
+        for u in usable:
+            tri, planar = u.spherical, u.planar
             image = source_for(self.images, planar.image, st)
             key = LayerKey(
                 tri.normals.tobytes(),
@@ -154,7 +156,7 @@ class IncrementalBaker:
             )
             keys.append(key)
             if key not in self._layers:
-                todo.setdefault(key, (tri.normals, planar, image))
+                todo.setdefault(key, LayerInput(tri.normals, planar, image))
         if todo:
             made = bake_layers(list(todo.values()), st)
             self._layers.update(zip(todo, made, strict=True))
