@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from test_core_kernels import two_images_sphere
 
+from litsphere.core import synthetic
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.raster_sample import Samples
 from litsphere.core.sampling import sample_planes
@@ -21,18 +22,23 @@ def core_sample(filter: str, seen: list[Samples]):
     return sampler
 
 
+def one_image_sphere(resolution: int):
+    return synthetic.synthetic_sphere(3, 8, resolution, 128)
+
+
 @pytest.mark.parametrize(
     "knobs", [{}, {"supersample": 2}, {"filter": "nearest", "colour": "srgb", "blur": 1.5}]
 )
-def test_the_core_sample_through_the_hook_bakes_the_default_bits(knobs):
-    sphere, images = two_images_sphere(96)
+@pytest.mark.parametrize("make", [one_image_sphere, two_images_sphere])
+def test_the_core_sample_through_the_hook_bakes_the_default_bits(make, knobs):
+    sphere, images = make(96)
     st = BakeSettings(resolution=96, **knobs)
     seen: list[Samples] = []
     want = bake_sphere(sphere, images, st)
     got = bake_sphere(sphere, images, st, sampler=core_sample(st.filter, seen))
     assert np.array_equal(got.rgb, want.rgb) and np.array_equal(got.coverage, want.coverage)
     # it was called, per image, with what the Samples say
-    assert len(seen) >= 2
+    assert len(seen) >= len({p.image for p in sphere.planar})
     for s in seen:
         m = len(s.x)
         assert all(len(a) == m for a in (s.y, s.disk_x, s.disk_y, s.piece))
