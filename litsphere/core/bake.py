@@ -17,6 +17,7 @@ import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -29,6 +30,7 @@ from litsphere.core.images import SourceImage
 from litsphere.core.model import Sphere
 from litsphere.core.options import BAKE_FILLS, COLOURS, FILTERS
 from litsphere.core.raster import Layer, composite_compiled, rasterize_many
+from litsphere.core.raster_sample import Sampler
 from litsphere.core.raster_setup import prepare
 from litsphere.core.seams import apply as soften_seams
 from litsphere.core.seams import seam_width
@@ -215,22 +217,28 @@ def srgb_view(image: SourceImage) -> SourceImage:
     return view
 
 
+class Usable(NamedTuple):
+    """A spherical triangle that can be baked: its index in the sphere's list, it, its planar."""
+
+    index: int
+    spherical: capture.SphericalTriangle
+    planar: capture.PlanarTriangle
+
+
 def usable_triangles(
     sphere: Sphere, images: Mapping, problem=capture.spherical_problem
-) -> tuple[
-    list[tuple[int, capture.SphericalTriangle, capture.PlanarTriangle]], list[str], list[int]
-]:
+) -> tuple[list[Usable], list[str], list[int]]:
     """Which spherical triangles of ``sphere`` can be baked: the rules every bake shares.
 
     A triangle is skipped, with a ``DegenerateWarning`` naming the sphere and its index, when its
     planar triangle does not exist, its image is not in ``images``, or ``problem(normals)`` (by
-    default ``capture.spherical_problem``) gives a reason. Returns (usable ``(index, spherical,
-    planar)`` in list order, messages, skipped indices); an empty sphere gives one message.
+    default ``capture.spherical_problem``) gives a reason. Returns (the usable triangles in list
+    order, messages, skipped indices); an empty sphere gives one message.
     """
     name = getattr(sphere, "name", "") or "?"
     msgs: list[str] = []
     skipped: list[int] = []
-    usable = []
+    usable: list[Usable] = []
     if not sphere.spherical:
         msgs.append(f"sphere {name!r} has no spherical triangles: the lit sphere is all hole")
     by_id: dict[str, capture.PlanarTriangle] = {}
@@ -248,7 +256,7 @@ def usable_triangles(
         else:
             reason = problem(tri.normals) if batch is None else batch[index]
         if reason is None:
-            usable.append((index, tri, planar))
+            usable.append(Usable(index, tri, planar))
             continue
         msg = f"sphere {name!r}: spherical triangle {index} skipped: {reason}"
         warnings.warn(msg, DegenerateWarning, stacklevel=3)
@@ -260,25 +268,35 @@ def usable_triangles(
     return usable, msgs, skipped
 
 
-def _prepare_items(items: Sequence[tuple[np.ndarray, capture.PlanarTriangle, SourceImage]]):
+class LayerInput(NamedTuple):
+    """What one layer is baked from: normals (3, 3) of the spherical triangle, its planar
+    triangle, and the source it samples (``source_for``)."""
+
+    normals: np.ndarray
+    planar: capture.PlanarTriangle
+    source: SourceImage
+
+
+def _prepare_items(items: Sequence[LayerInput]):
     return prepare(
-        np.stack([np.asarray(normals, np.float64) for normals, _, _ in items]),
-        np.stack([planar.points for _, planar, _ in items]),
-        np.stack([planar.midpoints for _, planar, _ in items]),
+        np.stack([np.asarray(item.normals, np.float64) for item in items]),
+        np.stack([item.planar.points for item in items]),
+        np.stack([item.planar.midpoints for item in items]),
     )
 
 
 def bake_composite(
-    items: Sequence[tuple[np.ndarray, capture.PlanarTriangle, SourceImage]], settings: BakeSettings
+    items: Sequence[LayerInput], settings: BakeSettings, sampler: Sampler | None = None
 ) -> np.ndarray:
-    """``composite(bake_layers(items, settings), ...)`` -> (R, R, 4) premultiplied: on the
-    compiled kernel straight into the grid, without the layers a one-shot bake does not keep."""
+    """``composite(bake_layers(items, settings, sampler), ...)`` -> (R, R, 4) premultiplied: on
+    the compiled kernel (no sampler) straight into the grid, without the layers a one-shot bake
+    does not keep."""
     lib = kernels.get()
     r, k = settings.resolution, settings.supersample
-    if lib is None or not items:
-        return composite(bake_layers(items, settings), r, k)
+    if lib is None or sampler is not None or not items:
+        return composite(bake_layers(items, settings, sampler), r, k)
     total = composite_compiled(
-        lib, _prepare_items(items), [(i, image) for i, (_, _, image) in enumerate(items)], r, k,
+        lib, _prepare_items(items), [(i, item.source) for i, item in enumerate(items)], r, k,
         settings.filter,
     )
     if k > 1:
@@ -287,19 +305,20 @@ def bake_composite(
 
 
 def bake_layers(
-    items: Sequence[tuple[np.ndarray, capture.PlanarTriangle, SourceImage]], settings: BakeSettings
+    items: Sequence[LayerInput], settings: BakeSettings, sampler: Sampler | None = None
 ) -> list[Layer | None]:
-    """One layer per (normals (3, 3), planar triangle, source) item, in order (None: it covers
-    no texel); on the sub-sample grid when settings.supersample > 1."""
+    """One layer per item, in order (None: it covers no texel); on the sub-sample grid when
+    settings.supersample > 1. sampler: see ``raster.rasterize_many``."""
     if not items:
         return []
     prep = _prepare_items(items)
     return rasterize_many(
         prep,
-        [(i, image) for i, (_, _, image) in enumerate(items)],
+        [(i, item.source) for i, item in enumerate(items)],
         settings.resolution,
         settings.supersample,
         settings.filter,
+        sampler,
     )
 
 
@@ -319,16 +338,25 @@ def with_seams(sphere: Sphere, rgb: np.ndarray, skipped: Sequence[int]) -> np.nd
 
 
 def bake_sphere(
-    sphere: Sphere, images: Mapping[str, SourceImage], settings: BakeSettings | None = None
+    sphere: Sphere,
+    images: Mapping[str, SourceImage],
+    settings: BakeSettings | None = None,
+    *,
+    sampler: Sampler | None = None,
 ) -> BakeResult:
     """Bake a sphere from scratch (``core.incremental.IncrementalBaker`` for the editor's
     repeated bakes: the same steps with caches, the same bits).
 
     settings : None uses the sphere's resolution, blur and fill with default knobs.
+    sampler : a source filter in place of settings.filter (``raster_sample.Sampler``; the
+        bench's footprint filter), on the numpy raster.
     """
     st = settings or BakeSettings.for_sphere(sphere)
     limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
     usable, msgs, skipped = usable_triangles(sphere, images)
-    items = [(tri.normals, planar, source_for(images, planar.image, st)) for _, tri, planar in usable]
-    rgb, coverage = finish(bake_composite(items, st), st)
+    items = [
+        LayerInput(u.spherical.normals, u.planar, source_for(images, u.planar.image, st))
+        for u in usable
+    ]
+    rgb, coverage = finish(bake_composite(items, st, sampler), st)
     return BakeResult(with_seams(sphere, rgb, skipped), coverage, msgs, skipped)
