@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from scipy import ndimage
 from test_core_incremental import apply_edit, assert_same, demo_skin, edits, holey_sphere
 
-from litsphere.core import kernels, parallel, synthetic
+from litsphere.core import compiled, kernels, parallel, synthetic
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.blur import BlurCache, _gaussian, disk_blur_planes, gaussian_planes
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
@@ -190,6 +190,31 @@ def test_gaussian_equals_scipy(sigma, shape):
     with kernels.using("compiled"), parallel.using_threads(2, always=True):
         got = _gaussian(img, sigma)
     assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("sigma", [0.5, 2.0, 6.0])
+@pytest.mark.parametrize("shape", [(3, 64, 64), (1, 37, 130), (2, 129, 7), (1, 5, 5)])
+def test_gaussian_spans_keep_the_bits_inside_and_zero_outside(built, sigma, shape):
+    """With per-row spans the kernel computes only those columns (its passes narrowed to what
+    they read): there the bits of scipy's Gaussian times the scale, elsewhere 0; rows with an
+    empty span are all 0."""
+    rng = np.random.default_rng(shape[1] + int(10 * sigma))
+    img = rng.random(shape, dtype=np.float32)
+    mult = rng.random(shape[1:], dtype=np.float32)
+    scale = rng.random(shape[1:], dtype=np.float32)
+    h, w = shape[1:]
+    start = rng.integers(-3, w + 3, h)
+    spans = np.stack([start, start + rng.integers(-2, w + 4, h)], axis=1)
+    want = ndimage.gaussian_filter(img * mult, (0.0, sigma, sigma), mode="constant",
+                                   truncate=4.0) * scale
+    radius = int(4.0 * sigma + 0.5)
+    for threads in (1, 2):
+        with parallel.using_threads(threads, always=True):
+            got = compiled.gaussian(built, img, sigma, radius, mult, scale, spans=spans)
+        cols = np.arange(w)
+        keep = (cols >= spans[:, :1]) & (cols < spans[:, 1:])
+        assert np.array_equal(got[:, keep], want[:, keep])
+        assert not got[:, ~keep].any()
 
 
 def test_disk_blur_and_its_cache_are_bit_identical():

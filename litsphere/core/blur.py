@@ -180,7 +180,8 @@ def disk_blur_planes(
     if cache is None or cache.key != key:
         lib = kernels.get()
         if lib is not None:  # the same products, folded into the kernel's passes
-            blurred = compiled.gaussian(lib, img, sigma, gaussian_radius(sigma), m, inv_den)
+            blurred = compiled.gaussian(lib, img, sigma, gaussian_radius(sigma), m, inv_den,
+                                        spans=disk_spans(r))
         else:
             blurred = _gaussian(img * m, sigma)
             blurred *= inv_den  # normalized convolution, zero outside the disk
@@ -213,6 +214,19 @@ def disk_blur(rgb: np.ndarray, sigma: float) -> np.ndarray:
 def disk_region(r: int) -> np.ndarray:
     """The texels the disk blur reads: ``spheremap.disk_mask(r)``, (R, R) bool, cached, read-only."""
     return disk_mask(r)
+
+
+@lru_cache(maxsize=8)
+def disk_spans(r: int) -> np.ndarray:
+    """Per row of the (R, R) disk the columns [start, stop) from its first to its last inside
+    texel: (R, 2) int64, cached, read-only (a row with none: an empty span)."""
+    inside = disk_region(r)
+    any_in = inside.any(axis=1)
+    start = np.where(any_in, inside.argmax(axis=1), 0)
+    stop = np.where(any_in, r - inside[:, ::-1].argmax(axis=1), 0)
+    spans = np.stack([start, stop], axis=1).astype(np.int64)
+    spans.setflags(write=False)
+    return spans
 
 
 @lru_cache(maxsize=8)

@@ -298,9 +298,14 @@ def gaussian(
     mult: np.ndarray | None = None,
     scale: np.ndarray | None = None,
     rows: tuple[int, int] | None = None,
+    spans: np.ndarray | None = None,
 ) -> np.ndarray:
     """blur._gaussian(img · mult) · scale (float32 products, as numpy) of (C, H, W) float32
-    planes: new (C, H, W) array, filled only in ``rows`` (all by default)."""
+    planes: new (C, H, W) array, filled only in ``rows`` (all by default).
+
+    spans : None, or (H, 2) int64: per row the columns [start, stop) whose output is wanted; the
+    rest of the row is 0 (pass it only where ``scale`` is 0 outside the spans: the same values).
+    """
     if not _rows_ok(img):
         img = _f32(img)
     c, h, w = img.shape
@@ -309,11 +314,16 @@ def gaussian(
     lo, hi = rows or (0, h)
     mult = None if mult is None else _f32(mult)
     scale = None if scale is None else _f32(scale)
+    if spans is not None:
+        spans = np.ascontiguousarray(spans, dtype=np.int64)
+    stride = w + 2 * radius + 64  # the kernel's scratch rows (its 32-lane blocks overrun)
 
     def run(a: int, b: int) -> None:
-        scratch = np.empty((b - a + 2 * radius) * w + 2 * (w + 2 * radius) + 1, np.float64)
+        n = (2 * radius + 3) * stride + (w + 32 + 1) // 2 + 2 * radius + 1
+        scratch = np.empty(n, np.float64)
         lib.ls_gaussian(_p(img), c, h, w, img.strides[0] // 4, img.strides[1] // 4, _p(mult),
-                        w, _p(fw), radius, _p(out), h * w, w, _p(scale), w, a, b, _p(scratch))
+                        w, _p(fw), radius, _p(out), h * w, w, _p(scale), w, a, b, _p(spans),
+                        _p(scratch))
 
     k = parallel.parts(hi - lo, c * (hi - lo) * w, PARALLEL_WORK)
     parallel.run_all([lambda a=a, b=b: run(lo + a, lo + b) for a, b in parallel.bands(hi - lo, k)])

@@ -554,68 +554,122 @@ void ls_push_final(const float *x, i64 ch, i64 hc, i64 wc, const float *p, i64 p
 
 /* ------------------------------------------------------------------ Gaussian (blur.py) */
 
+/* Blocks of GB = 32 lanes, 4 vectors of 8 doubles (GNU vector extensions: AVX-512 ops, or two
+ * AVX ones each, or scalar code where there is no SIMD): four independent sums in flight hide
+ * the latency of the adds. Each lane does the scalar code's operations in the scalar order. */
+typedef double v8d __attribute__((vector_size(64)));
+typedef float v8f __attribute__((vector_size(32)));
+#define GB 32
+
+static inline v8d ld8(const double *p) {
+    v8d v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+
+/* The vertical pass for GB consecutive columns: r[0][x]·f[0], then += (r[−d][x] + r[d][x])·f[d]
+ * for d = r .. 1 (scipy's order), each row given by its pointer rp[d] (rp[0] the centre,
+ * rp[−d] above: rows beyond the edges point at zeros). Rounded to float32, kept as double. */
+static inline void vblock(const double *const *rp, i64 x, const double *fw, i64 r, double *o) {
+    v8d acc[4];
+    for (int k = 0; k < 4; k++) acc[k] = ld8(rp[0] + x + 8 * k) * fw[0];
+    for (i64 d = r; d >= 1; d--) {
+        const double *au = rp[-d] + x, *ad = rp[d] + x;
+        const double f = fw[d];
+        for (int k = 0; k < 4; k++) acc[k] += (ld8(au + 8 * k) + ld8(ad + 8 * k)) * f;
+    }
+    for (int k = 0; k < 4; k++) {
+        const v8d v = __builtin_convertvector(__builtin_convertvector(acc[k], v8f), v8d);
+        memcpy(o + x + 8 * k, &v, sizeof v);
+    }
+}
+
+/* The horizontal pass for GB consecutive outputs of the padded line l, rounded to float32. */
+static inline void hblock(const double *l, i64 x, const double *fw, i64 r, float *o) {
+    v8d acc[4];
+    for (int k = 0; k < 4; k++) acc[k] = ld8(l + x + 8 * k) * fw[0];
+    for (i64 d = r; d >= 1; d--) {
+        const double f = fw[d];
+        for (int k = 0; k < 4; k++)
+            acc[k] += (ld8(l + x - d + 8 * k) + ld8(l + x + d + 8 * k)) * f;
+    }
+    for (int k = 0; k < 4; k++) {
+        const v8f v = __builtin_convertvector(acc[k], v8f);
+        memcpy(o + x + 8 * k, &v, sizeof v);
+    }
+}
+
 /* scipy.ndimage.gaussian_filter(img, (0, σ, σ), mode="constant") for output rows [lo, hi):
  * the vertical pass then the horizontal one, each as scipy's correlate1d with a symmetric
  * kernel: double line buffers, out = in[0]·f[0], then += (in[−d] + in[d])·f[d] for
  * d = r .. 1, rounded to float32 after each pass. img (ch, h, w) strides (sc, sr); mult: if not
  * NULL, (h, w) stride mr, the input is img·mult (float32) first; out (ch, h, w) strides
  * (oc, orow), times oscale (h, w) stride osr after the rounding when not NULL.
- * fw: r + 1 weights, fw[d] for offset ±d. scratch: (hi − lo + 2r)·w + 2·(w + 2r) doubles (the
- * band's input rows as doubles, once, then the accumulator and the padded line). */
+ * fw: r + 1 weights, fw[d] for offset ±d.
+ * span: if not NULL, (h, 2): only the output columns [span[2y], span[2y + 1]) of row y are
+ * computed, the rest of the row is written 0 (for callers whose oscale is 0 there: the same
+ * values, up to the sign of a zero); each pass then runs only on the columns its output needs.
+ * scratch: (2r + 3)·(w + 2r + 2·GB) doubles + (w + GB) floats + 2r + 1 pointers (as doubles).
+ * The input rows go through a ring of 2r + 1 rows as doubles, each converted once, so the
+ * working set stays in the cache. */
 void ls_gaussian(const float *img, i64 ch, i64 h, i64 w, i64 sc, i64 sr, const float *mult,
                  i64 mr, const double *fw, i64 r, float *out, i64 oc, i64 orow,
-                 const float *oscale, i64 osr, i64 lo, i64 hi, double *scratch) {
-    const i64 a = lo - r > 0 ? lo - r : 0, b = hi + r < h ? hi + r : h; /* input rows */
-    double *rows = scratch;                           /* (b − a, w) */
-    double *acc = scratch + (hi - lo + 2 * r) * w;    /* w */
-    double *line = acc + w;                           /* w + 2r, zero-padded */
-    for (i64 i = 0; i < r; i++) line[i] = line[r + w + i] = 0.0;
+                 const float *oscale, i64 osr, i64 lo, i64 hi, const i64 *span, double *scratch) {
+    const i64 ws = w + 2 * r + 2 * GB;                /* every scratch row's stride */
+    const i64 nring = 2 * r + 1;
+    double *ring = scratch;                           /* input row y (times mult): y % nring */
+    double *zero = ring + nring * ws;                 /* a row of zeros: the rows beyond edges */
+    double *line = zero + ws;                         /* the vertical pass, zero-padded by r */
+    float *hout = (float *)(line + ws);               /* the horizontal pass (w + GB) */
+    const double **rp = (const double **)(line + ws + (w + GB + 1) / 2) + r; /* rp[−r .. r] */
     double *lc = line + r;
+    for (i64 x = 0; x < ws; x++) zero[x] = line[x] = 0.0;
+    for (i64 i = 0; i < nring; i++)
+        for (i64 x = w; x < ws; x++) ring[i * ws + x] = 0.0;
     for (i64 c = 0; c < ch; c++) {
         const float *ic = img + c * sc;
-        for (i64 y = a; y < b; y++) {
-            const float *src = ic + y * sr;
-            double *dst = rows + (y - a) * w;
-            if (mult) {
-                const float *m = mult + y * mr;
-                for (i64 x = 0; x < w; x++) dst[x] = (double)(src[x] * m[x]);
-            } else {
-                for (i64 x = 0; x < w; x++) dst[x] = (double)src[x];
-            }
-        }
+        i64 next = lo - r > 0 ? lo - r : 0; /* the next input row to convert */
         for (i64 row = lo; row < hi; row++) {
-            /* vertical pass at this row, rounded to float32 into lc (as double) */
-            const double *a0 = rows + (row - a) * w;
-            for (i64 x = 0; x < w; x++) acc[x] = a0[x] * fw[0];
-            for (i64 d = r; d >= 1; d--) {
-                const double f = fw[d];
-                const i64 up = row - d, dn = row + d;
-                /* the terms beyond the edges are zeros: (0 + v) = v exactly */
-                const double *au = up >= 0 ? rows + (up - a) * w : 0;
-                const double *ad = dn < h ? rows + (dn - a) * w : 0;
-                if (au && ad)
-                    for (i64 x = 0; x < w; x++) acc[x] += (au[x] + ad[x]) * f;
-                else if (au)
-                    for (i64 x = 0; x < w; x++) acc[x] += (au[x] + 0.0) * f;
-                else if (ad)
-                    for (i64 x = 0; x < w; x++) acc[x] += (0.0 + ad[x]) * f;
-                else
-                    for (i64 x = 0; x < w; x++) acc[x] += (0.0 + 0.0) * f;
-            }
-            for (i64 x = 0; x < w; x++) lc[x] = (double)(float)acc[x];
-            /* horizontal pass */
-            for (i64 x = 0; x < w; x++) acc[x] = lc[x] * fw[0];
-            for (i64 d = r; d >= 1; d--) {
-                const double f = fw[d];
-                for (i64 x = 0; x < w; x++) acc[x] += (lc[x - d] + lc[x + d]) * f;
+            for (; next <= row + r && next < h; next++) {
+                const float *src = ic + next * sr;
+                double *dst = ring + (next % nring) * ws;
+                if (mult) {
+                    const float *m = mult + next * mr;
+                    for (i64 x = 0; x < w; x++) dst[x] = (double)(src[x] * m[x]);
+                } else {
+                    for (i64 x = 0; x < w; x++) dst[x] = (double)src[x];
+                }
             }
             float *o = out + c * oc + row * orow;
+            i64 s0 = 0, s1 = w;
+            if (span) {
+                s0 = span[2 * row] > 0 ? span[2 * row] : 0;
+                s1 = span[2 * row + 1] < w ? span[2 * row + 1] : w;
+            }
+            if (s1 <= s0) {
+                for (i64 x = 0; x < w; x++) o[x] = 0.0f;
+                continue;
+            }
+            /* the vertical pass on the columns the horizontal one reads; rows beyond the edges
+             * are zeros, (v + 0) = v as in scipy's padded line */
+            for (i64 d = -r; d <= r; d++) {
+                const i64 y = row + d;
+                rp[d] = y >= 0 && y < h ? ring + (y % nring) * ws : zero;
+            }
+            const i64 v0 = s0 - r > 0 ? s0 - r : 0, v1 = s1 + r < w ? s1 + r : w;
+            for (i64 x = v0; x < v1; x += GB) vblock(rp, x, fw, r, lc);
+            /* the last block overran v1: beyond w that is the zero padding (what an earlier,
+             * wider row left in [v1, w) is never read for a kept output) */
+            for (i64 x = v1; x < v1 + GB; x++) lc[x] = 0.0;
+            for (i64 x = s0; x < s1; x += GB) hblock(lc, x, fw, r, hout);
+            for (i64 x = 0; x < s0; x++) o[x] = 0.0f;
             if (oscale) {
                 const float *s = oscale + row * osr;
-                for (i64 x = 0; x < w; x++) o[x] = (float)acc[x] * s[x];
+                for (i64 x = s0; x < s1; x++) o[x] = hout[x] * s[x];
             } else {
-                for (i64 x = 0; x < w; x++) o[x] = (float)acc[x];
+                memcpy(o + s0, hout + s0, (size_t)(s1 - s0) * sizeof *o);
             }
+            for (i64 x = s1; x < w; x++) o[x] = 0.0f;
         }
     }
 }

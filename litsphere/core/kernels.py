@@ -65,7 +65,8 @@ SIGNATURES = {
     "ls_push_holes": [_P, _I, _I, _I, _I, _I, _I, _P, _P, _P, _I],
     "ls_push_final": [_P, _I, _I, _I, _P, _I, _I, _P, _I, _P, _I, _I, _P, _I, _I, _I,
                       ctypes.c_int, _I, _I, _P],
-    "ls_gaussian": [_P, _I, _I, _I, _I, _I, _P, _I, _P, _I, _P, _I, _I, _P, _I, _I, _I, _P],
+    "ls_gaussian": [_P, _I, _I, _I, _I, _I, _P, _I, _P, _I, _P, _I, _I, _P, _I, _I, _I, _P,
+                    _P],
 }
 
 
