@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from scipy import ndimage
 from test_core_incremental import apply_edit, assert_same, demo_skin, edits, holey_sphere
 
-from litsphere.core import compiled, kernels, parallel, synthetic
+from litsphere.core import blur, compiled, kernels, parallel, synthetic
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.blur import BlurCache, _gaussian, disk_blur_planes, gaussian_planes
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
@@ -215,6 +215,26 @@ def test_gaussian_spans_keep_the_bits_inside_and_zero_outside(built, sigma, shap
         keep = (cols >= spans[:, :1]) & (cols < spans[:, 1:])
         assert np.array_equal(got[:, keep], want[:, keep])
         assert not got[:, ~keep].any()
+
+
+@pytest.mark.parametrize("r", [3, 4, 5, 17, 64, 129, 200])
+def test_disk_extension_equals_pull_push(built, r):
+    """The disk blur's extension (the mask's pyramid cached per R, the holes from row spans) is
+    pull_push_planes on the disk mask bit for bit, channel-first or into an (R, R, C) output,
+    clamped or not, on one thread or two, for any colour (zeros outside the disk or not)."""
+    rng = np.random.default_rng(r)
+    m = blur.disk_region(r).astype(np.float32)
+    for colour in (rng.random((3, r, r), dtype=np.float32) * m,
+                   rng.random((2, r, r), dtype=np.float32) * 1.5 - 0.2):
+        for clip in (False, True):
+            want = pull_push_planes(colour, m, clip=clip)
+            for threads in (1, 2):
+                with parallel.using_threads(threads, always=True):
+                    got = blur._extend(built, colour.copy(), blur._extension(built, r), None, clip)
+                    into = np.empty((r, r, colour.shape[0]), np.float32)
+                    blur._extend(built, colour.copy(), blur._extension(built, r), into, clip)
+                assert np.array_equal(got, want)
+                assert np.array_equal(into, np.moveaxis(want, 0, 2))
 
 
 def test_disk_blur_and_its_cache_are_bit_identical():

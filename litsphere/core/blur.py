@@ -12,6 +12,7 @@ blurred again on a window one more radius wide; the result is bit for bit the fu
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -192,9 +193,63 @@ def disk_blur_planes(
         rows, cols = dirty
         cache.blurred[:, rows, cols] *= inv_den[rows, cols]
         blurred = cache.blurred
+    lib = kernels.get()
+    if cache is None and lib is not None and r > 2:
+        return _extend(lib, blurred, _extension(lib, r), out, clip)
     return pull_push_planes(
         blurred, m, cache=cache.extend if cache else None, dirty=dirty, out=out, clip=clip
     )
+
+
+class _Extension(NamedTuple):
+    """What the outward extension of an (R, R) disk blur depends on besides the colour: the
+    pull-push pyramid of the disk mask, the same for every call with that R (see _extension)."""
+
+    mask: np.ndarray  # (R, R) float32 disk mask: the level-0 weight
+    spans: np.ndarray  # (R, 2) int64: per row the disk's columns (disk_spans)
+    factors: list[np.ndarray]  # per level 1 .. top (h, w) float32: min(w, 1) / w, the clamp
+    weights: list[np.ndarray]  # per level 1 .. top (h, w) float32: the clamped weight
+
+
+@lru_cache(maxsize=4)
+def _extension(lib, r: int) -> _Extension:
+    """The disk mask's pyramid (``fill.PullPushCache.pull`` on the kernels): each level's
+    weight reduced from the clamped one below, its clamp factor min(w, 1) / w computed as
+    ``ls_clamp`` does (float32), and the clamped weight w · factor. Cached, read-only."""
+    m = disk_region(r).astype(np.float32)
+    factors, weights = [], []
+    w = m
+    while w.shape != (1, 1):
+        d = compiled.reduce2(lib, w[None])[0]
+        f = np.minimum(d, np.float32(1.0)) / np.where(d > 0.0, d, np.float32(1.0))
+        w = d * f
+        factors.append(f)
+        weights.append(w)
+    for a in (*factors, *weights):
+        a.setflags(write=False)
+    return _Extension(m, disk_spans(r), factors, weights)
+
+
+def _extend(
+    lib, blurred: np.ndarray, ext: _Extension, out: np.ndarray | None, clip: bool
+) -> np.ndarray:
+    """``fill.pull_push_planes(blurred, ext.mask, out=out, clip=clip)`` bit for bit, on the
+    kernels, for (C, R, R) float32 ``blurred`` (contiguous; overwritten with the result) and the
+    disk's cached pyramid: the pull reduces only the colour (each level times its cached clamp
+    factor), the push is pull_push_planes' (levels top .. 1, all channels at once), then level 0
+    at the texels outside the disk, found from its row spans."""
+    colours = []
+    q = blurred
+    for f in ext.factors:
+        q = compiled.reduce2(lib, q)
+        q *= f
+        colours.append(q)
+    top_w = ext.weights[-1]
+    x = colours[-1] / np.where(top_w > 0.0, top_w, np.float32(1.0))
+    for q, w in zip(reversed(colours[:-1]), reversed(ext.weights[:-1]), strict=True):
+        x = compiled.up2_blend(lib, x, q, w, w.shape)
+    compiled.push_disk(lib, x, ext.spans, ext.mask, blurred)
+    return deliver(blurred, out, clip)
 
 
 def disk_blur(rgb: np.ndarray, sigma: float) -> np.ndarray:

@@ -328,3 +328,25 @@ def gaussian(
     k = parallel.parts(hi - lo, c * (hi - lo) * w, PARALLEL_WORK)
     parallel.run_all([lambda a=a, b=b: run(lo + a, lo + b) for a, b in parallel.bands(hi - lo, k)])
     return out
+
+
+def push_disk(
+    lib: ctypes.CDLL, x: np.ndarray, spans: np.ndarray, w0: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`push_holes` at the texels outside each row's span (``ls_push_disk``), in place:
+    x (C, hc, wc) coarse float32; spans (H, 2) int64 [start, stop) per row; w0 (H, W) float32;
+    out (C, H, W) float32, contiguous. Row bands on threads."""
+    x = _f32(x)
+    w0 = _f32(w0)
+    spans = np.ascontiguousarray(spans, dtype=np.int64)
+    if not (out.dtype == np.float32 and out.flags.c_contiguous and out.shape[1:] == w0.shape):
+        raise ValueError("push_disk: a contiguous (C, H, W) float32 output expected")
+    c, hc, wc = x.shape
+    h, w = w0.shape
+
+    def run(lo: int, hi: int) -> None:
+        lib.ls_push_disk(_p(x), c, hc, wc, w, _p(spans), _p(w0), _p(out), h * w, lo, hi)
+
+    holes = c * (h * w - int(np.minimum(spans[:, 1] - spans[:, 0], w).clip(0).sum()))
+    k = parallel.parts(h, holes, PARALLEL_WORK)
+    parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in parallel.bands(h, k)])

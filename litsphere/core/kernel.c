@@ -673,3 +673,37 @@ void ls_gaussian(const float *img, i64 ch, i64 h, i64 w, i64 sc, i64 sr, const f
         }
     }
 }
+
+/* ls_push_holes for the holes of a disk blur's extension, found from per-row spans instead of
+ * flat indices (no division per hole): in rows [lo, hi) of out (ch, h, w) (plane stride os, row
+ * stride w), every column outside [span[2j], span[2j + 1]) gets out += (1 − w0) · up, up the
+ * bilinear expansion of coarse x (ch, hc, wc) from its four taps, the very operations of
+ * ls_push_holes in its order. */
+void ls_push_disk(const float *x, i64 ch, i64 hc, i64 wc, i64 w, const i64 *span,
+                  const float *w0, float *out, i64 os, i64 lo, i64 hi) {
+    const float q3 = 0.75f, q1 = 0.25f;
+    for (i64 j = lo; j < hi; j++) {
+        const i64 jn = tap_near(j, hc), jo = tap_other(jn, j, hc);
+        i64 s0 = span[2 * j] > 0 ? span[2 * j] : 0, s1 = span[2 * j + 1] < w ? span[2 * j + 1] : w;
+        if (s1 < s0) s1 = s0;
+        const float *wr = w0 + j * w;
+        for (i64 c = 0; c < ch; c++) {
+            const float *xn = x + c * hc * wc + jn * wc, *xo = x + c * hc * wc + jo * wc;
+            float *o = out + c * os + j * w;
+            for (int part = 0; part < 2; part++) {
+                const i64 i0 = part ? s1 : 0, i1 = part ? w : s0;
+                for (i64 i = i0; i < i1; i++) {
+                    const i64 in = tap_near(i, wc), io = tap_other(in, i, wc);
+                    float near = xn[in] * q3;
+                    near += xn[io] * q1;
+                    float oth = xo[in] * q3;
+                    oth += xo[io] * q1;
+                    near *= q3;
+                    oth *= q1;
+                    near += oth;
+                    o[i] = o[i] + (1.0f - wr[i]) * near;
+                }
+            }
+        }
+    }
+}

@@ -67,6 +67,7 @@ SIGNATURES = {
                       ctypes.c_int, _I, _I, _P],
     "ls_gaussian": [_P, _I, _I, _I, _I, _I, _P, _I, _P, _I, _P, _I, _I, _P, _I, _I, _I, _P,
                     _P],
+    "ls_push_disk": [_P, _I, _I, _I, _I, _P, _P, _P, _I, _I, _I],
 }
 
 
