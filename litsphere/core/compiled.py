@@ -316,11 +316,12 @@ def gaussian(
     scale = None if scale is None else _f32(scale)
     if spans is not None:
         spans = np.ascontiguousarray(spans, dtype=np.int64)
-    stride = w + 2 * radius + 64  # the kernel's scratch rows (its 32-lane blocks overrun)
+    stride = w + 2 * radius + 72  # the kernel's scratch rows (its 32-lane blocks overrun)
 
     def run(a: int, b: int) -> None:
         n = (2 * radius + 3) * stride + (w + 32 + 1) // 2 + 2 * radius + 1
-        scratch = np.empty(n, np.float64)
+        scratch = np.empty(n + 8, np.float64)
+        scratch = scratch[(-scratch.ctypes.data % 64) // 8 :]  # 64-byte aligned rows
         lib.ls_gaussian(_p(img), c, h, w, img.strides[0] // 4, img.strides[1] // 4, _p(mult),
                         w, _p(fw), radius, _p(out), h * w, w, _p(scale), w, a, b, _p(spans),
                         _p(scratch))

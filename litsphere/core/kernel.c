@@ -615,7 +615,7 @@ static inline void hblock(const double *l, i64 x, const double *fw, i64 r, float
 void ls_gaussian(const float *img, i64 ch, i64 h, i64 w, i64 sc, i64 sr, const float *mult,
                  i64 mr, const double *fw, i64 r, float *out, i64 oc, i64 orow,
                  const float *oscale, i64 osr, i64 lo, i64 hi, const i64 *span, double *scratch) {
-    const i64 ws = w + 2 * r + 2 * GB;                /* every scratch row's stride */
+    const i64 ws = (w + 2 * r + 2 * GB + 7) & ~(i64)7; /* every scratch row's stride: 64 bytes */
     const i64 nring = 2 * r + 1;
     double *ring = scratch;                           /* input row y (times mult): y % nring */
     double *zero = ring + nring * ws;                 /* a row of zeros: the rows beyond edges */
@@ -656,7 +656,8 @@ void ls_gaussian(const float *img, i64 ch, i64 h, i64 w, i64 sc, i64 sr, const f
                 const i64 y = row + d;
                 rp[d] = y >= 0 && y < h ? ring + (y % nring) * ws : zero;
             }
-            const i64 v0 = s0 - r > 0 ? s0 - r : 0, v1 = s1 + r < w ? s1 + r : w;
+            /* (v0 rounded down to 8 lanes: aligned loads; the extra columns are real values) */
+            const i64 v0 = (s0 - r > 0 ? s0 - r : 0) & ~(i64)7, v1 = s1 + r < w ? s1 + r : w;
             for (i64 x = v0; x < v1; x += GB) vblock(rp, x, fw, r, lc);
             /* the last block overran v1: beyond w that is the zero padding (what an earlier,
              * wider row left in [v1, w) is never read for a kept output) */
