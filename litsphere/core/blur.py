@@ -110,10 +110,13 @@ def _reblur(
     sigma: float,
     weight: np.ndarray | None,
     where: np.ndarray | None = None,
+    spans: np.ndarray | None = None,
 ) -> Box:
     """Update ``cache.blurred`` (G * (img · weight), (C, H, W)) where img (C, H, W) changed since
     ``cache.source`` (only texels where the (H, W) bool ``where`` is set count); returns the
-    updated rectangle (an empty one when nothing changed)."""
+    updated rectangle (an empty one when nothing changed). ``spans``: (H, 2) per row the columns
+    whose result is kept by the caller (``disk_spans``; the kernels compute only those, 0
+    elsewhere)."""
     box = changed_box(img, cache.source, where)
     if box is None:
         return slice(0, 0), slice(0, 0)
@@ -129,7 +132,9 @@ def _reblur(
     if lib is not None:  # img · weight folded in; only the rows kept are computed
         mult = None if weight is None else weight[win]
         rows = (inner[0].start, inner[0].stop)
-        part = compiled.gaussian(lib, src, sigma, radius, mult=mult, rows=rows)
+        if spans is not None:
+            spans = spans[win[0]] - win[1].start
+        part = compiled.gaussian(lib, src, sigma, radius, mult=mult, rows=rows, spans=spans)
     else:
         if weight is not None:
             src = src * weight[win]
@@ -189,7 +194,7 @@ def disk_blur_planes(
         if cache is not None:
             cache.key, cache.source, cache.blurred, cache.last_box = key, img.copy(), blurred, None
     else:
-        dirty = cache.last_box = _reblur(img, cache, sigma, m, inside)
+        dirty = cache.last_box = _reblur(img, cache, sigma, m, inside, disk_spans(r))
         rows, cols = dirty
         cache.blurred[:, rows, cols] *= inv_den[rows, cols]
         blurred = cache.blurred
@@ -237,7 +242,8 @@ def _extend(
     kernels, for (C, R, R) float32 ``blurred`` (contiguous; overwritten with the result) and the
     disk's cached pyramid: the pull reduces only the colour (each level times its cached clamp
     factor), the push is pull_push_planes' (levels top .. 1, all channels at once), then level 0
-    at the texels outside the disk, found from its row spans."""
+    at the texels outside the disk, found from its row spans (into ``out``: the fused
+    ``push_final`` over every texel, which also interleaves and clamps)."""
     colours = []
     q = blurred
     for f in ext.factors:
@@ -248,8 +254,11 @@ def _extend(
     x = colours[-1] / np.where(top_w > 0.0, top_w, np.float32(1.0))
     for q, w in zip(reversed(colours[:-1]), reversed(ext.weights[:-1]), strict=True):
         x = compiled.up2_blend(lib, x, q, w, w.shape)
+    if out is not None:  # every texel, channel-last and clamped in one pass
+        compiled.push_final(lib, x, blurred, ext.mask, None, out, clip)
+        return out
     compiled.push_disk(lib, x, ext.spans, ext.mask, blurred)
-    return deliver(blurred, out, clip)
+    return deliver(blurred, None, clip)
 
 
 def disk_blur(rgb: np.ndarray, sigma: float) -> np.ndarray:
