@@ -12,6 +12,12 @@
 #include <math.h>
 #include <string.h>
 #include <stdint.h>
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#define LS_AVX512 1 /* the raster's bilinear taps eight at a time (bilinear_x8) */
+#else
+#define LS_AVX512 0
+#endif
 
 typedef int64_t i64;
 
@@ -128,6 +134,63 @@ static inline void bilinear_at(const float *restrict px, i64 w, i64 h, int opaqu
     rgba[3] = opaque ? (smp ? 1.0f : 0.0f) : rgba[3];
 }
 
+#if LS_AVX512
+/* bilinear_at for the covered texels cols[0 .. 8⌊m/8⌋) eight at a time with AVX-512 gathers
+ * and scatters, written as row_bilinear writes them: the same operations lane by lane, so the
+ * same bits. Returns how many texels it did (the rest is row_bilinear's). */
+static i64 bilinear_x8(i64 m, const int32_t *restrict cols, const double *restrict pos,
+                       const double *restrict us, const double *restrict vs,
+                       const float *restrict px, i64 w, i64 h, int opaque,
+                       float *restrict out, i64 total, int over) {
+    const i64 plane = w * h, n8 = m - m % 8;
+    const __m512d zero = _mm512_setzero_pd(), half = _mm512_set1_pd(0.5);
+    const __m512d wd = _mm512_set1_pd((double)w), hd = _mm512_set1_pd((double)h);
+    const __m512i wm1 = _mm512_set1_epi64(w - 1), hm1 = _mm512_set1_epi64(h - 1);
+    const __m512i wv = _mm512_set1_epi64(w), one = _mm512_set1_epi64(1);
+    const __m256 fzero = _mm256_setzero_ps(), fone = _mm256_set1_ps(1.0f);
+    for (i64 q = 0; q < n8; q += 8) {
+        const __m256i cc = _mm256_loadu_si256((const __m256i *)(cols + q));
+        const __m512d x = _mm512_i32gather_pd(cc, us, 8), y = _mm512_i32gather_pd(cc, vs, 8);
+        const __m512d pv = _mm512_i32gather_pd(cc, pos, 8);
+        __mmask8 smp = _mm512_cmp_pd_mask(pv, zero, _CMP_NEQ_UQ);
+        smp &= _mm512_cmp_pd_mask(x, zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(x, wd, _CMP_LE_OQ);
+        smp &= _mm512_cmp_pd_mask(y, zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(y, hd, _CMP_LE_OQ);
+        __m512d fx = _mm512_sub_pd(x, half), fy = _mm512_sub_pd(y, half);
+        fx = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(fx, zero, _CMP_GE_OQ) & smp, fx);
+        fy = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(fy, zero, _CMP_GE_OQ) & smp, fy);
+        const __m512i i0 = _mm512_cvttpd_epi64(fx), j0 = _mm512_cvttpd_epi64(fy);
+        const __m256 ax = _mm512_cvtpd_ps(_mm512_sub_pd(fx, _mm512_cvtepi64_pd(i0)));
+        const __m256 ay = _mm512_cvtpd_ps(_mm512_sub_pd(fy, _mm512_cvtepi64_pd(j0)));
+        const __m512i t0 = _mm512_add_epi64(_mm512_mullo_epi64(j0, wv), i0);
+        const __m512i t1 = _mm512_mask_add_epi64(t0, _mm512_cmplt_epi64_mask(i0, wm1), t0, one);
+        const __m512i t2 = _mm512_mask_add_epi64(t0, _mm512_cmplt_epi64_mask(j0, hm1), t0, wv);
+        const __m512i t3 = _mm512_add_epi64(t2, _mm512_sub_epi64(t1, t0));
+        __m256 rgba[4];
+        for (int c = 0; c < 4; c++) {
+            const float *pc = px + c * plane;
+            const __m256 g0 = _mm512_i64gather_ps(t0, pc, 4), g1 = _mm512_i64gather_ps(t1, pc, 4);
+            const __m256 g2 = _mm512_i64gather_ps(t2, pc, 4), g3 = _mm512_i64gather_ps(t3, pc, 4);
+            __m256 top = _mm256_add_ps(g0, _mm256_mul_ps(ax, _mm256_sub_ps(g1, g0)));
+            __m256 bot = _mm256_add_ps(g2, _mm256_mul_ps(ax, _mm256_sub_ps(g3, g2)));
+            bot = _mm256_add_ps(_mm256_mul_ps(_mm256_sub_ps(bot, top), ay), top);
+            rgba[c] = _mm256_maskz_mov_ps(smp, bot);
+        }
+        if (opaque) rgba[3] = _mm256_mask_mov_ps(fzero, smp, fone);
+        if (over) {
+            const __m256 keep = _mm256_sub_ps(fone, rgba[3]);
+            for (int c = 0; c < 4; c++) {
+                float *oc = out + c * total;
+                const __m256 o = _mm256_i32gather_ps(oc, cc, 4);
+                _mm256_i32scatter_ps(oc, cc, _mm256_add_ps(_mm256_mul_ps(o, keep), rgba[c]), 4);
+            }
+        } else {
+            for (int c = 0; c < 4; c++) _mm256_i32scatter_ps(out + c * total, cc, rgba[c], 4);
+        }
+    }
+    return n8;
+}
+#endif
+
 /* Pass 2b-c of ls_raster, bilinear: the covered texels of a box row (mask set, not the
  * antipode) compressed into cols, then per covered texel the sample (vectorized, gathers)
  * written into the layer row or 'over' the grid row (out: 4 planes ``total`` apart). Returns
@@ -142,8 +205,12 @@ static i64 row_bilinear(i64 bw, const uint8_t *restrict mask, const double *rest
         cols[m] = (int32_t)cc;
         m += mask[cc] & (rim[cc] == 0.0);
     }
+    i64 q0 = 0;
+#if LS_AVX512
+    q0 = bilinear_x8(m, cols, pos, us, vs, px, w, h, opaque, out, total, over);
+#endif
     if (over) {
-        for (i64 q = 0; q < m; q++) {
+        for (i64 q = q0; q < m; q++) {
             const int32_t cc = cols[q];
             float rgba[4];
             bilinear_at(px, w, h, opaque, us[cc], vs[cc], pos[cc] != 0.0, rgba);
@@ -157,7 +224,7 @@ static i64 row_bilinear(i64 bw, const uint8_t *restrict mask, const double *rest
             o[3 * total] = v3 + rgba[3];
         }
     } else {
-        for (i64 q = 0; q < m; q++) {
+        for (i64 q = q0; q < m; q++) {
             const int32_t cc = cols[q];
             float rgba[4];
             bilinear_at(px, w, h, opaque, us[cc], vs[cc], pos[cc] != 0.0, rgba);
