@@ -178,21 +178,31 @@ def _rows_ok(a: np.ndarray) -> bool:
     return a.dtype == np.float32 and a.ndim == 3 and (a.shape[2] <= 1 or a.strides[2] == 4)
 
 
-def reduce2(lib: ctypes.CDLL, g: np.ndarray) -> np.ndarray:
-    """fill._reduce2: (C, h, w) float32 -> (C, ceil(h/2), ceil(w/2)) (axes of length 1 kept)."""
+def reduce2(lib: ctypes.CDLL, g: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
+    """fill._reduce2: (C, h, w) float32 -> (C, ceil(h/2), ceil(w/2)) (axes of length 1 kept).
+    extra: another (h, w) plane reduced as channel C of the result (the pull's weight), so the
+    threads share C + 1 planes."""
     if not _rows_ok(g):
         g = _f32(g)
     c, h, w = g.shape
-    out = np.empty((c, (h + 1) // 2 if h > 1 else h, (w + 1) // 2 if w > 1 else w), np.float32)
-    sc, sr = g.strides[0] // 4, g.strides[1] // 4
+    planes = [(g, k) for k in range(c)]
+    if extra is not None:
+        e = extra[None]
+        planes.append((e if _rows_ok(e) else _f32(e), 0))
+    out = np.empty((len(planes), (h + 1) // 2 if h > 1 else h, (w + 1) // 2 if w > 1 else w),
+                   np.float32)
 
     def run(lo: int, hi: int) -> None:
         line = np.empty(max(w, 1), dtype=np.float32)
-        lib.ls_reduce2(_p(g), lo, hi, h, w, sc, sr, _p(out), out.strides[0] // 4,
-                       out.strides[1] // 4, _p(line))
+        for n in range(lo, hi):
+            src, k = planes[n]
+            dst = out[n:]
+            lib.ls_reduce2(_p(src), k, k + 1, h, w, src.strides[0] // 4, src.strides[1] // 4,
+                           _p(dst) - k * dst.strides[0], dst.strides[0] // 4,
+                           dst.strides[1] // 4, _p(line))
 
-    k = parallel.parts(c, g.size, PARALLEL_WORK * 4)
-    parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in parallel.bands(c, k)])
+    k = parallel.parts(len(planes), g.size, PARALLEL_WORK * 4)
+    parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in parallel.bands(len(planes), k)])
     return out
 
 

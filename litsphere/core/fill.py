@@ -209,7 +209,7 @@ def _first_reduction(p0: np.ndarray, w0: np.ndarray) -> np.ndarray:
     c = p0.shape[0]
     lib = kernels.get()
     if lib is not None:
-        return np.concatenate([compiled.reduce2(lib, p0), compiled.reduce2(lib, w0[None])])
+        return compiled.reduce2(lib, p0, extra=w0)  # one array, the threads share the planes
     out = np.empty(_half((c + 1, *w0.shape)), dtype=np.float32)
     k = parallel.parts(c + 1, (c + 1) * w0.size, PARALLEL_PULL)
 
