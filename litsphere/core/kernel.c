@@ -535,6 +535,31 @@ void ls_push_holes(const float *x, i64 c0, i64 c1, i64 hc, i64 wc, i64 wf, i64 n
     }
 }
 
+/* e[f] = a[f >> 1]·0.75 + a[other_tap(f, wc)]·0.25 for f < w (the column half of ls_up2_blend's
+ * expansion), even and odd f apart so the inner loops have no clamp (vectorized). */
+static void expand_columns(const float *restrict a, i64 wc, i64 w, float *restrict e) {
+    const float q3 = 0.75f, q1 = 0.25f;
+    for (i64 f = 0; f < w && f < 2; f++) { /* the first coarse cell: its clamped taps */
+        float v = a[0] * q3;
+        v += a[other_tap(f, wc)] * q1;
+        e[f] = v;
+    }
+    const i64 k1 = (w - 1) / 2 < wc - 1 ? (w - 1) / 2 : wc - 1; /* cells 1 .. k1 - 1 unclamped */
+    for (i64 k = 1; k < k1; k++) {
+        float v = a[k] * q3;
+        v += a[k - 1] * q1;
+        float u = a[k] * q3;
+        u += a[k + 1] * q1;
+        e[2 * k] = v;
+        e[2 * k + 1] = u;
+    }
+    for (i64 f = k1 > 1 ? 2 * k1 : 2; f < w; f++) {
+        float v = a[f >> 1] * q3;
+        v += a[other_tap(f, wc)] * q1;
+        e[f] = v;
+    }
+}
+
 /* One fine row of the last push step for one channel (vectorized): A, B the column-expanded
  * coarse rows above and below (B unused when the rows were not halved, ``rows2`` 0). */
 static void push_row(i64 w, const float *restrict A, const float *restrict B, int rows2,
@@ -593,11 +618,7 @@ void ls_push_final(const float *x, i64 ch, i64 hc, i64 wc, const float *p, i64 p
             const float *a = x + (c * hc + cr) * wc;
             float *e = scratch + (c * nrows + cr - c_lo) * w;
             if (wc != w) {
-                for (i64 f = 0; f < w; f++) {
-                    float v = a[f >> 1] * q3;
-                    v += a[other_tap(f, wc)] * q1;
-                    e[f] = v;
-                }
+                expand_columns(a, wc, w, e);
             } else {
                 for (i64 f = 0; f < w; f++) e[f] = a[f];
             }
