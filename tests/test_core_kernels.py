@@ -219,7 +219,8 @@ def test_gaussian_spans_keep_the_bits_inside_and_zero_outside(built, sigma, shap
 
 @pytest.mark.parametrize("r", [3, 4, 5, 17, 64, 129, 200])
 def test_disk_extension_equals_pull_push(built, r):
-    """The disk blur's extension (the mask's pyramid cached per R, the holes from row spans) is
+    """The disk blur's extension (the mask's pyramid cached per R, each level pushed only where
+    its weight is < 1, found from row spans) is
     pull_push_planes on the disk mask bit for bit, channel-first or into an (R, R, C) output,
     clamped or not, on one thread or two, for any colour (zeros outside the disk or not)."""
     rng = np.random.default_rng(r)

@@ -214,6 +214,7 @@ class _Extension(NamedTuple):
     spans: np.ndarray  # (R, 2) int64: per row the disk's columns (disk_spans)
     factors: list[np.ndarray]  # per level 1 .. top (h, w) float32: min(w, 1) / w, the clamp
     weights: list[np.ndarray]  # per level 1 .. top (h, w) float32: the clamped weight
+    full: list[np.ndarray]  # per level 1 .. top (h, 2) int64: row_spans of weight == 1
 
 
 @lru_cache(maxsize=4)
@@ -230,9 +231,10 @@ def _extension(lib, r: int) -> _Extension:
         w = d * f
         factors.append(f)
         weights.append(w)
-    for a in (*factors, *weights):
+    full = [row_spans(w == 1.0) for w in weights]
+    for a in (*factors, *weights, *full):
         a.setflags(write=False)
-    return _Extension(m, disk_spans(r), factors, weights)
+    return _Extension(m, disk_spans(r), factors, weights, full)
 
 
 def _extend(
@@ -241,9 +243,10 @@ def _extend(
     """``fill.pull_push_planes(blurred, ext.mask, out=out, clip=clip)`` bit for bit, on the
     kernels, for (C, R, R) float32 ``blurred`` (contiguous; overwritten with the result) and the
     disk's cached pyramid: the pull reduces only the colour (each level times its cached clamp
-    factor), the push is pull_push_planes' (levels top .. 1, all channels at once), then level 0
-    at the texels outside the disk, found from its row spans (into ``out``: the fused
-    ``push_final`` over every texel, which also interleaves and clamps)."""
+    factor); the push p + (1 − w)·up(coarser) is computed, in place on each level's colour, only
+    where w < 1, found from each row's span of weight 1 (where w = 1 it is p, bit for bit), down
+    to level 0, the texels outside the disk (into ``out``: the fused ``push_final`` over every
+    texel, which also interleaves and clamps)."""
     colours = []
     q = blurred
     for f in ext.factors:
@@ -252,8 +255,10 @@ def _extend(
         colours.append(q)
     top_w = ext.weights[-1]
     x = colours[-1] / np.where(top_w > 0.0, top_w, np.float32(1.0))
-    for q, w in zip(reversed(colours[:-1]), reversed(ext.weights[:-1]), strict=True):
-        x = compiled.up2_blend(lib, x, q, w, w.shape)
+    for q, w, full in zip(*(reversed(a[:-1]) for a in (colours, ext.weights, ext.full)),
+                          strict=True):
+        compiled.push_disk(lib, x, full, w, q)  # ls_up2_blend's bits where w < 1
+        x = q
     if out is not None:  # every texel, channel-last and clamped in one pass
         compiled.push_final(lib, x, blurred, ext.mask, None, out, clip)
         return out
@@ -284,13 +289,22 @@ def disk_region(r: int) -> np.ndarray:
 def disk_spans(r: int) -> np.ndarray:
     """Per row of the (R, R) disk the columns [start, stop) from its first to its last inside
     texel: (R, 2) int64, cached, read-only (a row with none: an empty span)."""
-    inside = disk_region(r)
-    any_in = inside.any(axis=1)
-    start = np.where(any_in, inside.argmax(axis=1), 0)
-    stop = np.where(any_in, r - inside[:, ::-1].argmax(axis=1), 0)
-    spans = np.stack([start, stop], axis=1).astype(np.int64)
+    spans = row_spans(disk_region(r))
     spans.setflags(write=False)
     return spans
+
+
+def row_spans(full: np.ndarray) -> np.ndarray:
+    """Per row of the (H, W) bool ``full`` the columns [start, stop) of its set texels when they
+    are one run, else an empty span (0, 0): (H, 2) int64."""
+    w = full.shape[1]
+    any_in = full.any(axis=1)
+    start = np.where(any_in, full.argmax(axis=1), 0)
+    stop = np.where(any_in, w - full[:, ::-1].argmax(axis=1), 0)
+    one_run = full.sum(axis=1) == stop - start
+    return np.stack([np.where(one_run, start, 0), np.where(one_run, stop, 0)], axis=1).astype(
+        np.int64
+    )
 
 
 @lru_cache(maxsize=8)

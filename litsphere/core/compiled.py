@@ -344,7 +344,8 @@ def gaussian(
 def push_disk(
     lib: ctypes.CDLL, x: np.ndarray, spans: np.ndarray, w0: np.ndarray, out: np.ndarray
 ) -> None:
-    """:func:`push_holes` at the texels outside each row's span (``ls_push_disk``), in place:
+    """:func:`push_holes` (or :func:`up2_blend`, the same bits) at the texels outside each row's
+    span (``ls_push_disk``), in place:
     x (C, hc, wc) coarse float32; spans (H, 2) int64 [start, stop) per row; w0 (H, W) float32;
     out (C, H, W) float32, contiguous. Row bands on threads."""
     x = _f32(x)
@@ -354,6 +355,8 @@ def push_disk(
         raise ValueError("push_disk: a contiguous (C, H, W) float32 output expected")
     c, hc, wc = x.shape
     h, w = w0.shape
+    if not (h in (2 * hc - 1, 2 * hc) and w in (2 * wc - 1, 2 * wc)):
+        raise ValueError("push_disk: a fine level twice the coarse one expected")
 
     def run(lo: int, hi: int) -> None:
         lib.ls_push_disk(_p(x), c, hc, wc, w, _p(spans), _p(w0), _p(out), h * w, lo, hi)

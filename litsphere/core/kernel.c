@@ -763,11 +763,12 @@ void ls_gaussian(const float *img, i64 ch, i64 h, i64 w, i64 sc, i64 sr, const f
     }
 }
 
-/* ls_push_holes for the holes of a disk blur's extension, found from per-row spans instead of
- * flat indices (no division per hole): in rows [lo, hi) of out (ch, h, w) (plane stride os, row
- * stride w), every column outside [span[2j], span[2j + 1]) gets out += (1 − w0) · up, up the
- * bilinear expansion of coarse x (ch, hc, wc) from its four taps, the very operations of
- * ls_push_holes in its order. */
+/* ls_push_holes for the texels of weight < 1 of a disk blur's extension, at any level, found
+ * from per-row spans instead of flat indices (no division per hole): in rows [lo, hi) of out
+ * (ch, h, w) (plane stride os, row stride w; h = 2hc or 2hc − 1, the same for columns), every
+ * column outside [span[2j], span[2j + 1]) gets out += (1 − w0) · up, up the bilinear expansion
+ * of coarse x (ch, hc, wc) from its four taps, the very operations of ls_push_holes in its
+ * order (and of ls_up2_blend: the same products and sums, commuted). */
 void ls_push_disk(const float *x, i64 ch, i64 hc, i64 wc, i64 w, const i64 *span,
                   const float *w0, float *out, i64 os, i64 lo, i64 hi) {
     const float q3 = 0.75f, q1 = 0.25f;
