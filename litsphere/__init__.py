@@ -11,9 +11,8 @@ __all__ = ["Project", "__version__"]
 
 
 def __getattr__(name: str):
-    # Lazy, so that `import litsphere` stays cheap and never pulls in GL or UI modules.
     if name == "Project":
-        from litsphere.core.project import Project
+        from litsphere.core.project import Project  # lazy: numpy, scipy: +350 ms
 
         return Project
     raise AttributeError(f"module 'litsphere' has no attribute {name!r}")

@@ -224,7 +224,7 @@ def test_missing_image_names_the_image(tmp_path, capsys):
 
 
 def test_bake_memory_refused_before_allocating(tmp_path, capsys, monkeypatch):
-    """An 8192² sphere with pull-push needs ~8.3 GB: on a machine with 4 GB available it is
+    """An 8192² sphere with pull-push needs ~7.4 GB: on a machine with 4 GB available it is
     refused with the estimate, before anything is allocated; small bakes are never refused."""
     data = good()
     data["spheres"]["skin"]["resolution"] = 8192
@@ -232,7 +232,9 @@ def test_bake_memory_refused_before_allocating(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(limits, "available_memory", lambda: 4 * 10**9)
     assert main(["bake", str(path), "-o", str(tmp_path / "o.png")]) == 2
     line = capsys.readouterr().err.strip()
-    assert line.startswith("error:") and "8192²" in line and "8.3 GB" in line and "4.0 GB" in line
+    need = limits.gb(limits.bake_bytes(8192, 1, True, False))
+    assert need == "7.4 GB"
+    assert line.startswith("error:") and "8192²" in line and need in line and "4.0 GB" in line
     assert not (tmp_path / "o.png").exists()
     with pytest.raises(InputError, match="lower the resolution"):
         Project.load(path).bake("skin")
@@ -245,24 +247,29 @@ def test_bake_memory_refused_before_allocating(tmp_path, capsys, monkeypatch):
     limits.check_bake_memory(BakeSettings(resolution=8192, blur=4.0))
 
 
-@pytest.mark.parametrize("knobs", [dict(blur=2.0), dict(fill="none"), dict(supersample=2)],
-                         ids=["fill+blur", "none", "supersample-2"])
-def test_bake_memory_estimate_covers_a_real_bake(knobs):
-    """The estimate bounds the peak that tracemalloc sees for a 1024² bake from above, and
-    within 1.6x (so it refuses little that would fit)."""
+@pytest.mark.parametrize("knobs", [dict(), dict(blur=2.0), dict(fill="none"), dict(supersample=2)],
+                         ids=["fill", "fill+blur", "none", "supersample-2"])
+@pytest.mark.parametrize("mode", ["numpy", "compiled"])
+def test_bake_memory_estimate_covers_a_real_bake(knobs, mode):
+    """The estimate bounds the peak that tracemalloc sees for a 1024² bake from above on both
+    code paths, and within 1.6x on the numpy one, the hungrier (so it refuses little that would
+    fit)."""
     import tracemalloc
 
-    from litsphere.core import synthetic
+    from litsphere.core import kernels, synthetic
     from litsphere.core.bake import bake_sphere
 
     sph, images = synthetic.synthetic_sphere(4, 12, resolution=1024, art_size=64)
     st = BakeSettings(resolution=1024, **knobs)
-    tracemalloc.start()
-    bake_sphere(sph, images, st)
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
+    with kernels.using(mode):
+        tracemalloc.start()
+        bake_sphere(sph, images, st)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
     estimate = limits.bake_bytes(1024, st.supersample, st.fill != "none", st.blur > 0)
-    assert peak <= estimate <= 1.6 * peak, (peak, estimate)
+    assert peak <= estimate, (peak, estimate)
+    if mode == "numpy":
+        assert estimate <= 1.6 * peak, (peak, estimate)
 
 
 def test_duplicate_keys_warn_naming_key_and_file(tmp_path):

@@ -25,7 +25,7 @@ import warnings
 
 import numpy as np
 
-from litsphere.core import parallel, synthetic
+from litsphere.core import heap, parallel, synthetic
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.incremental import IncrementalBaker
 
@@ -351,6 +351,7 @@ def main(argv: list[str] | None = None) -> int:
         "--drag", action="store_true", help="only the editor-drag table (one vertex, blur 2)"
     )
     args = ap.parse_args(argv)
+    heap.keep_freed_memory()  # as the litsphere command does
     warnings.simplefilter("ignore")
     import os
 

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from bench_bake import drag_step  # tools/ is on the path of a script run from it
 
-from litsphere.core import kernels, parallel, synthetic
+from litsphere.core import heap, kernels, parallel, synthetic
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.blur import disk_blur_planes
 from litsphere.core.incremental import IncrementalBaker
@@ -170,6 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--before", metavar="EXE", help="with --cli: another `litsphere` to compare")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
+    heap.keep_freed_memory()  # as the litsphere command does
     if kernels.ensure() is None:
         print(f"error: the kernels cannot be built here: {kernels.status()}", file=sys.stderr)
         return 2

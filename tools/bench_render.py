@@ -181,6 +181,16 @@ def bench_reshade(ctx, size, frames) -> None:
     r = SceneRenderer(ctx)
     r.set_meshes([bunny])
     r.assign(None, "*", "s")
+
+    def timed(out: list[float], k: int, *args, **kwargs) -> None:
+        """One r.render between ctx.finish() calls; its wall time kept after two warm-up frames."""
+        ctx.finish()
+        t = time.perf_counter()
+        r.render(*args, **kwargs)
+        ctx.finish()
+        if k >= 2:
+            out.append(time.perf_counter() - t)
+
     rows = []
     for msaa in (1, 4):
         for lookup in ("plain", "perspective"):
@@ -189,31 +199,17 @@ def bench_reshade(ctx, size, frames) -> None:
             half = (size[0] // 2, size[1] // 2)
             for k in range(frames + 2):
                 r.set_sphere("s", a if k % 2 else b)
-                ctx.finish()
-                t = time.perf_counter()
-                r.render(cam, half, lookup, 1)  # the editor's drag before: half size, no MSAA
-                ctx.finish()
-                if k >= 2:
-                    times["half"].append(time.perf_counter() - t)
+                # the editor's drag before: half size, no MSAA
+                timed(times["half"], k, cam, half, lookup, 1)
                 for mode in ("full", "reshade"):
                     r.set_sphere("s", a if k % 2 else b)
                     reuse = mode == "reshade"
                     if reuse and k == 0:
                         r.render(cam, size, lookup, msaa, reuse_geometry=True)  # a new key: draws
-                    ctx.finish()
-                    t = time.perf_counter()
-                    r.render(cam, size, lookup, msaa, reuse_geometry=reuse)
-                    ctx.finish()
-                    if k >= 2:
-                        times[mode].append(time.perf_counter() - t)
+                    timed(times[mode], k, cam, size, lookup, msaa, reuse_geometry=reuse)
                     assert not reuse or r.last_plan.passes == ("reshade",)
                 cam.yaw += 1e-3  # a new camera: the lookup buffer is redrawn (geometry + re-shade)
-                ctx.finish()
-                t = time.perf_counter()
-                r.render(cam, size, lookup, msaa, reuse_geometry=True)
-                ctx.finish()
-                if k >= 2:
-                    times["first"].append(time.perf_counter() - t)
+                timed(times["first"], k, cam, size, lookup, msaa, reuse_geometry=True)
             med = {m: 1000 * statistics.median(v) for m, v in times.items()}
             best = {m: 1000 * min(v) for m, v in times.items()}
             rows.append([str(msaa), lookup, f"{med['full']:.2f}", f"{med['reshade']:.2f}",

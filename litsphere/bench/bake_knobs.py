@@ -14,6 +14,7 @@ from litsphere.bench.report import Row
 from litsphere.core import kernels, parallel
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.blur import angular_blur, disk_blur
+from litsphere.render.gpu_bake import baker_for, gpu_bake
 
 
 @dataclass(frozen=True)
@@ -162,8 +163,6 @@ def blur_rows(inp: Inputs) -> Iterator[Row]:
 
 def gpu_rows(inp: Inputs, ctx) -> Iterator[Row]:
     """The numpy bake against the GPU bake: error of each, agreement, speed ratio."""
-    from litsphere.render.gpu_bake import baker_for, gpu_bake
-
     def from_scratch(st: BakeSettings):
         baker_for(ctx).clear_cache()  # the numpy bake_sphere prepares every triangle too
         return gpu_bake(case.sphere, case.images, st, ctx=ctx)

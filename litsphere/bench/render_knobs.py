@@ -14,6 +14,9 @@ import numpy as np
 from litsphere.bench.metrics import image_error, interleaved_ms
 from litsphere.bench.report import Row
 from litsphere.core.colour import linear_to_srgb, srgb8_to_linear
+from litsphere.render.camera import OrbitCamera
+from litsphere.render.meshes import build_mesh
+from litsphere.render.renderer import SceneRenderer
 
 #: Background of the bench renders: a colour no lit sphere here produces, to find the object.
 BACKGROUND = (1.0, 0.0, 1.0)
@@ -22,8 +25,6 @@ BACKGROUND = (1.0, 0.0, 1.0)
 def sphere_mesh(subdivisions: int = 5):
     """A unit icosphere as a litsphere Mesh (about 20k faces at 5 subdivisions)."""
     import trimesh
-
-    from litsphere.render.meshes import build_mesh
 
     ico = trimesh.creation.icosphere(subdivisions=subdivisions)
     return build_mesh([("sphere", np.asarray(ico.vertices), np.asarray(ico.faces), None)])
@@ -82,9 +83,6 @@ def _reference(renderer, cam, size: int, ss: int, lookup: str):
 
 
 def _scene_rows(ctx, rgb_map, mesh, group: str, size: int, ss: int, variants, repeats: int) -> Iterator[Row]:
-    from litsphere.render.camera import OrbitCamera
-    from litsphere.render.renderer import SceneRenderer
-
     renderer = SceneRenderer(ctx)
     try:
         renderer.set_meshes([mesh])

@@ -6,6 +6,7 @@ is what docs/bench.md and the README table come from (``tools/bench_readme.py``)
 
 from __future__ import annotations
 
+import os
 import platform
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,8 +16,12 @@ import numpy as np
 from litsphere.bench import bake_knobs, capture, render_knobs
 from litsphere.bench.report import Row, markdown, plot, relate, write_csv
 from litsphere.core.atomic import atomic_write_bytes
+from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.demo import bunny_path
+from litsphere.errors import LitsphereError
 from litsphere.progress import Steps
+from litsphere.render.context import create_headless_context
+from litsphere.render.meshes import load_mesh
 
 
 @dataclass
@@ -48,8 +53,6 @@ class BenchResult:
 
 
 def _machine(ctx) -> str:
-    import os
-
     cpu = f"{os.cpu_count()} CPU cores, {platform.machine()}"
     if ctx is None:
         return cpu + ", no OpenGL"
@@ -57,8 +60,6 @@ def _machine(ctx) -> str:
 
 
 def _mesh_list(quick: bool):
-    from litsphere.render.meshes import load_mesh
-
     meshes = [("sphere", render_knobs.sphere_mesh(4 if quick else 5))]
     meshes.append(("bunny", load_mesh(bunny_path())))
     return meshes
@@ -71,9 +72,6 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
     ctx = None
     notes = []
     if use_gl:
-        from litsphere.errors import LitsphereError
-        from litsphere.render.context import create_headless_context
-
         try:
             ctx = create_headless_context()
         except LitsphereError as exc:
@@ -100,8 +98,6 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
     if ctx is not None:
         with bar.step("GPU bake"):
             rows.extend(bake_knobs.gpu_rows(inp, ctx))
-        from litsphere.core.bake import BakeSettings, bake_sphere
-
         with bar.step("render"):
             rgb = bake_sphere(inp.case.sphere, inp.case.images,
                               BakeSettings(resolution=cfg.resolution)).rgb

@@ -2,6 +2,11 @@
 
 Each subcommand lives in its own module with ``add_parser(subparsers)`` and ``run(args) -> int``.
 Exit status: 0 success, 2 bad input (``InputError``), 1 internal error.
+
+Every command builds the whole parser, so it imports every subcommand's module: what those import
+at their top, every command pays for. They import at the top only what the parser loads anyway;
+the rest is imported in ``run`` with a ``# lazy:`` comment giving what it would add to every
+command (measured by ``tools/bench_startup.py --lazy``).
 """
 
 from __future__ import annotations

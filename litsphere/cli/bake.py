@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
+
+import numpy as np
 
 from litsphere.core.atomic import ensure_folder, is_folder
 from litsphere.core.filenames import output_paths, safe_stem
-from litsphere.errors import InputError
+from litsphere.core.images import save_png
+from litsphere.errors import DegenerateWarning, InputError
 from litsphere.progress import Steps
+from litsphere.render import context
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -86,18 +91,17 @@ def choose_bake(predicted_ms: float):
     remembered (or, for a long bake, a new) trial chose it, else the CPU bake on the compiled
     kernels when they are built (or building pays), else numpy. A one-shot bake of a small
     project pays for none of this: it loads a built library (about 1 ms) and reads one file."""
-    from litsphere.core import kernels
-    from litsphere.core.bake import bake_sphere
-    from litsphere.render import bake_choice
+    from litsphere.core import kernels  # lazy: +4 ms to every command
+    from litsphere.core.bake import bake_sphere  # lazy: scipy, +200 ms to every command
+    from litsphere.render import bake_choice  # lazy: scipy, +200 ms to every command
 
     if kernels.get() is None and predicted_ms > BUILD_PAYS_MS:
         kernels.ensure()
     if bake_choice.any_gpu_wins() or predicted_ms > TRIAL_PAYS_MS:
         try:
-            from litsphere.render.context import create_headless_context
-            from litsphere.render.gpu_bake import gpu_bake
+            from litsphere.render.gpu_bake import gpu_bake  # lazy: scipy, +200 ms to every command
 
-            ctx = create_headless_context()
+            ctx = context.create_headless_context()
             choice = bake_choice.choose(
                 bake_choice.renderer_of(ctx), lambda: bake_choice.run_trial(ctx)
             )
@@ -146,15 +150,9 @@ def _say_renamed(project_path: Path, name: str, target: Path, chosen: bool) -> N
 
 
 def run(args: argparse.Namespace) -> int:
-    import warnings
-
-    import numpy as np
-
-    from litsphere.core import blender
-    from litsphere.core.bake import MAX_SUBSAMPLE_GRID, BakeSettings
-    from litsphere.core.images import save_png
-    from litsphere.core.project import Project
-    from litsphere.errors import DegenerateWarning
+    from litsphere.core import blender  # lazy: +1.5 ms to every command
+    from litsphere.core.bake import MAX_SUBSAMPLE_GRID, BakeSettings  # lazy: scipy: +200 ms
+    from litsphere.core.project import Project  # lazy: scipy, +200 ms to every command
 
     if not 1 <= args.supersample <= 16:
         raise InputError(f"--supersample must be from 1 to 16, got {args.supersample}")
@@ -213,7 +211,7 @@ def run(args: argparse.Namespace) -> int:
             rgb = rgb / np.where(alpha > 0, alpha, 1.0)[..., None]
         save_png(targets[n], rgb, bits=args.bits, alpha=alpha)
         if args.split:
-            from litsphere.core.detail import save_split, split_sphere
+            from litsphere.core.detail import save_split, split_sphere  # lazy: +10 ms to all
 
             written = save_split(targets[n], split_sphere(result.rgb))
             if not args.quiet:

@@ -33,8 +33,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from litsphere.bench.report import PLOT_HINT, can_plot
-    from litsphere.bench.runner import run_bench
+    from litsphere.bench.report import PLOT_HINT, can_plot  # lazy: +3 ms to every command
+    from litsphere.bench.runner import run_bench  # lazy: scipy, renderer: +250 ms to every command
 
     out: Path = args.output
     if out.exists() and not out.is_dir():

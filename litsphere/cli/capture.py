@@ -22,7 +22,9 @@ from litsphere.core.circle_density import (
     RINGS_RANGE,
     SECTORS_RANGE,
 )
+from litsphere.core.images import load_image
 from litsphere.errors import InputError
+from litsphere.progress import Steps
 
 #: A sphere name becomes part of the PNG name ``litsphere bake`` writes: keep it a plain word.
 NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
@@ -128,12 +130,15 @@ def _check_args(args: argparse.Namespace, output: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    # Lazy: every `litsphere` command builds this parser; numpy and scipy would double start-up.
-    from litsphere.core.circle import Circle, circle_sphere, find_circle, matcap_circle
-    from litsphere.core.circle_fit import NoCircle
-    from litsphere.core.images import load_image
-    from litsphere.core.project import ImageRef, Project
-    from litsphere.progress import Steps
+    from litsphere.core.circle import (  # lazy: scipy, +200 ms to every command
+        Circle,
+        circle_sphere,
+        find_circle,
+        matcap_circle,
+    )
+    from litsphere.core.circle_fit import NoCircle  # lazy: scipy, +200 ms to every command
+    from litsphere.core.model import ImageRef  # lazy: +10 ms to every command
+    from litsphere.core.project import Project  # lazy: scipy, +200 ms to every command
 
     image_path = Path(args.image)
     output = Path(args.output)

@@ -7,6 +7,8 @@ import os
 import sys
 from pathlib import Path
 
+from litsphere.core.atomic import ensure_folder
+from litsphere.core.images import image_format
 from litsphere.demo import demo_path
 from litsphere.errors import InputError
 
@@ -58,7 +60,7 @@ def has_display() -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    from litsphere.core.project import Project
+    from litsphere.core.project import Project  # lazy: scipy, +200 ms to every command
 
     size = _size(args.size)
     if args.frames < 1:
@@ -71,15 +73,12 @@ def run(args: argparse.Namespace) -> int:
         have = ", ".join(project.spheres) or "none"
         raise InputError(f"--sphere: no lit sphere named {args.sphere!r} (the project has: {have})")
     if args.screenshot:  # a bad name or folder fails now, not after the frames
-        from litsphere.core.atomic import ensure_folder
-        from litsphere.core.images import image_format
-
         image_format(args.screenshot)
         ensure_folder(Path(args.screenshot).parent)
     if not has_display():
         print(NO_DISPLAY, file=sys.stderr)
         return 2
-    from litsphere.editor.run import run_editor
+    from litsphere.editor.run import run_editor  # lazy: imgui-bundle: +400 ms to every command
 
     try:
         return run_editor(project, screenshot=Path(args.screenshot) if args.screenshot else None,

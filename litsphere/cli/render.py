@@ -11,11 +11,12 @@ from pathlib import Path
 import numpy as np
 
 from litsphere.core.atomic import atomic_write_bytes
-from litsphere.core.images import save_pixels
+from litsphere.core.images import load_sphere_png, save_pixels
 from litsphere.core.options import LOOKUPS
 from litsphere.core.stick import StickView, read_stick
 from litsphere.errors import InputError, require_file
 from litsphere.progress import Steps
+from litsphere.render import context
 
 DEFAULT_SIZE = (1024, 1024)
 DEFAULT_BACKGROUND = "48,48,54"
@@ -143,20 +144,18 @@ def parse_parts(items: list[str]) -> list[tuple[str, str]]:
 
 def load_sphere(path: str | Path) -> np.ndarray:
     """A MatCap PNG as ``(R, R, 3) float32`` linear (via the core)."""
-    from litsphere.core.images import load_sphere_png
-
     return load_sphere_png(path)
 
 
 # -- scene set-up ----------------------------------------------------------------------------------
 def build_scene(args: argparse.Namespace, renderer) -> None:
     """Load meshes and spheres into ``renderer`` from a project or from MESH + --sphere/--part."""
-    from litsphere.render.meshes import load_mesh
+    from litsphere.render.meshes import load_mesh  # lazy: +10 ms to every command
 
     src = Path(args.input)
     parts = parse_parts(args.part)
     if src.suffix.lower() in PROJECT_SUFFIXES:
-        from litsphere.core.project import Project
+        from litsphere.core.project import Project  # lazy: scipy, +200 ms to every command
 
         project = Project.load(src)
         if not project.meshes:
@@ -229,9 +228,8 @@ def save_animation(path: Path, frames: list[np.ndarray], frame_ms: int) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from litsphere.render.camera import OrbitCamera
-    from litsphere.render.context import create_headless_context
-    from litsphere.render.renderer import SceneRenderer
+    from litsphere.render.camera import OrbitCamera  # lazy: +2 ms to every command
+    from litsphere.render.renderer import SceneRenderer  # lazy: +35 ms to every command
 
     size = parse_size(args.size)
     background = parse_colour(args.background)
@@ -244,7 +242,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("output must be .png (or .gif / .png with --turntable)", out)
     require_file(args.input, "a mesh or project file", "no such file")
 
-    ctx = create_headless_context()
+    ctx = context.create_headless_context()
     renderer = SceneRenderer(ctx)
     import warnings
 

@@ -217,6 +217,12 @@ def srgb_view(image: SourceImage) -> SourceImage:
     return view
 
 
+def colour_view(image: SourceImage, colour: str) -> SourceImage:
+    """The image a bake samples under the ``colour`` knob: ``image`` itself ("linear") or its
+    kept sRGB-encoded view ("srgb", :func:`srgb_view`)."""
+    return srgb_view(image) if colour == "srgb" else image
+
+
 class Usable(NamedTuple):
     """A spherical triangle that can be baked: its index in the sphere's list, it, its planar."""
 
@@ -325,8 +331,7 @@ def bake_layers(
 def source_for(images: Mapping[str, SourceImage], key: str, settings: BakeSettings) -> SourceImage:
     """The source a bake samples for image ``key``: the image, or its sRGB view for the "srgb"
     colour knob."""
-    image = images[key]
-    return srgb_view(image) if settings.colour == "srgb" else image
+    return colour_view(images[key], settings.colour)
 
 
 def with_seams(sphere: Sphere, rgb: np.ndarray, skipped: Sequence[int]) -> np.ndarray:

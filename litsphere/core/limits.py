@@ -28,13 +28,15 @@ MAX_PROJECT_BYTES = 256 * 1024 * 1024
 MAX_NESTING = 64
 
 #: Peak bytes of a bake per texel of the R² output, measured with tracemalloc (which counts
-#: zeroed pages not yet touched, so it bounds the resident size) at 1024² and 2048²: the layers,
-#: composite and result (90 B with fill "none"), plus the pull-push pyramid (+25 B), plus the
-#: blur's planes (+50 B); each rounded up by about 10%. A supersampled bake adds its (R k)²
-#: grid of sub-samples (86 B per sub-sample at 1024², k = 2, all in).
+#: zeroed pages not yet touched, so it bounds the resident size) at 1024² and 2048² on the numpy
+#: path, the hungrier one: the layers, composite and result (90 B with fill "none"), plus the
+#: pull-push pyramid, plus the blur's planes (99 B in all with fill and blur since the one-shot
+#: bake keeps no caches); each rounded up by about 10%. A supersampled bake adds its (R k)²
+#: grid of sub-samples (86 B per sub-sample at 1024², k = 2, all in). The compiled path, which
+#: keeps no layers, peaks at 32-80 B per texel, under every estimate (tests/test_trust_project.py).
 BAKE_BYTES_BASE = 96
-BAKE_BYTES_FILL = 28
-BAKE_BYTES_BLUR = 56
+BAKE_BYTES_FILL = 14
+BAKE_BYTES_BLUR = 14
 BAKE_BYTES_PER_SUBSAMPLE = 72
 #: Estimates below this are never refused (nor is memory looked up for them).
 BAKE_BYTES_ALWAYS_OK = 512 * 1024 * 1024

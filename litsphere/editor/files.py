@@ -9,17 +9,24 @@ from pathlib import Path
 
 from litsphere.core.atomic import ensure_folder
 from litsphere.core.filenames import output_paths
-from litsphere.core.images import save_pixels
+from litsphere.core.images import load_image as core_load
+from litsphere.core.images import save_pixels, save_png
+from litsphere.core.matcap import import_matcap as core_import
+from litsphere.core.model import ImageRef, MeshRef
 from litsphere.core.options import DEFAULT_FILL, DEFAULT_RESOLUTION
+from litsphere.core.project import Project
 from litsphere.demo import demo_path
 from litsphere.editor import captures, userdirs
 from litsphere.editor.dialogs import ConfirmDialog, PathDialog
 from litsphere.errors import LitsphereError
+from litsphere.render.meshes import load_mesh as render_load
 
 PROJECT_EXT = (".json",)
 IMAGE_EXT = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr")
 MESH_EXT = (".obj", ".ply", ".stl", ".off", ".gltf", ".glb")
 AUTOSAVE_SECONDS = 20.0
+#: What a file action reports to the user (a message, the project intact) instead of raising.
+FILE_ERRORS = (LitsphereError, OSError, ValueError)
 SWATCHES = {
     "Gradient (light to dark)": {"swatch": "gradient", "colors": [[1.0, 0.95, 0.85], [0.15, 0.1, 0.2]],
                                  "size": [256, 256]},
@@ -31,19 +38,13 @@ SWATCHES = {
 }
 
 
-def _project_mod():
-    from litsphere.core import project
-
-    return project
-
-
 def empty_project():
     """A new project: one empty lit sphere, no images, no meshes."""
     data = {"litsphere": 1, "images": {},
             "spheres": {"sphere": {"resolution": DEFAULT_RESOLUTION, "blur": 0.0, "fill": DEFAULT_FILL,
                                    "planar": [], "spherical": []}},
             "meshes": []}
-    return _project_mod().Project.from_dict(data, Path.cwd())
+    return Project.from_dict(data, Path.cwd())
 
 
 def native_dialogs() -> bool:
@@ -113,8 +114,8 @@ def _set(app, project, message: str) -> None:
 def open_path(app, path: Path) -> bool:
     """Open the project at ``path``; on failure the current project stays as it was."""
     try:
-        project = _project_mod().Project.load(path)
-    except (LitsphereError, OSError, ValueError) as exc:
+        project = Project.load(path)
+    except FILE_ERRORS as exc:
         app.fail(f"Could not open the project: {exc}")
         return False
     _set(app, project, f"Opened {path}")
@@ -141,14 +142,13 @@ def save(app, path: Path | None = None) -> bool:
     old_base = state.project.base_dir
     try:
         state.project.save(target)
-    except (LitsphereError, OSError, ValueError) as exc:  # the project and its undo stay as they are
+    except FILE_ERRORS as exc:  # the project and its undo stay as they are
         app.fail(f"Could not save {target}: {problem(exc, target)}")
         return False
     state.project.path = Path(target)
     new_base = state.project.base_dir
     if new_base != old_base:  # relative paths in the undo snapshots now start elsewhere
-        project_cls = _project_mod().Project
-        state.history.rebase(lambda d: project_cls.from_dict(d, old_base).to_dict(new_base))
+        state.history.rebase(lambda d: Project.from_dict(d, old_base).to_dict(new_base))
     state.history.current = state.project.to_dict()
     state.mark_saved()
     app.recent = userdirs.add_recent(Path(target))
@@ -176,16 +176,14 @@ def _with_ext(path: Path, ext: str) -> Path:
 # ---------------------------------------------------------------------- images, meshes
 def load_image(app, path: Path) -> str | None:
     """Add the image at ``path`` to the project and show it; a bad file is reported, not added."""
-    from litsphere.core.images import load_image as core_load
-
     state = app.state
     try:
         image = core_load(path)
-    except (LitsphereError, OSError, ValueError) as exc:
+    except FILE_ERRORS as exc:
         app.fail(f"Could not load image: {exc}")
         return None
     name = _unique(Path(path).stem or "image", state.project.images)
-    state.project.images[name] = _project_mod().ImageRef(path=Path(path).resolve())
+    state.project.images[name] = ImageRef(path=Path(path).resolve())
     app.images_cache_put(name, image)
     state.image_name = name
     state.commit(f"Load image {name}")
@@ -196,13 +194,11 @@ def load_image(app, path: Path) -> str | None:
 def import_matcap(app, path: Path) -> str | None:
     """Open the MatCap at ``path`` as a source image and a new lit sphere at its size, with the
     circle capture inscribed in it already fitted: one undo step. Returns the sphere's name."""
-    from litsphere.core.matcap import import_matcap as core_import
-
     state = app.state
     key = _unique(Path(path).stem or "matcap", state.project.images)
     try:
         imp = core_import(path, key=key)
-    except (LitsphereError, OSError, ValueError) as exc:
+    except FILE_ERRORS as exc:
         app.fail(f"Could not import the MatCap: {exc}")
         return None
     app.images_cache_put(key, imp.source)
@@ -217,7 +213,7 @@ def add_swatch(app, label: str) -> str:
     state = app.state
     spec = dict(SWATCHES[label])
     name = _unique(spec["swatch"], state.project.images)
-    state.project.images[name] = _project_mod().ImageRef(path=None, swatch=spec)
+    state.project.images[name] = ImageRef(path=None, swatch=spec)
     state.image_name = name
     state.commit(f"Add swatch {name}")
     return name
@@ -225,19 +221,17 @@ def add_swatch(app, label: str) -> str:
 
 def load_mesh(app, path: Path) -> bool:
     """Add the mesh at ``path``, all its parts wearing the edited lit sphere."""
-    from litsphere.render.meshes import load_mesh as render_load
-
     state = app.state
     path = Path(path).resolve()
     try:
         mesh = render_load(path)
-    except (LitsphereError, OSError, ValueError) as exc:
+    except FILE_ERRORS as exc:
         app.fail(f"Could not load mesh: {exc}")
         return False
     if app.gpu is not None:
         app.gpu.meshes[path] = mesh
         app.gpu.mesh_errors.pop(path, None)
-    state.project.meshes.append(_project_mod().MeshRef(path=path, parts={"*": state.sphere_name}))
+    state.project.meshes.append(MeshRef(path=path, parts={"*": state.sphere_name}))
     state.commit(f"Load mesh {path.name}")
     state.info(f"Loaded mesh {path} ({mesh.face_count} faces, parts: {', '.join(mesh.part_names())})")
     return True
@@ -258,21 +252,13 @@ def _unique(base: str, taken) -> str:
 
 # ---------------------------------------------------------------------- exports
 def export_sphere(app, path: Path, name: str | None = None) -> bool:
-    from litsphere.core.images import save_png
-
     name = name or app.state.sphere_name
     rgb = app.baking.exact_rgb(app.state, app.images, name)  # not a drag's preview
     if rgb is None:
         app.fail(f"Lit sphere {name!r} is not baked")
         return False
     path = _png(path)
-    try:
-        save_png(path, rgb)
-    except (LitsphereError, OSError, ValueError) as exc:
-        app.fail(f"Could not write {path}: {problem(exc, path)}")
-        return False
-    app.state.info(f"Exported lit sphere {name!r} to {path}")
-    return True
+    return _written(app, path, lambda: save_png(path, rgb), f"Exported lit sphere {name!r} to {path}")
 
 
 def export_all(app, folder: Path) -> int:
@@ -297,16 +283,26 @@ def export_render(app, path: Path, size: tuple[int, int] = (1200, 900)) -> bool:
     for name in app.state.project.spheres:  # the exact spheres, not a drag's preview
         app.baking.exact_rgb(app.state, app.images, name)
     app.guard(app._sync_scene)  # uploads them
-    try:
+
+    def write() -> None:
         app.render_preview(*size)
         pixels = app.gpu.renderer.read()
         app.gpu.ctx.screen.use()
         ensure_folder(path.parent)
         save_pixels(path, pixels)
-    except (LitsphereError, OSError, ValueError) as exc:
+
+    return _written(app, path, write, f"Exported render to {path}")
+
+
+def _written(app, path: Path, write, done: str) -> bool:
+    """Run ``write()``, which writes ``path``: True and ``done`` in the status bar, or False and
+    "Could not write <path>: <what went wrong>" (the project stays as it was)."""
+    try:
+        write()
+    except FILE_ERRORS as exc:
         app.fail(f"Could not write {path}: {problem(exc, path)}")
         return False
-    app.state.info(f"Exported render to {path}")
+    app.state.info(done)
     return True
 
 
@@ -368,10 +364,10 @@ def offer_recovery(app) -> None:
 
     def recover():
         try:
-            project = _project_mod().Project.from_dict(
+            project = Project.from_dict(
                 data["project"], Path(data.get("base_dir") or Path.cwd()),
                 source=userdirs.recovery_path())
-        except (LitsphereError, OSError, ValueError) as exc:
+        except FILE_ERRORS as exc:
             app.fail(f"The recovery file is damaged: {exc}")
             return
         project.path = Path(data["project_path"]) if data.get("project_path") else None

@@ -18,6 +18,7 @@ import numpy as np
 from litsphere.core.colour import linear_to_srgb8_fast
 from litsphere.errors import LitsphereError
 from litsphere.render.meshes import load_mesh
+from litsphere.render.renderer import SceneRenderer
 
 #: Mesh files larger than this (bytes) load on a background thread, the editor drawing on and
 #: saying so; smaller ones (the demo's figure: 0.7 MB) load at once. The bundled 2.6 MB
@@ -64,8 +65,6 @@ class Gpu:
     @property
     def renderer(self):
         if self._renderer is None:
-            from litsphere.render.renderer import SceneRenderer
-
             self._renderer = SceneRenderer(self.ctx)
         return self._renderer
 

@@ -5,6 +5,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+from litsphere.core.images import load_image
+from litsphere.core.swatches import make_swatch
+
 
 class ImageCache:
     """Name -> SourceImage for a project; a new dict whenever the set of images changes.
@@ -39,9 +42,6 @@ class ImageCache:
         self.images, self.key = images, self._key(project)
 
     def _load(self, project, on_error: Callable[[str], None]) -> dict:
-        from litsphere.core.images import load_image
-        from litsphere.core.swatches import make_swatch
-
         new = {}
         for name, ref in project.images.items():
             have = self.images.get(name)

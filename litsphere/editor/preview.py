@@ -8,6 +8,7 @@ from imgui_bundle import imgui
 from litsphere.core.options import LOOKUPS
 from litsphere.editor import draw
 from litsphere.editor.shapes import SHAPES
+from litsphere.render.camera import OrbitCamera
 
 TITLE = "Preview"
 CANVAS = "preview_canvas"
@@ -15,8 +16,6 @@ CANVAS = "preview_canvas"
 
 def camera(app):
     """The OrbitCamera of the preview, fitted to the loaded meshes (conventions §2)."""
-    from litsphere.render.camera import OrbitCamera
-
     v = app.state.view
     cam = OrbitCamera(yaw=v.yaw, pitch=v.pitch, fov=30.0, ortho=v.ortho,
                       distance_scale=v.distance_scale, pan=v.pan)

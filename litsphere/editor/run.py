@@ -8,6 +8,8 @@ from imgui_bundle import hello_imgui, immapp
 
 from litsphere.core.atomic import ensure_folder
 from litsphere.core.images import save_pixels
+from litsphere.editor import files, userdirs
+from litsphere.editor.app import App
 
 
 def write_screenshot(path: Path, pixels) -> None:
@@ -21,9 +23,6 @@ def run_editor(project=None, *, screenshot: Path | None = None, frames: int = 10
                size: tuple[int, int] = (1440, 900), sphere: str | None = None,
                select: int | None = None, walkthrough: bool = False) -> int:
     """Run the editor on ``project`` (None: a new empty one). Returns the exit status."""
-    from litsphere.editor import files
-    from litsphere.editor.app import App
-
     if project is None:
         project = files.empty_project()
     scripted = screenshot is not None
@@ -46,8 +45,6 @@ def run_editor(project=None, *, screenshot: Path | None = None, frames: int = 10
         write_screenshot(Path(screenshot), pixels)
         print(f"wrote {screenshot} ({pixels.shape[1]}x{pixels.shape[0]})")
     else:
-        from litsphere.editor import userdirs
-
         if not app.state.dirty:
             userdirs.clear_recovery()
     return 0

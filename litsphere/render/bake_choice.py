@@ -20,6 +20,7 @@ from pathlib import Path
 
 from litsphere.core import kernels
 from litsphere.core.atomic import atomic_write_bytes, ensure_folder
+from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.errors import InputError
 
 FILE = "bake-choice.json"
@@ -119,9 +120,8 @@ def _best_ms(fn: Callable[[], object], repeats: int) -> float:
 def run_trial(ctx, repeats: int = TRIAL_REPEATS) -> tuple[float, float]:
     """(best CPU bake ms, best GPU bake ms) of the 84-triangle capture at TRIAL_RESOLUTION with
     the fill, the GPU's on ``ctx`` (a moderngl context, current on this thread)."""
-    from litsphere.core import synthetic
-    from litsphere.core.bake import BakeSettings, bake_sphere
-    from litsphere.render.gpu_bake import gpu_bake
+    from litsphere.core import synthetic  # lazy: +12 ms to each `litsphere bake` (few try)
+    from litsphere.render.gpu_bake import gpu_bake  # lazy: +11 ms to each `litsphere bake`
 
     sph, images = synthetic.synthetic_sphere(4, 12, TRIAL_RESOLUTION, 256)
     st = BakeSettings(resolution=TRIAL_RESOLUTION)

@@ -20,9 +20,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from litsphere.core import limits
+from litsphere.core import limits, raster, raster_setup
+from litsphere.core.bake import (
+    BakeResult,
+    BakeSettings,
+    box_average,
+    colour_view,
+    finish,
+    usable_triangles,
+)
 from litsphere.errors import LitsphereError
-from litsphere.render.context import with_current_context
+from litsphere.render.context import create_headless_context, with_current_context
 from litsphere.render.shaders import build_program
 from litsphere.tolerances import TOL
 
@@ -210,8 +218,6 @@ class GpuBaker:
             ctx.disable(mgl.BLEND)
         grid = raw[::-1].transpose(2, 0, 1)  # GL rows run bottom-up; row 0 is the top
         if supersample > 1:
-            from litsphere.core.bake import box_average
-
             grid = box_average(np.ascontiguousarray(grid), supersample)
         return np.ascontiguousarray(grid[:3].transpose(1, 2, 0)), np.ascontiguousarray(grid[3])
 
@@ -259,8 +265,6 @@ def job_data(jobs: Sequence[RasterJob]) -> tuple[np.ndarray, np.ndarray]:
     float64), both from ``core.raster_setup.prepare`` -- the very planes and homographies the numpy
     bake uses.
     """
-    from litsphere.core import raster, raster_setup
-
     prep = raster_setup.prepare(np.stack([np.asarray(j.normals, np.float64) for j in jobs]),
                           np.stack([np.asarray(j.points, np.float64) for j in jobs]),
                           np.stack([np.asarray(j.midpoints, np.float64) for j in jobs]))
@@ -302,13 +306,9 @@ def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
     one, created once). Returns a ``BakeResult`` (rgb (R, R, 3) float32 linear, coverage (R, R),
     warnings, skipped). Skipped triangles warn with ``DegenerateWarning`` as in the core.
     """
-    from litsphere.core.bake import BakeResult, BakeSettings, finish, srgb_view, usable_triangles
-
     st = settings or BakeSettings.for_sphere(sphere)
     limits.check_bake_memory(st)  # as the CPU bake: the fill and blur run in the core
     if ctx is None:
-        from litsphere.render.context import create_headless_context
-
         ctx = _default_context(create_headless_context)
     baker = baker_for(ctx)
     jobs: list[RasterJob] = []
@@ -316,9 +316,7 @@ def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
     usable, msgs, skipped = usable_triangles(sphere, images)
     for _, tri, planar in usable:
         if planar.image not in sources:
-            image = images[planar.image]
-            if st.colour == "srgb":
-                image = srgb_view(image)
+            image = colour_view(images[planar.image], st.colour)
             sources[planar.image] = baker.cached_rgba(planar.image, image)
         jobs.append(RasterJob(tri.normals, planar.points, planar.midpoints, planar.image))
     r = st.resolution
