@@ -38,9 +38,8 @@ def edit(state, k: int) -> None:
     elif k % 3 == 1:
         state.set_sphere_field("blur", 0.5 + 0.25 * k)
     else:
-        planar = state.sphere.planar[0]
-        planar.midpoints[0] = 0.3 + 0.01 * k
-        state.commit("Move midpoint")
+        state.select_planar(state.sphere.planar[0].id)
+        state.set_midpoint(0, 0.3 + 0.01 * k)
 
 
 def main() -> None:

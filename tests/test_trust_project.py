@@ -350,7 +350,7 @@ def test_every_value_the_editor_offers_saves_loads_and_bakes(tmp_path):
                 assert corner.max() > 0.1  # filled from the triangle's colour
     for res, blur in ((16, 1e6), (8192, -3.0), (64, float("nan"))):  # typed into the Inspector
         state.set_resolution(res)
-        state.sphere.blur = limits.blur_in_bounds(blur, state.sphere.resolution)
+        state.set_sphere_field("blur", blur)  # bounded as core.limits.blur_in_bounds
         state.project.save(tmp_path / "walk.litsphere.json")
         back = Project.load(tmp_path / "walk.litsphere.json").spheres["skin"]
         assert 0.0 <= back.blur <= back.resolution and 16 <= back.resolution <= 8192

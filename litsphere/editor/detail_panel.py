@@ -16,7 +16,7 @@ from imgui_bundle import imgui
 
 from litsphere.core.colour import linear_to_srgb8_fast
 from litsphere.core.detail import split_sphere
-from litsphere.core.stick import StickView, read_stick, set_stick
+from litsphere.core.stick import StickView, read_stick
 
 #: Texels on a side of the split shown in the thumbnails (the split of a 128² sphere: ~50 ms).
 THUMB = 128
@@ -99,15 +99,10 @@ def _stick_controls(app) -> None:
                               (f"\nGlued at yaw {stuck.yaw:.1f}, pitch {stuck.pitch:.1f}"
                                if stuck else ""))
         if changed:
-            set_stick(ref.extra, part, StickView(v.yaw, v.pitch) if on else None)
-            state.commit(f"{'Stick' if on else 'Unstick'} detail of {part}")
+            state.stick_detail(mi, part, StickView(v.yaw, v.pitch) if on else None)
     if any(read_stick(state.project.meshes[mi].extra).get(p) for mi, p in parts):
         if imgui.button("Glue at current view"):
-            for mi, part in parts:
-                ref = state.project.meshes[mi]
-                if part in read_stick(ref.extra):
-                    set_stick(ref.extra, part, StickView(v.yaw, v.pitch))
-            state.commit("Glue detail at the current view")
+            state.glue_detail(parts, StickView(v.yaw, v.pitch))
 
 
 def sync(app, loaded_index: list[int | None]) -> tuple:

@@ -106,6 +106,19 @@ def disk_to_normal(xy) -> np.ndarray:
     return np.concatenate([xy, z], axis=-1)
 
 
+def front_unit(n) -> np.ndarray | None:
+    """n : (3,) any direction -> the unit normal (3,) float64 with z clamped to >= 0, or None
+    when it is zero or not finite. Scaled by its largest component first, so that a typed
+    1e308 stays a direction."""
+    v = np.array(n, dtype=np.float64).reshape(3)
+    v[2] = max(v[2], 0.0)
+    big = float(np.max(np.abs(v)))
+    if not (np.isfinite(big) and big > 1e-9):
+        return None
+    v = v / big
+    return v / np.linalg.norm(v)
+
+
 def great_arc(a, b, count: int = 24) -> np.ndarray:
     """Points along the shorter great arc from unit a : (3,) to b : (3,) -> (count, 3)."""
     a = np.asarray(a, dtype=np.float64) / np.linalg.norm(a)

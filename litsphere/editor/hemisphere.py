@@ -6,7 +6,6 @@ import numpy as np
 from imgui_bundle import imgui
 
 from litsphere.editor import captures, draw, geometry
-from litsphere.editor.state import Drag
 
 TITLE = "Hemisphere"
 CANVAS = "sphere_canvas"
@@ -42,9 +41,7 @@ def gui(app) -> None:
     elif active and state.drag is not None and state.drag.kind.startswith("spherical"):
         drag_to(app, mouse)
     if deactivated and state.drag is not None and state.drag.kind.startswith("spherical"):
-        kind = state.drag.kind
-        state.drag = None
-        state.commit("Move spherical vertex" if kind == "spherical_vertex" else "Move spherical triangle")
+        state.end_drag()  # the whole drag: one undo step
     if imgui.is_item_hovered():
         n = view.screen_to_normal(mouse)
         app.hover_normal = n
@@ -153,14 +150,14 @@ def _press(app, mouse: np.ndarray) -> None:
         i = geometry.nearest(vertex_positions(app, sphere.spherical[k]), mouse, draw.GRAB_RADIUS)
         if i is not None:
             state.select_spherical(k)
-            state.drag = Drag("spherical_vertex", i)
+            state.begin_drag("spherical_vertex", i)
             return
     n = view.screen_to_normal(mouse)
     for k in reversed(range(len(sphere.spherical))):  # the last drawn is on top
         if geometry.in_spherical_triangle(sphere.spherical[k].normals, n):
             state.select_spherical(k)
             original = np.array(sphere.spherical[k].normals, dtype=np.float64, copy=True)
-            state.drag = Drag("spherical_move", 0, (n, original))
+            state.begin_drag("spherical_move", 0, (n, original))
             return
     state.select_spherical(None)
 
@@ -176,14 +173,10 @@ def drag_to(app, mouse: np.ndarray) -> None:
         return
     n = app.disk_view.screen_to_normal(mouse)
     if drag.kind == "spherical_vertex":
-        new = sph.normals.copy()
-        new[drag.index] = n
+        state.move_spherical_vertex(drag.index, n, commit=False)
     else:
         grab, original = drag.start
-        new = clamp_hemisphere(original @ rotation(grab, n).T)
-    if not np.array_equal(new, sph.normals):
-        sph.normals[:] = new
-        state.changed()
+        state.move_spherical(clamp_hemisphere(original @ rotation(grab, n).T), commit=False)
 
 
 def rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:

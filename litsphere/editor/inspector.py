@@ -5,13 +5,11 @@ from __future__ import annotations
 import numpy as np
 from imgui_bundle import imgui
 
-from litsphere.core.limits import MAX_COORDINATE, blur_in_bounds
 from litsphere.core.options import DRAG_LABELS, LOOKUPS, SUPERSAMPLES
 from litsphere.core.options import DRAG_RESOLUTIONS as DRAG_RES
 from litsphere.core.options import FILE_FILLS as FILLS
 from litsphere.core.seams import KEY as SEAM_KEY
 from litsphere.editor import captures, detail_panel
-from litsphere.editor.state import Drag
 
 TITLE = "Inspector"
 
@@ -31,8 +29,7 @@ def gui(app) -> None:
     imgui.set_next_item_width(w)
     _, blur = imgui.slider_float("Blur (sigma, texels)", float(sphere.blur), 0.0, 16.0, "%.2f")
     if blur != sphere.blur:  # Ctrl+click types any number: bounded like the file's (core.limits)
-        sphere.blur = blur_in_bounds(blur, sphere.resolution)
-        state.changed()
+        state.set_sphere_field("blur", blur, commit=False)
     _slider_drag(state)
     if imgui.is_item_deactivated_after_edit():
         state.commit("Set blur")
@@ -86,12 +83,7 @@ def _seams(state, w: float) -> None:
         imgui.set_tooltip("Blend neighbouring triangles across their shared edges over this "
                           "width; detail away from the seams is kept (0: off)")
     if new != width:
-        new = round(max(0.0, float(new)), 2)
-        if new > 0.0:
-            sphere.extra[SEAM_KEY] = new
-        else:
-            sphere.extra.pop(SEAM_KEY, None)
-        state.changed()
+        state.set_sphere_field("seam_width", new, commit=False)
     _slider_drag(state)
     if imgui.is_item_deactivated_after_edit():
         state.commit("Set soft seams")
@@ -101,16 +93,9 @@ def _slider_drag(state) -> None:
     """A slider held down is a drag, like a handle's: the sphere bakes at the drag resolution
     while it moves and exactly once it is let go."""
     if imgui.is_item_active() and state.drag is None:
-        state.drag = Drag("slider")
+        state.begin_drag("slider")
     elif imgui.is_item_deactivated() and state.drag is not None and state.drag.kind == "slider":
-        state.drag = None
-        state.changed()  # the exact bake
-
-
-def _edited(state, label: str) -> None:
-    state.changed()
-    if not imgui.is_item_active():
-        state.commit(label)
+        state.end_drag()  # records nothing: the exact bake (the widget commits its edit)
 
 
 def _capture(app) -> None:
@@ -151,22 +136,18 @@ def _planar(app) -> None:
         imgui.set_next_item_width(imgui.get_font_size() * 10)
         changed, k = imgui.combo("Image", names.index(planar.image), names)
         if changed:
-            planar.image = names[k]
-            state.image_name = planar.image
-            state.commit("Change image")
+            state.set_planar_image(names[k])
     for i in range(3):
         changed, v = imgui.input_float2(f"P{i} (px)", [float(x) for x in planar.points[i]], "%.2f")
-        p = np.asarray(v, dtype=np.float64)
-        if changed and np.all(np.abs(p) <= MAX_COORDINATE):  # finite and what a file accepts
-            planar.points[i] = np.round(p, 4)
-            state.changed()
+        if changed:  # refused unless finite and what a file accepts
+            state.move_planar_vertex(i, np.round(np.asarray(v, dtype=np.float64), 4),
+                                     commit=False)
         if imgui.is_item_deactivated_after_edit():
             state.commit("Edit point")
     for i, name in enumerate(("t01", "t12", "t20")):
         changed, t = imgui.slider_float(f"midpoint {name}", float(planar.midpoints[i]), 0.0, 1.0, "%.3f")
         if changed:
-            planar.midpoints[i] = round(float(np.clip(t, 0.0, 1.0)), 6)
-            state.changed()
+            state.set_midpoint(i, round(float(np.clip(t, 0.0, 1.0)), 6), commit=False)
         _slider_drag(state)
         if imgui.is_item_deactivated_after_edit():
             state.commit("Slide midpoint")
@@ -185,14 +166,8 @@ def _spherical(app) -> None:
         return
     for i in range(3):
         changed, v = imgui.input_float3(f"S{i}", [float(x) for x in sph.normals[i]], "%.4f")
-        if changed:
-            n = np.array(v, dtype=np.float64)
-            n[2] = max(n[2], 0.0)
-            big = float(np.max(np.abs(n)))
-            if np.isfinite(big) and big > 1e-9:  # scaled first: 1e308 stays a direction
-                n = n / big
-                sph.normals[i] = n / np.linalg.norm(n)
-                state.changed()
+        if changed:  # made a unit normal with z >= 0; a zero or non-finite one is refused
+            state.move_spherical_vertex(i, v, commit=False)
         if imgui.is_item_deactivated_after_edit():
             state.commit("Edit normal")
     problem = app.spherical_problem(sph)
@@ -227,6 +202,5 @@ def _image(app) -> None:
             colours[i] = [round(float(x), 4) for x in v]
             app.swatch_edit = (name, colours)
         if imgui.is_item_deactivated_after_edit() and app.swatch_edit:
-            ref.swatch = {**spec, "colors": app.swatch_edit[1]}
+            state.set_swatch_colours(name, app.swatch_edit[1])
             app.swatch_edit = None
-            state.commit(f"Recolour swatch {name}")

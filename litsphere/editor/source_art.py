@@ -7,7 +7,7 @@ from imgui_bundle import imgui
 
 from litsphere.core.circle import Circle
 from litsphere.editor import captures, draw, geometry
-from litsphere.editor.state import CircleGesture, Drag, Tool
+from litsphere.editor.state import CircleGesture, Tool
 
 TITLE = "Source art"
 CANVAS = "art_canvas"
@@ -67,10 +67,7 @@ def gui(app) -> None:
     elif active and state.drag is not None and state.drag.kind.startswith("planar"):
         drag_to(app, view.to_image(mouse))
     if deactivated and state.drag is not None and state.drag.kind.startswith("planar"):
-        labels = {"planar_vertex": "Move vertex", "planar_mid": "Slide midpoint",
-                  "planar_move": "Move triangle"}
-        state.drag, kind = None, state.drag.kind
-        state.commit(labels.get(kind, "Edit triangle"))
+        state.end_drag()  # the whole drag: one undo step
 
 
 def _toolbar(app) -> None:
@@ -212,17 +209,17 @@ def _press(app, p_img: np.ndarray) -> None:
         i = geometry.nearest(verts, mouse, draw.GRAB_RADIUS)
         if i is not None:
             state.select_planar(planar.id)
-            state.drag = Drag("planar_vertex", i, np.asarray(planar.points[i]) - p_img)
+            state.begin_drag("planar_vertex", i, np.asarray(planar.points[i]) - p_img)
             return
         i = geometry.nearest(mids, mouse, draw.GRAB_RADIUS)
         if i is not None:
             state.select_planar(planar.id)
-            state.drag = Drag("planar_mid", i)
+            state.begin_drag("planar_mid", i)
             return
     for planar in reversed(tris):
         if geometry.in_planar_triangle(planar.points, p_img):
             state.select_planar(planar.id)
-            state.drag = Drag("planar_move", 0, (p_img.copy(), np.array(planar.points, copy=True)))
+            state.begin_drag("planar_move", 0, (p_img.copy(), np.array(planar.points, copy=True)))
             return
     state.select_planar(None)
 
@@ -235,18 +232,15 @@ def drag_to(app, p_img: np.ndarray) -> None:
     if planar is None:
         state.drag = None
         return
-    points, mids = planar.points.copy(), planar.midpoints.copy()
     if drag.kind == "planar_vertex":
-        points[drag.index] = p_img + drag.start
+        state.move_planar_vertex(drag.index, p_img + drag.start, commit=False)
     elif drag.kind == "planar_mid":
         i, j = drag.index, (drag.index + 1) % 3
-        mids[i] = geometry.segment_parameter(points[i], points[j], p_img)
+        t = geometry.segment_parameter(planar.points[i], planar.points[j], p_img)
+        state.set_midpoint(i, t, commit=False)
     elif drag.kind == "planar_move":
         grab, original = drag.start
-        points[:] = original + (p_img - grab)
-    if not (np.array_equal(points, planar.points) and np.array_equal(mids, planar.midpoints)):
-        planar.points[:], planar.midpoints[:] = points, mids
-        state.changed()
+        state.move_planar(original + (p_img - grab), commit=False)
 
 
 # ---------------------------------------------------------------------- the circle tool

@@ -1,12 +1,16 @@
 """The editor's state in plain objects: project, selection, tool, undo history, messages.
 
-The GUI functions only read and write an :class:`EditorState`; every edit goes through one of
-its methods, so the same edits can be made (and tested) without a window.
+The GUI functions only read and write an :class:`EditorState`; every edit of the project goes
+through one of its methods, so the same edits can be made (and tested) without a window. The
+edit verbs live with their concept: triangle edits in :mod:`litsphere.editor.triangle_edits`,
+sphere, part and image edits in :mod:`litsphere.editor.project_edits` (both mixed into
+:class:`EditorState`), circle captures in :mod:`litsphere.editor.captures`. Every verb changes
+the live project, bumps :attr:`EditorState.revision` (what the bake scheduler watches) and, unless
+told ``commit=False`` (a drag frame, a widget still being edited), records one undo step.
 """
 
 from __future__ import annotations
 
-import copy
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -16,16 +20,11 @@ from typing import Any
 
 import numpy as np
 
-from litsphere.core.limits import blur_in_bounds
-from litsphere.core.options import (
-    DEFAULT_FILL,
-    DEFAULT_RESOLUTION,
-    LOOKUPS,
-    MAX_RESOLUTION,
-    MIN_RESOLUTION,
-)
-from litsphere.editor import geometry
+from litsphere.core.options import LOOKUPS
+from litsphere.core.project import Project
 from litsphere.editor.history import History
+from litsphere.editor.project_edits import ProjectEdits
+from litsphere.editor.triangle_edits import TriangleEdits
 
 
 class Tool(str, Enum):
@@ -83,13 +82,13 @@ class ViewSettings:
     default_shape: str = "sphere"  # what the preview shows with no mesh: "sphere" | "bunny"
 
 
-def _core():
-    from litsphere.core import capture, project
+#: Undo labels of the drags that change the project, by :attr:`Drag.kind`.
+DRAG_LABELS = {"planar_vertex": "Move vertex", "planar_mid": "Slide midpoint",
+               "planar_move": "Move triangle", "spherical_vertex": "Move spherical vertex",
+               "spherical_move": "Move spherical triangle"}
 
-    return capture, project
 
-
-class EditorState:
+class EditorState(TriangleEdits, ProjectEdits):
     """Everything the editor knows, outside of GL objects and ImGui."""
 
     def __init__(self, project, *, sphere: str | None = None):
@@ -156,12 +155,31 @@ class EditorState:
         self.changed()
         return self.history.commit(self.project.to_dict(), label)
 
+    # ------------------------------------------------------------------ drags
+    def begin_drag(self, kind: str, index: int = 0, start: Any = None) -> Drag:
+        """The mouse grabbed a handle (``kind``, see :class:`Drag`): until :meth:`end_drag`,
+        edits are live changes (``commit=False``) and the project counts as unsaved."""
+        self.drag = Drag(kind, index, start)
+        return self.drag
+
+    def end_drag(self, label: str | None = None) -> bool:
+        """The mouse is released: the drag's live changes become one undo step, named ``label``
+        or after the drag's kind (a slider's drag records nothing itself: its widget commits).
+        Returns whether a step was recorded."""
+        drag, self.drag = self.drag, None
+        if drag is None:
+            return False
+        label = label or DRAG_LABELS.get(drag.kind)
+        if label is None:
+            self.changed()  # the exact bake of what the drag showed at the drag resolution
+            return False
+        return self.commit(label)
+
     def _restore(self, snap: dict | None) -> bool:
         if snap is None:
             return False
-        _, project_mod = _core()
         old = self.project
-        new = project_mod.Project.from_dict(snap, old.base_dir, source=old.path)
+        new = Project.from_dict(snap, old.base_dir, source=old.path)
         new.path = old.path
         self.project = new
         if self.sphere_name not in new.spheres:
@@ -263,159 +281,3 @@ class EditorState:
         if not 0 <= self.selected_spherical < len(sphere.spherical):
             return None
         return sphere.spherical[self.selected_spherical]
-
-    # ------------------------------------------------------------------ triangle edits
-    def _new_id(self) -> str:
-        used = {p.id for s in self.project.spheres.values() for p in s.planar}
-        k = 0
-        while f"t{k}" in used:
-            k += 1
-        return f"t{k}"
-
-    def _free_normals(self, points) -> np.ndarray:
-        centre, radius = geometry.free_spot(self.coverage.get(self.sphere_name))
-        return geometry.place_like(points, centre, radius)
-
-    def add_planar(self, points) -> str | None:
-        """Add a planar triangle on the shown image, with a spherical triangle placed over
-        normals not yet covered. points : (3, 2) image pixels. Returns its id."""
-        capture, _ = _core()
-        sphere = self.sphere
-        if sphere is None or self.image_name is None:
-            self.error("Add a lit sphere and an image first")
-            return None
-        pts = np.asarray(points, dtype=np.float64).reshape(3, 2)
-        pid = self._new_id()
-        sphere.planar.append(
-            capture.PlanarTriangle(id=pid, image=self.image_name, points=pts,
-                                   midpoints=np.full(3, 0.5))
-        )
-        sphere.spherical.append(
-            capture.SphericalTriangle(planar=pid, normals=self._free_normals(pts))
-        )
-        self.select_spherical(len(sphere.spherical) - 1)
-        self.commit("Add triangle")
-        return pid
-
-    def instance(self) -> int | None:
-        """Make another spherical triangle from the selected planar one (paper, Figure 5c)."""
-        capture, _ = _core()
-        planar = self.planar
-        if planar is None:
-            self.warn("Select a planar triangle to instance")
-            return None
-        sphere = self.sphere
-        sphere.spherical.append(
-            capture.SphericalTriangle(planar=planar.id,
-                                      normals=self._free_normals(planar.points))
-        )
-        self.select_spherical(len(sphere.spherical) - 1)
-        self.commit("Instance triangle")
-        return self.selected_spherical
-
-    def delete_selected(self) -> bool:
-        """Delete the selected spherical triangle; its planar one goes with its last instance.
-        With only a planar triangle selected, delete it and all its instances."""
-        sphere = self.sphere
-        if sphere is None:
-            return False
-        if self.spherical is not None:
-            pid = sphere.spherical[self.selected_spherical].planar
-            del sphere.spherical[self.selected_spherical]
-            if not any(s.planar == pid for s in sphere.spherical):
-                sphere.planar[:] = [p for p in sphere.planar if p.id != pid]
-        elif self.planar is not None:
-            pid = self.selected_planar
-            sphere.spherical[:] = [s for s in sphere.spherical if s.planar != pid]
-            sphere.planar[:] = [p for p in sphere.planar if p.id != pid]
-        else:
-            return False
-        self.selected_planar, self.selected_spherical = None, None
-        self.commit("Delete triangle")
-        return True
-
-    def set_resolution(self, resolution: int) -> None:
-        """The edited sphere's resolution, clamped to what the file accepts (16..8192); its blur
-        is lowered with it when it would exceed the new resolution (``core.limits``)."""
-        sphere = self.sphere
-        if sphere is None:
-            return
-        res = int(min(max(int(resolution), MIN_RESOLUTION), MAX_RESOLUTION))
-        if res != sphere.resolution:
-            sphere.resolution = res
-            sphere.blur = blur_in_bounds(sphere.blur, res)
-            self.commit("Set resolution")
-
-    def set_sphere_field(self, name: str, value) -> None:
-        sphere = self.sphere
-        if sphere is not None and getattr(sphere, name) != value:
-            setattr(sphere, name, value)
-            self.commit(f"Set {name}")
-
-    # ------------------------------------------------------------------ spheres, parts
-    def unique_sphere_name(self, base: str) -> str:
-        name, k = base, 2
-        while name in self.project.spheres:
-            name, k = f"{base}_{k}", k + 1
-        return name
-
-    def add_sphere(self, base: str = "sphere") -> str:
-        _, project_mod = _core()
-        name = self.unique_sphere_name(base)
-        self.project.spheres[name] = project_mod.Sphere(
-            resolution=DEFAULT_RESOLUTION, blur=0.0, fill=DEFAULT_FILL, planar=[], spherical=[], name=name
-        )
-        self.select_sphere(name)
-        self.commit("Add lit sphere")
-        return name
-
-    def duplicate_sphere(self) -> str | None:
-        if self.sphere is None:
-            return None
-        name = self.unique_sphere_name(self.sphere_name)
-        self.project.spheres[name] = copy.deepcopy(self.sphere)
-        self.project.spheres[name].name = name
-        self.select_sphere(name)
-        self.commit("Duplicate lit sphere")
-        return name
-
-    def rename_sphere(self, old: str, new: str) -> bool:
-        new = new.strip()
-        if not new or new == old or new in self.project.spheres or old not in self.project.spheres:
-            if new in self.project.spheres and new != old:
-                self.error(f"A lit sphere named {new!r} already exists")
-            return False
-        self.project.spheres = {(new if k == old else k): v for k, v in self.project.spheres.items()}
-        self.project.spheres[new].name = new
-        for mesh in self.project.meshes:
-            mesh.parts = {p: (new if s == old else s) for p, s in mesh.parts.items()}
-        if self.sphere_name == old:
-            self.sphere_name = new
-        self.commit("Rename lit sphere")
-        return True
-
-    def delete_sphere(self, name: str) -> bool:
-        if name not in self.project.spheres or len(self.project.spheres) <= 1:
-            self.warn("A project keeps at least one lit sphere")
-            return False
-        del self.project.spheres[name]
-        fallback = next(iter(self.project.spheres))
-        for mesh in self.project.meshes:
-            mesh.parts = {p: (fallback if s == name else s) for p, s in mesh.parts.items()}
-        if self.sphere_name == name:
-            self.sphere_name = ""
-            self.select_sphere(fallback)
-        self.commit("Delete lit sphere")
-        return True
-
-    def assign_part(self, mesh_index: int, part: str, sphere: str | None = None) -> bool:
-        sphere = sphere or self.sphere_name
-        if not 0 <= mesh_index < len(self.project.meshes) or sphere not in self.project.spheres:
-            return False
-        mesh = self.project.meshes[mesh_index]
-        if mesh.parts.get(part) == sphere:
-            return False
-        mesh.parts[part] = sphere
-        self.commit(f"Give {part} the lit sphere {sphere}")
-        return True
-
