@@ -53,9 +53,11 @@ def main(argv=None) -> int:
     from litsphere.editor import hemisphere, source_art
     from litsphere.editor.app import App
     from litsphere.editor.baking import sphere_key
+    from litsphere.editor.frame_stats import FrameStats
 
     os.environ.setdefault("LITSPHERE_CONFIG_DIR", "/tmp/litsphere-bench-config")
     app = App(build_project(args.resolution), recover=False, autosave=False)
+    stats = app.frame_stats = FrameStats()
     w, h = (int(v) for v in args.size.split("x"))
     phases: dict[str, tuple[int, int]] = {}
     releases: list[tuple[int, int]] = []  # from each mouse-up to the exact bake being in
@@ -135,8 +137,8 @@ def main(argv=None) -> int:
 
     params = app.runner_params(size=(w, h), ini=False)
     testing.run(test_function=body, runner_params=params, run_speed=testing.TestRunSpeed.fast)
-    log = np.array(app.frame_log)
-    first = app.frame_count - len(log)  # frame_log[i] is the frame that began at first + i + 1
+    log = np.array(stats.log)  # columns: the fields of frame_stats.FrameRecord
+    first = app.frame_count - len(log)  # stats.log[i] is the frame that began at first + i + 1
     print(f"editor frame times: bunny {75408} faces, lit sphere {args.resolution}², window {w}x{h}, "
           f"{os.cpu_count()} CPUs, {_renderer_name(app)}")
     print("drag rows: the frames of a drag in which the handle moved (the sphere re-baked). bake:")

@@ -1,4 +1,5 @@
-"""The editor application: hello_imgui runner, docked windows, the per-frame bake and upload."""
+"""The editor application: one session's state, GL objects and windows, and its frame: drops,
+the drag's mouse, the bake and upload, the preview, autosave (the runner: ``editor.runner``)."""
 
 from __future__ import annotations
 
@@ -10,78 +11,27 @@ from pathlib import Path
 import numpy as np
 from imgui_bundle import hello_imgui, imgui  # imported before glfw (stack notes)
 
+from litsphere.core.capture import planar_problem, spherical_problem
 from litsphere.editor import (
-    captures,
     detail_panel,
     dialogs,
     files,
     geometry,
+    hemisphere,
     layout,
     menus,
     preview,
+    runner,
     shapes,
-    status_bar,
+    source_art,
     userdirs,
 )
+from litsphere.editor.actions import Actions
 from litsphere.editor.baking import Baking
+from litsphere.editor.frame_stats import FrameStats, FrameWork
+from litsphere.editor.gpu import Gpu
 from litsphere.editor.imagecache import ImageCache
-from litsphere.editor.state import EditorState, Tool
-
-WINDOW_TITLE = "litsphere"
-
-
-class Actions:
-    """Edits that menus, shortcuts and toolbar buttons share."""
-
-    def __init__(self, app: App):
-        self.app = app
-
-    @property
-    def state(self) -> EditorState:
-        return self.app.state
-
-    def toggle_add_tool(self) -> None:
-        self._toggle(Tool.ADD_TRIANGLE)
-
-    def toggle_circle_tool(self) -> None:
-        self._toggle(Tool.CIRCLE)
-
-    def _toggle(self, tool: Tool) -> None:
-        s = self.state
-        s.tool = Tool.SELECT if s.tool == tool else tool
-        s.pending.clear()
-        s.gesture = None
-
-    def capture_circle(self, circle) -> None:
-        """Capture ``circle`` (core.circle.Circle, image pixels) of the shown image."""
-        captures.capture(self.state, circle)
-
-    def set_capture_density(self, rings: int | None = None, sectors: int | None = None) -> None:
-        captures.set_density(self.state, rings, sectors)
-
-    def add_planar(self, points) -> None:
-        self.state.add_planar(points)
-
-    def instance(self) -> None:
-        self.state.instance()
-
-    def delete(self) -> None:
-        self.state.delete_selected()
-
-    def undo(self) -> None:
-        if not self.state.undo():
-            self.state.info("Nothing to undo")
-
-    def redo(self) -> None:
-        if not self.state.redo():
-            self.state.info("Nothing to redo")
-
-    def cancel(self) -> None:
-        s = self.state
-        if s.tool != Tool.SELECT:
-            s.tool, s.pending, s.gesture = Tool.SELECT, [], None
-        else:
-            s.select_planar(None)
+from litsphere.editor.state import EditorState
 
 
 class App:
@@ -103,11 +53,9 @@ class App:
         self.hover_normal = None
         self.preview_rect = (0.0, 0.0, 1.0, 1.0)
         self.frame_count = 0
-        self.frame_times: list[float] = []  # seconds between frames, for the benchmark
-        # per frame: (wall ms, bake+upload ms on the GUI thread, preview ms, spheres re-baked,
-        # CPU ms of all threads, ms the worker thread baked the results taken in this frame)
-        self.frame_log: list[tuple] = []
-        self.frame_work: dict[str, float] = {}
+        self.work = FrameWork()  # what the frame being built has done (editor.frame_stats)
+        #: A per-frame log (tools/bench_editor.py and tests set one); None: no history kept.
+        self.frame_stats: FrameStats | None = None
         self.msaa = 4
         self.orbiting = False
         self.interactive_scale = 0.5
@@ -117,8 +65,7 @@ class App:
         self.on_frame = None  # optional hook(app) run at the start of every frame (bench, tests)
         self.on_frame_end = None  # optional hook(app) run once the frame's GUI is built
         self._frame_seen = -1
-        self._last_frame = None
-        self._last_cpu = 0.0
+        self._last_frame: float | None = None  # perf_counter() at the start of the last frame
         self.image_cache = ImageCache()
         self._assigned: dict = {}
         self._stick_key: tuple = ()
@@ -183,13 +130,9 @@ class App:
         return [path], [{"*": self.state.sphere_name}]
 
     def planar_problem(self, planar) -> str | None:
-        from litsphere.core.capture import planar_problem
-
         return planar_problem(planar.points)
 
     def spherical_problem(self, spherical) -> str | None:
-        from litsphere.core.capture import spherical_problem
-
         key = spherical.normals.tobytes()
         if key not in self._problems:
             if len(self._problems) > 512:
@@ -213,29 +156,21 @@ class App:
         if frame == self._frame_seen:
             return
         self._frame_seen = frame
-        now, cpu = time.perf_counter(), time.process_time()
+        now = time.perf_counter()
+        work, wall_ms = self.work, None
         if self._last_frame is not None:
-            dt = now - self._last_frame
-            self.frame_times.append(dt)
-            self.frame_log.append((dt * 1000.0, self.frame_work.get("bake", 0.0),
-                                   self.frame_work.get("preview", 0.0),
-                                   self.frame_work.get("rebaked", 0.0),
-                                   (cpu - self._last_cpu) * 1000.0,
-                                   self.frame_work.get("worker", 0.0)))
-            del self.frame_times[:-4000]
-            del self.frame_log[:-4000]
-            ms = self.state.frame_ms
-            self.state.frame_ms = 0.9 * ms + 0.1 * dt * 1000.0 if ms else dt * 1000.0
-            self.baking.note_frame(dt * 1000.0, self.frame_work.get("bake", 0.0),
-                                   self.frame_work.get("dragged", False))
-        self.frame_work = {}
-        self._last_frame, self._last_cpu = now, cpu
+            wall_ms = (now - self._last_frame) * 1000.0
+            ms = self.state.frame_ms  # the status bar's smoothed frame time
+            self.state.frame_ms = 0.9 * ms + 0.1 * wall_ms if ms else wall_ms
+            self.baking.note_frame(wall_ms, work.bake_ms, work.dragged)
+        if self.frame_stats is not None:
+            self.frame_stats.frame(wall_ms, work)
+        self.work = FrameWork()
+        self._last_frame = now
         self.frame_count += 1
         if self.on_frame is not None:
             self.guard(self.on_frame, self)
         if self.gpu is None:
-            from litsphere.editor.gpu import Gpu
-
             self.gpu = Gpu()
             self._install_glfw_callbacks()
         self.guard(self.baking.choose_bake, self.gpu.ctx)  # once: CPU or GPU bake
@@ -262,8 +197,6 @@ class App:
         drag = self.state.drag
         if drag is None or not imgui.is_mouse_down(0):
             return
-        from litsphere.editor import hemisphere, source_art
-
         mouse = np.array(imgui.get_mouse_pos())
         if drag.kind.startswith("spherical"):
             hemisphere.drag_to(self, mouse)
@@ -274,15 +207,15 @@ class App:
         state, gpu = self.state, self.gpu
         images = self.images
         t0 = time.perf_counter()
-        self.frame_work["dragged"] = state.drag is not None
+        self.work.dragged = state.drag is not None
         changed = self.baking.update(state, images)
-        self.frame_work["rebaked"] = float(len(changed))
-        self.frame_work["worker"] = self.baking.worker_ms
+        self.work.rebaked = len(changed)
+        self.work.worker_ms = self.baking.worker_ms
         for name in changed:
             rgb = self.baking.rgb(name)
             if rgb is not None:
                 gpu.upload_sphere(name, rgb, draft=state.drag is not None)
-        self.frame_work["bake"] = (time.perf_counter() - t0) * 1000.0
+        self.work.bake_ms = (time.perf_counter() - t0) * 1000.0
         paths, parts = self.preview_scene()
         for err in gpu.sync_meshes(paths):
             state.error(err)
@@ -333,7 +266,7 @@ class App:
                                   draft=draft)
         gpu.ctx.screen.use()
         self.preview_uploads = gpu.uploads  # which sphere uploads the preview shows
-        self.frame_work["preview"] = (time.perf_counter() - t0) * 1000.0
+        self.work.preview_ms = (time.perf_counter() - t0) * 1000.0
         self._preview_key, self._preview_tex = (key if cached else None), tex
         return tex
 
@@ -418,7 +351,8 @@ class App:
                     traceback.print_exc()
         return gui
 
-    def _main_gui(self) -> None:
+    def main_gui(self) -> None:
+        """The GUI outside the docked windows: shortcuts, the walkthrough, dialogs."""
         self.begin_frame()
         menus.shortcuts(self)
         if self.show_help:
@@ -426,46 +360,5 @@ class App:
         dialogs.show(self)
 
     def runner_params(self, *, size=(1440, 900), ini: bool = True) -> hello_imgui.RunnerParams:
-        rp = hello_imgui.RunnerParams()
-        rp.app_window_params.window_title = WINDOW_TITLE
-        rp.app_window_params.window_geometry.size = size
-        rp.imgui_window_params.default_imgui_window_type = (
-            hello_imgui.DefaultImGuiWindowType.provide_full_screen_dock_space)
-        rp.imgui_window_params.show_menu_bar = True
-        rp.imgui_window_params.show_menu_app = False
-        rp.imgui_window_params.show_menu_view = False
-        rp.imgui_window_params.show_status_bar = True
-        rp.imgui_window_params.show_status_fps = False
-        rp.callbacks.show_menus = lambda: self.guard(menus.show, self)
-        rp.callbacks.show_status = lambda: self.guard(status_bar.gui, self)
-        rp.callbacks.show_gui = lambda: self.guard(self._main_gui)
-        rp.fps_idling.enable_idling = False
-        # hello_imgui asks for an 8x multisampled window by default: software GL then shades and
-        # resolves every screen pixel 8 times (measured: idle frame 39 -> 18 ms, swap 8 -> 0.6
-        # ms at 1280x800). ImGui antialiases its own lines and text, so nothing visible is lost.
-        rp.renderer_backend_options.open_gl_options.anti_aliasing_samples = 0
-        rp.callbacks.post_init = _post_init
-        rp.callbacks.before_imgui_render = lambda: self.on_frame_end and self.guard(self.on_frame_end, self)
-        rp.callbacks.register_tests = _patient_test_engine
-        rp.docking_params = layout.docking(self)
-        if ini:
-            rp.ini_folder_type = hello_imgui.IniFolderType.app_user_config_folder
-            rp.ini_filename = "litsphere/editor_layout.ini"
-        else:
-            rp.ini_disable = True
-        return rp
-
-
-def _post_init() -> None:
-    io = imgui.get_io()
-    io.config_error_recovery_enable_assert = False  # a broken window is recovered, not fatal
-
-
-def _patient_test_engine() -> None:
-    """Scripted sessions (tests, the benchmark) on a slow machine may run past the Test
-    Engine's 60 s watchdog; give them ten minutes."""
-    engine = hello_imgui.get_imgui_test_engine()
-    if engine is not None:
-        io = imgui.test_engine.get_io(engine)
-        io.config_watchdog_warning = 300.0
-        io.config_watchdog_kill_test = 600.0
+        """The hello_imgui runner of this session (``editor.runner``)."""
+        return runner.runner_params(self, size=size, ini=ini)
