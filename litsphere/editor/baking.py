@@ -6,10 +6,35 @@ import copy
 import time
 import warnings
 from concurrent.futures import Future, ThreadPoolExecutor
+from typing import NamedTuple
 
 import numpy as np
 
 from litsphere.core import kernels
+from litsphere.core.bake import BakeSettings, IncrementalBaker
+from litsphere.render import bake_choice
+from litsphere.render import gpu_bake as gpu_module  # looked up per call (tests replace it)
+
+
+class BakeKey(NamedTuple):
+    """What a sphere's shown bake is of: :func:`sphere_key`, the bake knobs (sorted (name,
+    value) pairs), and the drag resolution it was baked at (False: the sphere's own)."""
+
+    sphere: tuple
+    knobs: tuple
+    drag_level: int | bool
+
+
+class BakeJob(NamedTuple):
+    """The exact bake in flight in the worker thread: its future, of sphere ``name`` by the
+    baker in ``slot``, what it bakes (``key``), and the sphere's bake generation it started in
+    (a synchronous bake since supersedes it)."""
+
+    future: Future
+    name: str
+    slot: str
+    key: BakeKey
+    generation: int
 
 
 class Baking:
@@ -55,7 +80,7 @@ class Baking:
         self._drag_ms: list[float] = []  # bake times of the current drag at its level
         self._over = 0  # consecutive drag bakes over budget
         self.bakers: dict[str, object] = {}
-        self.keys: dict[str, tuple] = {}
+        self.keys: dict[str, BakeKey] = {}
         self.results: dict[str, object] = {}
         self.images_id: int | None = None
         self.last_ms: dict[str, float] = {}
@@ -64,8 +89,7 @@ class Baking:
         self.asynchronous = asynchronous
         self.worker_ms = 0.0  # worker-thread bake time of the results the last update took in
         self._pool: ThreadPoolExecutor | None = None
-        # the bake in flight: (future, sphere name, baker slot, key, generation of the name)
-        self._job: tuple[Future, str, str, tuple, int] | None = None
+        self._job: BakeJob | None = None  # the exact bake in flight, if any
         self._generation: dict[str, int] = {}  # bumped by every synchronous bake of a sphere
         self._unreported: list[str] = []  # spheres re-baked outside update() (exact_rgb)
         # The compiled kernels are built or loaded in a background thread (a compile runs in a
@@ -87,16 +111,17 @@ class Baking:
     def wait(self) -> None:
         """Block until the bake in flight (if any) has finished; its result is taken next update."""
         if self._job is not None:
-            self._job[0].result()
+            self._job.future.result()
 
     def _take_job(self, state, changed: list[str], block: bool = False) -> None:
         """Take in the finished worker bake, unless a synchronous bake superseded it."""
-        if self._job is None or not (block or self._job[0].done()):
+        job = self._job
+        if job is None or not (block or job.future.done()):
             return
-        future, name, _slot, key, gen = self._job
         self._job = None
-        result, exc, ms = future.result()
-        if gen != self._generation.get(name, 0) or name not in state.project.spheres:
+        name, key = job.name, job.key
+        result, exc, ms = job.future.result()
+        if job.generation != self._generation.get(name, 0) or name not in state.project.spheres:
             return  # outdated by a newer bake (or the sphere is gone)
         if exc is not None:
             self._fail(state, name, key, exc)
@@ -105,19 +130,19 @@ class Baking:
         self.worker_ms += ms
         changed.append(name)
 
-    def _accept(self, state, name: str, key: tuple, result, ms: float,
+    def _accept(self, state, name: str, key: BakeKey, result, ms: float,
                 path: str | None = None) -> None:
         self.failed.discard(name)
         self.last_path = path or self.path
         self.last_ms[name] = ms
-        if not key[2]:
+        if not key.drag_level:
             self.exact_ms[name] = ms
         self.keys[name] = key
         self.results[name] = result
         state.coverage[name] = result.coverage
         state.warnings[name] = list(result.warnings)
 
-    def _fail(self, state, name: str, key: tuple, exc: Exception) -> None:
+    def _fail(self, state, name: str, key: BakeKey, exc: Exception) -> None:
         state.error(f"lit sphere {name!r} could not be baked: {exc}")
         self.keys[name] = key
         self.failed.add(name)  # reported once; tried again when the sphere changes
@@ -128,7 +153,7 @@ class Baking:
         self.worker_ms = 0.0
         if id(images) != self.images_id:
             if self._job is not None:
-                self._job[0].result()
+                self._job.future.result()
                 self._job = None  # baked from the old images: dropped
             self.bakers.clear()
             self.keys.clear()
@@ -169,24 +194,22 @@ class Baking:
 
     def _exact_shown(self, name: str, sphere) -> bool:
         key = self.keys.get(name)
-        return self.full(name) and key is not None and key[0] == sphere_key(sphere)
+        return self.full(name) and key is not None and key.sphere == sphere_key(sphere)
 
     def _update_sphere(self, state, images, name: str, sphere, changed: list[str],
                        synchronous: bool = False) -> None:
-        from litsphere.core.bake import BakeSettings, IncrementalBaker
-
         knobs = {"supersample": int(state.view.supersample)}
         dragged = state.drag is not None and name == state.sphere_name and not synchronous
         lod = self.drag_resolution(state, name, sphere) if dragged else 0
         fast = bool(lod) and sphere.resolution > lod
-        key = (sphere_key(sphere), tuple(sorted(knobs.items())), lod if fast else False)
+        key = BakeKey(sphere_key(sphere), tuple(sorted(knobs.items())), lod if fast else False)
         if self.keys.get(name) == key and (name in self.results or name in self.failed):
             return
         slot = f"{name}\0{lod}" if fast else name  # each level keeps its layers cached
-        if self._job is not None and self._job[1] == name:
-            if self._job[3] == key:
+        if self._job is not None and self._job.name == name:
+            if self._job.key == key:
                 return  # that very bake is running
-            if self._job[2] == slot:
+            if self._job.slot == slot:
                 self._take_job(state, changed, block=True)  # the baker is ours again
                 if self.keys.get(name) == key:
                     return
@@ -206,13 +229,14 @@ class Baking:
             gpu = self.gpu_bake
             baker = _Whole(lambda sphere, st: gpu(sphere, images, st))
         shown = self.keys.get(name)
-        after_drag = not dragged and shown is not None and shown[2] and name in self.results
+        after_drag = (not dragged and shown is not None and bool(shown.drag_level)
+                      and name in self.results)
         if (after_drag and self.asynchronous and self._job is None and not synchronous
                 and self.gpu_bake is None):
             if self._pool is None:
                 self._pool = ThreadPoolExecutor(1, thread_name_prefix="litsphere-bake")
             job = self._pool.submit(_bake, baker, copy.deepcopy(sphere), settings)
-            self._job = (job, name, slot, key, self._generation.get(name, 0))
+            self._job = BakeJob(job, name, slot, key, self._generation.get(name, 0))
             return
         self._generation[name] = self._generation.get(name, 0) + 1
         path = self.path  # the kernels may come in during the bake: say what it started on
@@ -237,16 +261,12 @@ class Baking:
         for tests."""
         if self.choice is not None or not kernels.settled():
             return
-        from litsphere.render import bake_choice
-
         run = trial or (lambda: bake_choice.run_trial(ctx))
         self.choice = bake_choice.choose(bake_choice.renderer_of(ctx), run)
         if trial is None and self.choice.measured:
             ctx.screen.use()  # the trial bound its own framebuffers
         if self.choice.use_gpu:
-            from litsphere.render.gpu_bake import gpu_bake
-
-            self.gpu_bake = lambda sphere, images, st: gpu_bake(sphere, images, st, ctx=ctx)
+            self.gpu_bake = lambda sphere, images, st: gpu_module.gpu_bake(sphere, images, st, ctx=ctx)
             self.level_ms.clear()
             self.exact_ms.clear()
 
@@ -342,7 +362,7 @@ class Baking:
         """Whether the result of ``name`` is at the sphere's own resolution (not a drag preview)."""
         result = self.results.get(name)
         key = self.keys.get(name)
-        return result is not None and key is not None and not key[2]
+        return result is not None and key is not None and not key.drag_level
 
     def rgb(self, name: str) -> np.ndarray | None:
         result = self.results.get(name)
