@@ -8,7 +8,7 @@ editor shows as is (``imgui.image``) and :meth:`SceneRenderer.read` returns as u
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -19,14 +19,14 @@ from litsphere.render.camera import OrbitCamera
 from litsphere.render.context import with_current_context
 from litsphere.render.features import PROGRAM, ScenePlan, Variant, check_lookup, plan_scene
 from litsphere.render.meshes import Mesh
+from litsphere.render.parts import PartTable, part_id, part_of_id
 from litsphere.render.reshade import MAX_IDS, MAX_SPHERES, LookupBuffer, geometry_key
 from litsphere.render.shaders import build_program
 from litsphere.render.stick import SplitTextures, view_to_ref
+from litsphere.render.targets import GL_LINEAR, GL_SRGB8_ALPHA8, PickTarget, Target, TargetCache
 
-GL_SRGB8_ALPHA8 = 0x8C43
 GL_FRAMEBUFFER_SRGB = 0x8DB9
 GL_LINEAR_MIPMAP_LINEAR = 0x2703
-GL_LINEAR = 0x2601
 #: Colour of parts that have no lit sphere (linear light).
 SOLID_GREY = (0.18, 0.18, 0.18)
 
@@ -44,21 +44,15 @@ def cache_friendly(indices: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(idx[order], dtype=np.uint32)
 
 
-@dataclass
-class _Target:
-    """Framebuffers of one (size, samples).
+class LastFrame(NamedTuple):
+    """What the last :meth:`SceneRenderer.render` drew with: ``view`` (4, 4) and ``projection``
+    (4, 4) float64, ``size`` (W, H) and its :class:`~litsphere.render.targets.Target` (what
+    :meth:`SceneRenderer.read` and :meth:`SceneRenderer.pick` work on)."""
 
-    ``colour``/``fbo``: the plain RGBA8 result. With samples > 1 also ``ms_fbo`` (an sRGB
-    multisample colour texture + depth) and ``mid_fbo`` (its single-sample sRGB resolve); their
-    objects are in ``extra`` for release.
-    """
-
-    colour: object
-    depth: object
-    fbo: object
-    ms_fbo: object | None = None
-    mid_fbo: object | None = None
-    extra: tuple = ()
+    view: np.ndarray
+    projection: np.ndarray
+    size: tuple[int, int]
+    target: Target
 
 
 class SceneRenderer:
@@ -77,16 +71,15 @@ class SceneRenderer:
         self._buffers: list[list[tuple[object, object, object]]] = []
         self._vaos: dict[tuple[int, int, Variant], object] = {}
         self._spheres: dict[str, object] = {}
-        self._assign: dict[tuple[int | None, str], str] = {}
-        self._targets: dict[tuple[int, int, int], _Target] = {}
-        self._pick_target = None
-        self._last: tuple | None = None  # (view, projection, size, target) of the last frame
+        self.parts = PartTable()  # which sphere each part wears, which parts stick
+        self._targets = TargetCache(ctx)
+        self._pick_target: PickTarget | None = None
+        self._last: LastFrame | None = None
         self._bounds: tuple[np.ndarray, float] | None = None
         self._pick_valid = False
         self.last_plan: ScenePlan | None = None
         self._lookup: LookupBuffer | None = None  # made by the first reuse_geometry frame
         self._generation = 0  # set_meshes count (part of the lookup buffer's key)
-        self._stick: dict[tuple[int | None, str], tuple[float, ...]] = {}
         self.splits = SplitTextures(ctx)  # lighting/detail of spheres worn by sticky parts
 
     # -- scene content ------------------------------------------------------------------------------
@@ -156,48 +149,22 @@ class SceneRenderer:
         ``part_name`` may be a part's name, its material, or ``"*"`` (the default for parts not
         named); ``mesh_index=None`` applies to every mesh. ``sphere_name=None`` removes it.
         """
-        key = (mesh_index, str(part_name))
-        if sphere_name is None:
-            self._assign.pop(key, None)
-        else:
-            self._assign[key] = str(sphere_name)
+        self.parts.assign(mesh_index, part_name, sphere_name)
 
     def stick_detail(self, mesh_index: int | None, part_name: str, reference) -> None:
         """Make the detail of a part stick to the surface (issue 13, :mod:`render.stick`):
         ``reference (3, 3)`` is the world-to-view rotation of the view at which it was glued
         (``core.stick.StickView.rotation()``); None: the ordinary lookup again. Parts resolve
         as in :meth:`assign` (name, material, ``"*"``; ``mesh_index=None``: every mesh)."""
-        key = (mesh_index, str(part_name))
-        if reference is None:
-            self._stick.pop(key, None)
-            return
-        rot = np.asarray(reference, dtype=np.float64)
-        if rot.shape != (3, 3) or not np.all(np.isfinite(rot)):
-            raise ValueError(f"reference must be a finite (3, 3) rotation, got {rot.shape}")
-        self._stick[key] = tuple(float(v) for v in rot.ravel())
+        self.parts.stick(mesh_index, part_name, reference)
 
     def stick_of(self, mesh_index: int, part) -> tuple[float, ...] | None:
         """The reference rotation (9 floats) of a sticky part, or None."""
-        for key in ((mesh_index, part.name), (mesh_index, part.material), (None, part.name),
-                    (None, part.material), (mesh_index, "*"), (None, "*")):
-            if key[1] is not None and key in self._stick:
-                return self._stick[key]
-        return None
+        return self.parts.stick_of(mesh_index, part)
 
     def sphere_of(self, mesh_index: int, part) -> str | None:
         """The lit sphere a part is drawn with (name, material, mesh's ``*``, global ``*``)."""
-        for key in (
-            (mesh_index, part.name),
-            (mesh_index, part.material),
-            (None, part.name),
-            (None, part.material),
-            (mesh_index, "*"),
-            (None, "*"),
-        ):
-            name = self._assign.get(key) if key[1] is not None else None
-            if name is not None and name in self._spheres:
-                return name
-        return None
+        return self.parts.sphere_of(mesh_index, part, self._spheres)
 
     def bounds(self) -> tuple[np.ndarray, float]:
         """Scene centre ``(3,) float64`` (middle of the bounds) and radius (§2); cached per
@@ -217,7 +184,7 @@ class SceneRenderer:
         """The :class:`ScenePlan` a frame with these settings uses."""
         return plan_scene(
             self.meshes, self.sphere_of, lookup=lookup, ortho=camera.ortho, msaa=msaa, pick=pick,
-            stick_of=self.stick_of if self._stick else None,
+            stick_of=self.stick_of if self.parts.sticks else None,
         )
 
     def _vao(self, mi: int, pi: int, variant: Variant, program):
@@ -232,34 +199,6 @@ class SceneRenderer:
             self._vaos[key] = vao
         return vao
 
-    def _release_target(self, t: _Target) -> None:
-        for obj in (t.colour, t.depth, t.fbo, t.ms_fbo, t.mid_fbo, *t.extra):
-            if obj is not None:
-                obj.release()
-
-    def _target(self, size: tuple[int, int], samples: int) -> _Target:
-        """Framebuffers for (size, samples); the two most recently used are kept (a window
-        being resized does not pile up targets)."""
-        key = (size[0], size[1], samples)
-        t = self._targets.pop(key, None)
-        if t is None:
-            while len(self._targets) >= 2:
-                self._release_target(self._targets.pop(next(iter(self._targets))))
-            colour = self.ctx.texture(size, 4)
-            colour.filter = (GL_LINEAR, GL_LINEAR)
-            depth = self.ctx.depth_renderbuffer(size)
-            fbo = self.ctx.framebuffer(color_attachments=[colour], depth_attachment=depth)
-            t = _Target(colour, depth, fbo)
-            if samples > 1:
-                ms_c = self.ctx.texture(size, 4, samples=samples, internal_format=GL_SRGB8_ALPHA8)
-                ms_d = self.ctx.depth_renderbuffer(size, samples=samples)
-                mid = self.ctx.texture(size, 4, internal_format=GL_SRGB8_ALPHA8)
-                t.ms_fbo = self.ctx.framebuffer(color_attachments=[ms_c], depth_attachment=ms_d)
-                t.mid_fbo = self.ctx.framebuffer(color_attachments=[mid])
-                t.extra = (ms_c, ms_d, mid)
-        self._targets[key] = t  # (re)inserted last: dict order is least recently used first
-        return t
-
     def _draw(self, plan: ScenePlan, view: np.ndarray, proj: np.ndarray) -> None:
         proj32 = proj.astype("f4").T.tobytes()
         for d in plan.draws:
@@ -271,9 +210,9 @@ class SceneRenderer:
             program["u_modelview"].write(modelview.astype("f4").T.tobytes())
             program["u_projection"].write(proj32)
             if d.variant.pick:
-                program["u_id"].value = float(self._pick_id(d.mesh, d.part))
+                program["u_id"].value = float(part_id(self.meshes, d.mesh, d.part))
             elif d.variant.lookup_buffer:
-                program["u_part"].value = self._pick_id(d.mesh, d.part)
+                program["u_part"].value = part_id(self.meshes, d.mesh, d.part)
             elif d.variant.solid:
                 program["u_colour"].value = SOLID_GREY
             elif d.variant.stick:
@@ -339,7 +278,7 @@ class SceneRenderer:
         samples = 1 << (max(1, min(int(msaa), int(self.ctx.max_samples))).bit_length() - 1)
         plan = self.plan(camera, lookup, samples)
         view, proj = camera.view(), camera.projection(w / h)
-        target = self._target((w, h), samples)
+        target = self._targets.get((w, h), samples)
         if reuse_geometry and not any(d.variant.stick for d in plan.draws):
             # (a sticky part needs two lookups a pixel: such frames are drawn the normal way)
             key = geometry_key(view, proj, (w, h), samples, lookup, camera.ortho,
@@ -371,7 +310,7 @@ class SceneRenderer:
 
     def _finish(self, plan, view, proj, size, target):
         self.last_plan = plan
-        self._last = (view, proj, size, target)
+        self._last = LastFrame(view, proj, size, target)
         self._pick_valid = False
         return target.colour
 
@@ -409,22 +348,11 @@ class SceneRenderer:
         """The last rendered frame, ``(H, W, 3) uint8`` sRGB, row 0 at the top."""
         if self._last is None:
             raise ValueError("render() has not been called")
-        _, _, (w, h), target = self._last
+        (w, h), target = self._last.size, self._last.target
         raw = target.fbo.read(components=3, alignment=1)
         return np.frombuffer(raw, np.uint8).reshape(h, w, 3)[::-1].copy()
 
     # -- picking ------------------------------------------------------------------------------------
-    def _pick_id(self, mi: int, pi: int) -> int:
-        return 1 + sum(len(m.parts) for m in self.meshes[:mi]) + pi
-
-    def _pick_lookup(self, pid: int) -> tuple[int, str] | None:
-        k = pid - 1
-        for mi, m in enumerate(self.meshes):
-            if k < len(m.parts):
-                return mi, m.parts[k].name
-            k -= len(m.parts)
-        return None
-
     @with_current_context
     def pick(self, x: float, y: float) -> tuple[int, str] | None:
         """(mesh index, part name) under pixel (x, y) of the last frame (origin top-left), or None.
@@ -439,15 +367,11 @@ class SceneRenderer:
             return None
         if not self._pick_valid:
             pt = self._pick_target
-            if pt is None or pt[0].size != (w, h):
+            if pt is None or pt.size != (w, h):
                 if pt is not None:
-                    for obj in pt:
-                        obj.release()
-                ids = self.ctx.texture((w, h), 1, dtype="f4")
-                depth = self.ctx.depth_renderbuffer((w, h))
-                fbo = self.ctx.framebuffer(color_attachments=[ids], depth_attachment=depth)
-                self._pick_target = pt = (ids, depth, fbo)
-            fbo = pt[2]
+                    pt.release()
+                self._pick_target = pt = PickTarget.make(self.ctx, (w, h))
+            fbo = pt.fbo
             fbo.use()
             self.ctx.viewport = (0, 0, w, h)
             fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
@@ -455,9 +379,9 @@ class SceneRenderer:
             self._draw(plan_scene(self.meshes, self.sphere_of, pick=True), view, proj)
             self.ctx.disable(self.ctx.CULL_FACE)
             self._pick_valid = True
-        raw = self._pick_target[2].read(viewport=(xi, h - 1 - yi, 1, 1), components=1, dtype="f4")
+        raw = self._pick_target.fbo.read(viewport=(xi, h - 1 - yi, 1, 1), components=1, dtype="f4")
         pid = int(round(float(np.frombuffer(raw, np.float32)[0])))
-        return self._pick_lookup(pid) if pid > 0 else None
+        return part_of_id(self.meshes, pid)
 
     @with_current_context
     def release(self) -> None:
@@ -467,12 +391,9 @@ class SceneRenderer:
             tex.release()
         self._spheres.clear()
         self.splits.release()
-        for t in self._targets.values():
-            self._release_target(t)
-        self._targets.clear()
+        self._targets.release()
         if self._pick_target is not None:
-            for obj in self._pick_target:
-                obj.release()
+            self._pick_target.release()
             self._pick_target = None
         if self._lookup is not None:
             self._lookup.release()
