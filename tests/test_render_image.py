@@ -163,7 +163,8 @@ def test_bad_sphere_arrays_are_rejected(renderer):
 
 
 def test_fast_encoding_matches_the_exact_curve():
-    from litsphere.render.renderer import encode_srgb8, encode_srgb8_fast
+    from litsphere.core.colour import linear_to_srgb8 as encode_srgb8
+    from litsphere.core.colour import linear_to_srgb8_fast as encode_srgb8_fast
 
     codes = np.arange(256)
     linear = srgb8_to_linear(codes.astype(np.uint8))

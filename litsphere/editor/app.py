@@ -79,6 +79,7 @@ class App:
         self.matcap_drops: list[list[str]] = []  # images dropped on the Hemisphere
         self.hemisphere_rect: tuple[float, float, float, float] | None = None  # x, y, w, h
         self.window = None
+        self._title: str | None = None  # the window title last set
         if recover:
             files.offer_recovery(self)
 
@@ -298,7 +299,7 @@ class App:
     def _update_title(self) -> None:
         st = self.state
         title = f"{st.path.name if st.path else 'untitled'}{' *' if st.dirty else ''} - litsphere"
-        if title != getattr(self, "_title", None) and self.window is not None:
+        if title != self._title and self.window is not None:
             import glfw
 
             glfw.set_window_title(self.window, title)

@@ -62,7 +62,7 @@ def _toolbar(app) -> None:
         imgui.same_line()
         shown = app.baking.rgb(state.sphere_name)
         imgui.text_disabled(f"({shown.shape[0]} px while dragging)")
-    hover = getattr(app, "hover_normal", None)
+    hover = app.hover_normal
     if hover is not None:
         imgui.same_line()
         imgui.text_disabled(f"n = ({hover[0]:+.2f}, {hover[1]:+.2f}, {hover[2]:.2f})")

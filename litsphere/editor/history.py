@@ -107,12 +107,6 @@ class History:
         self._packed, self._current = following, None
         return unpack(following)
 
-    def reset(self, snapshot: Snapshot) -> None:
-        """Forget every step (a new or newly opened project)."""
-        self.current = snapshot
-        self.undo_stack.clear()
-        self.redo_stack.clear()
-
     def rebase(self, convert) -> None:
         """Rewrite every snapshot with ``convert`` (the project moved: relative paths change)."""
         self.current = convert(self.current)

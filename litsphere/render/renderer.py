@@ -12,7 +12,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from litsphere.core.colour import linear_to_srgb8 as encode_srgb8  # noqa: F401 - re-exported
 from litsphere.core.colour import linear_to_srgb8_fast as encode_srgb8_fast
 from litsphere.core.colour import srgb_to_linear
 from litsphere.render.camera import OrbitCamera
