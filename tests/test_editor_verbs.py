@@ -79,6 +79,28 @@ CASES = {
         lambda st: st.set_swatch_colours("stem_palette", [[0.1, 0.2, 0.3], [0.9, 0.8, 0.7]]),
         lambda st: st.project.images["stem_palette"].swatch["colors"]
         == [[0.1, 0.2, 0.3], [0.9, 0.8, 0.7]], "Recolour swatch stem_palette"),
+    "add_planar": (
+        lambda st: st.add_planar([[10, 10], [60, 12], [30, 50]]) is not None,
+        lambda st: len(_skin(st).planar) == 2 and len(_skin(st).spherical) == 5, "Add triangle"),
+    "instance": (
+        lambda st: st.instance() == 4,
+        lambda st: len(_skin(st).spherical) == 5 and _skin(st).spherical[4].planar
+        == _skin(st).planar[0].id, "Instance triangle"),
+    "delete_selected": (
+        lambda st: st.delete_selected(),
+        lambda st: len(_skin(st).spherical) == 3 and len(_skin(st).planar) == 1,
+        "Delete triangle"),
+    "add_sphere": (
+        lambda st: st.add_sphere() == "sphere",
+        lambda st: "sphere" in st.project.spheres and st.sphere_name == "sphere", "Add lit sphere"),
+    "duplicate_sphere": (
+        lambda st: st.duplicate_sphere() == "skin_2",
+        lambda st: "skin_2" in st.project.spheres
+        and len(st.project.spheres["skin_2"].spherical) == 4, "Duplicate lit sphere"),
+    "delete_sphere": (
+        lambda st: st.delete_sphere("skin"),
+        lambda st: "skin" not in st.project.spheres
+        and st.project.meshes[0].parts["peach"] == st.sphere_name, "Delete lit sphere"),
     "assign_part": (
         lambda st: st.assign_part(1, "*", "skin"),
         lambda st: st.project.meshes[1].parts["*"] == "skin", "Give * the lit sphere skin"),

@@ -83,9 +83,9 @@ class ViewSettings:
 
 
 #: Undo labels of the drags that change the project, by :attr:`Drag.kind`.
-DRAG_LABELS = {"planar_vertex": "Move vertex", "planar_mid": "Slide midpoint",
-               "planar_move": "Move triangle", "spherical_vertex": "Move spherical vertex",
-               "spherical_move": "Move spherical triangle"}
+DRAG_UNDO_LABELS = {"planar_vertex": "Move vertex", "planar_mid": "Slide midpoint",
+                    "planar_move": "Move triangle", "spherical_vertex": "Move spherical vertex",
+                    "spherical_move": "Move spherical triangle"}
 
 
 class EditorState(TriangleEdits, ProjectEdits):
@@ -169,7 +169,7 @@ class EditorState(TriangleEdits, ProjectEdits):
         drag, self.drag = self.drag, None
         if drag is None:
             return False
-        label = label or DRAG_LABELS.get(drag.kind)
+        label = label or DRAG_UNDO_LABELS.get(drag.kind)
         if label is None:
             self.changed()  # the exact bake of what the drag showed at the drag resolution
             return False
