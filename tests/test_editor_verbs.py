@@ -310,3 +310,10 @@ def test_no_window_writes_the_project_itself(module):
     path = EDITOR / f"{module}.py"
     assert path.exists()
     assert model_writes(path.read_text()) == [], f"{path.name}: edit through EditorState's verbs"
+
+
+def test_every_module_that_draws_a_window_is_scanned():
+    drawing = {p.stem for p in EDITOR.glob("*.py")
+               if any(isinstance(n, ast.FunctionDef) and n.name == "gui"
+                      for n in ast.parse(p.read_text()).body)}
+    assert drawing and drawing <= set(WINDOWS), sorted(drawing - set(WINDOWS))
