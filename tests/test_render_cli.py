@@ -10,8 +10,8 @@ from PIL import Image
 from render_helpers import uniform_matcap
 
 from litsphere.cli import main
+from litsphere.core.colour import linear_to_srgb8 as encode_srgb8
 from litsphere.core.images import save_png
-from litsphere.render.renderer import encode_srgb8
 
 pytestmark = pytest.mark.gl
 
