@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pytest
 from editor_helpers import copy_demo, drag, frames, run_editor
 
 from litsphere.core.project import Project
@@ -30,6 +31,7 @@ def test_the_recorder_logs_each_frame_after_the_first_and_keeps_a_bounded_log():
     assert all(r.cpu_ms >= 1.5 for r in stats.log)
 
 
+@pytest.mark.gui  # a window: runs before any EGL context is made (tests/conftest.py)
 def test_an_editor_session_logs_its_frames_only_with_a_recorder(display, tmp_path):
     out = {}
 
