@@ -20,15 +20,6 @@ lazy_imports = importlib.util.module_from_spec(_spec)
 sys.modules["lazy_imports"] = lazy_imports  # dataclasses look their module up
 _spec.loader.exec_module(lazy_imports)
 
-#: Files other helpers of this round are moving their imports out of (issue 11): not checked
-#: here yet. The lead empties this at merge time (test_pending_files_still_need_it says when).
-PENDING = (
-    "litsphere/editor/app.py",
-    "litsphere/editor/baking.py",
-    "litsphere/editor/state.py",
-)
-
-
 def _unexplained(files=None) -> list[str]:
     found = lazy_imports.function_imports(REPO)
     return [f"{f.where()}: `{f.statement}` in {f.function}() has no '# lazy: <reason>'"
@@ -37,15 +28,8 @@ def _unexplained(files=None) -> list[str]:
 
 
 def test_own_imports_inside_functions_say_why():
-    bad = [line for line in _unexplained()
-           if line.split(":")[0] not in PENDING]
+    bad = _unexplained()
     assert not bad, "move these to the top of their module, or say why not:\n" + "\n".join(bad)
-
-
-def test_pending_files_still_need_it():
-    """Each PENDING file still has an import to move; once it has none, take it off the list."""
-    done = [p for p in PENDING if not _unexplained({p})]
-    assert not done, f"remove from PENDING in {Path(__file__).name}: {', '.join(done)}"
 
 
 def _write(tmp_path: Path, rel: str, text: str) -> Path:
