@@ -50,12 +50,14 @@ def main(argv=None) -> int:
     if not os.environ.get("DISPLAY"):
         print("error: needs a display: run under xvfb-run -a", file=sys.stderr)
         return 2
+    from litsphere.core import heap
     from litsphere.editor import hemisphere, source_art
     from litsphere.editor.app import App
     from litsphere.editor.baking import sphere_key
     from litsphere.editor.frame_stats import FrameStats
 
     os.environ.setdefault("LITSPHERE_CONFIG_DIR", "/tmp/litsphere-bench-config")
+    heap.keep_freed_memory()  # as the litsphere command does
     app = App(build_project(args.resolution), recover=False, autosave=False)
     stats = app.frame_stats = FrameStats()
     w, h = (int(v) for v in args.size.split("x"))
