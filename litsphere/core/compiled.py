@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -27,46 +28,68 @@ def _f32(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float32)
 
 
-def _raster_inputs(prep, small, axes, images) -> list:
-    """The ctypes arguments of ls_raster after the work table (see kernel.c), and the arrays they
-    point into (kept alive by the caller)."""
-    planes = [np.ascontiguousarray(img.premultiplied_planes(), dtype=np.float32) for img in images]
-    arrays = [
-        np.ascontiguousarray(prep.tests, dtype=np.float64),
-        np.ascontiguousarray(prep.tests, dtype=np.float32),
-        np.ascontiguousarray(prep.corners, dtype=np.float64),
-        np.ascontiguousarray(prep.hom, dtype=np.float64),
-        np.ascontiguousarray(small, dtype=np.uint8),
-        *(np.ascontiguousarray(a) for a in axes),
-        np.array([p.ctypes.data for p in planes], dtype=np.int64),
-        np.array([img.size[0] for img in images], dtype=np.int64),
-        np.array([img.size[1] for img in images], dtype=np.int64),
-        np.array([bool(img.opaque) for img in images], dtype=np.int64),
-    ]
-    return planes, arrays
+class RasterInputs(NamedTuple):
+    """What every ls_raster call of a bake reads besides its work table: prep (a
+    raster_setup.Prepared), small ((n,) bool: the triangles whose inside test runs in float64),
+    axes (x, y float64 and x, y float32 sub-sample coordinates, (R k,) each), images (the
+    SourceImage per image number, read as ``premultiplied_planes()`` (4, H·W), no copy), filter
+    ("bilinear" or "nearest") and the inside test's tolerances (float64, float32)."""
+
+    prep: object
+    small: np.ndarray
+    axes: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+    images: Sequence
+    filter: str
+    tolerances: tuple[float, float]
+
+
+class _RasterCall:
+    """One bake's ls_raster arguments, made contiguous once; ``run`` calls the kernel on a part
+    of the work table."""
+
+    def __init__(self, lib: ctypes.CDLL, inputs: RasterInputs) -> None:
+        prep, images = inputs.prep, inputs.images
+        self.lib = lib
+        self.planes = [np.ascontiguousarray(img.premultiplied_planes(), dtype=np.float32)
+                       for img in images]  # kept alive while the kernel reads them
+        self.arrays = [
+            np.ascontiguousarray(prep.tests, dtype=np.float64),
+            np.ascontiguousarray(prep.tests, dtype=np.float32),
+            np.ascontiguousarray(prep.corners, dtype=np.float64),
+            np.ascontiguousarray(prep.hom, dtype=np.float64),
+            np.ascontiguousarray(inputs.small, dtype=np.uint8),
+            *(np.ascontiguousarray(a) for a in inputs.axes),
+            np.array([p.ctypes.data for p in self.planes], dtype=np.int64),
+            np.array([img.size[0] for img in images], dtype=np.int64),
+            np.array([img.size[1] for img in images], dtype=np.int64),
+            np.array([bool(img.opaque) for img in images], dtype=np.int64),
+        ]
+        self.filter = 1 if inputs.filter == "nearest" else 0
+        self.tolerances = inputs.tolerances
+
+    def run(self, part: np.ndarray, out: np.ndarray, total: int, grid_n: int) -> np.ndarray:
+        """ls_raster over the (m, 9) int64 rows ``part`` into ``out``; covered (m,) uint8."""
+        part = np.ascontiguousarray(part, dtype=np.int64)
+        covered = np.zeros(len(part), dtype=np.uint8)
+        scratch = np.empty(7 * int(part[:, 7].max()) + 1, dtype=np.float64)
+        self.lib.ls_raster(len(part), _p(part), *(_p(a) for a in self.arrays), self.filter,
+                           self.tolerances[0], self.tolerances[1], _p(out), total, grid_n,
+                           _p(covered), _p(scratch))
+        return covered
 
 
 def raster_over(
-    lib: ctypes.CDLL,
-    work: np.ndarray,
-    prep,
-    small: np.ndarray,
-    axes: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
-    images: Sequence,
-    filter: str,
-    tolerances: tuple[float, float],
-    grid: np.ndarray,
+    lib: ctypes.CDLL, work: np.ndarray, inputs: RasterInputs, grid: np.ndarray
 ) -> np.ndarray:
     """``ls_raster`` in composite mode: every covered sample of the ``work`` rows (as for
     :func:`raster`, field 8 unused) goes 'over' ``grid`` (4, n, n) float32, in row order -- the
-    composite of the layers (bake._composite_grid), bit for bit, with no layer buffer. With
+    composite of the layers (bake.composite_grid), bit for bit, with no layer buffer. With
     threads the grid is cut into row bands of about equal work, each band running every row in
     order. Returns covered (len(work),) bool."""
     if not (grid.dtype == np.float32 and grid.flags.c_contiguous and grid.ndim == 3):
         raise ValueError("raster_over: a contiguous (4, n, n) float32 grid expected")
     n = grid.shape[1]
-    planes, arrays = _raster_inputs(prep, small, axes, images)
-    flt = 1 if filter == "nearest" else 0
+    call = _RasterCall(lib, inputs)
     top = work[:, 3] + work[:, 5]
     bottom = work[:, 3] + work[:, 6]
     load = np.zeros(n + 1, dtype=np.float64)  # samples tested per grid row
@@ -77,62 +100,36 @@ def raster_over(
     cuts = np.searchsorted(cum, cum[-1] * np.arange(1, k) / k)
     edges = [0, *(int(c) for c in cuts), n]
 
-    def run(b0: int, b1: int) -> tuple[np.ndarray, np.ndarray]:
+    def band(b0: int, b1: int) -> tuple[np.ndarray, np.ndarray]:
         lo = np.maximum(work[:, 5], b0 - work[:, 3])
         hi = np.minimum(work[:, 6], b1 - work[:, 3])
         pick = np.flatnonzero(lo < hi)
-        out = np.zeros(len(pick), dtype=np.uint8)
-        if len(pick):
-            part = work[pick]
-            part[:, 5], part[:, 6] = lo[pick], hi[pick]
-            scratch = np.empty(7 * int(part[:, 7].max()) + 1, dtype=np.float64)
-            lib.ls_raster(len(pick), _p(part), *(_p(a) for a in arrays), flt, tolerances[0],
-                          tolerances[1], _p(grid), n * n, n, _p(out), _p(scratch))
-        return pick, out
+        if not len(pick):
+            return pick, np.zeros(0, dtype=np.uint8)
+        part = work[pick]
+        part[:, 5], part[:, 6] = lo[pick], hi[pick]
+        return pick, call.run(part, grid, n * n, n)
 
     covered = np.zeros(len(work), dtype=bool)
     bands = [(a, b) for a, b in zip(edges, edges[1:], strict=False) if b > a]
-    for pick, out in parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in bands]):
-        covered[pick[out != 0]] = True
-    del planes  # the pixels the kernel read
+    for pick, hit in parallel.run_all([lambda a=a, b=b: band(a, b) for a, b in bands]):
+        covered[pick[hit != 0]] = True
     return covered
 
 
-def raster(
-    lib: ctypes.CDLL,
-    work: np.ndarray,
-    prep,
-    small: np.ndarray,
-    axes: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
-    images: Sequence,
-    filter: str,
-    tolerances: tuple[float, float],
-    buffer: np.ndarray,
-) -> np.ndarray:
+def raster(lib: ctypes.CDLL, work: np.ndarray, inputs: RasterInputs, buffer: np.ndarray) -> np.ndarray:
     """``ls_raster`` over ``work`` (n, 9) int64 rows (see kernel.c), writing ``buffer`` (4, total)
-    float32; returns covered (n,) bool per row. axes: x, y float64, x, y float32 (R k,);
-    images: SourceImage per image number (read as ``premultiplied_planes()``, (4, H·W), no
-    copy); prep: raster_setup.Prepared; small: (n,) bool, the triangles whose inside test runs in
-    float64."""
-    planes, arrays = _raster_inputs(prep, small, axes, images)
-    covered = np.zeros(len(work), dtype=np.uint8)
-    total = buffer.shape[1]
-    flt = 1 if filter == "nearest" else 0
+    float32 (the layers); returns covered (n,) bool per row."""
+    call = _RasterCall(lib, inputs)
+    covered = np.zeros(len(work), dtype=bool)
 
-    def run(lo: int, hi: int) -> None:
-        part = np.ascontiguousarray(work[lo:hi])
-        out = np.zeros(hi - lo, dtype=np.uint8)
-        scratch = np.empty(7 * int(part[:, 7].max()) + 1, dtype=np.float64)
-        lib.ls_raster(hi - lo, _p(part), *(_p(a) for a in arrays), flt, tolerances[0],
-                      tolerances[1], _p(buffer), total, 0, _p(out), _p(scratch))
-        covered[lo:hi] = out
+    def span(lo: int, hi: int) -> None:
+        covered[lo:hi] = call.run(work[lo:hi], buffer, buffer.shape[1], 0) != 0
 
     sizes = ((work[:, 6] - work[:, 5]) * work[:, 7]).tolist()
     n_par = parallel.parts(len(work), sum(sizes), PARALLEL_WORK)
-    spans = _spans(sizes, n_par)
-    parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in spans])
-    del planes  # the pixels the kernel read
-    return covered.astype(bool)
+    parallel.run_all([lambda a=a, b=b: span(a, b) for a, b in _spans(sizes, n_par)])
+    return covered
 
 
 def _spans(sizes: list[int], n: int) -> list[tuple[int, int]]:

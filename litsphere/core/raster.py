@@ -170,8 +170,9 @@ def composite_compiled(
         return grid
     table = _kernel_table(prep, items, work, [0] * len(items))
     x, y, _, _ = _axes(r, k)
-    compiled.raster_over(lib, table, prep, prep.size < SMALL_TRIANGLE, (x, y, *_axes32(r, k)),
-                         _images(items), filter, _inside_tolerances(), grid)
+    inputs = compiled.RasterInputs(prep, prep.size < SMALL_TRIANGLE, (x, y, *_axes32(r, k)),
+                                   _images(items), filter, _inside_tolerances())
+    compiled.raster_over(lib, table, inputs, grid)
     return grid
 
 
@@ -339,8 +340,8 @@ def _rasterize_compiled(
     x, y, _, _ = _axes(r, k)
     axes = (x, y, *_axes32(r, k))
     small = prep.size < SMALL_TRIANGLE
-    hit = compiled.raster(lib, table, prep, small, axes, _images(items), filter,
-                          _inside_tolerances(), buffer)
+    inputs = compiled.RasterInputs(prep, small, axes, _images(items), filter, _inside_tolerances())
+    hit = compiled.raster(lib, table, inputs, buffer)
     covered = np.zeros(len(items), dtype=bool)
     covered[table[hit, KernelRow._fields.index("slot")]] = True
     return _cut_layers(boxes, starts, buffer, covered)
