@@ -8,6 +8,7 @@ what each would cost at the top). ``tools/lazy_imports.py`` lists them; this enf
 from __future__ import annotations
 
 import importlib.util
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -92,8 +93,10 @@ def test_a_command_loads_only_what_it_uses(tmp_path, name):
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
     code = ("import sys\nfrom litsphere.cli import main\nrc = main(sys.argv[1:])\n"
             "print('MODULES', *sorted({m.split('.')[0] for m in sys.modules}))\nsys.exit(rc)\n")
+    # a cache of its own: a bake choice remembered by another test (a GPU trial) would open GL
+    env = {**os.environ, "LITSPHERE_CACHE_DIR": str(tmp_path / "cache")}
     out = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True,
-                         cwd=tmp_path, timeout=120)
+                         cwd=tmp_path, timeout=120, env=env)
     assert out.returncode == 0, out.stderr
     loaded = set(out.stdout.splitlines()[-1].split()[1:])
     assert "numpy" in loaded or name == "help"  # the probe sees what the command loads
