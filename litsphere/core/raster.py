@@ -9,7 +9,6 @@ the same. Arrays per texel are channel-first and broadcast along rows and column
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -125,14 +124,15 @@ class KernelRow(NamedTuple):
     start: int
 
 
-def _box(prep: Prepared, index: int, r: int) -> tuple[int, int, int, int]:
-    """Texel rows j0:j1 and columns i0:i1 that may hold triangle ``index`` (one texel of margin)."""
-    xmin, xmax, ymin, ymax = prep.bounds[index].tolist()
-    i0 = max(math.floor((xmin + 1.0) * 0.5 * r) - 1, 0)
-    i1 = min(math.floor((xmax + 1.0) * 0.5 * r) + 2, r)
-    j0 = max(math.floor((1.0 - ymax) * 0.5 * r) - 1, 0)
-    j1 = min(math.floor((1.0 - ymin) * 0.5 * r) + 2, r)
-    return j0, j1, i0, i1
+def _box_array(prep: Prepared, indices: np.ndarray, r: int) -> np.ndarray:
+    """Texel rows j0:j1 and columns i0:i1 that may hold each triangle of ``indices`` (one texel
+    of margin around its projected bounds): (n, 4) int64 rows j0, j1, i0, i1."""
+    xmin, xmax, ymin, ymax = prep.bounds[indices].T
+    i0 = np.maximum(np.floor((xmin + 1.0) * 0.5 * r) - 1, 0)
+    i1 = np.minimum(np.floor((xmax + 1.0) * 0.5 * r) + 2, r)
+    j0 = np.maximum(np.floor((1.0 - ymax) * 0.5 * r) - 1, 0)
+    j1 = np.minimum(np.floor((1.0 - ymin) * 0.5 * r) + 2, r)
+    return np.stack([j0, j1, i0, i1], axis=1).astype(np.int64)
 
 
 def _boxes(
@@ -141,8 +141,8 @@ def _boxes(
     """Each item's box on the sub-sample grid (None: empty), and all rows of each box there is."""
     boxes: list[Box | None] = []
     work: list[BoxRows] = []
-    for slot, (index, _) in enumerate(items):
-        j0, j1, i0, i1 = _box(prep, index, r)
+    found = _box_array(prep, np.array([index for index, _ in items], dtype=np.intp), r)
+    for slot, ((index, _), (j0, j1, i0, i1)) in enumerate(zip(items, found.tolist(), strict=True)):
         if i1 <= i0 or j1 <= j0:
             boxes.append(None)
             continue
@@ -165,10 +165,18 @@ def composite_compiled(
     bit for bit ``bake.composite_grid(rasterize_many(...))``. A one-shot bake's path."""
     r, k = int(resolution), int(supersample)
     grid = np.zeros((4, r * k, r * k), dtype=np.float32)
-    _, work = _boxes(prep, items, r, k)
-    if not work:
+    index = np.array([i for i, _ in items], dtype=np.int64)
+    j0, j1, i0, i1 = _box_array(prep, index, r).T
+    keep = (i1 > i0) & (j1 > j0)
+    if not keep.any():
         return grid
-    table = _kernel_table(prep, items, work, [0] * len(items))
+    number = {id(img): n for n, img in enumerate(_images(items))}
+    image = np.array([number[id(img)] for _, img in items], dtype=np.int64)
+    slot = np.flatnonzero(keep)
+    # KernelRow columns: slot, index, image, row0, col0, lo, hi, width, start (unused here)
+    table = np.stack([slot, index[slot], image[slot], j0[slot] * k, i0[slot] * k,
+                      np.zeros_like(slot), (j1 - j0)[slot] * k, (i1 - i0)[slot] * k,
+                      np.zeros_like(slot)], axis=1).astype(np.int64)
     x, y, _, _ = _axes(r, k)
     inputs = compiled.RasterInputs(prep, prep.size < SMALL_TRIANGLE, (x, y, *_axes32(r, k)),
                                    _images(items), filter, _inside_tolerances())
