@@ -507,30 +507,34 @@ static inline i64 tap_other(i64 near, i64 f, i64 m) {
     return o < 0 ? 0 : (o > m - 1 ? m - 1 : o);
 }
 
+/* The bilinear 1:2 expansion at one fine texel from its four coarse taps: rows near (an) and
+ * other (ao) of the coarse level, columns in (near) and io (other), as _up_at computes it. */
+static inline float up_at(const float *an, const float *ao, i64 in, i64 io) {
+    const float q3 = 0.75f, q1 = 0.25f;
+    float near = an[in] * q3;
+    near += an[io] * q1;
+    float oth = ao[in] * q3;
+    oth += ao[io] * q1;
+    near *= q3;
+    oth *= q1;
+    return near + oth;
+}
+
 /* The push at n holes only (_tap_indices, _up_at and the hole update): for channels [c0, c1)
  * of coarse x (ch, hc, wc) and of out (ch, plane stride os), with w0 the fine (·, wf) weight,
  * out[c][hole] += (1 − w0[hole]) · up, where up is the bilinear expansion at the hole from its
  * four coarse taps. holes: n flat indices into the fine (hf, wf) level. */
 void ls_push_holes(const float *x, i64 c0, i64 c1, i64 hc, i64 wc, i64 wf, i64 n,
                    const i64 *holes, const float *w0, float *out, i64 os) {
-    const float q3 = 0.75f, q1 = 0.25f;
     for (i64 k = 0; k < n; k++) {
         const i64 hole = holes[k], j = hole / wf, i = hole % wf;
         const i64 jn = tap_near(j, hc), jo = tap_other(jn, j, hc);
         const i64 in = tap_near(i, wc), io = tap_other(in, i, wc);
-        const i64 t0 = jn * wc + in, t1 = jn * wc + io, t2 = jo * wc + in, t3 = jo * wc + io;
         const float keep = 1.0f - w0[hole];
         for (i64 c = c0; c < c1; c++) {
             const float *xc = x + c * hc * wc;
-            float near = xc[t0] * q3;
-            near += xc[t1] * q1;
-            float oth = xc[t2] * q3;
-            oth += xc[t3] * q1;
-            near *= q3;
-            oth *= q1;
-            near += oth;
             float *o = out + c * os;
-            o[hole] = o[hole] + keep * near;
+            o[hole] = o[hole] + keep * up_at(xc + jn * wc, xc + jo * wc, in, io);
         }
     }
 }
@@ -608,7 +612,6 @@ static void interleave3(i64 w, const float *restrict a, const float *restrict b,
 void ls_push_final(const float *x, i64 ch, i64 hc, i64 wc, const float *p, i64 pc, i64 pr,
                    const float *wgt, i64 wr, const uint8_t *where, i64 h, i64 w, float *out,
                    i64 oc, i64 orow, i64 ocol, int clip, i64 lo, i64 hi, float *scratch) {
-    const float q3 = 0.75f, q1 = 0.25f;
     const int rows2 = hc != h;
     const i64 c_lo = rows2 ? ((lo >> 1) - 1 > 0 ? (lo >> 1) - 1 : 0) : lo;
     const i64 c_hi = rows2 ? (((hi - 1) >> 1) + 2 < hc ? ((hi - 1) >> 1) + 2 : hc) : hi;
@@ -771,7 +774,6 @@ void ls_gaussian(const float *img, i64 ch, i64 h, i64 w, i64 sc, i64 sr, const f
  * order (and of ls_up2_blend: the same products and sums, commuted). */
 void ls_push_disk(const float *x, i64 ch, i64 hc, i64 wc, i64 w, const i64 *span,
                   const float *w0, float *out, i64 os, i64 lo, i64 hi) {
-    const float q3 = 0.75f, q1 = 0.25f;
     for (i64 j = lo; j < hi; j++) {
         const i64 jn = tap_near(j, hc), jo = tap_other(jn, j, hc);
         i64 s0 = span[2 * j] > 0 ? span[2 * j] : 0, s1 = span[2 * j + 1] < w ? span[2 * j + 1] : w;
@@ -784,14 +786,7 @@ void ls_push_disk(const float *x, i64 ch, i64 hc, i64 wc, i64 w, const i64 *span
                 const i64 i0 = part ? s1 : 0, i1 = part ? w : s0;
                 for (i64 i = i0; i < i1; i++) {
                     const i64 in = tap_near(i, wc), io = tap_other(in, i, wc);
-                    float near = xn[in] * q3;
-                    near += xn[io] * q1;
-                    float oth = xo[in] * q3;
-                    oth += xo[io] * q1;
-                    near *= q3;
-                    oth *= q1;
-                    near += oth;
-                    o[i] = o[i] + (1.0f - wr[i]) * near;
+                    o[i] = o[i] + (1.0f - wr[i]) * up_at(xn, xo, in, io);
                 }
             }
         }
