@@ -398,3 +398,22 @@ def test_the_library_name_follows_the_source(monkeypatch, tmp_path):
     other.write_text(Path(kernels.SOURCE).read_text() + "\n/* changed */\n")
     monkeypatch.setattr(kernels, "SOURCE", other)
     assert kernels.library_name("cc", kernels.FLAGS) != name
+
+
+def test_srgb8_rgba_codes_are_those_of_the_table():
+    """The upload's RGBA encode (one kernel pass) gives linear_to_srgb8_fast's codes, alpha 255,
+    out-of-range and non-finite values included."""
+    from litsphere.core.colour import linear_to_srgb8_fast, linear_to_srgb8_rgba
+
+    rng = np.random.default_rng(7)
+    v = np.concatenate([rng.random(30000), rng.normal(size=3000) * 2,
+                        [np.nan, np.inf, -np.inf, 0.0, 1.0, -0.0, 0.5 / 65535]])
+    v = v[: len(v) // 3 * 3].astype(np.float32).reshape(-1, 3)
+    want, got = both(lambda: linear_to_srgb8_rgba(v))
+    assert np.array_equal(got, want) and (got[:, 3] == 255).all()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # numpy's cast of NaN
+        assert np.array_equal(got[:, :3], linear_to_srgb8_fast(v))
+    planes = rng.random((37, 41, 4), dtype=np.float32)  # four channels in: the first three used
+    assert np.array_equal(both(lambda: linear_to_srgb8_rgba(planes))[1][..., :3],
+                          linear_to_srgb8_fast(planes[..., :3]))

@@ -286,6 +286,25 @@ def push_final(
     parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in parallel.bands(h, k)])
 
 
+def srgb8_rgba(lib: ctypes.CDLL, values: np.ndarray, table: np.ndarray) -> np.ndarray:
+    """colour.linear_to_srgb8_fast of (..., C) float32 values (C = 3 or 4; the first three
+    encoded) -> (..., 4) uint8 RGBA codes, alpha 255, in row bands on threads."""
+    v = np.ascontiguousarray(values, dtype=np.float32)
+    ch = v.shape[-1]
+    if ch not in (3, 4):
+        raise ValueError(f"srgb8_rgba: 3 or 4 channels expected, got {ch}")
+    out = np.empty(v.shape[:-1] + (4,), dtype=np.uint8)
+    n = v.size // ch
+    flat, codes = v.reshape(n, ch), out.reshape(n, 4)
+
+    def run(a: int, b: int) -> None:
+        lib.ls_srgb8_rgba(_p(flat[a:b]), b - a, ch, _p(table), _p(codes[a:b]))
+
+    k = parallel.parts(n, n, PARALLEL_WORK * 4)
+    parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in parallel.bands(n, k)])
+    return out
+
+
 def gaussian_weights(sigma: float, radius: int) -> np.ndarray:
     """scipy's Gaussian taps for offsets 0..radius (float64), read off its impulse response:
     the filtered impulse is each weight exactly (one non-zero product, the rest adds zeros)."""

@@ -792,3 +792,22 @@ void ls_push_disk(const float *x, i64 ch, i64 hc, i64 wc, i64 w, const i64 *span
         }
     }
 }
+
+/* ------------------------------------------------------------------ colour (colour.py) */
+
+/* colour.linear_to_srgb8_fast into RGBA codes: for n pixels of ch (3 or 4) float32 linear values
+ * (v, contiguous), out[4i + c] = table[(uint16)(clip(v, 0, 1) · 65535 + 0.5)] for c < 3 and
+ * alpha 255; the same float32 operations as the numpy code (a NaN gives code table[0]). */
+void ls_srgb8_rgba(const float *v, i64 n, i64 ch, const uint8_t *table, uint8_t *out) {
+    for (i64 i = 0; i < n; i++) {
+        for (int c = 0; c < 3; c++) {
+            float q = v[i * ch + c];
+            q = q == q ? (q > 0.0f ? q : 0.0f) : 0.0f; /* np.clip, then NaN -> 0 as the cast */
+            q = q < 1.0f ? q : 1.0f;
+            q *= 65535.0f;
+            q += 0.5f;
+            out[4 * i + c] = table[(uint16_t)q];
+        }
+        out[4 * i + 3] = 255;
+    }
+}

@@ -65,6 +65,7 @@ SIGNATURES = {
     "ls_push_holes": [_P, _I, _I, _I, _I, _I, _I, _P, _P, _P, _I],
     "ls_push_final": [_P, _I, _I, _I, _P, _I, _I, _P, _I, _P, _I, _I, _P, _I, _I, _I,
                       ctypes.c_int, _I, _I, _P],
+    "ls_srgb8_rgba": [_P, _I, _I, _P, _P],
     "ls_gaussian": [_P, _I, _I, _I, _I, _I, _P, _I, _P, _I, _P, _I, _I, _P, _I, _I, _I, _P,
                     _P],
     "ls_push_disk": [_P, _I, _I, _I, _I, _P, _P, _P, _I, _I, _I],

@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from litsphere.core.colour import linear_to_srgb8_fast
+from litsphere.core.colour import linear_to_srgb8_rgba
 from litsphere.errors import LitsphereError
 from litsphere.render.meshes import load_mesh
 from litsphere.render.renderer import SceneRenderer
@@ -72,11 +72,11 @@ class Gpu:
     def _texture(self, old, data: np.ndarray, components: int):
         h, w = data.shape[:2]
         if old is not None and old.size == (w, h) and old.components == components:
-            old.write(np.ascontiguousarray(data).tobytes())
+            old.write(np.ascontiguousarray(data))  # the buffer itself: no bytes copy
             return old
         if old is not None:
             old.release()
-        tex = self.ctx.texture((w, h), components, np.ascontiguousarray(data).tobytes())
+        tex = self.ctx.texture((w, h), components, np.ascontiguousarray(data))
         tex.filter = (self.ctx.LINEAR, self.ctx.LINEAR)
         tex.swizzle = "RGB1" if components == 3 else "RGBA"
         return tex
@@ -84,8 +84,8 @@ class Gpu:
     def upload_sphere(self, name: str, rgb_linear: np.ndarray, draft: bool = False) -> None:
         """Show the baked sphere rgb_linear : (R, R, 3) float32 in the hemisphere and preview
         (``draft``: a drag frame; a sticky part keeps its lighting fit, render.stick)."""
-        codes = linear_to_srgb8_fast(rgb_linear)  # once, for both textures
-        self.sphere_tex[name] = self._texture(self.sphere_tex.get(name), codes, 3)
+        codes = linear_to_srgb8_rgba(rgb_linear)  # once, for both textures (alpha 255)
+        self.sphere_tex[name] = self._texture(self.sphere_tex.get(name), codes, 4)
         self.renderer.set_sphere(name, rgb_linear, srgb8=codes, draft=draft)
         self.uploads += 1
 

@@ -115,8 +115,8 @@ class SceneRenderer:
                    *, draft: bool = False) -> None:
         """Upload (or replace) lit sphere ``name``: ``rgb_linear (R, R, 3) float32`` in [0, 1].
 
-        ``srgb8 (R, R, 3) uint8``: its sRGB codes, when the caller has them already (the editor
-        encodes once for its own texture too). Reuses the texture when the resolution is
+        ``srgb8 (R, R, 3) or (R, R, 4) uint8``: its sRGB codes (RGBA: used as they are), when the
+        caller has them already (the editor encodes once for its own texture too). Reuses the texture when the resolution is
         unchanged; builds mipmaps. ``draft`` (a drag frame): a part whose detail sticks keeps
         the sphere's last lighting fit (:mod:`litsphere.render.stick`).
         """
@@ -126,19 +126,22 @@ class SceneRenderer:
         if not np.all(np.isfinite(rgb)):
             raise ValueError(f"rgb_linear of sphere {name!r} holds NaN or infinite values")
         r = rgb.shape[0]
-        data = np.empty((r, r, 4), np.uint8)
-        data[..., :3] = encode_srgb8_fast(rgb[..., :3]) if srgb8 is None else srgb8
-        data[..., 3] = 255
+        if srgb8 is not None and srgb8.shape == (r, r, 4):
+            data = np.ascontiguousarray(srgb8)  # RGBA already (colour.linear_to_srgb8_rgba)
+        else:
+            data = np.empty((r, r, 4), np.uint8)
+            data[..., :3] = encode_srgb8_fast(rgb[..., :3]) if srgb8 is None else srgb8
+            data[..., 3] = 255
         tex = self._spheres.get(name)
         if tex is None or tex.size != (r, r):
             if tex is not None:
                 tex.release()
-            tex = self.ctx.texture((r, r), 4, data.tobytes(), internal_format=GL_SRGB8_ALPHA8)
+            tex = self.ctx.texture((r, r), 4, data, internal_format=GL_SRGB8_ALPHA8)
             tex.repeat_x = tex.repeat_y = False  # clamp to edge
             tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
             self._spheres[name] = tex
         else:
-            tex.write(data.tobytes())
+            tex.write(data)  # the buffer itself: no bytes copy
         tex.build_mipmaps()
         self.splits.sphere_set(name, rgb, draft)
 
