@@ -150,8 +150,14 @@ def test_planar_edit_of_the_demo_skin_rebakes_its_four_instances():
     sph.planar[0].points[1] += (5.0, -3.0)
     got = baker.bake(sph, stg)
     assert baker.last_rebaked == 4
-    # All four quarters of the disk changed: the whole image is re-blurred.
-    assert baker.last_reblurred == (slice(0, 128), slice(0, 128))
+    # All four quarters of the disk changed: the whole image is blurred from scratch (None: all
+    # of it), without patching the re-blur cache, which a smaller edit then uses again.
+    assert baker.last_reblurred is None
+    assert_same(got, bake_sphere(sph, images, stg))
+    sph.spherical[0].normals[0] = _rotate_towards(sph.spherical[0].normals[0],
+                                                  np.array([0.3, 1.0, 0.2]), 0.01)
+    got = baker.bake(sph, stg)
+    assert baker.last_rebaked == 1 and baker.last_reblurred is not None
     assert_same(got, bake_sphere(sph, images, stg))
 
 

@@ -37,6 +37,11 @@ Rect = tuple[slice, slice]  # rows, columns
 NOTHING: Rect = (slice(0, 0), slice(0, 0))
 
 
+#: Share of the grid a change may cover for the blur to be redone only around it (above it the
+#: whole blur is cheaper than finding and patching what changed).
+REBLUR_AREA = 0.9
+
+
 class LayerKey(NamedTuple):
     """What a layer's texels depend on: the layer cache's key (arrays as their bytes)."""
 
@@ -175,14 +180,24 @@ class IncrementalBaker:
             total, dirty = self._texels(total, k, dirty)
         if previous != st:
             dirty = None  # other settings: the cached first pull level is stale
+        # When most of the grid changed (the demo's instanced triangle moves all four of its
+        # layers), comparing and patching the blur's cache costs more than the from-scratch blur,
+        # whose outward extension has its own fast path: skip the cache for this call (once it
+        # holds a blur). It stays what it was (its input and output still match), so a later call
+        # re-blurs, against it, everything that changed since: the same bits either way.
+        n = r * k
+        most = dirty is None or (
+            (dirty[0].stop - dirty[0].start) * (dirty[1].stop - dirty[1].start) > REBLUR_AREA * n * n
+        )
+        reblur = self.reblur and not (most and self._blur_cache.source is not None)
         rgb, coverage = finish(
             total.transpose(1, 2, 0),
             st,
             cache=self._fill_cache,
             dirty=dirty,
-            blur_cache=self._blur_cache if self.reblur else None,
+            blur_cache=self._blur_cache if reblur else None,
         )
-        self.last_reblurred = self._blur_cache.last_box if st.blur > 0.0 and self.reblur else None
+        self.last_reblurred = self._blur_cache.last_box if st.blur > 0.0 and reblur else None
         result = BakeResult(with_seams(sphere, rgb, skipped), coverage, msgs, skipped)
         self._result = LastResult(inputs, result)
         return result
