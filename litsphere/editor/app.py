@@ -163,7 +163,7 @@ class App:
             wall_ms = (now - self._last_frame) * 1000.0
             ms = self.state.frame_ms  # the status bar's smoothed frame time
             self.state.frame_ms = 0.9 * ms + 0.1 * wall_ms if ms else wall_ms
-            self.baking.note_frame(wall_ms, work.bake_ms, work.dragged)
+            self.baking.note_frame(wall_ms, self.baking.baked_ms, work.dragged)
         if self.frame_stats is not None:
             self.frame_stats.frame(wall_ms, work)
         self.work = FrameWork()

@@ -65,8 +65,9 @@ class Baking:
     BUDGET_SHARE = 0.75
     MIN_DRAG_RESOLUTION = 128
     #: Predicted cost of a level against the next coarser one, before it was measured: four
-    #: times the texels, measured 2-3x the time here (a bake has fixed costs too).
-    LEVEL_COST_RATIO = 3.0
+    #: times the texels. (On numpy a bake's fixed costs made it 2-3x; on the compiled kernels a
+    #: 512² drag bake in the editor is 3.5-4x the 256² one, and 3 let auto try 512 and miss.)
+    LEVEL_COST_RATIO = 4.0
     #: What a drag frame adds to an idle one besides the bake (uploads, the re-shade), until
     #: drag frames have been measured.
     DRAG_EXTRA_MS = 5.0
@@ -89,6 +90,9 @@ class Baking:
         self.failed: set[str] = set()
         self.asynchronous = asynchronous
         self.worker_ms = 0.0  # worker-thread bake time of the results the last update took in
+        #: The bakers' own time in the last update, on this thread (not the uploads): what
+        #: note_frame takes off a frame, so the uploads count with the rest of the frame.
+        self.baked_ms = 0.0
         self._pool: ThreadPoolExecutor | None = None
         self._job: BakeJob | None = None  # the exact bake in flight, if any
         self._generation: dict[str, int] = {}  # bumped by every synchronous bake of a sphere
@@ -152,6 +156,7 @@ class Baking:
         """Bake what changed; returns the names of the spheres whose image changed."""
         changed, self._unreported = self._unreported, []  # results taken in since: upload them
         self.worker_ms = 0.0
+        self.baked_ms = 0.0
         if id(images) != self.images_id:
             if self._job is not None:
                 self._job.future.result()
@@ -242,6 +247,7 @@ class Baking:
         self._generation[name] = self._generation.get(name, 0) + 1
         path = self.path  # the kernels may come in during the bake: say what it started on
         result, exc, ms = _bake(baker, sphere, settings)
+        self.baked_ms += ms
         if exc is not None:
             self._fail(state, name, key, exc)
             return
@@ -282,7 +288,9 @@ class Baking:
 
     # ------------------------------------------------------------------ drag resolution
     def note_frame(self, frame_ms: float, bake_ms: float, dragging: bool) -> None:
-        """Measure what a drag frame costs besides its bake: the median of the last 30 drag
+        """Measure what a drag frame costs besides its bake (``bake_ms``: the bakers' own time,
+        :attr:`baked_ms`; the upload of what they made is the rest of the frame's, as it grows
+        with the resolution the bake chose too): the median of the last 30 drag
         frames once there are 5, else of the last 30 other frames plus DRAG_EXTRA_MS (medians:
         a slow frame, a file load or the first bakes, does not throw it off)."""
         recent = self._frames[bool(dragging)]
