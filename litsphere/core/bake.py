@@ -25,7 +25,7 @@ from litsphere.core import capture, compiled, kernels, limits
 from litsphere.core.blur import BlurCache, disk_blur_planes, disk_region, gaussian_planes
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
 from litsphere.core.degenerate import planar_warnings
-from litsphere.core.fill import PullPushCache, nearest_fill_planes, pull_push_planes
+from litsphere.core.fill import PullPushCache, deliver, nearest_fill_planes, pull_push_planes
 from litsphere.core.images import SourceImage
 from litsphere.core.model import Sphere
 from litsphere.core.options import BAKE_FILLS, COLOURS, FILTERS
@@ -193,10 +193,7 @@ def finish(
         else:
             filled = disk_blur_planes(filled, settings.blur, cache=blur_cache, out=rgb, clip=clip)
     if filled is not rgb:
-        for c in range(3):
-            rgb[..., c] = filled[c]
-        if clip:
-            np.clip(rgb, 0.0, 1.0, out=rgb)
+        deliver(filled, rgb, clip)
     if settings.colour == "srgb":
         rgb = srgb_to_linear(rgb)
         np.clip(rgb, 0.0, 1.0, out=rgb)

@@ -72,9 +72,11 @@ def pull_push(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
     return to_hwc(pull_push_planes(np.moveaxis(p0, 2, 0), weight))
 
 
-def to_hwc(planes: np.ndarray) -> np.ndarray:
-    """(C, H, W) -> contiguous (H, W, C), one channel at a time (faster than a transposed copy)."""
-    out = np.empty(planes.shape[1:] + planes.shape[:1], dtype=planes.dtype)
+def to_hwc(planes: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """(C, H, W) -> contiguous (H, W, C) (into ``out`` when given), one channel at a time
+    (faster than a transposed copy)."""
+    if out is None:
+        out = np.empty(planes.shape[1:] + planes.shape[:1], dtype=planes.dtype)
     for c in range(planes.shape[0]):
         out[..., c] = planes[c]
     return out
@@ -324,9 +326,7 @@ def deliver(planes: np.ndarray, out: np.ndarray | None, clip: bool) -> np.ndarra
     """The (C, H, W) result as pull_push_planes returns it: clamped if asked, channel-last into
     ``out`` when given."""
     if out is not None:
-        for c in range(planes.shape[0]):
-            out[..., c] = planes[c]
-        planes = out
+        planes = to_hwc(planes, out)
     if clip:
         np.clip(planes, 0.0, 1.0, out=planes)
     return planes
@@ -342,7 +342,7 @@ def _push_compiled(
     top = levels[-1]
     x = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
     for q in reversed(levels[:-1]):
-        x = compiled.up2_blend(lib, x, q[:c], q[c], q.shape[1:])
+        x = _push_level(lib, x, q[:c], q[c], q.shape[1:])
     compiled.push_final(lib, x, p0, w0, where, out, clip)
     return out
 

@@ -23,46 +23,33 @@ typedef int64_t i64;
 
 /* ------------------------------------------------------------------ sampling (sampling.py) */
 
-/* Premultiplied rgba of one image at pixel position (x, y): sample_planes for one point.
- * px: (4, h·w) float32 channel planes (SourceImage.premultiplied_planes()); filter 0 bilinear,
- * 1 nearest. */
-static inline void sample(const float *px, i64 w, i64 h, int opaque, int filter, double x,
-                          double y, float out[4]) {
+/* Premultiplied rgba of one image at pixel position (x, y), nearest filter: sample_planes for
+ * one point. px: (4, h·w) float32 channel planes (SourceImage.premultiplied_planes()); outside
+ * the image (NaN too) zeros. (The bilinear filter: bilinear_at / bilinear_x8 below.) */
+static inline void nearest_at(const float *px, i64 w, i64 h, double x, double y, float out[4]) {
     if (!(x >= 0.0 && x <= (double)w && y >= 0.0 && y <= (double)h)) { /* NaN: outside */
         out[0] = out[1] = out[2] = out[3] = 0.0f;
         return;
     }
-    const i64 plane = w * h;
-    if (filter == 1) {
-        i64 i = (i64)x, j = (i64)y;
-        if (i > w - 1) i = w - 1;
-        if (j > h - 1) j = h - 1;
-        const float *p = px + j * w + i;
-        for (int c = 0; c < 4; c++) out[c] = p[c * plane];
-        return;
-    }
-    double fx = x - 0.5, fy = y - 0.5;
-    if (!(fx >= 0.0)) fx = 0.0; /* np.maximum(x - 0.5, 0.0) */
-    if (!(fy >= 0.0)) fy = 0.0;
-    i64 i0 = (i64)fx, j0 = (i64)fy;
-    float ax = (float)(fx - (double)i0), ay = (float)(fy - (double)j0);
-    i64 di = i0 < w - 1 ? 1 : 0, dj = j0 < h - 1 ? w : 0;
-    const float *p0 = px + j0 * w + i0;
-    int channels = 4;
-    if (opaque) {
-        out[3] = 1.0f;
-        channels = 3;
-    }
-    for (int c = 0; c < channels; c++) {
-        const float *pc = p0 + c * plane, *p2 = pc + dj;
-        float top = pc[0];
-        top += ax * (pc[di] - top);
-        float bot = p2[0];
-        bot += ax * (p2[di] - bot);
-        bot -= top;
-        bot *= ay;
-        bot += top;
-        out[c] = bot;
+    i64 i = (i64)x, j = (i64)y;
+    if (i > w - 1) i = w - 1;
+    if (j > h - 1) j = h - 1;
+    const float *p = px + j * w + i;
+    for (int c = 0; c < 4; c++) out[c] = p[c * w * h];
+}
+
+/* One sample into texel cc of a layer row (its value) or of a grid row ('over' it: the very
+ * operations of ls_over); out: 4 planes ``total`` apart. */
+static inline void put_texel(float *out, i64 total, i64 cc, const float rgba[4], int over) {
+    float *o = out + cc;
+    if (over) {
+        const float keep = 1.0f - rgba[3];
+        for (int c = 0; c < 4; c++) {
+            const float v = o[c * total] * keep;
+            o[c * total] = v + rgba[c];
+        }
+    } else {
+        for (int c = 0; c < 4; c++) o[c * total] = rgba[c];
     }
 }
 
@@ -209,31 +196,10 @@ static i64 row_bilinear(i64 bw, const uint8_t *restrict mask, const double *rest
 #if LS_AVX512
     q0 = bilinear_x8(m, cols, pos, us, vs, px, w, h, opaque, out, total, over);
 #endif
-    if (over) {
-        for (i64 q = q0; q < m; q++) {
-            const int32_t cc = cols[q];
-            float rgba[4];
-            bilinear_at(px, w, h, opaque, us[cc], vs[cc], pos[cc] != 0.0, rgba);
-            const float keep = 1.0f - rgba[3];
-            float *o = out + cc;
-            const float v0 = o[0] * keep, v1 = o[total] * keep;
-            const float v2 = o[2 * total] * keep, v3 = o[3 * total] * keep;
-            o[0] = v0 + rgba[0];
-            o[total] = v1 + rgba[1];
-            o[2 * total] = v2 + rgba[2];
-            o[3 * total] = v3 + rgba[3];
-        }
-    } else {
-        for (i64 q = q0; q < m; q++) {
-            const int32_t cc = cols[q];
-            float rgba[4];
-            bilinear_at(px, w, h, opaque, us[cc], vs[cc], pos[cc] != 0.0, rgba);
-            float *o = out + cc;
-            o[0] = rgba[0];
-            o[total] = rgba[1];
-            o[2 * total] = rgba[2];
-            o[3 * total] = rgba[3];
-        }
+    for (i64 q = q0; q < m; q++) {
+        float rgba[4];
+        bilinear_at(px, w, h, opaque, us[cols[q]], vs[cols[q]], pos[cols[q]] != 0.0, rgba);
+        put_texel(out, total, cols[q], rgba, over);
     }
     return m;
 }
@@ -340,20 +306,12 @@ void ls_raster(i64 n_work, const i64 *work, const double *tests64, const float *
                                     iw, ih, opq, out + c0, total, grid_n > 0, cols) > 0;
                 continue;
             }
-            for (i64 cc = c0; cc < c1; cc++) {
+            for (i64 cc = c0; cc < c1; cc++) { /* nearest */
                 if (!mask[cc] || rim[cc] != 0.0) continue;
                 any = 1;
                 float rgba[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-                if (pos[cc] != 0.0) sample(pix, iw, ih, opq, filter, us[cc], vs[cc], rgba);
-                if (grid_n > 0) {
-                    const float keep = 1.0f - rgba[3];
-                    for (int c = 0; c < 4; c++) {
-                        const float v = out[c * total + cc] * keep;
-                        out[c * total + cc] = v + rgba[c];
-                    }
-                } else {
-                    for (int c = 0; c < 4; c++) out[c * total + cc] = rgba[c];
-                }
+                if (pos[cc] != 0.0) nearest_at(pix, iw, ih, us[cc], vs[cc], rgba);
+                put_texel(out, total, cc, rgba, grid_n > 0);
             }
         }
         covered[k] = any;

@@ -165,23 +165,18 @@ def composite_compiled(
     bit for bit ``bake.composite_grid(rasterize_many(...))``. A one-shot bake's path."""
     r, k = int(resolution), int(supersample)
     grid = np.zeros((4, r * k, r * k), dtype=np.float32)
-    index = np.array([i for i, _ in items], dtype=np.int64)
-    j0, j1, i0, i1 = _box_array(prep, index, r).T
-    keep = (i1 > i0) & (j1 > j0)
-    if not keep.any():
-        return grid
-    number = {id(img): n for n, img in enumerate(_images(items))}
-    image = np.array([number[id(img)] for _, img in items], dtype=np.int64)
-    slot = np.flatnonzero(keep)
-    # KernelRow columns: slot, index, image, row0, col0, lo, hi, width, start (unused here)
-    table = np.stack([slot, index[slot], image[slot], j0[slot] * k, i0[slot] * k,
-                      np.zeros_like(slot), (j1 - j0)[slot] * k, (i1 - i0)[slot] * k,
-                      np.zeros_like(slot)], axis=1).astype(np.int64)
-    x, y, _, _ = _axes(r, k)
-    inputs = compiled.RasterInputs(prep, prep.size < SMALL_TRIANGLE, (x, y, *_axes32(r, k)),
-                                   _images(items), filter, _inside_tolerances())
-    compiled.raster_over(lib, table, inputs, grid)
+    _, work = _boxes(prep, items, r, k)
+    if work:
+        table = _kernel_table(items, work, np.zeros(len(items), dtype=np.int64))
+        compiled.raster_over(lib, table, _kernel_inputs(prep, items, r, k, filter), grid)
     return grid
+
+
+def _kernel_inputs(prep: Prepared, items: Sequence, r: int, k: int, filter: str):
+    """What every ls_raster call of this bake reads besides its work table."""
+    x, y, _, _ = _axes(r, k)
+    return compiled.RasterInputs(prep, prep.size < SMALL_TRIANGLE, (x, y, *_axes32(r, k)),
+                                 _images(items), filter, _inside_tolerances())
 
 
 def _images(items: Sequence[tuple[int, SourceImage]]) -> list[SourceImage]:
@@ -189,18 +184,14 @@ def _images(items: Sequence[tuple[int, SourceImage]]) -> list[SourceImage]:
     return list({id(img): img for _, img in items}.values())
 
 
-def _kernel_table(
-    prep: Prepared, items: Sequence, work: list[BoxRows], starts: Sequence[int]
-) -> np.ndarray:
+def _kernel_table(items: Sequence, work: list[BoxRows], starts: np.ndarray) -> np.ndarray:
     """The ls_raster work table: (len(work), 9) int64 KernelRow rows; ``starts``: where each
-    item's box begins in the layer buffer."""
+    item's box begins in the layer buffer (by item)."""
     number = {id(img): n for n, img in enumerate(_images(items))}
-    rows = [
-        KernelRow(t.slot, t.index, number[id(items[t.slot][1])], t.row0, t.col0, t.lo, t.hi,
-                  t.width, int(starts[t.slot]))
-        for t in work
-    ]
-    return np.array(rows, dtype=np.int64).reshape(-1, len(KernelRow._fields))
+    image = np.array([number[id(img)] for _, img in items], dtype=np.int64)
+    rows = np.array(work, dtype=np.int64).reshape(-1, len(BoxRows._fields))  # slot, index, ...
+    slot = rows[:, 0]
+    return np.column_stack([rows[:, :2], image[slot], rows[:, 2:], starts[slot]])
 
 
 def _inside_tolerances() -> tuple[float, float]:
@@ -343,13 +334,9 @@ def _rasterize_compiled(
         return [None] * len(items)
     buffer = np.empty((4, int(sizes.sum())), dtype=np.float32)  # the kernel writes every texel
     n_par = parallel.parts(len(work) * 2, sum(t.samples for t in work), compiled.PARALLEL_WORK)
-    rows = [KernelRow(*t) for t in _kernel_table(prep, items, work, starts).tolist()]
+    rows = [KernelRow(*t) for t in _kernel_table(items, work, starts).tolist()]
     table = np.array(compiled.band_rows(rows, n_par), dtype=np.int64).reshape(-1, len(KernelRow._fields))
-    x, y, _, _ = _axes(r, k)
-    axes = (x, y, *_axes32(r, k))
-    small = prep.size < SMALL_TRIANGLE
-    inputs = compiled.RasterInputs(prep, small, axes, _images(items), filter, _inside_tolerances())
-    hit = compiled.raster(lib, table, inputs, buffer)
+    hit = compiled.raster(lib, table, _kernel_inputs(prep, items, r, k, filter), buffer)
     covered = np.zeros(len(items), dtype=bool)
     covered[table[hit, KernelRow._fields.index("slot")]] = True
     return _cut_layers(boxes, starts, buffer, covered)
