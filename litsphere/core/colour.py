@@ -40,31 +40,33 @@ _FAST_STEPS = 65535
 _FAST_TABLE: np.ndarray | None = None
 
 
+def _fast_table() -> np.ndarray:
+    """The 65,536-entry linear -> sRGB code table of the fast encoders, made once."""
+    global _FAST_TABLE
+    if _FAST_TABLE is None:
+        _FAST_TABLE = linear_to_srgb8(np.arange(_FAST_STEPS + 1) / _FAST_STEPS)
+    return _FAST_TABLE
+
+
 def linear_to_srgb8_fast(values: np.ndarray) -> np.ndarray:
     """:func:`linear_to_srgb8` through a 65,536-entry table (~15x faster: for re-bakes every frame).
 
     Linear values are quantized to 1/65535 first, so a value within 1/65535 of a rounding
     threshold may land one code off; the 256 code points themselves round-trip exactly.
     """
-    global _FAST_TABLE
-    if _FAST_TABLE is None:
-        _FAST_TABLE = linear_to_srgb8(np.arange(_FAST_STEPS + 1) / _FAST_STEPS)
     q = np.clip(np.asarray(values, dtype=np.float32), 0.0, 1.0)
     q *= _FAST_STEPS  # in place: a 512² sphere encodes in ~1 ms instead of ~5
     q += 0.5
-    return _FAST_TABLE.take(q.astype(np.uint16))
+    return _fast_table().take(q.astype(np.uint16))
 
 
 def linear_to_srgb8_rgba(rgb: np.ndarray) -> np.ndarray:
     """:func:`linear_to_srgb8_fast` of (..., 3) linear values as (..., 4) RGBA codes, alpha 255:
     what a texture upload wants, in one pass on the compiled kernel (0.2 ms for a 512² sphere
     against 2.7 ms for the table and the RGBA assembly), the same codes."""
-    global _FAST_TABLE
-    if _FAST_TABLE is None:
-        _FAST_TABLE = linear_to_srgb8(np.arange(_FAST_STEPS + 1) / _FAST_STEPS)
     lib = kernels.get()
     if lib is not None:
-        return compiled.srgb8_rgba(lib, rgb, _FAST_TABLE)
+        return compiled.srgb8_rgba(lib, rgb, _fast_table())
     out = np.empty(np.shape(rgb)[:-1] + (4,), dtype=np.uint8)
     out[..., :3] = linear_to_srgb8_fast(np.asarray(rgb)[..., :3])
     out[..., 3] = 255

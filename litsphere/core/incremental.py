@@ -185,9 +185,8 @@ class IncrementalBaker:
         # whose outward extension has its own fast path: skip the cache for this call (once it
         # holds a blur). It stays what it was (its input and output still match), so a later call
         # re-blurs, against it, everything that changed since: the same bits either way.
-        n = r * k
-        most = dirty is None or (
-            (dirty[0].stop - dirty[0].start) * (dirty[1].stop - dirty[1].start) > REBLUR_AREA * n * n
+        most = dirty is None or (  # dirty is on the texel grid here (R², after _texels)
+            (dirty[0].stop - dirty[0].start) * (dirty[1].stop - dirty[1].start) > REBLUR_AREA * r * r
         )
         reblur = self.reblur and not (most and self._blur_cache.source is not None)
         rgb, coverage = finish(

@@ -12,8 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from litsphere.core.colour import linear_to_srgb8_fast as encode_srgb8_fast
-from litsphere.core.colour import srgb_to_linear
+from litsphere.core.colour import linear_to_srgb8_rgba, srgb_to_linear
 from litsphere.render.camera import OrbitCamera
 from litsphere.render.context import with_current_context
 from litsphere.render.features import PROGRAM, ScenePlan, Variant, check_lookup, plan_scene
@@ -126,11 +125,13 @@ class SceneRenderer:
         if not np.all(np.isfinite(rgb)):
             raise ValueError(f"rgb_linear of sphere {name!r} holds NaN or infinite values")
         r = rgb.shape[0]
-        if srgb8 is not None and srgb8.shape == (r, r, 4):
+        if srgb8 is None:
+            data = linear_to_srgb8_rgba(rgb[..., :3])
+        elif srgb8.shape == (r, r, 4):
             data = np.ascontiguousarray(srgb8)  # RGBA already (colour.linear_to_srgb8_rgba)
         else:
             data = np.empty((r, r, 4), np.uint8)
-            data[..., :3] = encode_srgb8_fast(rgb[..., :3]) if srgb8 is None else srgb8
+            data[..., :3] = srgb8
             data[..., 3] = 255
         tex = self._spheres.get(name)
         if tex is None or tex.size != (r, r):
