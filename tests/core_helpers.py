@@ -41,3 +41,16 @@ def sphere_of(
 
 
 OCTANT = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+
+
+def set_at(data, keys, value, *, delete: bool = False):
+    """``data`` (nested dicts and lists) with the entry at ``keys`` set to ``value``, or removed
+    when ``delete``; changed in place and returned."""
+    node = data
+    for k in keys[:-1]:
+        node = node[k]
+    if delete:
+        del node[keys[-1]]
+    else:
+        node[keys[-1]] = value
+    return data

@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+from core_helpers import set_at
 
 from litsphere import Project
 from litsphere.core.project import dumps
@@ -109,15 +110,7 @@ def test_save_is_atomic_and_rewrites_relative_paths(project_dir):
 
 
 def _mutate(path, value):
-    d = copy.deepcopy(GOOD)
-    cur = d
-    for k in path[:-1]:
-        cur = cur[k]
-    if value is KeyError:
-        del cur[path[-1]]
-    else:
-        cur[path[-1]] = value
-    return d
+    return set_at(copy.deepcopy(GOOD), path, value, delete=value is KeyError)
 
 
 S = ("spheres", "skin")

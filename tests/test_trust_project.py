@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from core_helpers import set_at
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from PIL import Image
@@ -48,16 +49,8 @@ def edit(path: str, value):
     numbers) replaced (``DELETE``: removed)."""
 
     def make() -> str:
-        data = good()
         keys = [int(k) if k.isdigit() else k for k in path.split(".")]
-        node = data
-        for k in keys[:-1]:
-            node = node[k]
-        if value is DELETE:
-            del node[keys[-1]]
-        else:
-            node[keys[-1]] = value
-        return json.dumps(data)
+        return json.dumps(set_at(good(), keys, value, delete=value is DELETE))
 
     return make
 
