@@ -147,6 +147,29 @@ def test_full_resolution_drag_needs_no_bake_on_release(setup):
     np.testing.assert_array_equal(b.rgb(state.sphere_name), fresh(state.sphere, images, RES))
 
 
+def test_a_drag_frame_looks_only_at_its_own_sphere_and_the_next_frame_at_all(setup, monkeypatch):
+    """A drag edits only the edited sphere: its frames compute no other sphere's key; a change
+    to another sphere meanwhile (not a drag's doing) is baked the first frame after the drag."""
+    import litsphere.editor.baking as baking
+
+    state, images, b, name = mid_drag(setup)
+    other = next(n for n in state.project.spheres if n != name)
+    seen: list[int] = []
+    real = baking.sphere_key
+    monkeypatch.setattr(baking, "sphere_key", lambda s: (seen.append(id(s)), real(s))[1])
+    state.project.spheres[other].blur += 1.0  # behind the drag's back
+    for k in (2, 3):
+        nudge(state, k)
+        assert b.update(state, images) == [name]
+    assert set(seen) == {id(state.sphere)}
+    release(state)
+    assert other in b.update(state, images)
+    b.wait()
+    b.update(state, images)
+    np.testing.assert_array_equal(b.rgb(other), fresh(state.project.spheres[other], images, RES))
+    np.testing.assert_array_equal(b.rgb(name), fresh(state.sphere, images, RES))
+
+
 def test_auto_drag_resolution_follows_the_frame_budget(setup, monkeypatch):
     """Auto mode with made-up bake times: the first drag guesses from the exact bake, the next
     ones from what the last drags cost at each level; two slow bakes drop a level."""

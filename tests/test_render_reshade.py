@@ -400,3 +400,30 @@ def test_draft_reshade_shades_one_sample_of_a_multisample_buffer(renderer, bunny
     # as aliased as a one-sample frame: about as many edge pixels differ from the full one
     n_single = np.mean(np.abs(single.astype(int) - full.astype(int)).max(axis=2) > 2)
     assert 0.5 * n_single < np.mean(d_full > TOL.reshade_max_codes) < 2.0 * n_single
+
+
+def test_a_draft_upload_skips_the_mipmaps_until_the_next_exact_frame(renderer, bunny, spheres):
+    """set_sphere(draft=True) (a drag frame) samples the base level alone; the next frame
+    rendered without draft builds the mipmaps again, so it equals a frame of a plain upload bit
+    for bit, also when no exact upload came (a drag at full resolution ends without one)."""
+    r = renderer
+    r.set_meshes([bunny])
+    r.assign(None, "*", "s")
+    cam = OrbitCamera(yaw=35, pitch=15, fov=50, distance_scale=6.0)  # far: mip levels > 0
+    r.set_sphere("s", spheres["jade"])
+    r.render(cam, SIZE, "plain", 1, BG)
+    exact = r.read()
+    tex = r._spheres["s"]
+    assert tex.filter[0] == 0x2703  # LINEAR_MIPMAP_LINEAR
+    r.set_sphere("s", spheres["toon"], draft=True)
+    r.set_sphere("s", spheres["jade"], draft=True)
+    assert r._spheres["s"] is tex and tex.filter == (0x2601, 0x2601)  # LINEAR: no mipmaps
+    r.render(cam, SIZE, "plain", 1, BG, draft=True)
+    draft = r.read()
+    assert tex.filter[0] == 0x2601  # a draft frame keeps the draft
+    d = np.abs(draft.astype(int) - exact.astype(int))
+    assert d.max() > 0  # the base level alone (minified: aliased), not the mipmapped look ...
+    assert d.mean() < 8.0  # ... of the same sphere
+    r.render(cam, SIZE, "plain", 1, BG)
+    assert tex.filter[0] == 0x2703
+    np.testing.assert_array_equal(r.read(), exact)

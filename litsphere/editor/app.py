@@ -68,6 +68,7 @@ class App:
         self._last_frame: float | None = None  # perf_counter() at the start of the last frame
         self.image_cache = ImageCache()
         self._assigned: dict = {}
+        self._resolved: dict[tuple, Path] = {}  # (base folder, mesh path) -> resolved (mesh_paths)
         self._stick_key: tuple = ()
         #: The sticky parts given to the renderer: {(mesh index, part): StickView} (detail_panel).
         self.stuck: dict = {}
@@ -115,8 +116,19 @@ class App:
         return self.gpu.loading() if self.gpu is not None else []
 
     def mesh_paths(self) -> list[Path]:
+        """The project's mesh files, absolute and resolved (each resolved once: a frame asks
+        three times, and resolving costs a file-system call per folder)."""
         project = self.state.project
-        return [project.resolve(m.path).resolve() for m in project.meshes]
+        out = []
+        for m in project.meshes:
+            key = (project.base_dir, m.path)
+            path = self._resolved.get(key)
+            if path is None:
+                if len(self._resolved) > 256:
+                    self._resolved.clear()
+                path = self._resolved[key] = project.resolve(m.path).resolve()
+            out.append(path)
+        return out
 
     def preview_scene(self) -> tuple[list[Path], list[dict[str, str]]]:
         """The meshes the Preview draws (paths) and their parts' spheres: the project's, or

@@ -169,9 +169,16 @@ class Baking:
         if (state.revision == self.revision and self._job is None
                 and name_set(state) == set(self.results) | set(self.failed)):
             return list(dict.fromkeys(changed))
-        self.revision = state.revision
         self._note_path()
-        for name, sphere in state.project.spheres.items():
+        spheres = state.project.spheres
+        if state.drag is not None and state.sphere_name in spheres:
+            # A drag edits only its own sphere: the others are not looked at (their keys cost
+            # ~0.1 ms each), and the next frame after the drag looks at them all again.
+            self.revision = -1
+            spheres = {state.sphere_name: spheres[state.sphere_name]}
+        else:
+            self.revision = state.revision
+        for name, sphere in spheres.items():
             self._update_sphere(state, images, name, sphere, changed)
         for name in list(self.results):
             if name not in state.project.spheres:

@@ -42,6 +42,12 @@ def cache_friendly(indices: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(idx[order], dtype=np.uint32)
 
 
+def _mipmapped(tex) -> None:
+    """Build the mipmaps of a lit-sphere texture and sample them (trilinear)."""
+    tex.build_mipmaps()
+    tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
+
+
 class LastFrame(NamedTuple):
     """What the last :meth:`SceneRenderer.render` drew with: ``view`` (4, 4) and ``projection``
     (4, 4) float64, ``size`` (W, H) and its :class:`~litsphere.render.targets.Target` (what
@@ -79,6 +85,7 @@ class SceneRenderer:
         self._lookup: LookupBuffer | None = None  # made by the first reuse_geometry frame
         self._generation = 0  # set_meshes count (part of the lookup buffer's key)
         self.splits = SplitTextures(ctx)  # lighting/detail of spheres worn by sticky parts
+        self._drafts: set[str] = set()  # spheres uploaded without mipmaps (set_sphere's draft)
 
     # -- scene content ------------------------------------------------------------------------------
     @with_current_context
@@ -115,9 +122,15 @@ class SceneRenderer:
         """Upload (or replace) lit sphere ``name``: ``rgb_linear (R, R, 3) float32`` in [0, 1].
 
         ``srgb8 (R, R, 3) or (R, R, 4) uint8``: its sRGB codes (RGBA: used as they are), when the
-        caller has them already (the editor encodes once for its own texture too). Reuses the texture when the resolution is
-        unchanged; builds mipmaps. ``draft`` (a drag frame): a part whose detail sticks keeps
-        the sphere's last lighting fit (:mod:`litsphere.render.stick`).
+        caller has them already (the editor encodes once for its own texture too). Reuses the
+        texture when the resolution is unchanged; builds mipmaps.
+
+        ``draft`` (a drag frame): no mipmaps, the base level is sampled alone until the next
+        exact upload (software GL builds them in ~2 ms at 512², a tenth of a drag frame; the
+        preview shows a lit sphere minified little, so a drag frame looks the same but for a
+        little aliasing on far-away parts); the next frame rendered without ``draft`` builds them
+        (a drag at full resolution ends with no new upload); a part whose detail sticks keeps the sphere's last
+        lighting fit (:mod:`litsphere.render.stick`).
         """
         rgb = np.asarray(rgb_linear)
         if rgb.ndim != 3 or rgb.shape[2] not in (3, 4) or rgb.shape[0] != rgb.shape[1]:
@@ -139,11 +152,15 @@ class SceneRenderer:
                 tex.release()
             tex = self.ctx.texture((r, r), 4, data, internal_format=GL_SRGB8_ALPHA8)
             tex.repeat_x = tex.repeat_y = False  # clamp to edge
-            tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
             self._spheres[name] = tex
         else:
             tex.write(data)  # the buffer itself: no bytes copy
-        tex.build_mipmaps()
+        if draft:  # the base level alone until the next exact upload or frame (see above)
+            tex.filter = (GL_LINEAR, GL_LINEAR)
+            self._drafts.add(name)
+        else:
+            _mipmapped(tex)
+            self._drafts.discard(name)
         self.splits.sphere_set(name, rgb, draft)
 
     def assign(self, mesh_index: int | None, part_name: str, sphere_name: str | None) -> None:
@@ -268,9 +285,14 @@ class SceneRenderer:
             and assignment. False: the normal frame, no lookup buffer.
         draft : bool
             With ``reuse_geometry`` and msaa > 1: re-shade one sample per pixel instead of all
-            (edges alias; the editor's drag frames). Ignored otherwise.
+            (edges alias; the editor's drag frames). Ignored otherwise. A frame without it
+            first builds the mipmaps of spheres uploaded as drafts (:meth:`set_sphere`).
         """
         check_lookup(lookup)
+        if not draft:
+            for name in self._drafts & self._spheres.keys():
+                _mipmapped(self._spheres[name])
+            self._drafts.clear()
         w, h = int(size[0]), int(size[1])
         top = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384))
         if not (1 <= w <= top and 1 <= h <= top):
