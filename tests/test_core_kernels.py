@@ -269,6 +269,10 @@ def test_pull_push_is_bit_identical(shape):
     for kw in (dict(), dict(where=where)):
         want, got = both(lambda kw=kw: pull_push_planes(p, w, **kw))
         assert np.array_equal(got, want)
+        # into a channel-last output (the compiled push: its small levels in one call)
+        want, got = both(lambda kw=kw: pull_push_planes(p, w, out=np.empty((*shape, 3), np.float32),
+                                                        clip=True, **kw))
+        assert np.array_equal(got, want)
     # a cached pull that re-pulls only a dirty rectangle
     results = {}
     for m in ("numpy", "compiled"):
@@ -280,6 +284,34 @@ def test_pull_push_is_bit_identical(shape):
             dirty = (slice(0, shape[0] // 2 + 1), slice(0, shape[1] // 2 + 1))
             results[m] = pull_push_planes(q, w, cache=cache, dirty=dirty)
     assert np.array_equal(results["numpy"], results["compiled"])
+
+
+@pytest.mark.parametrize("shape", [(64, 64), (65, 33), (1, 40), (40, 1), (3, 2), (1, 1)])
+def test_the_small_levels_in_one_call_equal_the_steps(built, shape):
+    """compiled.pull_levels / push_levels: the same bits as the level-by-level calls."""
+    from litsphere.core import compiled
+    from litsphere.core.fill import _clamp, _down2, _push_level
+
+    rng = np.random.default_rng(7 + sum(shape))
+    q = rng.random((4, *shape), dtype=np.float32) * 1.5
+    q[3][q[3] < 0.3] = 0.0  # holes, and weights above 1 to clamp
+    want = [q.copy()]
+    _clamp(want[0])
+    while want[-1].shape[1:] != (1, 1):
+        nxt = _down2(want[-1])
+        _clamp(nxt)
+        want.append(nxt)
+    got = compiled.pull_levels(built, q.copy())
+    assert len(got) == len(want)
+    for a, b in zip(got, want, strict=True):
+        assert np.array_equal(a, b)
+    top = want[-1]
+    x = top[:3] / np.where(top[3] > 0.0, top[3], 1.0)
+    for lv in reversed(want[:-1]):
+        x = _push_level(built, x, lv[:3], lv[3], lv.shape[1:])
+    assert np.array_equal(compiled.push_levels(built, want), x)
+    assert np.array_equal(compiled.push_levels(built, want[-1:]), want[-1][:3] / np.where(
+        want[-1][3] > 0.0, want[-1][3], 1.0))
 
 
 # ------------------------------------------------------------------------------ the cache

@@ -203,6 +203,55 @@ def reduce2(lib: ctypes.CDLL, g: np.ndarray, extra: np.ndarray | None = None) ->
     return out
 
 
+def _level_shapes(h: int, w: int) -> list[tuple[int, int]]:
+    """(h, w) and the shapes reduce2 makes from it, down to (1, 1)."""
+    shapes = [(h, w)]
+    while shapes[-1] != (1, 1):
+        a, b = shapes[-1]
+        shapes.append(((a + 1) // 2 if a > 1 else a, (b + 1) // 2 if b > 1 else b))
+    return shapes
+
+
+def pull_levels(lib: ctypes.CDLL, q: np.ndarray) -> list[np.ndarray]:
+    """fill.PullPushCache.pull's loop from ``q`` (C + 1, h, w) float32, contiguous, reduced but
+    not clamped (clamped here, in place) down to (1, 1), in one ``ls_pull_levels`` call:
+    [q, its reduction, ...] each (C + 1, h', w') float32, bit for bit the step-by-step ones
+    (for the small levels, which no thread would share: see PARALLEL_WORK)."""
+    if not (q.dtype == np.float32 and q.flags.c_contiguous and q.ndim == 3):
+        raise ValueError("pull_levels: a contiguous (C + 1, h, w) float32 array expected")
+    shapes = _level_shapes(*q.shape[1:])
+    sizes = [q.shape[0] * a * b for a, b in shapes[1:]]
+    flat = np.empty(sum(sizes), dtype=np.float32)
+    levels, at = [q], 0
+    for (a, b), n in zip(shapes[1:], sizes, strict=True):
+        levels.append(flat[at : at + n].reshape(q.shape[0], a, b))
+        at += n
+    ptrs = np.array([lv.ctypes.data for lv in levels], dtype=np.int64)
+    hs = np.array([a for a, _ in shapes], dtype=np.int64)
+    ws = np.array([b for _, b in shapes], dtype=np.int64)
+    line = np.empty(max(q.shape[2], 1), dtype=np.float32)
+    lib.ls_pull_levels(_p(ptrs), q.shape[0] - 1, len(levels), _p(hs), _p(ws), _p(line))
+    return levels
+
+
+def push_levels(lib: ctypes.CDLL, levels: Sequence[np.ndarray]) -> np.ndarray:
+    """fill._push_compiled's steps over ``levels`` (finest first, each (C + 1, h, w) float32,
+    contiguous; the last the top): x = colour / weight at the top, then p + (1 − w)·up(x)
+    level after level, in one ``ls_push_levels`` call; returns x at levels[0], (C, h, w)."""
+    if not all(q.dtype == np.float32 and q.flags.c_contiguous for q in levels):
+        raise ValueError("push_levels: contiguous float32 levels expected")
+    c1, h, w = levels[0].shape
+    ptrs = np.array([q.ctypes.data for q in levels], dtype=np.int64)
+    hs = np.array([q.shape[1] for q in levels], dtype=np.int64)
+    ws = np.array([q.shape[2] for q in levels], dtype=np.int64)
+    out = np.empty((c1 - 1, h, w), dtype=np.float32)
+    pong = np.empty((2, max((c1 - 1) * h * w, 1)), dtype=np.float32)
+    scratch = np.empty((h + 1) * w, dtype=np.float32)
+    lib.ls_push_levels(_p(ptrs), c1 - 1, len(levels), _p(hs), _p(ws), _p(out), _p(pong[0]),
+                       _p(pong[1]), _p(scratch))
+    return out
+
+
 def clamp(lib: ctypes.CDLL, q: np.ndarray) -> None:
     """fill._clamp in place: q (C + 1, h, w) float32, contiguous per plane."""
     if not (q.dtype == np.float32 and q[0].flags.c_contiguous):

@@ -112,7 +112,11 @@ class PullPushCache:
         if dirty is None or not ok:
             q = _first_reduction(p0, w0)
             levels = []
+            lib = kernels.get()
             while True:
+                if lib is not None and q.size < compiled.PARALLEL_WORK * 4:
+                    levels += compiled.pull_levels(lib, q)  # the small ones in one call
+                    break
                 _clamp(q)
                 levels.append(q)
                 if q.shape[1] == 1 and q.shape[2] == 1:
@@ -284,15 +288,18 @@ def pull_push_planes(
             taps = _tap_indices(*np.divmod(holes, fine[1]), coarse)
         keep = 1.0 - w0.ravel().take(holes)
     top = levels[-1]
-    x_top = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
     # The coarse levels push all channels together (small: one thread); the big ones by groups.
     small = [
         q
         for q in levels[:-1]
         if n_par == 1 or (q[:c].size < PARALLEL_FILL and not parallel.always())
     ]
-    for q in reversed(small):
-        x_top = _push_level(lib, x_top, q[:c], q[c], q.shape[1:])
+    if lib is not None:  # the top and the small levels (a suffix of them) in one call
+        x_top = compiled.push_levels(lib, levels[len(levels) - 1 - len(small):])
+    else:
+        x_top = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
+        for q in reversed(small):
+            x_top = _push_level(lib, x_top, q[:c], q[c], q.shape[1:])
     big = levels[: len(levels) - 1 - len(small)]
 
     def push(lo: int, hi: int) -> np.ndarray | None:
@@ -339,9 +346,12 @@ def _push_compiled(
     """The push on the kernels: levels top .. 1 (all channels at once), then level 0 for every
     texel straight into ``out`` (H, W, C), clamped when ``clip``, in row bands on threads."""
     c = p0.shape[0]
-    top = levels[-1]
-    x = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
-    for q in reversed(levels[:-1]):
+    # The small levels (which up2_blend would not share among threads) in one call.
+    m = len(levels) - 1
+    while m > 0 and c * levels[m - 1][0].size < compiled.PARALLEL_WORK * 2:
+        m -= 1
+    x = compiled.push_levels(lib, levels[m:])
+    for q in reversed(levels[:m]):
         x = _push_level(lib, x, q[:c], q[c], q.shape[1:])
     compiled.push_final(lib, x, p0, w0, where, out, clip)
     return out

@@ -458,6 +458,46 @@ void ls_up2_blend(const float *x, i64 c0, i64 c1, i64 hc, i64 wc, const float *p
     }
 }
 
+/* The small levels of a pull in one call: level l (ch + 1, hs[l], ws[l]) contiguous at levels[l]
+ * (level 0 already reduced from the finer one) is clamped (ls_clamp), then reduced into level
+ * l + 1 (ls_reduce2), down to the last: the same calls, in the same order, as fill.py makes them
+ * one at a time. line: ws[0] floats. */
+void ls_pull_levels(const i64 *levels, i64 ch, i64 n, const i64 *hs, const i64 *ws, float *line) {
+    for (i64 l = 0; l < n; l++) {
+        float *q = (float *)levels[l];
+        const i64 s = hs[l] * ws[l];
+        ls_clamp(q, ch, s, s);
+        if (l + 1 < n)
+            ls_reduce2(q, 0, ch + 1, hs[l], ws[l], s, ws[l], (float *)levels[l + 1],
+                       hs[l + 1] * ws[l + 1], ws[l + 1], line);
+    }
+}
+
+/* The push over the small levels in one call, as fill._push_compiled steps it: at the top
+ * (level n - 1) x = p / (w > 0 ? w : 1), then level after level down to level 0
+ * x = p + (1 - w)·up(x) (ls_up2_blend), each level (ch + 1, hs[l], ws[l]) contiguous at
+ * levels[l] (colour planes, then the weight). The last x, (ch, hs[0], ws[0]), goes to out;
+ * xa, xb: ch·hs[0]·ws[0] floats each, scratch: (hs[0] + 1)·ws[0]. */
+void ls_push_levels(const i64 *levels, i64 ch, i64 n, const i64 *hs, const i64 *ws, float *out,
+                    float *xa, float *xb, float *scratch) {
+    const float *top = (const float *)levels[n - 1];
+    const i64 st = hs[n - 1] * ws[n - 1];
+    float *x = n == 1 ? out : xa;
+    for (i64 c = 0; c < ch; c++)
+        for (i64 i = 0; i < st; i++) {
+            const float w = top[ch * st + i];
+            x[c * st + i] = top[c * st + i] / (w > 0.0f ? w : 1.0f);
+        }
+    for (i64 l = n - 2; l >= 0; l--) {
+        const float *q = (const float *)levels[l];
+        const i64 s = hs[l] * ws[l];
+        float *y = l == 0 ? out : (x == xa ? xb : xa);
+        ls_up2_blend(x, 0, ch, hs[l + 1], ws[l + 1], q, s, ws[l], q + ch * s, ws[l], y, s, ws[l],
+                     hs[l], ws[l], scratch);
+        x = y;
+    }
+}
+
 static inline i64 tap_near(i64 f, i64 m) { return (f >> 1) < m - 1 ? (f >> 1) : m - 1; }
 
 static inline i64 tap_other(i64 near, i64 f, i64 m) {
