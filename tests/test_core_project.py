@@ -223,3 +223,21 @@ def test_bake_loads_only_the_images_its_sphere_uses(project_dir):
     assert set(p.source_images(["art"])) == {"art"}
     with pytest.raises(InputError, match="missing.png"):
         p.source_images()
+
+
+def test_base_dir_follows_the_file_path_and_the_working_folder(tmp_path, monkeypatch):
+    """base_dir is remembered (the editor asks several times a frame) but never stale: a new
+    file path, a new given folder or (for a relative path) a new working folder resolve again."""
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b" / "a").mkdir(parents=True)
+    monkeypatch.chdir(tmp_path)
+    p = Project(path="a/x.litsphere.json")
+    assert p.base_dir == (tmp_path / "a").resolve()
+    assert p.base_dir is p.base_dir  # remembered
+    monkeypatch.chdir(tmp_path / "b")
+    assert p.base_dir == (tmp_path / "b" / "a").resolve()
+    p.path = tmp_path / "x.litsphere.json"
+    assert p.base_dir == tmp_path.resolve()
+    q = Project(base_dir=tmp_path / "b")
+    assert q.base_dir == (tmp_path / "b").resolve()
+    assert q.resolve("img.png") == (tmp_path / "b").resolve() / "img.png"

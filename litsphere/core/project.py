@@ -53,15 +53,23 @@ class Project:
         self.path = None if path is None else Path(path)
         self.extra = extra if extra is not None else {}
         self._base_dir = None if base_dir is None else Path(base_dir)
+        self._base_dir_memo: tuple[tuple, Path] | None = None
         self._image_cache: dict[str, tuple[Any, SourceImage]] = {}
 
     # -- paths ----------------------------------------------------------------------------------
     @property
     def base_dir(self) -> Path:
-        """Folder that relative paths are relative to: the project file's folder."""
-        if self.path is not None:
-            return self.path.resolve().parent
-        return (self._base_dir or Path.cwd()).resolve()
+        """Folder that relative paths are relative to: the project file's folder (resolved
+        once per file path, given folder and working folder: the editor asks several times a
+        frame, and resolving costs a file-system call per folder of the path)."""
+        key = (self.path, self._base_dir, os.getcwd())
+        if self._base_dir_memo is None or self._base_dir_memo[0] != key:
+            if self.path is not None:
+                folder = self.path.resolve().parent
+            else:
+                folder = (self._base_dir or Path.cwd()).resolve()
+            self._base_dir_memo = (key, folder)
+        return self._base_dir_memo[1]
 
     def resolve(self, path: Path | str) -> Path:
         p = Path(path)
