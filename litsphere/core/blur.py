@@ -247,17 +247,24 @@ def _extend(
     where w < 1, found from each row's span of weight 1 (where w = 1 it is p, bit for bit), down
     to level 0, the texels outside the disk (into ``out``: the fused ``push_final`` over every
     texel, which also interleaves and clamps)."""
-    colours = []
+    colours: list[np.ndarray] = []
     q = blurred
-    for f in ext.factors:
+    for i, f in enumerate(ext.factors):
+        if q.size < compiled.PARALLEL_WORK * 4:  # no thread would share these: one call
+            colours += compiled.pull_scaled(lib, q, ext.factors[i:])
+            break
         q = compiled.reduce2(lib, q)
         q *= f
         colours.append(q)
-    top_w = ext.weights[-1]
-    x = colours[-1] / np.where(top_w > 0.0, top_w, np.float32(1.0))
-    for q, w, full in zip(*(reversed(a[:-1]) for a in (colours, ext.weights, ext.full)),
+    # The top's x and the push into the small levels (below PARALLEL_WORK: serial) in one call,
+    # then the big ones one by one (ls_up2_blend's bits where w < 1).
+    m = len(colours) - 1
+    while m > 0 and colours[m - 1].size < compiled.PARALLEL_WORK:
+        m -= 1
+    x = compiled.push_disk_levels(lib, colours[m:], ext.weights[m:], ext.full[m:])
+    for q, w, full in zip(*(reversed(a[:m]) for a in (colours, ext.weights, ext.full)),
                           strict=True):
-        compiled.push_disk(lib, x, full, w, q)  # ls_up2_blend's bits where w < 1
+        compiled.push_disk(lib, x, full, w, q)
         x = q
     if out is not None:  # every texel, channel-last and clamped in one pass
         compiled.push_final(lib, x, blurred, ext.mask, None, out, clip)

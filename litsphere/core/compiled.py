@@ -252,6 +252,53 @@ def push_levels(lib: ctypes.CDLL, levels: Sequence[np.ndarray]) -> np.ndarray:
     return out
 
 
+def pull_scaled(lib: ctypes.CDLL, q: np.ndarray, factors: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """blur._extend's pull from colour level ``q`` (C, h, w) float32, contiguous, in one
+    ``ls_pull_scaled`` call: for each of ``factors`` (the next levels' (h', w') float32 clamp
+    factors) the level reduced from the one above and scaled by it; returns those levels."""
+    if not (q.dtype == np.float32 and q.flags.c_contiguous and q.ndim == 3):
+        raise ValueError("pull_scaled: a contiguous (C, h, w) float32 level expected")
+    shapes = _level_shapes(*q.shape[1:])[: len(factors) + 1]
+    c = q.shape[0]
+    flat = np.empty(sum(c * a * b for a, b in shapes[1:]), dtype=np.float32)
+    levels, at = [], 0
+    for a, b in shapes[1:]:
+        levels.append(flat[at : at + c * a * b].reshape(c, a, b))
+        at += c * a * b
+    facs = [np.ascontiguousarray(f, dtype=np.float32) for f in factors]
+    if [f.shape for f in facs] != shapes[1:]:
+        raise ValueError("pull_scaled: one factor per level, of its shape, expected")
+    ptrs = np.array([q.ctypes.data] + [lv.ctypes.data for lv in levels], dtype=np.int64)
+    fptrs = np.array([0] + [f.ctypes.data for f in facs], dtype=np.int64)
+    hs = np.array([a for a, _ in shapes], dtype=np.int64)
+    ws = np.array([b for _, b in shapes], dtype=np.int64)
+    line = np.empty(max(q.shape[2], 1), dtype=np.float32)
+    lib.ls_pull_scaled(_p(ptrs), _p(fptrs), c, len(shapes), _p(hs), _p(ws), _p(line))
+    return levels
+
+
+def push_disk_levels(
+    lib: ctypes.CDLL, colours: Sequence[np.ndarray], weights: Sequence[np.ndarray],
+    spans: Sequence[np.ndarray],
+) -> np.ndarray:
+    """blur._extend's push over ``colours`` (finest first, each (C, h, w) float32 contiguous;
+    the last the top) in one ``ls_push_disk_levels`` call: x = top / its weight, then
+    :func:`push_disk` into each finer level in place (with that level's ``weights`` (h, w) and
+    ``spans`` (h, 2) of weight 1). Returns the finest x: colours[0], or the top's x alone."""
+    if not all(q.dtype == np.float32 and q.flags.c_contiguous for q in colours):
+        raise ValueError("push_disk_levels: contiguous float32 levels expected")
+    ws_ = [np.ascontiguousarray(w, dtype=np.float32) for w in weights]
+    sp = [np.ascontiguousarray(a, dtype=np.int64) for a in spans]
+    c = colours[0].shape[0]
+    xtop = np.empty((c, *colours[-1].shape[1:]), dtype=np.float32)
+    cp, wp, sptr = (np.array([a.ctypes.data for a in arrays], dtype=np.int64)
+                    for arrays in (colours, ws_, sp))  # kept alive through the call
+    hs = np.array([q.shape[1] for q in colours], dtype=np.int64)
+    ws = np.array([q.shape[2] for q in colours], dtype=np.int64)
+    lib.ls_push_disk_levels(_p(cp), _p(wp), _p(sptr), c, len(colours), _p(hs), _p(ws), _p(xtop))
+    return xtop if len(colours) == 1 else colours[0]
+
+
 def clamp(lib: ctypes.CDLL, q: np.ndarray) -> None:
     """fill._clamp in place: q (C + 1, h, w) float32, contiguous per plane."""
     if not (q.dtype == np.float32 and q[0].flags.c_contiguous):

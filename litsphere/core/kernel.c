@@ -791,6 +791,42 @@ void ls_push_disk(const float *x, i64 ch, i64 hc, i64 wc, i64 w, const i64 *span
     }
 }
 
+/* The disk blur extension's small levels in one call each (blur._extend steps them one by one).
+ * Pull: colour level l (ch, hs[l], ws[l]) contiguous at colours[l] is reduced from level l - 1
+ * (ls_reduce2) and scaled by that level's clamp factor (factors[l], (hs[l], ws[l])), for l = 1 ..
+ * n - 1 (level 0 is given). */
+void ls_pull_scaled(const i64 *colours, const i64 *factors, i64 ch, i64 n, const i64 *hs,
+                    const i64 *ws, float *line) {
+    for (i64 l = 1; l < n; l++) {
+        const i64 s = hs[l] * ws[l], sp = hs[l - 1] * ws[l - 1];
+        float *q = (float *)colours[l];
+        ls_reduce2((const float *)colours[l - 1], 0, ch, hs[l - 1], ws[l - 1], sp, ws[l - 1], q, s,
+                   ws[l], line);
+        const float *f = (const float *)factors[l];
+        for (i64 c = 0; c < ch; c++)
+            for (i64 i = 0; i < s; i++) q[c * s + i] *= f[i];
+    }
+}
+
+/* Push: x = colour / (w > 0 ? w : 1) at the top (level n - 1, weight weights[n - 1]) into xtop
+ * (ch·hs[n-1]·ws[n-1] floats), then for l = n - 2 .. 0 the push in place on colour level l where
+ * its weight is < 1 (ls_push_disk with that level's spans, (hs[l], 2) int64 at spans[l]), each
+ * level then the coarse one of the next. */
+void ls_push_disk_levels(const i64 *colours, const i64 *weights, const i64 *spans, i64 ch, i64 n,
+                         const i64 *hs, const i64 *ws, float *xtop) {
+    const i64 st = hs[n - 1] * ws[n - 1];
+    const float *top = (const float *)colours[n - 1], *tw = (const float *)weights[n - 1];
+    for (i64 c = 0; c < ch; c++)
+        for (i64 i = 0; i < st; i++) xtop[c * st + i] = top[c * st + i] / (tw[i] > 0.0f ? tw[i] : 1.0f);
+    const float *x = xtop;
+    for (i64 l = n - 2; l >= 0; l--) {
+        float *q = (float *)colours[l];
+        ls_push_disk(x, ch, hs[l + 1], ws[l + 1], ws[l], (const i64 *)spans[l],
+                     (const float *)weights[l], q, hs[l] * ws[l], 0, hs[l]);
+        x = q;
+    }
+}
+
 /* ------------------------------------------------------------------ colour (colour.py) */
 
 /* colour.linear_to_srgb8_fast into RGBA codes: for n pixels of ch (3 or 4) float32 linear values
