@@ -252,6 +252,24 @@ def push_levels(lib: ctypes.CDLL, levels: Sequence[np.ndarray]) -> np.ndarray:
     return out
 
 
+def pull_dirty(lib: ctypes.CDLL, levels: Sequence[np.ndarray], rows: slice, cols: slice) -> None:
+    """fill.PullPushCache.pull's level-by-level update after levels[0] (C + 1, h, w) changed in
+    ``rows`` x ``cols``, for levels[1:] (each contiguous float32), in place, in one
+    ``ls_pull_dirty`` call: the same reductions, clamps and stores, bit for bit."""
+    if len(levels) < 2:
+        return
+    if not all(q.dtype == np.float32 and q.flags.c_contiguous for q in levels):
+        raise ValueError("pull_dirty: contiguous float32 levels expected")
+    c1 = levels[0].shape[0]
+    ptrs = np.array([q.ctypes.data for q in levels], dtype=np.int64)
+    hs = np.array([q.shape[1] for q in levels], dtype=np.int64)
+    ws = np.array([q.shape[2] for q in levels], dtype=np.int64)
+    box = np.array([rows.start, rows.stop, cols.start, cols.stop], dtype=np.int64)
+    slab = np.empty(c1 * (int(hs[1]) + 3) * (int(ws[1]) + 3), dtype=np.float32)
+    line = np.empty(int(ws[0]) + 8, dtype=np.float32)
+    lib.ls_pull_dirty(_p(ptrs), c1, len(levels), _p(hs), _p(ws), _p(box), _p(slab), _p(line))
+
+
 def pull_scaled(lib: ctypes.CDLL, q: np.ndarray, factors: Sequence[np.ndarray]) -> list[np.ndarray]:
     """blur._extend's pull from colour level ``q`` (C, h, w) float32, contiguous, in one
     ``ls_pull_scaled`` call: for each of ``factors`` (the next levels' (h', w') float32 clamp

@@ -126,8 +126,12 @@ class PullPushCache:
             return levels
         rows, cols = dirty
         shape = (h, w)
+        lib = kernels.get()
         for level, q in enumerate(self.levels):
             if rows.stop <= rows.start or cols.stop <= cols.start:
+                break
+            if level == 1 and lib is not None:  # the coarser ones in one call, the same steps
+                compiled.pull_dirty(lib, self.levels[0:], rows, cols)
                 break
             # Cells whose taps (2i − 1 .. 2i + 2) touch the rectangle, computed on an even-aligned
             # slab with one more cell on each side, so the kept ones see all four taps.

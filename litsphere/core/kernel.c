@@ -791,6 +791,50 @@ void ls_push_disk(const float *x, i64 ch, i64 hc, i64 wc, i64 w, const i64 *span
     }
 }
 
+/* fill._span in integers: for fine indices [a, b) that changed (of n) the coarse cells [*c0, *c1)
+ * to recompute and the even-aligned fine slab [*f0, *f1) that computes them with all their taps. */
+static void dirty_span(i64 a, i64 b, i64 n, i64 *c0, i64 *c1, i64 *f0, i64 *f1) {
+    const i64 m = (n + 1) / 2;
+    const i64 lo = a >= 1 ? (a - 1) / 2 : -1; /* Python's (a - 1) // 2 */
+    *c0 = lo > 0 ? lo : 0;
+    *c1 = b / 2 + 1 < m ? b / 2 + 1 : m;
+    *f0 = 2 * (*c0 - 1) > 0 ? 2 * (*c0 - 1) : 0;
+    *f1 = 2 * (*c1 + 1) + 2 < n ? 2 * (*c1 + 1) + 2 : n;
+}
+
+/* PullPushCache.pull's update of levels 1 .. n - 1 after an edit inside a rectangle, the calls
+ * fill.py makes level by level: level l - 1's slab around the changed cells (dirty_span) reduced
+ * (ls_reduce2, into ``slab``), the cells kept clamped as ls_clamp does and written into level l,
+ * whose changed rectangle is then those cells. Level l is (ch1, hs[l], ws[l]) contiguous at
+ * levels[l] (colour planes and the weight); box: rows [box[0], box[1]) and columns [box[2],
+ * box[3]) of level 0 that changed. slab: ch1·(hs[1] + 3)·(ws[1] + 3) floats, line: ws[0] + 8. */
+void ls_pull_dirty(const i64 *levels, i64 ch1, i64 n, const i64 *hs, const i64 *ws,
+                   const i64 *box, float *slab, float *line) {
+    i64 r0 = box[0], r1 = box[1], k0 = box[2], k1 = box[3];
+    for (i64 l = 1; l < n; l++) {
+        if (r1 <= r0 || k1 <= k0) break;
+        const i64 H = hs[l - 1], W = ws[l - 1];
+        i64 c0, c1, f0, f1, d0, d1, g0, g1;
+        dirty_span(r0, r1, H, &c0, &c1, &f0, &f1);
+        dirty_span(k0, k1, W, &d0, &d1, &g0, &g1);
+        const i64 sh = f1 - f0, sw = g1 - g0;
+        const i64 mh = sh > 1 ? (sh + 1) / 2 : sh, mw = sw > 1 ? (sw + 1) / 2 : sw;
+        ls_reduce2((const float *)levels[l - 1] + f0 * W + g0, 0, ch1, sh, sw, H * W, W, slab,
+                   mh * mw, mw, line);
+        float *q = (float *)levels[l];
+        const i64 s = hs[l] * ws[l], ss = mh * mw;
+        for (i64 i = c0; i < c1; i++) {
+            const float *row = slab + (i - f0 / 2) * mw - g0 / 2;
+            for (i64 j = d0; j < d1; j++) {
+                const float d = row[(ch1 - 1) * ss + j];
+                const float f = (d > 1.0f ? 1.0f : d) / (d > 0.0f ? d : 1.0f);
+                for (i64 c = 0; c < ch1; c++) q[c * s + i * ws[l] + j] = row[c * ss + j] * f;
+            }
+        }
+        r0 = c0; r1 = c1; k0 = d0; k1 = d1;
+    }
+}
+
 /* The disk blur extension's small levels in one call each (blur._extend steps them one by one).
  * Pull: colour level l (ch, hs[l], ws[l]) contiguous at colours[l] is reduced from level l - 1
  * (ls_reduce2) and scaled by that level's clamp factor (factors[l], (hs[l], ws[l])), for l = 1 ..

@@ -64,6 +64,7 @@ SIGNATURES = {
     "ls_up2_blend": [_P, _I, _I, _I, _I, _P, _I, _I, _P, _I, _P, _I, _I, _I, _I, _P],
     "ls_pull_levels": [_P, _I, _I, _P, _P, _P],
     "ls_pull_scaled": [_P, _P, _I, _I, _P, _P, _P],
+    "ls_pull_dirty": [_P, _I, _I, _P, _P, _P, _P, _P],
     "ls_push_disk_levels": [_P, _P, _P, _I, _I, _P, _P, _P],
     "ls_push_levels": [_P, _I, _I, _P, _P, _P, _P, _P, _P],
     "ls_push_holes": [_P, _I, _I, _I, _I, _I, _I, _P, _P, _P, _I],
