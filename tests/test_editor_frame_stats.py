@@ -28,6 +28,7 @@ def test_the_recorder_logs_each_frame_after_the_first_and_keeps_a_bounded_log():
     assert [r.wall_ms for r in stats.log] == [13.0, 14.0, 15.0, 16.0, 17.0]  # the newest
     last = stats.log[-1]
     assert (last.bake_ms, last.preview_ms, last.rebaked, last.worker_ms) == (7, 14.0, 1, 3.5)
+    assert (last.gui_ms, last.draw_ms) == (0.0, 0.0)  # not measured by this caller
     assert all(r.cpu_ms >= 1.5 for r in stats.log)
 
 
@@ -63,3 +64,8 @@ def test_an_editor_session_logs_its_frames_only_with_a_recorder(display, tmp_pat
     assert rebaked, "the drag re-baked the sphere"
     assert all(r.bake_ms > 0 for r in rebaked)
     assert all(r.bake_ms <= r.wall_ms for r in log)
+    # the frame in three parts, one after another: bake, GUI, ImGui's draw and swap
+    assert all(r.gui_ms > 0 and r.draw_ms > 0 for r in log[1:])
+    assert all(r.bake_ms + r.gui_ms + r.draw_ms <= r.wall_ms + 0.05 for r in log[1:])
+    parts = np.array([r.bake_ms + r.gui_ms + r.draw_ms for r in log[1:]])
+    assert parts.sum() > 0.8 * walls[1:].sum()  # little of a frame is outside them

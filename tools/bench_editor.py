@@ -25,7 +25,7 @@ from imgui_bundle.immapp import testing
 REPO = Path(__file__).resolve().parents[1]
 BUNNY = REPO / "examples" / "demo" / "bunny00.off"
 HEADER = ("phase", "frames", "p50 ms", "p90 ms", "p99 ms", "max ms", "bake p90", "preview p90",
-          "p50 / idle", "<33ms", "CPU p50", "own edit", "px")
+          "p50 / idle", "<33ms", "CPU p50", "own edit", "px", "bake p50", "GUI p50", "draw p50")
 
 
 def build_project(resolution: int):
@@ -148,7 +148,9 @@ def main(argv=None) -> int:
     print("frame, all threads (llvmpipe's too). own edit: share of the drag frames that showed the")
     print("sphere and preview of their own edit. release: from mouse-up until the exact bake (in")
     print("the worker thread) is on screen. orbit: every frame of an orbit of the preview.")
-    print("px: the resolution(s) the drag frames showed the sphere at.")
+    print("px: the resolution(s) the drag frames showed the sphere at. The frame in three: bake")
+    print("(and uploads), GUI (the windows built, the preview's draw calls included), draw (ImGui's")
+    print("draw and the swap, with llvmpipe's raster of the whole frame, till the next frame).")
     print(" ".join(f"{c:>{32 if i == 0 else 9}s}" if i else f"{c:32s}" for i, c in enumerate(HEADER)))
     base = None
     phases["release (exact bake in worker)"] = (0, 0)
@@ -177,7 +179,8 @@ def main(argv=None) -> int:
         print(f"{name:32s} {len(rows):9d} {p50:9.1f} {p90:9.1f} {p99:9.1f} {ft.max():9.1f}"
               f" {np.percentile(rows[:, 1], 90):9.1f} {np.percentile(rows[:, 2], 90):9.1f}"
               f" {p50 / base:9.2f} {100.0 * np.mean(ft < 33.0):8.0f}% {np.percentile(rows[:, 4], 50):9.1f}"
-              f" {own_s} {res_s:>9s}")
+              f" {own_s} {res_s:>9s} {np.percentile(rows[:, 1], 50):9.1f}"
+              f" {np.percentile(rows[:, 6], 50):9.1f} {np.percentile(rows[:, 7], 50):9.1f}")
     return 0
 
 

@@ -66,6 +66,8 @@ class App:
         self.on_frame_end = None  # optional hook(app) run once the frame's GUI is built
         self._frame_seen = -1
         self._last_frame: float | None = None  # perf_counter() at the start of the last frame
+        self._synced_at: float | None = None  # ... when its bake, uploads and drops were done
+        self._built_at: float | None = None  # ... when its windows were built (gui_built)
         self.image_cache = ImageCache()
         self._assigned: dict = {}
         self._resolved: dict[tuple, Path] = {}  # (base folder, mesh path) -> resolved (mesh_paths)
@@ -171,6 +173,9 @@ class App:
         self._frame_seen = frame
         now = time.perf_counter()
         work, wall_ms = self.work, None
+        if self._built_at is not None:  # the last frame's ImGui draw and swap, till now
+            work.draw_ms = (now - self._built_at) * 1000.0
+            self._built_at = None
         if self._last_frame is not None:
             wall_ms = (now - self._last_frame) * 1000.0
             ms = self.state.frame_ms  # the status bar's smoothed frame time
@@ -202,6 +207,18 @@ class App:
             self.request_close()
         if self.autosave_enabled:
             files.autosave(self)
+        self._synced_at = time.perf_counter()
+
+    def gui_built(self) -> None:
+        """The frame's windows are built, ImGui's draw comes next (the runner's hook): times the
+        GUI (:class:`FrameWork`), then runs ``on_frame_end``."""
+        now = time.perf_counter()
+        if self._synced_at is not None:
+            self.work.gui_ms = (now - self._synced_at) * 1000.0
+            self._synced_at = None
+        self._built_at = now
+        if self.on_frame_end is not None:
+            self.guard(self.on_frame_end, self)
 
     def _track_drag(self) -> None:
         """While a handle is held, move it to this frame's mouse before the bake, so that the

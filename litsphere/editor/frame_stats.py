@@ -25,11 +25,14 @@ class FrameWork:
     rebaked: int = 0  # spheres whose image changed
     worker_ms: float = 0.0  # worker-thread bake time of the results taken in
     dragged: bool = False  # a handle was held while it baked
+    gui_ms: float = 0.0  # from the bake and uploads done to the GUI built (the windows' Python)
+    draw_ms: float = 0.0  # from the GUI built to the next frame: ImGui's draw and the swap
 
 
 class FrameRecord(NamedTuple):
     """One finished frame: wall time from its start to the next frame's, its work, and the CPU
-    time of the whole process (all threads, llvmpipe's too) over the same span."""
+    time of the whole process (all threads, llvmpipe's too) over the same span. The wall time is
+    about bake_ms + gui_ms + draw_ms (plus the frame's drops, drag tracking and autosave)."""
 
     wall_ms: float
     bake_ms: float
@@ -37,6 +40,8 @@ class FrameRecord(NamedTuple):
     rebaked: int
     cpu_ms: float
     worker_ms: float
+    gui_ms: float = 0.0
+    draw_ms: float = 0.0
 
 
 class FrameStats:
@@ -53,6 +58,6 @@ class FrameStats:
         if wall_ms is not None and self._cpu is not None:
             self.log.append(FrameRecord(wall_ms, work.bake_ms, work.preview_ms,
                                         work.rebaked, (cpu - self._cpu) * 1000.0,
-                                        work.worker_ms))
+                                        work.worker_ms, work.gui_ms, work.draw_ms))
             del self.log[: -self.keep]
         self._cpu = cpu

@@ -32,7 +32,7 @@ def runner_params(app, *, size=(1440, 900), ini: bool = True) -> hello_imgui.Run
     # ms at 1280x800). ImGui antialiases its own lines and text, so nothing visible is lost.
     rp.renderer_backend_options.open_gl_options.anti_aliasing_samples = 0
     rp.callbacks.post_init = _post_init
-    rp.callbacks.before_imgui_render = lambda: app.on_frame_end and app.guard(app.on_frame_end, app)
+    rp.callbacks.before_imgui_render = app.gui_built
     rp.callbacks.register_tests = _patient_test_engine
     rp.docking_params = layout.docking(app)
     if ini:
