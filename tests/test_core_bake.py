@@ -359,3 +359,30 @@ def test_naive_srgb_bakes_encode_each_source_image_once(monkeypatch):
     del image
     gc.collect()
     assert len(bake_module._SRGB_VIEWS) == n - 1
+
+
+def test_the_opaque_shortcut_of_the_transparency_probe_gives_the_sampled_answer():
+    """degenerate.sampling_problem on an opaque image tests the probe points against the image's
+    rectangle instead of sampling them: the same answer as sampling, also for triangles that
+    straddle an edge or a corner, lie outside, or hold a NaN."""
+    from litsphere.core import degenerate
+    from litsphere.core.sampling import sample
+
+    image = SourceImage(np.full((40, 64, 3), 0.3, np.float32), np.ones((40, 64), np.float32), None, "o")
+    assert image.opaque
+    rng = np.random.default_rng(5)
+    flagged = 0
+    for k in range(3000):
+        centre = rng.uniform(-40.0, 110.0, 2)
+        pts = centre + rng.normal(0.0, [1.0, 4.0, 30.0][k % 3], (3, 2))
+        if k % 97 == 0:
+            pts[k % 3, k % 2] = np.nan
+        w, h = image.size
+        box_out = (pts[:, 0].max() < 0 or pts[:, 0].min() > w or pts[:, 1].max() < 0
+                   or pts[:, 1].min() > h)
+        sampled = np.any(sample(image, degenerate._WEIGHTS @ pts)[:, 3] > 0.0)
+        want = None if (not box_out and sampled) else "problem"
+        got = degenerate.sampling_problem(pts, image)
+        assert (got is None) == (want is None), pts
+        flagged += got is not None
+    assert 200 < flagged < 2800  # both answers are exercised

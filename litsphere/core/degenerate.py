@@ -43,8 +43,12 @@ def sampling_problem(points: np.ndarray, image: SourceImage) -> str | None:
     p = np.asarray(points, dtype=np.float64).reshape(3, 2)
     if p[:, 0].max() < 0 or p[:, 0].min() > w or p[:, 1].max() < 0 or p[:, 1].min() > h:
         return f"lies outside its image {image.name!r} ({w}×{h}): it bakes as a hole"
-    alpha = sample(image, _WEIGHTS @ p)[:, 3]
-    if not np.any(alpha > 0.0):
+    q = _WEIGHTS @ p
+    if image.opaque:  # alpha 1 at every pixel: a probe samples opacity iff it lies in the image
+        seen = np.any((q[:, 0] >= 0.0) & (q[:, 0] <= w) & (q[:, 1] >= 0.0) & (q[:, 1] <= h))
+    else:
+        seen = np.any(sample(image, q)[:, 3] > 0.0)
+    if not seen:
         return (f"samples only transparent or out-of-image pixels of its image {image.name!r}: "
                 "it bakes as a hole")
     return None
