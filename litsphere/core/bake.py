@@ -127,18 +127,22 @@ def composite(layers: Sequence[Layer | None], resolution: int, supersample: int 
 def composite_grid(layers: Sequence[Layer | None], n: int) -> np.ndarray:
     """'over' of the layers on an n x n grid -> (4, n, n) float32."""
     total = np.zeros((4, n, n), dtype=np.float32)
-    pairs = [
+    over_all([
         (total[:, layer.slices[0], layer.slices[1]], layer.rgba.transpose(2, 0, 1))
         for layer in layers
         if layer is not None
-    ]
+    ])
+    return total
+
+
+def over_all(pairs: Sequence[tuple[np.ndarray, np.ndarray]]) -> None:
+    """:func:`over` for each (dst, src) pair in order; one kernel call for all of them."""
     lib = kernels.get()
-    if lib is not None:  # one call for all layers, the same bits
-        compiled.over(lib, pairs)
-        return total
+    if lib is not None and all(d.dtype == s.dtype == np.float32 for d, s in pairs):
+        compiled.over(lib, pairs)  # the same bits
+        return
     for dst, src in pairs:
         over(dst, src)
-    return total
 
 
 def over(dst: np.ndarray, src: np.ndarray) -> None:

@@ -21,7 +21,7 @@ from litsphere.core.bake import (
     box_average,
     composite_grid,
     finish,
-    over,
+    over_all,
     source_for,
     usable_triangles,
     with_seams,
@@ -247,7 +247,10 @@ class IncrementalBaker:
             if rects:
                 rows = slice(min(a.start for a, _ in rects), max(a.stop for a, _ in rects))
                 cols = slice(min(b.start for _, b in rects), max(b.stop for _, b in rects))
-                region = split.below[:, rows, cols].copy()
+                # below, then the layer 'over' it, then above 'over' that, straight into total
+                region = total[:, rows, cols]
+                np.copyto(region, split.below[:, rows, cols])
+                pairs = []
                 lay = layers[i]
                 if lay is not None:
                     sub = region[
@@ -255,9 +258,9 @@ class IncrementalBaker:
                         lay.j0 - rows.start : lay.j0 - rows.start + lay.rgba.shape[0],
                         lay.i0 - cols.start : lay.i0 - cols.start + lay.rgba.shape[1],
                     ]
-                    over(sub, lay.rgba.transpose(2, 0, 1))
-                over(region, split.above[:, rows, cols])
-                total[:, rows, cols] = region
+                    pairs.append((sub, lay.rgba.transpose(2, 0, 1)))
+                pairs.append((region, split.above[:, rows, cols]))
+                over_all(pairs)
                 dirty = (rows, cols)
             else:
                 dirty = NOTHING
