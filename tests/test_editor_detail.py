@@ -45,3 +45,57 @@ def test_sync_gives_the_renderer_only_what_changed(tmp_path):
     assert key == (((0, "face"), (10.0, 5.0)),) and r.calls == [(0, "face", (3, 3))]
     assert sync(app, [0]) == key and len(r.calls) == 1  # unchanged: nothing sent
     assert sync(app, [None]) == () and r.calls[-1] == (0, "face", None)  # mesh failed to load
+
+
+class FakeTexture:
+    def __init__(self, size, data):
+        self.size, self.data, self.released = size, data, False
+
+    def write(self, data):
+        self.data = data
+
+    def release(self):
+        self.released = True
+
+
+class FakeCtx:
+    def texture(self, size, components, data):
+        return FakeTexture(size, data)
+
+
+def test_the_thumbnails_are_split_off_the_gui_thread_and_shown_once_made():
+    """Thumbs.update starts the split in the background and returns at once; a later update
+    shows it (the very thumbnails() images); the same upload is not split again; a new one is,
+    and an update without ``start`` (a drag frame) only takes in what is made."""
+    import time
+
+    from litsphere.editor.detail_panel import Thumbs
+
+    lighting, detail, _ = textured_sphere(256)
+    rgb = np.clip(lighting + detail, 0, 1).astype(np.float32)
+    thumbs, ctx = Thumbs(), FakeCtx()
+
+    def settle():
+        for _ in range(500):
+            if not thumbs.busy:
+                return
+            time.sleep(0.01)
+
+    thumbs.update(ctx, "s", rgb, 1)
+    assert thumbs.busy and not thumbs.textures  # started, not waited for
+    settle()
+    thumbs.update(ctx, "s", rgb, 1)
+    want = thumbnails(rgb)
+    assert [t.data for t in thumbs.textures] == [np.ascontiguousarray(w).tobytes() for w in want]
+    assert thumbs.key == ("s", 1, rgb.shape) and not thumbs.busy
+    thumbs.update(ctx, "s", rgb, 1)
+    assert not thumbs.busy  # shown already: nothing to make
+    thumbs.update(ctx, "s", rgb * 0.5, 2, start=False)
+    assert not thumbs.busy  # a drag frame starts nothing
+    thumbs.update(ctx, "s", rgb * 0.5, 3)
+    assert thumbs.busy
+    first = thumbs.textures[0]
+    settle()
+    thumbs.update(ctx, "s", rgb * 0.5, 3)
+    assert thumbs.textures[0] is first and thumbs.key == ("s", 3, rgb.shape)  # rewritten in place
+    assert first.data == np.ascontiguousarray(thumbnails(rgb * 0.5)[0]).tobytes()

@@ -1,8 +1,8 @@
 """Lighting and detail of the edited sphere in the Inspector, and texture that sticks (issue 13).
 
 - Three thumbnails: the sphere, its lighting layer and its detail (x4 about grey), split
-  (:mod:`litsphere.core.detail`) at ``THUMB`` texels once the sphere's bake settles (not on
-  drag frames), cached by the baked array.
+  (:mod:`litsphere.core.detail`) at ``THUMB`` texels once the sphere's exact bake is shown (not
+  on drag frames), on a background thread (:class:`Thumbs`).
 - Per part wearing the edited sphere, a "Stick detail" checkbox: the part's detail is glued
   to its surface at the preview's current view (the project key ``stick_detail``,
   :mod:`litsphere.core.stick`); "Glue at current view" re-glues the checked parts.
@@ -10,6 +10,8 @@
 """
 
 from __future__ import annotations
+
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 from imgui_bundle import imgui
@@ -36,17 +38,42 @@ def thumbnails(rgb: np.ndarray) -> list[np.ndarray]:
 
 
 class Thumbs:
-    """The three thumbnail textures of the edited sphere, made again after each upload."""
+    """The three thumbnail textures of the edited sphere, made again after each upload of an
+    exact bake. The split runs on a background thread (13 ms at 128² alone, 45-50 ms on the GUI
+    thread in the frame after a drag, while the exact bake ran beside it); the textures show the
+    last split until the new one is in, the frame it is."""
 
     def __init__(self):
-        self.key: tuple | None = None
+        self.key: tuple | None = None  # what the textures show
         self.textures: list = []
+        self._pending: tuple[tuple, Future] | None = None  # (key, split) being made
+        self._pool: ThreadPoolExecutor | None = None
 
-    def update(self, ctx, name: str, rgb: np.ndarray, uploads: int) -> None:
+    @property
+    def busy(self) -> bool:
+        """Whether a split is being made (its textures come in a later update)."""
+        return self._pending is not None
+
+    def update(self, ctx, name: str, rgb: np.ndarray, uploads: int, start: bool = True) -> None:
+        """Take in a split that is made; then, with ``start``, make the split of ``rgb`` (the
+        result of upload number ``uploads`` of sphere ``name``) unless it is shown or coming."""
         key = (name, uploads, rgb.shape)
-        if key == self.key:
-            return
-        images = thumbnails(rgb)
+        if self._pending is not None:
+            made, job = self._pending
+            if not job.done():
+                return
+            self._pending = None
+            try:
+                self._show(ctx, job.result())
+            except ValueError:  # a sphere that cannot be split (thumbnails checks): none shown
+                pass
+            self.key = made
+        if start and key != self.key and self._pending is None:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(1, thread_name_prefix="litsphere-thumbs")
+            self._pending = (key, self._pool.submit(thumbnails, rgb))
+
+    def _show(self, ctx, images: list[np.ndarray]) -> None:
         if len(self.textures) != 3 or self.textures[0].size != images[0].shape[1::-1]:
             for t in self.textures:
                 t.release()
@@ -55,7 +82,6 @@ class Thumbs:
         else:
             for t, im in zip(self.textures, images, strict=True):
                 t.write(np.ascontiguousarray(im).tobytes())
-        self.key = key
 
 
 def gui(app) -> None:
@@ -64,8 +90,10 @@ def gui(app) -> None:
     imgui.separator_text("Lighting and detail")
     rgb = app.baking.rgb(state.sphere_name) if app.gpu is not None else None
     thumbs = app.__dict__.setdefault("_detail_thumbs", Thumbs())
-    if rgb is not None and (state.drag is None or not thumbs.textures):
-        thumbs.update(app.gpu.ctx, state.sphere_name, rgb, app.gpu.uploads)
+    exact = state.drag is None and app.baking.full(state.sphere_name)  # not a drag's preview
+    if rgb is not None:
+        thumbs.update(app.gpu.ctx, state.sphere_name, rgb, app.gpu.uploads,
+                      start=exact or not thumbs.textures)
     if thumbs.textures:
         side = imgui.get_font_size() * 5
         for k, (tex, label) in enumerate(zip(thumbs.textures, ("sphere", "lighting", "detail"),
