@@ -250,7 +250,7 @@ def _extend(
     colours: list[np.ndarray] = []
     q = blurred
     for i, f in enumerate(ext.factors):
-        if q.size < compiled.PARALLEL_WORK * 4:  # no thread would share these: one call
+        if q.size < compiled.REDUCE_SPLIT:  # no thread would share these: one call
             colours += compiled.pull_scaled(lib, q, ext.factors[i:])
             break
         q = compiled.reduce2(lib, q)

@@ -18,6 +18,11 @@ from litsphere.core import parallel
 
 #: Work (texels, any step) from which a kernel call is cut into parts for the threads.
 PARALLEL_WORK = 60_000
+#: Samples from which a pyramid's reduction (:func:`reduce2`, its input) and its push step
+#: (:func:`up2_blend`, its output) share the threads; the smaller levels run in one call
+#: (:func:`pull_levels`, :func:`push_levels` and the disk extension's pair).
+REDUCE_SPLIT = PARALLEL_WORK * 4
+BLEND_SPLIT = PARALLEL_WORK * 2
 
 
 def _p(a: np.ndarray | None) -> int | None:
@@ -198,7 +203,7 @@ def reduce2(lib: ctypes.CDLL, g: np.ndarray, extra: np.ndarray | None = None) ->
                            _p(dst) - k * dst.strides[0], dst.strides[0] // 4,
                            dst.strides[1] // 4, _p(line))
 
-    k = parallel.parts(len(planes), g.size, PARALLEL_WORK * 4)
+    k = parallel.parts(len(planes), g.size, REDUCE_SPLIT)
     parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in parallel.bands(len(planes), k)])
     return out
 
@@ -212,23 +217,33 @@ def _level_shapes(h: int, w: int) -> list[tuple[int, int]]:
     return shapes
 
 
+def _new_levels(c: int, shapes: Sequence[tuple[int, int]]) -> list[np.ndarray]:
+    """Empty (c, h, w) float32 levels of ``shapes``, contiguous views of one allocation."""
+    flat = np.empty(sum(c * a * b for a, b in shapes), dtype=np.float32)
+    levels, at = [], 0
+    for a, b in shapes:
+        levels.append(flat[at : at + c * a * b].reshape(c, a, b))
+        at += c * a * b
+    return levels
+
+
+def _table(levels: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What the level kernels take: the levels' addresses, heights and widths, (n,) int64 each
+    (the caller keeps the levels, and these arrays, alive through the call)."""
+    if not all(q.dtype == np.float32 and q.flags.c_contiguous and q.ndim == 3 for q in levels):
+        raise ValueError("contiguous (C, h, w) float32 levels expected")
+    return (np.array([q.ctypes.data for q in levels], dtype=np.int64),
+            np.array([q.shape[1] for q in levels], dtype=np.int64),
+            np.array([q.shape[2] for q in levels], dtype=np.int64))
+
+
 def pull_levels(lib: ctypes.CDLL, q: np.ndarray) -> list[np.ndarray]:
     """fill.PullPushCache.pull's loop from ``q`` (C + 1, h, w) float32, contiguous, reduced but
     not clamped (clamped here, in place) down to (1, 1), in one ``ls_pull_levels`` call:
     [q, its reduction, ...] each (C + 1, h', w') float32, bit for bit the step-by-step ones
-    (for the small levels, which no thread would share: see PARALLEL_WORK)."""
-    if not (q.dtype == np.float32 and q.flags.c_contiguous and q.ndim == 3):
-        raise ValueError("pull_levels: a contiguous (C + 1, h, w) float32 array expected")
-    shapes = _level_shapes(*q.shape[1:])
-    sizes = [q.shape[0] * a * b for a, b in shapes[1:]]
-    flat = np.empty(sum(sizes), dtype=np.float32)
-    levels, at = [q], 0
-    for (a, b), n in zip(shapes[1:], sizes, strict=True):
-        levels.append(flat[at : at + n].reshape(q.shape[0], a, b))
-        at += n
-    ptrs = np.array([lv.ctypes.data for lv in levels], dtype=np.int64)
-    hs = np.array([a for a, _ in shapes], dtype=np.int64)
-    ws = np.array([b for _, b in shapes], dtype=np.int64)
+    (for the levels below REDUCE_SPLIT, which no thread would share)."""
+    levels = [q, *_new_levels(q.shape[0], _level_shapes(*q.shape[1:])[1:])]
+    ptrs, hs, ws = _table(levels)
     line = np.empty(max(q.shape[2], 1), dtype=np.float32)
     lib.ls_pull_levels(_p(ptrs), q.shape[0] - 1, len(levels), _p(hs), _p(ws), _p(line))
     return levels
@@ -238,12 +253,8 @@ def push_levels(lib: ctypes.CDLL, levels: Sequence[np.ndarray]) -> np.ndarray:
     """fill._push_compiled's steps over ``levels`` (finest first, each (C + 1, h, w) float32,
     contiguous; the last the top): x = colour / weight at the top, then p + (1 − w)·up(x)
     level after level, in one ``ls_push_levels`` call; returns x at levels[0], (C, h, w)."""
-    if not all(q.dtype == np.float32 and q.flags.c_contiguous for q in levels):
-        raise ValueError("push_levels: contiguous float32 levels expected")
+    ptrs, hs, ws = _table(levels)
     c1, h, w = levels[0].shape
-    ptrs = np.array([q.ctypes.data for q in levels], dtype=np.int64)
-    hs = np.array([q.shape[1] for q in levels], dtype=np.int64)
-    ws = np.array([q.shape[2] for q in levels], dtype=np.int64)
     out = np.empty((c1 - 1, h, w), dtype=np.float32)
     pong = np.empty((2, max((c1 - 1) * h * w, 1)), dtype=np.float32)
     scratch = np.empty((h + 1) * w, dtype=np.float32)
@@ -258,12 +269,8 @@ def pull_dirty(lib: ctypes.CDLL, levels: Sequence[np.ndarray], rows: slice, cols
     ``ls_pull_dirty`` call: the same reductions, clamps and stores, bit for bit."""
     if len(levels) < 2:
         return
-    if not all(q.dtype == np.float32 and q.flags.c_contiguous for q in levels):
-        raise ValueError("pull_dirty: contiguous float32 levels expected")
+    ptrs, hs, ws = _table(levels)
     c1 = levels[0].shape[0]
-    ptrs = np.array([q.ctypes.data for q in levels], dtype=np.int64)
-    hs = np.array([q.shape[1] for q in levels], dtype=np.int64)
-    ws = np.array([q.shape[2] for q in levels], dtype=np.int64)
     box = np.array([rows.start, rows.stop, cols.start, cols.stop], dtype=np.int64)
     slab = np.empty(c1 * (int(hs[1]) + 3) * (int(ws[1]) + 3), dtype=np.float32)
     line = np.empty(int(ws[0]) + 8, dtype=np.float32)
@@ -274,24 +281,15 @@ def pull_scaled(lib: ctypes.CDLL, q: np.ndarray, factors: Sequence[np.ndarray]) 
     """blur._extend's pull from colour level ``q`` (C, h, w) float32, contiguous, in one
     ``ls_pull_scaled`` call: for each of ``factors`` (the next levels' (h', w') float32 clamp
     factors) the level reduced from the one above and scaled by it; returns those levels."""
-    if not (q.dtype == np.float32 and q.flags.c_contiguous and q.ndim == 3):
-        raise ValueError("pull_scaled: a contiguous (C, h, w) float32 level expected")
-    shapes = _level_shapes(*q.shape[1:])[: len(factors) + 1]
-    c = q.shape[0]
-    flat = np.empty(sum(c * a * b for a, b in shapes[1:]), dtype=np.float32)
-    levels, at = [], 0
-    for a, b in shapes[1:]:
-        levels.append(flat[at : at + c * a * b].reshape(c, a, b))
-        at += c * a * b
+    shapes = _level_shapes(*q.shape[1:])[1 : len(factors) + 1]
     facs = [np.ascontiguousarray(f, dtype=np.float32) for f in factors]
-    if [f.shape for f in facs] != shapes[1:]:
+    if [f.shape for f in facs] != shapes:
         raise ValueError("pull_scaled: one factor per level, of its shape, expected")
-    ptrs = np.array([q.ctypes.data] + [lv.ctypes.data for lv in levels], dtype=np.int64)
+    levels = _new_levels(q.shape[0], shapes)
+    ptrs, hs, ws = _table([q, *levels])
     fptrs = np.array([0] + [f.ctypes.data for f in facs], dtype=np.int64)
-    hs = np.array([a for a, _ in shapes], dtype=np.int64)
-    ws = np.array([b for _, b in shapes], dtype=np.int64)
     line = np.empty(max(q.shape[2], 1), dtype=np.float32)
-    lib.ls_pull_scaled(_p(ptrs), _p(fptrs), c, len(shapes), _p(hs), _p(ws), _p(line))
+    lib.ls_pull_scaled(_p(ptrs), _p(fptrs), q.shape[0], len(ptrs), _p(hs), _p(ws), _p(line))
     return levels
 
 
@@ -303,17 +301,13 @@ def push_disk_levels(
     the last the top) in one ``ls_push_disk_levels`` call: x = top / its weight, then
     :func:`push_disk` into each finer level in place (with that level's ``weights`` (h, w) and
     ``spans`` (h, 2) of weight 1). Returns the finest x: colours[0], or the top's x alone."""
-    if not all(q.dtype == np.float32 and q.flags.c_contiguous for q in colours):
-        raise ValueError("push_disk_levels: contiguous float32 levels expected")
-    ws_ = [np.ascontiguousarray(w, dtype=np.float32) for w in weights]
-    sp = [np.ascontiguousarray(a, dtype=np.int64) for a in spans]
+    ptrs, hs, ws = _table(colours)
+    wts = [np.ascontiguousarray(w, dtype=np.float32) for w in weights]
+    sps = [np.ascontiguousarray(a, dtype=np.int64) for a in spans]
+    wp, sp = (np.array([a.ctypes.data for a in arrays], dtype=np.int64) for arrays in (wts, sps))
     c = colours[0].shape[0]
     xtop = np.empty((c, *colours[-1].shape[1:]), dtype=np.float32)
-    cp, wp, sptr = (np.array([a.ctypes.data for a in arrays], dtype=np.int64)
-                    for arrays in (colours, ws_, sp))  # kept alive through the call
-    hs = np.array([q.shape[1] for q in colours], dtype=np.int64)
-    ws = np.array([q.shape[2] for q in colours], dtype=np.int64)
-    lib.ls_push_disk_levels(_p(cp), _p(wp), _p(sptr), c, len(colours), _p(hs), _p(ws), _p(xtop))
+    lib.ls_push_disk_levels(_p(ptrs), _p(wp), _p(sp), c, len(colours), _p(hs), _p(ws), _p(xtop))
     return xtop if len(colours) == 1 else colours[0]
 
 
@@ -344,7 +338,7 @@ def up2_blend(
                          _p(w), w.strides[0] // 4, _p(out), out.strides[0] // 4,
                          out.strides[1] // 4, h, wd, _p(scratch))
 
-    k = parallel.parts(c, c * h * wd, PARALLEL_WORK * 2)
+    k = parallel.parts(c, c * h * wd, BLEND_SPLIT)
     parallel.run_all([lambda a=a, b=b: run(a, b) for a, b in parallel.bands(c, k)])
     return out
 

@@ -114,7 +114,7 @@ class PullPushCache:
             levels = []
             lib = kernels.get()
             while True:
-                if lib is not None and q.size < compiled.PARALLEL_WORK * 4:
+                if lib is not None and q.size < compiled.REDUCE_SPLIT:
                     levels += compiled.pull_levels(lib, q)  # the small ones in one call
                     break
                 _clamp(q)
@@ -131,7 +131,7 @@ class PullPushCache:
             if rows.stop <= rows.start or cols.stop <= cols.start:
                 break
             if level == 1 and lib is not None:  # the coarser ones in one call, the same steps
-                compiled.pull_dirty(lib, self.levels[0:], rows, cols)
+                compiled.pull_dirty(lib, self.levels, rows, cols)
                 break
             # Cells whose taps (2i − 1 .. 2i + 2) touch the rectangle, computed on an even-aligned
             # slab with one more cell on each side, so the kept ones see all four taps.
@@ -352,7 +352,7 @@ def _push_compiled(
     c = p0.shape[0]
     # The small levels (which up2_blend would not share among threads) in one call.
     m = len(levels) - 1
-    while m > 0 and c * levels[m - 1][0].size < compiled.PARALLEL_WORK * 2:
+    while m > 0 and c * levels[m - 1][0].size < compiled.BLEND_SPLIT:
         m -= 1
     x = compiled.push_levels(lib, levels[m:])
     for q in reversed(levels[:m]):

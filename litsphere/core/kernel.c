@@ -396,15 +396,24 @@ void ls_reduce2(const float *src, i64 c0, i64 c1, i64 h, i64 w, i64 sc, i64 sr, 
     }
 }
 
+/* The clamp factor of weight d: min(d, 1) / (d > 0 ? d : 1). */
+static inline float clamp_factor(float d) { return (d > 1.0f ? 1.0f : d) / (d > 0.0f ? d : 1.0f); }
+
 /* _clamp: q (ch + 1, n) with plane stride s; the weight (last plane) at most 1, the colour
- * scaled with it: factor = min(w, 1) / (w > 0 ? w : 1), every plane times it. */
+ * scaled with it: every plane times clamp_factor(w). */
 void ls_clamp(float *q, i64 ch, i64 n, i64 s) {
     float *den = q + ch * s;
     for (i64 i = 0; i < n; i++) {
-        const float d = den[i];
-        const float f = (d > 1.0f ? 1.0f : d) / (d > 0.0f ? d : 1.0f);
+        const float f = clamp_factor(den[i]);
         for (i64 c = 0; c <= ch; c++) q[c * s + i] *= f;
     }
+}
+
+/* A pyramid's top: x = colour / (w > 0 ? w : 1) for the n texels of ch colour planes (plane
+ * stride n) and the weight w. */
+static void top_colour(const float *colour, const float *w, i64 ch, i64 n, float *x) {
+    for (i64 c = 0; c < ch; c++)
+        for (i64 i = 0; i < n; i++) x[c * n + i] = colour[c * n + i] / (w[i] > 0.0f ? w[i] : 1.0f);
 }
 
 static inline i64 other_tap(i64 f, i64 m) {
@@ -483,11 +492,7 @@ void ls_push_levels(const i64 *levels, i64 ch, i64 n, const i64 *hs, const i64 *
     const float *top = (const float *)levels[n - 1];
     const i64 st = hs[n - 1] * ws[n - 1];
     float *x = n == 1 ? out : xa;
-    for (i64 c = 0; c < ch; c++)
-        for (i64 i = 0; i < st; i++) {
-            const float w = top[ch * st + i];
-            x[c * st + i] = top[c * st + i] / (w > 0.0f ? w : 1.0f);
-        }
+    top_colour(top, top + ch * st, ch, st, x);
     for (i64 l = n - 2; l >= 0; l--) {
         const float *q = (const float *)levels[l];
         const i64 s = hs[l] * ws[l];
@@ -826,8 +831,7 @@ void ls_pull_dirty(const i64 *levels, i64 ch1, i64 n, const i64 *hs, const i64 *
         for (i64 i = c0; i < c1; i++) {
             const float *row = slab + (i - f0 / 2) * mw - g0 / 2;
             for (i64 j = d0; j < d1; j++) {
-                const float d = row[(ch1 - 1) * ss + j];
-                const float f = (d > 1.0f ? 1.0f : d) / (d > 0.0f ? d : 1.0f);
+                const float f = clamp_factor(row[(ch1 - 1) * ss + j]);
                 for (i64 c = 0; c < ch1; c++) q[c * s + i * ws[l] + j] = row[c * ss + j] * f;
             }
         }
@@ -860,8 +864,7 @@ void ls_push_disk_levels(const i64 *colours, const i64 *weights, const i64 *span
                          const i64 *hs, const i64 *ws, float *xtop) {
     const i64 st = hs[n - 1] * ws[n - 1];
     const float *top = (const float *)colours[n - 1], *tw = (const float *)weights[n - 1];
-    for (i64 c = 0; c < ch; c++)
-        for (i64 i = 0; i < st; i++) xtop[c * st + i] = top[c * st + i] / (tw[i] > 0.0f ? tw[i] : 1.0f);
+    top_colour(top, tw, ch, st, xtop);
     const float *x = xtop;
     for (i64 l = n - 2; l >= 0; l--) {
         float *q = (float *)colours[l];

@@ -125,12 +125,12 @@ class SceneRenderer:
         caller has them already (the editor encodes once for its own texture too). Reuses the
         texture when the resolution is unchanged; builds mipmaps.
 
-        ``draft`` (a drag frame): no mipmaps, the base level is sampled alone until the next
-        exact upload (software GL builds them in ~2 ms at 512², a tenth of a drag frame; the
-        preview shows a lit sphere minified little, so a drag frame looks the same but for a
-        little aliasing on far-away parts); the next frame rendered without ``draft`` builds them
-        (a drag at full resolution ends with no new upload); a part whose detail sticks keeps the sphere's last
-        lighting fit (:mod:`litsphere.render.stick`).
+        ``draft`` (a drag frame): no mipmaps (software GL builds them in ~2 ms at 512², a tenth
+        of a drag frame); the base level is sampled alone, which on a lit sphere minified little
+        looks the same but for a little aliasing on far-away parts, until the next exact upload
+        or the next frame rendered without ``draft`` (a drag at full resolution ends with no new
+        upload); a part whose detail sticks keeps the sphere's last lighting fit
+        (:mod:`litsphere.render.stick`).
         """
         rgb = np.asarray(rgb_linear)
         if rgb.ndim != 3 or rgb.shape[2] not in (3, 4) or rgb.shape[0] != rgb.shape[1]:
@@ -155,7 +155,7 @@ class SceneRenderer:
             self._spheres[name] = tex
         else:
             tex.write(data)  # the buffer itself: no bytes copy
-        if draft:  # the base level alone until the next exact upload or frame (see above)
+        if draft:  # the base level alone (see above)
             tex.filter = (GL_LINEAR, GL_LINEAR)
             self._drafts.add(name)
         else:
