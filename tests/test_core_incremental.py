@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from litsphere.demo import demo_path
 
-from litsphere.core import spheremap, synthetic
+from litsphere.core import incremental, spheremap, synthetic
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.blur import (
     BlurCache,
@@ -135,13 +135,19 @@ def test_drag_at_512_with_fill_and_blur_is_exact_and_local(case, supersample):
         got = baker.bake(sph, stg)
         assert baker.last_rebaked == 1
         assert_same(got, bake_sphere(sph, images, stg))
+        if case == "skin":  # a quarter of the disk: over REBLUR_AREA, blurred from scratch
+            assert baker.last_reblurred is None
+            continue
         rows, cols = baker.last_reblurred
         area = (rows.stop - rows.start) * (cols.stop - cols.start)
-        # One of 4 triangles (skin) or of 84: the re-blur covers well under the whole image.
-        assert 0 < area < (0.6 if case == "skin" else 0.1) * 512 * 512
+        # One of 84 triangles: the re-blur covers a small part of the image.
+        assert 0 < area < 0.1 * 512 * 512
 
 
-def test_planar_edit_of_the_demo_skin_rebakes_its_four_instances():
+def test_planar_edit_of_the_demo_skin_rebakes_its_four_instances(monkeypatch):
+    # One spherical triangle of the skin changes ~30 % of the grid: let that re-blur (the
+    # default REBLUR_AREA blurs it from scratch) to see the cache a skipped call left.
+    monkeypatch.setattr(incremental, "REBLUR_AREA", 0.5)
     sph, images = demo_skin()
     stg = BakeSettings(resolution=128, blur=2.0)
     baker = IncrementalBaker(images)

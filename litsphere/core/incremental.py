@@ -38,8 +38,11 @@ NOTHING: Rect = (slice(0, 0), slice(0, 0))
 
 
 #: Share of the grid a change may cover for the blur to be redone only around it (above it the
-#: whole blur is cheaper than finding and patching what changed).
-REBLUR_AREA = 0.9
+#: whole blur is cheaper than finding and patching what changed). Measured at 512² on the 2-core
+#: box, the two ways alternating drag after drag (docs/core.md, "The compiled kernels", item 8):
+#: a change of 2-4 % of the grid bakes in 0.80-0.91x the time with the re-blur, the demo skin's
+#: spherical triangle (~30 %) in 1.10-1.16x; the blur alone breaks even near a quarter.
+REBLUR_AREA = 0.25
 
 
 class LayerKey(NamedTuple):
@@ -180,8 +183,9 @@ class IncrementalBaker:
             total, dirty = self._texels(total, k, dirty)
         if previous != st:
             dirty = None  # other settings: the cached first pull level is stale
-        # When most of the grid changed (the demo's instanced triangle moves all four of its
-        # layers), comparing and patching the blur's cache costs more than the from-scratch blur,
+        # When much of the grid changed (the demo's instanced triangle moves all four of its
+        # layers, one of its spherical triangles a third of the grid), comparing and patching the
+        # blur's cache costs more than the from-scratch blur,
         # whose outward extension has its own fast path: skip the cache for this call (once it
         # holds a blur). It stays what it was (its input and output still match), so a later call
         # re-blurs, against it, everything that changed since: the same bits either way.
