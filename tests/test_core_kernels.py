@@ -5,7 +5,10 @@ the Gaussian; and the cache that holds the built library (cold, read-only, broke
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shutil
+import subprocess
 import warnings
 from pathlib import Path
 
@@ -360,18 +363,39 @@ def test_xdg_cache_home_is_respected(monkeypatch, tmp_path):
     assert kernels.cache_dir() == tmp_path / "home" / ".cache" / "litsphere"
 
 
-@pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root writes anyway")
+@contextlib.contextmanager
+def read_only_folder(path: Path):
+    """``path`` (a folder) made read-only for this process: no write permission, and for root
+    (CI runs as root, whom permissions do not stop) the immutable attribute as well (chattr
+    +i, ext4 and most Linux file systems), which stops root too."""
+    path.chmod(0o500)
+    immutable = False
+    try:
+        if hasattr(os, "geteuid") and os.geteuid() == 0:
+            chattr = shutil.which("chattr")
+            made = chattr and subprocess.run([chattr, "+i", str(path)], capture_output=True)
+            if not made or made.returncode != 0:
+                pytest.fail(f"as root, {path} cannot be made read-only (chattr +i: "
+                            f"{made.stderr.decode().strip() if made else 'not found'})")
+            immutable = True
+            probe = path / "probe"
+            with pytest.raises(OSError):
+                probe.write_text("x")  # the folder really refuses root now
+        yield
+    finally:
+        if immutable:
+            subprocess.run([shutil.which("chattr"), "-i", str(path)], check=True)
+        path.chmod(0o700)
+
+
 def test_a_read_only_cache_falls_back_to_numpy(fresh):
     fresh.mkdir(parents=True)
-    fresh.chmod(0o500)
-    try:
+    with read_only_folder(fresh):
         assert kernels.ensure() is None
         assert kernels.status().startswith("numpy (the cache cannot be written")
         assert not (fresh / "kernels").exists()
         with kernels.using("compiled"):
             bakes_like_numpy()
-    finally:
-        fresh.chmod(0o700)
 
 
 def test_an_unwritable_cache_path_falls_back_to_numpy(fresh):
