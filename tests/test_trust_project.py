@@ -109,6 +109,8 @@ CASES = [
     ("mesh-path-missing", edit("meshes", [{"parts": {}}]), "'path': must be a file path"),
     ("image-path-empty", edit("images.art", ""), "path is empty"),
     ("image-path-nul", edit("images.art", "a\0b.png"), "NUL character"),
+    ("image-path-surrogate", edit("images.art", "\ud800.png"), "no file name can hold"),
+    ("mesh-path-surrogate", edit("meshes", [{"path": "m\udfff.obj"}]), "no file name can hold"),
     ("spheres-list", edit("spheres", []), "'spheres': must be an object"),
     ("swatch-kind", edit("images.art", {"swatch": "plaid"}), "'swatch' must be one of"),
 ]
@@ -200,6 +202,21 @@ def test_special_files_never_block(tmp_path, capsys):
         one_error_line(capsys, path, words)
         with pytest.raises(InputError, match=words):
             Project.load(path)
+
+
+def test_unusable_file_names_through_the_api(tmp_path):
+    """A path no file system can hold (a NUL, a lone surrogate), set in place or given to save:
+    InputError naming it, not a UnicodeEncodeError or ValueError from the OS layer."""
+    from litsphere.core.model import ImageRef
+
+    project = Project.load(write_case(tmp_path, json.dumps(good())))
+    project.images["art"] = ImageRef(path=Path("\ud800.png"))
+    with pytest.raises(InputError, match="image 'art' not found"):
+        project.bake("skin")
+    for name in ("\ud800.litsphere.json", "a\0.litsphere.json"):
+        with pytest.raises(InputError, match="not a usable file name"):
+            project.save(tmp_path / name)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["art.png", "case.litsphere.json"]
 
 
 def test_oversized_file_refused_before_reading(tmp_path, monkeypatch):

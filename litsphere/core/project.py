@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from litsphere.core.atomic import atomic_write_bytes
+from litsphere.core.atomic import WriteError, atomic_write_bytes
 from litsphere.core.bake import bake_sphere
 from litsphere.core.images import SourceImage, load_image
 from litsphere.core.model import ImageRef, MeshRef, PlanarTriangle, Sphere, SphericalTriangle
@@ -163,10 +163,14 @@ class Project:
         target = Path(path) if path is not None else self.path
         if target is None:
             raise ValueError("save() needs a path: this project has never been saved")
-        if not target.parent.resolve().is_dir():
+        try:
+            folder = target.resolve().parent
+        except ValueError as exc:  # a NUL or a lone surrogate: no file system holds the name
+            raise WriteError(f"not a usable file name ({exc})", target) from None
+        if not folder.is_dir():
             raise InputError("folder does not exist", target.parent)
         with paused_gc():
-            data = self.to_dict(target.resolve().parent)
+            data = self.to_dict(folder)
             text = dumps(data) + "\n"
         atomic_write_bytes(target, text.encode("utf-8"))
         if self.path is None or target.resolve() != self.path.resolve():
@@ -195,7 +199,7 @@ class Project:
                 full = self.resolve(ref.path)
                 try:
                     stamp = full.stat().st_mtime_ns
-                except OSError:
+                except (OSError, ValueError):  # ValueError: a path no file system can hold
                     raise InputError(f"image {name!r} not found", full) from None
                 key = ("file", str(full), stamp)
             hit = self._image_cache.get(name)

@@ -219,6 +219,11 @@ class Checker:
             self.fail(where, f"must be a file path, got {short(value)}")
         if "\0" in value:
             self.fail(where, "must be a file path, got one with a NUL character")
+        try:
+            os.fsencode(value)  # a lone UTF-16 surrogate ("\ud800") names no file anywhere
+        except UnicodeEncodeError as exc:
+            self.fail(where, f"must be a file path, got one with a character no file name can "
+                             f"hold ({value[exc.start]!r} at position {exc.start})")
         return Path(value)
 
 
