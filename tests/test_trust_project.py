@@ -113,6 +113,21 @@ CASES = [
     ("mesh-path-surrogate", edit("meshes", [{"path": "m\udfff.obj"}]), "no file name can hold"),
     ("spheres-list", edit("spheres", []), "'spheres': must be an object"),
     ("swatch-kind", edit("images.art", {"swatch": "plaid"}), "'swatch' must be one of"),
+    ("swatch-scale-0", edit("images.art", {"swatch": "noise", "scale": 0}), "'scale' must be"),
+    ("swatch-scale-negative", edit("images.art", {"swatch": "noise", "scale": -5}), "'scale' must be"),
+    ("swatch-scale-1e-3", edit("images.art", {"swatch": "noise", "scale": 1e-3}),  # 488 GiB lattice
+     "'scale' must be a finite number of pixels, at least 1"),
+    ("swatch-scale-nan", lambda: edit("images.art", {"swatch": "noise", "scale": 1})().replace(
+        '"scale": 1', '"scale": NaN'), "'scale' must be"),
+    ("swatch-seed-negative", edit("images.art", {"swatch": "noise", "seed": -1}), "'seed' must be"),
+    ("swatch-seed-inf", lambda: edit("images.art", {"swatch": "noise", "seed": 1})().replace(
+        '"seed": 1', '"seed": Infinity'), "'seed' must be a finite number"),
+    ("swatch-colour-beyond-float", edit("images.art", {"swatch": "flat", "colors": [[10**399, 0, 0]]}),
+     "'colors' entry 0 must be"),
+    ("swatch-colour-bool", edit("images.art", {"swatch": "flat", "colors": [[True, 0, 0]]}),
+     "'colors' entry 0 must be"),
+    ("swatch-colours-long", edit("images.art", {"swatch": "flat", "colors": [[0.5] * 3] * 10**5
+                                                 + [[2, 0, 0]]}), "entry 100000 must be"),
 ]
 
 
@@ -133,6 +148,7 @@ def one_error_line(capsys, path: Path, words: str) -> str:
     errors = [line for line in err if line.startswith("error:")]
     assert len(errors) == 1 and len(err) == 1, err
     line = errors[0]
+    assert len(line) < 1000, line[:1000]  # one readable line, not the file's content echoed
     assert "internal error" not in line and "Traceback" not in line
     assert str(path) in line, line
     assert words in line, line

@@ -9,6 +9,7 @@ two colours with smooth value noise (``"seed"``, ``"scale"`` in pixels).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -20,33 +21,51 @@ from litsphere.errors import InputError
 KINDS = ("flat", "gradient", "radial", "noise")
 
 
+#: The noise's feature size may be no finer than a pixel: below, it is per-pixel noise all the
+#: same, and its lattice ((size / scale)² cells) would grow without bound.
+MIN_SCALE = 1.0
+
+
+def _cut(value: Any) -> str:
+    """A value's repr for a message, at most 60 characters."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _real(v: Any) -> bool:
+    """A finite int or float (not a bool): what a number in a file may be."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:  # an integer beyond float64
+        return False
+
+
 def _colours(spec: dict[str, Any], where: str, path) -> np.ndarray:
     cols = spec.get("colors", [[1.0, 1.0, 1.0]])
-    try:
-        arr = np.array(cols, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{where}: 'colors' must be a list of [r, g, b] in 0..1", path) from exc
-    if (
-        arr.ndim != 2
-        or arr.shape[1] != 3
-        or len(arr) < 1
-        or not np.all(np.isfinite(arr))
-        or arr.min() < 0
-        or arr.max() > 1
-    ):
+    if not isinstance(cols, list) or not cols:
         raise InputError(
-            f"{where}: 'colors' must be a non-empty list of [r, g, b] in 0..1, got {cols!r}", path
+            f"{where}: 'colors' must be a non-empty list of [r, g, b] in 0..1, got {_cut(cols)}",
+            path,
         )
-    return arr
+    for i, c in enumerate(cols):
+        if not (isinstance(c, list) and len(c) == 3 and all(_real(v) and 0 <= v <= 1 for v in c)):
+            raise InputError(
+                f"{where}: 'colors' entry {i} must be [r, g, b], numbers in 0..1, got {_cut(c)}",
+                path,
+            )
+    return np.array(cols, dtype=np.float64)
 
 
 def validate_swatch(spec: Any, where: str = "swatch", path=None) -> dict[str, Any]:
     """Check a swatch spec; returns it unchanged. Raises InputError naming ``where`` and the field."""
     if not isinstance(spec, dict):
-        raise InputError(f"{where}: must be a file path or a swatch object, got {spec!r}", path)
+        raise InputError(f"{where}: must be a file path or a swatch object, got {_cut(spec)}", path)
     kind = spec.get("swatch")
     if kind not in KINDS:
-        raise InputError(f"{where}: 'swatch' must be one of {', '.join(KINDS)}, got {kind!r}", path)
+        raise InputError(f"{where}: 'swatch' must be one of {', '.join(KINDS)}, got {_cut(kind)}",
+                         path)
     _colours(spec, where, path)
     size = spec.get("size", [256, 256])
     if (
@@ -55,13 +74,14 @@ def validate_swatch(spec: Any, where: str = "swatch", path=None) -> dict[str, An
         or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 8192 for v in size)
     ):
         raise InputError(
-            f"{where}: 'size' must be [width, height], integers in 1..8192, got {size!r}", path
+            f"{where}: 'size' must be [width, height], integers in 1..8192, got {_cut(size)}", path
         )
     if spec.get("direction", "vertical") not in ("vertical", "horizontal"):
         raise InputError(f"{where}: 'direction' must be 'vertical' or 'horizontal'", path)
-    for key in ("seed", "scale"):
-        if key in spec and (not isinstance(spec[key], (int, float)) or isinstance(spec[key], bool)):
-            raise InputError(f"{where}: {key!r} must be a number", path)
+    for key, lo, what in (("seed", 0.0, "a finite number at least 0"),
+                          ("scale", MIN_SCALE, f"a finite number of pixels, at least {MIN_SCALE:g}")):
+        if key in spec and not (_real(spec[key]) and spec[key] >= lo):
+            raise InputError(f"{where}: {key!r} must be {what}, got {_cut(spec[key])}", path)
     return spec
 
 
