@@ -3,6 +3,11 @@ expected outcome; meshes at any drawable scale render alike. Cases: trust_cases.
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from PIL import Image
@@ -73,3 +78,59 @@ def test_degenerate_mesh_renders_with_one_warning_line(tmp_path, test_data):
     assert proc.returncode == 0, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("warning: ") and "zero-area" in lines[0]
+
+
+
+#: One triangle, its buffer inline; "images" names side.bin, the texture of material "m".
+TEXTURED_GLTF = {
+    "asset": {"version": "2.0"},
+    "buffers": [{"uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAA"
+                        "AAAAgD8AAAAAAAABAAIA", "byteLength": 42}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36},
+                    {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                   "min": [0, 0, 0], "max": [1, 1, 0]},
+                  {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}],
+    "images": [{"uri": "side.bin"}], "textures": [{"source": 0}],
+    "materials": [{"name": "m", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
+    "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0,
+}
+PLY_TEXTURE = (b"ply\nformat ascii 1.0\ncomment TextureFile side.bin\nelement vertex 3\n"
+               b"property float x\nproperty float y\nproperty float z\nproperty float s\n"
+               b"property float t\nelement face 1\nproperty list uchar int vertex_indices\n"
+               b"end_header\n0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n")
+LOAD = """
+import sys
+from litsphere.errors import InputError
+from litsphere.render.meshes import load_mesh
+try:
+    print("faces", load_mesh(sys.argv[1]).face_count)
+except InputError as exc:
+    print("error", exc)
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+@pytest.mark.parametrize("case", ["buffer.gltf", "texture.gltf", "texture.ply"])
+def test_a_fifo_named_by_a_mesh_file_never_blocks(tmp_path, case):
+    """A FIFO beside a glTF (as its buffer, as a texture) or a PLY (its TextureFile): reading it
+    would block for ever. A buffer is refused naming it; a texture (never drawn) is left out."""
+    os.mkfifo(tmp_path / "side.bin")
+    path = tmp_path / case
+    if case == "texture.ply":
+        path.write_bytes(PLY_TEXTURE)
+    else:
+        data = json.loads(json.dumps(TEXTURED_GLTF))
+        if case == "buffer.gltf":
+            data["buffers"][0]["uri"] = "side.bin"
+            del data["images"]
+        path.write_text(json.dumps(data))
+    proc = subprocess.run([sys.executable, "-c", LOAD, str(path)], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    if case == "buffer.gltf":
+        assert proc.stdout.startswith("error") and "'side.bin'" in proc.stdout, proc.stdout
+        assert "not a regular file" in proc.stdout and case in proc.stdout
+    else:
+        assert proc.stdout.strip() == "faces 1", proc.stdout

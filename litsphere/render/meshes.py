@@ -12,6 +12,7 @@ OFF give one part named after the file.
 
 from __future__ import annotations
 
+import os
 import re
 import warnings
 from dataclasses import dataclass
@@ -269,7 +270,10 @@ def _trimesh_parts(path: Path) -> list[tuple[str, np.ndarray, np.ndarray, str | 
     if kind == "PLY":
         _check_ply_counts(path, None)
     try:
-        loaded = trimesh.load(str(path), process=False, force="scene")
+        loaded = trimesh.load(str(path), process=False, force="scene",
+                              resolver=_regular_files_resolver(path))
+    except SidecarError as exc:
+        raise InputError(f"cannot read {kind}: {exc}", path) from None
     except Exception as exc:  # noqa: BLE001 - trimesh raises many kinds on corrupt files
         # Its text fallbacks fail with ImportError (a missing charset module) on binary junk:
         # the truth for the user is that the file is damaged, not that a package is missing.
@@ -299,6 +303,33 @@ def _trimesh_parts(path: Path) -> list[tuple[str, np.ndarray, np.ndarray, str | 
     if kind == "PLY":
         _check_ply_counts(path, parts)
     return parts
+
+
+class SidecarError(OSError):
+    """A file that a mesh file names (a glTF buffer or texture) cannot be read safely."""
+
+
+def _regular_files_resolver(path: Path):
+    """trimesh's resolver of the files a glTF (buffers, textures) or PLY (``TextureFile``)
+    names beside it, refusing any that is not a regular file: reading a FIFO would block for
+    ever, a device never end. (trimesh already refuses names that leave the folder.)"""
+    from trimesh.resolvers import FilePathResolver
+
+    class RegularFiles(FilePathResolver):
+        def get(self, name: str):
+            for candidate in (name.strip(), name.strip().lstrip("/"), os.path.split(name)[-1]):
+                try:
+                    target = self.absolute(candidate)
+                except ValueError:
+                    continue
+                if target.exists():  # the one that FilePathResolver.get would read
+                    if not target.is_file():
+                        raise SidecarError(f"it names {name!r} beside it, which is not a "
+                                           "regular file (a folder, FIFO or device)")
+                    break
+            return super().get(name)
+
+    return RegularFiles(str(path))
 
 
 def _check_ply_counts(path: Path, parts: list | None) -> None:
