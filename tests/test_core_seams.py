@@ -34,6 +34,51 @@ def test_owner_map_known_answer():
     assert owner[16, 48] == 0 and owner[16, 16] == 1 and owner[48, 48] == -1
 
 
+def _owner_map_everywhere(triangles, r):
+    """The owner map by its definition: every triangle tested at every texel of the disk."""
+    from litsphere.core.capture import gnomonic_weights, normalize_normals
+    from litsphere.core.spheremap import texel_normals
+    from litsphere.tolerances import TOL
+
+    n, inside = texel_normals(r)
+    owner = np.full(inside.shape, -1, np.int32)
+    for t, tri in enumerate(triangles):
+        tri = normalize_normals(np.asarray(tri, dtype=np.float64))
+        w = gnomonic_weights(n, tri)
+        owner[inside & np.all(w >= -TOL.inside_slack, axis=-1) & (n @ tri.sum(axis=0) > 0)] = t
+    return owner
+
+
+def test_owner_map_tests_each_triangle_over_its_box_only(monkeypatch):
+    """A project of many small triangles: each is tested over its projected bounds (plus a
+    texel), so the texels tested are about the triangles' area, not n·R² (2000 triangles at
+    512² took 46 s: a project file could stall a bake for hours), with the same owners as
+    testing every texel, small, large, rim and random triangles alike."""
+    from litsphere.core import seams
+    from litsphere.core.circle import disk_triangles
+
+    rng = np.random.default_rng(5)
+    small = []
+    for _ in range(300):
+        c = rng.normal(size=3)
+        c[2] = abs(c[2]) + 0.3
+        t = c + rng.normal(size=(3, 3)) * 0.02
+        t[:, 2] = np.abs(t[:, 2])
+        small.append(t * rng.uniform(0.5, 3.0))
+    tested = []
+    real = seams.gnomonic_weights
+    monkeypatch.setattr(seams, "gnomonic_weights", lambda n, tri: tested.append(len(n)) or real(n, tri))
+    owner = owner_map(small, 256)
+    inside = int(np.count_nonzero(seams.texel_normals(256)[1]))
+    assert len(tested) == 300 and sum(tested) < 300 * inside / 50, sum(tested) / inside
+    monkeypatch.setattr(seams, "gnomonic_weights", real)
+    assert np.array_equal(owner, _owner_map_everywhere(small, 256))
+    for tris in (list(disk_triangles(8, 32)), [np.eye(3), [[0, 0, 1], [-1, 0, 0], [0, 1, 0]]],
+                 [rng.normal(size=(3, 3)) * [1, 1, 0] + [0, 0, 1e-3] for _ in range(20)]):
+        for r in (16, 33, 128):
+            assert np.array_equal(owner_map(tris, r), _owner_map_everywhere(tris, r))
+
+
 def test_off_by_default_and_at_zero_the_bake_is_unchanged(wood):
     sphere, images = wood
     plain = bake_sphere(sphere, images).rgb

@@ -340,7 +340,8 @@ def with_seams(sphere: Sphere, rgb: np.ndarray, skipped: Sequence[int]) -> np.nd
     the sphere has no seam_width."""
     if seam_width(sphere) <= 0.0:
         return rgb
-    return soften_seams(sphere, rgb, [i for i in range(len(sphere.spherical)) if i not in skipped])
+    skip = set(skipped)
+    return soften_seams(sphere, rgb, [i for i in range(len(sphere.spherical)) if i not in skip])
 
 
 def bake_sphere(

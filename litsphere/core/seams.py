@@ -26,6 +26,7 @@ from scipy import ndimage
 
 from litsphere.core.blur import disk_blur
 from litsphere.core.capture import gnomonic_weights, normalize_normals
+from litsphere.core.raster_setup import arc_bounds, prepare_normals
 from litsphere.core.spheremap import texel_normals
 from litsphere.errors import InputError
 from litsphere.tolerances import TOL
@@ -61,17 +62,38 @@ def seam_width(sphere, source=None) -> float:
 
 
 def owner_map(triangles: list[np.ndarray], resolution: int) -> np.ndarray:
-    """(R, R) int32: the last of ``triangles`` (each (3, 3) normals) covering each texel, -1 none."""
-    n, inside = texel_normals(resolution)
+    """(R, R) int32: the last of ``triangles`` (each (3, 3) normals) covering each texel, -1 none.
+
+    Each triangle is tested over the texels of its projected bounds (arcs bulge: the bounds come
+    from ``raster_setup.arc_bounds``) and one texel more each side, not the whole disk: the cost
+    is the triangles' boxes, not n·R² (2000 small triangles at 512²: 46 s before)."""
+    r = int(resolution)
+    n, inside = texel_normals(r)
     owner = np.full(inside.shape, -1, np.int32)
-    pts = n[inside]
-    flat = owner[inside]
-    for t, tri in enumerate(triangles):
-        tri = normalize_normals(np.asarray(tri, dtype=np.float64))
+    if not len(triangles):
+        return owner
+    tris = [normalize_normals(np.asarray(t, dtype=np.float64)) for t in triangles]
+    s = prepare_normals(np.stack(tris))
+    b = arc_bounds(s.reshape(-1, 3), s[:, [1, 2, 0]].reshape(-1, 3)).reshape(-1, 3, 4)
+    # texel i covers x in [2i/R - 1, 2(i+1)/R - 1], row j covers y in [1 - 2(j+1)/R, 1 - 2j/R]
+    half = r / 2.0
+    i0 = np.floor((b[..., 0].min(1) + 1.0) * half) - 1
+    i1 = np.ceil((b[..., 1].max(1) + 1.0) * half) + 1
+    j0 = np.floor((1.0 - b[..., 3].max(1)) * half) - 1
+    j1 = np.ceil((1.0 - b[..., 2].min(1)) * half) + 1
+    boxes = np.clip(np.stack([j0, j1, i0, i1], axis=1), 0, r).astype(np.int64)
+    for t, (tri, (a, z, c, d)) in enumerate(zip(tris, boxes, strict=True)):
+        if a >= z or c >= d:
+            continue
+        rows, cols = slice(a, z), slice(c, d)
+        box_in = inside[rows, cols]
+        pts = n[rows, cols][box_in]
         w = gnomonic_weights(pts, tri)
         hit = np.all(w >= -TOL.inside_slack, axis=1) & (pts @ tri.sum(axis=0) > 0)
+        sub = owner[rows, cols]
+        flat = sub[box_in]
         flat[hit] = t
-    owner[inside] = flat
+        sub[box_in] = flat
     return owner
 
 
@@ -129,6 +151,7 @@ def apply(sphere, rgb: np.ndarray, drawn: list[int] | None = None) -> np.ndarray
     width = seam_width(sphere)
     if width <= 0.0:
         return rgb
+    drawn = None if drawn is None else set(drawn)  # a list: n lookups of n each
     tris = [s.normals for i, s in enumerate(sphere.spherical) if drawn is None or i in drawn]
     return soften(rgb, geometry(tris, rgb.shape[0], width))
 
