@@ -298,6 +298,46 @@ def test_bake_memory_estimate_covers_a_real_bake(knobs, mode):
         assert estimate <= 1.6 * peak, (peak, estimate)
 
 
+def test_a_wide_blur_is_in_the_memory_estimate(monkeypatch):
+    """The compiled blur's scratch grows as sigma·(R + 8 sigma): a blur as wide as the sphere
+    (what a file may ask) took 10x the estimate at 256² and ~86 GB at 8192², estimated 8 GB.
+    The estimate covers a real bake's peak, and a file's widest blur is refused (naming the blur)
+    where the machine lacks the memory."""
+    import tracemalloc
+
+    from litsphere.core import kernels, synthetic
+    from litsphere.core.bake import bake_sphere
+
+    sph, images = synthetic.synthetic_sphere(4, 12, resolution=256, art_size=64)
+    st = BakeSettings(resolution=256, blur=256.0)
+    with kernels.using("compiled"):
+        tracemalloc.start()
+        bake_sphere(sph, images, st)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    assert peak <= limits.bake_bytes(256, 1, True, 256.0), peak
+    monkeypatch.setattr(limits, "available_memory", lambda: 64 * 10**9)
+    limits.check_bake_memory(BakeSettings(resolution=8192, blur=64.0))  # fits
+    with pytest.raises(InputError, match=r"8192² with blur 8192 needs about .* lower the blur"):
+        limits.check_bake_memory(BakeSettings(resolution=8192, blur=8192.0))
+
+
+def test_resolution_below_the_blur_bakes_with_the_widest_blur(tmp_path):
+    """`bake --resolution 16` of a sphere whose blur is 512 (its file's bound at 512²): the
+    blur becomes 16, the widest at 16², with one warning line (a file blurred 8192 at 8192²
+    and --resolution 16 asked for 32 GB of blur scratch: an internal MemoryError)."""
+    from trust_cases import cli
+
+    data = good()
+    data["spheres"]["skin"].update(resolution=512, blur=512.0)
+    path = write_case(tmp_path, json.dumps(data))
+    proc = cli("bake", path, "--resolution", "16", "-o", tmp_path / "o.png", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("warning: ") and "baked with blur 16" in lines[0]
+    assert np.asarray(Image.open(tmp_path / "o.png")).shape == (16, 16, 3)
+
+
 def test_duplicate_keys_warn_naming_key_and_file(tmp_path):
     text = json.dumps(good()).replace('"blur": 0.0', '"blur": 4.0, "blur": 0.0')
     path = write_case(tmp_path, text)

@@ -187,7 +187,7 @@ def run(args: argparse.Namespace) -> int:
     jobs = [
         (args.resolution or project.spheres[n].resolution, args.supersample, project.spheres[n].blur)
         for n in names
-    ]
+    ]  # (the blur only says whether there is one)
     bake, path = choose_bake(predicted_numpy_ms(jobs))
     for n in names:
         sphere = project.spheres[n]
@@ -197,8 +197,14 @@ def run(args: argparse.Namespace) -> int:
                 f"--supersample {args.supersample} is too much for sphere {n!r} at {res}²: "
                 f"resolution × supersample must be at most {MAX_SUBSAMPLE_GRID}"
             )
+        blur = sphere.blur
+        if blur > res:  # --resolution below the sphere's blur: the file's bound, at R
+            bar.print(f"warning: {project_path}: sphere {n!r}: blur {blur:g} is more than "
+                      f"--resolution {res} texels; baked with blur {res} (one flat colour)",
+                      file=sys.stderr)
+            blur = float(res)
         settings = BakeSettings(
-            resolution=res, blur=sphere.blur, fill=sphere.fill, supersample=args.supersample
+            resolution=res, blur=blur, fill=sphere.fill, supersample=args.supersample
         )
         with warnings.catch_warnings(), bar.step(f"{n} {res}²"):
             warnings.simplefilter("ignore", DegenerateWarning)

@@ -8,7 +8,8 @@ Each bound is what is still meaningful, so a real project never meets one:
 - planar points: pixel coordinates within ±``MAX_COORDINATE`` (about 100 times the side of the
   largest image a reader accepts); far beyond, the subdivision's arithmetic overflows.
 - normals: directions whose length is within [``TOL.zero_normal``, ``MAX_NORMAL_LENGTH``].
-- the bake's memory: estimated from the (sub-)sample grid, the fill and the blur, and refused,
+- the bake's memory: estimated from the (sub-)sample grid, the fill and the blur (whose scratch
+  grows with its sigma), and refused,
   before anything is allocated, when it exceeds what the machine has available now.
 - project files: at most ``MAX_PROJECT_BYTES`` and nested at most ``MAX_NESTING`` deep (a real
   project nests 6 deep).
@@ -20,6 +21,7 @@ import math
 import os
 import sys
 
+from litsphere.core import parallel
 from litsphere.errors import InputError
 
 MAX_COORDINATE = 1.0e7
@@ -51,13 +53,28 @@ def blur_in_bounds(blur: float, resolution: int) -> float:
     return round(min(max(b, 0.0), float(resolution)), 4)
 
 
-def bake_bytes(resolution: int, supersample: int = 1, fill: bool = True, blur: bool = True) -> int:
+def blur_scratch_bytes(resolution: int, sigma: float, threads: int | None = None) -> int:
+    """The compiled blur's scratch (``compiled.gaussian``): per thread 2·radius + 3 rows of
+    R + 2·radius + 72 float64, radius = int(4σ + 0.5). Small for a small sigma, but it grows as
+    σ·(R + 8σ): a blur as wide as the sphere (the file's bound) takes ~576 B per texel and
+    thread, 6 times everything else (8192² with blur 8192: ~80 GB on two threads)."""
+    if not sigma > 0:
+        return 0
+    radius = int(4.0 * float(sigma) + 0.5)
+    k = parallel.threads() if threads is None else int(threads)
+    return k * 8 * (2 * radius + 3) * (int(resolution) + 2 * radius + 72)
+
+
+def bake_bytes(resolution: int, supersample: int = 1, fill: bool = True,
+               blur: bool | float = True) -> int:
     """Estimated peak bytes of one bake at ``resolution``² with k x k sub-samples, with a hole
-    fill (pull-push or nearest) and a blur or without."""
+    fill (pull-push or nearest) and a blur or without; ``blur`` a sigma (texels) adds the
+    compiled blur's scratch, which grows with it (:func:`blur_scratch_bytes`)."""
     r = int(resolution)
     per_texel = BAKE_BYTES_BASE + BAKE_BYTES_FILL * bool(fill) + BAKE_BYTES_BLUR * bool(blur)
     sub = (r * int(supersample)) ** 2 if supersample > 1 else 0
-    return per_texel * r * r + BAKE_BYTES_PER_SUBSAMPLE * sub
+    scratch = 0 if isinstance(blur, bool) else blur_scratch_bytes(r, blur)
+    return per_texel * r * r + BAKE_BYTES_PER_SUBSAMPLE * sub + scratch
 
 
 def available_memory() -> int | None:
@@ -86,14 +103,17 @@ def check_bake_memory(settings, what: str = "the bake") -> None:
     """Raise InputError before a bake (``core.bake.BakeSettings``) whose estimated memory the
     machine does not have available now."""
     resolution, supersample = int(settings.resolution), int(settings.supersample)
-    need = bake_bytes(resolution, supersample, settings.fill != "none", settings.blur > 0)
+    blur = float(settings.blur)
+    need = bake_bytes(resolution, supersample, settings.fill != "none", blur)
     if need <= BAKE_BYTES_ALWAYS_OK:
         return
     have = available_memory()
     if have is None or need <= have:
         return
     grid = f"{resolution}²" + (f" with {supersample}×{supersample} sub-samples" if supersample > 1 else "")
+    wide = blur_scratch_bytes(resolution, blur) > need / 2
     raise InputError(
-        f"{what} at {grid} needs about {gb(need)} of memory and this machine has "
-        f"{gb(have)} available: lower the resolution"
+        f"{what} at {grid}" + (f" with blur {blur:g}" if wide else "") + f" needs about "
+        f"{gb(need)} of memory and this machine has {gb(have)} available: lower the "
+        + ("blur" if wide else "resolution")
     )
