@@ -235,6 +235,30 @@ def test_unusable_file_names_through_the_api(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["art.png", "case.litsphere.json"]
 
 
+@pytest.mark.parametrize("field", ["blur", "points", "midpoints", "normals"])
+def test_save_refuses_what_load_would_refuse(tmp_path, field):
+    """A NaN or infinity set in place through the API: save() used to write it (a NaN token),
+    so the file it left behind could not be opened again. Now InputError naming the field; the
+    file on disk is untouched."""
+    path = write_case(tmp_path, json.dumps(good()))
+    before = path.read_bytes()
+    project = Project.load(path)
+    sphere = project.spheres["skin"]
+    if field == "blur":
+        sphere.blur = float("nan")
+    elif field == "normals":
+        sphere.spherical[0].normals[1, 2] = np.inf
+    else:
+        getattr(sphere.planar[0], field)[0] = -np.inf
+    with pytest.raises(InputError, match=rf"not saved: sphere 'skin', .*field '{field}' is not "
+                                         "finite") as info:
+        project.save()
+    assert info.value.path == path and path.read_bytes() == before
+    with pytest.raises(InputError, match="not saved"):
+        project.save(tmp_path / "copy.litsphere.json")
+    assert not (tmp_path / "copy.litsphere.json").exists()
+
+
 def test_oversized_file_refused_before_reading(tmp_path, monkeypatch):
     path = write_case(tmp_path, json.dumps(good()))
     monkeypatch.setattr(limits, "MAX_PROJECT_BYTES", 100)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
@@ -169,6 +170,9 @@ class Project:
             raise WriteError(f"not a usable file name ({exc})", target) from None
         if not folder.is_dir():
             raise InputError("folder does not exist", target.parent)
+        bad = self.non_finite()
+        if bad is not None:  # set in place (the API, a script): a file refuses it on load
+            raise InputError(f"not saved: {bad} is not finite (NaN or infinite)", target)
         with paused_gc():
             data = self.to_dict(folder)
             text = dumps(data) + "\n"
@@ -183,6 +187,34 @@ class Project:
             for m, md in zip(self.meshes, data["meshes"], strict=True):
                 m.path = Path(md["path"])
         return target
+
+    def non_finite(self) -> str | None:
+        """Where the first NaN or infinite number of the spheres is (``sphere 'skin', field
+        'blur'``), or None: what the file format refuses, so save() never writes it. One
+        vectorised test per sphere and field (32k triangles: ~10 ms)."""
+        for name, s in self.spheres.items():
+            where = f"sphere {name!r}"
+            try:
+                if not math.isfinite(float(s.blur)):
+                    return f"{where}, field 'blur'"
+            except (TypeError, ValueError, OverflowError):
+                return f"{where}, field 'blur'"
+            for field, triangles, attr in (("points", s.planar, "points"),
+                                           ("midpoints", s.planar, "midpoints"),
+                                           ("normals", s.spherical, "normals")):
+                if not triangles:
+                    continue
+                try:
+                    ok = np.isfinite(np.stack([np.asarray(getattr(t, attr), np.float64).ravel()
+                                               for t in triangles])).all(axis=1)
+                except (TypeError, ValueError):  # ragged or not numbers: test one by one
+                    ok = [bool(np.isfinite(np.asarray(getattr(t, attr), np.float64)).all())
+                          for t in triangles]
+                for i, fine in enumerate(ok):
+                    if not fine:
+                        kind = "planar" if attr != "normals" else "spherical"
+                        return f"{where}, {kind} triangle {i}, field {field!r}"
+        return None
 
     # -- images and bakes -----------------------------------------------------------------------
     def source_images(self, names: Iterable[str] | None = None) -> dict[str, SourceImage]:
