@@ -144,6 +144,11 @@ def test_ellipse_form(ball, tmp_path, capsys):
         (["--circle", "70,60,-5"], "radius must be > 0"),
         (["--circle", "500,60,10"], "is outside the 140x128 image"),
         (["--circle", "70,60,1e12"], "absurd"),
+        # a capture made only of lines of the art (it wrote 264 "collinear" warnings' worth)
+        (["--circle", "70,60,1e-300"], "1e-300 pixels is too small for 6 rings x 24 sectors: "
+                                       "264 of the 264 triangles"),
+        (["--circle", "70,60,40,1e-9,0"], "40 x 1e-09 pixels is too small"),
+        (["--circle", "70,60,3", "--rings", "64", "--sectors", "256"], "too small for 64 rings"),
         (["--rings", "0"], "--rings must be from 1 to 64"),
         (["--rings", "65"], "--rings must be from 1 to 64"),
         (["--sectors", "2"], "--sectors must be from 3 to 256"),
@@ -160,6 +165,19 @@ def test_bad_arguments(ball, tmp_path, capsys, extra, message):
     assert err.startswith("error: ") and message in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
     assert not project.exists()
+
+
+def test_small_circles_that_still_capture(ball, tmp_path, capsys):
+    """The smallest circles whose triangles are all real ones are kept: r = 2 px at the default
+    density, 12 px at the densest."""
+    from litsphere.core.circle import Circle, collinear_count
+
+    assert collinear_count(Circle(70, 60, 2.0), 6, 24) == 0
+    assert collinear_count(Circle(70, 60, 12.0), 64, 256) == 0
+    assert collinear_count(Circle(70, 60, 0.3), 6, 24) > 0
+    project = tmp_path / "small.json"
+    assert main(["capture", str(ball), "-o", str(project), "--circle", "70,60,2"]) == 0
+    assert len(Project.load(project).spheres["ball"].planar) == 264
 
 
 def test_bad_files(ball, tmp_path, capsys):

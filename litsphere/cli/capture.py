@@ -133,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
     from litsphere.core.circle import (  # lazy: scipy, +200 ms to every command
         Circle,
         circle_sphere,
+        collinear_count,
         find_circle,
         matcap_circle,
     )
@@ -169,6 +170,13 @@ def run(args: argparse.Namespace) -> int:
     why = circle.problem(w, h)
     if why is not None:
         raise InputError(why, image_path)
+    thin = collinear_count(circle, args.rings, args.sectors)
+    if thin:
+        size = f"{circle.r:g}" + ("" if circle.ry is None else f" x {circle.radius_y:g}")
+        raise InputError(
+            f"circle radius {size} pixels is too small for {args.rings} rings x {args.sectors} "
+            f"sectors: {thin} of the {args.sectors * (2 * args.rings - 1)} triangles would be "
+            "collinear (a larger circle, or fewer rings and sectors)", image_path)
     if (
         circle.cx - circle.r < 0
         or circle.cy - circle.radius_y < 0

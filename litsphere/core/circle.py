@@ -33,6 +33,7 @@ from litsphere.core.circle_density import (
 from litsphere.core.images import SourceImage
 from litsphere.core.model import Sphere
 from litsphere.core.options import DEFAULT_FILL
+from litsphere.tolerances import TOL
 
 MIDPOINTS = ("arc", "half")
 
@@ -99,6 +100,17 @@ class Circle:
             if max(self.r, self.radius_y) > 4.0 * math.hypot(width, height):
                 return f"circle radius {max(self.r, self.radius_y):g} is absurd for a {width}x{height} image"
         return None
+
+
+def collinear_count(circle: Circle, rings: int, sectors: int) -> int:
+    """How many planar triangles of a rings x sectors capture of ``circle`` would be collinear
+    (twice their area in pixels² below ``TOL.planar_area``, what ``capture.planar_problem``
+    warns about): a circle a few pixels wide, or an ellipse as thin as a line, bakes only lines
+    of the art. 0 for any circle the capture can use."""
+    p = circle.project(disk_triangles(rings, sectors))  # (n, 3, 2)
+    d1, d2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    area2 = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+    return int(np.count_nonzero(~(area2 >= TOL.planar_area)))
 
 
 def matcap_circle(width: int, height: int) -> Circle:
