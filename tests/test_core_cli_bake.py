@@ -127,3 +127,32 @@ def test_importing_the_core_loads_no_gl_or_ui():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]", out.stdout
+
+
+def test_a_file_named_for_the_sphere_says_so_when_it_is_not_name_png(proj, tmp_path, capsys):
+    """docs/files.md: a warning for each sphere whose file is not simply <name>.png -- also when
+    one sphere is baked into a folder (it was silent there); none for the -o FILE typed."""
+    data = json.loads(proj.read_text())
+    skin = data["spheres"]["skin"]
+    data["spheres"] = {"a/b": skin, "skin": skin, "Skin": skin}
+    data["meshes"] = []
+    proj.write_text(json.dumps(data))
+    out = tmp_path / "out"
+    out.mkdir()
+    assert main(["bake", str(proj), "--sphere", "a/b", "-o", str(out), "--quiet"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"warning: {proj}: sphere 'a/b' is written as 'a_b.png' (its name is not a "
+                   "safe file name)"], err
+    assert main(["bake", str(proj), "--sphere", "a/b", "-o", str(out / "mine.png"), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["bake", str(proj), "--sphere", "skin", "-o", str(out), "--quiet"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "sphere 'skin' is written as 'skin-" in err[0], err
+    assert "another sphere's name gives the same file" in err[0]
+    assert sorted(p.name for p in out.iterdir()) == sorted(["a_b.png", "mine.png", err[0].split("'")[3]])
+
+
+def test_a_sphere_asked_twice_is_baked_once(proj, tmp_path, capsys):
+    out = tmp_path / "one.png"
+    assert main(["bake", str(proj), "--sphere", "skin", "--sphere", "skin", "-o", str(out)]) == 0
+    assert capsys.readouterr().out.count("skin: 32x32") == 1 and out.is_file()

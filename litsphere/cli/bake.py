@@ -160,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--resolution must be from 16 to 8192, got {args.resolution}")
     project_path = Path(args.project)
     project = Project.load(project_path)
-    names = args.sphere or list(project.spheres)
+    names = list(dict.fromkeys(args.sphere)) if args.sphere else list(project.spheres)
     if not names:
         raise InputError("the project has no spheres to bake", project_path)
     single = len(names) == 1  # decided by what was asked for, before empty spheres drop out
@@ -178,8 +178,9 @@ def run(args: argparse.Namespace) -> int:
         )
     names = [n for n in names if n not in empty]
     targets = _targets(args.output, project_path, list(project.spheres), names, single)
-    for n in names:
-        _say_renamed(project_path, n, targets[n], args.output is not None and single)
+    for n in names:  # chosen: the -o FILE typed, not a file made in -o DIR from the name
+        _say_renamed(project_path, n, targets[n],
+                     args.output is not None and targets[n] == Path(args.output))
     config = blender.newest_config() if args.blender else None  # no Blender: fail before baking
     bar = Steps(1 + len(names), "bake")
     with bar.step("reading images"):
