@@ -109,6 +109,17 @@ def test_bad_output_folder(tmp_path, capsys):
     assert err.startswith("error: ") and "file.txt" in err and "Traceback" not in err
 
 
+@pytest.mark.parametrize("repeats", ["0", "-3", "101", "1000000000"])
+def test_repeats_out_of_range_is_refused_before_the_run(tmp_path, capsys, repeats, monkeypatch):
+    """--repeats 1000000000 ran the bench for ever; refused at once, like 0, naming the flag."""
+    from litsphere.bench import runner
+
+    monkeypatch.setattr(runner, "run_bench", lambda **kw: pytest.fail("the bench ran"))
+    assert main(["bench", "--quick", "-o", str(tmp_path / "b"), "--repeats", repeats]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"error: --repeats must be from 1 to 100, got {repeats}"
+
+
 def test_circle_capture_rows_fall_and_arc_beats_half(quick_run):
     rows = quick_run[3]
     arc = pick(rows, "circle capture, arc midpoints")

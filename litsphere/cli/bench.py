@@ -16,6 +16,9 @@ from pathlib import Path
 from litsphere.core.atomic import check_writable, ensure_folder
 from litsphere.errors import InputError
 
+#: Timed runs per row at most: a median of 100 is steady, and 10^9 would run for ever.
+MAX_REPEATS = 100
+
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
@@ -28,7 +31,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="folder for bench.md, bench.csv and bench.png (the plot needs matplotlib; "
                         "default: ./bench-out)")
     p.add_argument("--no-gl", action="store_true", help="skip the rows that need OpenGL")
-    p.add_argument("--repeats", type=int, default=None, help="timed runs per row (median)")
+    p.add_argument("--repeats", type=int, default=None, help=f"timed runs per row (median), 1 to {MAX_REPEATS}")
     return p
 
 
@@ -39,8 +42,8 @@ def run(args: argparse.Namespace) -> int:
     out: Path = args.output
     if out.exists() and not out.is_dir():
         raise InputError("is not a folder (bench writes bench.md, bench.csv, bench.png into it)", out)
-    if args.repeats is not None and args.repeats < 1:
-        raise InputError(f"--repeats must be at least 1, got {args.repeats}")
+    if args.repeats is not None and not 1 <= args.repeats <= MAX_REPEATS:
+        raise InputError(f"--repeats must be from 1 to {MAX_REPEATS}, got {args.repeats}")
     check_writable(ensure_folder(out))  # before the run, not after it
     plot_too = can_plot()
     if not plot_too:
