@@ -156,3 +156,18 @@ def test_a_sphere_asked_twice_is_baked_once(proj, tmp_path, capsys):
     out = tmp_path / "one.png"
     assert main(["bake", str(proj), "--sphere", "skin", "--sphere", "skin", "-o", str(out)]) == 0
     assert capsys.readouterr().out.count("skin: 32x32") == 1 and out.is_file()
+
+
+def test_a_name_with_a_newline_or_escape_prints_one_line_per_message(proj, tmp_path, capsys):
+    """Every line bake prints about a sphere (split, note, summary) shows such a name as its
+    repr: a newline or an ANSI escape in a project's name cannot split or forge output lines."""
+    data = json.loads(proj.read_text())
+    data["spheres"] = {"a\nb\x1b[2J": data["spheres"]["skin"]}
+    data["meshes"] = []
+    proj.write_text(json.dumps(data))
+    assert main(["bake", str(proj), "-o", str(tmp_path / "o.png"), "--split",
+                 "--resolution", "17"]) == 0
+    out, err = capsys.readouterr()
+    lines = out.splitlines() + err.splitlines()
+    assert len(out.splitlines()) == 2 and len(err.splitlines()) == 1, lines
+    assert all("\x1b" not in line and "'a\\nb\\x1b[2J'" in line for line in lines), lines

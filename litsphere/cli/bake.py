@@ -192,6 +192,7 @@ def run(args: argparse.Namespace) -> int:
     bake, path = choose_bake(predicted_numpy_ms(jobs))
     for n in names:
         sphere = project.spheres[n]
+        label = n if n.isprintable() else repr(n)  # a newline or escape in a name: one line
         res = args.resolution or sphere.resolution
         if args.supersample > 1 and res * args.supersample > MAX_SUBSAMPLE_GRID:
             raise InputError(
@@ -222,21 +223,22 @@ def run(args: argparse.Namespace) -> int:
 
             written = save_split(targets[n], split_sphere(result.rgb))
             if not args.quiet:
-                print(f"{n}: lighting -> {written[0]}, detail -> {written[1]}")
+                print(f"{label}: lighting -> {written[0]}, detail -> {written[1]}")
         if config is not None:
             _, installed = blender.install_matcap(rgb, targets[n].stem, bits=args.bits)
             if not args.quiet:
-                bar.print(f"{n}: installed into {config.label}'s MatCaps -> {installed}")
+                bar.print(f"{label}: installed into {config.label}'s MatCaps -> {installed}")
         if res & (res - 1) and not args.quiet:
             bar.print(
-                f"note: {n}: {res}x{res} is not a power of two; MatCap tools (Blender, ZBrush, "
+                f"note: {label}: {res}x{res} is not a power of two; MatCap tools (Blender, ZBrush, "
                 "three.js) expect 256, 512, 1024... (--resolution)",
                 file=sys.stderr,
             )
         if not args.quiet:
             cov = float((result.coverage > 0).mean())
             bar.print(
-                f"{n if n.isprintable() else repr(n)}: {settings.resolution}x{settings.resolution}, {len(sphere.spherical) - len(result.skipped)} triangles, "
+                f"{label}: {settings.resolution}x{settings.resolution}, "
+                f"{len(sphere.spherical) - len(result.skipped)} triangles, "
                 f"{cov:.0%} of the square covered -> {targets[n]} (bake: {path})"
             )
     bar.close()
