@@ -19,7 +19,23 @@ class InputError(LitsphereError, ValueError):
     def __init__(self, message: str, path: str | Path | None = None):
         self.path = None if path is None else Path(path)
         self.reason = message
-        super().__init__(f"{self.path}: {message}" if self.path is not None else message)
+        super().__init__(f"{shown(self.path)}: {message}" if self.path is not None else message)
+
+
+def shown(path: str | Path) -> str:
+    """A path for a one-line message: as it is, or its repr when it holds a newline, an escape
+    or another unprintable character (a path from a file could split or forge the line)."""
+    text = str(path)
+    return text if text.isprintable() else repr(text)
+
+
+def one_line(text: str) -> str:
+    """A message as one terminal line: runs of whitespace (newlines too) become one space, any
+    other unprintable character (an escape, a bidi override) its backslash form."""
+    text = " ".join(str(text).split())
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 class DegenerateWarning(UserWarning):

@@ -220,6 +220,26 @@ def test_special_files_never_block(tmp_path, capsys):
             Project.load(path)
 
 
+def test_names_from_a_file_cannot_split_or_forge_a_message_line(tmp_path, capsys):
+    """An image path or a part name holding a newline and a terminal escape: the error names
+    it in one line, escaped (it printed the escape raw across two lines); so do warnings."""
+    data = good()
+    data["images"]["art"] = "evil\n\x1b[2Jart.png"
+    path = write_case(tmp_path, json.dumps(data))
+    with pytest.raises(InputError) as info:
+        Project.load(path).bake("skin")
+    assert "\n" not in str(info.value) and "\x1b" not in str(info.value)
+    assert main(["bake", str(path), "-o", str(tmp_path / "o.png")]) == 2
+    line = one_error_line(capsys, tmp_path, "image 'art' not found")
+    assert "evil\\n\\x1b[2Jart.png" in line and "\x1b" not in line
+    with warnings.catch_warnings():
+        from litsphere.cli import route_warnings
+
+        route_warnings()
+        warnings.warn("part 'a\x1b[31mb' of\nm.obj", DegenerateWarning, stacklevel=1)
+    assert capsys.readouterr().err == "warning: part 'a\\x1b[31mb' of m.obj\n"
+
+
 def test_unusable_file_names_through_the_api(tmp_path):
     """A path no file system can hold (a NUL, a lone surrogate), set in place or given to save:
     InputError naming it, not a UnicodeEncodeError or ValueError from the OS layer."""

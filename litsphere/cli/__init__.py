@@ -21,7 +21,7 @@ import warnings
 
 from litsphere import __version__, progress
 from litsphere.core import heap
-from litsphere.errors import InputError
+from litsphere.errors import InputError, one_line
 
 SUBCOMMANDS = ("edit", "bake", "render", "bench", "capture")
 
@@ -53,7 +53,7 @@ def route_warnings(debug: bool = False) -> None:
     unless ``debug``, and trimesh's log lines are kept out of the terminal."""
 
     def show(message, category, filename, lineno, file=None, line=None) -> None:
-        text = " ".join(str(message).split())
+        text = one_line(str(message))
         if debug:
             text += f" ({category.__name__} at {filename}:{lineno})"
         print(f"warning: {text}", file=sys.stderr if file is None else file)
@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         progress.close_all()
         if args.debug:
             traceback.print_exc()
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {one_line(str(exc))}", file=sys.stderr)  # names from files: one line
         return 2
     except KeyboardInterrupt:
         progress.close_all()

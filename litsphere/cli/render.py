@@ -14,7 +14,7 @@ from litsphere.core.atomic import atomic_write_bytes
 from litsphere.core.images import load_sphere_png, save_pixels
 from litsphere.core.options import LOOKUPS
 from litsphere.core.stick import StickView, read_stick
-from litsphere.errors import InputError, require_file
+from litsphere.errors import InputError, one_line, require_file, shown
 from litsphere.progress import Steps
 from litsphere.render import context
 
@@ -185,7 +185,7 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
                 renderer.assign(mi, part, sphere)
                 if part != "*" and part not in names:
                     known = ", ".join(sorted(n for n in names if n))
-                    print(f"warning: {ref.path}: no part named {part!r} (parts: {known})",
+                    print(f"warning: {shown(ref.path)}: no part named {part!r} (parts: {known})",
                           file=sys.stderr)
     else:
         if args.sphere is None and not parts:
@@ -252,7 +252,7 @@ def run(args: argparse.Namespace) -> int:
             build_scene(args, renderer)
     for w in caught:  # one line each (e.g. zero-area faces skipped), not Python's format
         if not issubclass(w.category, RuntimeWarning):  # numpy's float noise is not the user's
-            print(f"warning: {w.message}", file=sys.stderr)
+            print(f"warning: {one_line(str(w.message))}", file=sys.stderr)
     if args.stick_detail:
         renderer.stick_detail(None, "*", StickView(args.yaw, args.pitch).rotation())
     camera = OrbitCamera(yaw=args.yaw, pitch=args.pitch, fov=args.fov, ortho=args.ortho)
