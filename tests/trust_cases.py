@@ -112,6 +112,10 @@ MESHES = {
     "obj bad face": ("f.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", ("error", ["line 4"])),
     "obj face out of range": ("r.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
                               ("error", ["does not exist"])),
+    "obj face index beyond int64": ("big.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 " + b"9" * 30
+                                    + b"\n", ("error", ["does not exist"])),
+    "obj face index below -int64": ("neg.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -" + b"9" * 30
+                                    + b"\n", ("error", ["does not exist"])),
     "obj NaN vertex": ("n.obj", b"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", ("error", ["NaN"])),
     "obj coincident": ("c.obj", b"v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n", ("error", ["coincide"])),
     "obj random bytes": ("rb.obj", RNG.bytes(3000), ("error", ["no vertices", "line"])),

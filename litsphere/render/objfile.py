@@ -41,7 +41,7 @@ def _parse_run(lines: list[str], first: list[int], n: int, path: Path) -> np.nda
     body = " ".join(line[2:].split("#", 1)[0] for line in lines)
     try:
         flat = np.array(_SLASHES.sub("", body).split(), dtype=np.int64)
-    except ValueError:
+    except (ValueError, OverflowError):  # OverflowError: an index beyond int64
         flat = None
     if flat is not None and flat.size == 3 * len(lines):
         tri = np.where(flat > 0, flat - 1, n + flat).reshape(-1, 3)
