@@ -127,6 +127,8 @@ MESHES = {
                        ("error", ["truncated or corrupt"])),
     "empty off": ("e.off", b"", ("error", ["cannot read OFF"])),
     "off half": ("h.off", GOOD["off"][: len(GOOD["off"]) // 2], ("error", ["truncated"])),
+    "off face index beyond int64": ("bi.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 " + b"9" * 30
+                                    + b"\n", ("error", ["refers to vertex 999"])),
     "off 1e308": ("big.off", scaled_off(1e308), ("error", ["too large"])),
     "off 1e38": ("b38.off", scaled_off(1e38), ("error", ["too large"])),
     "off 1e-40": ("t40.off", scaled_off(1e-40), ("error", ["too small"])),

@@ -121,7 +121,7 @@ def _off_faces(flines: list[str], first: int, nv: int, path: Path) -> np.ndarray
         flat = np.array(" ".join(flines).split(), dtype=np.int64)
         if flat.size == 4 * len(flines) and (flat[::4] == 3).all():
             tri = flat.reshape(-1, 4)[:, 1:]
-    except ValueError:
+    except (ValueError, OverflowError):  # OverflowError: an index beyond int64
         pass
     if tri is None:  # polygons, colours or bad tokens: line by line, with line numbers
         out: list[tuple[int, int, int]] = []
@@ -133,6 +133,10 @@ def _off_faces(flines: list[str], first: int, nv: int, path: Path) -> np.ndarray
             n, idx = fields[0], fields[1:]
             if n < 3 or len(idx) != n:
                 raise InputError(f"cannot read OFF: face {k + 1}: bad line {line!r}", path)
+            bad = next((i for i in idx if not 0 <= i < nv), None)
+            if bad is not None:  # before int64 arrays, which an index beyond them overflows
+                raise InputError(f"cannot read OFF: a face refers to vertex {bad}, the file has "
+                                 f"{nv}", path)
             out.extend((idx[0], idx[j], idx[j + 1]) for j in range(1, n - 1))
         tri = np.asarray(out, dtype=np.int64).reshape(-1, 3)
     if tri.size and (tri.min() < 0 or tri.max() >= nv):
