@@ -366,20 +366,38 @@ def test_a_wide_blur_is_in_the_memory_estimate(monkeypatch):
         limits.check_bake_memory(BakeSettings(resolution=8192, blur=8192.0))
 
 
-def test_resolution_below_the_blur_bakes_with_the_widest_blur(tmp_path):
-    """`bake --resolution 16` of a sphere whose blur is 512 (its file's bound at 512²): the
-    blur becomes 16, the widest at 16², with one warning line (a file blurred 8192 at 8192²
-    and --resolution 16 asked for 32 GB of blur scratch: an internal MemoryError)."""
+def test_resolution_override_scales_the_blur(tmp_path):
+    """`bake --resolution R` bakes the same sphere at another size: its blur (texels) is scaled
+    by R over the sphere's resolution, as the editor's drag preview does. A file blurred 8192 at
+    8192² and --resolution 16 asked for 32 GB of blur scratch (an internal MemoryError): now it
+    is blur 16 at 16², and a 64² bake of a 512² sphere with blur 8 equals a plain bake at blur 1."""
     from trust_cases import cli
+
+    from litsphere.core.bake import bake_sphere
+    from litsphere.core.colour import linear_to_srgb8_rgba
+    from litsphere.core.project import Project
 
     data = good()
     data["spheres"]["skin"].update(resolution=512, blur=512.0)
     path = write_case(tmp_path, json.dumps(data))
     proc = cli("bake", path, "--resolution", "16", "-o", tmp_path / "o.png", "--quiet")
-    assert proc.returncode == 0, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("warning: ") and "baked with blur 16" in lines[0]
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
     assert np.asarray(Image.open(tmp_path / "o.png")).shape == (16, 16, 3)
+    data["spheres"]["skin"].update(blur=8.0)
+    path = write_case(tmp_path, json.dumps(data))
+    ramp = np.linspace(0, 255, 16).astype(np.uint8)  # art with something to blur
+    Image.fromarray(np.stack([np.tile(ramp, (16, 1))] * 3, axis=2)).save(tmp_path / "art.png")
+    proc = cli("bake", path, "--resolution", "64", "-o", tmp_path / "s.png", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    project = Project.load(path)
+    want = bake_sphere(project.spheres["skin"], project.source_images(),
+                       BakeSettings(resolution=64, blur=1.0)).rgb
+    got = np.asarray(Image.open(tmp_path / "s.png").convert("RGB"), dtype=np.int16)
+    codes = linear_to_srgb8_rgba(want)[..., :3].astype(np.int16)
+    assert np.abs(got - codes).max() <= 1  # the same bake (the writer's rounding aside)
+    blurrier = bake_sphere(project.spheres["skin"], project.source_images(),
+                           BakeSettings(resolution=64, blur=8.0)).rgb
+    assert np.abs(linear_to_srgb8_rgba(blurrier)[..., :3].astype(np.int16) - got).max() > 1
 
 
 def test_duplicate_keys_warn_naming_key_and_file(tmp_path):

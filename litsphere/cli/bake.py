@@ -47,7 +47,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         metavar="K",
         help="K x K samples per texel (default 1)",
     )
-    p.add_argument("--resolution", type=int, metavar="R", help="override every sphere's resolution")
+    p.add_argument("--resolution", type=int, metavar="R",
+                   help="override every sphere's resolution (its blur scaled to match)")
     p.add_argument("--split", action="store_true",
                    help="also write each sphere's lighting and detail (<out>_lighting.png, "
                         "8-bit; <out>_detail.png, 16-bit: 0.5 + 0.5 x detail; docs/detail.md)")
@@ -199,12 +200,9 @@ def run(args: argparse.Namespace) -> int:
                 f"--supersample {args.supersample} is too much for sphere {n!r} at {res}²: "
                 f"resolution × supersample must be at most {MAX_SUBSAMPLE_GRID}"
             )
-        blur = sphere.blur
-        if blur > res:  # --resolution below the sphere's blur: the file's bound, at R
-            bar.print(f"warning: {project_path}: sphere {n!r}: blur {blur:g} is more than "
-                      f"--resolution {res} texels; baked with blur {res} (one flat colour)",
-                      file=sys.stderr)
-            blur = float(res)
+        # --resolution: the same sphere at another size, its blur (texels) scaled with it, as
+        # the editor's drag preview does: the look is kept, and the blur stays within R
+        blur = min(sphere.blur * res / sphere.resolution, float(res))
         settings = BakeSettings(
             resolution=res, blur=blur, fill=sphere.fill, supersample=args.supersample
         )
