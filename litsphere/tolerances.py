@@ -26,6 +26,9 @@ class Tolerances:
     dtype_coverage_agreement: float = 1e-4
     #: Agreement required between the GPU bake and the numpy bake (fraction of 1).
     gpu_bake_agreement: float = 1.0 / 255.0
+    #: A wide blur (core.blur_fft, by FFT) against scipy's direct sum, absolute, on values in
+    #: [0, 1]: float64 transforms, rounded to float32 after each pass as scipy is.
+    wide_blur: float = 1e-6
     #: A mesh face whose twice-area is below this times the mesh radius squared has zero area;
     #: the renderer drops it (with a DegenerateWarning) before computing normals.
     mesh_face_area: float = 1e-14

@@ -343,26 +343,30 @@ def test_bake_memory_estimate_covers_a_real_bake(knobs, mode):
 
 
 def test_a_wide_blur_is_in_the_memory_estimate(monkeypatch):
-    """The compiled blur's scratch grows as sigma·(R + 8 sigma): a blur as wide as the sphere
-    (what a file may ask) took 10x the estimate at 256² and ~86 GB at 8192², estimated 8 GB.
-    The estimate covers a real bake's peak, and a file's widest blur is refused (naming the blur)
-    where the machine lacks the memory."""
+    """The compiled direct blur's scratch grows as sigma·(R + 8 sigma); a wide blur (radius over
+    blur_fft.WIDE_RADIUS) runs by FFT in bounded batches instead. The estimate covers a real
+    bake's peak on both sides of the switch, and the widest blur a file may ask for at 8192²
+    (~86 GB of scratch by the direct sum) needs no more than the bake itself."""
     import tracemalloc
 
-    from litsphere.core import kernels, synthetic
+    from litsphere.core import blur_fft, kernels, synthetic
     from litsphere.core.bake import bake_sphere
 
     sph, images = synthetic.synthetic_sphere(4, 12, resolution=256, art_size=64)
-    st = BakeSettings(resolution=256, blur=256.0)
-    with kernels.using("compiled"):
-        tracemalloc.start()
-        bake_sphere(sph, images, st)
-        peak = tracemalloc.get_traced_memory()[1]
-        tracemalloc.stop()
-    assert peak <= limits.bake_bytes(256, 1, True, 256.0), peak
+    for sigma in (blur_fft.WIDE_RADIUS / 4.0, 256.0):  # the direct sum's widest, and by FFT
+        st = BakeSettings(resolution=256, blur=sigma)
+        with kernels.using("compiled"):
+            tracemalloc.start()
+            bake_sphere(sph, images, st)
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+        assert peak <= limits.bake_bytes(256, 1, True, sigma), (sigma, peak)
+    wide = limits.bake_bytes(8192, 1, True, 8192.0)
+    assert wide <= 2 * limits.bake_bytes(8192, 1, True, 2.0), wide
     monkeypatch.setattr(limits, "available_memory", lambda: 64 * 10**9)
-    limits.check_bake_memory(BakeSettings(resolution=8192, blur=64.0))  # fits
-    with pytest.raises(InputError, match=r"8192² with blur 8192 needs about .* lower the blur"):
+    limits.check_bake_memory(BakeSettings(resolution=8192, blur=8192.0))  # fits now
+    monkeypatch.setattr(limits, "available_memory", lambda: 10**9)
+    with pytest.raises(InputError, match=r"8192² needs about .* lower the resolution"):
         limits.check_bake_memory(BakeSettings(resolution=8192, blur=8192.0))
 
 

@@ -6,7 +6,10 @@ the rim does not darken; texels outside the disk are then re-extended by pull-pu
 With a :class:`BlurCache` a later call re-blurs only where its input changed: the Gaussian
 (scipy, truncated at 4σ) can change its output only within ``gaussian_radius(σ)`` texels of a
 changed input texel, so the rectangle that holds every changed texel, dilated by that radius, is
-blurred again on a window one more radius wide; the result is bit for bit the full blur.
+blurred again on a window one more radius wide; the result is bit for bit the full blur. A wide
+kernel (radius over ``blur_fft.WIDE_RADIUS``) runs through FFTs instead of the direct sum, whose
+cost grows with the radius, and is always blurred from scratch (every texel depends on nearly
+all of them).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from litsphere.core import compiled, kernels, parallel
+from litsphere.core.blur_fft import gaussian_fft, is_wide
 from litsphere.core.fill import PullPushCache, deliver, pull_push, pull_push_planes, to_hwc
 from litsphere.core.spheremap import disk_mask, texel_normals
 
@@ -84,6 +88,8 @@ def _gaussian(planes: np.ndarray, sigma: float) -> np.ndarray:
     img = np.asarray(planes, dtype=np.float32)
     h = img.shape[1]
     radius = gaussian_radius(sigma)
+    if is_wide(radius):  # a wide kernel: the FFT's cost does not grow with it (blur_fft)
+        return gaussian_fft(img, sigma, radius)
     lib = kernels.get()
     if lib is not None:
         return compiled.gaussian(lib, img, sigma, radius)
@@ -151,9 +157,13 @@ def gaussian_planes(
     a cache, only the part that can have changed since the last call is recomputed."""
     img = np.asarray(planes, dtype=np.float32)
     key = ("plain", img.shape, float(sigma))
-    if cache is None or cache.key != key:
+    if is_wide(gaussian_radius(sigma)):  # every texel depends on (nearly) all: no re-blur
+        key = None
+    if cache is None or key is None or cache.key != key:
         out = _gaussian(img, sigma)
-        if cache is not None:
+        if cache is not None and key is None:
+            cache.key = cache.source = cache.blurred = cache.last_box = None
+        elif cache is not None:
             cache.key, cache.source, cache.blurred, cache.last_box = key, img.copy(), out, None
             return out.copy()
         return out
@@ -182,16 +192,22 @@ def disk_blur_planes(
     r = img.shape[1]
     m, inv_den, inside = _disk_weights(r, float(sigma))
     key = ("disk", img.shape, float(sigma))
+    wide = is_wide(gaussian_radius(sigma))
+    if wide:  # every texel depends on (nearly) all: blurred from scratch, no re-blur cache
+        key = None
     dirty: Box | None = None
-    if cache is None or cache.key != key:
+    if cache is None or key is None or cache.key != key:
         lib = kernels.get()
-        if lib is not None:  # the same products, folded into the kernel's passes
+        if lib is not None and not wide:  # the same products, folded into the kernel's passes
             blurred = compiled.gaussian(lib, img, sigma, gaussian_radius(sigma), m, inv_den,
                                         spans=disk_spans(r))
         else:
             blurred = _gaussian(img * m, sigma)
             blurred *= inv_den  # normalized convolution, zero outside the disk
-        if cache is not None:
+        if cache is not None and wide:
+            cache.key = cache.source = cache.blurred = cache.last_box = None
+            cache = None  # nothing kept: the extension from scratch too
+        elif cache is not None:
             cache.key, cache.source, cache.blurred, cache.last_box = key, img.copy(), blurred, None
     else:
         dirty = cache.last_box = _reblur(img, cache, sigma, m, inside, disk_spans(r))
@@ -322,7 +338,11 @@ def _disk_weights(r: int, sigma: float) -> tuple[np.ndarray, np.ndarray, np.ndar
 
     inside = disk_region(r)
     m = inside.astype(np.float32)
-    den = ndimage.gaussian_filter(m, sigma, mode="constant", truncate=TRUNCATE)
+    radius = gaussian_radius(sigma)
+    if is_wide(radius):
+        den = gaussian_fft(m[None], sigma, radius)[0]
+    else:
+        den = ndimage.gaussian_filter(m, sigma, mode="constant", truncate=TRUNCATE)
     inv = np.where(m > 0, 1.0 / np.where(den > 1e-12, den, 1.0), 0.0).astype(np.float32)
     for a in (m, inv):
         a.setflags(write=False)

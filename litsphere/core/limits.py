@@ -21,7 +21,7 @@ import math
 import os
 import sys
 
-from litsphere.core import parallel
+from litsphere.core import blur_fft, parallel
 from litsphere.errors import InputError
 
 MAX_COORDINATE = 1.0e7
@@ -54,13 +54,14 @@ def blur_in_bounds(blur: float, resolution: int) -> float:
 
 
 def blur_scratch_bytes(resolution: int, sigma: float, threads: int | None = None) -> int:
-    """The compiled blur's scratch (``compiled.gaussian``): per thread 2·radius + 3 rows of
-    R + 2·radius + 72 float64, radius = int(4σ + 0.5). Small for a small sigma, but it grows as
-    σ·(R + 8σ): a blur as wide as the sphere (the file's bound) takes ~576 B per texel and
-    thread, 6 times everything else (8192² with blur 8192: ~80 GB on two threads)."""
+    """The blur's scratch: for the compiled direct sum (``compiled.gaussian``) per thread
+    2·radius + 3 rows of R + 2·radius + 72 float64, radius = int(4σ + 0.5), which grows as
+    σ·(R + 8σ); above ``blur_fft.WIDE_RADIUS`` the FFT's batch and line copies (bounded by R²)."""
     if not sigma > 0:
         return 0
     radius = int(4.0 * float(sigma) + 0.5)
+    if blur_fft.is_wide(radius):  # by FFT: a batch of spectra, the lines of 3 planes twice
+        return blur_fft.BATCH_BYTES + 2 * 3 * 4 * int(resolution) ** 2
     k = parallel.threads() if threads is None else int(threads)
     return k * 8 * (2 * radius + 3) * (int(resolution) + 2 * radius + 72)
 
