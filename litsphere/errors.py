@@ -21,6 +21,13 @@ class InputError(LitsphereError, ValueError):
         self.reason = message
         super().__init__(f"{shown(self.path)}: {message}" if self.path is not None else message)
 
+    def about(self, path: str | Path | None, what: str) -> InputError:
+        """This error said of ``what`` (e.g. "sphere 'skin'") in the file at ``path``, when it
+        names no file yet (one raised below the layer that knows the file); else itself."""
+        if self.path is not None or path is None:
+            return self
+        return InputError(f"{what}: {self.reason}", path)
+
 
 def shown(path: str | Path) -> str:
     """A path for a one-line message: as it is, or its repr when it holds a newline, an escape

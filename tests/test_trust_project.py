@@ -622,3 +622,22 @@ def test_editor_open_shows_a_message_and_keeps_the_project(tmp_path, content, wo
     assert files.open_path(app, bad) is False
     assert len(app.failures) == 1 and str(bad) in app.failures[0] and words in app.failures[0]
     assert state.project.to_dict() == before
+
+
+def test_a_bake_the_machine_cannot_hold_names_the_file_and_sphere(tmp_path, monkeypatch, capsys):
+    """The memory refusal comes from below the layer that knows the file: bake, render and the
+    API still say which project and which sphere (one error line, exit 2)."""
+    from litsphere.cli import main
+    from litsphere.core.project import Project
+
+    data = good()
+    data["spheres"]["skin"]["resolution"] = 4096
+    path = write_case(tmp_path, json.dumps(data))
+    monkeypatch.setattr(limits, "available_memory", lambda: 10**6)
+    assert main(["bake", str(path), "-o", str(tmp_path / "o.png")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {path}: sphere 'skin': the bake at 4096²")
+    with pytest.raises(InputError) as info:
+        Project.load(path).bake("skin")
+    assert info.value.path == path and "sphere 'skin': the bake at 4096²" in str(info.value)
+    assert not (tmp_path / "o.png").exists()

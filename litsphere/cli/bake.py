@@ -208,7 +208,10 @@ def run(args: argparse.Namespace) -> int:
         )
         with warnings.catch_warnings(), bar.step(f"{n} {res}²"):
             warnings.simplefilter("ignore", DegenerateWarning)
-            result = bake(sphere, images, settings)
+            try:
+                result = bake(sphere, images, settings)
+            except InputError as exc:  # e.g. more memory than the machine has: name the file
+                raise exc.about(project_path, f"sphere {n!r}") from None
         for msg in result.warnings:
             bar.print(f"warning: {project_path}: {msg}", file=sys.stderr)
         alpha = result.coverage if sphere.fill == "none" else None

@@ -252,10 +252,16 @@ class Project:
         return self.spheres[name]
 
     def bake_result(self, name: str, settings=None):
-        """Bake sphere ``name`` -> BakeResult (rgb, coverage, warnings, skipped)."""
+        """Bake sphere ``name`` -> BakeResult (rgb, coverage, warnings, skipped). A bake the
+        machine cannot hold (``limits.check_bake_memory``) is an InputError naming the project
+        file and the sphere."""
         sphere = self.sphere(name)
         used = {p.image for p in sphere.planar}
-        return bake_sphere(sphere, self.source_images(used), settings)
+        images = self.source_images(used)
+        try:
+            return bake_sphere(sphere, images, settings)
+        except InputError as exc:
+            raise exc.about(self.path, f"sphere {name!r}") from None
 
     def bake(self, name: str, settings=None) -> np.ndarray:
         """Bake sphere ``name`` -> (R, R, 3) float32 linear RGB in [0, 1]."""
