@@ -3,13 +3,16 @@ every step kept undoes and redoes to exactly the project it recorded."""
 
 from __future__ import annotations
 
+import json
 import tracemalloc
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from litsphere.core.project import Project
-from litsphere.editor.history import DEPTH_LIMIT, History, pack, unpack
+from litsphere.editor.history import BY_JSON, BY_ORJSON, DEPTH_LIMIT, History, pack, unpack
 from litsphere.editor.state import EditorState
 
 EDITS = 10_000
@@ -79,3 +82,35 @@ def test_packed_snapshots_round_trip_exactly():
     back = unpack(pack(snap))
     assert back == snap and list(back["b"]) == ["z", "y"]
     assert repr(back["a"][3]) == "-0.0" and isinstance(back["a"][4], int)
+
+
+JSON = st.recursive(
+    st.none() | st.booleans() | st.floats(allow_nan=False, allow_infinity=False)
+    | st.integers(-(2**70), 2**70) | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=5) | st.dictionaries(st.text(max_size=5), inner,
+                                                                max_size=5),
+    max_leaves=30,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(JSON)
+def test_any_json_snapshot_round_trips_whichever_writer_packs_it(data):
+    """orjson writes what it can; ints beyond 64 bits, or a null it would also write for NaN,
+    go to json: either way the same data comes back (floats to the bit), and equal data packs
+    to equal bytes (what 'unsaved' compares)."""
+    snap = {"x": data}
+    packed = pack(snap)
+    back = unpack(packed)
+    assert back == snap
+    assert json.dumps(back) == json.dumps(snap)  # -0.0, 1e-300: the same floats, not just ==
+    assert pack(json.loads(json.dumps(snap))) == packed
+
+
+def test_nan_and_huge_ints_are_kept_by_the_json_writer():
+    snap = {"blur": float("nan"), "big": 10**30, "inf": float("-inf")}
+    packed = pack(snap)
+    assert packed[:1] == BY_JSON
+    back = unpack(packed)
+    assert back["big"] == 10**30 and back["inf"] == float("-inf") and back["blur"] != back["blur"]
+    assert pack({"a": [0.5, 1.25]})[:1] == BY_ORJSON  # the fast writer for a plain snapshot
