@@ -59,6 +59,22 @@ def test_a_tiny_circle_is_a_click_not_a_capture(state):
     assert state.last_message.level == "warning"
 
 
+def test_a_circle_too_small_for_its_density_is_refused_with_a_warning(state):
+    """4 px across at 64 rings x 256 sectors: thousands of triangles would be lines (what
+    `litsphere capture` refuses too); at 2 x 6 the same circle captures, and raising its
+    density to the maximum afterwards is refused the same way, the set left as it was."""
+    tiny = Circle(100.0, 100.0, 4.0)
+    before = state.project.to_dict()
+    assert captures.capture(state, tiny, rings=RINGS_RANGE[1], sectors=256) is None
+    assert state.project.to_dict() == before and not state.history.undo_stack
+    assert state.last_message.level == "warning" and "too small" in state.last_message.text
+    assert captures.capture(state, tiny, rings=2, sectors=6) is not None
+    kept = state.project.to_dict()
+    state.select_planar(state.sphere.planar[0].id)
+    assert not captures.set_density(state, rings=RINGS_RANGE[1], sectors=256)
+    assert state.project.to_dict() == kept and "too small" in state.last_message.text
+
+
 @pytest.mark.parametrize("entry", [
     "not a dict", {"image": "art"}, {"image": "art", "circle": [1, 2, 3]},
     {"image": "art", "circle": [1, 2, float("nan"), 3, 0]},

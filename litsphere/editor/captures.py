@@ -25,6 +25,7 @@ from litsphere.core.circle import (
     DEFAULT_SECTORS,
     Circle,
     circle_capture,
+    collinear_count,
 )
 from litsphere.core.circle import RINGS_RANGE as RINGS
 from litsphere.core.circle import SECTORS_RANGE as SECTORS
@@ -139,11 +140,24 @@ def capture(state, circle: Circle, rings: int = DEFAULT_RINGS,
         return None
     cs = CaptureSet(_new_prefix(state), state.image_name, circle,
                     _clamp(rings, RINGS, DEFAULT_RINGS), _clamp(sectors, SECTORS, DEFAULT_SECTORS))
+    if _too_small(state, circle, cs.rings, cs.sectors):
+        return None
     _place(state, cs, None)
     state.commit(label)
     state.info(f"{label}: {cs.rings} rings x {cs.sectors} sectors, "
                f"{len([p for p in sphere.planar if p.id.startswith(cs.prefix)])} triangles")
     return cs
+
+
+def _too_small(state, circle: Circle, rings: int, sectors: int) -> bool:
+    """Warn and say True when ``circle`` is too small for ``rings`` x ``sectors``: some of its
+    triangles would be collinear (``core.circle.collinear_count``, as ``litsphere capture``)."""
+    thin = collinear_count(circle, rings, sectors)
+    if thin:
+        state.warn(f"The circle is too small for {rings} rings x {sectors} sectors: {thin} of "
+                   f"its {sectors * (2 * rings - 1)} triangles would be lines "
+                   "(a larger circle, or fewer rings and sectors)")
+    return bool(thin)
 
 
 def _remove(sphere, prefix: str) -> tuple[int, int]:
@@ -166,6 +180,8 @@ def set_density(state, rings: int | None = None, sectors: int | None = None) -> 
     new_rings = cs.rings if rings is None else _clamp(rings, RINGS, cs.rings)
     new_sectors = cs.sectors if sectors is None else _clamp(sectors, SECTORS, cs.sectors)
     if (new_rings, new_sectors) == (cs.rings, cs.sectors):
+        return False
+    if _too_small(state, cs.circle, new_rings, new_sectors):
         return False
     label = ("Set capture density" if new_rings != cs.rings and new_sectors != cs.sectors
              else "Set rings" if new_rings != cs.rings else "Set sectors")
