@@ -19,7 +19,7 @@ import numpy as np
 from litsphere.core.atomic import ensure_folder, is_folder
 from litsphere.core.filenames import output_paths, safe_stem
 from litsphere.core.images import save_png
-from litsphere.errors import DegenerateWarning, InputError
+from litsphere.errors import DegenerateWarning, InputError, shown
 from litsphere.progress import Steps
 from litsphere.render import context
 
@@ -193,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
     bake, path = choose_bake(predicted_numpy_ms(jobs))
     for n in names:
         sphere = project.spheres[n]
-        label = n if n.isprintable() else repr(n)  # a newline or escape in a name: one line
+        label = shown(n)  # a newline or escape in a name: one line
         res = args.resolution or sphere.resolution
         if args.supersample > 1 and res * args.supersample > MAX_SUBSAMPLE_GRID:
             raise InputError(

@@ -20,20 +20,11 @@ from typing import NamedTuple
 import numpy as np
 
 from litsphere.core import compiled, kernels, parallel
-from litsphere.core.blur_fft import gaussian_fft, is_wide
+from litsphere.core.blur_fft import TRUNCATE, gaussian_fft, gaussian_radius, is_wide
 from litsphere.core.fill import PullPushCache, deliver, pull_push, pull_push_planes, to_hwc
 from litsphere.core.spheremap import disk_mask, texel_normals
 
 Box = tuple[slice, slice]
-#: scipy.ndimage.gaussian_filter's default truncation, in sigmas.
-TRUNCATE = 4.0
-
-
-def gaussian_radius(sigma: float) -> int:
-    """Half-width in texels of scipy's truncated Gaussian kernel: int(4σ + 0.5)."""
-    return int(TRUNCATE * float(sigma) + 0.5)
-
-
 class BlurCache:
     """What the previous blur call saw and made, for :func:`disk_blur_planes` and
     :func:`gaussian_planes`: its input (C, H, W), its blurred planes (C, H, W) before the outward

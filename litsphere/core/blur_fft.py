@@ -15,6 +15,15 @@ import numpy as np
 
 from litsphere.core import parallel
 
+#: scipy.ndimage.gaussian_filter's default truncation, in sigmas.
+TRUNCATE = 4.0
+
+
+def gaussian_radius(sigma: float) -> int:
+    """Half-width in texels of scipy's truncated Gaussian kernel: int(4σ + 0.5)."""
+    return int(TRUNCATE * float(sigma) + 0.5)
+
+
 #: Kernel radius (texels; int(4σ + 0.5)) above which the blur runs through FFTs. Measured on
 #: the 2-core box (3 planes, one pass pair, best of 3): at radius 128 the compiled direct sum
 #: against the FFT is 17 / 24 ms at 512², 85 / 125 at 1024², 541 / 467 at 2048²; at radius 256

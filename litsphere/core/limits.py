@@ -8,9 +8,9 @@ Each bound is what is still meaningful, so a real project never meets one:
 - planar points: pixel coordinates within ±``MAX_COORDINATE`` (about 100 times the side of the
   largest image a reader accepts); far beyond, the subdivision's arithmetic overflows.
 - normals: directions whose length is within [``TOL.zero_normal``, ``MAX_NORMAL_LENGTH``].
-- the bake's memory: estimated from the (sub-)sample grid, the fill and the blur (whose scratch
-  grows with its sigma), and refused,
-  before anything is allocated, when it exceeds what the machine has available now.
+- the bake's memory: estimated from the (sub-)sample grid, the fill and the blur (its scratch
+  bounded by R², :func:`blur_scratch_bytes`), and refused, before anything is allocated, when
+  it exceeds what the machine has available now.
 - project files: at most ``MAX_PROJECT_BYTES`` and nested at most ``MAX_NESTING`` deep (a real
   project nests 6 deep).
 """
@@ -59,7 +59,7 @@ def blur_scratch_bytes(resolution: int, sigma: float, threads: int | None = None
     σ·(R + 8σ); above ``blur_fft.WIDE_RADIUS`` the FFT's batch and line copies (bounded by R²)."""
     if not sigma > 0:
         return 0
-    radius = int(4.0 * float(sigma) + 0.5)
+    radius = blur_fft.gaussian_radius(sigma)
     if blur_fft.is_wide(radius):  # by FFT: a batch of spectra, the lines of 3 planes twice
         return blur_fft.BATCH_BYTES + 2 * 3 * 4 * int(resolution) ** 2
     k = parallel.threads() if threads is None else int(threads)
@@ -70,7 +70,7 @@ def bake_bytes(resolution: int, supersample: int = 1, fill: bool = True,
                blur: bool | float = True) -> int:
     """Estimated peak bytes of one bake at ``resolution``² with k x k sub-samples, with a hole
     fill (pull-push or nearest) and a blur or without; ``blur`` a sigma (texels) adds the
-    compiled blur's scratch, which grows with it (:func:`blur_scratch_bytes`)."""
+    blur's scratch (:func:`blur_scratch_bytes`)."""
     r = int(resolution)
     per_texel = BAKE_BYTES_BASE + BAKE_BYTES_FILL * bool(fill) + BAKE_BYTES_BLUR * bool(blur)
     sub = (r * int(supersample)) ** 2 if supersample > 1 else 0
@@ -112,9 +112,7 @@ def check_bake_memory(settings, what: str = "the bake") -> None:
     if have is None or need <= have:
         return
     grid = f"{resolution}²" + (f" with {supersample}×{supersample} sub-samples" if supersample > 1 else "")
-    wide = blur_scratch_bytes(resolution, blur) > need / 2
     raise InputError(
-        f"{what} at {grid}" + (f" with blur {blur:g}" if wide else "") + f" needs about "
-        f"{gb(need)} of memory and this machine has {gb(have)} available: lower the "
-        + ("blur" if wide else "resolution")
+        f"{what} at {grid} needs about {gb(need)} of memory and this machine has "
+        f"{gb(have)} available: lower the resolution"
     )
