@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import Any
 
 
 class LitsphereError(Exception):
@@ -27,6 +29,15 @@ class InputError(LitsphereError, ValueError):
         if self.path is not None or path is None:
             return self
         return InputError(f"{what}: {self.reason}", path)
+
+
+def short(value: Any) -> str:
+    """A value from a file as JSON, cut to 60 characters, for a message."""
+    try:
+        text = json.dumps(value) if not isinstance(value, float) else repr(value)
+    except (TypeError, ValueError, RecursionError):
+        text = repr(type(value).__name__)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def shown(path: str | Path) -> str:

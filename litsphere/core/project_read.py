@@ -36,7 +36,7 @@ from litsphere.core.options import (
 from litsphere.core.seams import seam_width
 from litsphere.core.stick import read_stick
 from litsphere.core.swatches import validate_swatch
-from litsphere.errors import DegenerateWarning, InputError
+from litsphere.errors import DegenerateWarning, InputError, short
 from litsphere.tolerances import TOL
 
 VERSION = 1
@@ -235,15 +235,6 @@ def range_text(lo: float | None, hi: float | None, unit: str = "") -> str:
     if lo is not None:
         return f"at least {lo:g}{u}"
     return f"at most {hi:g}{u}"
-
-
-def short(value: Any) -> str:
-    """A value as JSON, cut to 60 characters, for a message."""
-    try:
-        text = json.dumps(value) if not isinstance(value, float) else repr(value)
-    except (TypeError, ValueError, RecursionError):
-        text = repr(type(value).__name__)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def known(data: dict, keys: Iterable[str], source: Path | None = None) -> dict[str, Any]:

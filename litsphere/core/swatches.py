@@ -16,7 +16,7 @@ import numpy as np
 
 from litsphere.core.colour import srgb_to_linear
 from litsphere.core.images import SourceImage
-from litsphere.errors import InputError
+from litsphere.errors import InputError, short
 
 KINDS = ("flat", "gradient", "radial", "noise")
 
@@ -24,12 +24,6 @@ KINDS = ("flat", "gradient", "radial", "noise")
 #: The noise's feature size may be no finer than a pixel: below, it is per-pixel noise all the
 #: same, and its lattice ((size / scale)² cells) would grow without bound.
 MIN_SCALE = 1.0
-
-
-def _cut(value: Any) -> str:
-    """A value's repr for a message, at most 60 characters."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _real(v: Any) -> bool:
@@ -46,13 +40,13 @@ def _colours(spec: dict[str, Any], where: str, path) -> np.ndarray:
     cols = spec.get("colors", [[1.0, 1.0, 1.0]])
     if not isinstance(cols, list) or not cols:
         raise InputError(
-            f"{where}: 'colors' must be a non-empty list of [r, g, b] in 0..1, got {_cut(cols)}",
+            f"{where}: 'colors' must be a non-empty list of [r, g, b] in 0..1, got {short(cols)}",
             path,
         )
     for i, c in enumerate(cols):
         if not (isinstance(c, list) and len(c) == 3 and all(_real(v) and 0 <= v <= 1 for v in c)):
             raise InputError(
-                f"{where}: 'colors' entry {i} must be [r, g, b], numbers in 0..1, got {_cut(c)}",
+                f"{where}: 'colors' entry {i} must be [r, g, b], numbers in 0..1, got {short(c)}",
                 path,
             )
     return np.array(cols, dtype=np.float64)
@@ -61,10 +55,10 @@ def _colours(spec: dict[str, Any], where: str, path) -> np.ndarray:
 def validate_swatch(spec: Any, where: str = "swatch", path=None) -> dict[str, Any]:
     """Check a swatch spec; returns it unchanged. Raises InputError naming ``where`` and the field."""
     if not isinstance(spec, dict):
-        raise InputError(f"{where}: must be a file path or a swatch object, got {_cut(spec)}", path)
+        raise InputError(f"{where}: must be a file path or a swatch object, got {short(spec)}", path)
     kind = spec.get("swatch")
     if kind not in KINDS:
-        raise InputError(f"{where}: 'swatch' must be one of {', '.join(KINDS)}, got {_cut(kind)}",
+        raise InputError(f"{where}: 'swatch' must be one of {', '.join(KINDS)}, got {short(kind)}",
                          path)
     _colours(spec, where, path)
     size = spec.get("size", [256, 256])
@@ -74,14 +68,14 @@ def validate_swatch(spec: Any, where: str = "swatch", path=None) -> dict[str, An
         or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 8192 for v in size)
     ):
         raise InputError(
-            f"{where}: 'size' must be [width, height], integers in 1..8192, got {_cut(size)}", path
+            f"{where}: 'size' must be [width, height], integers in 1..8192, got {short(size)}", path
         )
     if spec.get("direction", "vertical") not in ("vertical", "horizontal"):
         raise InputError(f"{where}: 'direction' must be 'vertical' or 'horizontal'", path)
     for key, lo, what in (("seed", 0.0, "a finite number at least 0"),
                           ("scale", MIN_SCALE, f"a finite number of pixels, at least {MIN_SCALE:g}")):
         if key in spec and not (_real(spec[key]) and spec[key] >= lo):
-            raise InputError(f"{where}: {key!r} must be {what}, got {_cut(spec[key])}", path)
+            raise InputError(f"{where}: {key!r} must be {what}, got {short(spec[key])}", path)
     return spec
 
 
