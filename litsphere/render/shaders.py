@@ -7,7 +7,8 @@ produces the source of one stage:
 - the ``#version`` line stays first; the stage define and the feature defines follow it, then
   ``#line 2`` so the compiler's line numbers are the file's own;
 - ``#include "name.glsl"`` is replaced by that file (depth limited, ``#line`` before and after);
-- conditionals (``#if``/``#ifdef``/``#ifndef``/``#elif``/``#else``/``#endif``) are evaluated here,
+- conditionals (``#if``/``#ifdef``/``#ifndef``/``#elif``/``#else``/``#endif``) are evaluated here
+  (``#if`` expressions by ``render.shader_expr``'s small parser, never ``eval``),
   and the lines of inactive branches become empty lines (numbering is kept). So the generated
   source holds *only* the code of the features asked for, which tests can check without a GPU.
 
@@ -21,6 +22,7 @@ from collections.abc import Callable, Mapping
 from importlib import resources
 
 from litsphere.errors import LitsphereError
+from litsphere.render.shader_expr import ExpressionError, evaluate
 
 #: Deepest chain of nested ``#include`` allowed before we assume a cycle.
 MAX_INCLUDE_DEPTH = 8
@@ -30,9 +32,6 @@ STAGES = ("VERTEX_SHADER", "FRAGMENT_SHADER")
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
 _DIRECTIVE = re.compile(r"^\s*#\s*(if|ifdef|ifndef|elif|else|endif)\b(.*)$")
 _VERSION = re.compile(r"^\s*#\s*version\b")
-_DEFINED = re.compile(r"defined\s*(?:\(\s*(\w+)\s*\)|(\w+))")
-_IDENT = re.compile(r"\b[A-Za-z_]\w*\b")
-_SAFE_EXPR = re.compile(r"^[\sTrueFalsendot0-9()<>=!+\-*]*$")
 
 
 class ShaderError(LitsphereError):
@@ -62,27 +61,12 @@ def read_shader(name: str) -> str:
 
 
 def _eval_condition(expr: str, defines: Mapping[str, str], file: str, lineno: int) -> bool:
-    """Evaluate a preprocessor condition (defined(), !, &&, ||, integers, comparisons)."""
-    text = _DEFINED.sub(lambda m: " True " if (m.group(1) or m.group(2)) in defines else " False ", expr)
-
-    def ident(m: re.Match[str]) -> str:
-        word = m.group(0)
-        if word in ("True", "False"):
-            return word
-        value = str(defines.get(word, "0")).strip()
-        if not re.fullmatch(r"-?\d+", value):
-            raise ShaderError(file, f"line {lineno}: cannot evaluate #if on {word}={value!r}")
-        return value
-
-    text = _IDENT.sub(ident, text)
-    text = text.replace("&&", " and ").replace("||", " or ")
-    text = re.sub(r"!(?!=)", " not ", text)
-    if not _SAFE_EXPR.match(text):
-        raise ShaderError(file, f"line {lineno}: unsupported #if expression {expr.strip()!r}")
+    """Evaluate a preprocessor condition (``render.shader_expr``: no ``eval``)."""
     try:
-        return bool(eval(text, {"__builtins__": {}}, {}))  # noqa: S307 - charset checked above
-    except Exception as exc:  # noqa: BLE001
-        raise ShaderError(file, f"line {lineno}: bad #if expression {expr.strip()!r}") from exc
+        return evaluate(expr, defines)
+    except ExpressionError as exc:
+        what = "unsupported" if exc.unsupported else "bad"
+        raise ShaderError(file, f"line {lineno}: {what} #if expression {expr.strip()[:80]!r}: {exc}") from None
 
 
 def _expand(
