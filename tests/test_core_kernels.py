@@ -234,9 +234,9 @@ def test_disk_extension_equals_pull_push(built, r):
             want = pull_push_planes(colour, m, clip=clip)
             for threads in (1, 2):
                 with parallel.using_threads(threads, always=True):
-                    got = blur._extend(built, colour.copy(), blur._extension(built, r), None, clip)
+                    got = blur.extend_compiled(built, colour.copy(), blur.disk_extension(built, r), None, clip)
                     into = np.empty((r, r, colour.shape[0]), np.float32)
-                    blur._extend(built, colour.copy(), blur._extension(built, r), into, clip)
+                    blur.extend_compiled(built, colour.copy(), blur.disk_extension(built, r), into, clip)
                 assert np.array_equal(got, want)
                 assert np.array_equal(into, np.moveaxis(want, 0, 2))
 
@@ -293,16 +293,16 @@ def test_pull_push_is_bit_identical(shape):
 def test_the_small_levels_in_one_call_equal_the_steps(built, shape):
     """compiled.pull_levels / push_levels: the same bits as the level-by-level calls."""
     from litsphere.core import compiled
-    from litsphere.core.fill import _clamp, _down2, _push_level
+    from litsphere.core.fill import clamp_numpy, down2_numpy
 
     rng = np.random.default_rng(7 + sum(shape))
     q = rng.random((4, *shape), dtype=np.float32) * 1.5
     q[3][q[3] < 0.3] = 0.0  # holes, and weights above 1 to clamp
     want = [q.copy()]
-    _clamp(want[0])
+    clamp_numpy(want[0])
     while want[-1].shape[1:] != (1, 1):
-        nxt = _down2(want[-1])
-        _clamp(nxt)
+        nxt = down2_numpy(want[-1])
+        clamp_numpy(nxt)
         want.append(nxt)
     got = compiled.pull_levels(built, q.copy())
     assert len(got) == len(want)
@@ -311,7 +311,7 @@ def test_the_small_levels_in_one_call_equal_the_steps(built, shape):
     top = want[-1]
     x = top[:3] / np.where(top[3] > 0.0, top[3], 1.0)
     for lv in reversed(want[:-1]):
-        x = _push_level(built, x, lv[:3], lv[3], lv.shape[1:])
+        x = compiled.up2_blend(built, x, lv[:3], lv[3], tuple(lv.shape[1:]))
     assert np.array_equal(compiled.push_levels(built, want), x)
     assert np.array_equal(compiled.push_levels(built, want[-1:]), want[-1][:3] / np.where(
         want[-1][3] > 0.0, want[-1][3], 1.0))

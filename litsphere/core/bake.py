@@ -21,9 +21,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from litsphere.core import capture, compiled, kernels, limits
+from litsphere.core import capture, limits
 from litsphere.core.blur import BlurCache, disk_blur_planes, disk_region, gaussian_planes
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
+from litsphere.core.current_backend import current
 from litsphere.core.degenerate import planar_warnings
 from litsphere.core.fill import PullPushCache, deliver, nearest_fill_planes, pull_push_planes
 from litsphere.core.images import SourceImage
@@ -109,7 +110,9 @@ class BakeResult:
     skipped: list[int] = field(default_factory=list)
 
 
-def composite(layers: Sequence[Layer | None], resolution: int, supersample: int = 1) -> np.ndarray:
+def composite(
+    layers: Sequence[Layer | None], resolution: int, supersample: int = 1, *, backend=None
+) -> np.ndarray:
     """Layers 'over' in list order (a later one covers an earlier one) -> (R, R, 4) premultiplied.
 
     With supersample k > 1 the layers are on the k-times finer sub-sample grid (as
@@ -118,16 +121,16 @@ def composite(layers: Sequence[Layer | None], resolution: int, supersample: int 
     to full coverage.
     (The result is a view of a channel-first array; pass it on as it is.)
     """
-    total = composite_grid(layers, resolution * supersample)
+    total = composite_grid(layers, resolution * supersample, backend=backend)
     if supersample > 1:
         total = box_average(total, supersample)
     return total.transpose(1, 2, 0)
 
 
-def composite_grid(layers: Sequence[Layer | None], n: int) -> np.ndarray:
+def composite_grid(layers: Sequence[Layer | None], n: int, *, backend=None) -> np.ndarray:
     """'over' of the layers on an n x n grid -> (4, n, n) float32."""
     total = np.zeros((4, n, n), dtype=np.float32)
-    over_all([
+    current(backend).over_all([
         (total[:, layer.slices[0], layer.slices[1]], layer.rgba.transpose(2, 0, 1))
         for layer in layers
         if layer is not None
@@ -135,24 +138,15 @@ def composite_grid(layers: Sequence[Layer | None], n: int) -> np.ndarray:
     return total
 
 
-def over_all(pairs: Sequence[tuple[np.ndarray, np.ndarray]]) -> None:
-    """:func:`over` for each (dst, src) pair in order; one kernel call for all of them."""
-    lib = kernels.get()
-    if lib is not None and all(d.dtype == s.dtype == np.float32 for d, s in pairs):
-        compiled.over(lib, pairs)  # the same bits
-        return
-    for dst, src in pairs:
-        over(dst, src)
+def over_all(pairs: Sequence[tuple[np.ndarray, np.ndarray]], *, backend=None) -> None:
+    """dst = src 'over' dst, in place, for each (dst, src) pair in order; both (4, h, w)
+    premultiplied (dst may be a view). On the ``backend`` (None: the CPU one chosen now)."""
+    current(backend).over_all(pairs)
 
 
-def over(dst: np.ndarray, src: np.ndarray) -> None:
-    """dst = src 'over' dst, in place; both (4, h, w) premultiplied (dst may be a view)."""
-    lib = kernels.get()
-    if lib is not None and dst.dtype == src.dtype == np.float32:
-        compiled.over(lib, [(dst, src)])
-        return
-    dst *= 1.0 - src[3]
-    dst += src
+def over(dst: np.ndarray, src: np.ndarray, *, backend=None) -> None:
+    """:func:`over_all` of one pair."""
+    current(backend).over_all([(dst, src)])
 
 
 def box_average(grid: np.ndarray, k: int) -> np.ndarray:
@@ -168,13 +162,16 @@ def finish(
     cache: PullPushCache | None = None,
     dirty: tuple[slice, slice] | None = None,
     blur_cache: BlurCache | None = None,
+    backend=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Premultiplied (R, R, 4) -> (rgb (R, R, 3) float32 after fill and blur, coverage (R, R)).
 
     cache, dirty : see ``fill.pull_push_planes`` (the incremental baker's drag frames).
     blur_cache : the BlurCache of the previous call: the blur is redone only around the texels
         whose filled colour changed (``blur.disk_blur_planes``); bit for bit the same result.
+    backend : the ``core.backend`` whose CPU part fills and blurs (None: the CPU one chosen now).
     """
+    backend = current(backend).cpu
     planes = np.asarray(total, dtype=np.float32).transpose(2, 0, 1)  # channel-first view
     coverage = np.clip(planes[3], 0.0, 1.0)
     # The disk blur reads only the disk: with a blur, holes outside it may be left unfilled.
@@ -186,16 +183,17 @@ def finish(
     last = settings.blur <= 0.0
     if settings.fill == "pull-push":
         filled = pull_push_planes(planes[:3], coverage, cache=cache, dirty=dirty, where=where,
-                                  out=rgb if last else None, clip=clip and last)
+                                  out=rgb if last else None, clip=clip and last, backend=backend)
     elif settings.fill == "nearest":
         filled = nearest_fill_planes(planes[:3], coverage, where=where)
     else:
         filled = planes[:3]
     if settings.blur > 0.0:
         if settings.fill == "none":
-            filled = gaussian_planes(filled, settings.blur, cache=blur_cache)
+            filled = gaussian_planes(filled, settings.blur, cache=blur_cache, backend=backend)
         else:
-            filled = disk_blur_planes(filled, settings.blur, cache=blur_cache, out=rgb, clip=clip)
+            filled = disk_blur_planes(filled, settings.blur, cache=blur_cache, out=rgb, clip=clip,
+                                      backend=backend)
     if filled is not rgb:
         deliver(filled, rgb, clip)
     if settings.colour == "srgb":
@@ -293,15 +291,18 @@ def _prepare_items(items: Sequence[LayerInput]):
 
 
 def bake_composite(
-    items: Sequence[LayerInput], settings: BakeSettings, sampler: Sampler | None = None
+    items: Sequence[LayerInput], settings: BakeSettings, sampler: Sampler | None = None,
+    *, backend=None,
 ) -> np.ndarray:
-    """``composite(bake_layers(items, settings, sampler), ...)`` -> (R, R, 4) premultiplied: on
-    the compiled kernel (no sampler) straight into the grid, without the layers a one-shot bake
-    does not keep."""
-    lib = kernels.get()
+    """``composite(bake_layers(items, settings, sampler), ...)`` -> (R, R, 4) premultiplied, on
+    the ``backend`` (None: the CPU one chosen now; the kernels composite straight into the
+    grid, without the layers a one-shot bake does not keep)."""
+    return current(backend).composite(items, settings, sampler)
+
+
+def composite_straight(lib, items: Sequence[LayerInput], settings: BakeSettings) -> np.ndarray:
+    """:func:`bake_composite` on the compiled kernels (``raster.composite_compiled``)."""
     r, k = settings.resolution, settings.supersample
-    if lib is None or sampler is not None or not items:
-        return composite(bake_layers(items, settings, sampler), r, k)
     total = composite_compiled(
         lib, _prepare_items(items), [(i, item.source) for i, item in enumerate(items)], r, k,
         settings.filter,
@@ -312,7 +313,8 @@ def bake_composite(
 
 
 def bake_layers(
-    items: Sequence[LayerInput], settings: BakeSettings, sampler: Sampler | None = None
+    items: Sequence[LayerInput], settings: BakeSettings, sampler: Sampler | None = None,
+    *, backend=None,
 ) -> list[Layer | None]:
     """One layer per item, in order (None: it covers no texel); on the sub-sample grid when
     settings.supersample > 1. sampler: see ``raster.rasterize_many``."""
@@ -326,6 +328,7 @@ def bake_layers(
         settings.supersample,
         settings.filter,
         sampler,
+        backend=backend,
     )
 
 
@@ -350,6 +353,7 @@ def bake_sphere(
     settings: BakeSettings | None = None,
     *,
     sampler: Sampler | None = None,
+    backend=None,
 ) -> BakeResult:
     """Bake a sphere from scratch (``core.incremental.IncrementalBaker`` for the editor's
     repeated bakes: the same steps with caches, the same bits).
@@ -357,13 +361,16 @@ def bake_sphere(
     settings : None uses the sphere's resolution, blur and fill with default knobs.
     sampler : a source filter in place of settings.filter (``raster_sample.Sampler``; the
         bench's footprint filter), on the numpy raster.
+    backend : the ``core.backend`` that bakes (None: the CPU one chosen now,
+        ``core.backend.cpu``; ``core.bake_policy.choose`` gives the one a user's bake runs on).
     """
     st = settings or BakeSettings.for_sphere(sphere)
+    backend = current(backend)
     limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
     usable, msgs, skipped = usable_triangles(sphere, images)
     items = [
         LayerInput(u.spherical.normals, u.planar, source_for(images, u.planar.image, st))
         for u in usable
     ]
-    rgb, coverage = finish(bake_composite(items, st, sampler), st)
+    rgb, coverage = finish(backend.composite(items, st, sampler), st, backend=backend)
     return BakeResult(with_seams(sphere, rgb, skipped), coverage, msgs, skipped)

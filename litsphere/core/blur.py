@@ -19,8 +19,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from litsphere.core import compiled, kernels, parallel
+from litsphere.core import compiled, parallel
 from litsphere.core.blur_fft import TRUNCATE, gaussian_fft, gaussian_radius, is_wide
+from litsphere.core.current_backend import current
 from litsphere.core.fill import PullPushCache, deliver, pull_push, pull_push_planes, to_hwc
 from litsphere.core.spheremap import disk_mask, texel_normals
 
@@ -65,9 +66,20 @@ def _dilate(box: Box, radius: int, shape: tuple[int, int]) -> Box:
 PARALLEL_GAUSSIAN = 100_000
 
 
-def _gaussian(planes: np.ndarray, sigma: float) -> np.ndarray:
-    """(C, H, W) -> (C, H, W) float32: one scipy Gaussian over the stacked planes (zeros beyond
-    the edges); equal bit for bit to one call per plane.
+def _gaussian(planes: np.ndarray, sigma: float, backend=None) -> np.ndarray:
+    """(C, H, W) -> (C, H, W) float32: one Gaussian over the stacked planes (zeros beyond the
+    edges), equal bit for bit to one scipy call per plane: through FFTs for a wide kernel
+    (``blur_fft``), else on the ``backend`` (None: the CPU one chosen now)."""
+    img = np.asarray(planes, dtype=np.float32)
+    radius = gaussian_radius(sigma)
+    if is_wide(radius):  # a wide kernel: the FFT's cost does not grow with it (blur_fft)
+        return gaussian_fft(img, sigma, radius)
+    return current(backend).gaussian(img, sigma, radius)
+
+
+def scipy_gaussian(img: np.ndarray, sigma: float, radius: int) -> np.ndarray:
+    """The numpy reference of :func:`_gaussian` for a kernel of ``radius`` (not wide): (C, H, W)
+    float32 -> new (C, H, W) float32, scipy's Gaussian.
 
     Large inputs are cut into row bands, one per thread. A band runs the vertical pass on its
     rows plus ``gaussian_radius(σ)`` rows of margin each side (the rows its output reads) and the
@@ -76,14 +88,8 @@ def _gaussian(planes: np.ndarray, sigma: float) -> np.ndarray:
     """
     from scipy import ndimage
 
-    img = np.asarray(planes, dtype=np.float32)
+    img = np.asarray(img, dtype=np.float32)
     h = img.shape[1]
-    radius = gaussian_radius(sigma)
-    if is_wide(radius):  # a wide kernel: the FFT's cost does not grow with it (blur_fft)
-        return gaussian_fft(img, sigma, radius)
-    lib = kernels.get()
-    if lib is not None:
-        return compiled.gaussian(lib, img, sigma, radius)
     k = parallel.parts(h, img.size, PARALLEL_GAUSSIAN)
     if k == 1 or (h < 4 * radius * k and not parallel.always()):  # margins: twice the work
         return ndimage.gaussian_filter(img, (0.0, sigma, sigma), mode="constant", truncate=TRUNCATE)
@@ -108,12 +114,14 @@ def _reblur(
     weight: np.ndarray | None,
     where: np.ndarray | None = None,
     spans: np.ndarray | None = None,
+    backend=None,
 ) -> Box:
     """Update ``cache.blurred`` (G * (img · weight), (C, H, W)) where img (C, H, W) changed since
     ``cache.source`` (only texels where the (H, W) bool ``where`` is set count); returns the
     updated rectangle (an empty one when nothing changed). ``spans``: (H, 2) per row the columns
     whose result is kept by the caller (``disk_spans``; the kernels compute only those, 0
     elsewhere)."""
+    backend = current(backend)
     box = changed_box(img, cache.source, where)
     if box is None:
         return slice(0, 0), slice(0, 0)
@@ -125,40 +133,37 @@ def _reblur(
         slice(o.start - w.start, o.stop - w.start) for o, w in zip(out_box, win, strict=True)
     )
     src = img[:, win[0], win[1]]
-    lib = kernels.get()
-    if lib is not None:  # img · weight folded in; only the rows kept are computed
-        mult = None if weight is None else weight[win]
-        rows = (inner[0].start, inner[0].stop)
-        if spans is not None:
-            spans = spans[win[0]] - win[1].start
-        part = compiled.gaussian(lib, src, sigma, radius, mult=mult, rows=rows, spans=spans)
-    else:
-        if weight is not None:
-            src = src * weight[win]
-        part = _gaussian(src, sigma)
+    mult = None if weight is None else weight[win]
+    if spans is not None:
+        spans = spans[win[0]] - win[1].start
+    # img · weight folded in; the kernels compute only the rows (and spans) kept
+    part = backend.gaussian(src, sigma, radius, mult=mult, rows=(inner[0].start, inner[0].stop),
+                            spans=spans)
     cache.blurred[:, out_box[0], out_box[1]] = part[:, inner[0], inner[1]]
     cache.source[:, box[0], box[1]] = img[:, box[0], box[1]]
     return out_box
 
 
 def gaussian_planes(
-    planes: np.ndarray, sigma: float, *, cache: BlurCache | None = None
+    planes: np.ndarray, sigma: float, *, cache: BlurCache | None = None, backend=None
 ) -> np.ndarray:
     """Plain Gaussian of (C, H, W) planes (zeros beyond the edges) -> new (C, H, W) float32; with
-    a cache, only the part that can have changed since the last call is recomputed."""
+    a cache, only the part that can have changed since the last call is recomputed. backend:
+    the ``core.backend`` that computes it (None: the CPU one chosen now)."""
+    backend = current(backend)
     img = np.asarray(planes, dtype=np.float32)
     key = ("plain", img.shape, float(sigma))
     if is_wide(gaussian_radius(sigma)):  # every texel depends on (nearly) all: no re-blur
         key = None
     if cache is None or key is None or cache.key != key:
-        out = _gaussian(img, sigma)
+        out = _gaussian(img, sigma, backend)
         if cache is not None and key is None:
             cache.key = cache.source = cache.blurred = cache.last_box = None
         elif cache is not None:
             cache.key, cache.source, cache.blurred, cache.last_box = key, img.copy(), out, None
             return out.copy()
         return out
-    cache.last_box = _reblur(img, cache, sigma, None)
+    cache.last_box = _reblur(img, cache, sigma, None, backend=backend)
     return cache.blurred.copy()
 
 
@@ -169,6 +174,7 @@ def disk_blur_planes(
     cache: BlurCache | None = None,
     out: np.ndarray | None = None,
     clip: bool = False,
+    backend=None,
 ) -> np.ndarray:
     """:func:`disk_blur` on channel-first data: (C, R, R) filled colour -> new (C, R, R) float32
     (or channel-last into ``out``, clamped to [0, 1] when ``clip``: ``fill.pull_push_planes``).
@@ -176,7 +182,9 @@ def disk_blur_planes(
     cache : with the BlurCache of the previous call, the normalized convolution is recomputed only
     around the texels inside the disk whose input changed, and the outward extension re-pulls
     only there; the result is bit for bit that of a call without the cache.
+    backend : the ``core.backend`` that computes it (None: the CPU one chosen now).
     """
+    backend = current(backend)
     img = np.asarray(planes, dtype=np.float32)
     if sigma <= 0.0:
         return deliver(img.copy(), out, clip)
@@ -188,34 +196,31 @@ def disk_blur_planes(
         key = None
     dirty: Box | None = None
     if cache is None or key is None or cache.key != key:
-        lib = kernels.get()
-        if lib is not None and not wide:  # the same products, folded into the kernel's passes
-            blurred = compiled.gaussian(lib, img, sigma, gaussian_radius(sigma), m, inv_den,
-                                        spans=disk_spans(r))
-        else:
+        if wide:
             blurred = _gaussian(img * m, sigma)
             blurred *= inv_den  # normalized convolution, zero outside the disk
+        else:  # the same products, folded into the kernels' passes
+            blurred = backend.gaussian(img, sigma, gaussian_radius(sigma), m, inv_den,
+                                       spans=disk_spans(r))
         if cache is not None and wide:
             cache.key = cache.source = cache.blurred = cache.last_box = None
             cache = None  # nothing kept: the extension from scratch too
         elif cache is not None:
             cache.key, cache.source, cache.blurred, cache.last_box = key, img.copy(), blurred, None
     else:
-        dirty = cache.last_box = _reblur(img, cache, sigma, m, inside, disk_spans(r))
+        dirty = cache.last_box = _reblur(img, cache, sigma, m, inside, disk_spans(r), backend)
         rows, cols = dirty
         cache.blurred[:, rows, cols] *= inv_den[rows, cols]
         blurred = cache.blurred
-    lib = kernels.get()
-    if cache is None and lib is not None and r > 2:
-        return _extend(lib, blurred, _extension(lib, r), out, clip)
-    return pull_push_planes(
-        blurred, m, cache=cache.extend if cache else None, dirty=dirty, out=out, clip=clip
-    )
+    if cache is None:
+        return backend.extend_disk(blurred, m, out, clip)
+    return pull_push_planes(blurred, m, cache=cache.extend, dirty=dirty, out=out, clip=clip,
+                            backend=backend)
 
 
 class _Extension(NamedTuple):
     """What the outward extension of an (R, R) disk blur depends on besides the colour: the
-    pull-push pyramid of the disk mask, the same for every call with that R (see _extension)."""
+    pull-push pyramid of the disk mask, the same for every call with that R (disk_extension)."""
 
     mask: np.ndarray  # (R, R) float32 disk mask: the level-0 weight
     spans: np.ndarray  # (R, 2) int64: per row the disk's columns (disk_spans)
@@ -225,7 +230,7 @@ class _Extension(NamedTuple):
 
 
 @lru_cache(maxsize=4)
-def _extension(lib, r: int) -> _Extension:
+def disk_extension(lib, r: int) -> _Extension:
     """The disk mask's pyramid (``fill.PullPushCache.pull`` on the kernels): each level's
     weight reduced from the clamped one below, its clamp factor min(w, 1) / w computed as
     ``ls_clamp`` does (float32), and the clamped weight w · factor. Cached, read-only."""
@@ -244,7 +249,7 @@ def _extension(lib, r: int) -> _Extension:
     return _Extension(m, disk_spans(r), factors, weights, full)
 
 
-def _extend(
+def extend_compiled(
     lib, blurred: np.ndarray, ext: _Extension, out: np.ndarray | None, clip: bool
 ) -> np.ndarray:
     """``fill.pull_push_planes(blurred, ext.mask, out=out, clip=clip)`` bit for bit, on the
@@ -280,7 +285,7 @@ def _extend(
     return deliver(blurred, None, clip)
 
 
-def disk_blur(rgb: np.ndarray, sigma: float) -> np.ndarray:
+def disk_blur(rgb: np.ndarray, sigma: float, *, backend=None) -> np.ndarray:
     """Blur a lit sphere inside its disk.
 
     rgb : (R, R, C) float -- filled lit sphere (straight colour).
@@ -290,7 +295,7 @@ def disk_blur(rgb: np.ndarray, sigma: float) -> np.ndarray:
     img = np.asarray(rgb, dtype=np.float32)
     if sigma <= 0.0:
         return img
-    return to_hwc(disk_blur_planes(np.moveaxis(img, 2, 0), sigma))
+    return to_hwc(disk_blur_planes(np.moveaxis(img, 2, 0), sigma, backend=backend))
 
 
 @lru_cache(maxsize=8)

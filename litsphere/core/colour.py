@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from litsphere.core import compiled, kernels
+from litsphere.core.current_backend import current
 
 
 def srgb_to_linear(values: np.ndarray) -> np.ndarray:
@@ -60,14 +60,9 @@ def linear_to_srgb8_fast(values: np.ndarray) -> np.ndarray:
     return _fast_table().take(q.astype(np.uint16))
 
 
-def linear_to_srgb8_rgba(rgb: np.ndarray) -> np.ndarray:
+def linear_to_srgb8_rgba(rgb: np.ndarray, *, backend=None) -> np.ndarray:
     """:func:`linear_to_srgb8_fast` of (..., 3) linear values as (..., 4) RGBA codes, alpha 255:
     what a texture upload wants, in one pass on the compiled kernel (0.2 ms for a 512² sphere
-    against 2.7 ms for the table and the RGBA assembly), the same codes."""
-    lib = kernels.get()
-    if lib is not None:
-        return compiled.srgb8_rgba(lib, rgb, _fast_table())
-    out = np.empty(np.shape(rgb)[:-1] + (4,), dtype=np.uint8)
-    out[..., :3] = linear_to_srgb8_fast(np.asarray(rgb)[..., :3])
-    out[..., 3] = 255
-    return out
+    against 2.7 ms for the table and the RGBA assembly), the same codes. backend: the
+    ``core.backend`` that computes it (None: the CPU one chosen now)."""
+    return current(backend).srgb8_rgba(rgb, _fast_table())

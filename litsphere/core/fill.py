@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from litsphere.core import compiled, kernels, parallel
+from litsphere.core import compiled, parallel
+from litsphere.core.current_backend import current
 
 
 def _axis(a: np.ndarray, axis: int, sl: slice) -> np.ndarray:
@@ -54,7 +55,7 @@ def _up(a: np.ndarray, axis: int, n: int) -> np.ndarray:
     return out
 
 
-def pull_push(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
+def pull_push(premultiplied: np.ndarray, weight: np.ndarray, *, backend=None) -> np.ndarray:
     """Fill holes.
 
     Parameters
@@ -69,7 +70,7 @@ def pull_push(premultiplied: np.ndarray, weight: np.ndarray) -> np.ndarray:
     fractional, and all zeros only if nothing at all is covered.
     """
     p0 = np.asarray(premultiplied, dtype=np.float32)
-    return to_hwc(pull_push_planes(np.moveaxis(p0, 2, 0), weight))
+    return to_hwc(pull_push_planes(np.moveaxis(p0, 2, 0), weight, backend=backend))
 
 
 def to_hwc(planes: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -97,12 +98,12 @@ class PullPushCache:
         last = self._taps
         if last is not None and last[1] == (fine, coarse) and np.array_equal(last[0], holes):
             return last[2]
-        taps = _tap_indices(*np.divmod(holes, fine[1]), coarse)
+        taps = tap_indices(*np.divmod(holes, fine[1]), coarse)
         self._taps = (holes, (fine, coarse), taps)
         return taps
 
     def pull(
-        self, p0: np.ndarray, w0: np.ndarray, dirty: tuple[slice, slice] | None
+        self, p0: np.ndarray, w0: np.ndarray, dirty: tuple[slice, slice] | None, backend
     ) -> list[np.ndarray]:
         """Levels 1 .. top (premultiplied colour + clamped weight) of (p0 (C, H, W), w0 (H, W));
         ``dirty``: the rows and columns that changed since the last call (None: everything)."""
@@ -110,42 +111,28 @@ class PullPushCache:
         c = p0.shape[0]
         ok = self.levels is not None and self.levels[0].shape == (c + 1, (h + 1) // 2, (w + 1) // 2)
         if dirty is None or not ok:
-            q = _first_reduction(p0, w0)
-            levels = []
-            lib = kernels.get()
-            while True:
-                if lib is not None and q.size < compiled.REDUCE_SPLIT:
-                    levels += compiled.pull_levels(lib, q)  # the small ones in one call
-                    break
-                _clamp(q)
-                levels.append(q)
-                if q.shape[1] == 1 and q.shape[2] == 1:
-                    break
-                q = _down2(q)
-            self.levels = levels
-            return levels
-        rows, cols = dirty
-        shape = (h, w)
-        lib = kernels.get()
-        for level, q in enumerate(self.levels):
-            if rows.stop <= rows.start or cols.stop <= cols.start:
-                break
-            if level == 1 and lib is not None:  # the coarser ones in one call, the same steps
-                compiled.pull_dirty(lib, self.levels, rows, cols)
-                break
-            # Cells whose taps (2i − 1 .. 2i + 2) touch the rectangle, computed on an even-aligned
-            # slab with one more cell on each side, so the kept ones see all four taps.
-            c0, c1, f0, f1 = _span(rows, shape[0])
-            d0, d1, g0, g1 = _span(cols, shape[1])
-            if level == 0:
-                slab = _first_reduction(p0[:, f0:f1, g0:g1], w0[f0:f1, g0:g1])
-            else:
-                slab = _down2(self.levels[level - 1][:, f0:f1, g0:g1])
-            region = slab[:, c0 - f0 // 2 : c1 - f0 // 2, d0 - g0 // 2 : d1 - g0 // 2].copy()
-            _clamp(region)
-            q[:, c0:c1, d0:d1] = region
-            rows, cols, shape = slice(c0, c1), slice(d0, d1), q.shape[1:]
+            self.levels = backend.pull_levels(backend.first_reduction(p0, w0))
+            return self.levels
+        backend.pull_dirty(self.levels, p0, w0, *dirty)
         return self.levels
+
+
+def pull_dirty_level(backend, levels, level, p0, w0, rows, cols, shape):
+    """Recompute the cells of ``levels[level]`` whose taps (2i − 1 .. 2i + 2) touch the fine
+    rows x cols that changed (of a level of ``shape``), on an even-aligned slab with one more
+    cell on each side, so the kept ones see all four taps. Returns the coarse rows, columns and
+    shape that changed, for the next level."""
+    c0, c1, f0, f1 = _span(rows, shape[0])
+    d0, d1, g0, g1 = _span(cols, shape[1])
+    if level == 0:
+        slab = backend.first_reduction(p0[:, f0:f1, g0:g1], w0[f0:f1, g0:g1])
+    else:
+        slab = backend.down2(levels[level - 1][:, f0:f1, g0:g1])
+    region = slab[:, c0 - f0 // 2 : c1 - f0 // 2, d0 - g0 // 2 : d1 - g0 // 2].copy()
+    backend.clamp(region)
+    q = levels[level]
+    q[:, c0:c1, d0:d1] = region
+    return slice(c0, c1), slice(d0, d1), q.shape[1:]
 
 
 #: Samples (channels × texels) of a push level, or of a pull step's input, from which it runs on
@@ -166,12 +153,8 @@ def _by_channels(a: np.ndarray, fn, out: np.ndarray) -> np.ndarray:
     return out
 
 
-def _clamp(q: np.ndarray) -> None:
+def clamp_numpy(q: np.ndarray) -> None:
     """Clamp the weight (last channel) at 1 and scale the colour with it, in place: x·min(w, 1)."""
-    lib = kernels.get()
-    if lib is not None and q[0].flags.c_contiguous:
-        compiled.clamp(lib, q)
-        return
     den = q[-1]
     factor = np.minimum(den, 1.0) / np.where(den > 0.0, den, 1.0)
 
@@ -194,11 +177,8 @@ def _half(shape: tuple[int, ...]) -> tuple[int, ...]:
     return (shape[0], *((n + 1) // 2 for n in shape[1:]))
 
 
-def _down2(q: np.ndarray) -> np.ndarray:
+def down2_numpy(q: np.ndarray) -> np.ndarray:
     """:func:`_reduce2`, by groups of channels on threads when big."""
-    lib = kernels.get()
-    if lib is not None:
-        return compiled.reduce2(lib, q)
     return _by_channels(q, _reduce2, np.empty(_half(q.shape), dtype=np.float32))
 
 
@@ -213,13 +193,10 @@ def _span(changed: slice, n: int) -> tuple[int, int, int, int]:
     return c0, c1, f0, f1
 
 
-def _first_reduction(p0: np.ndarray, w0: np.ndarray) -> np.ndarray:
+def first_reduction_numpy(p0: np.ndarray, w0: np.ndarray) -> np.ndarray:
     """(C, H, W), (H, W) -> (C + 1, ceil(H/2), ceil(W/2)): premultiplied colour and weight, reduced
     (the C + 1 channels by groups on threads when big)."""
     c = p0.shape[0]
-    lib = kernels.get()
-    if lib is not None:
-        return compiled.reduce2(lib, p0, extra=w0)  # one array, the threads share the planes
     out = np.empty(_half((c + 1, *w0.shape)), dtype=np.float32)
     k = parallel.parts(c + 1, (c + 1) * w0.size, PARALLEL_PULL)
 
@@ -242,6 +219,7 @@ def pull_push_planes(
     where: np.ndarray | None = None,
     out: np.ndarray | None = None,
     clip: bool = False,
+    backend=None,
 ) -> np.ndarray:
     """:func:`pull_push` on channel-first data: premultiplied (C, H, W), weight (H, W) ->
     filled (C, H, W) float32. Channel-first so that numpy's inner loops run along rows.
@@ -255,7 +233,9 @@ def pull_push_planes(
     where : (H, W) bool or None -- fill only the holes where it is set (the others keep the
     premultiplied input; the blur, which only reads the disk, passes the disk); when no hole is
     left the push is skipped. The filled texels are bit for bit those of a call without it.
+    backend : the ``core.backend`` that computes it (None: the CPU one chosen now).
     """
+    backend = current(backend)
     p0 = np.asarray(premultiplied, dtype=np.float32)
     w0 = np.clip(np.asarray(weight, dtype=np.float32), 0.0, 1.0)
     c = p0.shape[0]
@@ -264,67 +244,47 @@ def pull_push_planes(
     need = w0 < 1.0
     if where is not None:
         need &= where
-    lib = kernels.get()
-    if lib is not None and out is not None and need.any():
-        levels = (cache or PullPushCache()).pull(p0, w0, dirty)
-        return _push_compiled(lib, levels, p0, w0, where, out, clip)
-    holes = np.flatnonzero(need)
-    if len(holes) == 0:  # nothing to fill: no pull, and the cached pyramid is stale from now on
+    if not need.any():  # nothing to fill: no pull, and the cached pyramid is stale from now on
         if cache is not None:
             cache.levels = None
         return deliver(p0.copy(), out, clip)
     # Pull: a pyramid of (premultiplied colour, clamped weight); level 0 is the input itself.
-    levels = (cache or PullPushCache()).pull(p0, w0, dirty)
+    levels = (cache or PullPushCache()).pull(p0, w0, dirty, backend)
+    fused = backend.push_into(levels, p0, w0, where, out, clip)
+    if fused is not None:
+        return fused
+    holes = np.flatnonzero(need)
     # Push: x = p + (1 − w)·up(coarser x), from the top down to level 1, then level 0. Each
     # colour channel pushes alone, so groups of channels run on threads when the image is big.
     full = where is None and len(holes) > 0.5 * w0.size
     n_par = parallel.parts(c, c * (w0.size if full else len(holes)), PARALLEL_FILL)
     if full:
         target = None if n_par == 1 else np.empty_like(p0)
-    elif lib is not None:  # the kernel finds the taps and the weights itself
-        target = p0.copy()
     else:
         target = p0.copy()
-        fine, coarse = w0.shape, levels[0].shape[1:]
-        if cache is not None:
-            taps = cache.taps_for(holes, fine, coarse)
-        else:
-            taps = _tap_indices(*np.divmod(holes, fine[1]), coarse)
-        keep = 1.0 - w0.ravel().take(holes)
-    top = levels[-1]
+        taps = backend.hole_taps(cache, holes, w0.shape, levels[0].shape[1:], w0)
     # The coarse levels push all channels together (small: one thread); the big ones by groups.
     small = [
         q
         for q in levels[:-1]
         if n_par == 1 or (q[:c].size < PARALLEL_FILL and not parallel.always())
     ]
-    if lib is not None:  # the top and the small levels (a suffix of them) in one call
-        x_top = compiled.push_levels(lib, levels[len(levels) - 1 - len(small):])
-    else:
-        x_top = top[:c] / np.where(top[c] > 0.0, top[c], 1.0)
-        for q in reversed(small):
-            x_top = _push_level(lib, x_top, q[:c], q[c], q.shape[1:])
+    x_top = backend.push_levels(levels[len(levels) - 1 - len(small):])  # the top and the small
     big = levels[: len(levels) - 1 - len(small)]
 
     def push(lo: int, hi: int) -> np.ndarray | None:
         x = x_top[lo:hi]
         for q in reversed(big):
-            x = _push_level(lib, x, q[lo:hi], q[c], q.shape[1:])
+            x = backend.push_level(x, q[lo:hi], q[c], q.shape[1:])
         # Level 0: texels of weight 1 are the input, bit for bit; only the others need the coarse
         # level.
         if full:
-            x = _push_level(lib, x, p0[lo:hi], w0, w0.shape)
+            x = backend.push_level(x, p0[lo:hi], w0, w0.shape)
             if target is None:
                 return x
             target[lo:hi] = x
             return None
-        if lib is not None:
-            compiled.push_holes(lib, x, holes, w0, target[lo:hi])
-            return None
-        up = _up_at(x, taps)
-        for k in range(lo, hi):
-            plane = target[k].reshape(-1)
-            plane[holes] = plane.take(holes) + keep * up[k - lo]
+        backend.push_holes(x, holes, w0, target[lo:hi], taps)
         return None
 
     done = parallel.run_all(
@@ -343,7 +303,7 @@ def deliver(planes: np.ndarray, out: np.ndarray | None, clip: bool) -> np.ndarra
     return planes
 
 
-def _push_compiled(
+def push_compiled(
     lib, levels: list[np.ndarray], p0: np.ndarray, w0: np.ndarray, where: np.ndarray | None,
     out: np.ndarray, clip: bool,
 ) -> np.ndarray:
@@ -356,16 +316,13 @@ def _push_compiled(
         m -= 1
     x = compiled.push_levels(lib, levels[m:])
     for q in reversed(levels[:m]):
-        x = _push_level(lib, x, q[:c], q[c], q.shape[1:])
+        x = compiled.up2_blend(lib, x, q[:c], q[c], tuple(q.shape[1:]))
     compiled.push_final(lib, x, p0, w0, where, out, clip)
     return out
 
 
-def _push_level(lib, x: np.ndarray, p: np.ndarray, w: np.ndarray, shape: tuple) -> np.ndarray:
-    """One push step, p + (1 − w)·up(x): x (C, h', w') coarse, p (C, h, w), w (h, w); on the
-    compiled kernel when ``lib`` is not None (the same bits)."""
-    if lib is not None:
-        return compiled.up2_blend(lib, x, p, w, tuple(shape))
+def push_level_numpy(x: np.ndarray, p: np.ndarray, w: np.ndarray, shape: tuple) -> np.ndarray:
+    """One push step, p + (1 − w)·up(x): x (C, h', w') coarse, p (C, h, w), w (h, w)."""
     return _blend(p, w, _up2(x, tuple(shape)))
 
 
@@ -383,9 +340,9 @@ def _blend(p: np.ndarray, w: np.ndarray, up: np.ndarray) -> np.ndarray:
     return up
 
 
-def _up_at(x: np.ndarray, idx: tuple) -> np.ndarray:
+def up_at(x: np.ndarray, idx: tuple) -> np.ndarray:
     """The bilinear expansion of coarse x (C, h, w) (as :func:`_up` on both axes) at N fine
-    texels only: (C, N) float32. ``idx``: their four tap index arrays from :func:`_tap_indices`."""
+    texels only: (C, N) float32. ``idx``: their four tap index arrays from :func:`tap_indices`."""
     q1, q3 = np.float32(0.25), np.float32(0.75)
     out = np.empty((x.shape[0], len(idx[0])), dtype=np.float32)
     for c in range(x.shape[0]):
@@ -401,7 +358,7 @@ def _up_at(x: np.ndarray, idx: tuple) -> np.ndarray:
     return out
 
 
-def _tap_indices(j: np.ndarray, i: np.ndarray, coarse: tuple[int, int]) -> tuple[np.ndarray, ...]:
+def tap_indices(j: np.ndarray, i: np.ndarray, coarse: tuple[int, int]) -> tuple[np.ndarray, ...]:
     """Flat indices into the coarse level of the four taps of fine texels (j, i)."""
     h, w = coarse
 

@@ -27,6 +27,7 @@ from litsphere.core.bake import (
     with_seams,
 )
 from litsphere.core.blur import BlurCache
+from litsphere.core.current_backend import current
 from litsphere.core.fill import PullPushCache
 from litsphere.core.images import SourceImage
 from litsphere.core.model import Sphere
@@ -101,15 +102,17 @@ class IncrementalBaker:
     drag), the composite is updated only inside that triangle's old and new bounds, from cached
     composites of the layers below and above it. When nothing changed at all, the previous
     BakeResult itself is returned (treat its arrays as read-only). ``images`` maps image names to
-    SourceImage; assign ``.images`` to change them.
+    SourceImage; assign ``.images`` to change them. ``backend``: the CPU ``core.backend`` every
+    call bakes on (None: the one chosen at each call, so kernels that arrive later are used).
 
     The blur is redone only around the texels whose filled colour changed (``blur.BlurCache``),
     and every result equals ``bake.bake_sphere`` bit for bit. Each call returns new arrays: a
     result handed to another thread is never written to by a later call.
     """
 
-    def __init__(self, images: Mapping[str, SourceImage], *, reblur: bool = True):
+    def __init__(self, images: Mapping[str, SourceImage], *, reblur: bool = True, backend=None):
         self.images = images
+        self.backend = backend
         #: False: re-blur the whole image every call (what the bench compares the re-blur with).
         self.reblur = reblur
         self._layers: dict[LayerKey, Layer | None] = {}
@@ -133,6 +136,7 @@ class IncrementalBaker:
 
     def bake(self, sphere: Sphere, settings: BakeSettings | None = None) -> BakeResult:
         st = settings or BakeSettings.for_sphere(sphere)
+        backend = current(self.backend)
         limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
         r = st.resolution
         problems: dict[bytes, str | None] = {}
@@ -166,7 +170,7 @@ class IncrementalBaker:
             if key not in self._layers:
                 todo.setdefault(key, LayerInput(tri.normals, planar, image))
         if todo:
-            made = bake_layers(list(todo.values()), st)
+            made = bake_layers(list(todo.values()), st, backend=backend)
             self._layers.update(zip(todo, made, strict=True))
         layers = [self._layers[k] for k in keys]
         self._layers = {k: self._layers[k] for k in keys}
@@ -178,7 +182,7 @@ class IncrementalBaker:
             return self._result.result  # nothing changed since the last call: the same result
         previous = self._result.inputs.settings if self._result is not None else None
         k = st.supersample
-        total, dirty = self._composite(r * k, keys, layers)
+        total, dirty = self._composite(r * k, keys, layers, backend)
         if k > 1:
             total, dirty = self._texels(total, k, dirty)
         if previous != st:
@@ -199,6 +203,7 @@ class IncrementalBaker:
             cache=self._fill_cache,
             dirty=dirty,
             blur_cache=self._blur_cache if reblur else None,
+            backend=backend,
         )
         self.last_reblurred = self._blur_cache.last_box if st.blur > 0.0 and reblur else None
         result = BakeResult(with_seams(sphere, rgb, skipped), coverage, msgs, skipped)
@@ -222,7 +227,7 @@ class IncrementalBaker:
         return avg, (t_rows, t_cols)
 
     def _composite(
-        self, n: int, keys: list[LayerKey], layers: list[Layer | None]
+        self, n: int, keys: list[LayerKey], layers: list[Layer | None], backend
     ) -> tuple[np.ndarray, Rect | None]:
         """(4, n, n) premultiplied composite on the sub-sample grid (n = R k), updated in place
         when one layer changed, and the rows and columns that changed (None: possibly all)."""
@@ -236,7 +241,7 @@ class IncrementalBaker:
                 return last.total, NOTHING
         dirty = None
         if changed is None:
-            total = composite_grid(layers, n)
+            total = composite_grid(layers, n, backend=backend)
             self._split = None
         else:
             i = changed
@@ -244,7 +249,8 @@ class IncrementalBaker:
             split = self._split
             if split is None or split.index != i or split.others != others:
                 split = self._split = Split(
-                    i, others, composite_grid(layers[:i], n), composite_grid(layers[i + 1 :], n)
+                    i, others, composite_grid(layers[:i], n, backend=backend),
+                    composite_grid(layers[i + 1 :], n, backend=backend),
                 )
             total = last.total
             rects = [lay.slices for lay in (last.layers[i], layers[i]) if lay is not None]
@@ -264,7 +270,7 @@ class IncrementalBaker:
                     ]
                     pairs.append((sub, lay.rgba.transpose(2, 0, 1)))
                 pairs.append((region, split.above[:, rows, cols]))
-                over_all(pairs)
+                over_all(pairs, backend=backend)
                 dirty = (rows, cols)
             else:
                 dirty = NOTHING

@@ -16,7 +16,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from litsphere.core import compiled, kernels, parallel
+from litsphere.core import compiled, parallel
+from litsphere.core.current_backend import current
 from litsphere.core.images import SourceImage
 from litsphere.core.raster_sample import Sampler, map_and_sample
 from litsphere.core.raster_setup import Prepared
@@ -206,6 +207,7 @@ def rasterize_many(
     supersample: int = 1,
     filter: str = "bilinear",
     sampler: Sampler | None = None,
+    backend=None,
 ) -> list[Layer | None]:
     """Layers of several triangles of ``prep`` at once: items are (index, image) pairs.
 
@@ -216,13 +218,23 @@ def rasterize_many(
 
     sampler : None samples the source with ``filter``; else it is called instead (numpy path
         only), e.g. the bench's footprint filter (``bench.footprint``).
+    backend : the ``core.backend`` that computes it (None: the CPU one chosen now).
     """
+    return current(backend).rasterize(prep, items, resolution, supersample, filter, sampler)
+
+
+def rasterize_numpy(
+    prep: Prepared,
+    items: Sequence[tuple[int, SourceImage]],
+    resolution: int,
+    supersample: int = 1,
+    filter: str = "bilinear",
+    sampler: Sampler | None = None,
+) -> list[Layer | None]:
+    """The numpy reference of :func:`rasterize_many`."""
     r, k = int(resolution), int(supersample)
     ax, _, _, _ = _axes(r, k)
     boxes, work = _boxes(prep, items, r, k)
-    lib = kernels.get()
-    if lib is not None and sampler is None:
-        return _rasterize_compiled(lib, prep, items, boxes, work, r, k, filter)
     # The inside tests: big boxes are cut into row bands; the pieces are shared out in order.
     n_par = parallel.parts(len(work) * 2, sum(t.samples for t in work), PARALLEL_INSIDE)
     if n_par > 1:
@@ -316,18 +328,18 @@ def _cut_layers(
     return out
 
 
-def _rasterize_compiled(
+def rasterize_compiled(
     lib,
     prep: Prepared,
     items: Sequence,
-    boxes: list[Box | None],
-    work: list[BoxRows],
-    r: int,
-    k: int,
+    resolution: int,
+    supersample: int,
     filter: str,
 ) -> list[Layer | None]:
     """rasterize_many on the compiled kernel (``kernel.c: ls_raster``): the same layers, bit for
-    bit. work: all rows of the box of each item that has one."""
+    bit."""
+    r, k = int(resolution), int(supersample)
+    boxes, work = _boxes(prep, items, r, k)
     sizes = np.array([0 if b is None else b.height * b.width for b in boxes], dtype=np.intp)
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
     if not work:
