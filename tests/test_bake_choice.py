@@ -1,6 +1,7 @@
-"""CPU or GPU bake (render.bake_choice), driven by faked trial timings: the faster one is chosen,
-remembered per GL renderer and CPU path, re-measured when the cache is unreadable, and used by
-the editor's Baking and by `litsphere bake`; the editor warms the kernels without waiting."""
+"""The one bake policy (core.bake_policy), driven by faked trial timings: the faster backend is
+chosen, remembered per GL renderer and CPU path, re-measured when the cache is unreadable (or
+hostile: a FIFO, a link to /dev/zero, deep nesting, huge), and used by the editor's Baking, by
+`litsphere bake` and by Project.bake; the editor warms the kernels without waiting."""
 
 from __future__ import annotations
 
@@ -13,13 +14,14 @@ import pytest
 from editor_helpers import DEMO
 
 from litsphere.cli import bake as cli_bake
-from litsphere.core import kernels, synthetic
+from litsphere.core import backend as backends
+from litsphere.core import bake_policy, kernels, synthetic
+from litsphere.core import bake_policy as bake_choice
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.project import Project
 from litsphere.editor.baking import Baking
 from litsphere.editor.imagecache import ImageCache
 from litsphere.editor.state import EditorState
-from litsphere.render import bake_choice
 
 
 @pytest.fixture
@@ -39,29 +41,69 @@ class Trial:
         return self.timings
 
 
+class FakeBackend:
+    """A GPU backend that bakes on its CPU backend, recording the contexts it baked on."""
+
+    name = "GPU"
+
+    def __init__(self, ctx, cpu, calls):
+        self.ctx, self.cpu, self.calls = ctx, cpu, calls
+
+    def composite(self, items, settings, sampler=None):
+        self.calls.append(self.ctx)
+        return self.cpu.composite(items, settings, sampler)
+
+
+class FakeGpu:
+    """A bake_policy.Gpu without GL: renderer 'renderer of <ctx>', a fixed trial."""
+
+    def __init__(self, trial=None, ctx="a ctx"):
+        self.trial_fn, self.ctx, self.calls, self.contexts = trial, ctx, [], 0
+
+    def context(self):
+        self.contexts += 1
+        return self.ctx
+
+    def renderer(self, ctx):
+        return f"renderer of {ctx}"
+
+    def trial(self, ctx, cpu):
+        return self.trial_fn()
+
+    def backend(self, ctx, cpu):
+        return FakeBackend(ctx, cpu, self.calls)
+
+
+def choose(renderer: str, trial):
+    """The policy with a GPU whose renderer is ``renderer`` and whose trial is ``trial``."""
+    gpu = FakeGpu(trial)
+    gpu.renderer = lambda ctx: renderer
+    return bake_policy.choose(gpu=gpu, ctx="ctx")
+
+
 def test_the_faster_bake_is_chosen_and_remembered_per_renderer(cache):
     fast_gpu = Trial(cpu=30.0, gpu=5.0)
-    choice = bake_choice.choose("NVIDIA RTX", fast_gpu)
+    choice = choose("NVIDIA RTX", fast_gpu)
     assert choice.use_gpu and choice.measured and choice.label == "GPU"
-    again = bake_choice.choose("NVIDIA RTX", fast_gpu)  # read back, not measured again
+    again = choose("NVIDIA RTX", fast_gpu)  # read back, not measured again
     assert fast_gpu.calls == 1 and again.use_gpu and not again.measured
     assert (again.cpu_ms, again.gpu_ms) == (30.0, 5.0)
     slow_gpu = Trial(cpu=10.0, gpu=35.0)
-    llvmpipe = bake_choice.choose("llvmpipe (LLVM 15.0.6, 256 bits)", slow_gpu)
-    assert not llvmpipe.use_gpu and llvmpipe.label == kernels.label() and slow_gpu.calls == 1
+    llvmpipe = choose("llvmpipe (LLVM 15.0.6, 256 bits)", slow_gpu)
+    assert not llvmpipe.use_gpu and llvmpipe.label == backends.cpu().name and slow_gpu.calls == 1
     assert bake_choice.any_gpu_wins()
     saved = json.loads((cache / bake_choice.FILE).read_text())
     assert len(saved) == 2
 
 
 def test_a_tie_keeps_the_cpu(cache):
-    assert not bake_choice.choose("tie", Trial(cpu=10.0, gpu=9.5)).use_gpu
-    assert bake_choice.choose("gpu by far", Trial(cpu=10.0, gpu=8.0)).use_gpu
+    assert not choose("tie", Trial(cpu=10.0, gpu=9.5)).use_gpu
+    assert choose("gpu by far", Trial(cpu=10.0, gpu=8.0)).use_gpu
 
 
 def test_the_cpu_path_is_part_of_the_key(cache):
     with kernels.using("numpy"):
-        bake_choice.choose("GPU X", Trial(cpu=40.0, gpu=10.0))
+        choose("GPU X", Trial(cpu=40.0, gpu=10.0))
         assert bake_choice.remembered("GPU X", "numpy").use_gpu
     assert bake_choice.remembered("GPU X", "kernels") is None
 
@@ -72,7 +114,7 @@ def test_an_unreadable_cache_is_measured_again(cache, content):
     (cache / bake_choice.FILE).write_bytes(content)
     trial = Trial(cpu=10.0, gpu=3.0)
     with kernels.using("numpy"):
-        assert bake_choice.choose("GPU X", trial).use_gpu
+        assert choose("GPU X", trial).use_gpu
         assert trial.calls == 1
         assert bake_choice.remembered("GPU X").use_gpu  # and written over
 
@@ -81,39 +123,31 @@ def test_an_unwritable_cache_still_chooses(cache):
     cache.parent.mkdir(parents=True, exist_ok=True)
     cache.write_text("a file where the cache folder should be")
     trial = Trial(cpu=10.0, gpu=3.0)
-    assert bake_choice.choose("GPU X", trial).use_gpu
-    assert bake_choice.choose("GPU X", trial).use_gpu and trial.calls == 2  # not remembered
+    assert choose("GPU X", trial).use_gpu
+    assert choose("GPU X", trial).use_gpu and trial.calls == 2  # not remembered
 
 
-def test_the_editor_uses_the_chosen_bake_and_says_so(cache, monkeypatch):
-    from litsphere.render import gpu_bake as gpu_module
-
-    calls = []
-
-    def fake_gpu_bake(sphere, images, settings=None, *, ctx=None):
-        calls.append(ctx)
-        return bake_sphere(sphere, images, settings)
-
-    monkeypatch.setattr(gpu_module, "gpu_bake", fake_gpu_bake)
-    monkeypatch.setattr(bake_choice, "renderer_of", lambda ctx: f"renderer of {ctx}")
+def test_the_editor_uses_the_chosen_bake_and_says_so(cache):
     with kernels.using("numpy"):
         baking = Baking(warm=False)
         assert baking.path == "numpy"
-        baking.choose_bake("the ctx", trial=Trial(cpu=30.0, gpu=5.0))
+        gpu = FakeGpu()
+        baking.choose_bake("the ctx", trial=Trial(cpu=30.0, gpu=5.0), gpu=gpu)
         assert baking.path == "GPU" and baking.choice.use_gpu
+        assert baking.choice.backend.ctx == "the ctx" and baking.choice.backend.cpu is backends.NUMPY
         project = Project.load(DEMO / "demo.litsphere.json")
         for sphere in project.spheres.values():
             sphere.resolution = 64
         state = EditorState(project)
         images = ImageCache().get(project, lambda msg: pytest.fail(msg))
         changed = baking.update(state, images)
-        assert sorted(changed) == sorted(project.spheres) and len(calls) == len(changed)
-        assert set(calls) == {"the ctx"}
+        assert sorted(changed) == sorted(project.spheres) and len(gpu.calls) == len(changed)
+        assert set(gpu.calls) == {"the ctx"} and gpu.contexts == 0  # the editor's own context
         for name, sphere in project.spheres.items():
             want = bake_sphere(sphere, images, BakeSettings.for_sphere(sphere, supersample=1))
             assert np.array_equal(baking.rgb(name), want.rgb)
         other = Baking(warm=False)
-        other.choose_bake("ctx", trial=Trial(cpu=5.0, gpu=30.0))
+        other.choose_bake("ctx", trial=Trial(cpu=5.0, gpu=30.0), gpu=FakeGpu())
         assert other.path == "numpy" and other.gpu_bake is None
 
 
@@ -162,23 +196,73 @@ def test_the_cli_opens_no_gl_context_for_a_small_bake_on_a_cpu_machine(cache, mo
 
     monkeypatch.setattr(context, "create_headless_context", no_gl)
     with kernels.using("numpy"):
-        bake, label = cli_bake.choose_bake(cli_bake.predicted_numpy_ms([(512, 1, 0.0)]))
-    assert label == "numpy" and bake is bake_sphere
+        bake, label = cli_bake.choose_bake(bake_policy.predicted_numpy_ms([(512, 1, 0.0)]))
+    assert label == "numpy" and bake.func is bake_sphere
+    assert bake.keywords["backend"] is backends.NUMPY
 
 
 def test_the_cli_bakes_on_the_gpu_when_a_trial_chose_it(cache, monkeypatch):
-    import litsphere.render.context as context
+    from litsphere.render import gpu_bake
 
-    monkeypatch.setattr(context, "create_headless_context", lambda: "ctx")
-    monkeypatch.setattr(bake_choice, "renderer_of", lambda ctx: "GPU X")
+    monkeypatch.setattr(gpu_bake, "GPU", FakeGpu(ctx="cli ctx"))
     with kernels.using("numpy"):
-        bake_choice.choose("GPU X", Trial(cpu=40.0, gpu=4.0))
-        _, label = cli_bake.choose_bake(10.0)
-    assert label == "GPU"
+        choose("renderer of cli ctx", Trial(cpu=40.0, gpu=4.0))
+        bake, label = cli_bake.choose_bake(10.0)
+    assert label == "GPU" and bake.keywords["backend"].ctx == "cli ctx"
 
 
-def test_the_cli_predicts_what_pays():
-    small = cli_bake.predicted_numpy_ms([(512, 1, 0.0)])
-    assert small < cli_bake.BUILD_PAYS_MS
-    big = cli_bake.predicted_numpy_ms([(4096, 1, 2.0), (2048, 2, 0.0)])
-    assert big > cli_bake.TRIAL_PAYS_MS
+def test_the_policy_predicts_what_pays():
+    small = bake_policy.predicted_numpy_ms([(512, 1, 0.0)])
+    assert small < bake_policy.BUILD_PAYS_MS
+    big = bake_policy.predicted_numpy_ms([(4096, 1, 2.0), (2048, 2, 0.0)])
+    assert big > bake_policy.TRIAL_PAYS_MS
+
+
+def test_without_a_gpu_the_policy_gives_the_cpu_backend_and_no_trial(cache):
+    with kernels.using("numpy"):
+        choice = bake_policy.choose(10**9)  # however long: no GPU offered, none tried
+        assert choice.backend is backends.NUMPY and choice.label == "numpy"
+        assert not (cache / bake_policy.FILE).exists()
+    if kernels.get() is not None:
+        assert isinstance(bake_policy.choose().backend, backends.Compiled)
+
+
+def test_a_long_bake_tries_the_gpu_a_short_one_does_not(cache):
+    gpu = FakeGpu(Trial(cpu=10.0, gpu=1.0))
+    with kernels.using("numpy"):
+        assert not bake_policy.choose(bake_policy.TRIAL_PAYS_MS / 2, gpu=gpu).use_gpu
+        assert gpu.contexts == 0
+        assert bake_policy.choose(bake_policy.TRIAL_PAYS_MS * 2, gpu=gpu).use_gpu
+        assert gpu.contexts == 1
+        assert bake_policy.choose(1.0, gpu=gpu).use_gpu  # remembered: a context, no trial
+        assert gpu.contexts == 2 and gpu.trial_fn.calls == 1
+
+
+def test_a_gpu_that_fails_leaves_the_cpu(cache):
+    class Broken(FakeGpu):
+        def context(self):
+            raise RuntimeError("no EGL")
+
+    with kernels.using("numpy"):
+        choice = bake_policy.choose(10**9, gpu=Broken())
+    assert not choice.use_gpu and choice.backend is backends.NUMPY
+
+
+def test_project_bake_goes_through_the_policy(cache, monkeypatch):
+    project = Project.load(DEMO / "demo.litsphere.json")
+    name = next(iter(project.spheres))
+    project.spheres[name].resolution = 32
+    seen = []
+    real = bake_policy.choose
+
+    def spy(*args, **kw):
+        choice = real(*args, **kw)
+        seen.append(choice.backend)
+        return choice
+
+    monkeypatch.setattr(bake_policy, "choose", spy)
+    with kernels.using("numpy"):
+        rgb = project.bake(name)
+    assert seen == [backends.NUMPY]
+    assert np.array_equal(rgb, project.bake(name, backend=backends.NUMPY))
+    assert len(seen) == 1  # a backend given: no choice made

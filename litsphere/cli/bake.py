@@ -10,6 +10,7 @@ note (MatCap tools expect 256, 512, 1024...).
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import warnings
 from pathlib import Path
@@ -21,7 +22,6 @@ from litsphere.core.filenames import output_paths, safe_stem
 from litsphere.core.images import save_png
 from litsphere.errors import DegenerateWarning, InputError, shown
 from litsphere.progress import Steps
-from litsphere.render import context
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -69,48 +69,23 @@ def _stem(project: Path) -> str:
     return project.stem
 
 
-#: What the numpy bake costs per texel (ms, this 2-core machine, quiet): the raster, composite
-#: and fill per sub-sample, the blur per texel. Only used to decide what pays.
-NUMPY_MS_PER_SAMPLE = 1.2e-4
-NUMPY_BLUR_MS_PER_TEXEL = 0.8e-4
-#: Predicted numpy time from which building the kernels (0.3-3 s, once per machine) pays off in
-#: this very run; from which a GL context and the CPU/GPU trial (about 0.5 s) do.
-BUILD_PAYS_MS = 3000.0
-TRIAL_PAYS_MS = 5000.0
-
-
-def predicted_numpy_ms(jobs: list[tuple[int, int, float]]) -> float:
-    """jobs: (resolution, supersample, blur) per sphere -> predicted numpy bake time, ms."""
-    return sum(
-        r * r * (k * k * NUMPY_MS_PER_SAMPLE + (NUMPY_BLUR_MS_PER_TEXEL if blur > 0 else 0.0))
-        for r, k, blur in jobs
-    )
-
-
 def choose_bake(predicted_ms: float):
-    """(bake function (sphere, images, settings) -> BakeResult, label): the GPU bake when a
-    remembered (or, for a long bake, a new) trial chose it, else the CPU bake on the compiled
-    kernels when they are built (or building pays), else numpy. A one-shot bake of a small
-    project pays for none of this: it loads a built library (about 1 ms) and reads one file."""
-    from litsphere.core import kernels  # lazy: +4 ms to every command
+    """(bake function (sphere, images, settings) -> BakeResult, label) on the backend that
+    ``core.bake_policy.choose`` gives, the GPU offered (``render.gpu_bake.GPU``): a one-shot
+    bake of a small project loads a built library (about 1 ms), reads one file and opens no GL
+    context."""
+    from litsphere.core import bake_policy  # lazy: scipy, +200 ms to every command
     from litsphere.core.bake import bake_sphere  # lazy: scipy, +200 ms to every command
-    from litsphere.render import bake_choice  # lazy: scipy, +200 ms to every command
 
-    if kernels.get() is None and predicted_ms > BUILD_PAYS_MS:
-        kernels.ensure()
-    if bake_choice.any_gpu_wins() or predicted_ms > TRIAL_PAYS_MS:
-        try:
-            from litsphere.render.gpu_bake import gpu_bake  # lazy: scipy, +200 ms to every command
+    choice = bake_policy.choose(predicted_ms, gpu=_gpu)
+    return functools.partial(bake_sphere, backend=choice.backend), choice.label
 
-            ctx = context.create_headless_context()
-            choice = bake_choice.choose(
-                bake_choice.renderer_of(ctx), lambda: bake_choice.run_trial(ctx)
-            )
-        except Exception:  # noqa: BLE001 - no GL here: the CPU bakes
-            choice = None
-        if choice is not None and choice.use_gpu:
-            return (lambda sphere, images, st: gpu_bake(sphere, images, st, ctx=ctx)), "GPU"
-    return bake_sphere, kernels.label()
+
+def _gpu():
+    """The GPU for the policy, imported only when it wants a GL context."""
+    from litsphere.render.gpu_bake import GPU  # lazy: scipy and the GL glue, +200 ms
+
+    return GPU
 
 
 def _targets(
@@ -151,7 +126,7 @@ def _say_renamed(project_path: Path, name: str, target: Path, chosen: bool) -> N
 
 
 def run(args: argparse.Namespace) -> int:
-    from litsphere.core import blender  # lazy: +1.5 ms to every command
+    from litsphere.core import bake_policy, blender  # lazy: bake_policy: scipy, +200 ms
     from litsphere.core.bake import MAX_SUBSAMPLE_GRID, BakeSettings  # lazy: scipy: +200 ms
     from litsphere.core.project import Project  # lazy: scipy, +200 ms to every command
 
@@ -190,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
         (args.resolution or project.spheres[n].resolution, args.supersample, project.spheres[n].blur)
         for n in names
     ]  # (the blur only says whether there is one)
-    bake, path = choose_bake(predicted_numpy_ms(jobs))
+    bake, path = choose_bake(bake_policy.predicted_numpy_ms(jobs))
     for n in names:
         sphere = project.spheres[n]
         label = shown(n)  # a newline or escape in a name: one line

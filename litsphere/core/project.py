@@ -19,8 +19,9 @@ from typing import Any
 
 import numpy as np
 
+from litsphere.core import bake_policy
 from litsphere.core.atomic import WriteError, atomic_write_bytes
-from litsphere.core.bake import bake_sphere
+from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.images import SourceImage, load_image
 from litsphere.core.model import ImageRef, MeshRef, PlanarTriangle, Sphere, SphericalTriangle
 from litsphere.core.project_read import (
@@ -251,21 +252,27 @@ class Project:
             raise InputError(f"no sphere named {name!r} (the project has: {have})", self.path)
         return self.spheres[name]
 
-    def bake_result(self, name: str, settings=None):
+    def bake_result(self, name: str, settings=None, *, backend=None):
         """Bake sphere ``name`` -> BakeResult (rgb, coverage, warnings, skipped). A bake the
         machine cannot hold (``limits.check_bake_memory``) is an InputError naming the project
-        file and the sphere."""
+        file and the sphere. backend: a ``core.backend`` (or the GPU's); None: the one
+        ``core.bake_policy.choose`` gives (the CPU's: the core offers no GPU)."""
         sphere = self.sphere(name)
         used = {p.image for p in sphere.planar}
         images = self.source_images(used)
         try:
-            return bake_sphere(sphere, images, settings)
+            if backend is None:
+                st = settings if isinstance(settings, BakeSettings) else BakeSettings.for_sphere(sphere)
+                backend = bake_policy.choose(bake_policy.predicted_numpy_ms(
+                    [(st.resolution, st.supersample, st.blur)])).backend
+            return bake_sphere(sphere, images, settings, backend=backend)
         except InputError as exc:
             raise exc.about(self.path, f"sphere {name!r}") from None
 
-    def bake(self, name: str, settings=None) -> np.ndarray:
-        """Bake sphere ``name`` -> (R, R, 3) float32 linear RGB in [0, 1]."""
-        return self.bake_result(name, settings).rgb
+    def bake(self, name: str, settings=None, *, backend=None) -> np.ndarray:
+        """Bake sphere ``name`` -> (R, R, 3) float32 linear RGB in [0, 1] (backend: as
+        :meth:`bake_result`)."""
+        return self.bake_result(name, settings, backend=backend).rgb
 
 
 def dumps(data: Any, indent: int = 2) -> str:

@@ -10,10 +10,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from litsphere.core import kernels
-from litsphere.core.bake import BakeSettings
+from litsphere.core import bake_policy, kernels
+from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.incremental import IncrementalBaker
-from litsphere.render import bake_choice
 from litsphere.render import gpu_bake as gpu_module  # looked up per call (tests replace it)
 
 
@@ -101,7 +100,7 @@ class Baking:
         # subprocess: no frame waits on it); bakes use them from the frame they are ready in.
         self._path = kernels.label()
         self.last_path = self._path  #: what baked the last result taken in (the status bar)
-        #: The CPU-or-GPU decision (render.bake_choice), made once the CPU path is settled.
+        #: The CPU-or-GPU decision (core.bake_policy), made once the CPU path is settled.
         self.choice = None
         #: With the GPU chosen: fn(sphere, images, settings) -> BakeResult, run synchronously.
         self.gpu_bake = None
@@ -268,19 +267,20 @@ class Baking:
         """What bakes now: 'GPU', 'kernels' (compiled) or 'numpy' (shown in the status bar)."""
         return "GPU" if self.gpu_bake is not None else kernels.label()
 
-    def choose_bake(self, ctx, trial=None) -> None:
+    def choose_bake(self, ctx, trial=None, gpu=None) -> None:
         """Once the CPU path is settled (the kernels loaded, or not to be had): take the GPU bake
-        if it measured faster here (``render.bake_choice``: remembered per GL renderer, else a
-        short trial on ``ctx`` on this thread, about 0.1 s once). trial: () -> (cpu ms, gpu ms),
-        for tests."""
+        if it measured faster here (``core.bake_policy.choose``: remembered per GL renderer,
+        else a short trial on ``ctx`` on this thread, about 0.1 s once). trial: () -> (cpu ms,
+        gpu ms), gpu: a ``bake_policy.Gpu`` in place of ``render.gpu_bake.GPU`` (tests)."""
         if self.choice is not None or not kernels.settled():
             return
-        run = trial or (lambda: bake_choice.run_trial(ctx))
-        self.choice = bake_choice.choose(bake_choice.renderer_of(ctx), run)
+        self.choice = bake_policy.choose(gpu=gpu or gpu_module.GPU, ctx=ctx, trial=trial)
         if trial is None and self.choice.measured:
             ctx.screen.use()  # the trial bound its own framebuffers
         if self.choice.use_gpu:
-            self.gpu_bake = lambda sphere, images, st: gpu_module.gpu_bake(sphere, images, st, ctx=ctx)
+            backend = self.choice.backend
+            self.gpu_bake = lambda sphere, images, st: bake_sphere(sphere, images, st,
+                                                                   backend=backend)
             self.level_ms.clear()
             self.exact_ms.clear()
 

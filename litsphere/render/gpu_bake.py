@@ -4,8 +4,10 @@ The result matches ``litsphere.core.bake.bake_sphere`` within ``TOL.gpu_bake_agr
 GPU does the per-sub-sample work on the (R k)² grid (normal from disk position, inside test,
 which piece, exact gnomonic map by the piece's homography, bilinear sample of the premultiplied
 source, compositing "over" in list order by blending), in double precision up to the source
-taps; the texel means (``core.bake.box_average``), the fill and the blur are the core's own
-numpy functions, run on the read-back coverage and colour.
+taps; the texel means (``core.bake.box_average``), the fill, the blur and the soft seams are
+the core's own, run on the read-back coverage and colour by a CPU backend: :class:`GpuBackend`
+is a backend of the core's one bake pipeline (``core.bake.bake_sphere``), and :data:`GPU` is
+what ``core.bake_policy.choose`` needs to offer it.
 
 Geometry per spherical triangle: its three arcs, tessellated and projected onto the disk (the
 projection of an arc is an elliptical arc, not a chord), the convex hull of those points grown
@@ -20,16 +22,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from litsphere.core import limits, raster, raster_setup
-from litsphere.core.bake import (
-    BakeResult,
-    BakeSettings,
-    box_average,
-    colour_view,
-    finish,
-    usable_triangles,
-)
+from litsphere.core import backend as backends
+from litsphere.core import bake_policy, limits, raster, raster_setup, synthetic
+from litsphere.core.backend import Backend
+from litsphere.core.bake import BakeSettings, LayerInput, bake_sphere, box_average
 from litsphere.errors import LitsphereError
+from litsphere.render import context
 from litsphere.render.context import create_headless_context, with_current_context
 from litsphere.render.shaders import build_program
 from litsphere.tolerances import TOL
@@ -298,32 +296,76 @@ def baker_for(ctx) -> GpuBaker:
     return baker
 
 
-def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None) -> object:
-    """Bake a sphere on the GPU; same contract and result as ``core.bake.bake_sphere``.
+class GpuBackend:
+    """The bake's backend on the GPU: the raster and composite on ``ctx``, everything after on
+    the CPU backend ``cpu`` (``core.backend``). Passed to ``core.bake.bake_sphere``."""
 
-    sphere : core.project.Sphere; images : name -> SourceImage; settings : BakeSettings or None
-    (the sphere's own resolution, blur and fill). ctx : a moderngl context (default: a headless
-    one, created once). Returns a ``BakeResult`` (rgb (R, R, 3) float32 linear, coverage (R, R),
-    warnings, skipped). Skipped triangles warn with ``DegenerateWarning`` as in the core.
+    name = "GPU"
+
+    def __init__(self, ctx, cpu: Backend) -> None:
+        self.ctx = ctx
+        self.cpu = cpu
+
+    def composite(self, items: Sequence[LayerInput], settings, sampler=None) -> np.ndarray:
+        """``core.backend.Backend.composite`` on the GPU -> (R, R, 4) premultiplied, clamped to
+        [0, 1]; a sampler (a Python callable per sample) runs on the CPU backend."""
+        if sampler is not None:
+            return self.cpu.composite(items, settings, sampler)
+        baker = baker_for(self.ctx)
+        sources: dict[str, np.ndarray] = {}
+        jobs = []
+        for item in items:
+            key = item.planar.image
+            if key not in sources:
+                sources[key] = baker.cached_rgba(key, item.source)
+            jobs.append(RasterJob(item.normals, item.planar.points, item.planar.midpoints, key))
+        premult, coverage = baker.rasterize(jobs, sources, settings.resolution,
+                                            settings.supersample, settings.filter)
+        return np.clip(np.concatenate([premult, coverage[..., None]], axis=2), 0.0, 1.0)
+
+
+def gpu_bake(sphere, images: Mapping, settings=None, *, ctx=None, cpu: Backend | None = None):
+    """Bake a sphere on the GPU: ``core.bake.bake_sphere`` on a :class:`GpuBackend`, the same
+    contract and, within ``TOL.gpu_bake_agreement``, the same result.
+
+    ctx : a moderngl context (default: a headless one, created once). cpu : the CPU backend of
+    the fill and the blur (None: the one chosen now, ``core.backend.cpu``).
     """
-    st = settings or BakeSettings.for_sphere(sphere)
-    limits.check_bake_memory(st)  # as the CPU bake: the fill and blur run in the core
+    limits.check_bake_memory(settings or BakeSettings.for_sphere(sphere))  # before any GL
     if ctx is None:
         ctx = _default_context(create_headless_context)
-    baker = baker_for(ctx)
-    jobs: list[RasterJob] = []
-    sources: dict[str, np.ndarray] = {}
-    usable, msgs, skipped = usable_triangles(sphere, images)
-    for _, tri, planar in usable:
-        if planar.image not in sources:
-            image = colour_view(images[planar.image], st.colour)
-            sources[planar.image] = baker.cached_rgba(planar.image, image)
-        jobs.append(RasterJob(tri.normals, planar.points, planar.midpoints, planar.image))
-    r = st.resolution
-    premult, coverage = baker.rasterize(jobs, sources, r, st.supersample, st.filter)
-    total = np.concatenate([premult, coverage[..., None]], axis=2)
-    rgb, cov = finish(np.clip(total, 0.0, 1.0), st)
-    return BakeResult(rgb, cov, msgs, skipped)
+    return bake_sphere(sphere, images, settings, backend=GpuBackend(ctx, backends.resolve(cpu)))
+
+
+class _Gpu:
+    """``core.bake_policy.Gpu``: the GPU this module offers to the policy."""
+
+    def context(self):
+        return _default_context(context.create_headless_context)
+
+    def renderer(self, ctx) -> str:
+        """The GL renderer string of a moderngl context ('?' when it cannot be read)."""
+        try:
+            return str(ctx.info["GL_RENDERER"])
+        except Exception:  # noqa: BLE001 - any driver: the choice then keys on '?'
+            return "?"
+
+    def trial(self, ctx, cpu: Backend) -> tuple[float, float]:
+        """(best CPU bake ms, best GPU bake ms) of the 84-triangle capture at
+        bake_policy.TRIAL_RESOLUTION with the fill, the GPU's on ``ctx`` (current here)."""
+        res = bake_policy.TRIAL_RESOLUTION
+        sph, images = synthetic.synthetic_sphere(4, 12, res, 256)
+        st = BakeSettings(resolution=res)
+        on_gpu = GpuBackend(ctx, cpu)
+        return (bake_policy.best_ms(lambda: bake_sphere(sph, images, st, backend=cpu)),
+                bake_policy.best_ms(lambda: bake_sphere(sph, images, st, backend=on_gpu)))
+
+    def backend(self, ctx, cpu: Backend) -> GpuBackend:
+        return GpuBackend(ctx, cpu)
+
+
+#: The GPU, as ``core.bake_policy.choose(gpu=...)`` takes it.
+GPU = _Gpu()
 
 
 _CONTEXT: list = []
