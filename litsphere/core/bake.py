@@ -3,7 +3,7 @@
 Per spherical triangle (a *layer*, ``core.raster``): only the texels inside its projected
 bounds; per texel (or each of k x k sub-samples) the inside test against the three edge planes,
 the piece by sign tests against the great circles through the arc midpoints, the gnomonic map to
-the planar point (one homography per piece, see ``capture.piece_homographies``), a bilinear
+the planar point (one homography per piece, see ``mapping.piece_homographies``), a bilinear
 sample of the source in linear light, premultiplied by its alpha. Layers composite 'over' in
 list order; then the pull-push fill, then the disk-respecting blur, then the soft seams.
 

@@ -1,11 +1,11 @@
-"""The capture model (conventions §3): planar and spherical triangles, their 4-1 subdivisions,
-and the gnomonic (central-projection) barycentric mapping between paired pieces.
+"""The capture model (conventions §3): planar and spherical triangles, the checks that say
+whether one can be baked, and per-triangle forms of the mapping between them.
 
-Pieces are always in the order corner 0, corner 1, corner 2, centre:
-planar (P0, M01, M20), (M01, P1, M12), (M20, M12, P2), (M01, M12, M20), and the same with the arc
-midpoints Q01 = normalize(S0 + S1), ... on the sphere. Inside a pair, a normal n maps to
-wa·A + wb·B + wc·C with w ∝ (n·(b×c), n·(c×a), n·(a×b)). That map is projective in n, so one
-3 x 3 matrix per piece takes n to homogeneous planar coordinates (see :func:`piece_homographies`).
+The mapping itself (4-1 subdivisions, arc midpoints, gnomonic weights, piece homographies,
+inside and piece planes) lives in ``core.mapping``, batched over triangles, which the bake
+calls; the per-triangle helpers here (:func:`planar_pieces`, :func:`spherical_pieces`,
+:func:`classify_planes`, :func:`orientation`) are thin calls into it, so the geometry tests
+test the maths that bakes.
 """
 
 from __future__ import annotations
@@ -17,10 +17,14 @@ from typing import Any
 
 import numpy as np
 
+from litsphere.core import mapping
+from litsphere.core.mapping import PIECE_INDEX, cross, gnomonic_weights, piece_homographies
 from litsphere.tolerances import TOL
 
-# Piece corner indices into the 6 points (V0, V1, V2, M01, M12, M20).
-PIECE_INDEX = np.array([[0, 3, 5], [3, 1, 4], [5, 4, 2], [3, 4, 5]])
+__all__ = ["PIECE_INDEX", "PlanarTriangle", "SphericalTriangle", "classify_planes", "cross",
+           "gnomonic_weights", "normalize_normals", "orientation", "piece_homographies",
+           "planar_pieces", "planar_problem", "spherical_pieces", "spherical_problem",
+           "spherical_problems"]
 
 
 @dataclass(eq=False)
@@ -62,31 +66,13 @@ class SphericalTriangle:
         self.normals = np.array(self.normals, dtype=np.float64).reshape(3, 3)
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of (..., 3) arrays (faster than np.cross for small batches; exact
-    antisymmetry, cross(b, a) == -cross(a, b) bit for bit, which keeps shared edges crack-free)."""
-    return np.stack(
-        [
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ],
-        axis=-1,
-    )
-
-
 def planar_pieces(points: np.ndarray, midpoints: np.ndarray) -> np.ndarray:
-    """The 4-1 subdivision of a planar triangle.
+    """The 4-1 subdivision of a planar triangle (``mapping.planar_pieces`` of one).
 
     points : (3, 2), midpoints : (3,) -> (4, 3, 2) float64.
     """
-    p = np.asarray(points, dtype=np.float64).reshape(3, 2)
-    t = np.asarray(midpoints, dtype=np.float64).reshape(3)
-    m01 = p[0] + t[0] * (p[1] - p[0])
-    m12 = p[1] + t[1] * (p[2] - p[1])
-    m20 = p[2] + t[2] * (p[0] - p[2])
-    six = np.stack([p[0], p[1], p[2], m01, m12, m20])
-    return six[PIECE_INDEX]
+    p = np.asarray(points, dtype=np.float64).reshape(1, 3, 2)
+    return mapping.planar_pieces(p, np.asarray(midpoints, dtype=np.float64).reshape(1, 3))[0]
 
 
 def normalize_normals(normals: np.ndarray) -> np.ndarray:
@@ -97,20 +83,19 @@ def normalize_normals(normals: np.ndarray) -> np.ndarray:
 
 
 def spherical_pieces(normals: np.ndarray) -> np.ndarray:
-    """The uniform 4-1 subdivision of a spherical triangle (vertices normalized first).
+    """The uniform 4-1 subdivision of a spherical triangle, its vertices normalized first
+    (``mapping.spherical_pieces`` of ``mapping.front_vertices``: what the bake uses).
 
     normals : (3, 3) -> (4, 3, 3) float64 unit vectors.
     """
-    s = normalize_normals(np.asarray(normals, dtype=np.float64).reshape(3, 3))
-    q = normalize_normals(np.stack([s[0] + s[1], s[1] + s[2], s[2] + s[0]]))
-    six = np.concatenate([s, q])
-    return six[PIECE_INDEX]
+    s = mapping.front_vertices(np.asarray(normals, dtype=np.float64).reshape(1, 3, 3))
+    return mapping.spherical_pieces(s)[0]
 
 
 def orientation(normals: np.ndarray) -> float:
-    """det(S0, S1, S2) computed as S0 · ((S1 − S0) × (S2 − S0)), accurate for tiny triangles."""
-    s = np.asarray(normals, dtype=np.float64).reshape(3, 3)
-    return float(np.dot(s[0], cross(s[1] - s[0], s[2] - s[0])))
+    """det(S0, S1, S2) computed as S0 · ((S1 − S0) × (S2 − S0)), accurate for tiny triangles
+    (``mapping.orientation`` of one)."""
+    return float(mapping.orientation(np.asarray(normals, dtype=np.float64).reshape(1, 3, 3))[0])
 
 
 def planar_problem(points: np.ndarray) -> str | None:
@@ -191,53 +176,15 @@ def spherical_problem(normals: np.ndarray) -> str | None:
     return None
 
 
-def gnomonic_weights(n: np.ndarray, tri: np.ndarray) -> np.ndarray:
-    """Barycentric coordinates of the central projection of n onto the plane of a triangle.
-
-    n : (..., 3), tri : (3, 3) rows a, b, c -> (..., 3) float64, w ∝ (n·(b×c), n·(c×a), n·(a×b)),
-    summing to 1. Where the sum vanishes (n parallel to the plane), returns (1/3, 1/3, 1/3).
-    """
-    t = np.asarray(tri, dtype=np.float64).reshape(3, 3)
-    cr = cross(t[[1, 2, 0]], t[[2, 0, 1]]).T  # columns b×c, c×a, a×b
-    raw = np.asarray(n, dtype=np.float64) @ cr
-    total = raw.sum(axis=-1, keepdims=True)
-    ok = np.abs(total) > 1e-300
-    return np.where(ok, raw / np.where(ok, total, 1.0), 1.0 / 3.0)
-
-
-def piece_homographies(spherical: np.ndarray, planar: np.ndarray) -> np.ndarray:
-    """Matrices that take a normal to homogeneous planar coordinates, one per piece pair.
-
-    spherical : (..., 4, 3, 3) from :func:`spherical_pieces`; planar : (..., 4, 3, 2) from
-    :func:`planar_pieces` (leading axes: several triangles at once). Returns H : (..., 4, 3, 3)
-    float64 with ``n @ H[p] = (hx, hy, hw)``; the planar point is (hx, hy) / hw, and hw > 0 for
-    every n on the piece of a non-degenerate, positively or negatively oriented triangle (the
-    sign is folded in so that hw > 0).
-    """
-    sph = np.asarray(spherical, dtype=np.float64)
-    # cr[..., p, k] = cross of the two vertices other than k (b×c, c×a, a×b), shape (..., 4, 3, 3)
-    cr = cross(sph[..., [1, 2, 0], :], sph[..., [2, 0, 1], :])
-    sign = np.where(np.einsum("...i,...i->...", sph[..., 0, :], cr[..., 0, :]) >= 0.0, 1.0, -1.0)
-    cr *= sign[..., None, None]
-    h = np.empty(sph.shape, dtype=np.float64)
-    h[..., :2] = np.einsum("...ki,...kj->...ij", cr, np.asarray(planar, dtype=np.float64))
-    h[..., 2] = cr.sum(axis=-2)
-    return h
-
-
 def classify_planes(normals: np.ndarray) -> np.ndarray:
-    """Planes for the inside test and the choice of piece.
+    """Planes for the inside test and the choice of piece (``mapping.edge_planes`` and
+    ``mapping.corner_planes`` of one triangle, as the bake computes them).
 
     normals : (3, 3) unit -> G : (3, 6) float64 with columns e0, e1, e2 (edge planes: n is inside
     the triangle when n·ek >= 0 for all k) and g0, g1, g2 (n is in corner piece k when n·gk > 0;
     otherwise in the centre piece). All oriented towards the triangle's interior.
     """
-    s = np.asarray(normals, dtype=np.float64).reshape(3, 3)
-    q = normalize_normals(np.stack([s[0] + s[1], s[1] + s[2], s[2] + s[0]]))
-    e = cross(s[[1, 2, 0]], s[[2, 0, 1]])
-    sign = 1.0 if orientation(s) >= 0.0 else -1.0
-    e *= sign
-    # Great circle through Q01 and Q20 separates S0 from the centre, and so on.
-    g = cross(q[[0, 1, 2]], q[[2, 0, 1]])
-    g *= np.where(np.einsum("ki,ki->k", g, s) < 0.0, -1.0, 1.0)[:, None]
+    s = np.asarray(normals, dtype=np.float64).reshape(1, 3, 3)
+    e = mapping.edge_planes(s)[0]
+    g = mapping.corner_planes(s, mapping.arc_midpoints(s))[0]
     return np.concatenate([e, g]).T

@@ -1,6 +1,7 @@
 """The per-triangle set-up of the raster, for all triangles at once: unit vertices, projected
 bounds on the disk (arcs bulge: their extremes are found analytically), the edge planes of the
-inside test, the planes that pick a piece, and one homography per piece (n -> planar point).
+inside test, the planes that pick a piece, and one homography per piece (n -> planar point),
+all from ``core.mapping`` (the mapping's maths, which the geometry tests test).
 
 ``core.raster`` does the per-texel work from it; ``render.gpu_bake`` uploads the same planes and
 homographies.
@@ -12,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from litsphere.core.capture import PIECE_INDEX, cross, piece_homographies
+from litsphere.core import mapping
 
 
 @dataclass
@@ -30,18 +31,10 @@ class Prepared:
     size: np.ndarray
 
 
-def _normalize(v: np.ndarray) -> np.ndarray:
-    length = np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
-    return v / np.where(length > 0.0, length, 1.0)
-
-
 def prepare_normals(normals: np.ndarray) -> np.ndarray:
-    """Normalize (..., 3, 3) normals and clamp slightly back-facing z (within TOL) to 0."""
-    s = _normalize(np.asarray(normals, dtype=np.float64))
-    if np.any(s[..., 2] < 0.0):
-        s[..., 2] = np.maximum(s[..., 2], 0.0)
-        s = _normalize(s)
-    return s
+    """Normalize (..., 3, 3) normals and clamp slightly back-facing z (within TOL) to 0
+    (``mapping.front_vertices``)."""
+    return mapping.front_vertices(normals)
 
 
 def arc_bounds(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -84,24 +77,18 @@ def projected_bounds(normals: np.ndarray) -> np.ndarray:
 def prepare(normals: np.ndarray, points: np.ndarray, midpoints: np.ndarray) -> Prepared:
     """Set up n triangles at once. normals : (n, 3, 3) (any length), points : (n, 3, 2),
     midpoints : (n, 3); the triangles must have passed ``capture.spherical_problem``."""
-    s = prepare_normals(np.asarray(normals, dtype=np.float64).reshape(-1, 3, 3))
+    s = mapping.front_vertices(np.asarray(normals, dtype=np.float64).reshape(-1, 3, 3))
     n = len(s)
-    nxt, prv = s[:, [1, 2, 0]], s[:, [2, 0, 1]]
-    b = arc_bounds(s.reshape(-1, 3), nxt.reshape(-1, 3)).reshape(n, 3, 4)
+    b = arc_bounds(s.reshape(-1, 3), s[:, mapping.NEXT].reshape(-1, 3)).reshape(n, 3, 4)
     bounds = np.stack(
         [b[..., 0].min(1), b[..., 1].max(1), b[..., 2].min(1), b[..., 3].max(1)], axis=1
     )
-    det = np.einsum("ni,ni->n", s[:, 0], cross(s[:, 1] - s[:, 0], s[:, 2] - s[:, 0]))
-    e = cross(nxt, prv) * np.where(det >= 0.0, 1.0, -1.0)[:, None, None]  # e_k = S(k+1) x S(k+2)
-    tests = np.concatenate([_normalize(e), s.sum(axis=1)[:, None, :]], axis=1).transpose(0, 2, 1)
-    q = _normalize(s + nxt)  # Q01, Q12, Q20
-    g = cross(q, q[:, [2, 0, 1]])  # g0 = Q01 x Q20, g1 = Q12 x Q01, g2 = Q20 x Q12
-    g *= np.where(np.einsum("nki,nki->nk", g, s) < 0.0, -1.0, 1.0)[..., None]
-    sph = np.concatenate([s, q], axis=1)[:, PIECE_INDEX]  # (n, 4, 3, 3)
-    p = np.asarray(points, dtype=np.float64).reshape(-1, 3, 2)
-    t = np.asarray(midpoints, dtype=np.float64).reshape(-1, 3, 1)
-    m = p + t * (p[:, [1, 2, 0]] - p)  # M01, M12, M20
-    pla = np.concatenate([p, m], axis=1)[:, PIECE_INDEX]  # (n, 4, 3, 2)
-    hom = piece_homographies(sph, pla)
-    size = np.sqrt(np.einsum("nki,nki->nk", s - nxt, s - nxt)).max(axis=1)
-    return Prepared(s, bounds, tests, g.transpose(0, 2, 1), hom, size)
+    e = mapping.edge_planes(s)  # e_k = S(k+1) x S(k+2), towards the interior
+    tests = np.concatenate([mapping.unit(e), s.sum(axis=1)[:, None, :]], axis=1).transpose(0, 2, 1)
+    q = mapping.arc_midpoints(s)  # Q01, Q12, Q20
+    g = mapping.corner_planes(s, q)
+    sph = mapping.spherical_pieces(s, q)  # (n, 4, 3, 3)
+    pla = mapping.planar_pieces(np.asarray(points, dtype=np.float64).reshape(-1, 3, 2),
+                                np.asarray(midpoints, dtype=np.float64).reshape(-1, 3))
+    hom = mapping.piece_homographies(sph, pla)
+    return Prepared(s, bounds, tests, g.transpose(0, 2, 1), hom, mapping.chord_lengths(s))
