@@ -16,7 +16,6 @@ from editor_helpers import DEMO
 from litsphere.cli import bake as cli_bake
 from litsphere.core import backend as backends
 from litsphere.core import bake_policy, kernels, synthetic
-from litsphere.core import bake_policy as bake_choice
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.project import Project
 from litsphere.editor.baking import Baking
@@ -91,8 +90,8 @@ def test_the_faster_bake_is_chosen_and_remembered_per_renderer(cache):
     slow_gpu = Trial(cpu=10.0, gpu=35.0)
     llvmpipe = choose("llvmpipe (LLVM 15.0.6, 256 bits)", slow_gpu)
     assert not llvmpipe.use_gpu and llvmpipe.label == backends.cpu().name and slow_gpu.calls == 1
-    assert bake_choice.any_gpu_wins()
-    saved = json.loads((cache / bake_choice.FILE).read_text())
+    assert bake_policy.any_gpu_wins()
+    saved = json.loads((cache / bake_policy.FILE).read_text())
     assert len(saved) == 2
 
 
@@ -104,19 +103,19 @@ def test_a_tie_keeps_the_cpu(cache):
 def test_the_cpu_path_is_part_of_the_key(cache):
     with kernels.using("numpy"):
         choose("GPU X", Trial(cpu=40.0, gpu=10.0))
-        assert bake_choice.remembered("GPU X", "numpy").use_gpu
-    assert bake_choice.remembered("GPU X", "kernels") is None
+        assert bake_policy.remembered("GPU X", "numpy").use_gpu
+    assert bake_policy.remembered("GPU X", "kernels") is None
 
 
 @pytest.mark.parametrize("content", [b"{not json", b"[1, 2]", b'{"GPU X | cpu: numpy": 7}'])
 def test_an_unreadable_cache_is_measured_again(cache, content):
     cache.mkdir(parents=True)
-    (cache / bake_choice.FILE).write_bytes(content)
+    (cache / bake_policy.FILE).write_bytes(content)
     trial = Trial(cpu=10.0, gpu=3.0)
     with kernels.using("numpy"):
         assert choose("GPU X", trial).use_gpu
         assert trial.calls == 1
-        assert bake_choice.remembered("GPU X").use_gpu  # and written over
+        assert bake_policy.remembered("GPU X").use_gpu  # and written over
 
 
 def test_an_unwritable_cache_still_chooses(cache):
