@@ -168,10 +168,7 @@ class Compiled(Backend):
         return blur.extend_compiled(self.lib, blurred, blur.disk_extension(self.lib, r), out, clip)
 
     def clamp(self, q) -> None:
-        if q[0].flags.c_contiguous:
-            compiled.clamp(self.lib, q)
-        else:
-            super().clamp(q)
+        compiled.clamp(self.lib, q)  # every level is made contiguous per plane (reduce2, copies)
 
     def down2(self, q):
         return compiled.reduce2(self.lib, q)
