@@ -31,6 +31,11 @@ class InputError(LitsphereError, ValueError):
         return InputError(f"{what}: {self.reason}", path)
 
 
+class SetupError(LitsphereError):
+    """What this machine lacks for a command (no usable OpenGL: no EGL, no driver, too old a GL
+    version): neither bad input nor our bug. The CLI prints ``error: <message>`` and exits 2."""
+
+
 def short(value: Any) -> str:
     """A value from a file as JSON, cut to 60 characters, for a message."""
     try:

@@ -15,19 +15,42 @@ import argparse
 import importlib
 import logging
 import os
+import re
 import sys
 import traceback
 import warnings
 
 from litsphere import __version__, progress
+from litsphere.cli import streams
 from litsphere.core import heap
-from litsphere.errors import InputError, one_line
+from litsphere.errors import InputError, SetupError, one_line
 
 SUBCOMMANDS = ("edit", "bake", "render", "bench", "capture")
 
+#: A value that starts like a negative number (``-5``, ``-.5``, ``-10,20,30``, ``-1e3``, ``-5x5``)
+#: is a flag's value, not an unknown flag (no flag of ours starts with a dash and a digit).
+_NEGATIVE = re.compile(r"^-\.?\d")
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with the project's error format: a value argparse refuses (``--rings 1e9``,
+    ``--bits 7``, an unknown flag) is one ``error: <what>`` line naming the flag, exit 2, no usage
+    block; a value that looks like a negative number is taken as a value (``--circle -10,20,30``).
+    Subparsers are made of this class too (argparse uses the parent's class)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE
+
+    def error(self, message: str):
+        command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        where = f"litsphere {command}: " if command else ""
+        print(f"error: {where}{one_line(message)} (--help for usage)", file=sys.stderr)
+        raise SystemExit(2)
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="litsphere",
         description="Capture artistic shading from 2D art as a lit sphere and shade meshes with it.",
     )
@@ -67,6 +90,19 @@ def route_warnings(debug: bool = False) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; its exit status (0, 2 bad input, 1 internal error). stdout and stderr
+    are written through :mod:`litsphere.cli.streams`: what they cannot encode is escaped, and a
+    stream that cannot be written is reported (where one can be) without changing the status."""
+    guard = streams.install()
+    try:
+        status = _main(argv)
+    except BaseException:
+        guard.finish(1)
+        raise
+    return guard.finish(status)
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
@@ -81,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     heap.keep_freed_memory()  # bakes reuse freed pages instead of faulting in fresh ones
     try:
         return int(args._run(args) or 0)
-    except InputError as exc:
+    except (InputError, SetupError) as exc:  # bad input, or what the machine lacks (no GL)
         progress.close_all()
         if args.debug:
             traceback.print_exc()

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from litsphere.cli.numbers import integer
 from litsphere.core.atomic import ensure_folder, is_folder
 from litsphere.core.filenames import output_paths, safe_stem
 from litsphere.core.images import save_png
@@ -38,16 +39,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "-o", "--output", metavar="PATH", help="PNG file (one sphere) or folder (several)"
     )
     p.add_argument(
-        "--bits", type=int, choices=(8, 16), default=8, help="bits per channel (default 8)"
+        "--bits", type=integer, choices=(8, 16), default=8, help="bits per channel (default 8)"
     )
     p.add_argument(
         "--supersample",
-        type=int,
+        type=integer,
         default=1,
         metavar="K",
         help="K x K samples per texel (default 1)",
     )
-    p.add_argument("--resolution", type=int, metavar="R",
+    p.add_argument("--resolution", type=integer, metavar="R",
                    help="override every sphere's resolution (its blur scaled to match)")
     p.add_argument("--split", action="store_true",
                    help="also write each sphere's lighting and detail (<out>_lighting.png, "

@@ -13,6 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from litsphere.cli.numbers import integer
 from litsphere.core.atomic import check_writable, ensure_folder
 from litsphere.errors import InputError
 
@@ -31,7 +32,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="folder for bench.md, bench.csv and bench.png (the plot needs matplotlib; "
                         "default: ./bench-out)")
     p.add_argument("--no-gl", action="store_true", help="skip the rows that need OpenGL")
-    p.add_argument("--repeats", type=int, default=None, help=f"timed runs per row (median), 1 to {MAX_REPEATS}")
+    p.add_argument("--repeats", type=integer, default=None, help=f"timed runs per row (median), 1 to {MAX_REPEATS}")
     return p
 
 

@@ -15,6 +15,7 @@ import math
 import re
 from pathlib import Path
 
+from litsphere.cli.numbers import integer
 from litsphere.core.circle_density import (
     DEFAULT_RINGS,
     DEFAULT_SECTORS,
@@ -61,7 +62,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--rings",
-        type=int,
+        type=integer,
         default=DEFAULT_RINGS,
         metavar="N",
         help=f"rings from the centre to the rim, {RINGS_RANGE[0]}..{RINGS_RANGE[1]} "
@@ -69,14 +70,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--sectors",
-        type=int,
+        type=integer,
         default=DEFAULT_SECTORS,
         metavar="M",
         help=f"sectors around, {SECTORS_RANGE[0]}..{SECTORS_RANGE[1]} (default {DEFAULT_SECTORS})",
     )
     p.add_argument(
         "--resolution",
-        type=int,
+        type=integer,
         metavar="R",
         help="texels on a side of the lit sphere, 16..8192 (default 512; "
         "with --matcap the image's own size)",

@@ -7,6 +7,7 @@ import os
 import sys
 from pathlib import Path
 
+from litsphere.cli.numbers import integer
 from litsphere.core.atomic import ensure_folder
 from litsphere.core.images import image_format
 from litsphere.demo import demo_path
@@ -22,10 +23,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("project", nargs="?", help="a .litsphere.json project (default: the bundled demo)")
     p.add_argument("--new", action="store_true", help="start with an empty project")
     p.add_argument("--screenshot", metavar="PNG", help="render --frames frames, save the window, exit")
-    p.add_argument("--frames", type=int, default=10, metavar="N", help="frames before the screenshot")
+    p.add_argument("--frames", type=integer, default=10, metavar="N", help="frames before the screenshot")
     p.add_argument("--size", default="1440x900", metavar="WxH", help="window size (default 1440x900)")
     p.add_argument("--sphere", metavar="NAME", help="start editing this lit sphere")
-    p.add_argument("--select", type=int, metavar="INDEX", help="select this spherical triangle")
+    p.add_argument("--select", type=integer, metavar="INDEX", help="select this spherical triangle")
     p.add_argument("--walkthrough", action="store_true", help="open the walkthrough window")
     return p
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from litsphere.cli.numbers import integer, number
 from litsphere.core.atomic import atomic_write_bytes
 from litsphere.core.images import load_sphere_png, save_pixels
 from litsphere.core.options import LOOKUPS
@@ -26,6 +27,9 @@ MAX_SIZE = 8192
 MAX_MSAA = 16
 #: Largest |--yaw| and |--pitch| in degrees (beyond, a float no longer holds a fraction of a degree).
 MAX_ANGLE = 1e6
+#: --fov from MIN_FOV to MAX_FOV degrees: a narrower view puts the camera so far away (1 / sin of
+#: half the angle) that the distance, its clip planes and depth overflow or divide by zero.
+MIN_FOV, MAX_FOV = 0.01, 179.0
 #: --frame-ms from 1 ms to one minute (GIF and APNG store frame times in 16 bits).
 MAX_FRAME_MS = 60_000
 #: --turntable: at most this many frames, and frames x width x height x 3 bytes (the frames are
@@ -55,9 +59,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="output .png (or .gif / .png animation with --turntable)")
     p.add_argument("--size", default=f"{DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}", metavar="WxH",
                    help="image size in pixels (default %(default)s)")
-    p.add_argument("--yaw", type=float, default=0.0, metavar="DEG", help="orbit yaw (default 0: +z side)")
-    p.add_argument("--pitch", type=float, default=0.0, metavar="DEG", help="orbit pitch (90: above)")
-    p.add_argument("--fov", type=float, default=30.0, metavar="DEG",
+    p.add_argument("--yaw", type=number, default=0.0, metavar="DEG", help="orbit yaw (default 0: +z side)")
+    p.add_argument("--pitch", type=number, default=0.0, metavar="DEG", help="orbit pitch (90: above)")
+    p.add_argument("--fov", type=number, default=30.0, metavar="DEG",
                    help="perspective field of view across the shorter side (default 30)")
     p.add_argument("--ortho", action="store_true", help="orthographic camera")
     p.add_argument("--lookup", choices=LOOKUPS, default=LOOKUPS[0],
@@ -65,16 +69,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         "silhouettes meet the rim of the map (default %(default)s)")
     p.add_argument("--background", default=DEFAULT_BACKGROUND, metavar="COLOUR",
                    help="R,G,B in 0-255 or #RRGGBB (default %(default)s)")
-    p.add_argument("--msaa", type=int, default=4, metavar="N", help="samples per pixel (default 4)")
+    p.add_argument("--msaa", type=integer, default=4, metavar="N", help="samples per pixel (default 4)")
     p.add_argument("--flat", action="store_true", help="facet normals instead of smooth ones")
-    p.add_argument("--turntable", type=int, default=None, metavar="N",
+    p.add_argument("--turntable", type=integer, default=None, metavar="N",
                    help=f"write an animation of N frames (1 to {MAX_TURNTABLE}) turning once "
                         "around (GIF or APNG)")
     p.add_argument("--stick-detail", action="store_true",
                    help="texture that sticks: every part's detail stays on the surface as at "
                         "the first frame's view while its lighting follows the camera "
                         "(docs/detail.md); a project's parts may also set it themselves")
-    p.add_argument("--frame-ms", type=int, default=40, metavar="MS",
+    p.add_argument("--frame-ms", type=integer, default=40, metavar="MS",
                    help=f"turntable frame duration, 1 to {MAX_FRAME_MS} (default 40)")
     return p
 
@@ -96,8 +100,8 @@ def check_flags(args: argparse.Namespace, size: tuple[int, int]) -> None:
         if not math.isfinite(value) or abs(value) > MAX_ANGLE:
             raise InputError(f"{flag} must be a finite angle in degrees (|{flag}| <= {MAX_ANGLE:g}), "
                              f"got {value}")
-    if not (math.isfinite(args.fov) and 0.0 < args.fov < 180.0):
-        raise InputError(f"--fov must be between 0 and 180 degrees, got {args.fov}")
+    if not (math.isfinite(args.fov) and MIN_FOV <= args.fov <= MAX_FOV):
+        raise InputError(f"--fov must be from {MIN_FOV:g} to {MAX_FOV:g} degrees, got {args.fov:g}")
     if not 1 <= args.msaa <= MAX_MSAA:
         raise InputError(f"--msaa must be from 1 to {MAX_MSAA}, got {args.msaa}")
     if not 1 <= args.frame_ms <= MAX_FRAME_MS:

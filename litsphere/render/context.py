@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from litsphere.errors import LitsphereError
+from litsphere.errors import SetupError
 
 #: The renderer's programs are GLSL 330 core.
 REQUIRED_VERSION = 330
@@ -13,7 +13,7 @@ def create_headless_context():
 
     Raises
     ------
-    LitsphereError
+    SetupError
         When no OpenGL 3.3 context can be created (no EGL, no driver), with the reason.
     """
     try:
@@ -21,7 +21,7 @@ def create_headless_context():
 
         ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_VERSION)
     except Exception as exc:  # noqa: BLE001 - any failure here means "no GL"
-        raise LitsphereError(
+        raise SetupError(
             f"cannot create a headless OpenGL {REQUIRED_VERSION // 100}.{REQUIRED_VERSION % 100 // 10} "
             f"context through EGL ({type(exc).__name__}: {exc}); install Mesa's EGL "
             "(libegl1, libgl1-mesa-dri) or run on a machine with a GPU driver"
