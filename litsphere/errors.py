@@ -65,13 +65,40 @@ class DegenerateWarning(UserWarning):
     """A triangle (or other geometry) was skipped or clamped because it is degenerate."""
 
 
+def link_problem(path: str | Path) -> str | None:
+    """What is wrong with ``path`` as a symlink: "is a symlink loop", "is a dangling symlink (to
+    '<target>')"; None when it is no symlink or one that leads somewhere (a loop further up the
+    path is named too: "a part of the path is a symlink loop")."""
+    import errno
+    import os
+
+    try:
+        os.stat(path)
+        return None
+    except OSError as exc:
+        err = exc.errno
+    except ValueError:  # a NUL byte
+        return None
+    try:
+        is_link = os.path.islink(path)
+        target = os.readlink(path) if is_link else None
+    except (OSError, ValueError):
+        is_link, target = False, None
+    if err == errno.ELOOP:
+        return "is a symlink loop" if is_link else "a part of the path is a symlink loop"
+    if is_link and err == errno.ENOENT:
+        return f"is a dangling symlink (to {shown(target)!r}, which does not exist)"
+    return None
+
+
 def require_file(path: str | Path, kind: str, missing: str) -> Path:
     """``path`` as a Path if it is a regular file; else InputError naming it: ``missing`` when
-    nothing is there, "is a folder, not a <kind>" or "is not a regular file ..., not a <kind>"
-    (reading a FIFO or a device would block or never end)."""
+    nothing is there, what is wrong with it as a symlink (a loop, dangling), "is a folder, not a
+    <kind>" or "is not a regular file ..., not a <kind>" (reading a FIFO or a device would block
+    or never end)."""
     path = Path(path)
     if not path.exists():
-        raise InputError(missing, path)
+        raise InputError(link_problem(path) or missing, path)
     if path.is_dir():
         raise InputError(f"is a folder, not {kind}", path)
     if not path.is_file():

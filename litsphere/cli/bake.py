@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from litsphere.cli.numbers import integer
-from litsphere.core.atomic import ensure_folder, is_folder
-from litsphere.core.filenames import output_paths, safe_stem
+from litsphere.core.atomic import check_output_path, ensure_folder, is_folder
+from litsphere.core.filenames import derived_paths, output_paths, safe_stem
 from litsphere.core.images import save_png
-from litsphere.errors import DegenerateWarning, InputError, shown
+from litsphere.errors import DegenerateWarning, InputError, link_problem, shown
 from litsphere.progress import Steps
 
 
@@ -98,18 +98,17 @@ def _targets(
     if output is None:
         prefix = f"{_stem(project_path)}_" if single else ""
         paths = output_paths(project_path.parent, every, prefix=prefix)
-    elif single and not is_folder(Path(output)):
+    elif single and not is_folder(Path(output)) and link_problem(output) is None:
         out = Path(output)
         if out.suffix.lower() != ".png":
             raise InputError(
                 "output for one sphere must be a .png file (or an existing folder)", out
             )
-        if not out.parent.resolve().is_dir():
-            raise InputError("output folder does not exist", out.parent)
+        check_output_path(out)  # a loop, a FIFO or device, no folder: named, before any work
         return {names[0]: out}
     else:
         folder = Path(output)
-        if folder.suffix.lower() == ".png" and not is_folder(folder):
+        if folder.suffix.lower() == ".png" and not is_folder(folder) and not link_problem(folder):
             raise InputError(f"{len(names)} spheres need an output folder, not a .png file", folder)
         paths = output_paths(ensure_folder(folder), every)
     return {n: paths[n] for n in names}
@@ -124,6 +123,22 @@ def _say_renamed(project_path: Path, name: str, target: Path, chosen: bool) -> N
            else "another sphere's name gives the same file")
     print(f"warning: {project_path}: sphere {name!r} is written as {target.name!r} ({why})",
           file=sys.stderr)
+
+
+def _split_paths(project_path: Path, targets: dict[str, Path], every: list[str],
+                 args: argparse.Namespace) -> dict[str, tuple[Path, Path]]:
+    """Sphere name -> (lighting PNG, detail PNG) beside its output, distinct from every sphere's
+    output in that folder (``a_lighting``'s too, baked now or not) and from each other; a
+    warning for each renamed."""
+    taken = []
+    if args.output is None or is_folder(Path(args.output)) or len(targets) > 1:
+        folders = {p.parent for p in targets.values()}
+        taken = [p for f in folders for p in output_paths(f, every).values()]
+    paths, renamed = derived_paths(targets, ("_lighting", "_detail"), taken)
+    for name, plain, chosen in renamed:
+        print(f"warning: {project_path}: sphere {name!r}: {plain.name!r} is another sphere's "
+              f"file; written as {chosen.name!r}", file=sys.stderr)
+    return paths
 
 
 def run(args: argparse.Namespace) -> int:
@@ -158,6 +173,7 @@ def run(args: argparse.Namespace) -> int:
     for n in names:  # chosen: the -o FILE typed, not a file made in -o DIR from the name
         _say_renamed(project_path, n, targets[n],
                      args.output is not None and targets[n] == Path(args.output))
+    split_paths = _split_paths(project_path, targets, list(project.spheres), args) if args.split else {}
     config = blender.newest_config() if args.blender else None  # no Blender: fail before baking
     bar = Steps(1 + len(names), "bake")
     with bar.step("reading images"):
@@ -198,11 +214,16 @@ def run(args: argparse.Namespace) -> int:
         if args.split:
             from litsphere.core.detail import save_split, split_sphere  # lazy: +10 ms to all
 
-            written = save_split(targets[n], split_sphere(result.rgb))
+            written = save_split(targets[n], split_sphere(result.rgb), split_paths[n])
             if not args.quiet:
                 print(f"{label}: lighting -> {written[0]}, detail -> {written[1]}")
         if config is not None:
-            _, installed = blender.install_matcap(rgb, targets[n].stem, bits=args.bits)
+            try:
+                _, installed = blender.install_matcap(rgb, targets[n].stem, bits=args.bits)
+            except InputError as exc:  # the PNG is written: say both
+                raise InputError(f"installing into {config.label}'s MatCaps failed: {exc.reason} "
+                                 f"(sphere {n!r} itself was written to {shown(targets[n])})",
+                                 exc.path) from None
             if not args.quiet:
                 bar.print(f"{label}: installed into {config.label}'s MatCaps -> {installed}")
         if res & (res - 1) and not args.quiet:

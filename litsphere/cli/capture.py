@@ -16,6 +16,7 @@ import re
 from pathlib import Path
 
 from litsphere.cli.numbers import integer
+from litsphere.core.atomic import check_output_path
 from litsphere.core.circle_density import (
     DEFAULT_RINGS,
     DEFAULT_SECTORS,
@@ -83,7 +84,28 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "with --matcap the image's own size)",
     )
     p.add_argument("--name", metavar="NAME", help="sphere name (default: the image's file stem)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace PROJECT even when it is not a litsphere project")
     return p
+
+
+#: A project file starts with its format key (core/project.py writes it first).
+_PROJECT_START = re.compile(rb'\s*\{\s*"litsphere"\s*:')
+#: Bytes read to tell (the format key is the first of a file we wrote).
+PROBE_BYTES = 4096
+
+
+def is_ours(path: Path) -> bool:
+    """True if nothing is at ``path``, or an empty file, or a litsphere project (its first key
+    ``"litsphere"``): what `capture -o` may replace without being asked."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(PROBE_BYTES)
+    except FileNotFoundError:
+        return True
+    except OSError:
+        return True  # unreadable: the save names the problem
+    return not head.strip() or _PROJECT_START.match(head) is not None
 
 
 def parse_circle(text: str) -> tuple[float, ...]:
@@ -126,8 +148,10 @@ def _check_args(args: argparse.Namespace, output: Path) -> None:
         raise InputError("is a folder; -o needs a project file name (.json)", output)
     if output.suffix.lower() != ".json":
         raise InputError("the project file must end in .json (e.g. art.litsphere.json)", output)
-    if not output.resolve().parent.is_dir():
-        raise InputError("output folder does not exist", output.parent)
+    check_output_path(output)  # a loop, a FIFO or device, no folder: named, before any work
+    if not args.overwrite and not is_ours(output):
+        raise InputError("exists and is not a litsphere project; not replaced "
+                         "(another name, or --overwrite)", output)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from litsphere.cli.numbers import integer, number
-from litsphere.core.atomic import atomic_write_bytes
+from litsphere.core.atomic import atomic_write_bytes, check_output_path
 from litsphere.core.images import load_sphere_png, save_pixels
 from litsphere.core.options import LOOKUPS
 from litsphere.core.stick import StickView, read_stick
@@ -237,9 +237,7 @@ def run(args: argparse.Namespace) -> int:
 
     size = parse_size(args.size)
     background = parse_colour(args.background)
-    out = Path(args.output)
-    if not out.parent.resolve().is_dir():
-        raise InputError("output folder does not exist", out.parent)
+    out = check_output_path(args.output)  # a loop, a FIFO or device, no folder: named, now
     suffix = out.suffix.lower()
     check_flags(args, size)
     if suffix not in ((".png", ".gif") if args.turntable else (".png",)):

@@ -22,7 +22,7 @@ import stat
 import time
 from pathlib import Path
 
-from litsphere.errors import InputError
+from litsphere.errors import InputError, link_problem
 
 TEMP_MARK = ".litsphere-tmp-"
 #: Longest file name most file systems take (bytes); the temp name is shortened to fit.
@@ -135,6 +135,57 @@ def _mode_for(path: Path) -> int | None:
     return stat.S_IMODE(st.st_mode) if stat.S_ISREG(st.st_mode) else None
 
 
+def _kind(mode: int) -> str:
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode):
+        return "a character device"
+    if stat.S_ISBLK(mode):
+        return "a block device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def check_output_file(path: str | Path) -> Path:
+    """``path`` as a Path if a save may put a file there; else a WriteError naming what it is.
+
+    Refused: a folder; a FIFO, device or socket (or a symlink to one: nothing that is not a file
+    of ours is replaced without being asked); a symlink loop (at the path or in its folders);
+    a dangling symlink as the folder. A symlink to a regular file, or a dangling one, is
+    replaced by the save (never followed).
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    why = link_problem(folder)
+    if why is not None:  # (a missing folder, or a file as one: the save's own error names it)
+        raise WriteError(why, folder, errno.ELOOP if "loop" in why else errno.ENOENT)
+    why = link_problem(path)
+    if why is not None and "loop" in why:
+        raise WriteError(why, path, errno.ELOOP)
+    try:
+        st = os.stat(path)
+    except (OSError, ValueError):  # nothing there (or a dangling link): the save makes the file
+        return path
+    if stat.S_ISDIR(st.st_mode):
+        raise WriteError("is a folder, not a file", path, errno.EISDIR)
+    if not stat.S_ISREG(st.st_mode):
+        raise WriteError(f"is {_kind(st.st_mode)}; not replaced by a file", path)
+    return path
+
+
+def check_output_path(path: str | Path) -> Path:
+    """:func:`check_output_file`, and the folder must exist now (the CLI's check before any
+    work): "output folder does not exist" or "is a file, not a folder", naming the folder."""
+    path = check_output_file(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not is_folder(folder):
+        exists = os.path.lexists(folder)
+        raise InputError("is a file, not a folder" if exists else "output folder does not exist",
+                         folder)
+    return path
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically: temp file of ours beside it, fsync, ``os.replace``.
 
@@ -142,7 +193,7 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     the umask). On any failure the target is untouched, the temp file removed, and the error is
     a :class:`WriteError` naming ``path``. A symlink at ``path`` is replaced, never followed.
     """
-    path = Path(path)
+    path = check_output_file(path)
     folder = path.parent if str(path.parent) else Path(".")
     clean_stale_temps(path)
     tmp = folder / f"{temp_prefix(path)}{os.getpid()}-{secrets.token_hex(4)}"
@@ -209,6 +260,9 @@ def is_folder(path: str | Path) -> bool:
 def ensure_folder(folder: str | Path) -> Path:
     """Create ``folder`` (and its parents) for output; a ``WriteError`` naming it on failure."""
     folder = Path(folder)
+    why = link_problem(folder)
+    if why is not None:
+        raise WriteError(f"{why}, not a folder" if why.startswith("is ") else why, folder)
     try:
         if folder.exists() and not folder.is_dir():
             raise WriteError("is a file, not a folder", folder, errno.EEXIST)

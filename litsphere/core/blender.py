@@ -29,7 +29,9 @@ from litsphere.errors import InputError
 
 SYSTEMS = ("Linux", "Darwin", "Windows")
 MATCAP_SUBFOLDER = ("datafiles", "studiolights", "matcap")
-_VERSION = re.compile(r"(\d+)\.(\d+)")
+#: A version folder as Blender names it: ``4.2``, ``4.10``, ``2.79``; ASCII digits, no leading
+#: zero (``04.02``, ``٤.٢``, ``9999999999999999999.1`` are someone else's folders).
+_VERSION = re.compile(r"([1-9][0-9]?)\.(0|[1-9][0-9]?)", re.ASCII)
 
 
 class BlenderNotFound(InputError):
@@ -72,7 +74,8 @@ def config_root(
 def find_configs(
     system: str | None = None, home: str | Path | None = None, env: Mapping[str, str] | None = None
 ) -> list[BlenderConfig]:
-    """Every Blender user configuration found, newest first (folders named like ``4.2``)."""
+    """Every Blender user configuration found, newest first (folders named like ``4.2``: see
+    ``_VERSION``; a symlink to a folder counts, a file or a broken link does not)."""
     root = config_root(system, home, env)
     found = []
     try:

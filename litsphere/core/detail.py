@@ -157,10 +157,12 @@ def detail_paths(path: str | Path) -> tuple[Path, Path]:
     return p.with_name(f"{stem}_lighting.png"), p.with_name(f"{stem}_detail.png")
 
 
-def save_split(path: str | Path, split: SplitSphere) -> tuple[Path, Path]:
-    """Write the two PNGs of :func:`detail_paths` (lighting 8-bit sRGB, detail 16-bit as
-    ``0.5 + 0.5 · detail``, sRGB-encoded like any PNG); returns their paths."""
-    light_path, detail_path = detail_paths(path)
+def save_split(path: str | Path, split: SplitSphere,
+               paths: tuple[Path, Path] | None = None) -> tuple[Path, Path]:
+    """Write the two PNGs of :func:`detail_paths` (or ``paths``: the lighting's and the
+    detail's, e.g. made distinct by ``filenames.derived_paths``) (lighting 8-bit sRGB, detail
+    16-bit as ``0.5 + 0.5 · detail``, sRGB-encoded like any PNG); returns their paths."""
+    light_path, detail_path = detail_paths(path) if paths is None else paths
     save_png(light_path, split.lighting, bits=8)
     save_png(detail_path, 0.5 + 0.5 * split.detail, bits=16)
     return light_path, detail_path

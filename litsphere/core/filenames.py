@@ -15,6 +15,11 @@ normalization (macOS and Windows folders do): within a group that would collide,
 already safe (else the smallest) keeps the plain stem, each other gets ``-<8 hex>`` (the start of
 the SHA-256 of its name). The result depends only on the set of names (the project's spheres), so
 baking one sphere or all gives it the same file.
+
+:func:`derived_paths` does the same for the files made beside each output (``x_lighting.png``,
+``x_detail.png`` of ``bake --split``): one that would meet another output, or another derived
+file, gets ``-<8 hex>`` of its sphere's name, so that spheres ``a`` and ``a_lighting`` never
+write one file.
 """
 
 from __future__ import annotations
@@ -117,3 +122,34 @@ def output_paths(
             raise AssertionError(f"unsafe output name for {n!r}: {path}")
         out[n] = path
     return out
+
+
+def derived_paths(
+    primary: dict[str, Path], tails: tuple[str, ...], taken: Iterable[Path] = ()
+) -> tuple[dict[str, tuple[Path, ...]], list[tuple[str, Path, Path]]]:
+    """Each name's files beside its output ``primary[name]``: ``<stem><tail>.png`` per tail, made
+    distinct (ignoring case and normalization) from every output, from ``taken`` (other files
+    the command writes, e.g. every sphere's output in the folder) and from each other.
+
+    Returns (name -> paths in the order of ``tails``, [(name, plain path, path used)] for each
+    one renamed: a sphere name's derived file that another output already has).
+    """
+    used = {(p.parent, _fold(p.name)) for p in [*primary.values(), *taken]}
+    out: dict[str, tuple[Path, ...]] = {}
+    renamed = []
+    for name, path in primary.items():
+        stem = path.name[: -len(path.suffix)] if path.suffix else path.name
+        paths = []
+        for tail in tails:
+            plain = path.with_name(f"{stem}{tail}.png")
+            chosen = plain
+            if (plain.parent, _fold(plain.name)) in used:
+                chosen = path.with_name(f"{stem}{tail}-{_digest(name)}.png")
+                renamed.append((name, plain, chosen))
+            if (chosen.parent, _fold(chosen.name)) in used:  # a hash meeting a name: contrived
+                raise InputError(f"sphere {name!r}: {chosen.name!r} would be written twice: "
+                                 "rename a sphere")
+            used.add((chosen.parent, _fold(chosen.name)))
+            paths.append(chosen)
+        out[name] = tuple(paths)
+    return out, renamed

@@ -36,7 +36,7 @@ from litsphere.core.options import (
 from litsphere.core.seams import seam_width
 from litsphere.core.stick import read_stick
 from litsphere.core.swatches import validate_swatch
-from litsphere.errors import DegenerateWarning, InputError, short
+from litsphere.errors import DegenerateWarning, InputError, link_problem, short
 from litsphere.tolerances import TOL
 
 VERSION = 1
@@ -65,10 +65,11 @@ def read_bytes(path: Path) -> bytes:
     reading never blocks."""
     try:
         st = os.stat(path)
-    except FileNotFoundError:
-        raise InputError("project file not found", path) from None
+    except FileNotFoundError:  # (or a dangling symlink: named as one)
+        raise InputError(link_problem(path) or "project file not found", path) from None
     except (OSError, ValueError) as exc:  # ValueError: a NUL in the path
-        raise InputError(f"cannot read project file ({_os_reason(exc)})", path) from None
+        why = link_problem(path) if isinstance(exc, OSError) else None  # a symlink loop
+        raise InputError(why or f"cannot read project file ({_os_reason(exc)})", path) from None
     if stat.S_ISDIR(st.st_mode):
         raise InputError("is a folder, not a project file", path)
     if not stat.S_ISREG(st.st_mode):
