@@ -75,3 +75,42 @@ def assert_one_error(rc: int, err: str | bytes, *words: str) -> str:
     for w in words:
         assert w.lower() in lines[0].lower(), (w, lines[0])
     return lines[0]
+
+
+def thin_png16(w: int, h: int, kind: int, ch: int = 3, seed: int | None = 0) -> tuple[bytes, np.ndarray]:
+    """A 16-bit PNG of one row (h == 1) or one column (w == 1) with every row filtered ``kind``
+    (0-4), made without a loop over rows; (its bytes, its samples (H, W, ch) uint16): random
+    samples, or with ``seed`` None a slow ramp (a file of a few kB, like a planted one)."""
+    import zlib
+
+    from png_helpers import SIGNATURE, chunk, ihdr
+
+    assert w == 1 or h == 1
+    if seed is None:
+        samples = np.broadcast_to((np.arange(w * h) // 4096 % 65536).astype(np.uint16).reshape(
+            h, w, 1), (h, w, ch)).copy()
+    else:
+        samples = np.random.default_rng(seed).integers(0, 65536, size=(h, w, ch), dtype=np.uint16)
+    bpp = 2 * ch
+    x = samples.astype(">u2").reshape(h, w * bpp // 2).view(np.uint8).reshape(h, w * bpp)
+    x = x.astype(np.int32)
+    left = np.zeros_like(x)
+    left[:, bpp:] = x[:, :-bpp]
+    up = np.zeros_like(x)
+    up[1:] = x[:-1]
+    # one row: nothing above (Paeth = Sub); one column: nothing to the left (Paeth = Up)
+    pred = {0: 0, 1: left, 2: up, 3: (left + up) >> 1, 4: left if h == 1 else up}[kind]
+    f = ((x - pred) & 255).astype(np.uint8)
+    raw = np.concatenate([np.full((h, 1), kind, np.uint8), f], axis=1).tobytes()
+    ctype = {1: 0, 2: 4, 3: 2, 4: 6}[ch]
+    body = zlib.compress(raw, 9)
+    return SIGNATURE + ihdr(w, h, 16, ctype) + chunk(b"IDAT", body) + chunk(b"IEND", b""), samples
+
+
+def exif_bytes(orientation) -> bytes:
+    """An EXIF block holding only ``orientation`` (as Pillow writes it, ``Exif\\0\\0`` first)."""
+    from PIL import Image
+
+    e = Image.Exif()
+    e[0x0112] = orientation
+    return e.tobytes()

@@ -34,10 +34,23 @@ EDGE_FRACTION = 0.25
 ROUND_COVERAGE = 0.95
 #: Smallest circle searched, as a fraction of the image's shorter side.
 MIN_RADIUS_FRACTION = 0.05
+#: An image whose shorter side is under this many pixels holds no round region to find.
+MIN_SIDE = 8
+#: Largest circle searched, as a multiple of the image's shorter side (a longer image holds only
+#: a sliver of a larger one; an unbounded radius made the Hough votes of a 20 x 100,000 image
+#: a (voters x 50,000) array).
+MAX_RADIUS_SIDES = 1.5
 
 
 class NoCircle(ValueError):
-    """No round region could be found (a flat image, an empty mask)."""
+    """No round region could be found (a flat image, an empty mask, a line of pixels)."""
+
+
+def check_shape(h: int, w: int) -> None:
+    """NoCircle for an image too thin to hold a round region (1 x 100,000, 100,000 x 1...)."""
+    if min(h, w) < MIN_SIDE:
+        raise NoCircle(f"the image is {w}x{h} pixels, too thin to hold a round region: its "
+                       f"shorter side is under {MIN_SIDE} pixels")
 
 
 def fit_circle(
@@ -94,6 +107,7 @@ def _pixel_centres(mask_idx: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
 def circle_from_alpha(alpha: np.ndarray) -> tuple[float, float, float]:
     """The round opaque region of an alpha mask (H, W) in [0, 1]: (cx, cy, r) in pixels."""
     a = np.clip(np.nan_to_num(np.asarray(alpha, dtype=np.float64)), 0.0, 1.0)
+    check_shape(*a.shape[:2])
     solid = a >= 0.5
     labels, count = ndimage.label(solid, structure=np.ones((3, 3)))
     if count == 0:
@@ -231,13 +245,17 @@ def hough_centre(img: np.ndarray, rmin: float, rmax: float) -> tuple[float, floa
 
 def circle_from_edges(rgb_linear: np.ndarray) -> tuple[float, float, float]:
     """The dominant circle of an opaque image (H, W, 3) linear: (cx, cy, r) in pixels."""
+    h, w = rgb_linear.shape[:2]
+    check_shape(h, w)
     img = _encoded(rgb_linear)
-    h, w = img.shape[:2]
-    factor = max(1, int(np.ceil(max(h, w) / SEARCH_SIZE)))
+    # shrunk to SEARCH_SIZE on the longer side, but the shorter one kept at MIN_SIDE or more
+    factor = max(1, min(int(np.ceil(max(h, w) / SEARCH_SIZE)), min(h, w) // MIN_SIDE))
     small = _shrink(img, factor)
     sh, sw = small.shape[:2]
     rmin = max(4.0, MIN_RADIUS_FRACTION * min(sh, sw))
-    rmax = 0.5 * float(np.hypot(sh, sw))
+    rmax = min(0.5 * float(np.hypot(sh, sw)), MAX_RADIUS_SIDES * min(sh, sw))
+    if not rmax > rmin:
+        raise NoCircle(f"the image is {w}x{h} pixels: too thin to hold a round region")
     cx, cy, r = hough_centre(small, rmin, rmax)
     cx, cy, r = cx * factor, cy * factor, r * factor
     # Refine at full size, in the circle's bounding box only: edge pixels within a band around

@@ -77,6 +77,45 @@ def _open(path: Path, max_pixels: int):
     return im
 
 
+#: EXIF orientation tag, and what each value asks of the stored pixels (H, W, ...) to show them
+#: as a viewer does (EXIF 2.3 §4.6.4: 6 = the stored image is turned 90° clockwise to view).
+ORIENTATION_TAG = 0x0112
+_ORIENT = {
+    2: lambda a: a[:, ::-1],
+    3: lambda a: a[::-1, ::-1],
+    4: lambda a: a[::-1],
+    5: lambda a: a.swapaxes(0, 1),
+    6: lambda a: np.rot90(a, -1),
+    7: lambda a: a[::-1, ::-1].swapaxes(0, 1),
+    8: lambda a: np.rot90(a, 1),
+}
+
+
+def exif_orientation(path: Path, im=None) -> int:
+    """The EXIF orientation (1-8) of an image file (or of ``im``, its open Pillow image): 1 when
+    there is none or it cannot be read (a damaged EXIF block is no reason to refuse the art)."""
+    from PIL import Image
+
+    try:
+        with warnings.catch_warnings():  # Pillow warns of a corrupt EXIF block: it is ignored
+            warnings.simplefilter("ignore")
+            if im is None:
+                with Image.open(path) as opened:
+                    value = opened.getexif().get(ORIENTATION_TAG, 1)
+            else:
+                value = im.getexif().get(ORIENTATION_TAG, 1)
+    except Exception:  # noqa: BLE001 - Pillow's EXIF parser on a damaged block
+        return 1
+    return value if type(value) is int and value in _ORIENT else 1
+
+
+def oriented(a: np.ndarray, orientation: int) -> np.ndarray:
+    """Pixels ``(H, W, ...)`` as stored -> as a viewer shows them for EXIF ``orientation``
+    (5-8 swap width and height), contiguous."""
+    turn = _ORIENT.get(orientation)
+    return a if turn is None else np.ascontiguousarray(turn(a))
+
+
 def _why(exc: Exception) -> str:
     text = str(exc).strip() or type(exc).__name__
     return text if isinstance(exc, OSError | ValueError | SyntaxError) else f"{type(exc).__name__}: {text}"
@@ -110,6 +149,8 @@ def load_image(
     """Read an image file as linear light (kept as its codes). Raises InputError naming the file.
 
     Refuses, before decoding its pixels, an image over ``max_pixels`` (:data:`MAX_IMAGE_PIXELS`).
+    The pixels are as a viewer shows them: an EXIF orientation (a phone's JPEG, a PNG's eXIf
+    chunk) is applied, so width and height are the shown ones (conventions §3).
     """
     path = require_file(path, "an image file", "image file not found")
     try:
@@ -117,19 +158,20 @@ def load_image(
     except OSError as exc:
         raise InputError(f"cannot read image ({exc.strerror or exc})", path) from exc
     if deep is not None:
-        image = SourceImage.from_codes(deep, path, name)
+        image = SourceImage.from_codes(oriented(deep, exif_orientation(path)), path, name)
     else:
         im = _open(path, max_pixels)
         try:
+            turn = exif_orientation(path, im)
             got = _codes(im)
         except Exception as exc:  # noqa: BLE001 - Pillow's conversions of odd modes
             raise InputError(f"cannot read image ({_why(exc)})", path) from exc
         finally:
             im.close()
         if isinstance(got, tuple):
-            image = SourceImage(got[0], got[1], path=path, name=name)
+            image = SourceImage(oriented(got[0], turn), oriented(got[1], turn), path=path, name=name)
         else:
-            image = SourceImage.from_codes(got, path, name)
+            image = SourceImage.from_codes(oriented(got, turn), path, name)
     if image.size == (1, 1):
         warnings.warn(f"{path}: the image is 1x1 pixel: whatever samples it gets that one colour",
                       DegenerateWarning, stacklevel=2)

@@ -6,10 +6,15 @@ back to Pillow. The size in the header is checked by the caller's ``check_size``
 the size of the image is allocated, and the decompression is bounded by that size (a stream that
 inflates beyond it is refused, not followed).
 
-Unfiltering: rows whose filters are None/Sub/Up are done a row at a time; when any row uses
-Average or Paeth (which depend on the pixel to the left as it is being decoded), the whole image
-is decoded along anti-diagonals (a pixel needs its left, upper and upper-left neighbours, all on
-earlier diagonals), so numpy works on up to min(W, H) pixels at a time instead of one.
+Unfiltering: rows whose filters are None/Sub/Up are done all at once (Sub: a running sum along
+each row; Up: a running sum down the columns, restarted at every row that is not Up), whatever
+the image's shape. Paeth is Sub on the first row (nothing above) and Up in a one-pixel-wide image
+(nothing to the left): those are rewritten so. When a row still uses Average or Paeth (which
+depend on the pixel to the left as it is being decoded), the image is decoded along
+anti-diagonals (a pixel needs its left, upper and upper-left neighbours, all on earlier
+diagonals): W + H - 1 numpy steps of up to min(W, H) pixels, so at most MAX_DIAGONALS of them are
+taken (a 1 x 3,000,000 Average file would be ~80 minutes of steps); beyond, the file is refused
+by name.
 """
 
 from __future__ import annotations
@@ -25,6 +30,10 @@ from litsphere.errors import InputError
 
 SIGNATURE = b"\x89PNG\r\n\x1a\n"
 CHANNELS = {0: 1, 2: 3, 4: 2, 6: 4}  # PNG colour type -> samples per pixel
+#: Most anti-diagonals (W + H - 1) decoded one numpy step each (~30 µs a step: about 2 s);
+#: every image of up to 20,000 x 20,000 pixels is within it.
+MAX_DIAGONALS = 40_000
+NONE, SUB, UP, AVERAGE, PAETH = range(5)
 
 
 def header(head: bytes) -> tuple[int, int, int, int, int] | None:
@@ -63,7 +72,17 @@ def read_png16(path: Path, check_size: Callable[[int, int], None]) -> np.ndarray
         raise InputError(f"corrupt PNG: unknown row filter {int(kinds.max())}", path)
     data = rows[:, 1:]
     bpp = ch * 2
-    if np.isin(kinds, (3, 4)).any():
+    kinds = kinds.copy()
+    if kinds[0] == PAETH:  # nothing above: the prediction is the left pixel
+        kinds[0] = SUB
+    if w == 1:  # nothing to the left: Paeth predicts the pixel above
+        kinds[kinds == PAETH] = UP
+    if np.isin(kinds, (AVERAGE, PAETH)).any():
+        if w + h - 1 > MAX_DIAGONALS:
+            raise InputError(
+                f"a {w}x{h} 16-bit PNG with Average or Paeth row filters is too long and thin "
+                f"to decode (width + height at most {MAX_DIAGONALS + 1}); save it with other "
+                "filters, or as 8-bit", path)
         out = _unfilter_diagonal(data, kinds, bpp)
     else:
         out = _unfilter_rows(data, kinds, bpp)
@@ -101,21 +120,44 @@ def _inflate_idat(fh, expected: int, path: Path) -> bytes:
     return b"".join(parts)
 
 
+#: Bytes of filtered rows unfiltered per numpy step by :func:`_unfilter_rows` (its scratch).
+ROW_BLOCK_BYTES = 1 << 22
+
+
 def _unfilter_rows(data: np.ndarray, kinds: np.ndarray, bpp: int) -> np.ndarray:
-    """Rows filtered with None (0), Sub (1) or Up (2) only: (H, stride) uint8, a row at a time."""
+    """Rows filtered with None (0), Sub (1) or Up (2) only: (H, stride) uint8, a block of about
+    ROW_BLOCK_BYTES at a time (a few numpy steps each, whatever the image's shape)."""
     h, stride = data.shape
     out = np.empty_like(data)
     prev = np.zeros(stride, np.uint8)
-    for y in range(h):
-        line = data[y]
-        if kinds[y] == 1:  # running sum of the pixel to the left, mod 256 (uint8 wraps)
-            cur = np.cumsum(line.reshape(-1, bpp), axis=0, dtype=np.uint8).reshape(-1)
-        elif kinds[y] == 2:
-            cur = line + prev
-        else:
-            cur = line
-        out[y] = cur
-        prev = out[y]
+    rows = max(1, ROW_BLOCK_BYTES // max(stride, 1))
+    for r0 in range(0, h, rows):
+        r1 = min(h, r0 + rows)
+        out[r0:r1] = _unfilter_block(data[r0:r1], kinds[r0:r1], bpp, prev)
+        prev = out[r1 - 1]
+    return out
+
+
+def _unfilter_block(data: np.ndarray, kinds: np.ndarray, bpp: int, prev: np.ndarray) -> np.ndarray:
+    """(n, stride) rows of None / Sub / Up below the decoded row ``prev`` (stride,); uint8 sums
+    wrap mod 256 as the filters do. Up: a running sum down the columns from the last row that is
+    not Up (``prev`` counts as one)."""
+    n, stride = data.shape
+    out = data.copy()
+    sub = np.nonzero(kinds == SUB)[0]
+    if len(sub):  # running sum of the pixel to the left, along each row
+        out[sub] = np.cumsum(data[sub].reshape(len(sub), -1, bpp), axis=1,
+                             dtype=np.uint8).reshape(len(sub), stride)
+    up = kinds == UP
+    if up.any():
+        rows = np.concatenate([prev[None], out])  # rows[i + 1] is row i; rows[0] the one above
+        total = np.cumsum(rows, axis=0, dtype=np.uint8)
+        base = np.maximum.accumulate(np.where(up, 0, np.arange(1, n + 1)))  # last non-Up, in rows
+        below = np.zeros_like(out)
+        has = base > 0
+        below[has] = total[base[has] - 1]
+        idx = np.nonzero(up)[0]
+        out[idx] = total[idx + 1] - below[idx]
     return out
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from litsphere.errors import DegenerateWarning, InputError, require_file
-from litsphere.render.meshfiles import read_off, read_stl
+from litsphere.render.meshfiles import check_mesh_size, read_bounded, read_off, read_stl
 from litsphere.render.objfile import read_obj
 from litsphere.tolerances import TOL
 
@@ -267,11 +267,13 @@ def _trimesh_parts(path: Path) -> list[tuple[str, np.ndarray, np.ndarray, str | 
     import trimesh
 
     kind = path.suffix.lower().lstrip(".").upper()
+    check_mesh_size(path.stat().st_size, path)  # trimesh reads it whole
     if kind == "PLY":
         _check_ply_counts(path, None)
+    lengths = _gltf_buffer_lengths(path) if kind == "GLTF" else {}
     try:
         loaded = trimesh.load(str(path), process=False, force="scene",
-                              resolver=_regular_files_resolver(path))
+                              resolver=_regular_files_resolver(path, lengths))
     except SidecarError as exc:
         raise InputError(f"cannot read {kind}: {exc}", path) from None
     except Exception as exc:  # noqa: BLE001 - trimesh raises many kinds on corrupt files
@@ -309,11 +311,34 @@ class SidecarError(OSError):
     """A file that a mesh file names (a glTF buffer or texture) cannot be read safely."""
 
 
-def _regular_files_resolver(path: Path):
+def _gltf_buffer_lengths(path: Path) -> dict[str, int]:
+    """A .gltf's external buffers: uri -> byteLength (what the resolver reads of each file,
+    however large the file is). Unreadable JSON: {} (trimesh then says what is wrong)."""
+    import json
+    from urllib.parse import unquote
+
+    try:
+        doc = json.loads(read_bounded(path))
+        buffers = doc.get("buffers", []) if isinstance(doc, dict) else []
+    except (ValueError, RecursionError):
+        return {}
+    out = {}
+    for b in buffers if isinstance(buffers, list) else []:
+        uri, n = (b.get("uri"), b.get("byteLength")) if isinstance(b, dict) else (None, None)
+        if isinstance(uri, str) and not uri.startswith("data:") and type(n) is int and n >= 0:
+            out[uri] = out[unquote(uri)] = n
+    return out
+
+
+def _regular_files_resolver(path: Path, lengths: dict[str, int] | None = None):
     """trimesh's resolver of the files a glTF (buffers, textures) or PLY (``TextureFile``)
     names beside it, refusing any that is not a regular file: reading a FIFO would block for
-    ever, a device never end. (trimesh already refuses names that leave the folder.)"""
+    ever, a device never end. (trimesh already refuses names that leave the folder.) A glTF
+    buffer of ``lengths`` (uri -> byteLength) is read to its byteLength only, whatever the
+    file's size; any other file is refused beyond MAX_MESH_BYTES."""
     from trimesh.resolvers import FilePathResolver
+
+    lengths = lengths or {}
 
     class RegularFiles(FilePathResolver):
         def get(self, name: str):
@@ -326,7 +351,10 @@ def _regular_files_resolver(path: Path):
                     if not target.is_file():
                         raise SidecarError(f"it names {name!r} beside it, which is not a "
                                            "regular file (a folder, FIFO or device)")
-                    break
+                    try:
+                        return read_bounded(target, lengths.get(name), f"{name!r}")
+                    except InputError as exc:
+                        raise SidecarError(f"it names {name!r} beside it, which {exc.reason}") from None
             return super().get(name)
 
     return RegularFiles(str(path))

@@ -7,17 +7,23 @@ counts checked against the header: a file that ends early is called truncated.
 
 Each reader returns ``(vertices (n, 3) float64, faces (m, 3) int64)``; STL vertices are not
 shared (the caller merges duplicates). Memory is bounded by the file's size, never by a count
-in its header.
+in its header, and the file's size by MAX_MESH_BYTES: a larger file (a 20 GB sparse one too) is
+refused from its ``stat`` before a byte is read (:func:`read_bounded`, used by every mesh reader).
 """
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
 import numpy as np
 
 from litsphere.errors import InputError
+
+#: Largest mesh file read (bytes): ~20 million STL triangles, ~30 million OBJ faces; reading one
+#: peaks near twice its size (its bytes, then its numbers).
+MAX_MESH_BYTES = 1 << 30
 
 _STL_RECORD = np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
 _VERTEX = re.compile(rb"vertex\s+(\S+)\s+(\S+)\s+(\S+)")
@@ -148,8 +154,27 @@ def _off_faces(flines: list[str], first: int, nv: int, path: Path) -> np.ndarray
     return tri
 
 
-def _read(path: Path) -> bytes:
+def check_mesh_size(size: int, path: Path, what: str = "a mesh file") -> None:
+    """InputError when ``size`` bytes is more than MAX_MESH_BYTES."""
+    if size > MAX_MESH_BYTES:
+        raise InputError(f"is {size / 1e9:.1f} GB; {what} may be at most "
+                         f"{MAX_MESH_BYTES / 1e9:.1f} GB", path)
+
+
+def read_bounded(path: Path, limit: int | None = None, what: str = "a mesh file") -> bytes:
+    """A regular file's bytes (its first ``limit`` when given), refused by its size beyond
+    MAX_MESH_BYTES before anything is read; InputError naming the file."""
     try:
-        return path.read_bytes()
+        with open(path, "rb") as fh:
+            size = os.fstat(fh.fileno()).st_size
+            want = size if limit is None else min(size, limit)
+            check_mesh_size(want, path, what)
+            return fh.read(want)
     except OSError as exc:
         raise InputError(f"cannot read the mesh ({exc.strerror or exc})", path) from exc
+    except MemoryError:
+        raise InputError("not enough memory to read it", path) from None
+
+
+def _read(path: Path) -> bytes:
+    return read_bounded(path)

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from litsphere.errors import InputError
+from litsphere.render.meshfiles import read_bounded
 
 _SLASHES = re.compile(r"/\S*")
 
@@ -80,10 +81,7 @@ def read_obj(path: str | Path) -> list[tuple[str, np.ndarray, np.ndarray, str | 
     vertex array. Raises :class:`InputError` naming the file and line on malformed input.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except OSError as exc:
-        raise InputError(f"cannot read the mesh ({exc.strerror or exc})", path) from exc
+    text = read_bounded(path).decode("utf-8", errors="replace")  # size-checked first
     vlines: list[str] = []
     vnums: list[int] = []
     buckets: dict[Key, list[np.ndarray]] = {}
