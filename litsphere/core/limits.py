@@ -18,10 +18,8 @@ Each bound is what is still meaningful, so a real project never meets one:
 from __future__ import annotations
 
 import math
-import os
-import sys
 
-from litsphere.core import blur_fft, parallel
+from litsphere.core import blur_fft, headroom, parallel
 from litsphere.errors import InputError
 
 MAX_COORDINATE = 1.0e7
@@ -79,21 +77,10 @@ def bake_bytes(resolution: int, supersample: int = 1, fill: bool = True,
 
 
 def available_memory() -> int | None:
-    """Bytes of memory available to a new allocation now (Linux: ``MemAvailable``), or None
-    where it cannot be read (then no bake is refused)."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    if sys.platform != "win32" and hasattr(os, "sysconf"):
-        try:
-            return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
-        except (OSError, ValueError):
-            return None
-    return None
+    """Bytes this process may still allocate now: the lowest of MemAvailable, its address-space
+    limit's headroom and its cgroup's (``core.headroom``), or None where none can be read (then
+    no bake is refused)."""
+    return headroom.headroom()[0]
 
 
 def gb(n: float) -> str:
@@ -101,8 +88,8 @@ def gb(n: float) -> str:
 
 
 def check_bake_memory(settings, what: str = "the bake") -> None:
-    """Raise InputError before a bake (``core.bake.BakeSettings``) whose estimated memory the
-    machine does not have available now."""
+    """Raise InputError before a bake (``core.bake.BakeSettings``) whose estimated memory this
+    process cannot have now (free memory, its address-space limit, its cgroup's limit)."""
     resolution, supersample = int(settings.resolution), int(settings.supersample)
     blur = float(settings.blur)
     need = bake_bytes(resolution, supersample, settings.fill != "none", blur)
@@ -111,8 +98,9 @@ def check_bake_memory(settings, what: str = "the bake") -> None:
     have = available_memory()
     if have is None or need <= have:
         return
+    limit = headroom.headroom()[1] or "available on this machine"
     grid = f"{resolution}²" + (f" with {supersample}×{supersample} sub-samples" if supersample > 1 else "")
     raise InputError(
-        f"{what} at {grid} needs about {gb(need)} of memory and this machine has "
-        f"{gb(have)} available: lower the resolution"
+        f"{what} at {grid} needs about {gb(need)} of memory and {gb(have)} is {limit}: "
+        "lower the resolution"
     )
