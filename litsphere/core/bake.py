@@ -17,7 +17,7 @@ import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -347,6 +347,21 @@ def with_seams(sphere: Sphere, rgb: np.ndarray, skipped: Sequence[int]) -> np.nd
     return soften_seams(sphere, rgb, [i for i in range(len(sphere.spherical)) if i not in skip])
 
 
+def check_bake_arguments(sphere: Any, images: Any, settings: Any) -> None:
+    """TypeError naming the argument of :func:`bake_sphere` that is not what it takes (a sphere
+    replaced by a string, settings given as a string, images as a list)."""
+    if not isinstance(sphere, Sphere):
+        raise TypeError(f"sphere must be a litsphere Sphere, got {type(sphere).__name__}")
+    for key in ("planar", "spherical"):
+        if not isinstance(getattr(sphere, key), list | tuple):
+            raise TypeError(f"sphere.{key} must be a list, got {type(getattr(sphere, key)).__name__}")
+    if not isinstance(images, Mapping):
+        raise TypeError(f"images must be a mapping of image name -> SourceImage, got "
+                        f"{type(images).__name__}")
+    if settings is not None and not isinstance(settings, BakeSettings):
+        raise TypeError(f"settings must be a BakeSettings or None, got {type(settings).__name__}")
+
+
 def bake_sphere(
     sphere: Sphere,
     images: Mapping[str, SourceImage],
@@ -364,6 +379,7 @@ def bake_sphere(
     backend : the ``core.backend`` that bakes (None: the CPU one chosen now,
         ``core.backend.cpu``; ``core.bake_policy.choose`` gives the one a user's bake runs on).
     """
+    check_bake_arguments(sphere, images, settings)
     st = settings or BakeSettings.for_sphere(sphere)
     backend = current(backend)
     limits.check_bake_memory(st)  # InputError before allocating what the machine lacks

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.core.atomic import atomic_write_bytes  # the one writer (also re-exported)
+from litsphere.core import arguments
+from litsphere.core.atomic import atomic_write_bytes, check_output_path  # (also re-exported)
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
 from litsphere.core.png16 import read_png16
 from litsphere.core.sourceimage import SourceImage
@@ -152,7 +153,7 @@ def load_image(
     The pixels are as a viewer shows them: an EXIF orientation (a phone's JPEG, a PNG's eXIf
     chunk) is applied, so width and height are the shown ones (conventions §3).
     """
-    path = require_file(path, "an image file", "image file not found")
+    path = require_file(arguments.file_path(path), "an image file", "image file not found")
     try:
         deep = read_png16(path, lambda w, h: check_size(w, h, path, max_pixels))
     except OSError as exc:
@@ -234,9 +235,13 @@ def save_png(
 
     from PIL import Image
 
-    path = Path(path)
-    if not path.parent.is_dir():
-        raise InputError("output folder does not exist", path.parent)
+    path = check_output_path(arguments.file_path(path))
+    rgb_linear = arguments.image(rgb_linear, "rgb_linear", (3,))
+    if alpha is not None:
+        alpha = arguments.image(alpha, "alpha", (), planes=False)
+        if alpha.shape != rgb_linear.shape[:2]:
+            raise ValueError(f"alpha must have shape {rgb_linear.shape[:2]} (that of rgb_linear), "
+                             f"got {alpha.shape}")
     codes = encode(rgb_linear, bits, alpha)
     if bits == 16:
         data = _png16_bytes(codes)
@@ -280,4 +285,6 @@ def encode_pixels(pixels: np.ndarray, path: str | Path) -> bytes:
 
 def save_pixels(path: str | Path, pixels: np.ndarray) -> None:
     """Write ``(H, W, 3|4) uint8`` sRGB pixels (a render, a screenshot) atomically."""
+    path = arguments.file_path(path)
+    pixels = arguments.image(pixels, "pixels", (3, 4), integer=True)
     atomic_write_bytes(path, encode_pixels(pixels, path))

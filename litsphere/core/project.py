@@ -21,7 +21,7 @@ import numpy as np
 
 from litsphere.core import bake_policy
 from litsphere.core.atomic import WriteError, atomic_write_bytes
-from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core.bake import BakeSettings, bake_sphere, check_bake_arguments
 from litsphere.core.images import SourceImage, load_image
 from litsphere.core.model import ImageRef, MeshRef, PlanarTriangle, Sphere, SphericalTriangle
 from litsphere.core.project_read import (
@@ -258,6 +258,7 @@ class Project:
         file and the sphere. backend: a ``core.backend`` (or the GPU's); None: the one
         ``core.bake_policy.choose`` gives (the CPU's: the core offers no GPU)."""
         sphere = self.sphere(name)
+        check_bake_arguments(sphere, {}, settings)  # TypeError naming what is not a Sphere...
         used = {p.image for p in sphere.planar}
         images = self.source_images(used)
         try:

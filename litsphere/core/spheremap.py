@@ -11,6 +11,12 @@ from functools import lru_cache
 
 import numpy as np
 
+from litsphere.core import arguments
+
+#: Largest grid the public grid functions make (an 8192² sphere, or 4096² with 4x4 sub-samples
+#: per side is 16384 samples): (R, R, 3) float64 normals of it are already 6.4 GB.
+MAX_GRID = 16384
+
 
 def texel_axes(resolution: int, supersample: int = 1, columns: tuple[int, int] | None = None,
                rows: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -53,7 +59,7 @@ def texel_centres(resolution: int) -> np.ndarray:
     xy : (R, R, 2) float64
         ``xy[j, i] = (x, y)`` of texel (i, j).
     """
-    r = int(resolution)
+    r = arguments.count(resolution, "resolution", 1, MAX_GRID)
     x, y = texel_axes(r)
     xy = np.empty((r, r, 2), dtype=np.float64)
     xy[..., 0] = x[None, :]
@@ -104,13 +110,13 @@ def texel_normals(resolution: int) -> tuple[np.ndarray, np.ndarray]:
     normals : (R, R, 3) float64, read-only (cached)
     inside : (R, R) bool, read-only -- texel centre inside the closed unit disk.
     """
-    return _texel_normals_cached(int(resolution))
+    return _texel_normals_cached(arguments.count(resolution, "resolution", 1, MAX_GRID))
 
 
 @lru_cache(maxsize=8)
 def disk_mask(resolution: int) -> np.ndarray:
     """``inside`` of :func:`texel_normals` (without the normals): (R, R) bool, read-only."""
-    x, y = texel_axes(resolution)
+    x, y = texel_axes(arguments.count(resolution, "resolution", 1, MAX_GRID))
     mask = (y * y)[:, None] + (x * x)[None, :] <= 1.0
     mask.setflags(write=False)
     return mask

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from litsphere.core import arguments
 from litsphere.errors import DegenerateWarning, InputError, require_file
 from litsphere.render.meshfiles import check_mesh_size, read_bounded, read_off, read_stl
 from litsphere.render.objfile import read_obj
@@ -416,7 +417,7 @@ def load_mesh(path: str | Path, *, flat: bool = False) -> Mesh:
         Missing or unreadable file, unknown format, no faces, non-finite coordinates, indices out
         of range, or only zero-area faces; the message names the file.
     """
-    path = require_file(path, "a mesh file", "no such mesh file")
+    path = require_file(arguments.file_path(path), "a mesh file", "no such mesh file")
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
         raise InputError(f"unknown mesh format {suffix!r} (expected one of {', '.join(SUFFIXES)})", path)
