@@ -186,14 +186,18 @@ def check_output_path(path: str | Path) -> Path:
     return path
 
 
-def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+def atomic_write_bytes(path: str | Path, data: bytes, *, own: bool = False) -> None:
     """Write ``data`` to ``path`` atomically: temp file of ours beside it, fsync, ``os.replace``.
+
+    What is at ``path`` is checked first (:func:`check_output_file`: a FIFO, device or socket is
+    refused, not replaced); ``own`` (the program's own cache and config files, ours by name)
+    replaces whatever is there but a folder.
 
     The file keeps the permissions it had; a new one gets those of a plain ``open`` (0666 less
     the umask). On any failure the target is untouched, the temp file removed, and the error is
     a :class:`WriteError` naming ``path``. A symlink at ``path`` is replaced, never followed.
     """
-    path = check_output_file(path)
+    path = Path(path) if own else check_output_file(path)
     folder = path.parent if str(path.parent) else Path(".")
     clean_stale_temps(path)
     tmp = folder / f"{temp_prefix(path)}{os.getpid()}-{secrets.token_hex(4)}"

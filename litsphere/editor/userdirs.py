@@ -12,10 +12,14 @@ import time
 from pathlib import Path
 from typing import Any
 
+from litsphere.core import limits
 from litsphere.core.atomic import atomic_write_bytes, ensure_folder
+from litsphere.core.ownfiles import read_own_json
 from litsphere.errors import LitsphereError
 
 RECENT_MAX = 10
+#: The recent-files list we write is a few kB; a larger file is not ours.
+RECENT_BYTES = 64 * 1024
 
 
 def config_dir() -> Path:
@@ -27,17 +31,19 @@ def config_dir() -> Path:
 
 
 def _write_json(path: Path, data: Any) -> None:
-    """Atomically; a WriteError (core/atomic.py) naming the file when it cannot be written."""
+    """Atomically, replacing whatever is there (a planted FIFO too: the file is ours by name);
+    a WriteError (core/atomic.py) naming the file when it cannot be written."""
     ensure_folder(path.parent)
-    atomic_write_bytes(path, json.dumps(data, indent=1).encode("utf-8"))
+    atomic_write_bytes(path, json.dumps(data, indent=1).encode("utf-8"), own=True)
 
 
 def recent_files() -> list[Path]:
-    try:
-        data = json.loads((config_dir() / "recent.json").read_text(encoding="utf-8"))
-        return [Path(p) for p in data if isinstance(p, str)][:RECENT_MAX]
-    except (OSError, ValueError):
+    """The recent files, newest first; [] when the file is missing or not what we wrote
+    (``core.ownfiles``: a FIFO, /dev/zero, 100,000 nested brackets... are ignored)."""
+    data = read_own_json(config_dir() / "recent.json", RECENT_BYTES, max_depth=2)
+    if not isinstance(data, list):
         return []
+    return [Path(p) for p in data if isinstance(p, str) and p and "\x00" not in p][:RECENT_MAX]
 
 
 def add_recent(path: Path) -> list[Path]:
@@ -66,10 +72,7 @@ def write_recovery(project_dict: dict, project_path: Path | None, base_dir: Path
 
 def read_recovery() -> dict | None:
     """The autosave left by a session that did not end cleanly, or None."""
-    try:
-        data = json.loads(recovery_path().read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
+    data = read_own_json(recovery_path(), limits.MAX_PROJECT_BYTES, limits.MAX_NESTING + 1)
     if not isinstance(data, dict) or not isinstance(data.get("project"), dict):
         return None
     return data
