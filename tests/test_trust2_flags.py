@@ -23,6 +23,7 @@ BAKE_BAD = [
     ("--resolution", "8192.5"), ("--resolution", "9" * 400 + ".0"),
 ]
 RENDER_BAD = [
+    ("--yaw", "9" * 5000), ("--frame-ms", "9" * 400), ("--msaa", "4_0"),
     ("--turntable", "1e6"), ("--turntable", "2.5"), ("--msaa", "x"), ("--msaa", "4.0"),
     ("--yaw", "abc"), ("--pitch", "1,5"), ("--frame-ms", "1e3"), ("--lookup", "bogus"),
     ("--fov", "thirty"),
@@ -71,10 +72,22 @@ def test_render_fov_out_of_range(tmp_path, capsys, fov):
     assert_one_error(rc, capsys.readouterr().err, "--fov")
 
 
-@pytest.mark.parametrize("size", ["-5x5", "-0x0", "-1x-1", "5x-5", "0x5", "1e3x1e3", "8193x1"])
+@pytest.mark.parametrize("size", ["-5x5", "-0x0", "-1x-1", "5x-5", "0x5", "1e3x1e3", "8193x1",
+                                  "9" * 5000 + "x5", "5x" + "9" * 399, "٥x٥", "5_0x50"])
 def test_render_size_refused_by_our_check(tmp_path, capsys, size):
     rc = main(["render", str(tmp_path / "m.obj"), "-o", str(tmp_path / "r.png"), "--size", size])
     assert_one_error(rc, capsys.readouterr().err, "--size")
+
+
+@pytest.mark.parametrize("argv,flag", [
+    (["--size", "x"], "--size"), (["--size", "199x150"], "--size"), (["--size", "16385x900"], "--size"),
+    (["--size", "٢٠٠x٢٠٠"], "--size"), (["--size", "2_000x900"], "--size"),
+    (["--size", "9" * 5000 + "x900"], "--size"), (["--frames", "0"], "--frames"),
+    (["--frames", "100001"], "--frames"), (["--frames", "1e3"], "--frames"),
+    (["--frames", "9" * 19], "--frames"),
+])
+def test_edit_flags_refused_before_a_window(capsys, argv, flag):
+    assert_one_error(main(["edit", *argv]), capsys.readouterr().err, flag)
 
 
 @pytest.mark.parametrize("circle", ["-10,20,30", "-1e1,5,5", "-.5,3,3", "-10,20,30,20,0",

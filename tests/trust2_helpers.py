@@ -72,6 +72,7 @@ def assert_one_error(rc: int, err: str | bytes, *words: str) -> str:
     assert rc == 2, (rc, err)
     assert len(lines) == 1, err
     assert "usage:" not in err and "Traceback" not in err and "internal error" not in err, err
+    assert len(lines[0]) < 600, lines[0][:300]  # a value of 5000 digits is cut, not echoed
     for w in words:
         assert w.lower() in lines[0].lower(), (w, lines[0])
     return lines[0]

@@ -30,6 +30,8 @@ SUBCOMMANDS = ("edit", "bake", "render", "bench", "capture")
 #: A value that starts like a negative number (``-5``, ``-.5``, ``-10,20,30``, ``-1e3``, ``-5x5``)
 #: is a flag's value, not an unknown flag (no flag of ours starts with a dash and a digit).
 _NEGATIVE = re.compile(r"^-\.?\d")
+#: Longest argparse message printed (characters); a longer one is cut.
+MAX_MESSAGE = 200
 
 
 class Parser(argparse.ArgumentParser):
@@ -45,7 +47,10 @@ class Parser(argparse.ArgumentParser):
     def error(self, message: str):
         command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
         where = f"litsphere {command}: " if command else ""
-        print(f"error: {where}{one_line(message)} (--help for usage)", file=sys.stderr)
+        text = one_line(message)
+        if len(text) > MAX_MESSAGE:  # a 5000-digit value: the start of it names it
+            text = text[: MAX_MESSAGE - 3] + "..."
+        print(f"error: {where}{text} (--help for usage)", file=sys.stderr)
         raise SystemExit(2)
 
 

@@ -25,7 +25,7 @@ from litsphere.core.circle_density import (
     SECTORS_RANGE,
 )
 from litsphere.core.images import load_image
-from litsphere.errors import InputError
+from litsphere.errors import InputError, short
 from litsphere.progress import Steps
 
 #: A sphere name becomes part of the PNG name ``litsphere bake`` writes: keep it a plain word.
@@ -112,13 +112,13 @@ def parse_circle(text: str) -> tuple[float, ...]:
     """``CX,CY,R`` or ``CX,CY,RX,RY,ANGLE`` -> the Circle's fields; InputError on anything else."""
     parts = [s.strip() for s in text.split(",")]
     if len(parts) not in (3, 5):
-        raise InputError(f"--circle must be CX,CY,R (or CX,CY,RX,RY,ANGLE), got {text!r}")
+        raise InputError(f"--circle must be CX,CY,R (or CX,CY,RX,RY,ANGLE), got {short(text)}")
     try:
         values = [float(s) for s in parts]
     except ValueError:
-        raise InputError(f"--circle must be numbers, got {text!r}") from None
+        raise InputError(f"--circle must be numbers, got {short(text)}") from None
     if not all(math.isfinite(v) for v in values):
-        raise InputError(f"--circle must be finite numbers, got {text!r}")
+        raise InputError(f"--circle must be finite numbers, got {short(text)}")
     return tuple(values)
 
 
@@ -127,7 +127,7 @@ def _sphere_name(args: argparse.Namespace, image: Path) -> str:
         if not NAME_PATTERN.fullmatch(args.name):
             raise InputError(
                 f"--name must be 1 to 64 letters, digits, '_', '-' or '.', starting with a "
-                f"letter or digit, got {args.name!r}"
+                f"letter or digit, got {short(args.name)}"
             )
         return args.name
     stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", image.stem).strip("._-")

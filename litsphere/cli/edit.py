@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -11,7 +12,7 @@ from litsphere.cli.numbers import integer
 from litsphere.core.atomic import ensure_folder
 from litsphere.core.images import image_format
 from litsphere.demo import demo_path
-from litsphere.errors import InputError
+from litsphere.errors import InputError, short
 
 NO_DISPLAY = ("error: no display to open the editor on: run `litsphere edit` in a desktop "
               "session, or under a virtual one with `xvfb-run -a litsphere edit`")
@@ -31,14 +32,19 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
+#: Largest --size side (pixels): beyond any screen, and a window's buffers grow with it.
+MAX_WINDOW = 16384
+#: Most --frames before the screenshot (at 60 frames a second, half an hour).
+MAX_FRAMES = 100_000
+
+
 def _size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-        if w < 200 or h < 150:
-            raise ValueError
-        return w, h
-    except ValueError:
-        raise InputError(f"--size must be WxH with W >= 200 and H >= 150, got {text!r}") from None
+    m = re.fullmatch(r"\s*([0-9]{1,6})\s*[xX]\s*([0-9]{1,6})\s*", text)
+    w, h = (int(m.group(1)), int(m.group(2))) if m else (0, 0)
+    if not (200 <= w <= MAX_WINDOW and 150 <= h <= MAX_WINDOW):
+        raise InputError(f"--size must be WxH with W >= 200 and H >= 150 (at most {MAX_WINDOW}), "
+                         f"got {short(text)}")
+    return w, h
 
 
 def has_display() -> bool:
@@ -64,8 +70,8 @@ def run(args: argparse.Namespace) -> int:
     from litsphere.core.project import Project  # lazy: scipy, +200 ms to every command
 
     size = _size(args.size)
-    if args.frames < 1:
-        raise InputError(f"--frames must be at least 1, got {args.frames}")
+    if not 1 <= args.frames <= MAX_FRAMES:
+        raise InputError(f"--frames must be from 1 to {MAX_FRAMES}, got {args.frames}")
     if args.new:
         project = None
     else:

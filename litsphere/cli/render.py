@@ -15,7 +15,7 @@ from litsphere.core.atomic import atomic_write_bytes, check_output_path
 from litsphere.core.images import load_sphere_png, save_pixels
 from litsphere.core.options import LOOKUPS
 from litsphere.core.stick import StickView, read_stick
-from litsphere.errors import InputError, one_line, require_file, shown
+from litsphere.errors import InputError, one_line, require_file, short, shown
 from litsphere.progress import Steps
 from litsphere.render import context
 
@@ -85,12 +85,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 # -- argument parsing ----------------------------------------------------------------------------
 def parse_size(text: str) -> tuple[int, int]:
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    m = re.fullmatch(r"\s*([0-9]{1,9})\s*[xX]\s*([0-9]{1,9})\s*", text)
     if not m:
-        raise InputError(f"--size must look like 1024x768, got {text!r}")
+        raise InputError(f"--size must look like 1024x768, got {short(text)}")
     w, h = int(m.group(1)), int(m.group(2))
     if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
-        raise InputError(f"--size must be between 1x1 and {MAX_SIZE}x{MAX_SIZE}, got {text!r}")
+        raise InputError(f"--size must be between 1x1 and {MAX_SIZE}x{MAX_SIZE}, got {short(text)}")
     return w, h
 
 
@@ -132,7 +132,7 @@ def parse_colour(text: str) -> tuple[float, float, float]:
         except ValueError:
             v = []
         if len(v) != 3 or any(not 0 <= c <= 255 for c in v):
-            raise InputError(f"--background must be R,G,B in 0-255 or #RRGGBB, got {text!r}")
+            raise InputError(f"--background must be R,G,B in 0-255 or #RRGGBB, got {short(text)}")
     return (v[0] / 255.0, v[1] / 255.0, v[2] / 255.0)
 
 
@@ -141,7 +141,7 @@ def parse_parts(items: list[str]) -> list[tuple[str, str]]:
     for item in items:
         name, sep, png = item.partition("=")
         if not sep or not name or not png:
-            raise InputError(f"--part must be NAME=PNG, got {item!r}")
+            raise InputError(f"--part must be NAME=PNG, got {short(item)}")
         out.append((name, png))
     return out
 
