@@ -10,7 +10,7 @@ import sys
 import pytest
 from trust2_helpers import assert_one_error, disk_png, run_cli, tiny_project
 
-from litsphere.cli import main, streams
+from litsphere.cli import main
 
 CAPTURE_BAD = [
     ("--rings", "1e9"), ("--rings", "x"), ("--rings", "1.5"), ("--rings", ""), ("--rings", "0x10"),
@@ -120,6 +120,8 @@ TEXTS = ["Äpfel", "→ arrow", "emoji 😀", "bidi \u202e x", "surrogate \udcc3
 @pytest.mark.parametrize("encoding", ["ascii", "latin-1", "cp1252"])
 @pytest.mark.parametrize("text", TEXTS)
 def test_guarded_stream_escapes_what_it_cannot_encode(encoding, text):
+    from litsphere.cli import streams
+
     raw = io.TextIOWrapper(io.BytesIO(), encoding=encoding, errors="strict")
     g = streams.Guarded(raw, pipe_raises=True)
     assert g.write(text + "\n") == len(text) + 1
@@ -140,6 +142,8 @@ class _Full(io.StringIO):
 
 @pytest.mark.parametrize("errno_,words", [(28, "no space"), (5, "input/output"), (13, "permission")])
 def test_guarded_stream_remembers_a_failed_write(errno_, words):
+    from litsphere.cli import streams
+
     g = streams.Guarded(_Full(OSError(errno_, "x")), pipe_raises=True)
     g.write("hello\n")
     g.write("again\n")
@@ -147,6 +151,8 @@ def test_guarded_stream_remembers_a_failed_write(errno_, words):
 
 
 def test_guarded_stdout_still_raises_a_closed_pipe():
+    from litsphere.cli import streams
+
     g = streams.Guarded(_Full(BrokenPipeError(32, "pipe")), pipe_raises=True)
     with pytest.raises(BrokenPipeError):
         g.write("x")
@@ -156,6 +162,8 @@ def test_guarded_stdout_still_raises_a_closed_pipe():
 
 
 def test_guard_restores_the_streams_and_reports_stdout(monkeypatch):
+    from litsphere.cli import streams
+
     err = io.StringIO()
     monkeypatch.setattr(sys, "stdout", _Full(OSError(28, "full")))
     monkeypatch.setattr(sys, "stderr", err)

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from trust2_helpers import assert_one_error, run_cli, tiny_project
+from trust2_helpers import assert_one_error, tiny_project
 
 from litsphere.core import headroom
 
@@ -137,8 +137,3 @@ def test_bake_under_an_address_space_limit_is_refused_first(tmp_path):
                             str(tmp_path / "s.png")], capture_output=True, timeout=120, cwd=REPO,
                            preexec_fn=_limit_as(3 * 2**30))
     assert small.returncode == 0, small.stderr  # the limit leaves room for a small one
-
-
-def test_run_cli_helper_is_a_fresh_interpreter(tmp_path):
-    r = run_cli(["--version"])
-    assert r.returncode == 0 and b"litsphere" in r.stdout

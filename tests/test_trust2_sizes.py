@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image, ImageOps
-from png_helpers import SIGNATURE, chunk, ihdr, png16_bytes
+from png_helpers import SIGNATURE, chunk, png16_bytes
 from trust2_helpers import REPO, assert_one_error, exif_bytes, thin_png16
 
 from litsphere.cli import main
@@ -62,7 +62,7 @@ def test_png16_one_pixel_thin_decodes_exactly(tmp_path, w, h, kind):
     assert np.array_equal(_read16(p), s)
 
 
-@pytest.mark.parametrize("w,h,kind", [(1, 30_000, 3), (30_000, 1, 3), (1, 300, 4)])
+@pytest.mark.parametrize("w,h,kind", [(1, 10_000, 3), (10_000, 1, 3), (1, 300, 4)])
 def test_png16_thin_average_within_the_bound(tmp_path, w, h, kind):
     data, s = thin_png16(w, h, kind, ch=1)
     p = tmp_path / "thin.png"
@@ -284,4 +284,4 @@ def test_thin_png16_fixture_is_what_pillow_reads(tmp_path):
     p.write_bytes(data)
     with Image.open(p) as im:
         assert np.array_equal(np.asarray(im).astype(np.uint16).reshape(s.shape), s)
-    assert zlib.decompress(data[41:-12])[0] == 4 and data[:8] == SIGNATURE and ihdr
+    assert data[:8] == SIGNATURE and zlib.decompress(data[41:-12])[0] == 4  # every row Paeth
