@@ -47,9 +47,13 @@ def _plant(folder: Path, kind: str, name: str) -> tuple[str, list[str]]:
         os.mkfifo(folder / "fifo")
         p.symlink_to("fifo")
         return str(p), ["FIFO"]
-    if kind == "device":
-        return os.devnull, ["character device"]
-    if kind == "link to device":
+    if kind == "device":  # a null device of our own: a regression replaces it, not /dev/null
+        try:
+            os.mknod(p, stat.S_IFCHR | 0o666, os.makedev(1, 3))
+        except PermissionError:
+            pytest.skip("making a device node needs root (CI runs as root)")
+        return str(p), ["character device"]
+    if kind == "link to device":  # replacing the link (a regression) leaves /dev/null alone
         p.symlink_to(os.devnull)
         return str(p), ["character device"]
     if kind == "socket":
@@ -88,7 +92,7 @@ def test_render_output(tmp_path, capsys, kind):
 def test_bake_output(tmp_path, capsys, project, kind):
     out, words = _plant(tmp_path, kind, "o.png")
     if kind == "device":
-        words = [".png"]  # /dev/null: refused by its name before what it is
+        words = ["character device"]
     rc = main(["bake", str(project), "--sphere", "a", "-o", out])
     if kind == "folder":  # one sphere into an existing folder: written there
         assert rc == 0 and (Path(out) / "a.png").is_file()
@@ -101,8 +105,7 @@ def test_bake_output(tmp_path, capsys, project, kind):
 def test_capture_output(tmp_path, capsys, kind):
     art = disk_png(tmp_path / "art.png")
     out, words = _plant(tmp_path, kind, "p.json")
-    if kind in ("device", "link to device"):
-        words = ["character device"] if kind == "link to device" else [".json"]
+
     rc = main(["capture", str(art), "-o", out, "--circle", "16,16,12"])
     assert_one_error(rc, capsys.readouterr().err, *words)
     _untouched(out, kind)

@@ -1,6 +1,7 @@
-"""Issue 22 class 1 (the config half that is ours): every file the program reads from its own
-config folder is read like a user's file (regular, bounded, no recursion); a broken one is
-ignored and rewritten. Fuzzed like the readers (tests/test_trust_readers_fuzz.py)."""
+"""Issue 22 class 1 (the config half): every file the program reads from its own config folder
+is read like a user's file (regular, bounded, no recursion: ``core.cache_files`` for the recent
+list, the project reader for the autosave); a broken one is ignored and rewritten. Fuzzed like
+the readers (tests/test_trust_readers_fuzz.py)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from litsphere.core.ownfiles import nesting, read_own_json
+from litsphere.core.cache_files import nesting, read_json
 from litsphere.editor import userdirs
 
 
@@ -44,6 +45,8 @@ def _plant(path: Path, kind: str) -> None:
         path.symlink_to(path.name)
     elif kind == "dangling":
         path.symlink_to("nowhere")
+    elif kind == "recovery 100k deep":
+        path.write_bytes(b'{"project": ' + b"[" * 100_000 + b"}")
     elif kind == "sparse 5 GB":
         with open(path, "wb") as fh:
             fh.truncate(5 * 2**30)
@@ -60,8 +63,9 @@ CONTENT = {
     "list of junk": b'[1, null, {}, [], "", "/ok.json"]', "truncated": b'["/a.json", "/b',
     "huge string": b'["' + b"a" * (2 << 20) + b'"]',
 }
-KINDS = ["fifo", "dev-zero", "dev-null", "folder", "loop", "dangling", "sparse 5 GB", *CONTENT]
-GOOD = {"bom": [Path("/x.json")], "list of junk": [Path("/ok.json")],
+KINDS = ["fifo", "dev-zero", "dev-null", "folder", "loop", "dangling", "sparse 5 GB",
+         "recovery 100k deep", *CONTENT]
+GOOD = {"list of junk": [Path("/ok.json")],
         "strings in brackets": [Path("[" * 40)]}
 
 
@@ -90,26 +94,26 @@ def test_recovery_planted(tmp_path, monkeypatch, kind):
 
 @pytest.mark.parametrize("depth,limit,ok", [(32, 32, True), (33, 32, False), (2, 2, True),
                                             (3, 2, False)])
-def test_read_own_json_depth(tmp_path, depth, limit, ok):
+def test_read_json_depth(tmp_path, depth, limit, ok):
     p = tmp_path / "f.json"
     p.write_text("[" * depth + "]" * depth)
-    assert (read_own_json(p, max_depth=limit) is not None) == ok
+    assert (read_json(p, max_nesting=limit) is not None) == ok
 
 
 @pytest.mark.parametrize("text,depth", [("[]", 1), ('["[[["]', 1), ('{"a": [{}]}', 3),
                                         (r'["\"[[", [1]]', 2), ("", 0), ("]]]", 0)])
 def test_nesting_ignores_brackets_in_strings(text, depth):
-    assert nesting(text.encode()) == depth
+    assert nesting(text) == depth
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.binary(max_size=2000))
-def test_read_own_json_fuzz(tmp_path, data):
+def test_read_json_fuzz(tmp_path, data):
     p = tmp_path / "fuzz.json"
     p.write_bytes(data)
-    value = read_own_json(p, max_bytes=1000, max_depth=8)  # never raises
+    value = read_json(p, limit=1000, max_nesting=8)  # never raises
     if value is not None:
-        assert len(data) <= 1000 and nesting(data) <= 8
+        assert len(data) <= 1000 and nesting(data.decode("utf-8")) <= 8
 
 
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -117,7 +121,7 @@ def test_read_own_json_fuzz(tmp_path, data):
                     lambda c: st.lists(c, max_size=3) | st.dictionaries(st.text(max_size=3), c,
                                                                         max_size=3),
                     max_leaves=20))
-def test_read_own_json_round_trip(tmp_path, value):
+def test_read_json_round_trip(tmp_path, value):
     p = tmp_path / "v.json"
     p.write_text(json.dumps(value))
-    assert read_own_json(p, max_depth=64) == value
+    assert read_json(p, max_nesting=64) == value

@@ -12,9 +12,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from litsphere.core import limits
+from litsphere.core import cache_files
 from litsphere.core.atomic import atomic_write_bytes, ensure_folder
-from litsphere.core.ownfiles import read_own_json
+from litsphere.core.project_read import parse_json, read_bytes
 from litsphere.errors import LitsphereError
 
 RECENT_MAX = 10
@@ -39,8 +39,8 @@ def _write_json(path: Path, data: Any) -> None:
 
 def recent_files() -> list[Path]:
     """The recent files, newest first; [] when the file is missing or not what we wrote
-    (``core.ownfiles``: a FIFO, /dev/zero, 100,000 nested brackets... are ignored)."""
-    data = read_own_json(config_dir() / "recent.json", RECENT_BYTES, max_depth=2)
+    (read by ``core.cache_files``: a FIFO, /dev/zero, 100,000 nested brackets... are ignored)."""
+    data = cache_files.read_json(config_dir() / "recent.json", RECENT_BYTES, max_nesting=2)
     if not isinstance(data, list):
         return []
     return [Path(p) for p in data if isinstance(p, str) and p and "\x00" not in p][:RECENT_MAX]
@@ -72,7 +72,10 @@ def write_recovery(project_dict: dict, project_path: Path | None, base_dir: Path
 
 def read_recovery() -> dict | None:
     """The autosave left by a session that did not end cleanly, or None."""
-    data = read_own_json(recovery_path(), limits.MAX_PROJECT_BYTES, limits.MAX_NESTING + 1)
+    try:  # read as a project file is (it holds one): regular, bounded, nesting bounded
+        data = parse_json(read_bytes(recovery_path()), recovery_path())
+    except LitsphereError:  # missing, a FIFO, /dev/zero, too big, too deep, not JSON
+        return None
     if not isinstance(data, dict) or not isinstance(data.get("project"), dict):
         return None
     return data
