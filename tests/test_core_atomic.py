@@ -219,7 +219,7 @@ def test_every_writer_in_the_package_goes_through_the_atomic_writer():
     import litsphere
 
     direct = re.compile(r"\.write_(text|bytes)\(|\bopen\([^)]*['\"][wax]b?\+?['\"]|\bos\.(replace|rename)\(|"
-                        r"\bos\.open\((?!os\.devnull)|\.mkdir\(|\btempfile\b|\.savefig\((?!png\b)|(\)|\bim\w*(\[\d+\])?)\.save\((?!buf\b)")
+                        r"\bos\.open\((?!os\.devnull)(?![^)]*O_RDONLY)|\.mkdir\(|\btempfile\b|\.savefig\((?!png\b)|(\)|\bim\w*(\[\d+\])?)\.save\((?!buf\b)")
     root = Path(litsphere.__file__).parent
     found = [f"{p.relative_to(root)}:{i}: {line.strip()}"
              for p in sorted(root.rglob("*.py")) if p.name != "atomic.py" or p.parent.name != "core"
