@@ -1,16 +1,11 @@
 """The compiled kernels (core/kernel.c) against the numpy code they replace: the same bits for full
 bakes, per-triangle layers, incremental drags (frames and dirty rectangles), the pull-push and
-the Gaussian; and the cache that holds the built library (cold, read-only, broken, no compiler).
+the Gaussian; on both installed builds (the CPU's pick and the portable one).
 """
 
 from __future__ import annotations
 
-import contextlib
-import os
-import shutil
-import subprocess
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -31,16 +26,21 @@ from litsphere.core.raster import rasterize_many
 from litsphere.core.raster_setup import prepare
 
 
-@pytest.fixture(scope="module", autouse=True)
-def built():
-    """The kernels, built (or loaded) once for this module; a machine without a C compiler skips
-    (the numpy code then bakes) except in CI (LITSPHERE_REQUIRE_KERNELS=1), where it fails; a
-    compiler that fails is an error."""
-    if kernels._compiler() is None:
-        unavailable("the compiled kernels", "LITSPHERE_REQUIRE_KERNELS", "no C compiler found")
-    lib = kernels.ensure()
-    assert lib is not None, kernels.status()
-    return lib
+@pytest.fixture(scope="module", autouse=True, params=["auto", "portable"])
+def built(request):
+    """The installed kernels, once per build: every test of this module runs on the build this
+    CPU picks ('auto': AVX-512 where it has it) and on the portable one (what any CPU of the
+    architecture runs). Not installed (no C compiler at install): skipped, except in CI
+    (LITSPHERE_REQUIRE_KERNELS=1), where it fails."""
+    with kernels.using_isa(request.param):
+        lib = kernels.ensure()
+        if lib is None:
+            unavailable("the compiled kernels", "LITSPHERE_REQUIRE_KERNELS", kernels.status())
+        if request.param == "portable":
+            assert lib.isa == "portable"
+        elif lib.c.ls_cpu_avx512():
+            assert lib.isa == "avx512", kernels.status()  # the AVX-512 path really runs
+        yield lib
 
 
 def both(fn):
@@ -320,125 +320,6 @@ def test_the_small_levels_in_one_call_equal_the_steps(built, shape):
 # ------------------------------------------------------------------------------ the cache
 
 
-@pytest.fixture
-def fresh(monkeypatch, tmp_path):
-    """A kernels module that has loaded nothing, with its cache in tmp_path/cache."""
-    monkeypatch.setenv("LITSPHERE_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.setenv("LITSPHERE_KERNEL", "auto")
-    kernels._reset_for_tests()
-    yield tmp_path / "cache"
-    kernels._reset_for_tests()
-    monkeypatch.undo()
-    kernels.ensure()  # the rest of the session: the real cache again
-
-
-def bakes_like_numpy() -> None:
-    sph, images = holey_sphere(64, blur=1.0)
-    st_ = BakeSettings(resolution=64, blur=1.0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with kernels.using("numpy"):
-            want = bake_sphere(sph, images, st_)
-        assert_same(bake_sphere(sph, images, st_), want)
-
-
-def test_a_cold_cache_is_built_once_then_loaded(fresh):
-    assert kernels.get() is None  # auto mode never compiles
-    assert "not built" in kernels.status()
-    assert kernels.ensure() is not None
-    built = list((fresh / "kernels").glob("litsphere-kernel-*.so"))
-    assert len(built) == 1
-    kernels._reset_for_tests()
-    assert kernels.get() is not None  # a new process: loaded from the cache, no compiler run
-    assert kernels.status() == "compiled kernels"
-    bakes_like_numpy()
-
-
-def test_xdg_cache_home_is_respected(monkeypatch, tmp_path):
-    monkeypatch.delenv("LITSPHERE_CACHE_DIR", raising=False)
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    assert kernels.cache_dir() == tmp_path / "xdg" / "litsphere"
-    monkeypatch.delenv("XDG_CACHE_HOME")
-    monkeypatch.setenv("HOME", str(tmp_path / "home"))
-    assert kernels.cache_dir() == tmp_path / "home" / ".cache" / "litsphere"
-
-
-@contextlib.contextmanager
-def read_only_folder(path: Path):
-    """``path`` (a folder) made read-only for this process: no write permission, and for root
-    (CI runs as root, whom permissions do not stop) the immutable attribute as well (chattr
-    +i, ext4 and most Linux file systems), which stops root too; where the file system has no
-    such attribute, root cannot be stopped and the test is skipped."""
-    path.chmod(0o500)
-    immutable = False
-    try:
-        if hasattr(os, "geteuid") and os.geteuid() == 0:
-            chattr = shutil.which("chattr")
-            made = chattr and subprocess.run([chattr, "+i", str(path)], capture_output=True)
-            if not made or made.returncode != 0:  # a file system without the attribute
-                pytest.skip(f"as root, {path} cannot be made read-only (chattr +i: "
-                            f"{made.stderr.decode().strip() if made else 'not found'})")
-            immutable = True
-            probe = path / "probe"
-            with pytest.raises(OSError):
-                probe.write_text("x")  # the folder really refuses root now
-        yield
-    finally:
-        if immutable:
-            subprocess.run([shutil.which("chattr"), "-i", str(path)], check=True)
-        path.chmod(0o700)
-
-
-def test_a_read_only_cache_falls_back_to_numpy(fresh):
-    fresh.mkdir(parents=True)
-    with read_only_folder(fresh):
-        assert kernels.ensure() is None
-        assert kernels.status().startswith("numpy (the cache cannot be written")
-        assert not (fresh / "kernels").exists()
-        with kernels.using("compiled"):
-            bakes_like_numpy()
-
-
-def test_an_unwritable_cache_path_falls_back_to_numpy(fresh):
-    fresh.parent.mkdir(parents=True, exist_ok=True)
-    fresh.write_text("a file where the cache folder should be")  # the folder cannot be made
-    assert kernels.ensure() is None
-    assert "cannot be written" in kernels.status()
-    with kernels.using("compiled"):
-        assert kernels.get() is None
-        bakes_like_numpy()
-    assert fresh.read_text().startswith("a file")  # left as it was
-
-
-def test_a_broken_cached_library_is_rebuilt(fresh):
-    target = fresh / "kernels" / kernels.library_name(kernels._compiler(), kernels.FLAGS)
-    target.parent.mkdir(parents=True)
-    target.write_bytes(b"not a shared library")
-    assert kernels.get() is None  # auto: a broken file is not used
-    assert kernels.ensure() is not None
-    assert target.read_bytes()[:4] == b"\x7fELF" or os.name != "posix"
-    bakes_like_numpy()
-
-
-def test_no_compiler_falls_back_to_numpy(fresh, monkeypatch):
-    monkeypatch.setattr(kernels, "_compiler", lambda: None)
-    assert kernels.ensure() is None
-    assert kernels.status().startswith("numpy (no C compiler")
-    with kernels.using("compiled"):
-        assert kernels.get() is None
-        bakes_like_numpy()
-
-
-def test_a_failing_compiler_falls_back_to_numpy(fresh, monkeypatch, tmp_path):
-    fake = tmp_path / "badcc"
-    fake.write_text("#!/bin/sh\necho 'fatal: no' >&2\nexit 1\n")
-    fake.chmod(0o755)
-    monkeypatch.setenv("CC", str(fake))
-    assert kernels.ensure() is None
-    assert "failed" in kernels.status()
-    bakes_like_numpy()
-
-
 def test_the_numpy_mode_turns_the_kernels_off(monkeypatch):
     monkeypatch.setenv("LITSPHERE_KERNEL", "numpy")
     assert kernels.get() is None
@@ -447,14 +328,6 @@ def test_the_numpy_mode_turns_the_kernels_off(monkeypatch):
     with pytest.raises(ValueError):
         with kernels.using("fast"):
             pass
-
-
-def test_the_library_name_follows_the_source(monkeypatch, tmp_path):
-    name = kernels.library_name("cc", kernels.FLAGS)
-    other = tmp_path / "kernel.c"
-    other.write_text(Path(kernels.SOURCE).read_text() + "\n/* changed */\n")
-    monkeypatch.setattr(kernels, "SOURCE", other)
-    assert kernels.library_name("cc", kernels.FLAGS) != name
 
 
 def test_srgb8_rgba_codes_are_those_of_the_table():

@@ -54,12 +54,27 @@ class Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+class _Version(argparse.Action):
+    """``--version``: the version and which code bakes (the compiled kernels, or numpy and why:
+    e.g. no C compiler when litsphere was installed), then exit 0."""
+
+    def __init__(self, option_strings, dest, **kwargs) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS,
+                         help="show the version and which code bakes, then exit")
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        from litsphere.core import kernels  # lazy: only --version asks (loads the kernels)
+
+        print(f"litsphere {__version__}\nbake code: {kernels.status()}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = Parser(
         prog="litsphere",
         description="Capture artistic shading from 2D art as a lit sphere and shade meshes with it.",
     )
-    parser.add_argument("--version", action="version", version=f"litsphere {__version__}")
+    parser.add_argument("--version", action=_Version)
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     parser.add_argument("--progress", action="store_true",
                         help="draw progress bars on stderr even when it is not a terminal")

@@ -1,4 +1,5 @@
-/* The bake's per-texel loops, compiled (litsphere.core.kernels builds and loads this file).
+/* The bake's per-texel loops, compiled when litsphere is installed (setup.py: a cffi module per
+ * instruction set, chosen at import by litsphere.core.kernels; declarations in kernel.h).
  *
  * Every function does, element by element, the very float operations of the numpy code it
  * replaces, in the same order and the same precision (float32 where numpy uses float32, double
@@ -6,12 +7,13 @@
  * for bit those of numpy. That needs -ffp-contract=off (no fused multiply-add) and no fast-math
  * (-fno-trapping-math only lets comparisons be vectorized: no result changes);
  * vectorizing element-wise loops does not change a bit. Arrays are float32 / float64 / int64 with
- * strides in elements. No function allocates, keeps state or calls back into Python: ctypes
- * releases the GIL around each call, so two threads can run two bands of one step.
+ * strides in elements. No function allocates, keeps state or calls back into Python:
+ * cffi releases the GIL around each call, so two threads can run two bands of one step.
  */
 #include <math.h>
 #include <string.h>
 #include <stdint.h>
+#include "kernel.h"
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
 #include <immintrin.h>
 #define LS_AVX512 1 /* the raster's bilinear taps eight at a time (bilinear_x8) */
@@ -19,7 +21,6 @@
 #define LS_AVX512 0
 #endif
 
-typedef int64_t i64;
 
 /* ------------------------------------------------------------------ sampling (sampling.py) */
 
@@ -891,4 +892,33 @@ void ls_srgb8_rgba(const float *v, i64 n, i64 ch, const uint8_t *table, uint8_t 
         }
         out[4 * i + 3] = 255;
     }
+}
+
+/* ------------------------------------------------------------------ build checks (setup.py) */
+
+int ls_isa(void) { return LS_AVX512; }
+
+int ls_cpu_avx512(void) {
+#if (defined(__x86_64__) || defined(_M_X64)) && (defined(__GNUC__) || defined(__clang__))
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+           __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2") &&
+           __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+           __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512dq") &&
+           __builtin_cpu_supports("avx512vl");
+#else
+    return 0;
+#endif
+}
+
+int ls_selftest(void) {
+    /* 'over' of one texel, then the reduction of a 2 x 2 plane: known float32 answers. */
+    float dst[4] = {0.5f, 0.25f, 0.125f, 0.5f}, src[4] = {0.25f, 0.125f, 0.0f, 0.5f};
+    i64 ptr[2] = {(i64)(intptr_t)dst, (i64)(intptr_t)src}, st[6] = {1, 1, 1, 1, 1, 1};
+    i64 shape[2] = {1, 1};
+    ls_over(1, ptr, st, shape);
+    float g[4] = {1.0f, 2.0f, 3.0f, 4.0f}, r[1], line[2];
+    ls_reduce2(g, 0, 1, 2, 2, 4, 2, r, 1, 1, line);
+    return dst[0] == 0.5f && dst[1] == 0.25f && dst[2] == 0.0625f && dst[3] == 0.75f &&
+           r[0] == 5.625f;
 }

@@ -1,84 +1,63 @@
-"""The compiled texel kernels (``kernel.c``): building, caching, loading, and when to use them.
+"""The compiled texel kernels (``kernel.c``): which build is loaded, whether to use it, and why not.
 
-``kernel.c`` is compiled once per machine by the system C compiler (``$CC``, else ``cc``,
-``gcc`` or ``clang``) into ``<user cache>/kernels/`` (``$LITSPHERE_CACHE_DIR``, else
-``$XDG_CACHE_HOME/litsphere``, else ``~/.cache/litsphere``), named by a hash of the source, the
-flags, the compiler and the CPU, and loaded with ctypes: about 1 ms once built (0.3-1 s to build,
-in a subprocess, so no Python thread waits on the GIL). A broken cached file is rebuilt; a cache
-that cannot be written, no compiler or a failed build leaves the numpy code in charge
-(``status()`` says why). The results are the
-numpy code's bit for bit (tests/test_core_kernels.py).
+``kernel.c`` is compiled when litsphere is installed (setup.py), into cffi extension modules
+inside this package: ``_kernel_portable`` (any CPU of the architecture) and, on x86-64,
+``_kernel_avx512`` (x86-64-v4), loaded at the first :func:`get` when the CPU has AVX-512
+(``LITSPHERE_KERNEL_ISA=portable`` forces the portable one; :func:`using_isa` for a block).
+Nothing is compiled at run time and nothing is loaded from a cache: before a module is loaded
+its size and SHA-256 are checked against the ones the build wrote (``_kernels.json``), so a
+damaged file is refused (the numpy code bakes, :func:`status` says why) instead of crashing the
+process. The results are the numpy code's bit for bit on both builds (tests/test_core_kernels.py).
 
-Who builds: nobody implicitly. :func:`get` loads an already built library (cheap) but never
-compiles; :func:`ensure` compiles when needed (the editor calls it from a background thread at
-start, the CLI only when the bake is predicted to take longer than building, the bench and the
-tests up front). ``LITSPHERE_KERNEL=numpy`` turns the kernels off, ``=compiled`` makes
-:func:`get` build when needed; :func:`using` does the same for a block (tests, bench).
+``LITSPHERE_KERNEL=numpy`` turns the kernels off; ``auto`` and ``compiled`` both use them when
+installed (``compiled`` is kept for scripts that ask for them); :func:`using` does the same for a
+block (tests, bench). :func:`get` returns a :class:`Library` or None.
 """
 
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import hashlib
+import importlib.util
+import json
 import os
-import platform
-import secrets
-import shutil
-import subprocess
+import stat
 import threading
 from collections.abc import Iterator
 from pathlib import Path
+from typing import NamedTuple
 
-from litsphere.core.atomic import atomic_write_bytes, ensure_folder, temp_prefix
-from litsphere.errors import InputError
-
-SOURCE = Path(__file__).with_name("kernel.c")
-#: No fused multiply-add and no fast-math (bit-identity with numpy); -march=native is safe
-#: because the library is built on, and named after, the machine that runs it.
-FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fno-math-errno", "-fno-trapping-math",
-         "-fPIC", "-shared", "-std=c99")
-if platform.machine().lower() in ("x86_64", "amd64"):  # AVX-512 machines: 8 doubles a step
-    FLAGS = (*FLAGS, "-mprefer-vector-width=512")
-FALLBACK_FLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared", "-std=c99")
+HERE = Path(__file__).parent
+NOTE = HERE / "_kernels.json"
+#: The most bytes of the build's note that are read (a planted huge file is refused).
+NOTE_LIMIT = 64 * 1024
+#: The most bytes of a kernel module that are read to check it.
+MODULE_LIMIT = 64 * 1024 * 1024
 MODES = ("auto", "numpy", "compiled")
-#: Seconds a build may take before it is given up.
-BUILD_TIMEOUT_S = 120.0
+ISAS = ("auto", "portable", "avx512")
 
-_lock = threading.Lock()  # held only for moments: get() never waits on a build
-_build_lock = threading.Lock()  # one build at a time
-_lib: ctypes.CDLL | None = None
-_tried_load = False  # get() looked in the cache once (found nothing or something broken)
-_failure: str | None = None  # why ensure() could not build (then the numpy code runs)
+_lock = threading.Lock()
+_lib: Library | None = None
+_failure: str | None = None  # why the kernels cannot be had (then the numpy code runs)
+_tried = False
 _mode: str | None = None  # using(); None: LITSPHERE_KERNEL
+_isa: str | None = None  # using_isa(); None: LITSPHERE_KERNEL_ISA
+_loaded: dict[str, Library] = {}
 _warm: threading.Thread | None = None
 
-_P = ctypes.c_void_p
-_I = ctypes.c_int64
-SIGNATURES = {
-    "ls_raster": [_I, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P, ctypes.c_int,
-                  ctypes.c_double, ctypes.c_float, _P, _I, _I, _P, _P],
-    "ls_over": [_I, _P, _P, _P],
-    "ls_reduce2": [_P, _I, _I, _I, _I, _I, _I, _P, _I, _I, _P],
-    "ls_clamp": [_P, _I, _I, _I],
-    "ls_up2_blend": [_P, _I, _I, _I, _I, _P, _I, _I, _P, _I, _P, _I, _I, _I, _I, _P],
-    "ls_pull_levels": [_P, _I, _I, _P, _P, _P],
-    "ls_pull_scaled": [_P, _P, _I, _I, _P, _P, _P],
-    "ls_pull_dirty": [_P, _I, _I, _P, _P, _P, _P, _P],
-    "ls_push_disk_levels": [_P, _P, _P, _I, _I, _P, _P, _P],
-    "ls_push_levels": [_P, _I, _I, _P, _P, _P, _P, _P, _P],
-    "ls_push_holes": [_P, _I, _I, _I, _I, _I, _I, _P, _P, _P, _I],
-    "ls_push_final": [_P, _I, _I, _I, _P, _I, _I, _P, _I, _P, _I, _I, _P, _I, _I, _I,
-                      ctypes.c_int, _I, _I, _P],
-    "ls_srgb8_rgba": [_P, _I, _I, _P, _P],
-    "ls_gaussian": [_P, _I, _I, _I, _I, _I, _P, _I, _P, _I, _P, _I, _I, _P, _I, _I, _I, _P,
-                    _P],
-    "ls_push_disk": [_P, _I, _I, _I, _I, _P, _P, _P, _I, _I, _I],
-}
+
+class Library(NamedTuple):
+    """One loaded build: ``c`` its functions (``c.ls_raster(...)``, typed by kernel.h), ``ffi``
+    its cffi FFI (pointer casts), ``isa`` 'portable' or 'avx512'."""
+
+    c: object
+    ffi: object
+    isa: str
 
 
 def cache_dir() -> Path:
-    """``$LITSPHERE_CACHE_DIR``, else ``$XDG_CACHE_HOME/litsphere``, else ``~/.cache/litsphere``."""
+    """``$LITSPHERE_CACHE_DIR``, else ``$XDG_CACHE_HOME/litsphere``, else ``~/.cache/litsphere``
+    (the bake-choice file; no code is kept there)."""
     own = os.environ.get("LITSPHERE_CACHE_DIR", "").strip()
     if own:
         return Path(own)
@@ -88,17 +67,25 @@ def cache_dir() -> Path:
 
 
 def mode() -> str:
-    """'auto' (use a built library when there is one), 'numpy' or 'compiled' (build if needed)."""
+    """'auto' or 'compiled' (use the installed kernels) or 'numpy' (do not)."""
     if _mode is not None:
         return _mode
     raw = os.environ.get("LITSPHERE_KERNEL", "auto").strip().lower()
     return raw if raw in MODES else "auto"
 
 
+def isa_wanted() -> str:
+    """'auto' (AVX-512 where the CPU has it), 'portable' or 'avx512' (``LITSPHERE_KERNEL_ISA``)."""
+    if _isa is not None:
+        return _isa
+    raw = os.environ.get("LITSPHERE_KERNEL_ISA", "auto").strip().lower()
+    return raw if raw in ISAS else "auto"
+
+
 @contextlib.contextmanager
 def using(m: str) -> Iterator[None]:
-    """``with using("numpy"): ...`` runs the block on the numpy code ('compiled': the kernels,
-    built if needed; 'auto': whatever is loaded)."""
+    """``with using("numpy"): ...`` runs the block on the numpy code ('compiled' / 'auto': the
+    kernels when installed)."""
     global _mode
     if m not in MODES:
         raise ValueError(f"kernel mode must be one of {MODES}, got {m!r}")
@@ -109,156 +96,144 @@ def using(m: str) -> Iterator[None]:
         _mode = old
 
 
-def _compiler() -> str | None:
-    cc = os.environ.get("CC", "").strip()
-    if cc and shutil.which(cc.split()[0]):
-        return cc
-    for name in ("cc", "gcc", "clang"):
-        if shutil.which(name):
-            return name
-    return None
-
-
-def _cpu_tag() -> str:
-    """What -march=native depends on: the CPU model and flags (Linux), else the machine name."""
+@contextlib.contextmanager
+def using_isa(name: str) -> Iterator[None]:
+    """``with using_isa("portable"): ...`` bakes the block on that build (tests of both paths);
+    a build this CPU cannot run gives None from :func:`get`."""
+    global _isa
+    if name not in ISAS:
+        raise ValueError(f"kernel instruction set must be one of {ISAS}, got {name!r}")
+    with _lock:
+        old, _isa = _isa, name
+        _forget()
     try:
-        text = Path("/proc/cpuinfo").read_text(errors="replace")
-    except OSError:
-        return platform.machine()
-    keep = [ln for ln in text.splitlines() if ln.startswith(("model name", "flags", "Features"))]
-    return platform.machine() + "\n" + "\n".join(sorted(set(keep)))
+        yield
+    finally:
+        with _lock:
+            _isa = old
+            _forget()
 
 
-def library_name(cc: str, flags: tuple[str, ...]) -> str:
-    """File name of the built library: a hash of source, flags, compiler and CPU."""
-    h = hashlib.sha256(SOURCE.read_bytes())
-    for part in (cc, " ".join(flags), _cpu_tag(), platform.python_implementation()):
-        h.update(b"\0" + part.encode())
-    return f"litsphere-kernel-{h.hexdigest()[:16]}.so"
+def _forget() -> None:
+    global _lib, _failure, _tried
+    _lib, _failure, _tried = None, None, False
 
 
-def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
-    for name, args in SIGNATURES.items():
-        fn = getattr(lib, name)
-        fn.argtypes = args
-        fn.restype = None
+def _read_note() -> dict:
+    """The build's note, read like a user's file: a regular file, bounded, a JSON object."""
+    try:
+        st = os.stat(NOTE)
+    except FileNotFoundError:
+        raise LookupError("not built when litsphere was installed (no C compiler then? "
+                          "'pip install --force-reinstall litsphere' with one builds them)") from None
+    if not stat.S_ISREG(st.st_mode) or st.st_size > NOTE_LIMIT:
+        raise LookupError(f"{NOTE.name}: not the build's note")
+    try:
+        note = json.loads(NOTE.read_bytes())
+    except (OSError, ValueError, RecursionError) as exc:
+        raise LookupError(f"{NOTE.name}: unreadable ({exc.__class__.__name__})") from None
+    if not isinstance(note, dict) or not isinstance(note.get("modules"), dict):
+        raise LookupError(f"{NOTE.name}: not the build's note")
+    return note
+
+
+def _verified(isa: str, note: dict) -> Path:
+    """The module file for ``isa`` once its size and SHA-256 match the note; else LookupError."""
+    entry = note["modules"].get(isa)
+    if not isinstance(entry, dict):
+        failed = note.get("failed", {}).get(isa) if isinstance(note.get("failed"), dict) else None
+        raise LookupError(f"the {isa} build failed at install: {failed}" if failed
+                          else f"no {isa} build was installed")
+    name, size, digest = entry.get("file"), entry.get("size"), entry.get("sha256")
+    if not (isinstance(name, str) and name == Path(name).name and name.startswith("_kernel_")
+            and isinstance(size, int) and isinstance(digest, str)):
+        raise LookupError(f"{NOTE.name}: not the build's note")
+    path = HERE / name
+    try:
+        st = os.lstat(path)
+        if not stat.S_ISREG(st.st_mode) or st.st_size != size or size > MODULE_LIMIT:
+            raise LookupError(f"{name}: damaged ({st.st_size} bytes, the build wrote {size}): "
+                              "not loaded; reinstall litsphere")
+        data = path.read_bytes()
+    except OSError as exc:
+        raise LookupError(f"{name}: cannot be read ({exc.strerror or exc})") from None
+    if len(data) != size or hashlib.sha256(data).hexdigest() != digest:
+        raise LookupError(f"{name}: damaged (its checksum is not the build's): not loaded; "
+                          "reinstall litsphere")
+    return path
+
+
+def _import(isa: str, note: dict) -> Library:
+    if isa in _loaded:
+        return _loaded[isa]
+    path = _verified(isa, note)
+    name = f"litsphere.core._kernel_{isa}"
+    try:
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    except (ImportError, OSError) as exc:  # e.g. cffi missing
+        raise LookupError(f"{path.name}: cannot be loaded ({exc})") from None
+    lib = _loaded[isa] = Library(module.lib, module.ffi, isa)
     return lib
 
 
-def _open(path: Path) -> ctypes.CDLL | None:
+def _load_or_build() -> tuple[Library | None, str | None]:
+    """(library, None) or (None, why not): the installed build for this CPU (portable, or AVX-512
+    when the CPU has it and ``isa_wanted()`` allows), verified, loaded."""
     try:
-        return _declare(ctypes.CDLL(str(path)))
-    except (OSError, AttributeError):
-        return None  # truncated, foreign or stale: rebuilt by ensure()
+        note = _read_note()
+        portable = _import("portable", note)
+        want = isa_wanted()
+        if want == "portable":
+            return portable, None
+        has = portable.c.ls_cpu_avx512() == 1
+        if want == "avx512" and not has:
+            return None, "this CPU has no AVX-512 (LITSPHERE_KERNEL_ISA=avx512)"
+        if not has or "avx512" not in note["modules"] and want == "auto":
+            return portable, None
+        return _import("avx512", note), None
+    except LookupError as exc:
+        return None, str(exc)
 
 
-def _cached_path() -> Path | None:
-    cc = _compiler()
-    if cc is None:
+def get() -> Library | None:
+    """The kernels if they are to be used now: None in mode 'numpy' or when not installed (or
+    refused: :func:`status` says why); else the loaded build (loaded at the first call, ~1 ms)."""
+    global _lib, _failure, _tried
+    if mode() == "numpy":
         return None
-    return cache_dir() / "kernels" / library_name(cc, FLAGS)
-
-
-def get() -> ctypes.CDLL | None:
-    """The kernels if they are to be used now: None in mode 'numpy'; in 'auto' the library if it
-    is loaded or already built in the cache (never compiles); in 'compiled' built if needed."""
-    global _lib, _tried_load
-    m = mode()
-    if m == "numpy":
-        return None
-    if _lib is not None:
+    if _tried:
         return _lib
-    if m == "compiled":
-        return ensure()
-    if not _tried_load and _lock.acquire(blocking=False):  # busy: whatever is ready (nothing)
-        try:
-            if _lib is None and not _tried_load:
-                path = _cached_path()
-                if path is not None and path.is_file():
-                    _lib = _open(path)
-                _tried_load = True
-        finally:
-            _lock.release()
-    return _lib
+    with _lock:
+        if not _tried:
+            _lib, _failure = _load_or_build()
+            _tried = True
+        return _lib
+
+
+def ensure() -> Library | None:
+    """:func:`get` regardless of the mode (scripts, the bench): the build or None."""
+    global _lib, _failure, _tried
+    with _lock:
+        if not _tried:
+            _lib, _failure = _load_or_build()
+            _tried = True
+        return _lib
 
 
 def ready() -> bool:
-    """Whether the kernels are loaded (without loading, building or waiting)."""
+    """Whether the kernels are loaded (without loading or waiting)."""
     return _lib is not None
 
 
-def _build(cc: str, target: Path) -> str | None:
-    """Compile SOURCE into target; None on success, else why not. The compiler writes a temp
-    file of ours beside the target (``atomic.temp_prefix``), which then goes in through the one
-    atomic writer (two processes building at once never see half a library). -march=native is
-    dropped if the compiler refuses it. Raises WriteError when the folder cannot be written."""
-    ensure_folder(target.parent)
-    tmp = target.parent / f"{temp_prefix(target)}{os.getpid()}-{secrets.token_hex(4)}.so"
-    why = "?"
-    try:
-        for flags in (FLAGS, FALLBACK_FLAGS):
-            cmd = [*cc.split(), *flags, "-o", str(tmp), str(SOURCE), "-lm"]
-            try:
-                run = subprocess.run(cmd, capture_output=True, text=True, timeout=BUILD_TIMEOUT_S)
-            except (OSError, subprocess.TimeoutExpired) as exc:
-                why = f"{cc}: {exc}"
-                continue
-            if run.returncode == 0:
-                atomic_write_bytes(target, tmp.read_bytes())
-                return None
-            why = f"{cc} failed: {(run.stderr or run.stdout).strip().splitlines()[-1:]}"
-        return why
-    finally:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-
-
-def ensure() -> ctypes.CDLL | None:
-    """Load the kernels, building them first when they are not in the cache (blocking: 0.3-1 s).
-    Returns None, and leaves the reason in ``status()``, when they cannot be had."""
-    global _lib, _failure, _tried_load
-    if _lib is not None:
-        return _lib
-    with _build_lock:
-        if _lib is not None or _failure is not None:
-            return _lib
-        lib, failure = _load_or_build()
-        with _lock:
-            _lib, _failure, _tried_load = lib, failure, True
-        return _lib
-
-
-def _load_or_build() -> tuple[ctypes.CDLL | None, str | None]:
-    """(library, None) or (None, why not): the cached library, else built into the cache. A cache
-    that cannot be written, or whose library cannot be loaded, leaves the numpy code in charge
-    (a predictable folder elsewhere could be planted by another user: none is tried)."""
-    cc = _compiler()
-    if cc is None:
-        return None, "no C compiler (cc, gcc or clang) found"
-    path = cache_dir() / "kernels" / library_name(cc, FLAGS)
-    lib = _open(path) if path.is_file() else None
-    if lib is not None:
-        return lib, None
-    try:
-        why = _build(cc, path)
-    except (OSError, InputError) as exc:  # the cache cannot be written
-        return None, f"the cache cannot be written: {exc}"
-    if why is not None:
-        return None, why
-    lib = _open(path)
-    return (lib, None) if lib is not None else (None, f"{path}: cannot be loaded")
-
-
 def warm_async() -> threading.Thread:
-    """Start (once) a daemon thread that runs :func:`ensure`; returns it. The compiler runs in a
-    subprocess, so the caller's frames do not wait on it."""
+    """Start (once) a daemon thread that loads the kernels (:func:`ensure`); returns it."""
     global _warm
     with _lock:
-        if _warm is None and mode() == "numpy":
-            _warm = threading.Thread(target=lambda: None, name="litsphere-kernel-warm")
-            _warm.start()  # nothing to warm: the kernels are off
-        elif _warm is None:
-            _warm = threading.Thread(target=ensure, name="litsphere-kernel-warm", daemon=True)
+        if _warm is None:
+            target = (lambda: None) if mode() == "numpy" else ensure
+            _warm = threading.Thread(target=target, name="litsphere-kernel-warm", daemon=True)
             _warm.start()
         return _warm
 
@@ -266,7 +241,7 @@ def warm_async() -> threading.Thread:
 def settled() -> bool:
     """Whether the bake path is decided for this process: the kernels are loaded, cannot be had,
     or are off (the GPU trial waits for this, so that it times the CPU path that will bake)."""
-    return mode() == "numpy" or _lib is not None or _failure is not None
+    return mode() == "numpy" or _tried
 
 
 def label() -> str:
@@ -275,18 +250,20 @@ def label() -> str:
 
 
 def status() -> str:
-    """One line for the UI and the CLI: which code bakes."""
+    """One line for the UI and the CLI (``litsphere --version``): which code bakes, and why."""
     if mode() == "numpy":
         return "numpy (LITSPHERE_KERNEL=numpy)"
+    if not _tried:
+        ensure()
     if _lib is not None:
-        return "compiled kernels"
-    if _failure is not None:
-        return f"numpy ({_failure})"
-    return "numpy (kernels not built yet)"
+        return f"compiled kernels ({'AVX-512' if _lib.isa == 'avx512' else 'portable'})"
+    return f"numpy (compiled kernels: {_failure})"
 
 
 def _reset_for_tests() -> None:
-    """Forget the loaded library and any failure (tests of the cache handling)."""
-    global _lib, _tried_load, _failure, _warm
-    with _build_lock, _lock:
-        _lib, _tried_load, _failure, _warm = None, False, None, None
+    """Forget the loaded build and any failure (tests of the loading)."""
+    global _warm
+    with _lock:
+        _forget()
+        _loaded.clear()
+        _warm = None

@@ -23,6 +23,14 @@ STRIP_PIXELS = 1 << 20
 _SRGB16_TABLE: np.ndarray | None = None
 
 
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """A read-only view of ``a`` of our own: the caller reshaping or writing through it cannot
+    change what a SourceImage's cached planes were derived from."""
+    view = a.view()
+    view.flags.writeable = False
+    return view
+
+
 def _srgb16_table() -> np.ndarray:
     """(65536,) float32: 16-bit sRGB code -> linear (made on first use, 256 KB)."""
     global _SRGB16_TABLE
@@ -64,10 +72,11 @@ class SourceImage:
             if codes.ndim != 3 or codes.shape[2] not in (1, 2, 3, 4) or codes.dtype not in (
                 np.uint8, np.uint16):
                 raise ValueError(f"codes must be (H, W, 1..4) uint8/uint16, got {codes.shape} {codes.dtype}")
-            self._codes = codes
+            self._codes = _frozen(codes)
             return
-        self._rgb = np.ascontiguousarray(rgb, dtype=np.float32)
-        self._alpha = np.ascontiguousarray(alpha, dtype=np.float32)
+        # Array objects of our own (views): a caller reshaping theirs cannot change our size.
+        self._rgb = np.ascontiguousarray(rgb, dtype=np.float32).view()
+        self._alpha = np.ascontiguousarray(alpha, dtype=np.float32).view()
         if self._rgb.ndim != 3 or self._rgb.shape[2] != 3:
             raise ValueError(f"rgb must have shape (H, W, 3), got {self._rgb.shape}")
         if self._alpha.shape != self._rgb.shape[:2]:
@@ -90,8 +99,9 @@ class SourceImage:
 
     @property
     def codes(self) -> np.ndarray | None:
-        """The file's sRGB codes (H, W, C) uint8/uint16, or None for an image made from floats."""
-        return self._codes
+        """The file's sRGB codes (H, W, C) uint8/uint16, or None for an image made from floats: a
+        read-only view (the cached planes are derived from them; reshaping it changes nothing)."""
+        return None if self._codes is None else _frozen(self._codes)
 
     def _linear(self, codes: np.ndarray) -> np.ndarray:
         """Codes (..., k) -> linear float32 (..., k) through a table."""
@@ -115,13 +125,14 @@ class SourceImage:
     @property
     def rgb(self) -> np.ndarray:
         """(H, W, 3) float32 linear straight colour (derived, not kept, for an image from codes:
-        12 bytes a pixel each time; sampling reads :meth:`premultiplied_planes`)."""
-        return self._rgb if self._codes is None else self._code_rgb(self._codes)
+        12 bytes a pixel each time; sampling reads :meth:`premultiplied_planes`). For an image from
+        floats a view of its own: reshaping it changes nothing; writes edit the image."""
+        return self._rgb.view() if self._codes is None else self._code_rgb(self._codes)
 
     @property
     def alpha(self) -> np.ndarray:
         """(H, W) float32 in [0, 1] (derived for an image from codes)."""
-        return self._alpha if self._codes is None else self._code_alpha(self._codes)
+        return self._alpha.view() if self._codes is None else self._code_alpha(self._codes)
 
     def srgb8_rgba(self) -> np.ndarray:
         """(H, W, 4) uint8 sRGB codes and alpha (what a texture of the art uploads)."""

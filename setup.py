@@ -1,0 +1,168 @@
+"""Builds the compiled kernels (litsphere/core/kernel.c) when litsphere is installed.
+
+Everything else is in pyproject.toml. kernel.c becomes one cffi (API mode) extension module per
+instruction set: ``litsphere.core._kernel_portable`` (the architecture's baseline: any CPU of
+it) and, for x86-64 targets, ``litsphere.core._kernel_avx512`` (x86-64-v4), which
+litsphere/core/kernels.py picks at import when the CPU has it. cffi generates each module's
+wrappers from kernel.h, which kernel.c includes, so the C compiler checks every declaration
+against its definition and Python calls go through the declared types.
+
+Both modules are optional: with no working C compiler the install still succeeds and the numpy
+code bakes. Each built module must pass a self-test in a fresh interpreter (a known answer;
+skipped when cross-compiling) or it is deleted; what was built (size and SHA-256, checked again
+before every load) and why anything was not go into ``litsphere/core/_kernels.json``. A compiler
+that does not finish in ``LITSPHERE_BUILD_TIMEOUT`` seconds (180) is given up.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import platform
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+CORE = Path("litsphere") / "core"
+NOTE = "_kernels.json"
+#: No fused multiply-add and no fast-math: the numpy code's bits (docs/core.md).
+COMMON = ["-O3", "-g0", "-std=c99", "-ffp-contract=off", "-fno-math-errno", "-fno-trapping-math",
+          "-Werror=incompatible-pointer-types", "-Werror=int-conversion",
+          "-Werror=implicit-function-declaration"]
+ISA_FLAGS = {"portable": [], "avx512": ["-march=x86-64-v4", "-mprefer-vector-width=512"]}
+SELFTEST = """
+import importlib.util, sys
+spec = importlib.util.spec_from_file_location(sys.argv[2], sys.argv[1])
+mod = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(mod)
+lib = mod.lib
+if sys.argv[3] == "run" and lib.ls_selftest() != 1:
+    sys.exit("wrong answer")
+print(lib.ls_isa(), lib.ls_cpu_avx512())
+"""
+
+
+def _isas() -> list[str]:
+    target = sysconfig.get_platform()  # honours cibuildwheel's cross-compiling settings
+    return ["portable", "avx512"] if target.endswith(("x86_64", "amd64")) else ["portable"]
+
+
+def _cross() -> bool:
+    """Whether the target (cibuildwheel's settings) is another architecture than this machine."""
+    target, machine = sysconfig.get_platform().lower(), platform.machine().lower()
+    same = {machine, {"x86_64": "amd64", "amd64": "x86_64"}.get(machine, machine)}
+    return not target.endswith(tuple(same))
+
+
+def _timeout() -> float:
+    try:
+        return max(1.0, float(os.environ.get("LITSPHERE_BUILD_TIMEOUT", "180")))
+    except ValueError:
+        return 180.0
+
+
+def _cffi_source(isa: str, folder: Path) -> str:
+    """cffi's C file for module _kernel_<isa>: wrappers over kernel.h's declarations."""
+    import cffi
+
+    header = (CORE / "kernel.h").read_text()
+    decls = header.split("/* BEGIN DECLARATIONS */")[1].split("/* END DECLARATIONS */")[0]
+    ffi = cffi.FFI()
+    ffi.cdef("typedef int64_t i64;\n" + decls)
+    ffi.set_source(f"litsphere.core._kernel_{isa}", '#include "kernel.c"')
+    folder.mkdir(parents=True, exist_ok=True)
+    out = folder / f"_kernel_{isa}.c"
+    ffi.emit_c_code(str(out))
+    return str(out)
+
+
+class BuildKernels(build_ext):
+    """build_ext with cffi sources, per-ISA flags, a compiler timeout, a self-test and a note."""
+
+    def run(self) -> None:
+        self._note: dict = {"modules": {}, "failed": {}}
+        try:
+            super().run()
+        finally:
+            self._write_note()
+
+    def build_extensions(self) -> None:
+        spawn = self.compiler.spawn
+        limit = _timeout()
+
+        def timed_spawn(cmd, **kwargs):
+            try:
+                subprocess.run(cmd, check=True, timeout=limit)
+            except subprocess.TimeoutExpired as exc:
+                from distutils.errors import DistutilsExecError
+
+                raise DistutilsExecError(
+                    f"the C compiler did not finish in {limit:g} s: given up") from exc
+            except (OSError, subprocess.CalledProcessError) as exc:
+                from distutils.errors import DistutilsExecError
+
+                raise DistutilsExecError(str(exc)) from exc
+
+        self.compiler.spawn = timed_spawn if self.compiler.compiler_type == "unix" else spawn
+        super().build_extensions()
+
+    def build_extension(self, ext: Extension) -> None:
+        isa = ext.name.rsplit("_", 1)[1]
+        unix = self.compiler.compiler_type == "unix"
+        ext.sources = [_cffi_source(isa, Path(self.build_temp))]
+        ext.include_dirs = [str(CORE)]
+        ext.extra_compile_args = [*COMMON, *ISA_FLAGS[isa]] if unix else ["/O2", "/fp:precise"]
+        ext.libraries = ["m"] if unix and sys.platform != "darwin" else []
+        try:
+            super().build_extension(ext)
+            self._check(ext, isa)
+        except Exception as exc:
+            self._note["failed"][isa] = str(exc).strip().splitlines()[-1][:300] or repr(exc)
+            raise
+
+    def _check(self, ext: Extension, isa: str) -> None:
+        path = Path(self.get_ext_fullpath(ext.name))
+        if not _cross():
+            # The AVX-512 module runs its self-test only where this CPU has AVX-512.
+            run = isa == "portable" or self._note["modules"].get("portable", {}).get("cpu") == 1
+            try:
+                done = subprocess.run([sys.executable, "-c", SELFTEST, str(path), ext.name,
+                                       "run" if run else "load"], capture_output=True, text=True,
+                                      timeout=60)
+                why = None if done.returncode == 0 else (
+                    f"exit {done.returncode}: {(done.stderr or '').strip()[-200:]}")
+            except subprocess.TimeoutExpired:
+                done, why = None, "the self-test did not finish in 60 s"
+            if why is not None:
+                path.unlink(missing_ok=True)
+                raise RuntimeError(f"{path.name} failed its self-test ({why}): not installed")
+            cpu = int(done.stdout.split()[1])
+        else:
+            cpu = -1
+        data = path.read_bytes()
+        self._note["modules"][isa] = {"file": path.name, "size": len(data),
+                                      "sha256": hashlib.sha256(data).hexdigest(), "cpu": cpu}
+
+    def _write_note(self) -> None:
+        folder = Path(self.get_ext_fullpath("litsphere.core._kernel_portable")).parent
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / NOTE).write_text(json.dumps(self._note, indent=1) + "\n")
+
+    def get_outputs(self) -> list[str]:
+        folder = Path(self.get_ext_fullpath("litsphere.core._kernel_portable")).parent
+        return [*super().get_outputs(), str(folder / NOTE)]
+
+
+setup(
+    ext_modules=[
+        Extension(f"litsphere.core._kernel_{isa}", sources=[str(CORE / "kernel.c")],
+                  depends=[str(CORE / "kernel.c"), str(CORE / "kernel.h")], optional=True)
+        for isa in _isas()
+    ],
+    cmdclass={"build_ext": BuildKernels},
+)
