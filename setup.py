@@ -20,6 +20,7 @@ import hashlib
 import json
 import os
 import platform
+import signal
 import subprocess
 import sys
 import sysconfig
@@ -27,6 +28,7 @@ from pathlib import Path
 
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
+from setuptools.errors import ExecError, SetupError  # what an optional extension may raise
 
 CORE = Path("litsphere") / "core"
 NOTE = "_kernels.json"
@@ -92,23 +94,33 @@ class BuildKernels(build_ext):
             self._write_note()
 
     def build_extensions(self) -> None:
-        spawn = self.compiler.spawn
-        limit = _timeout()
+        if self.compiler.compiler_type == "unix":  # the compiler runs with a time limit
+            limit = _timeout()
 
-        def timed_spawn(cmd, **kwargs):
-            try:
-                subprocess.run(cmd, check=True, timeout=limit)
-            except subprocess.TimeoutExpired as exc:
-                from distutils.errors import DistutilsExecError
+            def call(cmd, env=None, **kwargs):  # setuptools >= 75 (raises as it does)
+                try:  # its own process group: a hanging compiler's children are stopped too
+                    proc = subprocess.Popen(cmd, env=env, start_new_session=True)
+                except OSError as exc:
+                    raise OSError(f"{cmd[0]}: {exc.strerror or exc}") from exc
+                try:
+                    code = proc.wait(timeout=limit)
+                except subprocess.TimeoutExpired:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                    proc.wait()
+                    print(f"litsphere: the C compiler did not finish in {limit:g} s: given up "
+                          "(the numpy code will bake)", file=sys.stderr)
+                    raise OSError(f"the C compiler did not finish in {limit:g} s: given up"
+                                  ) from None
+                if code != 0:
+                    raise subprocess.CalledProcessError(code, cmd)
 
-                raise DistutilsExecError(
-                    f"the C compiler did not finish in {limit:g} s: given up") from exc
-            except (OSError, subprocess.CalledProcessError) as exc:
-                from distutils.errors import DistutilsExecError
+            def spawn(cmd, **kwargs):  # older setuptools
+                try:
+                    call(cmd)
+                except (OSError, subprocess.CalledProcessError) as exc:
+                    raise ExecError(str(exc)) from exc
 
-                raise DistutilsExecError(str(exc)) from exc
-
-        self.compiler.spawn = timed_spawn if self.compiler.compiler_type == "unix" else spawn
+            self.compiler.call, self.compiler.spawn = call, spawn
         super().build_extensions()
 
     def build_extension(self, ext: Extension) -> None:
@@ -121,9 +133,10 @@ class BuildKernels(build_ext):
         try:
             super().build_extension(ext)
             self._check(ext, isa)
-        except Exception as exc:
-            self._note["failed"][isa] = str(exc).strip().splitlines()[-1][:300] or repr(exc)
-            raise
+        except Exception as exc:  # e.g. no cffi: still only this optional module fails
+            why = (str(exc).strip().splitlines() or [repr(exc)])[-1][:300]
+            self._note["failed"][isa] = why
+            raise SetupError(why) from exc
 
     def _check(self, ext: Extension, isa: str) -> None:
         path = Path(self.get_ext_fullpath(ext.name))
@@ -140,7 +153,7 @@ class BuildKernels(build_ext):
                 done, why = None, "the self-test did not finish in 60 s"
             if why is not None:
                 path.unlink(missing_ok=True)
-                raise RuntimeError(f"{path.name} failed its self-test ({why}): not installed")
+                raise SetupError(f"{path.name} failed its self-test ({why}): not installed")
             cpu = int(done.stdout.split()[1])
         else:
             cpu = -1

@@ -44,6 +44,7 @@ _mode: str | None = None  # using(); None: LITSPHERE_KERNEL
 _isa: str | None = None  # using_isa(); None: LITSPHERE_KERNEL_ISA
 _loaded: dict[str, Library] = {}
 _warm: threading.Thread | None = None
+_degraded: str | None = None  # why the AVX-512 build is not the one loaded on an AVX-512 CPU
 
 
 class Library(NamedTuple):
@@ -180,21 +181,28 @@ def _import(isa: str, note: dict) -> Library:
 
 def _load_or_build() -> tuple[Library | None, str | None]:
     """(library, None) or (None, why not): the installed build for this CPU (portable, or AVX-512
-    when the CPU has it and ``isa_wanted()`` allows), verified, loaded."""
+    when the CPU has it and ``isa_wanted()`` allows), verified, loaded. An AVX-512 build that is
+    refused leaves the portable one in charge (:func:`status` says why)."""
+    global _degraded
+    _degraded = None
     try:
         note = _read_note()
         portable = _import("portable", note)
-        want = isa_wanted()
-        if want == "portable":
-            return portable, None
-        has = portable.c.ls_cpu_avx512() == 1
-        if want == "avx512" and not has:
-            return None, "this CPU has no AVX-512 (LITSPHERE_KERNEL_ISA=avx512)"
-        if not has or "avx512" not in note["modules"] and want == "auto":
-            return portable, None
-        return _import("avx512", note), None
     except LookupError as exc:
         return None, str(exc)
+    want = isa_wanted()
+    has = portable.c.ls_cpu_avx512() == 1
+    if want == "portable" or want == "auto" and not has:
+        return portable, None
+    if not has:
+        return None, "this CPU has no AVX-512 (LITSPHERE_KERNEL_ISA=avx512)"
+    try:
+        return _import("avx512", note), None
+    except LookupError as exc:
+        if want == "avx512":
+            return None, str(exc)
+        _degraded = str(exc)
+        return portable, None
 
 
 def get() -> Library | None:
@@ -255,8 +263,10 @@ def status() -> str:
         return "numpy (LITSPHERE_KERNEL=numpy)"
     if not _tried:
         ensure()
+    if _lib is not None and _lib.isa == "avx512":
+        return "compiled kernels (AVX-512)"
     if _lib is not None:
-        return f"compiled kernels ({'AVX-512' if _lib.isa == 'avx512' else 'portable'})"
+        return "compiled kernels (portable" + (f"; AVX-512: {_degraded})" if _degraded else ")")
     return f"numpy (compiled kernels: {_failure})"
 
 
