@@ -2,7 +2,7 @@
 
 GL and GUI tests skip on a developer machine that lacks them, but *fail* in CI, where
 `.ci/run` sets LITSPHERE_REQUIRE_GL=1 and LITSPHERE_REQUIRE_GUI=1 (and LITSPHERE_REQUIRE_KERNELS=1:
-the compiled-kernel tests fail there, rather than skip, without a C compiler).
+the compiled-kernel tests fail there, rather than skip, when the install built no kernels).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 # The suite bakes on the numpy reference unless LITSPHERE_KERNEL says otherwise
 # (LITSPHERE_KERNEL=compiled runs it all on the compiled kernels; test_core_kernels compares the
-# two either way), and builds the kernels into a cache of its own: a cold one every session.
+# two either way, on both installed builds), with a cache folder of its own (the bake choice).
 os.environ.setdefault("LITSPHERE_KERNEL", "numpy")
 if "LITSPHERE_CACHE_DIR" not in os.environ:
     import tempfile

@@ -159,13 +159,14 @@ def test_the_choice_waits_for_the_cpu_path(cache, monkeypatch):
 
 
 def test_the_editor_warms_the_kernels_in_the_background(cache, monkeypatch):
-    """Baking() returns at once while the kernels build; bakes run (on numpy) meanwhile."""
-    if kernels._compiler() is None:
-        pytest.skip("no C compiler")
-    gate = threading.Event()
+    """Baking() returns at once while the kernels load; bakes run (on numpy) meanwhile."""
+    if not kernels.NOTE.is_file():
+        pytest.skip("no compiled kernels installed")
+    gate, entered = threading.Event(), threading.Event()
     real = kernels._load_or_build
 
     def slow_build():
+        entered.set()
         gate.wait(10.0)
         return real()
 
@@ -176,6 +177,7 @@ def test_the_editor_warms_the_kernels_in_the_background(cache, monkeypatch):
         t = time.perf_counter()
         Baking()
         assert time.perf_counter() - t < 0.5
+        assert entered.wait(10.0)  # the background thread is loading
         assert kernels.get() is None and not kernels.settled()  # not ready: numpy bakes
         sph, images = synthetic.synthetic_sphere(2, 6, 64, 64)
         bake_sphere(sph, images)

@@ -211,13 +211,15 @@ def get() -> Library | None:
     global _lib, _failure, _tried
     if mode() == "numpy":
         return None
-    if _tried:
+    if _tried or not _lock.acquire(blocking=False):  # loading elsewhere: numpy meanwhile
         return _lib
-    with _lock:
+    try:
         if not _tried:
             _lib, _failure = _load_or_build()
             _tried = True
         return _lib
+    finally:
+        _lock.release()
 
 
 def ensure() -> Library | None:
