@@ -1,9 +1,12 @@
-"""The wheel carries what an installed litsphere needs: shaders and the bundled demo."""
+"""The wheel carries what an installed litsphere needs: shaders, the bundled demo and the compiled
+kernels (with the note of their sizes and checksums, which match the files)."""
 
 from __future__ import annotations
 
+import hashlib
 import importlib.resources
 import json
+import platform
 import subprocess
 import sys
 import zipfile
@@ -38,3 +41,13 @@ def test_wheel_contains_shaders_and_demo(tmp_path):
     for needed in ("litsphere/demo/demo.litsphere.json", "litsphere/demo/figure.obj",
                    "litsphere/demo/art/apple.png", "litsphere/cli/__init__.py"):
         assert needed in names, needed
+    zf = zipfile.ZipFile(wheel)
+    assert not wheel.name.endswith("-none-any.whl")  # a platform wheel: compiled code inside
+    note = json.loads(zf.read("litsphere/core/_kernels.json"))
+    want = {"portable", "avx512"} if platform.machine().lower() in ("x86_64", "amd64") else {
+        "portable"}
+    assert set(note["modules"]) == want, note
+    for entry in note["modules"].values():
+        data = zf.read(f"litsphere/core/{entry['file']}")
+        assert len(data) == entry["size"] and hashlib.sha256(data).hexdigest() == entry["sha256"]
+    assert "litsphere/core/kernel.c" not in names  # compiled at install: the sdist carries it
