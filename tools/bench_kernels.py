@@ -4,13 +4,17 @@
     .venv/bin/python tools/bench_kernels.py --cli       # + one-shot `litsphere bake` processes
     .venv/bin/python tools/bench_kernels.py --quick     # fewer repeats
     .venv/bin/python tools/bench_kernels.py --only-cli --before ../main/.venv/bin/litsphere
+    .venv/bin/python tools/bench_kernels.py --only-first --before-python ../main/.venv/bin/python
 
 Each row runs numpy (serial), the kernels on one thread and the kernels on two threads in turn,
 repeat after repeat, so all three see the same load on a shared machine; the best of N wall
 times is reported with the median, and the ratios are against numpy's best in the same run.
 Results are bit-identical (tests/test_core_kernels.py). ``--cli`` times whole processes
 (``litsphere bake`` of the apple example): numpy (``LITSPHERE_KERNEL=numpy``), the kernels
-loaded from a warm cache, and a cold cache (which a small bake does not build), alternating.
+loaded from a warm cache, and a cold cache (which a small bake does not build), alternating
+(since the kernels are built at install, both of those load the installed ones). ``--first``
+times a fresh process's first bake through the API (the 84-triangle capture at 512² with the
+fill, an empty cache), this tree against ``--before-python``'s installation.
 """
 
 from __future__ import annotations
@@ -162,27 +166,76 @@ def cli_rows(repeats: int, before: str | None = None) -> None:
               f"{statistics.median(cs):.0f} | {min(ts) / base:.2f} | {min(cs) / base_cpu:.2f} |")
 
 
+FIRST = """
+import os, sys, time, warnings
+t0 = time.perf_counter()
+from litsphere.core import synthetic
+from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core import kernels
+warnings.simplefilter("ignore")
+sph, images = synthetic.synthetic_sphere(4, 12, 512, 256)
+t = time.perf_counter()
+bake_sphere(sph, images, BakeSettings(resolution=512))
+first = (time.perf_counter() - t) * 1e3
+t = time.perf_counter()
+bake_sphere(sph, images, BakeSettings(resolution=512))
+print(first, (time.perf_counter() - t) * 1e3, (time.perf_counter() - t0) * 1e3, kernels.label())
+"""
+
+
+def first_rows(repeats: int, before: str | None) -> None:
+    """A fresh process's first bake (and its second), 512² / 84 with the fill, an empty cache
+    and the default mode, this tree and ``before`` (another installation's Python) alternating."""
+    pythons = {"this tree": sys.executable, **({f"before: {before}": before} if before else {})}
+    rows: dict[str, list[list[float]]] = {k: [] for k in pythons}
+    labels: dict[str, str] = {}
+    for _ in range(repeats):
+        for name, python in pythons.items():
+            cold = tempfile.mkdtemp(prefix="bench-first-cache-")
+            env = {k: v for k, v in os.environ.items() if not k.startswith("LITSPHERE_")}
+            env.update(LITSPHERE_CACHE_DIR=cold, PYTHONDONTWRITEBYTECODE="1")
+            out = subprocess.run([python, "-c", FIRST], env=env, cwd=cold, check=True,
+                                 capture_output=True, text=True).stdout.split()
+            rows[name].append([float(v) for v in out[:3]])
+            labels[name] = out[3]
+    print(f"\nA fresh process's first bake through the API, 512² / 84 with the fill, an empty "
+          f"cache, default mode; {repeats} processes each, alternating; ms, best / median\n")
+    print("| installation | bake path | first bake | second bake | process to the end |")
+    print("|---|---|---|---|---|")
+    for name, runs in rows.items():
+        cols = list(zip(*runs, strict=True))
+        cells = " | ".join(f"{min(c):.1f} / {statistics.median(c):.1f}" for c in cols)
+        print(f"| {name} | {labels[name]} | {cells} |")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats")
     ap.add_argument("--cli", action="store_true", help="also time whole CLI processes")
     ap.add_argument("--only-cli", action="store_true", help="only the CLI processes")
     ap.add_argument("--before", metavar="EXE", help="with --cli: another `litsphere` to compare")
+    ap.add_argument("--first", action="store_true", help="also a fresh process's first bake")
+    ap.add_argument("--only-first", action="store_true", help="only the first-bake processes")
+    ap.add_argument("--before-python", metavar="PYTHON",
+                    help="with --first: another installation's Python to compare")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     heap.keep_freed_memory()  # as the litsphere command does
     if kernels.ensure() is None:
-        print(f"error: the kernels cannot be built here: {kernels.status()}", file=sys.stderr)
+        print(f"error: no compiled kernels here: {kernels.status()}", file=sys.stderr)
         return 2
     load = os.getloadavg()
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"numpy {np.__version__}, load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} "
           "(1 / 5 / 15 min) at start\n")
     repeats = 5 if args.quick else 15
-    if not args.only_cli:
+    print(f"bake code: {kernels.status()}\n")
+    if not (args.only_cli or args.only_first):
         print_table(repeats, args.quick)
-    if args.cli or args.only_cli:
+    if (args.cli or args.only_cli) and not args.only_first:
         cli_rows(5 if args.quick else 10, args.before)
+    if args.first or args.only_first:
+        first_rows(5 if args.quick else 10, args.before_python)
     print(f"\nload average at the end: {os.getloadavg()[0]:.1f}")
     return 0
 
