@@ -21,6 +21,7 @@ import json
 import os
 import platform
 import signal
+import struct
 import subprocess
 import sys
 import sysconfig
@@ -43,7 +44,7 @@ spec = importlib.util.spec_from_file_location(sys.argv[2], sys.argv[1])
 mod = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(mod)
 lib = mod.lib
-if sys.argv[3] == "run" and lib.ls_selftest() != 1:
+if lib.ls_selftest() != 1:
     sys.exit("wrong answer")
 print(lib.ls_isa(), lib.ls_cpu_avx512())
 """
@@ -59,6 +60,24 @@ def _cross() -> bool:
     target, machine = sysconfig.get_platform().lower(), platform.machine().lower()
     same = {machine, {"x86_64": "amd64", "amd64": "x86_64"}.get(machine, machine)}
     return not target.endswith(tuple(same))
+
+
+def _elf_incomplete(data: bytes) -> str | None:
+    """Why an ELF file is cut short (a segment or the section table beyond its end), or None
+    (also for other formats: the self-test is their check)."""
+    if data[:4] != b"\x7fELF" or len(data) < 64 or data[4] != 2:
+        return None if data[:4] != b"\x7fELF" else f"{len(data)} bytes"
+    order = "<" if data[5] == 1 else ">"
+    phoff, shoff = struct.unpack_from(order + "QQ", data, 0x20)
+    phentsize, phnum, shentsize, shnum = struct.unpack_from(order + "HHHH", data, 0x36)
+    if phoff + phnum * phentsize > len(data) or shoff + shnum * shentsize > len(data):
+        return f"its headers reach beyond its {len(data)} bytes"
+    for k in range(phnum):
+        kind, _, offset, _, _, filesz = struct.unpack_from(order + "IIQQQQ", data,
+                                                           phoff + k * phentsize)
+        if kind == 1 and offset + filesz > len(data):  # PT_LOAD
+            return f"a segment ends at {offset + filesz}, the file at {len(data)}"
+    return None
 
 
 def _timeout() -> float:
@@ -140,13 +159,17 @@ class BuildKernels(build_ext):
 
     def _check(self, ext: Extension, isa: str) -> None:
         path = Path(self.get_ext_fullpath(ext.name))
-        if not _cross():
-            # The AVX-512 module runs its self-test only where this CPU has AVX-512.
-            run = isa == "portable" or self._note["modules"].get("portable", {}).get("cpu") == 1
+        why = _elf_incomplete(path.read_bytes())
+        if why is not None:
+            path.unlink(missing_ok=True)
+            raise SetupError(f"{path.name} is incomplete ({why}): not installed")
+        # The self-test loads and runs the module: not when cross-compiling, and the AVX-512
+        # module only where this CPU has AVX-512 (elsewhere even loading it could fault).
+        runs = isa == "portable" or self._note["modules"].get("portable", {}).get("cpu") == 1
+        if not _cross() and runs:
             try:
                 done = subprocess.run([sys.executable, "-c", SELFTEST, str(path), ext.name,
-                                       "run" if run else "load"], capture_output=True, text=True,
-                                      timeout=60)
+                                       "run"], capture_output=True, text=True, timeout=60)
                 why = None if done.returncode == 0 else (
                     f"exit {done.returncode}: {(done.stderr or '').strip()[-200:]}")
             except subprocess.TimeoutExpired:

@@ -209,17 +209,29 @@ def compiler(installed):
     return cc
 
 
+#: What a broken compiler does to the library it "successfully" links, and the check that
+#: catches it: cut short (the ELF check, before anything loads it) or its code zeroed (the
+#: self-test in a child process, which dies or answers wrong).
+DAMAGE = {
+    "truncated": ('truncate -s 4096 "$out"', "is incomplete"),
+    "code zeroed": ('dd if=/dev/zero of="$out" bs=1024 seek=8 count=24 conv=notrunc 2>/dev/null',
+                    "failed its self-test"),
+}
+
+
 @pytest.mark.slow
-def test_a_compiler_that_writes_a_truncated_library_installs_without_it(tmp_path, compiler):
+@pytest.mark.parametrize("damage", sorted(DAMAGE))
+def test_a_compiler_that_writes_a_broken_library_installs_without_it(tmp_path, compiler, damage):
+    step, caught_by = DAMAGE[damage]
     cc = fake_cc(tmp_path, f'"{compiler}" "$@" || exit $?\nout=""\nfor a in "$@"; do\n'
                  '  case "$prev" in -o) out="$a";; esac\n  prev="$a"\ndone\n'
-                 'case "$out" in *.so) truncate -s 4096 "$out";; esac\n')
+                 f'case "$out" in *.so) {step};; esac\n')
     run, core = build(tmp_path, cc)
     assert run.returncode == 0, run.stderr[-1500:]
     note = json.loads((core / kernels.NOTE.name).read_text())
-    assert note["modules"] == {}
-    assert all("self-test" in why for why in note["failed"].values()), note
-    assert not list(core.glob("_kernel_*.so"))  # deleted, not installed
+    assert "portable" not in note["modules"], note
+    assert caught_by in note["failed"]["portable"], note
+    assert not list(core.glob("_kernel_portable*.so"))  # deleted, not installed
 
 
 @pytest.mark.slow
