@@ -2,8 +2,8 @@
 
 Everything else is in pyproject.toml. kernel.c becomes one cffi (API mode) extension module per
 instruction set: ``litsphere.core._kernel_portable`` (the architecture's baseline: any CPU of
-it) and, for x86-64 targets, ``litsphere.core._kernel_avx512`` (x86-64-v4), which
-litsphere/core/kernels.py picks at import when the CPU has it. cffi generates each module's
+it) and, for x86-64 targets, ``_kernel_avx2`` (x86-64-v3) and ``_kernel_avx512`` (x86-64-v4),
+of which litsphere/core/kernels.py loads the best the CPU runs. cffi generates each module's
 wrappers from kernel.h, which kernel.c includes, so the C compiler checks every declaration
 against its definition and Python calls go through the declared types.
 
@@ -37,7 +37,8 @@ NOTE = "_kernels.json"
 COMMON = ["-O3", "-g0", "-std=c99", "-ffp-contract=off", "-fno-math-errno", "-fno-trapping-math",
           "-Werror=incompatible-pointer-types", "-Werror=int-conversion",
           "-Werror=implicit-function-declaration"]
-ISA_FLAGS = {"portable": [], "avx512": ["-march=x86-64-v4", "-mprefer-vector-width=512"]}
+ISA_FLAGS = {"portable": [], "avx2": ["-march=x86-64-v3"],
+             "avx512": ["-march=x86-64-v4", "-mprefer-vector-width=512"]}
 SELFTEST = """
 import importlib.util, sys
 spec = importlib.util.spec_from_file_location(sys.argv[2], sys.argv[1])
@@ -46,13 +47,14 @@ spec.loader.exec_module(mod)
 lib = mod.lib
 if lib.ls_selftest() != 1:
     sys.exit("wrong answer")
-print(lib.ls_isa(), lib.ls_cpu_avx512())
+print(lib.ls_isa(), lib.ls_cpu_avx2(), lib.ls_cpu_avx512())
 """
 
 
 def _isas() -> list[str]:
     target = sysconfig.get_platform()  # honours cibuildwheel's cross-compiling settings
-    return ["portable", "avx512"] if target.endswith(("x86_64", "amd64")) else ["portable"]
+    x86 = target.endswith(("x86_64", "amd64"))
+    return ["portable", "avx2", "avx512"] if x86 else ["portable"]
 
 
 def _cross() -> bool:
@@ -163,9 +165,10 @@ class BuildKernels(build_ext):
         if why is not None:
             path.unlink(missing_ok=True)
             raise SetupError(f"{path.name} is incomplete ({why}): not installed")
-        # The self-test loads and runs the module: not when cross-compiling, and the AVX-512
-        # module only where this CPU has AVX-512 (elsewhere even loading it could fault).
-        runs = isa == "portable" or self._note["modules"].get("portable", {}).get("cpu") == 1
+        # The self-test loads and runs the module: not when cross-compiling, and the AVX2 and
+        # AVX-512 modules only where this CPU has them (elsewhere even loading could fault).
+        cpu = self._note["modules"].get("portable", {}).get("cpu", {})
+        runs = isa == "portable" or isinstance(cpu, dict) and cpu.get(isa) == 1
         if not _cross() and runs:
             try:
                 done = subprocess.run([sys.executable, "-c", SELFTEST, str(path), ext.name,
@@ -177,9 +180,10 @@ class BuildKernels(build_ext):
             if why is not None:
                 path.unlink(missing_ok=True)
                 raise SetupError(f"{path.name} failed its self-test ({why}): not installed")
-            cpu = int(done.stdout.split()[1])
+            words = done.stdout.split()
+            cpu = {"avx2": int(words[1]), "avx512": int(words[2])}
         else:
-            cpu = -1
+            cpu = None
         data = path.read_bytes()
         self._note["modules"][isa] = {"file": path.name, "size": len(data),
                                       "sha256": hashlib.sha256(data).hexdigest(), "cpu": cpu}

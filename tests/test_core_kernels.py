@@ -26,19 +26,24 @@ from litsphere.core.raster import rasterize_many
 from litsphere.core.raster_setup import prepare
 
 
-@pytest.fixture(scope="module", autouse=True, params=["auto", "portable"])
+@pytest.fixture(scope="module", autouse=True, params=["auto", "avx2", "portable"])
 def built(request):
     """The installed kernels, once per build: every test of this module runs on the build this
-    CPU picks ('auto': AVX-512 where it has it) and on the portable one (what any CPU of the
-    architecture runs). Not installed (no C compiler at install): skipped, except in CI
-    (LITSPHERE_REQUIRE_KERNELS=1), where it fails."""
+    CPU picks ('auto': AVX-512 where it has it), on the AVX2 one (x86-64 CPUs without AVX-512)
+    and on the portable one (any CPU of the architecture). Not installed (no C compiler at
+    install): skipped, except in CI (LITSPHERE_REQUIRE_KERNELS=1), where it fails."""
+    with kernels.using_isa("portable"):
+        portable = kernels.ensure()
+        if portable is None:
+            unavailable("the compiled kernels", "LITSPHERE_REQUIRE_KERNELS", kernels.status())
+    if request.param == "avx2" and not portable.c.ls_cpu_avx2():
+        pytest.skip("this CPU has no AVX2 (or is not x86-64)")
     with kernels.using_isa(request.param):
         lib = kernels.ensure()
-        if lib is None:
-            unavailable("the compiled kernels", "LITSPHERE_REQUIRE_KERNELS", kernels.status())
-        if request.param == "portable":
-            assert lib.isa == "portable"
-        elif lib.c.ls_cpu_avx512():
+        assert lib is not None, kernels.status()
+        if request.param != "auto":
+            assert lib.isa == request.param
+        elif portable.c.ls_cpu_avx512():
             assert lib.isa == "avx512", kernels.status()  # the AVX-512 path really runs
         yield lib
 

@@ -92,8 +92,10 @@ def text_section(data: bytes) -> tuple[int, int]:
 
 
 def picked(pkg: Path) -> str:
-    return "avx512" if "avx512" in note_of(pkg)["modules"] and kernels.ensure() is not None \
-        and kernels.ensure().c.ls_cpu_avx512() else "portable"
+    """The build this CPU loads from the installed ones."""
+    with kernels.using_isa("auto"):
+        lib = kernels.ensure()
+    return lib.isa if lib is not None else "portable"
 
 
 def test_the_copy_loads_the_kernels_and_writes_no_cache(copy, tmp_path):
@@ -130,10 +132,11 @@ def test_a_damaged_module_is_refused_not_loaded(copy, tmp_path, damage, which):
         path.unlink()
     run = run_child(copy, tmp_path)
     assert run.returncode == 0, f"exit {run.returncode}: {run.stderr[-800:]}"
-    if isa == "portable":
+    if isa == "portable":  # the others are never loaded without the portable one
         assert run.stdout.startswith("numpy (compiled kernels: "), run.stdout
-    else:  # the AVX-512 build refused: the portable one bakes, and says so
-        assert run.stdout.startswith("compiled kernels (portable; AVX-512: "), run.stdout
+    else:  # the best build refused: the next one bakes, and says why
+        assert run.stdout.startswith("compiled kernels (") and "; " in run.stdout, run.stdout
+        assert not run.stdout.startswith(f"compiled kernels ({dict(kernels.TIERS).get(isa)}")
     assert path.name in run.stdout or damage == "missing", run.stdout
 
 

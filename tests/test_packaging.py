@@ -44,8 +44,8 @@ def test_wheel_contains_shaders_and_demo(tmp_path):
     zf = zipfile.ZipFile(wheel)
     assert not wheel.name.endswith("-none-any.whl")  # a platform wheel: compiled code inside
     note = json.loads(zf.read("litsphere/core/_kernels.json"))
-    want = {"portable", "avx512"} if platform.machine().lower() in ("x86_64", "amd64") else {
-        "portable"}
+    want = {"portable", "avx2", "avx512"} if platform.machine().lower() in ("x86_64",
+                                                                          "amd64") else {"portable"}
     assert set(note["modules"]) == want, note
     for entry in note["modules"].values():
         data = zf.read(f"litsphere/core/{entry['file']}")

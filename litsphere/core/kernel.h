@@ -40,9 +40,11 @@ void ls_pull_scaled(const i64 *colours, const i64 *factors, i64 ch, i64 n, const
 void ls_push_disk_levels(const i64 *colours, const i64 *weights, const i64 *spans, i64 ch, i64 n,
                          const i64 *hs, const i64 *ws, float *xtop);
 void ls_srgb8_rgba(const float *v, i64 n, i64 ch, const uint8_t *table, uint8_t *out);
-/* Which instruction set this build was compiled for (0 portable, 1 x86-64-v4 / AVX-512), and
- * whether the CPU running it has what the AVX-512 build needs (1) or not (0). */
+/* Which instruction set this build was compiled for (0 portable, 1 x86-64-v3 / AVX2, 2 x86-64-v4
+ * / AVX-512), and whether the CPU running it has what the AVX2 / AVX-512 build needs (1) or
+ * not (0). */
 int ls_isa(void);
+int ls_cpu_avx2(void);
 int ls_cpu_avx512(void);
 /* A known answer (the build's self-test, setup.py): 1 when a tiny bake step gives its bits. */
 int ls_selftest(void);

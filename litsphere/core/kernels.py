@@ -2,8 +2,9 @@
 
 ``kernel.c`` is compiled when litsphere is installed (setup.py), into cffi extension modules
 inside this package: ``_kernel_portable`` (any CPU of the architecture) and, on x86-64,
-``_kernel_avx512`` (x86-64-v4), loaded at the first :func:`get` when the CPU has AVX-512
-(``LITSPHERE_KERNEL_ISA=portable`` forces the portable one; :func:`using_isa` for a block).
+``_kernel_avx2`` (x86-64-v3) and ``_kernel_avx512`` (x86-64-v4), the best the CPU runs loaded
+at the first :func:`get` (``LITSPHERE_KERNEL_ISA=portable``, ``avx2`` or ``avx512`` forces one;
+:func:`using_isa` for a block).
 Nothing is compiled at run time and nothing is loaded from a cache: before a module is loaded
 its size and SHA-256 are checked against the ones the build wrote (``_kernels.json``), so a
 damaged file is refused (the numpy code bakes, :func:`status` says why) instead of crashing the
@@ -34,7 +35,9 @@ NOTE_LIMIT = 64 * 1024
 #: The most bytes of a kernel module that are read to check it.
 MODULE_LIMIT = 64 * 1024 * 1024
 MODES = ("auto", "numpy", "compiled")
-ISAS = ("auto", "portable", "avx512")
+ISAS = ("auto", "portable", "avx2", "avx512")
+#: The x86-64 builds, best first, with what their names are in status lines.
+TIERS = (("avx512", "AVX-512"), ("avx2", "AVX2"))
 
 _lock = threading.Lock()
 _lib: Library | None = None
@@ -49,7 +52,7 @@ _degraded: str | None = None  # why the AVX-512 build is not the one loaded on a
 
 class Library(NamedTuple):
     """One loaded build: ``c`` its functions (``c.ls_raster(...)``, typed by kernel.h), ``ffi``
-    its cffi FFI (pointer casts), ``isa`` 'portable' or 'avx512'."""
+    its cffi FFI (pointer casts), ``isa`` 'portable', 'avx2' or 'avx512'."""
 
     c: object
     ffi: object
@@ -76,7 +79,8 @@ def mode() -> str:
 
 
 def isa_wanted() -> str:
-    """'auto' (AVX-512 where the CPU has it), 'portable' or 'avx512' (``LITSPHERE_KERNEL_ISA``)."""
+    """'auto' (the best build the CPU runs), 'portable', 'avx2' or 'avx512'
+    (``LITSPHERE_KERNEL_ISA``)."""
     if _isa is not None:
         return _isa
     raw = os.environ.get("LITSPHERE_KERNEL_ISA", "auto").strip().lower()
@@ -180,9 +184,9 @@ def _import(isa: str, note: dict) -> Library:
 
 
 def _load_or_build() -> tuple[Library | None, str | None]:
-    """(library, None) or (None, why not): the installed build for this CPU (portable, or AVX-512
-    when the CPU has it and ``isa_wanted()`` allows), verified, loaded. An AVX-512 build that is
-    refused leaves the portable one in charge (:func:`status` says why)."""
+    """(library, None) or (None, why not): the installed build for this CPU (the best of
+    AVX-512, AVX2 and portable it runs, or the one ``isa_wanted()`` names), verified, loaded. A
+    better build that is refused leaves the next one in charge (:func:`status` says why)."""
     global _degraded
     _degraded = None
     try:
@@ -191,18 +195,24 @@ def _load_or_build() -> tuple[Library | None, str | None]:
     except LookupError as exc:
         return None, str(exc)
     want = isa_wanted()
-    has = portable.c.ls_cpu_avx512() == 1
-    if want == "portable" or want == "auto" and not has:
+    if want == "portable":
         return portable, None
-    if not has:
-        return None, "this CPU has no AVX-512 (LITSPHERE_KERNEL_ISA=avx512)"
-    try:
-        return _import("avx512", note), None
-    except LookupError as exc:
-        if want == "avx512":
+    has = {"avx512": portable.c.ls_cpu_avx512() == 1, "avx2": portable.c.ls_cpu_avx2() == 1}
+    if want != "auto":
+        if not has[want]:
+            return None, f"this CPU cannot run the {want} build (LITSPHERE_KERNEL_ISA={want})"
+        try:
+            return _import(want, note), None
+        except LookupError as exc:
             return None, str(exc)
-        _degraded = str(exc)
-        return portable, None
+    for isa, _ in TIERS:
+        if not has[isa]:
+            continue  # not for this CPU
+        try:
+            return _import(isa, note), None
+        except LookupError as exc:
+            _degraded = _degraded or f"{dict(TIERS)[isa]}: {exc}"
+    return portable, None
 
 
 def get() -> Library | None:
@@ -265,10 +275,9 @@ def status() -> str:
         return "numpy (LITSPHERE_KERNEL=numpy)"
     if not _tried:
         ensure()
-    if _lib is not None and _lib.isa == "avx512":
-        return "compiled kernels (AVX-512)"
     if _lib is not None:
-        return "compiled kernels (portable" + (f"; AVX-512: {_degraded})" if _degraded else ")")
+        name = dict(TIERS).get(_lib.isa, "portable")
+        return f"compiled kernels ({name}" + (f"; {_degraded})" if _degraded else ")")
     return f"numpy (compiled kernels: {_failure})"
 
 
