@@ -52,7 +52,7 @@ def native() -> kernels.Library:
 
 def builds() -> dict[str, kernels.Library]:
     out = {"native (old run-time flags)": native()}
-    for isa in ("avx512", "portable"):
+    for isa in ("avx512", "avx2", "portable"):
         with kernels.using_isa(isa):
             lib = kernels.ensure()
         if lib is not None:
@@ -61,18 +61,17 @@ def builds() -> dict[str, kernels.Library]:
 
 
 def cases():
-    s84 = synthetic.synthetic_sphere(4, 12, 512, 256)
-    s456 = synthetic.synthetic_sphere(10, 24, 1024, 256)
-    planes = np.random.default_rng(1).random((3, 512, 512), dtype=np.float32)
-    mask = np.zeros((512, 512), np.float32)
-    yy, xx = np.mgrid[:512, :512]
-    mask[(yy - 255.5) ** 2 + (xx - 255.5) ** 2 <= 256**2] = 1
+    """tools/bench_kernels.py's rows (the same captures and settings)."""
+    s84 = synthetic.synthetic_sphere(4, 12, 512, 512)
+    s456 = synthetic.synthetic_sphere(10, 24, 1024, 512)
+    filled = bake_sphere(*s84).rgb
+    planes = np.ascontiguousarray(filled.transpose(2, 0, 1))
     return {
         "fill, 512², 84": lambda: bake_sphere(*s84, BakeSettings(resolution=512)).rgb,
         "fill + blur σ=2, 512², 84": lambda: bake_sphere(
             *s84, BakeSettings(resolution=512, blur=2.0)).rgb,
         "fill, 1024², 456": lambda: bake_sphere(*s456, BakeSettings(resolution=1024)).rgb,
-        "blur σ=2 alone, 512²": lambda: disk_blur_planes(planes, mask, 2.0),
+        "blur σ=2 alone, 512²": lambda: disk_blur_planes(planes, 2.0),
     }
 
 
