@@ -38,7 +38,7 @@ class Spy(backends.Backend):
 
 
 def compiled_or_skip() -> backends.Compiled:
-    lib = kernels.ensure() if kernels._compiler() is not None else None
+    lib = kernels.ensure()
     if lib is None:
         pytest.skip("no compiled kernels here")
     return backends.Compiled(lib)
@@ -53,7 +53,7 @@ SETTINGS = [BakeSettings(resolution=96), BakeSettings(resolution=64, blur=2.5),
 def test_the_backend_passed_is_the_one_that_bakes(st):
     sph, images = synthetic.synthetic_sphere(3, 8, 64, 128)
     spy = Spy()
-    with kernels.using("compiled" if kernels._compiler() else "numpy"):  # the mode is not asked
+    with kernels.using("compiled" if kernels.ensure() is not None else "numpy"):  # the mode is not asked
         got = bake_sphere(sph, images, st, backend=spy)
     with kernels.using("numpy"):
         want = bake_sphere(sph, images, st)
@@ -92,7 +92,7 @@ def test_the_incremental_baker_bakes_on_its_backend():
 def test_cpu_is_the_one_choice_and_follows_the_mode():
     with kernels.using("numpy"):
         assert backends.cpu() is backends.NUMPY and backends.resolve(None) is backends.NUMPY
-    if kernels._compiler() is not None:
+    if kernels.ensure() is not None:
         with kernels.using("compiled"):
             assert isinstance(backends.cpu(), backends.Compiled)
             assert backends.cpu() is backends.cpu()  # one object per library
