@@ -57,6 +57,12 @@ def codes_written():
     img.codes[0, 0] = 255
 
 
+def codes_written_through_the_callers_array():
+    codes = np.zeros((8, 8, 4), np.uint8)
+    SourceImage.from_codes(codes).premultiplied_planes()
+    codes[0, 0] = 255
+
+
 def raster_row(**change):
     """boundary.raster_work on one work row of a 2-triangle, 1-image call, with a field
     changed."""
@@ -138,6 +144,7 @@ CASES = {
         LIB.ffi.cast("double *", 0), 0, 0, 0),
     "codes reshaped after the planes, then baked": codes_reshaped_then_baked,
     "codes written after the planes": codes_written,
+    "codes written through the caller's array": codes_written_through_the_callers_array,
 }
 
 

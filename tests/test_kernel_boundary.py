@@ -68,6 +68,7 @@ EXPECTED = {
     "kernel called with a double pointer": ("TypeError", "'float *'"),
     "codes reshaped after the planes, then baked": None,
     "codes written after the planes": ("ValueError", "read-only"),
+    "codes written through the caller's array": ("ValueError", "read-only"),
 }
 
 

@@ -72,6 +72,8 @@ class SourceImage:
             if codes.ndim != 3 or codes.shape[2] not in (1, 2, 3, 4) or codes.dtype not in (
                 np.uint8, np.uint16):
                 raise ValueError(f"codes must be (H, W, 1..4) uint8/uint16, got {codes.shape} {codes.dtype}")
+            if codes.flags.writeable:  # ours now: a write would not reach the cached planes
+                codes.flags.writeable = False
             self._codes = _frozen(codes)
             return
         # Array objects of our own (views): a caller reshaping theirs cannot change our size.
@@ -84,7 +86,8 @@ class SourceImage:
 
     @classmethod
     def from_codes(cls, codes: np.ndarray, path: Path | None = None, name: str = "") -> SourceImage:
-        """From sRGB codes (H, W, C) uint8/uint16 (C = 1 grey, 2 grey+alpha, 3 RGB, 4 RGBA)."""
+        """From sRGB codes (H, W, C) uint8/uint16 (C = 1 grey, 2 grey+alpha, 3 RGB, 4 RGBA). The
+        array is taken over: it is made read-only (its planes are cached from it)."""
         return cls(None, None, path, name, codes=codes)
 
     def __repr__(self) -> str:
