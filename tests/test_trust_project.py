@@ -270,8 +270,8 @@ def test_save_refuses_what_load_would_refuse(tmp_path, field):
         sphere.spherical[0].normals[1, 2] = np.inf
     else:
         getattr(sphere.planar[0], field)[0] = -np.inf
-    with pytest.raises(InputError, match=rf"not saved: sphere 'skin', .*field '{field}' is not "
-                                         "finite") as info:
+    with pytest.raises(InputError, match=rf"not saved: sphere 'skin', .*field '{field}': must "
+                                         "be .*finite") as info:
         project.save()
     assert info.value.path == path and path.read_bytes() == before
     with pytest.raises(InputError, match="not saved"):

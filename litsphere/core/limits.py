@@ -17,13 +17,11 @@ Each bound is what is still meaningful, so a real project never meets one:
 
 from __future__ import annotations
 
-import math
-
-from litsphere.core import blur_fft, headroom, parallel
+from litsphere.core import blur_fft, headroom, parallel, schema
 from litsphere.errors import InputError
 
-MAX_COORDINATE = 1.0e7
-MAX_NORMAL_LENGTH = 1.0e6
+MAX_COORDINATE = schema.MAX_COORDINATE
+MAX_NORMAL_LENGTH = schema.MAX_NORMAL_LENGTH
 MAX_PROJECT_BYTES = 256 * 1024 * 1024
 MAX_NESTING = 64
 
@@ -44,11 +42,8 @@ BAKE_BYTES_ALWAYS_OK = 512 * 1024 * 1024
 
 def blur_in_bounds(blur: float, resolution: int) -> float:
     """A blur typed into the editor, made one that the file accepts: from 0 to the resolution
-    (NaN: 0), rounded to 4 decimals."""
-    b = float(blur)
-    if math.isnan(b):
-        return 0.0
-    return round(min(max(b, 0.0), float(resolution)), 4)
+    (NaN: 0), rounded to 4 decimals; the bound is ``schema.blur_at``'s."""
+    return round(schema.blur_at(blur, resolution), 4)
 
 
 def blur_scratch_bytes(resolution: int, sigma: float, threads: int | None = None) -> int:

@@ -9,9 +9,7 @@ Load and save take time linear in the triangles (``tools/bench_project.py``).
 
 from __future__ import annotations
 
-import copy
 import json
-import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
@@ -19,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from litsphere.core import bake_policy
+from litsphere.core import bake_policy, project_write
 from litsphere.core.atomic import WriteError, atomic_write_bytes
 from litsphere.core.bake import BakeSettings, bake_sphere, check_bake_arguments
 from litsphere.core.images import SourceImage, load_image
@@ -117,48 +115,7 @@ class Project:
 
     def _to_dict(self, base_dir: str | Path | None) -> dict[str, Any]:
         target = self.base_dir if base_dir is None else Path(base_dir).resolve()
-        images = {
-            name: (
-                copy.deepcopy(ref.swatch) if ref.swatch is not None else self._rel(ref.path, target)
-            )
-            for name, ref in self.images.items()
-        }
-        spheres = {}
-        for name, s in self.spheres.items():
-            sd: dict[str, Any] = {
-                "resolution": int(s.resolution),
-                "blur": float(s.blur),
-                "fill": s.fill,
-            }
-            sd["planar"] = [
-                {
-                    "id": p.id,
-                    "image": p.image,
-                    "points": p.points.tolist(),
-                    "midpoints": p.midpoints.tolist(),
-                    **(copy.deepcopy(p.extra) if p.extra else {}),
-                }
-                for p in s.planar
-            ]
-            sd["spherical"] = [
-                {"planar": t.planar, "normals": t.normals.tolist(),
-                 **(copy.deepcopy(t.extra) if t.extra else {})}
-                for t in s.spherical
-            ]
-            sd.update(copy.deepcopy(s.extra))
-            spheres[name] = sd
-        meshes = [
-            {"path": self._rel(m.path, target), "parts": dict(m.parts), **copy.deepcopy(m.extra)}
-            for m in self.meshes
-        ]
-        out: dict[str, Any] = {
-            "litsphere": VERSION,
-            "images": images,
-            "spheres": spheres,
-            "meshes": meshes,
-        }
-        out.update(copy.deepcopy(self.extra))
-        return out
+        return project_write.to_dict(self, self._rel, target)
 
     def save(self, path: str | Path | None = None) -> Path:
         """Write the project atomically (temp file in the same folder, fsync, rename)."""
@@ -171,11 +128,14 @@ class Project:
             raise WriteError(f"not a usable file name ({exc})", target) from None
         if not folder.is_dir():
             raise InputError("folder does not exist", target.parent)
-        bad = self.non_finite()
-        if bad is not None:  # set in place (the API, a script): a file refuses it on load
-            raise InputError(f"not saved: {bad} is not finite (NaN or infinite)", target)
+        problem = project_write.check_model(self)
+        if problem is not None:  # set through the API: checked before touching the fields
+            raise InputError(f"not saved: {problem}", target)
         with paused_gc():
             data = self.to_dict(folder)
+            # What load would refuse is refused here, before the file is touched: the reader
+            # itself runs over the JSON (every bound from core.schema).
+            project_write.check_for_save(self, data, target)
             text = dumps(data) + "\n"
         atomic_write_bytes(target, text.encode("utf-8"))
         if self.path is None or target.resolve() != self.path.resolve():
@@ -188,34 +148,6 @@ class Project:
             for m, md in zip(self.meshes, data["meshes"], strict=True):
                 m.path = Path(md["path"])
         return target
-
-    def non_finite(self) -> str | None:
-        """Where the first NaN or infinite number of the spheres is (``sphere 'skin', field
-        'blur'``), or None: what the file format refuses, so save() never writes it. One
-        vectorised test per sphere and field (32k triangles: ~10 ms)."""
-        for name, s in self.spheres.items():
-            where = f"sphere {name!r}"
-            try:
-                if not math.isfinite(float(s.blur)):
-                    return f"{where}, field 'blur'"
-            except (TypeError, ValueError, OverflowError):
-                return f"{where}, field 'blur'"
-            for field, triangles, attr in (("points", s.planar, "points"),
-                                           ("midpoints", s.planar, "midpoints"),
-                                           ("normals", s.spherical, "normals")):
-                if not triangles:
-                    continue
-                try:
-                    ok = np.isfinite(np.stack([np.asarray(getattr(t, attr), np.float64).ravel()
-                                               for t in triangles])).all(axis=1)
-                except (TypeError, ValueError):  # ragged or not numbers: test one by one
-                    ok = [bool(np.isfinite(np.asarray(getattr(t, attr), np.float64)).all())
-                          for t in triangles]
-                for i, fine in enumerate(ok):
-                    if not fine:
-                        kind = "planar" if attr != "normals" else "spherical"
-                        return f"{where}, {kind} triangle {i}, field {field!r}"
-        return None
 
     # -- images and bakes -----------------------------------------------------------------------
     def source_images(self, names: Iterable[str] | None = None) -> dict[str, SourceImage]:
@@ -276,23 +208,35 @@ class Project:
         return self.bake_result(name, settings, backend=backend).rgb
 
 
+_NUMBERS = frozenset((int, float))
+
+
 def dumps(data: Any, indent: int = 2) -> str:
-    """JSON with short lists of numbers (points, normals) on one line; linear in the size."""
-    number = (int, float)
+    """JSON with short lists of numbers (points, normals) on one line; linear in the size.
+
+    A list of numbers, or of lists of numbers, is written by ``repr``, which for ints and finite
+    floats is exactly what ``json.dumps`` writes (one C call instead of an encoder per list);
+    a text with an "n" in it held a NaN or an infinity and goes through ``json.dumps``."""
     key_text = json.encoder.encode_basestring_ascii  # what json.dumps does with a str, in C
 
-    def flat(v: Any) -> bool:
-        return type(v) is list and all(type(x) in number for x in v)  # bool is not an int here
+    def numbers(v: list) -> bool:
+        kinds = set(map(type, v))
+        return kinds <= _NUMBERS or (kinds == {list} and all(set(map(type, x)) <= _NUMBERS
+                                                              for x in v))
 
     def enc(v: Any, level: int) -> str:
-        if type(v) is dict and v:
+        t = type(v)
+        if t is str:
+            return key_text(v)
+        if t is dict and v:
             pad = " " * (indent * (level + 1))
             items = [f"{pad}{key_text(k) if type(k) is str else json.dumps(k)}: {enc(x, level + 1)}"
                      for k, x in v.items()]
             return "{\n" + ",\n".join(items) + "\n" + " " * (indent * level) + "}"
-        if type(v) is list and v:
-            if flat(v) or all(flat(x) for x in v):
-                return json.dumps(v)
+        if t is list and v:
+            if numbers(v):
+                text = repr(v)
+                return text if "n" not in text else json.dumps(v)
             pad = " " * (indent * (level + 1))
             return ("[\n" + ",\n".join(pad + enc(x, level + 1) for x in v) + "\n"
                     + " " * (indent * level) + "]")

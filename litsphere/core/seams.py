@@ -27,12 +27,13 @@ from scipy import ndimage
 from litsphere.core.blur import disk_blur
 from litsphere.core.capture import gnomonic_weights, normalize_normals
 from litsphere.core.raster_setup import arc_bounds, prepare_normals
+from litsphere.core.schema import SEAM_WIDTH, number_problem
 from litsphere.core.spheremap import texel_normals
 from litsphere.errors import InputError
 from litsphere.tolerances import TOL
 
-KEY = "seam_width"
-MAX_WIDTH = 45.0
+KEY = SEAM_WIDTH.key
+MAX_WIDTH = SEAM_WIDTH.hi
 _CACHE: OrderedDict[tuple, SeamGeometry] = OrderedDict()
 _CACHE_SIZE = 4
 
@@ -53,11 +54,11 @@ class SeamGeometry:
 
 def seam_width(sphere, source=None) -> float:
     """The sphere's ``seam_width`` in degrees (0 when absent); InputError when malformed."""
-    v = getattr(sphere, "extra", {}).get(KEY, 0.0)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-            or not 0.0 <= v <= MAX_WIDTH:
+    v = SEAM_WIDTH.get(sphere)
+    problem = number_problem(v, SEAM_WIDTH.lo, SEAM_WIDTH.hi, SEAM_WIDTH.unit)
+    if problem is not None:
         where = f"sphere {sphere.name!r}, field '{KEY}'" if getattr(sphere, "name", "") else KEY
-        raise InputError(f"{where}: must be degrees from 0 to {MAX_WIDTH:g}, got {v!r}", source)
+        raise InputError(f"{where}: {problem}", source)
     return float(v)
 
 

@@ -21,9 +21,12 @@ from typing import Any
 
 import numpy as np
 
+from litsphere.core import schema
+from litsphere.core.schema import number_problem
 from litsphere.errors import InputError
 
 KEY = "stick_detail"
+_VIEW_KEYS = tuple(f.key for f in schema.fields("stick"))
 
 
 @dataclass(frozen=True)
@@ -58,19 +61,16 @@ def read_stick(extra: dict[str, Any], where: str = "", source=None) -> dict[str,
         raise InputError(f"{at}: must be an object of part -> {{yaw, pitch}}", source)
     out = {}
     for part, view in data.items():
-        if not isinstance(view, dict) or set(view) - {"yaw", "pitch"}:
+        if not isinstance(view, dict) or set(view) - set(_VIEW_KEYS):
             raise InputError(f"{at}, part {part!r}: must be {{\"yaw\": DEG, \"pitch\": DEG}}",
                              source)
         vals = []
-        for k in ("yaw", "pitch"):
-            v = view.get(k, 0.0)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise InputError(f"{at}, part {part!r}, {k}: must be a finite number, got {v!r}",
-                                 source)
+        for f in schema.fields("stick"):
+            v = view.get(f.key, f.default)
+            problem = number_problem(v, f.lo, f.hi, f.unit)
+            if problem is not None:
+                raise InputError(f"{at}, part {part!r}, {f.key}: {problem}", source)
             vals.append(float(v))
-        if abs(vals[1]) > 90.0 or abs(vals[0]) > 1e6:
-            raise InputError(f"{at}, part {part!r}: pitch must be within ±90 and yaw within "
-                             f"±1e6 degrees, got {vals}", source)
         out[str(part)] = StickView(*vals)
     return out
 
