@@ -142,14 +142,17 @@ def _split_paths(project_path: Path, targets: dict[str, Path], every: list[str],
 
 
 def run(args: argparse.Namespace) -> int:
-    from litsphere.core import bake_policy, blender  # lazy: bake_policy: scipy, +200 ms
+    from litsphere.core import bake_policy, blender, schema  # lazy: bake_policy: scipy, +200 ms
     from litsphere.core.bake import MAX_SUBSAMPLE_GRID, BakeSettings  # lazy: scipy: +200 ms
     from litsphere.core.project import Project  # lazy: scipy, +200 ms to every command
 
     if not 1 <= args.supersample <= 16:
         raise InputError(f"--supersample must be from 1 to 16, got {args.supersample}")
-    if args.resolution is not None and not 16 <= args.resolution <= 8192:
-        raise InputError(f"--resolution must be from 16 to 8192, got {args.resolution}")
+    if args.resolution is not None:
+        try:
+            schema.check_resolution(args.resolution, "--resolution")
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
     project_path = Path(args.project)
     project = Project.load(project_path)
     names = list(dict.fromkeys(args.sphere)) if args.sphere else list(project.spheres)
@@ -194,7 +197,7 @@ def run(args: argparse.Namespace) -> int:
             )
         # --resolution: the same sphere at another size, its blur (texels) scaled with it, as
         # the editor's drag preview does: the look is kept, and the blur stays within R
-        blur = min(sphere.blur * res / sphere.resolution, float(res))
+        blur = schema.blur_at(sphere.blur, sphere.resolution, res)
         settings = BakeSettings(
             resolution=res, blur=blur, fill=sphere.fill, supersample=args.supersample
         )

@@ -33,6 +33,7 @@ from litsphere.core.options import BAKE_FILLS, COLOURS, FILTERS
 from litsphere.core.raster import Layer, composite_compiled, rasterize_many
 from litsphere.core.raster_sample import Sampler
 from litsphere.core.raster_setup import prepare
+from litsphere.core.schema import check_resolution
 from litsphere.core.seams import apply as soften_seams
 from litsphere.core.seams import seam_width
 from litsphere.errors import DegenerateWarning
@@ -63,12 +64,7 @@ class BakeSettings:
     colour: str = "linear"
 
     def __post_init__(self) -> None:
-        if (
-            isinstance(self.resolution, bool)
-            or not isinstance(self.resolution, (int, np.integer))
-            or not 1 <= self.resolution <= 8192
-        ):
-            raise ValueError(f"resolution must be an integer in 1..8192, got {self.resolution!r}")
+        check_resolution(self.resolution)  # the file's range (core.schema), 16..8192
         if not np.isfinite(self.blur) or self.blur < 0:
             raise ValueError(f"blur must be a finite sigma >= 0, got {self.blur!r}")
         if self.fill not in BAKE_FILLS:

@@ -17,6 +17,7 @@ from litsphere.core import arguments
 from litsphere.core.atomic import atomic_write_bytes, check_output_path  # (also re-exported)
 from litsphere.core.colour import linear_to_srgb, srgb_to_linear
 from litsphere.core.png16 import read_png16
+from litsphere.core.schema import RESOLUTION
 from litsphere.core.sourceimage import SourceImage
 from litsphere.errors import DegenerateWarning, InputError, require_file
 
@@ -25,8 +26,8 @@ from litsphere.errors import DegenerateWarning, InputError, require_file
 #: from the file's header, before its pixels are decoded; Pillow's own bomb limit is set to it.
 MAX_IMAGE_PIXELS = 200_000_000
 #: Largest side of a lit sphere image read (``render --sphere``, imported MatCaps): a texture
-#: beyond this is wider than any GPU samples it, and the bake's own limit is 8192.
-MAX_SPHERE_SIDE = 8192
+#: beyond this is wider than any GPU samples it, and the bake's own limit (core.schema).
+MAX_SPHERE_SIDE = int(RESOLUTION.hi)
 
 
 def _limit(max_pixels: int) -> str:

@@ -10,7 +10,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from litsphere.core import bake_policy, kernels
+from litsphere.core import bake_policy, kernels, schema
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.incremental import IncrementalBaker
 from litsphere.render import gpu_bake as gpu_module  # looked up per call (tests replace it)
@@ -228,9 +228,8 @@ class Baking:
         try:
             settings = BakeSettings.for_sphere(sphere, **knobs)
             if fast:
-                scale = lod / sphere.resolution
-                settings = BakeSettings(resolution=lod, blur=sphere.blur * scale,
-                                        fill=sphere.fill, **knobs)
+                settings = BakeSettings(resolution=lod, fill=sphere.fill, **knobs,
+                                        blur=schema.blur_at(sphere.blur, sphere.resolution, lod))
         except Exception as exc:  # noqa: BLE001 - a bad sphere must not stop the editor
             self._fail(state, name, key, exc)
             return

@@ -4,7 +4,7 @@ wears and whether its detail sticks, and swatch colours.
 
 A mixin, as :mod:`litsphere.editor.triangle_edits`: each verb returns whether it changed the
 project, and records one undo step unless told ``commit=False`` (a slider being dragged).
-Values are made ones that the project file accepts (``core.limits``, ``core.options``).
+Values are made ones that the project file accepts: clamped to ``core.schema``'s bounds.
 """
 
 from __future__ import annotations
@@ -12,17 +12,10 @@ from __future__ import annotations
 import copy
 import math
 
+from litsphere.core import schema
 from litsphere.core.limits import blur_in_bounds
 from litsphere.core.model import Sphere
-from litsphere.core.options import (
-    DEFAULT_FILL,
-    DEFAULT_RESOLUTION,
-    FILE_FILLS,
-    MAX_RESOLUTION,
-    MIN_RESOLUTION,
-)
-from litsphere.core.seams import KEY as SEAM_KEY
-from litsphere.core.seams import MAX_WIDTH as MAX_SEAM_WIDTH
+from litsphere.core.options import DEFAULT_FILL, DEFAULT_RESOLUTION, FILE_FILLS
 from litsphere.core.stick import StickView, read_stick, set_stick
 
 #: The fields :meth:`ProjectEdits.set_sphere_field` sets, and their undo labels.
@@ -56,8 +49,10 @@ class ProjectEdits:
             return self.rename_sphere(self.sphere_name, str(value))
         if field == "seam_width":
             return self._set_seam_width(sphere, value, commit)
+        if field == "resolution" and not _a_number(value):
+            return False
         if field == "resolution":
-            res = int(min(max(int(value), MIN_RESOLUTION), MAX_RESOLUTION))
+            res = schema.clamp(schema.RESOLUTION, value)
             changes = {"resolution": res, "blur": blur_in_bounds(sphere.blur, res)}
         elif field == "blur":
             changes = {"blur": blur_in_bounds(value, sphere.resolution)}
@@ -76,16 +71,15 @@ class ProjectEdits:
         return True
 
     def _set_seam_width(self, sphere: Sphere, value, commit: bool) -> bool:
-        width = float(value)
-        if not math.isfinite(width):
+        if not _a_number(value):
             return False
-        width = round(min(max(width, 0.0), MAX_SEAM_WIDTH), 2)
-        if width == float(sphere.extra.get(SEAM_KEY, 0.0)):
+        width = round(schema.clamp(schema.SEAM_WIDTH, value), 2)
+        if width == schema.as_float(schema.SEAM_WIDTH.get(sphere)):
             return False
         if width > 0.0:
-            sphere.extra[SEAM_KEY] = width
+            sphere.extra[schema.SEAM_WIDTH.key] = width
         else:
-            sphere.extra.pop(SEAM_KEY, None)
+            sphere.extra.pop(schema.SEAM_WIDTH.key, None)
         self._recorded(SPHERE_FIELDS["seam_width"], commit)
         return True
 
@@ -183,3 +177,9 @@ class ProjectEdits:
             return False
         ref.swatch = {**ref.swatch, "colors": [list(c) for c in colours]}
         return self.commit(f"Recolour swatch {image}")
+
+
+def _a_number(value) -> bool:
+    """Whether ``value`` is a number the clamp can take (not NaN, not a string)."""
+    v = schema.as_float(value)
+    return v is not None and not math.isnan(v)
