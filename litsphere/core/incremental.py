@@ -26,13 +26,13 @@ from litsphere.core.bake import (
     usable_triangles,
     with_seams,
 )
+from litsphere.core.bake_key import fields_key, layer_key
 from litsphere.core.blur import BlurCache
 from litsphere.core.current_backend import current
 from litsphere.core.fill import PullPushCache
 from litsphere.core.images import SourceImage
 from litsphere.core.model import Sphere
 from litsphere.core.raster import Layer
-from litsphere.core.seams import seam_width
 
 Rect = tuple[slice, slice]  # rows, columns
 NOTHING: Rect = (slice(0, 0), slice(0, 0))
@@ -47,12 +47,10 @@ REBLUR_AREA = 0.25
 
 
 class LayerKey(NamedTuple):
-    """What a layer's texels depend on: the layer cache's key (arrays as their bytes)."""
+    """What a layer's texels depend on: the layer cache's key (``bake_key.layer_key``: the
+    schema's bake fields of the triangle pair, arrays as their bytes), then the bake's knobs."""
 
-    normals: bytes
-    points: bytes
-    midpoints: bytes
-    image: str
+    triangle: tuple
     source: int  # id() of the SourceImage sampled (its sRGB view for the "srgb" knob)
     resolution: int
     supersample: int
@@ -86,7 +84,7 @@ class ResultInputs(NamedTuple):
     keys: list[LayerKey]
     settings: BakeSettings
     messages: list[str]
-    seam_width: float
+    sphere: tuple  # bake_key.fields_key: the sphere's own bake fields (seam_width, ...)
 
 
 class LastResult(NamedTuple):
@@ -156,10 +154,7 @@ class IncrementalBaker:
             tri, planar = u.spherical, u.planar
             image = source_for(self.images, planar.image, st)
             key = LayerKey(
-                tri.normals.tobytes(),
-                planar.points.tobytes(),
-                planar.midpoints.tobytes(),
-                planar.image,
+                layer_key(tri, planar),
                 id(image),
                 r,
                 st.supersample,
@@ -176,7 +171,7 @@ class IncrementalBaker:
         self._layers = {k: self._layers[k] for k in keys}
         self._problems = problems
         self.last_rebaked = len(todo)
-        inputs = ResultInputs(keys, st, msgs, seam_width(sphere))  # issue 13: soft seams
+        inputs = ResultInputs(keys, st, msgs, fields_key(sphere))
         if self._result is not None and self._result.inputs == inputs and self._last is not None:
             self.last_reblurred = NOTHING
             return self._result.result  # nothing changed since the last call: the same result

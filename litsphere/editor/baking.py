@@ -12,12 +12,13 @@ import numpy as np
 
 from litsphere.core import bake_policy, kernels, schema
 from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core.bake_key import sphere_key  # what a bake reads, from the schema
 from litsphere.core.incremental import IncrementalBaker
 from litsphere.render import gpu_bake as gpu_module  # looked up per call (tests replace it)
 
 
 class BakeKey(NamedTuple):
-    """What a sphere's shown bake is of: :func:`sphere_key`, the bake knobs (sorted (name,
+    """What a sphere's shown bake is of: ``core.bake_key.sphere_key``, the bake knobs (sorted (name,
     value) pairs), and the drag resolution it was baked at (False: the sphere's own)."""
 
     sphere: tuple
@@ -405,12 +406,3 @@ def _bake(baker, sphere, settings) -> tuple[object, Exception | None, float]:
 
 def name_set(state) -> set[str]:
     return set(state.project.spheres)
-
-
-def sphere_key(sphere) -> tuple:
-    """Everything of a sphere that its bake depends on, cheaply (no JSON), exactly (raw bytes)."""
-    return (
-        int(sphere.resolution), float(sphere.blur), sphere.fill,
-        tuple((p.id, p.image, p.points.tobytes(), p.midpoints.tobytes()) for p in sphere.planar),
-        tuple((t.planar, t.normals.tobytes()) for t in sphere.spherical),
-    )

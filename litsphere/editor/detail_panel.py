@@ -54,10 +54,11 @@ class Thumbs:
         """Whether a split is being made (its textures come in a later update)."""
         return self._pending is not None
 
-    def update(self, ctx, name: str, rgb: np.ndarray, uploads: int, start: bool = True) -> None:
+    def update(self, ctx, name: str, rgb: np.ndarray, bake, start: bool = True) -> None:
         """Take in a split that is made; then, with ``start``, make the split of ``rgb`` (the
-        result of upload number ``uploads`` of sphere ``name``) unless it is shown or coming."""
-        key = (name, uploads, rgb.shape)
+        bake of sphere ``name`` whose key is ``bake``: ``editor.baking.BakeKey``, made from
+        ``core.bake_key``) unless it is shown or coming."""
+        key = (name, bake, rgb.shape)
         if self._pending is not None:
             made, job = self._pending
             if not job.done():
@@ -92,7 +93,7 @@ def gui(app) -> None:
     thumbs = app.__dict__.setdefault("_detail_thumbs", Thumbs())
     exact = state.drag is None and app.baking.full(state.sphere_name)  # not a drag's preview
     if rgb is not None:
-        thumbs.update(app.gpu.ctx, state.sphere_name, rgb, app.gpu.uploads,
+        thumbs.update(app.gpu.ctx, state.sphere_name, rgb, app.baking.keys.get(state.sphere_name),
                       start=exact or not thumbs.textures)
     if thumbs.textures:
         side = imgui.get_font_size() * 5

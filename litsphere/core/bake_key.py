@@ -1,0 +1,82 @@
+"""One key for everything a sphere's bake reads (issue 19, item 2), derived from ``core.schema``.
+
+The fields a bake reads are those the schema marks ``bake``: the sphere's (its optional keys,
+such as ``seam_width``, included), its planar triangles' and its spherical triangles'. No field
+is listed here: a field added to the schema with ``bake=True`` is in the key. Arrays enter as
+their dtype, shape and bytes (exact: a change of one bit is a new key); the source images, when
+given, as the identity of the ``SourceImage`` objects (``Project.source_images`` makes a new one
+when a file's time or a swatch's spec changes). Equal keys mean equal bakes.
+
+Users: the editor's bake cache (``editor.baking``), the incremental baker's layers and results
+(``core.incremental``), the GPU bake's prepared geometry (``render.gpu_bake``) and, through the
+editor's key, the detail thumbnails.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from operator import attrgetter
+from typing import Any
+
+import numpy as np
+
+from litsphere.core import schema
+
+__all__ = ["BAKE_FIELDS", "fields_key", "layer_key", "planar_key", "sphere_key", "spherical_key"]
+
+#: Every field a bake reads, by level (what the key covers).
+BAKE_FIELDS: dict[str, tuple[schema.Field, ...]] = {
+    level: schema.fields(level, bake=True) for level in ("sphere", "planar", "spherical")
+}
+_LISTS = ("planar", "spherical")  # the sphere's triangle lists: keyed triangle by triangle
+_SPHERE = tuple(f for f in BAKE_FIELDS["sphere"] if f.key not in _LISTS)
+_PLANAR = attrgetter(*(f.attr for f in BAKE_FIELDS["planar"]))
+_SPHERICAL = attrgetter(*(f.attr for f in BAKE_FIELDS["spherical"]))
+assert all(f.attr for level in _LISTS for f in BAKE_FIELDS[level]), "triangle fields are attrs"
+
+
+def _frozen(v: Any) -> Any:
+    """A hashable, exact stand-in for a field's value."""
+    if type(v) is np.ndarray:
+        return (v.dtype.str, v.shape, v.tobytes())
+    if isinstance(v, (list, tuple)):
+        return tuple(map(_frozen, v))
+    if isinstance(v, dict):
+        return tuple(sorted((str(k), _frozen(x)) for k, x in v.items()))
+    if isinstance(v, np.ndarray | np.generic):
+        return _frozen(np.asarray(v))
+    return (type(v).__name__, v)  # 1 and 1.0 and True bake alike, but keep them apart: exact
+
+
+def planar_key(p) -> tuple:
+    """The bake fields of a planar triangle."""
+    return tuple(map(_frozen, _PLANAR(p)))
+
+
+def spherical_key(t) -> tuple:
+    """The bake fields of a spherical triangle."""
+    return tuple(map(_frozen, _SPHERICAL(t)))
+
+
+def layer_key(t, p) -> tuple:
+    """What one layer of a bake (a spherical triangle ``t`` sampling its planar ``p``) reads."""
+    return spherical_key(t), planar_key(p)
+
+
+def fields_key(sphere) -> tuple:
+    """The sphere's own bake fields (not its triangles'): resolution, blur, fill, seam_width..."""
+    return tuple(_frozen(f.get(sphere)) for f in _SPHERE)
+
+
+def sphere_key(sphere, images: Mapping | None = None) -> tuple:
+    """Everything the bake of ``sphere`` reads: its bake fields (optional keys at their defaults
+    when absent), each planar and spherical triangle's in list order, and with ``images``
+    (name -> SourceImage) the identity of each image its triangles name. Cheap (no JSON: about
+    1 µs a triangle) and exact (arrays as bytes)."""
+    head = fields_key(sphere)
+    planar = tuple(map(planar_key, sphere.planar))
+    spherical = tuple(map(spherical_key, sphere.spherical))
+    if images is None:
+        return head, planar, spherical
+    used = sorted({p.image for p in sphere.planar})
+    return head, planar, spherical, tuple((name, id(images.get(name))) for name in used)
