@@ -49,24 +49,24 @@ def _moves(app):
     s = st.spherical.normals
     other_image = next(n for n in st.project.images if n != st.planar.image)
 
-    def normal(i):  # component x of S_i nudged towards the centre's side, still front-facing
-        return "**/S%d/$$0/" % i, float(s[i][0]) * 0.5 + 0.05
+    def typed(ref: str, value):
+        return lambda c: c.item_input_value(ref, value)
 
     return [
-        ("Blur (sigma, texels)", lambda c: c.item_input_value("**/Blur (sigma, texels)", 2.0), ""),
-        ("Soft seams (degrees)", lambda c: c.item_input_value("**/Soft seams (degrees)", 12.0), ""),
+        ("Blur (sigma, texels)", typed("**/Blur (sigma, texels)", 2.0), ""),
+        ("Soft seams (degrees)", typed("**/Soft seams (degrees)", 12.0), ""),
         ("Fill", lambda c: c.combo_click("Fill/none"), ""),
         ("Supersampling", lambda c: c.combo_click("Supersampling/2 x 2"), ""),
         ("Preview lookup", lambda c: c.combo_click("Preview lookup/perspective"),
          "it picks how the Preview window looks the map up; the map is the same"),
         ("Bake while dragging", lambda c: c.combo_click("Bake while dragging/128 px, then full"),
          "it sets the resolution of bakes during a drag only; at rest the bake is exact"),
-        ("colour 1", lambda c: c.item_input_value("**/colour 1/##X", 250), ""),
-        *[(f"P{i} (px)", (lambda i: lambda c: c.item_input_value(
-            f"**/P{i} (px)/$$0/", float(p[i][0]) + 25.0))(i), "") for i in range(3)],
-        *[(f"midpoint {n}", (lambda n: lambda c: c.item_input_value(f"**/midpoint {n}", 0.15))(n),
-           "") for n in ("t01", "t12", "t20")],
-        *[(f"S{i}", (lambda i: lambda c: c.item_input_value(*normal(i)))(i), "") for i in range(3)],
+        ("colour 1", typed("**/colour 1/##X", 250), ""),
+        *[(f"P{i} (px)", typed(f"**/P{i} (px)/$$0/", float(p[i][0]) + 25.0), "")
+          for i in range(3)],
+        *[(f"midpoint {n}", typed(f"**/midpoint {n}", 0.15), "") for n in ("t01", "t12", "t20")],
+        # component x of S_i moved towards the centre's side: still front-facing
+        *[(f"S{i}", typed(f"**/S{i}/$$0/", float(s[i][0]) * 0.5 + 0.05), "") for i in range(3)],
         ("Image", lambda c: c.combo_click(f"Image/{other_image}"), ""),
         ("Sectors", lambda c: c.item_input_value("**/Sectors", 7), ""),
         ("Rings", lambda c: c.item_input_value("**/Rings", 3), ""),
