@@ -252,3 +252,13 @@ def test_property_save_then_load_is_identity_and_invalid_is_refused_before_writi
         with pytest.raises(InputError, match="not saved"):
             project.save(path)
         assert path.read_bytes() == b"{}\n"
+
+
+@pytest.mark.parametrize("kwargs,words", [
+    ({"resolution": 10**9}, "resolution"), ({"resolution": 8}, "resolution"),
+    ({"blur": math.nan}, "blur"), ({"blur": 65.0}, "blur"), ({"fill": "bogus"}, "fill"),
+    ({"planar": "t0"}, "planar"), ({"name": 3}, "name"),
+])
+def test_constructing_a_sphere_goes_through_the_schema(kwargs, words):
+    with pytest.raises((ValueError, TypeError), match=words):
+        Sphere(**{"resolution": 64, **kwargs})

@@ -13,6 +13,7 @@ from typing import Any
 
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
 from litsphere.core.options import DEFAULT_FILL, DEFAULT_RESOLUTION
+from litsphere.core.schema import BLUR, FILL, check_resolution, number_problem
 
 __all__ = ["ImageRef", "MeshRef", "PlanarTriangle", "Sphere", "SphericalTriangle"]
 
@@ -46,6 +47,21 @@ class Sphere:
     spherical: list[SphericalTriangle] = field(default_factory=list)
     name: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        """The constructor checks the sphere's own fields against ``core.schema`` (ValueError
+        naming the argument); a field set later is checked when the project is saved."""
+        check_resolution(self.resolution, "Sphere resolution")
+        problem = number_problem(self.blur, BLUR.lo, float(self.resolution))
+        if problem is not None:
+            raise ValueError(f"Sphere blur {problem}")
+        if self.fill not in FILL.choices:
+            raise ValueError(f"Sphere fill must be one of {FILL.choices}, got {self.fill!r}")
+        for name, value, kind in (("planar", self.planar, list), ("spherical", self.spherical, list),
+                                  ("name", self.name, str), ("extra", self.extra, dict)):
+            if not isinstance(value, kind):
+                raise TypeError(f"Sphere {name} must be a {kind.__name__}, got "
+                                f"{type(value).__name__}")
 
     def planar_by_id(self, id: str) -> PlanarTriangle | None:
         for p in self.planar:
