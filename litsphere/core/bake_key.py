@@ -22,7 +22,7 @@ import numpy as np
 
 from litsphere.core import schema
 
-__all__ = ["BAKE_FIELDS", "fields_key", "layer_key", "planar_key", "sphere_key", "spherical_key"]
+__all__ = ["BAKE_FIELDS", "fields_key", "layer_key", "layer_keys", "sphere_key"]
 
 #: Every field a bake reads, by level (what the key covers).
 BAKE_FIELDS: dict[str, tuple[schema.Field, ...]] = {
@@ -30,9 +30,14 @@ BAKE_FIELDS: dict[str, tuple[schema.Field, ...]] = {
 }
 _LISTS = ("planar", "spherical")  # the sphere's triangle lists: keyed triangle by triangle
 _SPHERE = tuple(f for f in BAKE_FIELDS["sphere"] if f.key not in _LISTS)
-_PLANAR = attrgetter(*(f.attr for f in BAKE_FIELDS["planar"]))
-_SPHERICAL = attrgetter(*(f.attr for f in BAKE_FIELDS["spherical"]))
 assert all(f.attr for level in _LISTS for f in BAKE_FIELDS[level]), "triangle fields are attrs"
+
+
+_GETTERS = {f: attrgetter(f.attr) for level in _LISTS for f in BAKE_FIELDS[level]}
+_F64 = np.dtype(np.float64)
+_TOBYTES = np.ndarray.tobytes
+_DTYPE = attrgetter("dtype")
+_SHAPE = attrgetter("shape")
 
 
 def _frozen(v: Any) -> Any:
@@ -48,19 +53,34 @@ def _frozen(v: Any) -> Any:
     return (type(v).__name__, v)  # 1 and 1.0 and True bake alike, but keep them apart: exact
 
 
-def planar_key(p) -> tuple:
-    """The bake fields of a planar triangle."""
-    return tuple(map(_frozen, _PLANAR(p)))
+def _values(f: schema.Field, items: list) -> list:
+    """Field ``f`` of each of ``items`` as an exact, hashable value, in C-level loops (the
+    model's float64 arrays of the field's shape: their bytes; anything else ``_frozen``, which
+    never equals bytes): a sphere of 112 triangles keys in tens of µs."""
+    values = list(map(_GETTERS[f], items))
+    if f.kind == "vectors":
+        try:  # the model's arrays (float64, the field's shape): their bytes say it all
+            if set(map(_DTYPE, values)) <= {_F64} and set(map(_SHAPE, values)) <= {f.shape}:
+                return list(map(_TOBYTES, values))
+        except AttributeError:  # not arrays (set through the API): one by one, below
+            pass
+        return list(map(_frozen, values))
+    if set(map(type, values)) <= {str}:
+        return values
+    return list(map(_frozen, values))
 
 
-def spherical_key(t) -> tuple:
-    """The bake fields of a spherical triangle."""
-    return tuple(map(_frozen, _SPHERICAL(t)))
+def layer_keys(spherical: list, planar: list) -> list[tuple]:
+    """What each layer of a bake reads: for spherical triangle ``spherical[i]`` sampling
+    ``planar[i]``, the bake fields of both (one tuple per layer)."""
+    columns = [_values(f, spherical) for f in BAKE_FIELDS["spherical"]]
+    columns += [_values(f, planar) for f in BAKE_FIELDS["planar"]]
+    return list(zip(*columns, strict=True))
 
 
 def layer_key(t, p) -> tuple:
-    """What one layer of a bake (a spherical triangle ``t`` sampling its planar ``p``) reads."""
-    return spherical_key(t), planar_key(p)
+    """:func:`layer_keys` of one layer."""
+    return layer_keys([t], [p])[0]
 
 
 def fields_key(sphere) -> tuple:
@@ -70,12 +90,12 @@ def fields_key(sphere) -> tuple:
 
 def sphere_key(sphere, images: Mapping | None = None) -> tuple:
     """Everything the bake of ``sphere`` reads: its bake fields (optional keys at their defaults
-    when absent), each planar and spherical triangle's in list order, and with ``images``
-    (name -> SourceImage) the identity of each image its triangles name. Cheap (no JSON: about
-    1 µs a triangle) and exact (arrays as bytes)."""
+    when absent), each planar and spherical triangle's in list order (field by field over the
+    list), and with ``images`` (name -> SourceImage) the identity of each image its triangles
+    name. Exact (arrays as bytes, dtypes and shapes) and cheap (no JSON)."""
     head = fields_key(sphere)
-    planar = tuple(map(planar_key, sphere.planar))
-    spherical = tuple(map(spherical_key, sphere.spherical))
+    planar = tuple(tuple(_values(f, sphere.planar)) for f in BAKE_FIELDS["planar"])
+    spherical = tuple(tuple(_values(f, sphere.spherical)) for f in BAKE_FIELDS["spherical"])
     if images is None:
         return head, planar, spherical
     used = sorted({p.image for p in sphere.planar})

@@ -26,7 +26,7 @@ from litsphere.core.bake import (
     usable_triangles,
     with_seams,
 )
-from litsphere.core.bake_key import fields_key, layer_key
+from litsphere.core.bake_key import fields_key, layer_keys
 from litsphere.core.blur import BlurCache
 from litsphere.core.current_backend import current
 from litsphere.core.fill import PullPushCache
@@ -47,7 +47,7 @@ REBLUR_AREA = 0.25
 
 
 class LayerKey(NamedTuple):
-    """What a layer's texels depend on: the layer cache's key (``bake_key.layer_key``: the
+    """What a layer's texels depend on: the layer cache's key (``bake_key.layer_keys``: the
     schema's bake fields of the triangle pair, arrays as their bytes), then the bake's knobs."""
 
     triangle: tuple
@@ -150,11 +150,12 @@ class IncrementalBaker:
         usable, msgs, skipped = usable_triangles(sphere, self.images, problem)
         keys: list[LayerKey] = []
         todo: dict[LayerKey, LayerInput] = {}  # the layers to rasterize
-        for u in usable:
+        triangles = layer_keys([u.spherical for u in usable], [u.planar for u in usable])
+        for u, triangle in zip(usable, triangles, strict=True):
             tri, planar = u.spherical, u.planar
             image = source_for(self.images, planar.image, st)
             key = LayerKey(
-                layer_key(tri, planar),
+                triangle,
                 id(image),
                 r,
                 st.supersample,

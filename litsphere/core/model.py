@@ -12,8 +12,8 @@ from pathlib import Path
 from typing import Any
 
 from litsphere.core.capture import PlanarTriangle, SphericalTriangle
-from litsphere.core.options import DEFAULT_FILL, DEFAULT_RESOLUTION
-from litsphere.core.schema import BLUR, FILL, check_resolution, number_problem
+from litsphere.core.options import BAKE_FILLS, DEFAULT_FILL, DEFAULT_RESOLUTION
+from litsphere.core.schema import BLUR, check_resolution, number_problem
 
 __all__ = ["ImageRef", "MeshRef", "PlanarTriangle", "Sphere", "SphericalTriangle"]
 
@@ -55,8 +55,8 @@ class Sphere:
         problem = number_problem(self.blur, BLUR.lo, float(self.resolution))
         if problem is not None:
             raise ValueError(f"Sphere blur {problem}")
-        if self.fill not in FILL.choices:
-            raise ValueError(f"Sphere fill must be one of {FILL.choices}, got {self.fill!r}")
+        if self.fill not in BAKE_FILLS:  # the file's, or the bench's "nearest" (never saved)
+            raise ValueError(f"Sphere fill must be one of {BAKE_FILLS}, got {self.fill!r}")
         for name, value, kind in (("planar", self.planar, list), ("spherical", self.spherical, list),
                                   ("name", self.name, str), ("extra", self.extra, dict)):
             if not isinstance(value, kind):
