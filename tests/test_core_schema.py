@@ -262,3 +262,19 @@ def test_property_save_then_load_is_identity_and_invalid_is_refused_before_writi
 def test_constructing_a_sphere_goes_through_the_schema(kwargs, words):
     with pytest.raises((ValueError, TypeError), match=words):
         Sphere(**{"resolution": 64, **kwargs})
+
+
+def test_the_editor_reads_unusable_capture_numbers_set_in_place_without_overflow(tmp_path):
+    """'Inspector: OverflowError' every frame: int(inf) of rings, float() of a 399-digit circle
+    value. Set in place (the reader refuses them in a file), they now clamp or drop the entry."""
+    from litsphere.editor import captures
+
+    project, _ = loaded(tmp_path)
+    sphere = project.spheres["skin"]
+    sphere.extra["captures"] = {"t": {"image": "art", "circle": [30, 30, 20, 20, 0],
+                                      "rings": math.inf, "sectors": -math.inf},
+                                "t1": {"image": "art", "circle": [HUGE, 30, 20, 20, 0]}}
+    sets = captures.sets_of(sphere)
+    assert set(sets) == {"t"}  # "t1" holds a circle no arithmetic takes: ignored
+    assert (sets["t"].rings, sets["t"].sectors) == (schema.field("capture", "rings").hi,
+                                                    schema.field("capture", "sectors").lo)

@@ -230,17 +230,18 @@ def blur_at(blur: float, resolution: int, new_resolution: int | None = None) -> 
 
 
 def clamp(f: Field, value: Any, siblings: dict[str, Any] | None = None) -> Any:
-    """``value`` made one the file accepts for number field ``f`` (the editor's verbs): clipped
-    to its bounds (``hi`` a sibling's key: that sibling's value in ``siblings``), integers
+    """``value`` made one the file accepts for number field ``f`` (or one component of a
+    ``vectors`` field; the editor's verbs): clipped to its bounds (``hi`` a sibling's key: that sibling's value in ``siblings``), integers
     rounded; NaN or not a number: the default. Raises ValueError for a field of another kind."""
-    if f.kind not in ("int", "number"):
+    if f.kind not in ("int", "number", "vectors"):
         raise ValueError(f"field {f.key!r} is not a number")
     hi = siblings[f.hi] if isinstance(f.hi, str) else f.hi
+    lo = -hi if f.kind == "vectors" and f.lo is None else f.lo  # vectors: a component, ±hi
     v = as_float(value)
     if v is None or math.isnan(v):
         return f.default
-    if f.lo is not None:
-        v = max(v, float(f.lo))
+    if lo is not None:
+        v = max(v, float(lo))
     if hi is not None:
         v = min(v, float(hi))
     return int(round(v)) if f.kind == "int" else v

@@ -18,8 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
+from litsphere.core import schema
 from litsphere.core.circle import (
     DEFAULT_RINGS,
     DEFAULT_SECTORS,
@@ -27,8 +26,6 @@ from litsphere.core.circle import (
     circle_capture,
     collinear_count,
 )
-from litsphere.core.circle import RINGS_RANGE as RINGS
-from litsphere.core.circle import SECTORS_RANGE as SECTORS
 from litsphere.core.matcap import MatcapImport
 
 KEY = "captures"
@@ -53,12 +50,14 @@ class CaptureSet:
                 "rings": int(self.rings), "sectors": int(self.sectors)}
 
 
-def _clamp(value, bounds: tuple[int, int], default: int) -> int:
-    try:
-        v = int(value)
-    except (TypeError, ValueError):
+def _clamp(value, key: str, default: int) -> int:
+    """``value`` as the set's rings or sectors (``key``), within the schema's bounds; not a
+    number (or NaN): ``default``. An infinity clamps (``int()`` of it was an OverflowError,
+    "Inspector: OverflowError" every frame)."""
+    v = schema.as_float(value)
+    if v is None or math.isnan(v):
         return default
-    return int(np.clip(v, *bounds))
+    return schema.clamp(schema.field("capture", key), value)
 
 
 def _from_json(prefix: str, data) -> CaptureSet | None:
@@ -70,13 +69,13 @@ def _from_json(prefix: str, data) -> CaptureSet | None:
         return None
     try:
         cx, cy, r, ry, angle = (float(v) for v in vals)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an integer beyond float
         return None
     if not all(math.isfinite(v) for v in (cx, cy, r, ry, angle)) or min(r, ry) <= 0:
         return None
     return CaptureSet(prefix, data["image"], Circle(cx, cy, r, ry=ry, angle=angle),
-                      _clamp(data.get("rings"), RINGS, DEFAULT_RINGS),
-                      _clamp(data.get("sectors"), SECTORS, DEFAULT_SECTORS))
+                      _clamp(data.get("rings"), "rings", DEFAULT_RINGS),
+                      _clamp(data.get("sectors"), "sectors", DEFAULT_SECTORS))
 
 
 def sets_of(sphere) -> dict[str, CaptureSet]:
@@ -139,7 +138,7 @@ def capture(state, circle: Circle, rings: int = DEFAULT_RINGS,
         state.warn("Drag out a larger circle to capture it")
         return None
     cs = CaptureSet(_new_prefix(state), state.image_name, circle,
-                    _clamp(rings, RINGS, DEFAULT_RINGS), _clamp(sectors, SECTORS, DEFAULT_SECTORS))
+                    _clamp(rings, "rings", DEFAULT_RINGS), _clamp(sectors, "sectors", DEFAULT_SECTORS))
     if _too_small(state, circle, cs.rings, cs.sectors):
         return None
     _place(state, cs, None)
@@ -177,8 +176,8 @@ def set_density(state, rings: int | None = None, sectors: int | None = None) -> 
     cs = selected(state)
     if cs is None:
         return False
-    new_rings = cs.rings if rings is None else _clamp(rings, RINGS, cs.rings)
-    new_sectors = cs.sectors if sectors is None else _clamp(sectors, SECTORS, cs.sectors)
+    new_rings = cs.rings if rings is None else _clamp(rings, "rings", cs.rings)
+    new_sectors = cs.sectors if sectors is None else _clamp(sectors, "sectors", cs.sectors)
     if (new_rings, new_sectors) == (cs.rings, cs.sectors):
         return False
     if _too_small(state, cs.circle, new_rings, new_sectors):

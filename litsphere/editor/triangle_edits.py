@@ -12,9 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from litsphere.core import schema
 from litsphere.core.limits import MAX_COORDINATE
 from litsphere.core.model import PlanarTriangle, SphericalTriangle
 from litsphere.editor import geometry
+
+_MIDPOINTS = schema.field("planar", "midpoints")
 
 
 class TriangleEdits:
@@ -116,7 +119,7 @@ class TriangleEdits:
         if planar is None or not np.isfinite(t):
             return False
         mids = planar.midpoints.copy()
-        mids[index] = min(max(t, 0.0), 1.0)
+        mids[index] = schema.clamp(_MIDPOINTS, t)
         return self._set_planar(planar, planar.points, mids, "Slide midpoint", commit)
 
     def _set_planar(self, planar, points: np.ndarray, mids: np.ndarray, label: str,
