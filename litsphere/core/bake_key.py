@@ -7,9 +7,9 @@ their dtype, shape and bytes (exact: a change of one bit is a new key); the sour
 given, as the identity of the ``SourceImage`` objects (``Project.source_images`` makes a new one
 when a file's time or a swatch's spec changes). Equal keys mean equal bakes.
 
-Users: the editor's bake cache (``editor.baking``), the incremental baker's layers and results
-(``core.incremental``), the GPU bake's prepared geometry (``render.gpu_bake``) and, through the
-editor's key, the detail thumbnails.
+Users: the editor's bake cache (``editor.baking``, whichever backend bakes, the GPU's too), the
+incremental baker's layers and results (``core.incremental``) and, through the editor's key,
+the detail thumbnails.
 """
 
 from __future__ import annotations
