@@ -68,6 +68,7 @@ class App:
         self._last_frame: float | None = None  # perf_counter() at the start of the last frame
         self._synced_at: float | None = None  # ... when its bake, uploads and drops were done
         self._built_at: float | None = None  # ... when its windows were built (gui_built)
+        self.popup_was_open = False  # a menu or popup was open when the last frame was built
         self.image_cache = ImageCache()
         self._assigned: dict = {}
         self._resolved: dict[tuple, Path] = {}  # (base folder, mesh path) -> resolved (mesh_paths)
@@ -217,6 +218,7 @@ class App:
             self.work.gui_ms = (now - self._synced_at) * 1000.0
             self._synced_at = None
         self._built_at = now
+        self.popup_was_open = menus.any_popup_open()
         if self.on_frame_end is not None:
             self.guard(self.on_frame_end, self)
 

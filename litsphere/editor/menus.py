@@ -12,9 +12,16 @@ CTRL, SHIFT = K.mod_ctrl, K.mod_shift
 
 
 def shortcuts(app) -> None:
-    """Global shortcuts; skipped while a text field has the keyboard or a dialog is open."""
+    """Global shortcuts; skipped while a text field has the keyboard or a dialog is open.
+
+    Esc closes the innermost thing only: an open menu or popup closes (ImGui does that) and
+    nothing else happens; otherwise the tool being used is put down; otherwise the selection
+    is dropped. A key tapped quicker than a frame is still seen: ImGui's input queue trickles
+    (``runner._post_init``), so its press and its release land in two frames.
+    """
     if app.dialog is not None or imgui.get_io().want_text_input:
         return
+    popup = app.popup_was_open or any_popup_open()
     a = app.actions
     table = [
         (CTRL | K.z, a.undo), (CTRL | SHIFT | K.z, a.redo), (CTRL | K.y, a.redo),
@@ -22,11 +29,21 @@ def shortcuts(app) -> None:
         (CTRL | K.o, lambda: files.open_dialog(app)), (CTRL | K.n, lambda: files.new(app)),
         (CTRL | K.q, app.request_close), (K.t, a.toggle_add_tool), (K.c, a.toggle_circle_tool),
         (K.i, a.instance),
-        (K.delete, a.delete), (K.escape, a.cancel),
+        (K.delete, a.delete),
     ]
+    if not popup:
+        table.append((K.escape, a.cancel))
+    elif imgui.is_key_pressed(K.escape, False):  # it closes the menu, and is spent
+        imgui.internal.close_popups_except_modals()
     for chord, action in table:
         if imgui.shortcut(chord, imgui.InputFlags_.route_global):
             app.guard(action)
+
+
+def any_popup_open() -> bool:
+    """Whether a menu, popup or modal is open now (at any level)."""
+    flags = imgui.PopupFlags_.any_popup_id | imgui.PopupFlags_.any_popup_level
+    return imgui.is_popup_open("", flags)
 
 
 def show(app) -> None:

@@ -46,6 +46,9 @@ def runner_params(app, *, size=(1440, 900), ini: bool = True) -> hello_imgui.Run
 def _post_init() -> None:
     io = imgui.get_io()
     io.config_error_recovery_enable_assert = False  # a broken window is recovered, not fatal
+    # A key pressed and released between two frames (a quick Ctrl+Z, as xdotool sends it) is
+    # spread over two frames instead of cancelling out: ImGui's default, relied on here.
+    io.config_input_trickle_event_queue = True
 
 
 def _patient_test_engine() -> None:
