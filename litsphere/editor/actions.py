@@ -32,14 +32,26 @@ class Actions:
         """Capture ``circle`` (core.circle.Circle, image pixels) of the shown image."""
         captures.capture(self.state, circle)
 
-    def set_capture_density(self, rings: int | None = None, sectors: int | None = None) -> None:
-        captures.set_density(self.state, rings, sectors)
+    def set_capture_density(self, rings: int | None = None, sectors: int | None = None,
+                            prefix: str | None = None) -> None:
+        captures.set_density(self.state, rings, sectors, prefix)
+
+    def add_sphere(self) -> None:
+        """A new, empty lit sphere, edited next; Source art keeps the image shown."""
+        name = self.state.add_sphere()
+        art = f" from {self.state.image_name!r}" if self.state.image_name else ""
+        self.state.info(f"Added lit sphere {name!r}: press T (triangle) or C (circle) to "
+                        f"capture it{art}")
 
     def add_planar(self, points) -> None:
         self.state.add_planar(points)
 
     def instance(self) -> None:
-        self.state.instance()
+        s = self.state
+        if s.instance() is not None:
+            n = sum(t.planar == s.selected_planar for t in s.sphere.spherical)
+            s.info(f"Instanced {s.selected_planar!r}: {n} spherical triangles from it; drag the "
+                   "new one into place on the Hemisphere")
 
     def delete(self) -> None:
         self.state.delete_selected()

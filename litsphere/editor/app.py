@@ -68,6 +68,7 @@ class App:
         self._last_frame: float | None = None  # perf_counter() at the start of the last frame
         self._synced_at: float | None = None  # ... when its bake, uploads and drops were done
         self._built_at: float | None = None  # ... when its windows were built (gui_built)
+        self.proportions = layout.Proportions()  # the docked windows' shares on a resize
         self.popup_was_open = False  # a menu or popup was open when the last frame was built
         self.image_cache = ImageCache()
         self._assigned: dict = {}
@@ -76,7 +77,7 @@ class App:
         #: The sticky parts given to the renderer: {(mesh index, part): StickView} (detail_panel).
         self.stuck: dict = {}
         self._problems: dict = {}
-        self.last_autosave = time.time()
+        self.last_autosave = 0.0  # time.time() of the last recovery write (files.autosave)
         self.autosaved = None
         self.autosave_enabled = autosave
         self.drops: list[list[str]] = []
@@ -203,6 +204,7 @@ class App:
         self.guard(self._sync_scene)
         self._update_title()
         layout.clear_window_backgrounds()
+        self.guard(self.proportions.update, layout.TITLES)
         if self.state.close_requested:
             self.state.close_requested = False
             self.request_close()
@@ -391,6 +393,7 @@ class App:
             layout.walkthrough(self)
         dialogs.show(self)
 
-    def runner_params(self, *, size=(1440, 900), ini: bool = True) -> hello_imgui.RunnerParams:
+    def runner_params(self, *, size=(1440, 900), ini: bool = True,
+                      fit: bool = False) -> hello_imgui.RunnerParams:
         """The hello_imgui runner of this session (``editor.runner``)."""
-        return runner.runner_params(self, size=size, ini=ini)
+        return runner.runner_params(self, size=size, ini=ini, fit=fit)

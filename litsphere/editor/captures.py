@@ -170,10 +170,12 @@ def _remove(sphere, prefix: str) -> tuple[int, int]:
     return min(ip, len(sphere.planar)), min(isph, len(sphere.spherical))
 
 
-def set_density(state, rings: int | None = None, sectors: int | None = None) -> bool:
-    """Make the selected capture set again with other rings or sectors (one undo step).
-    Edits made to its triangles since are replaced by the new ones."""
-    cs = selected(state)
+def set_density(state, rings: int | None = None, sectors: int | None = None,
+                prefix: str | None = None) -> bool:
+    """Make the capture set ``prefix`` of the edited sphere (None: the selected triangle's)
+    again with other rings or sectors (one undo step), and say so in the status line. Edits
+    made to its triangles since are replaced by the new ones."""
+    cs = selected(state) if prefix is None else sets_of(state.sphere).get(prefix)
     if cs is None:
         return False
     new_rings = cs.rings if rings is None else _clamp(rings, "rings", cs.rings)
@@ -187,7 +189,10 @@ def set_density(state, rings: int | None = None, sectors: int | None = None) -> 
     at = _remove(state.sphere, cs.prefix)
     cs.rings, cs.sectors = new_rings, new_sectors
     _place(state, cs, at)
-    return state.commit(label)
+    done = state.commit(label)
+    n = len([p for p in state.sphere.planar if p.id.startswith(cs.prefix)])
+    state.info(f"{label}: {cs.rings} rings x {cs.sectors} sectors, {n} triangles")
+    return done
 
 
 def add_matcap(state, imp: MatcapImport) -> str:

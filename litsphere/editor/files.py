@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from litsphere.core.atomic import ensure_folder
-from litsphere.core.filenames import output_paths
+from litsphere.core.filenames import output_paths, safe_stem
 from litsphere.core.images import load_image as core_load
 from litsphere.core.images import save_pixels, save_png
 from litsphere.core.matcap import import_matcap as core_import
@@ -24,7 +24,7 @@ from litsphere.render.meshes import load_mesh as render_load
 PROJECT_EXT = (".json",)
 IMAGE_EXT = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr")
 MESH_EXT = (".obj", ".ply", ".stl", ".off", ".gltf", ".glb")
-AUTOSAVE_SECONDS = 20.0
+AUTOSAVE_SECONDS = 2.0  # the most work a crash can lose (issue 21)
 #: What a file action reports to the user (a message, the project intact) instead of raising.
 FILE_ERRORS = (LitsphereError, OSError, ValueError)
 SWATCHES = {
@@ -68,6 +68,13 @@ def ask_path(app, title: str, on_ok, extensions=(), save: bool = False, default:
         except Exception:  # noqa: BLE001 - fall back to the in-app dialog
             pass
     app.dialog = PathDialog(title, on_ok, start, tuple(extensions), save)
+
+
+def proposed_path(app, stem: str, suffix: str = ".png") -> str:
+    """What an export dialog proposes: ``<stem><suffix>`` (made safe) in the project's folder
+    (the working folder for an unsaved project)."""
+    folder = app.state.path.parent if app.state.path else Path.cwd()
+    return str(folder / f"{safe_stem(stem)}{suffix}")
 
 
 def poll_native(app) -> None:
@@ -339,14 +346,15 @@ def handle_drop(app, paths: list[str], on_hemisphere: bool = False) -> None:
 
 
 def autosave(app, now: float | None = None) -> None:
-    """Every AUTOSAVE_SECONDS, while there are unsaved changes, write the recovery file."""
+    """After each committed edit, write the recovery file (debounced: at most one write every
+    AUTOSAVE_SECONDS, so a burst of edits costs one write and a crash loses at most that)."""
     now = time.time() if now is None else now
     state = app.state
-    if not state.dirty or now - app.last_autosave < AUTOSAVE_SECONDS:
+    if not state.dirty or state.history.packed == app.autosaved:
+        return
+    if now - app.last_autosave < AUTOSAVE_SECONDS:
         return
     app.last_autosave = now
-    if state.history.packed == app.autosaved:
-        return
     try:
         base = state.path.parent if state.path else Path.cwd()
         userdirs.write_recovery(state.history.current, state.path, base)

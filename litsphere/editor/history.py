@@ -16,6 +16,7 @@ depends only on the content, so equal projects still pack to equal bytes.
 from __future__ import annotations
 
 import json
+import time
 import zlib
 from typing import Any, NamedTuple
 
@@ -71,6 +72,8 @@ class History:
         self.limit = limit
         self.max_bytes = max_bytes
         self.current = current
+        #: (label, time.time()) of the latest commit, undo or redo: the status line names it.
+        self.last_commit: tuple[str, float] | None = None
 
     @property
     def current(self) -> Snapshot:
@@ -97,6 +100,7 @@ class History:
         self._trim(self.undo_stack)
         self._packed, self._current = packed, None
         self.redo_stack.clear()
+        self.last_commit = (label, time.time())
         return True
 
     def _trim(self, stack: list[Step]) -> None:

@@ -99,11 +99,19 @@ def _slider_drag(state) -> None:
 
 
 def _capture(app) -> None:
-    """The selected circle capture: its circle, and its rings and sectors (made again on
-    every change, one undo step each)."""
-    cs = captures.selected(app.state)
-    if cs is None:
-        return
+    """Every circle capture of the edited sphere (the selected triangle's first): its circle,
+    and its rings and sectors (made again on every change, one undo step each), shown whenever
+    the sphere is edited, not only with one of its triangles selected."""
+    sets = captures.sets_of(app.state.sphere)
+    chosen = captures.selected(app.state)
+    order = sorted(sets.values(), key=lambda cs: chosen is None or cs.prefix != chosen.prefix)
+    for cs in order:
+        imgui.push_id(cs.prefix)
+        _capture_set(app, cs)
+        imgui.pop_id()
+
+
+def _capture_set(app, cs) -> None:
     imgui.separator_text(f"Circle capture {cs.prefix.rstrip('_')!r}")
     c = cs.circle
     ry = c.radius_y
@@ -114,11 +122,11 @@ def _capture(app) -> None:
     enter = imgui.InputTextFlags_.enter_returns_true  # a typed number is one change, not two
     changed, rings = imgui.input_int("Rings", cs.rings, 1, 4, enter)
     if changed:
-        app.guard(app.actions.set_capture_density, rings, None)
+        app.guard(app.actions.set_capture_density, rings, None, cs.prefix)
     imgui.set_next_item_width(w)
     changed, sectors = imgui.input_int("Sectors", cs.sectors, 1, 8, enter)
     if changed:
-        app.guard(app.actions.set_capture_density, None, sectors)
+        app.guard(app.actions.set_capture_density, None, sectors, cs.prefix)
     if imgui.is_item_hovered():
         imgui.set_tooltip("Changing rings or sectors makes the set's triangles again "
                           "(edits to them are replaced; Ctrl+Z brings them back)")

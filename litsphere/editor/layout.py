@@ -27,6 +27,9 @@ WALKTHROUGH = [
 ]
 
 
+TITLES = (source_art.TITLE, hemisphere.TITLE, preview.TITLE, spheres_parts.TITLE, inspector.TITLE)
+
+
 def docking(app) -> hello_imgui.DockingParams:
     """Source art on the left, Hemisphere over Inspector in the middle, Preview over Spheres
     and parts on the right."""
@@ -80,6 +83,55 @@ def _begin_end(gui, title: str):
             dw.is_visible = False
 
     return window
+
+
+class Proportions:
+    """Keep the docked windows' shares of the window when it is resized.
+
+    ImGui gives every pixel a resize adds or takes to the dock space's central node (Source
+    art), and lets the other windows keep their widths: at 1024 px wide Source art was a strip.
+    When the window's size changes, this scales the remembered size of every node that does not
+    hold the central node by the same factor (ImGui then lays them out next frame), so every
+    window gives up width and height in proportion.
+    """
+
+    def __init__(self):
+        self.size: tuple[float, float] | None = None
+
+    def update(self, titles) -> int:
+        """Once a frame; ``titles`` are the docked windows'. Returns the nodes rescaled."""
+        vp = imgui.get_main_viewport().size
+        size, old = (float(vp.x), float(vp.y)), self.size
+        self.size = size
+        if old is None or old == size or min(old) <= 0 or min(size) <= 0:
+            return 0
+        sx, sy = size[0] / old[0], size[1] / old[1]
+        nodes = {}
+        for title in titles:
+            win = imgui.internal.find_window_by_name(title)
+            node = win.dock_node if win is not None else None
+            while node is not None and node.parent_node is not None:  # up to the root
+                nodes[node.id_] = node
+                node = node.parent_node
+        if not nodes:
+            return 0
+        root = next(iter(nodes.values()))
+        while root.parent_node is not None:
+            root = root.parent_node
+        central = set()
+        node = root.central_node
+        while node is not None:
+            central.add(node.id_)
+            node = node.parent_node
+        count = 0
+        for node in nodes.values():
+            if node.id_ in central:
+                continue  # it gets what is left, as ImGui lays it out
+            ref = node.size_ref
+            w, h = max(ref.x * sx, 1.0), max(ref.y * sy, 1.0)
+            imgui.internal.dock_builder_set_node_size(node.id_, imgui.ImVec2(w, h))
+            count += 1
+        return count
 
 
 def clear_window_backgrounds() -> None:

@@ -79,13 +79,14 @@ def show(app) -> None:
         imgui.separator()
         if imgui.menu_item("Export lit sphere PNG...", "", False)[0]:
             files.ask_path(app, f"Export lit sphere {state.sphere_name!r} as PNG",
-                           lambda p: files.export_sphere(app, p), (".png",), save=True)
+                           lambda p: files.export_sphere(app, p), (".png",), save=True,
+                           default=files.proposed_path(app, state.sphere_name or "lit_sphere"))
         if imgui.menu_item("Export all lit spheres...", "", False)[0]:
             files.ask_path(app, "Export every lit sphere as <name>.png into the folder",
                            lambda p: files.export_all(app, p), (), save=True)
         if imgui.menu_item("Export render PNG...", "", False)[0]:
             files.ask_path(app, "Export the preview as PNG", lambda p: files.export_render(app, p),
-                           (".png",), save=True)
+                           (".png",), save=True, default=files.proposed_path(app, "render"))
         imgui.separator()
         if imgui.menu_item("Quit", "Ctrl+Q", False)[0]:
             app.request_close()

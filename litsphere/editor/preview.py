@@ -6,7 +6,7 @@ import numpy as np
 from imgui_bundle import imgui
 
 from litsphere.core.options import LOOKUPS
-from litsphere.editor import draw
+from litsphere.editor import draw, toolbar
 from litsphere.editor.shapes import SHAPES
 from litsphere.render.camera import OrbitCamera
 
@@ -46,22 +46,25 @@ def gui(app) -> None:
     state = app.state
     v = state.view
     no_mesh = not app.state.project.meshes
+    flow = toolbar.Flow()
+    em = imgui.get_font_size()
     if no_mesh:  # the edited sphere on a default shape
-        imgui.set_next_item_width(imgui.get_font_size() * 5)
+        flow.place(em * 5)
+        imgui.set_next_item_width(em * 5)
         k = SHAPES.index(v.default_shape) if v.default_shape in SHAPES else 0
         changed, k = imgui.combo("##shape", k, list(SHAPES))
         if changed:
             v.default_shape = SHAPES[k]
         if imgui.is_item_hovered():
             imgui.set_tooltip("No mesh loaded: the shape that wears the edited lit sphere")
-        imgui.same_line()
+    flow.place(toolbar.checkbox_width("Orthographic"))
     _, v.ortho = imgui.checkbox("Orthographic", v.ortho)
-    imgui.same_line()
-    imgui.set_next_item_width(imgui.get_font_size() * 8)
+    flow.place(em * 8 + imgui.get_style().item_inner_spacing.x + toolbar.text_width("Lookup"))
+    imgui.set_next_item_width(em * 8)
     changed, k = imgui.combo("Lookup", LOOKUPS.index(v.lookup) if v.lookup in LOOKUPS else 0, list(LOOKUPS))
     if changed:
         v.lookup = LOOKUPS[k]
-    imgui.same_line()
+    flow.place(toolbar.button_width("Reset view"))
     if imgui.button("Reset view"):
         v.yaw, v.pitch, v.distance_scale, v.pan = 25.0, 10.0, 1.0, (0.0, 0.0)
     avail = imgui.get_content_region_avail()

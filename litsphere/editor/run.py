@@ -27,7 +27,7 @@ def run_editor(project=None, *, screenshot: Path | None = None, frames: int = 10
         project = files.empty_project()
     scripted = screenshot is not None
     app = App(project, recover=not scripted, autosave=not scripted)
-    params = app.runner_params(size=size, ini=not scripted)
+    params = app.runner_params(size=size, ini=not scripted, fit=not scripted)
     if sphere is not None:
         app.state.select_sphere(sphere)
     if select is not None:

@@ -6,7 +6,7 @@ import numpy as np
 from imgui_bundle import imgui
 
 from litsphere.core.circle import Circle
-from litsphere.editor import captures, draw, geometry
+from litsphere.editor import captures, draw, geometry, toolbar
 from litsphere.editor.state import CircleGesture, Tool
 
 TITLE = "Source art"
@@ -70,46 +70,59 @@ def gui(app) -> None:
         state.end_drag()  # the whole drag: one undo step
 
 
+HINT = (0.35, 0.78, 1.0, 1.0)
+
+
 def _toolbar(app) -> None:
+    """The image combo and the tool buttons, wrapping onto more lines in a narrow window, and
+    the active tool's hint on a line of its own (wrapped, never clipped)."""
     state = app.state
+    flow = toolbar.Flow()
     names = list(state.project.images)
     if names:
         cur = names.index(state.image_name) if state.image_name in names else 0
+        flow.place(hello_em(7))
         imgui.set_next_item_width(hello_em(7))
         changed, cur = imgui.combo("##image", cur, names)
         if changed:
             state.image_name = names[cur]
             state.pending.clear()
-        imgui.same_line()
     add = state.tool == Tool.ADD_TRIANGLE
-    _tool_button(app, "Add triangle (T)", Tool.ADD_TRIANGLE, app.actions.toggle_add_tool,
+    flow.place(toolbar.button_width(ADD_LABEL))
+    _tool_button(app, ADD_LABEL, Tool.ADD_TRIANGLE, app.actions.toggle_add_tool,
                  "Click three points on the image to capture a triangle")
-    imgui.same_line()
-    _tool_button(app, "Circle (C)", Tool.CIRCLE, app.actions.toggle_circle_tool,
+    flow.place(toolbar.button_width(CIRCLE_LABEL))
+    _tool_button(app, CIRCLE_LABEL, Tool.CIRCLE, app.actions.toggle_circle_tool,
                  "Drag from the centre of a round, shaded region of the art to its rim: its "
                  "triangles map it onto the hemisphere.\nShift while dragging: an ellipse.")
-    imgui.same_line()
     imgui.begin_disabled(state.planar is None)
-    if imgui.button("Instance (I)"):
+    flow.place(toolbar.button_width(INSTANCE_LABEL))
+    if imgui.button(INSTANCE_LABEL):
         app.actions.instance()
-    imgui.same_line()
-    if imgui.button("Delete (Del)"):
+    flow.place(toolbar.button_width(DELETE_LABEL))
+    if imgui.button(DELETE_LABEL):
         app.actions.delete()
     imgui.end_disabled()
-    imgui.same_line()
-    if imgui.button("Fit"):
+    flow.place(toolbar.button_width(FIT_LABEL))
+    if imgui.button(FIT_LABEL):
         app.art_view.fitted_for, app.art_view.adjusted = None, False
-    imgui.same_line()
-    imgui.text_disabled(f"{app.art_view.zoom * 100:.0f}%")
+    zoom = f"{app.art_view.zoom * 100:.0f}%"
+    flow.place(toolbar.text_width(zoom))
+    imgui.text_disabled(zoom)
     hint = None
     if add:
-        hint = f"click point {len(state.pending) + 1} of 3 (Esc cancels)"
+        hint = f"Click point {len(state.pending) + 1} of 3 on the art (Esc cancels)"
     elif state.tool == Tool.CIRCLE:
-        hint = ("drag from the centre to the rim (Shift: ellipse, Esc cancels)"
+        hint = ("Drag from the centre of a round region to its rim (Shift: ellipse, Esc cancels)"
                 if state.gesture is None else "r = {:.0f} x {:.0f} px".format(*state.gesture.radii()))
     if hint:
-        imgui.same_line()
-        imgui.text_colored(imgui.ImVec4(0.35, 0.78, 1.0, 1.0), hint)
+        toolbar.wrapped_hint(hint, HINT)
+
+
+#: The toolbar's buttons (the layout test finds them by these labels).
+ADD_LABEL, CIRCLE_LABEL = "Add triangle (T)", "Circle (C)"
+INSTANCE_LABEL, DELETE_LABEL, FIT_LABEL = "Instance (I)", "Delete (Del)", "Fit"
+BUTTONS = (ADD_LABEL, CIRCLE_LABEL, INSTANCE_LABEL, DELETE_LABEL, FIT_LABEL)
 
 
 def _tool_button(app, label: str, tool: Tool, toggle, tip: str) -> None:

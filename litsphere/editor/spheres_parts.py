@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from litsphere.editor import files
+from litsphere.editor import files, toolbar
 
 TITLE = "Spheres and parts"
 
@@ -24,18 +24,22 @@ def gui(app) -> None:
         if imgui.selectable(label, name == state.sphere_name, 0, imgui.ImVec2(0, thumb))[0]:
             state.select_sphere(name)
         imgui.pop_id()
+    flow = toolbar.Flow()
+    flow.place(toolbar.button_width("Add"))
     if imgui.button("Add"):
-        state.add_sphere()
-    imgui.same_line()
+        app.actions.add_sphere()
+    flow.place(toolbar.button_width("Duplicate"))
     if imgui.button("Duplicate"):
         state.duplicate_sphere()
-    imgui.same_line()
+    flow.place(toolbar.button_width("Delete"))
     if imgui.button("Delete"):
         state.delete_sphere(state.sphere_name)
+    flow = toolbar.Flow()
+    flow.place(imgui.get_font_size() * 9)
     imgui.set_next_item_width(imgui.get_font_size() * 9)
     enter, app.rename_text = imgui.input_text("##rename", app.rename_text,
                                               imgui.InputTextFlags_.enter_returns_true)
-    imgui.same_line()
+    flow.place(toolbar.button_width("Rename"))
     if (imgui.button("Rename") or enter) and app.rename_text.strip():
         if state.rename_sphere(state.sphere_name, app.rename_text):
             app.rename_text = ""

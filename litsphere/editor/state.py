@@ -236,9 +236,11 @@ class EditorState(TriangleEdits, ProjectEdits):
             self.sphere_name = name
             self.selected_planar, self.selected_spherical = None, None
             self.pending.clear()
-            image = self._default_image()
-            if image is not None:
-                self.image_name = image
+            sphere = self.sphere  # the art it was captured from; a new one keeps the shown art
+            if sphere.planar and sphere.planar[0].image in self.project.images:
+                self.image_name = sphere.planar[0].image
+            elif self.image_name not in self.project.images:
+                self.image_name = self._default_image()
             self.changed()
 
     def select_planar(self, pid: str | None) -> None:

@@ -1,4 +1,5 @@
-"""Per-user files of the editor: recent files and the crash-recovery autosave (not the work folder).
+"""Per-user files of the editor: recent files, the window layout and the crash-recovery autosave
+(not the work folder).
 
 ``$LITSPHERE_CONFIG_DIR`` overrides the folder (tests point it at a temporary one); otherwise
 ``$XDG_CONFIG_HOME/litsphere`` or ``~/.config/litsphere``.
@@ -55,6 +56,11 @@ def add_recent(path: Path) -> list[Path]:
     except (LitsphereError, OSError):  # the list of recent files is a convenience
         pass
     return items
+
+
+def layout_path() -> Path:
+    """The docked windows' layout (hello_imgui's ini file)."""
+    return config_dir() / "editor_layout.ini"
 
 
 def recovery_path() -> Path:
