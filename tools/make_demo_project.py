@@ -48,13 +48,13 @@ IMAGES = {
 CAPTURES = {
     "apple": ("apple", Circle(248.0, 298.0, 160.0), 4, 16, 1.5),
     "orange": ("orange", Circle(262.0, 300.0, 170.0), 4, 16, 1.5),
-    "pear": ("pear", Circle(182.0, 232.0, 92.0), 4, 16, 1.5),
+    "pear": ("pear", Circle(168.0, 211.0, 86.0), 4, 16, 1.5),
     "cherry": ("cherry", Circle(158.0, 402.0, 122.0), 4, 16, 1.5),
     "lemon": ("lemon", Circle(252.0, 262.0, 205.0, ry=150.0), 4, 16, 1.5),
     "coffee": ("coffee", Circle(291.0, 150.0, 82.0, ry=46.0), 4, 16, 2.0),
     "glaze": ("coffee", Circle(140.0, 250.0, 56.0), 4, 16, 2.0),
     "wood": ("coffee", Circle(532.0, 300.0, 62.0), 4, 16, 2.0),
-    "visor": ("helmet", Circle(132.0, 200.0, 80.0), 4, 16, 2.0),
+    "visor": ("helmet", Circle(132.0, 176.0, 78.0), 4, 16, 2.0),
 }
 
 PARTS = {"apple": "apple", "orange": "orange", "pear": "pear", "cherries": "cherry",

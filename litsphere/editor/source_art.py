@@ -70,7 +70,8 @@ def gui(app) -> None:
         state.end_drag()  # the whole drag: one undo step
 
 
-HINT = (0.35, 0.78, 1.0, 1.0)
+HINT = (0.35, 0.78, 1.0, 1.0)  # the tool in hand's hint
+IDLE = (0.55, 0.55, 0.6, 1.0)  # the hint with no tool
 
 
 def _toolbar(app) -> None:
@@ -87,7 +88,6 @@ def _toolbar(app) -> None:
         if changed:
             state.image_name = names[cur]
             state.pending.clear()
-    add = state.tool == Tool.ADD_TRIANGLE
     flow.place(toolbar.button_width(ADD_LABEL))
     _tool_button(app, ADD_LABEL, Tool.ADD_TRIANGLE, app.actions.toggle_add_tool,
                  "Click three points on the image to capture a triangle")
@@ -107,16 +107,24 @@ def _toolbar(app) -> None:
     if imgui.button(FIT_LABEL):
         app.art_view.fitted_for, app.art_view.adjusted = None, False
     zoom = f"{app.art_view.zoom * 100:.0f}%"
-    flow.place(toolbar.text_width(zoom))
+    flow.place(toolbar.text_width("0000%"))  # a fixed width: the wrap never follows the zoom
     imgui.text_disabled(zoom)
-    hint = None
-    if add:
-        hint = f"Click point {len(state.pending) + 1} of 3 on the art (Esc cancels)"
-    elif state.tool == Tool.CIRCLE:
-        hint = ("Drag from the centre of a round region to its rim (Shift: ellipse, Esc cancels)"
-                if state.gesture is None else "r = {:.0f} x {:.0f} px".format(*state.gesture.radii()))
-    if hint:
-        toolbar.wrapped_hint(hint, HINT)
+    toolbar.hint_line(*_hint(state))
+
+
+def _hint(state) -> tuple[list[str], tuple]:
+    """The hint line's variants (longest first) and colour: what the tool in hand wants next."""
+    if state.tool == Tool.ADD_TRIANGLE:
+        k = len(state.pending) + 1
+        return [f"Click point {k} of 3 on the art (Esc cancels)", f"Point {k} of 3 (Esc)",
+                f"{k}/3"], HINT
+    if state.tool == Tool.CIRCLE:
+        if state.gesture is not None:
+            return ["r = {:.0f} x {:.0f} px".format(*state.gesture.radii())], HINT
+        return ["Drag from the centre of a round region to its rim (Shift: ellipse, Esc cancels)",
+                "Drag centre to rim (Shift: ellipse, Esc)", "Centre to rim"], HINT
+    return ["T: add a triangle, C: capture a circle, drag a handle to move it",
+            "T: triangle, C: circle", "T / C"], IDLE
 
 
 #: The toolbar's buttons (the layout test finds them by these labels).

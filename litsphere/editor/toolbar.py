@@ -40,8 +40,17 @@ def checkbox_width(label: str) -> float:
     return imgui.get_frame_height() + style.item_inner_spacing.x + imgui.calc_text_size(label).x
 
 
-def wrapped_hint(text: str, colour) -> None:
-    """A hint on a line of its own, wrapped at the window's edge: never clipped."""
+def hint_line(variants: list[str], colour) -> str:
+    """One line of hint under a toolbar, always there (so the canvas below never moves when a
+    tool is picked): the first of ``variants`` (longest first) that fits the width whole, or
+    the last one wrapped when none does. Returns the text shown."""
+    avail = imgui.get_content_region_avail().x
+    text = next((v for v in variants if imgui.calc_text_size(v).x <= avail), None)
     imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(*colour))
-    imgui.text_wrapped(text)
+    if text is None:
+        text = variants[-1]
+        imgui.text_wrapped(text)
+    else:
+        imgui.text(text)
     imgui.pop_style_color()
+    return text
