@@ -46,10 +46,15 @@ def main(argv=None) -> int:
     ap.add_argument("--size", default="1280x800", help="window size (default 1280x800)")
     ap.add_argument("--lods", default="-1,0,256,128",
                     help="drag-time bake resolutions to compare (0: the sphere's own, -1: auto)")
+    ap.add_argument("--dense", action="store_true",
+                    help="instead: idle and drag frames with a 4- and a 400-triangle sphere "
+                         "selected, in one run (issue 21, item 4)")
     args = ap.parse_args(argv)
     if not os.environ.get("DISPLAY"):
         print("error: needs a display: run under xvfb-run -a", file=sys.stderr)
         return 2
+    if args.dense:
+        return dense(args)
     from litsphere.core import heap
     from litsphere.editor import hemisphere, source_art
     from litsphere.editor.app import App
@@ -181,6 +186,100 @@ def main(argv=None) -> int:
               f" {p50 / base:9.2f} {100.0 * np.mean(ft < 33.0):8.0f}% {np.percentile(rows[:, 4], 50):9.1f}"
               f" {own_s} {res_s:>9s} {np.percentile(rows[:, 1], 50):9.1f}"
               f" {np.percentile(rows[:, 6], 50):9.1f} {np.percentile(rows[:, 7], 50):9.1f}")
+    return 0
+
+
+def dense_project(resolution: int):
+    """The demo (its meshes) with two more lit spheres on the apple: 'sparse', 4 planar
+    triangles, and 'dense', a 13 rings x 16 sectors circle capture (400 triangles)."""
+    from litsphere.core.circle import Circle
+    from litsphere.core.project import Project
+    from litsphere.editor import captures
+    from litsphere.editor.state import EditorState
+
+    demo = REPO / "examples" / "demo"
+    state = EditorState(Project.load(demo / "demo.litsphere.json"))
+    state.select_sphere(state.add_sphere("sparse"))
+    state.image_name = "apple"
+    for pts in ([[150, 200], [250, 180], [200, 300]], [[260, 200], [360, 220], [300, 320]],
+                [[150, 320], [240, 330], [200, 420]], [[270, 340], [350, 330], [320, 430]]):
+        state.add_planar(pts)
+    state.select_sphere(state.add_sphere("dense"))
+    state.image_name = "apple"
+    captures.capture(state, Circle(248.0, 298.0, 160.0), rings=13, sectors=16)
+    data = state.project.to_dict()
+    for sphere in data["spheres"].values():
+        sphere["resolution"] = resolution
+    return Project.from_dict(data, demo)
+
+
+def dense(args) -> int:
+    """Idle frames with the 4-triangle sphere selected, then with the 400-triangle one, then a
+    drag of one of the dense sphere's spherical vertices, all in one run (the load alike)."""
+    from litsphere.editor import hemisphere
+    from litsphere.editor.app import App
+    from litsphere.editor.frame_stats import FrameStats
+
+    os.environ.setdefault("LITSPHERE_CONFIG_DIR", "/tmp/litsphere-bench-config")
+    app = App(dense_project(args.resolution), recover=False, autosave=False)
+    stats = app.frame_stats = FrameStats()
+    w, h = (int(v) for v in args.size.split("x"))
+    phases: dict[str, tuple[int, int]] = {}
+
+    def idle(ctx, name: str, n: int, rnd: int) -> None:
+        st = app.state
+        st.select_sphere(name)
+        st.select_planar(st.sphere.planar[len(st.sphere.planar) // 2].id)
+        for _ in range(10):  # its first bake and upload
+            ctx.yield_()
+        while app.baking.busy:
+            ctx.yield_()
+        k = app.frame_count
+        for _ in range(n):
+            ctx.yield_()
+        phases[f"idle, {name} ({len(st.sphere.spherical)} tri), round {rnd}"] = (k, app.frame_count)
+
+    def body(ctx):
+        for _ in range(20):
+            ctx.yield_()
+        while app.loading():
+            ctx.yield_()
+        for rnd in range(2):  # twice, interleaved: a load that changes shows as a difference
+            idle(ctx, "sparse", args.frames, rnd + 1)
+            idle(ctx, "dense", args.frames, rnd + 1)
+        st = app.state
+        st.view.drag_resolution = 128
+        p = hemisphere.vertex_positions(app, st.spherical)[0]
+        ang = np.linspace(0, 2 * np.pi, args.frames)
+        path = p + 30.0 * np.stack([np.cos(ang) - 1.0, np.sin(ang)], axis=1)
+        ctx.mouse_move_to_pos(imgui.ImVec2(*map(float, p)))
+        ctx.mouse_down(0)
+        ctx.yield_()
+        k = app.frame_count
+        for q in path:
+            ctx.mouse_move_to_pos(imgui.ImVec2(*map(float, q)))
+            ctx.yield_()
+        phases["drag a dense vertex, 128 px"] = (k, app.frame_count)
+        ctx.mouse_up(0)
+        for _ in range(5):
+            ctx.yield_()
+
+    params = app.runner_params(size=(w, h), ini=False)
+    testing.run(test_function=body, runner_params=params, run_speed=testing.TestRunSpeed.fast)
+    log = np.array(stats.log)
+    first = app.frame_count - len(log)
+    with open("/proc/loadavg") as f:
+        load = f.read().split()[:3]
+    print(f"editor idle frames, sparse vs dense selection: window {w}x{h}, {os.cpu_count()} CPUs, "
+          f"{_renderer_name(app)}, load {' '.join(load)}")
+    print(f"{'phase':40s} {'frames':>7s} {'p50 ms':>8s} {'p90 ms':>8s} {'GUI p50':>8s} {'draw p50':>9s}")
+    for name, (k0, k1) in phases.items():
+        rows = log[max(0, k0 - first): max(0, k1 - first)]
+        if len(rows) == 0:
+            continue
+        ft = rows[:, 0]
+        print(f"{name:40s} {len(rows):7d} {np.percentile(ft, 50):8.1f} {np.percentile(ft, 90):8.1f}"
+              f" {np.percentile(rows[:, 6], 50):8.1f} {np.percentile(rows[:, 7], 50):9.1f}")
     return 0
 
 
