@@ -249,3 +249,28 @@ def test_an_export_right_after_a_drag_gets_the_exact_sphere(setup):
     assert b.update(state, images) == [name]  # taken in by the export: the next update shows it
     assert b.update(state, images) == []
     assert b.exact_rgb(state, images, "no such sphere") is None
+
+
+def test_a_first_bake_is_a_draft_then_each_sphere_at_its_own_size_in_the_worker(setup):
+    """Opening a project: the first update bakes every sphere as a FIRST_RESOLUTION draft (the
+    demo shows at once); their own resolutions then come from the worker, one at a time, and
+    equal fresh bakes (issue 21, item 5)."""
+    state, images = setup
+    own = 2 * Baking.FIRST_RESOLUTION
+    for sphere in state.project.spheres.values():
+        sphere.resolution = own
+    b = Baking(asynchronous=True)
+    changed = b.update(state, images)
+    assert set(changed) == set(state.project.spheres)
+    for name, sphere in state.project.spheres.items():
+        assert b.rgb(name).shape[0] == Baking.FIRST_RESOLUTION
+        assert np.array_equal(b.rgb(name), fresh(sphere, images, Baking.FIRST_RESOLUTION)), name
+    assert sorted(b.drafts()) == sorted(state.project.spheres)
+    for _ in range(4 * len(state.project.spheres)):
+        b.wait()
+        b.update(state, images)
+        if not b.drafts() and not b.busy:
+            break
+    assert not b.drafts()
+    for name, sphere in state.project.spheres.items():
+        assert np.array_equal(b.rgb(name), fresh(sphere, images, own)), name

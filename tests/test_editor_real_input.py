@@ -65,7 +65,7 @@ def test_real_input_add_drag_capture_undo_save_quit(display, tmp_path):
         win.tap("t")
         for dx, dy in ((-70, -30), (40, -60), (10, 60)):
             win.click(cx + dx, cy + dy)
-        added = win.settle()
+        added = win.settle(after=start)
         win.tap("ctrl+s")
         time.sleep(0.5)
         first = json.loads(project.read_text())
@@ -75,13 +75,13 @@ def test_real_input_add_drag_capture_undo_save_quit(display, tmp_path):
         centre = outline.mean(axis=0)
         far = outline[np.argmax(np.linalg.norm(outline - centre, axis=1))]
         win.drag(far, far + (centre - far) * 0.5)
-        dragged = win.settle()
+        dragged = win.settle(after=added)
         # circle capture: C, then drag from a centre to the rim
         win.tap("c")
         win.drag((cx, cy), (cx + 90, cy))
-        captured = win.settle()
+        captured = win.settle(after=dragged)
         win.tap("ctrl+z")  # a quick tap: press and release within one frame
-        undone = win.settle()
+        undone = win.settle(after=captured)
         win.tap("ctrl+s")
         time.sleep(0.5)
         second = json.loads(project.read_text())
@@ -91,18 +91,12 @@ def test_real_input_add_drag_capture_undo_save_quit(display, tmp_path):
         if proc.poll() is None:
             proc.kill()
         log = proc.communicate()[0]
+    from PIL import Image
+
+    for name, pixels in (("start", start), ("added", added), ("dragged", dragged),
+                         ("captured", captured), ("undone", undone)):
+        Image.fromarray(pixels).save(tmp_path / f"{name}.png")  # for a person, when it fails
     assert proc.returncode == 0, log
-    # the first save: one planar triangle more, and its spherical triangle
-    a1, a2 = first["spheres"]["apple"], second["spheres"]["apple"]
-    assert (len(a1["planar"]), len(a1["spherical"])) == (n_planar + 1, n_sph + 1)
-    # the second: the same triangles (the capture was undone by the tap) ...
-    assert (len(a2["planar"]), len(a2["spherical"])) == (n_planar + 1, n_sph + 1), log
-    assert a2.get(KEY) == a1.get(KEY)
-    # ... with exactly one spherical vertex moved (the drag)
-    n1 = np.array([s["normals"] for s in a1["spherical"]])
-    n2 = np.array([s["normals"] for s in a2["spherical"]])
-    moved = np.linalg.norm(n2 - n1, axis=-1) > 1e-6
-    assert moved.sum() == 1 and moved[-1].sum() == 1, moved.nonzero()
     # what the window showed: each step changed the Hemisphere; the undo restored it
     x0, y0, x1, y1 = _hemisphere_box(win)
 
@@ -114,3 +108,14 @@ def test_real_input_add_drag_capture_undo_save_quit(display, tmp_path):
     assert np.abs(hemi(captured) - hemi(dragged)).mean() > 1.0
     assert np.abs(hemi(undone) - hemi(dragged)).mean() < 0.25 * np.abs(
         hemi(captured) - hemi(dragged)).mean()
+    # the first save: one planar triangle more, and its spherical triangle
+    a1, a2 = first["spheres"]["apple"], second["spheres"]["apple"]
+    assert (len(a1["planar"]), len(a1["spherical"])) == (n_planar + 1, n_sph + 1)
+    # the second: the same triangles (the capture was undone by the tap) ...
+    assert (len(a2["planar"]), len(a2["spherical"])) == (n_planar + 1, n_sph + 1), log
+    assert a2.get(KEY) == a1.get(KEY)
+    # ... with exactly one spherical vertex moved (the drag)
+    n1 = np.array([s["normals"] for s in a1["spherical"]])
+    n2 = np.array([s["normals"] for s in a2["spherical"]])
+    moved = np.linalg.norm(n2 - n1, axis=-1) > 1e-6
+    assert moved.sum() == 1 and moved[-1].sum() == 1, moved.nonzero()

@@ -59,18 +59,27 @@ class Window:
                             xdisplay=os.environ["DISPLAY"])
         return np.asarray(im.convert("RGB"))
 
-    def settle(self, timeout: float = 20.0, status_bar: int = 34) -> np.ndarray:
-        """Wait until the window (less its status bar, whose frame time changes every frame)
-        shows the same pixels twice 0.25 s apart; returns them."""
-        t0, last = time.monotonic(), None
-        while True:
-            now = self.grab()[: self.h - status_bar]
-            if last is not None and np.array_equal(now, last):
-                return now
-            if time.monotonic() - t0 > timeout:
-                return now
-            last = now
-            time.sleep(0.25)
+    def settle(self, after: np.ndarray | None = None, timeout: float = 20.0,
+               status_bar: int = 34) -> np.ndarray:
+        """The window's pixels (less its status bar, whose text changes by itself) once they
+        have stopped changing: the same in three grabs 0.3 s apart. With ``after`` (pixels from
+        before an action), first wait until they differ from those: a slow frame must not pass
+        for a settled one."""
+        t0 = time.monotonic()
+
+        def now() -> np.ndarray:
+            return self.grab()[: self.h - status_bar]
+
+        if after is not None:
+            while np.array_equal(now(), after) and time.monotonic() - t0 < timeout:
+                time.sleep(0.1)
+        same, last = 0, None
+        while same < 2 and time.monotonic() - t0 < timeout:
+            pixels = now()
+            same = same + 1 if last is not None and np.array_equal(pixels, last) else 0
+            last = pixels
+            time.sleep(0.3)
+        return last
 
     def move(self, x: float, y: float) -> None:
         xdotool("mousemove", "--sync", int(round(self.x + x)), int(round(self.y + y)))

@@ -71,6 +71,10 @@ class Baking:
     #: What a drag frame adds to an idle one besides the bake (uploads, the re-shade), until
     #: drag frames have been measured.
     DRAG_EXTRA_MS = 5.0
+    #: A sphere's first bake (opening a project, a new sphere) is a draft this size, made now;
+    #: its own resolution follows in the worker, one sphere after another (issue 21: the demo
+    #: at once, not after nine full bakes on the GUI thread).
+    FIRST_RESOLUTION = 128
 
     def __init__(self, asynchronous: bool = True, warm: bool = True):
         self.other_ms = 15.0  # what a drag frame costs besides the bake (see note_frame)
@@ -166,7 +170,7 @@ class Baking:
             self.images_id = id(images)
             self.revision = -1
         self._take_job(state, changed)
-        if (state.revision == self.revision and self._job is None
+        if (state.revision == self.revision and self._job is None and not self.drafts()
                 and name_set(state) == set(self.results) | set(self.failed)):
             return list(dict.fromkeys(changed))
         self._note_path()
@@ -205,6 +209,10 @@ class Baking:
             self._update_sphere(state, images, name, sphere, self._unreported, synchronous=True)
         return self.rgb(name) if self._exact_shown(name, sphere) else None
 
+    def drafts(self) -> list[str]:
+        """The spheres shown as a smaller bake (a drag's or a first draft) than their own."""
+        return [n for n, k in self.keys.items() if k.drag_level and n in self.results]
+
     def _exact_shown(self, name: str, sphere) -> bool:
         key = self.keys.get(name)
         return self.full(name) and key is not None and key.sphere == sphere_key(sphere)
@@ -213,7 +221,10 @@ class Baking:
                        synchronous: bool = False) -> None:
         knobs = {"supersample": int(state.view.supersample)}
         dragged = state.drag is not None and name == state.sphere_name and not synchronous
-        lod = self.drag_resolution(state, name, sphere) if dragged else 0
+        first = (not dragged and not synchronous and self.asynchronous and self.gpu_bake is None
+                 and name not in self.results and name not in self.failed)
+        lod = (self.drag_resolution(state, name, sphere) if dragged
+               else self.FIRST_RESOLUTION if first else 0)
         fast = bool(lod) and sphere.resolution > lod
         key = BakeKey(sphere_key(sphere), tuple(sorted(knobs.items())), lod if fast else False)
         if self.keys.get(name) == key and (name in self.results or name in self.failed):
@@ -243,8 +254,9 @@ class Baking:
         shown = self.keys.get(name)
         after_drag = (not dragged and shown is not None and bool(shown.drag_level)
                       and name in self.results)
-        if (after_drag and self.asynchronous and self._job is None and not synchronous
-                and self.gpu_bake is None):
+        if after_drag and self.asynchronous and not synchronous and self.gpu_bake is None:
+            if self._job is not None:
+                return  # the worker bakes another sphere: this one's draft stays till then
             if self._pool is None:
                 self._pool = ThreadPoolExecutor(1, thread_name_prefix="litsphere-bake")
             job = self._pool.submit(_bake, baker, copy.deepcopy(sphere), settings)

@@ -61,7 +61,7 @@ def _toolbar(app) -> None:
     if sphere is not None and state.sphere_name in app.baking.results and not app.baking.full(state.sphere_name):
         imgui.same_line()
         shown = app.baking.rgb(state.sphere_name)
-        imgui.text_disabled(f"({shown.shape[0]} px while dragging)")
+        imgui.text_disabled(f"(draft, {shown.shape[0]} px)")
     hover = app.hover_normal
     if hover is not None:
         imgui.same_line()

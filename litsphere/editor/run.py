@@ -35,7 +35,8 @@ def run_editor(project=None, *, screenshot: Path | None = None, frames: int = 10
     app.show_help = walkthrough
     if scripted:
         def count(a):
-            if a.frame_count >= frames and a.gpu is not None and not a.loading():  # meshes shown
+            if (a.frame_count >= frames and a.gpu is not None and not a.loading()  # meshes shown
+                    and not a.baking.drafts() and not a.baking.busy):  # at their own sizes
                 hello_imgui.get_runner_params().app_shall_exit = True
 
         app.on_frame = count
