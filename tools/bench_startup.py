@@ -15,6 +15,13 @@ machine the best is the steadier figure: load only ever adds time). The last col
 third-party packages the tree's process loaded (one extra run that lists ``sys.modules``): a
 subcommand must load only what it uses (``bake`` no GL or UI, ``--help`` nothing heavy).
 
+``--editor`` measures the editor's start on the bundled demo instead (issue 21, item 5): from
+the process's start to the first frame that shows every lit sphere (usable: drafts count) and to
+the frame where all are at their own resolutions, cold (empty cache and config folders: the
+kernels not built, no GPU trial remembered) and warm (the same folders again), for this tree and
+the baseline, with a one-shot ``litsphere render`` of the bundled bunny in the same run as the
+yardstick (needs a display: run under xvfb-run).
+
 ``--lazy`` measures the reason of every function-level import of a litsphere module
 (``tools/lazy_imports.py``): in a fresh process, what its module has loaded when imported (for
 ``litsphere/cli/*`` the whole parser, which every subcommand builds; for ``litsphere/__init__``
@@ -158,6 +165,84 @@ def lazy_costs(repeats: int) -> None:
               f"{f.reason or 'MISSING'} |")
 
 
+#: Starts the editor of the tree at argv[1] on the demo and prints the seconds since argv[2]
+#: (time.time() of the parent just before the process started) to the first frame showing every
+#: lit sphere and to the frame showing all at their own sizes.
+EDITOR = (
+    "import sys, time, json\n"
+    "root, t0 = sys.argv[1], float(sys.argv[2])\n"
+    "sys.path.insert(0, root)\n"
+    "from imgui_bundle import hello_imgui, immapp\n"
+    "from litsphere.core.project import Project\n"
+    "from litsphere.editor.app import App\n"
+    "app = App(Project.load(sys.argv[3]), recover=False, autosave=False)\n"
+    "marks = {}\n"
+    "def hook(a):\n"
+    "    b = a.baking\n"
+    "    if 'usable' not in marks and set(b.results) >= set(a.state.project.spheres) "
+    "and a.gpu is not None and not a.loading():\n"
+    "        marks['usable'] = time.time() - t0\n"
+    "    drafts = b.drafts() if hasattr(b, 'drafts') else []\n"
+    "    if 'usable' in marks and not drafts and not b.busy:\n"
+    "        marks['complete'] = time.time() - t0\n"
+    "        hello_imgui.get_runner_params().app_shall_exit = True\n"
+    "app.on_frame = hook\n"
+    "immapp.run(app.runner_params(size=(1440, 900), ini=False), immapp.AddOnsParams())\n"
+    "print(json.dumps(marks))\n"
+)
+
+
+def editor_once(root: Path, env: dict) -> dict:
+    import json
+    import os
+
+    t0 = time.time()
+    proc = subprocess.run([sys.executable, "-c", EDITOR, str(root), repr(t0),
+                           str(root / "litsphere" / "demo" / "demo.litsphere.json")
+                           if (root / "litsphere" / "demo").is_dir()
+                           else str(REPO / "examples" / "demo" / "demo.litsphere.json")],
+                          capture_output=True, text=True, cwd=REPO, env={**os.environ, **env})
+    if proc.returncode != 0:
+        raise SystemExit(f"{root}: editor exited {proc.returncode}:\n{proc.stderr}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def editor_bench(baseline: str, repeats: int) -> None:
+    """The table of ``--editor``: cold and warm start of the editor on the demo, both trees,
+    against a one-shot render of the bunny, alternating."""
+    with tempfile.TemporaryDirectory(prefix="bench_editor_start_") as tmp:
+        scratch = Path(tmp)
+        trees = {"baseline": export_ref(baseline, scratch / "base"), "tree": REPO}
+        render = next(r for r in rows(scratch) if r.name == "litsphere render bunny")
+        runs: dict[tuple[str, str, str], list[float]] = {}
+        renders: list[float] = []
+        for i in range(repeats):
+            for key in (("baseline", "tree") if i % 2 == 0 else ("tree", "baseline")):
+                for temp in ("cold", "warm"):
+                    folder = scratch / f"{key}-{temp}-{i if temp == 'cold' else 0}"
+                    env = {"LITSPHERE_CACHE_DIR": str(folder / "cache"),
+                           "LITSPHERE_CONFIG_DIR": str(folder / "config")}
+                    if temp == "warm" and not folder.exists():
+                        editor_once(trees[key], env)  # warms the folders
+                    marks = editor_once(trees[key], env)
+                    for what in ("usable", "complete"):
+                        runs.setdefault((key, temp, what), []).append(marks.get(what, float("nan")))
+            renders.append(run_once(REPO, render.argv))
+        with open("/proc/loadavg") as f:
+            load = " ".join(f.read().split()[:3])
+        r = statistics.median(renders)
+        print(f"editor start on the demo, {repeats} alternating runs, seconds from process start "
+              f"(median); baseline = {baseline}; load {load}; one-shot render of the bunny: "
+              f"{r:.2f} s\n")
+        print("| tree | start | usable s | usable / render | complete s |")
+        print("|---|---|---:|---:|---:|")
+        for key in ("baseline", "tree"):
+            for temp in ("cold", "warm"):
+                u = statistics.median(runs[(key, temp, "usable")])
+                c = statistics.median(runs[(key, temp, "complete")])
+                print(f"| {key} | {temp} | {u:.2f} | {u / r:.2f} | {c:.2f} |")
+
+
 def _row(name: str, runs: dict[str, list[float]], heavy: str) -> str:
     med = [statistics.median(runs[k]) * 1e3 for k in ("base", "tree")]
     best = [min(runs[k]) * 1e3 for k in ("base", "tree")]
@@ -170,11 +255,16 @@ def main() -> int:
     ap.add_argument("--baseline", default="main", help="git ref to compare with (default main)")
     ap.add_argument("--repeats", type=int, default=7, help="runs of each command (default 7)")
     ap.add_argument("--only", help="comma-separated words; keep rows whose name has one")
+    ap.add_argument("--editor", action="store_true",
+                    help="instead: the editor's cold and warm start on the demo (a display needed)")
     ap.add_argument("--lazy", action="store_true",
                     help="instead: what each function-level import of litsphere would cost at the top")
     args = ap.parse_args()
     if args.lazy:
         lazy_costs(args.repeats)
+        return 0
+    if args.editor:
+        editor_bench(args.baseline, args.repeats)
         return 0
     with tempfile.TemporaryDirectory(prefix="bench_startup_") as tmp:
         scratch = Path(tmp)

@@ -31,6 +31,7 @@ from litsphere.editor.baking import Baking
 from litsphere.editor.frame_stats import FrameStats, FrameWork
 from litsphere.editor.gpu import Gpu
 from litsphere.editor.imagecache import ImageCache
+from litsphere.editor.outlines import OutlineLayer
 from litsphere.editor.state import EditorState
 
 
@@ -68,6 +69,7 @@ class App:
         self._last_frame: float | None = None  # perf_counter() at the start of the last frame
         self._synced_at: float | None = None  # ... when its bake, uploads and drops were done
         self._built_at: float | None = None  # ... when its windows were built (gui_built)
+        self._outline_layers: dict = {}  # canvas -> editor.outlines.OutlineLayer
         self.proportions = layout.Proportions()  # the docked windows' shares on a resize
         self.popup_was_open = False  # a menu or popup was open when the last frame was built
         self.image_cache = ImageCache()
@@ -110,6 +112,13 @@ class App:
         self.state.exit_now = True
         userdirs.clear_recovery()
         hello_imgui.get_runner_params().app_shall_exit = True
+
+    def outline_layer(self, canvas: str):
+        """The :class:`editor.outlines.OutlineLayer` of ``canvas`` ('hemisphere', 'art')."""
+        layer = self._outline_layers.get(canvas)
+        if layer is None:
+            layer = self._outline_layers[canvas] = OutlineLayer()
+        return layer
 
     def reset_views(self) -> None:
         self.art_view.fitted_for = None

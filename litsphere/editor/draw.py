@@ -9,7 +9,8 @@ EDGE = IM_COL32(235, 235, 235, 220)
 EDGE_SHADOW = IM_COL32(0, 0, 0, 150)
 SELECTED = IM_COL32(255, 200, 40, 255)
 SUBDIVISION = IM_COL32(255, 255, 255, 90)
-CAPTURE_EDGE = IM_COL32(255, 255, 255, 110)  # the unselected triangles of a circle capture
+CAPTURE_EDGE_RGBA = (255, 255, 255, 110)  # the unselected triangles of a circle capture
+CAPTURE_EDGE = IM_COL32(*CAPTURE_EDGE_RGBA)
 #: Beyond this many triangles on a canvas, unselected ones are drawn as thin edges, without
 #: handles or labels, as a capture's are (16,000 triangles: open + 10 frames 43 s fully drawn, 12 s so).
 FULL_DETAIL_LIMIT = 300

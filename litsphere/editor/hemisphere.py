@@ -111,15 +111,23 @@ def _draw_triangles(app, dl) -> None:
         order.append(state.selected_spherical)  # the selection is drawn on top
     in_sets = tuple(captures.sets_of(sphere))  # their many triangles go unlabelled
     plain = len(order) > draw.FULL_DETAIL_LIMIT
+    static, detailed = [], []
     for k in order:
         sph = sphere.spherical[k]
         sel = k == state.selected_spherical
         bad = app.spherical_problem(sph)
-        sub, edges, pts, centre = _outline(view, np.asarray(sph.normals, dtype=np.float64))
+        normals = np.asarray(sph.normals, dtype=np.float64)
         if not (sel or bad) and (plain or sph.planar.startswith(in_sets)):  # edges only
-            for arc in edges:
-                draw.polyline(dl, arc, draw.CAPTURE_EDGE, 1.0)
-            continue
+            static.append(normals)
+        else:
+            detailed.append((sph, sel, bad, normals))
+    if static:  # one image, re-drawn only when they or the view change (editor.outlines)
+        key = b"".join(n.tobytes() for n in static)
+        app.outline_layer("hemisphere").draw(
+            app.gpu, dl, key, view.canvas_pos, view.canvas_size,
+            lambda: [arc for n in static for arc in _outline(view, n)[1]], draw.CAPTURE_EDGE_RGBA)
+    for sph, sel, bad, normals in detailed:
+        sub, edges, pts, centre = _outline(view, normals)
         for arc in sub:  # the uniform 4-1 subdivision, faint
             draw.polyline(dl, arc, draw.SUBDIVISION_SELECTED if sel else draw.SUBDIVISION, 1.0)
         col = draw.WARNING if bad else (draw.SELECTED if sel else draw.EDGE)

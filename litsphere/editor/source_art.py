@@ -167,12 +167,24 @@ def _draw_triangles(app, dl) -> None:
     tris.sort(key=lambda t: t.id == state.selected_planar)  # the selection is drawn on top
     in_sets = tuple(captures.sets_of(state.sphere))  # their many triangles go unlabelled
     plain = len(tris) > draw.FULL_DETAIL_LIMIT
+    static = [t for t in tris if t.id != state.selected_planar
+              and (plain or t.id.startswith(in_sets))]
+    if static:  # edges only, one image re-drawn when they or the view change (editor.outlines)
+        pts = np.array([t.points for t in static], dtype=np.float64)  # (n, 3, 2)
+        key = (pts.tobytes(), view.zoom, tuple(view.offset))
+
+        def lines():
+            screen = view.to_screen(pts.reshape(-1, 2)).reshape(-1, 3, 2)
+            return [np.vstack([tri, tri[:1]]) for tri in screen]
+
+        app.outline_layer("art").draw(app.gpu, dl, key, view.canvas_pos, view.canvas_size,
+                                      lines, draw.CAPTURE_EDGE_RGBA)
+    drawn = {t.id for t in static}
     for planar in tris:
+        if planar.id in drawn:
+            continue
         sel = planar.id == state.selected_planar
         pts = view.to_screen(planar.points)
-        if not sel and (plain or planar.id.startswith(in_sets)):  # its edges only
-            draw.polyline(dl, pts, draw.CAPTURE_EDGE, 1.0, closed=True)
-            continue
         mids = view.to_screen(geometry.planar_midpoints(planar.points, planar.midpoints))
         sub = draw.SUBDIVISION_SELECTED if sel else draw.SUBDIVISION
         draw.polyline(dl, mids, sub, 1.0, closed=True)
