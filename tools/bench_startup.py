@@ -178,18 +178,25 @@ EDITOR = (
     "app = App(Project.load(sys.argv[3]), recover=False, autosave=False)\n"
     "marks = {}\n"
     "def hook(a):\n"
-    "    b = a.baking\n"
-    "    if 'usable' not in marks and set(b.results) >= set(a.state.project.spheres) "
-    "and a.gpu is not None and not a.loading():\n"
-    "        marks['usable'] = time.time() - t0\n"
+    "    b, now = a.baking, time.time() - t0\n"
+    "    marks.setdefault('window', now)\n"
+    "    if set(b.results) >= set(a.state.project.spheres):\n"
+    "        marks.setdefault('spheres', now)\n"
+    "    if a.gpu is not None and a.gpu.renderer.meshes and not a.loading():\n"
+    "        marks.setdefault('meshes', now)\n"
+    "    if 'spheres' in marks and 'meshes' in marks:\n"
+    "        marks.setdefault('usable', now)\n"
     "    drafts = b.drafts() if hasattr(b, 'drafts') else []\n"
     "    if 'usable' in marks and not drafts and not b.busy:\n"
-    "        marks['complete'] = time.time() - t0\n"
+    "        marks['complete'] = now\n"
     "        hello_imgui.get_runner_params().app_shall_exit = True\n"
     "app.on_frame = hook\n"
     "immapp.run(app.runner_params(size=(1440, 900), ini=False), immapp.AddOnsParams())\n"
     "print(json.dumps(marks))\n"
 )
+
+
+MARKS = ("window", "spheres", "meshes", "usable", "complete")
 
 
 def editor_once(root: Path, env: dict) -> dict:
@@ -225,7 +232,7 @@ def editor_bench(baseline: str, repeats: int) -> None:
                     if temp == "warm" and not folder.exists():
                         editor_once(trees[key], env)  # warms the folders
                     marks = editor_once(trees[key], env)
-                    for what in ("usable", "complete"):
+                    for what in MARKS:
                         runs.setdefault((key, temp, what), []).append(marks.get(what, float("nan")))
             renders.append(run_once(REPO, render.argv))
         with open("/proc/loadavg") as f:
@@ -234,13 +241,17 @@ def editor_bench(baseline: str, repeats: int) -> None:
         print(f"editor start on the demo, {repeats} alternating runs, seconds from process start "
               f"(median); baseline = {baseline}; load {load}; one-shot render of the bunny: "
               f"{r:.2f} s\n")
-        print("| tree | start | usable s | usable / render | complete s |")
-        print("|---|---|---:|---:|---:|")
+        print("window: first frame; spheres: every lit sphere shown (a draft counts); meshes: the "
+              "Preview's meshes loaded; usable: both; complete: every sphere at its own size\n")
+        print("| tree | start | window s | spheres s | meshes s | usable s | usable / render "
+              "| complete s |")
+        print("|---|---|---:|---:|---:|---:|---:|---:|")
         for key in ("baseline", "tree"):
             for temp in ("cold", "warm"):
-                u = statistics.median(runs[(key, temp, "usable")])
-                c = statistics.median(runs[(key, temp, "complete")])
-                print(f"| {key} | {temp} | {u:.2f} | {u / r:.2f} | {c:.2f} |")
+                m = {w: statistics.median(runs[(key, temp, w)]) for w in MARKS}
+                print(f"| {key} | {temp} | {m['window']:.2f} | {m['spheres']:.2f} | "
+                      f"{m['meshes']:.2f} | {m['usable']:.2f} | {m['usable'] / r:.2f} | "
+                      f"{m['complete']:.2f} |")
 
 
 def _row(name: str, runs: dict[str, list[float]], heavy: str) -> str:

@@ -4,7 +4,9 @@ Each picture is `litsphere edit PROJECT --screenshot PNG --frames N` (convention
 Xvfb when there is no display. The Figure 5 pictures use small projects written here, with the
 bundled demo's apple art and figure mesh.
 
-    .venv/bin/python tools/screenshots.py
+    .venv/bin/python tools/screenshots.py [--sizes]
+
+``--sizes``: only the demo at each window size of SIZES (docs/editor.md, "Any screen").
 """
 
 from __future__ import annotations
@@ -104,14 +106,19 @@ SHOTS = {
 }
 
 
+#: The window sizes docs/editor.md shows the demo at (issue 21: every control reachable).
+SIZES = ("1024x700", "1366x768", "1440x900", "1920x1080")
+
+
 def main() -> int:
+    only_sizes = "--sizes" in sys.argv[1:]  # only the demo at every size in SIZES
     OUT.mkdir(parents=True, exist_ok=True)
     cmd = [sys.executable, "-m", "litsphere.cli"]
     if not os.environ.get("DISPLAY"):
         if not shutil.which("xvfb-run"):
             print("error: no display and no xvfb-run", file=sys.stderr)
             return 2
-        cmd = ["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24"] + cmd
+        cmd = ["xvfb-run", "-a", "-s", "-screen 0 2000x1200x24"] + cmd
     with tempfile.TemporaryDirectory() as tmp:
         jobs = [("editor_demo", str(DEMO / "demo.litsphere.json"), ["--sphere", "apple", "--select", "0"])]
         shots = {**SHOTS, "editor_circle": (circle_captured(), 0), "editor_matcap": (matcap_imported(), 40)}
@@ -120,6 +127,9 @@ def main() -> int:
             path.write_text(json.dumps(data))
             jobs.append((name, str(path), ["--select", str(select)]))
         jobs.append(("editor_walkthrough", str(DEMO / "demo.litsphere.json"), ["--walkthrough"]))
+        sized = [(f"editor_size_{size}", str(DEMO / "demo.litsphere.json"),
+                  ["--size", size, "--sphere", "apple", "--select", "0"]) for size in SIZES]
+        jobs = sized if only_sizes else jobs + sized
         for name, proj, extra in jobs:
             png = OUT / f"{name}.png"
             run = cmd + ["edit", proj, "--screenshot", str(png), "--frames", "40"] + extra
