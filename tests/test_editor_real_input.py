@@ -43,6 +43,17 @@ def _selected_outline(win, pixels) -> np.ndarray:
     return pts + np.array([x0, y0])
 
 
+def _save(win, project, timeout: float = 15.0) -> dict:
+    """Ctrl+S, then the project file once it has been written again."""
+    before = project.stat().st_mtime_ns
+    win.tap("ctrl+s")
+    t0 = time.monotonic()
+    while project.stat().st_mtime_ns == before:
+        assert time.monotonic() - t0 < timeout, "Ctrl+S did not save"
+        time.sleep(0.1)
+    return json.loads(project.read_text())
+
+
 def test_real_input_add_drag_capture_undo_save_quit(display, tmp_path):
     why = xi.available()
     if why is not None:
@@ -66,9 +77,7 @@ def test_real_input_add_drag_capture_undo_save_quit(display, tmp_path):
         for dx, dy in ((-70, -30), (40, -60), (10, 60)):
             win.click(cx + dx, cy + dy)
         added = win.settle(after=start)
-        win.tap("ctrl+s")
-        time.sleep(0.5)
-        first = json.loads(project.read_text())
+        first = _save(win, project)
         outline = _selected_outline(win, added)
         assert len(outline) > 30, "the new spherical triangle is not shown selected"
         # drag one of its vertices (the outline's farthest pixel from its centre) inward
@@ -82,11 +91,15 @@ def test_real_input_add_drag_capture_undo_save_quit(display, tmp_path):
         captured = win.settle(after=dragged)
         win.tap("ctrl+z")  # a quick tap: press and release within one frame
         undone = win.settle(after=captured)
-        win.tap("ctrl+s")
-        time.sleep(0.5)
-        second = json.loads(project.read_text())
+        second = _save(win, project)
         win.tap("ctrl+q")
-        proc.wait(timeout=20)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            from PIL import Image
+
+            Image.fromarray(win.grab()).save(tmp_path / "not_quit.png")
+            raise
     finally:
         if proc.poll() is None:
             proc.kill()
