@@ -16,6 +16,10 @@
 //                       view-space normal; u_detail the signed detail layer (linear, RGBA16F),
 //                       looked up by the normal as seen from the part's reference view
 //                       (u_view_to_ref), and added (litsphere.core.detail)
+//   TINT                a tinted part (Blender Workbench's two-pass MatCap): the sphere texture
+//                       holds the diffuse pass, a second one the specular; the colour is the
+//                       diffuse times the tint plus the specular, in linear light
+//                       (litsphere.render.tint)
 //   LOOKUP_BUFFER       the geometry pass of a re-shadable frame: instead of a colour, writes
 //                       the sample's lookup (uv after the lookup, its screen footprint, the
 //                       part id) into an RG32UI target; reshade.glsl shades from it later
@@ -105,6 +109,10 @@ void main() {
 #if !defined(LOOKUP_BUFFER)
 uniform sampler2D u_sphere;  // sRGB texture: texture() returns linear light
 #endif
+#if defined(TINT)
+uniform sampler2D u_specular;  // sRGB texture, like u_sphere
+uniform vec3 u_tint;           // linear light
+#endif
 #if defined(STICK_DETAIL)
 uniform sampler2D u_detail;   // lighting + detail = the lit sphere (linear, signed)
 uniform mat3 u_view_to_ref;   // view space -> the reference view's (a rotation)
@@ -153,7 +161,9 @@ void main() {
 #if defined(LOOKUP_BUFFER)
     write_lookup(uv);
 #else
-#if defined(STICK_DETAIL)
+#if defined(TINT)
+    write_colour(texture(u_sphere, uv).rgb * u_tint + texture(u_specular, uv).rgb);
+#elif defined(STICK_DETAIL)
     // The detail's normal as the reference view saw it. Normals facing away from that view
     // read the front hemisphere mirrored (continuous at its rim): the map has no back.
     vec3 r = u_view_to_ref * n;

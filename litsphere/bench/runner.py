@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.bench import bake_knobs, capture, render_knobs
+from litsphere.bench import bake_knobs, capture, render_knobs, split
 from litsphere.bench.report import Row, markdown, plot, relate, write_csv
 from litsphere.core.atomic import atomic_write_bytes
 from litsphere.core.bake import BakeSettings, bake_sphere
@@ -79,7 +79,7 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
     if ctx is not None:
         if "llvmpipe" in ctx.info.get("GL_RENDERER", "").lower():
             notes.append("OpenGL here is Mesa llvmpipe (software): GPU and render times are CPU times.")
-    steps = 6 + (2 if ctx is not None else 0)
+    steps = 8 + (2 if ctx is not None else 0)
     bar = progress or Steps(steps, "bench")
     rows: list[Row] = []
     with bar.step("inputs (painting, exact capture, truth)"):
@@ -95,6 +95,10 @@ def run_bench(quick: bool = False, use_gl: bool = True, repeats: int | None = No
             rows.extend(gen(inp))
     with bar.step("circle capture"):
         rows.extend(capture.capture_rows(quick, cfg.repeats))
+    with bar.step("diffuse/specular split"):
+        rows.extend(split.split_rows(quick))
+    with bar.step("turned light"):
+        rows.extend(split.light_rows(quick))
     if ctx is not None:
         with bar.step("GPU bake"):
             rows.extend(bake_knobs.gpu_rows(inp, ctx))

@@ -22,6 +22,10 @@ Features:
   the detail by the normal in the part's reference view (``u_view_to_ref``), and added. Only a
   part given a reference view (``SceneRenderer.stick_detail``) gets it: its two textures
   (``NAME#lighting``, ``NAME#detail``) replace the sphere's, in the same colour pass;
+- ``tint``: a part given a colour (issue 23, ``SceneRenderer.tint``): shaded as Blender's
+  Workbench shades a two-pass MatCap, ``diffuse · colour + specular``; its two textures
+  (``NAME#diffuse``, ``NAME#specular``, :mod:`litsphere.render.tint`) replace the sphere's.
+  A tinted part's detail does not stick (the two are not combined);
 - MSAA: only when ``msaa > 1``: a multisample sRGB target the shader writes linear colour to
   (``encode`` off), a resolve pass that averages in linear light, and a copy of the encoded
   bytes into the plain RGBA8 texture; single-sample frames encode in the shader instead.
@@ -43,6 +47,9 @@ PROGRAM = "matcap.glsl"
 #: Suffixes of the two textures a sticky part samples instead of its sphere's.
 LIGHTING = "#lighting"
 DETAIL = "#detail"
+#: Suffixes of the two textures a tinted part samples instead of its sphere's.
+DIFFUSE = "#diffuse"
+SPECULAR = "#specular"
 
 
 @dataclass(frozen=True)
@@ -56,6 +63,7 @@ class Variant:
     encode: bool = True
     lookup_buffer: bool = False
     stick: bool = False
+    tint: bool = False
 
     def defines(self) -> dict[str, object]:
         """The feature defines of this variant (absent features are not defined at all)."""
@@ -72,7 +80,8 @@ class Variant:
             "SOLID_COLOUR": self.solid and not self.pick,
             "PICK_ID": self.pick,
             "ENCODE_SRGB": self.encode and not self.pick,
-            "STICK_DETAIL": self.stick and not (self.solid or self.pick),
+            "STICK_DETAIL": self.stick and not (self.solid or self.pick or self.tint),
+            "TINT": self.tint and not (self.solid or self.pick),
         }
         return {k: True for k, on in names.items() if on}
 
@@ -93,7 +102,8 @@ class Variant:
 class Draw:
     """One draw call: part ``part`` of mesh ``mesh`` with ``variant`` and sphere (None: solid);
     ``cull``: back faces culled (closed part); ``stick``: the reference view's world-to-view
-    rotation, 9 floats row by row, for a part whose detail sticks (``variant.stick``)."""
+    rotation, 9 floats row by row, for a part whose detail sticks (``variant.stick``);
+    ``tint``: the part's colour, 3 linear floats (``variant.tint``)."""
 
     mesh: int
     part: int
@@ -101,6 +111,7 @@ class Draw:
     sphere: str | None
     cull: bool = False
     stick: tuple[float, ...] | None = None
+    tint: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -123,12 +134,18 @@ class ScenePlan:
     @property
     def textures(self) -> tuple[str, ...]:
         """Distinct textures sampled, in first-use order: lit sphere names, and for a part whose
-        detail sticks its sphere's ``NAME#lighting`` and ``NAME#detail`` instead."""
+        detail sticks its sphere's ``NAME#lighting`` and ``NAME#detail`` instead, for a tinted
+        part ``NAME#diffuse`` and ``NAME#specular``."""
         names = []
         for d in self.draws:
-            if d.sphere is not None:
-                names.extend((d.sphere + LIGHTING, d.sphere + DETAIL) if d.variant.stick
-                             else (d.sphere,))
+            if d.sphere is None:
+                continue
+            if d.variant.tint:
+                names.extend((d.sphere + DIFFUSE, d.sphere + SPECULAR))
+            elif d.variant.stick:
+                names.extend((d.sphere + LIGHTING, d.sphere + DETAIL))
+            else:
+                names.append(d.sphere)
         return tuple(dict.fromkeys(names))
 
     @property
@@ -171,6 +188,7 @@ def plan_scene(
     reshade: bool = False,
     geometry: bool = True,
     stick_of: Callable[[int, object], tuple[float, ...] | None] | None = None,
+    tint_of: Callable[[int, object], tuple[float, float, float] | None] | None = None,
 ) -> ScenePlan:
     """The plan of a frame.
 
@@ -191,6 +209,9 @@ def plan_scene(
     stick_of : callable (mesh index, part) -> 9 floats or None, optional
         The reference rotation of a part whose detail sticks (None, or no callable: it does
         not). Not in re-shadable frames (the renderer draws those the normal way).
+    tint_of : callable (mesh index, part) -> 3 linear floats or None, optional
+        The colour of a tinted part (None, or no callable: untinted). Likewise not in
+        re-shadable frames.
     """
     check_lookup(lookup)
     if int(msaa) < 1:
@@ -212,9 +233,10 @@ def plan_scene(
             elif sphere is None:
                 draws.append(Draw(mi, pi, Variant(solid=True, encode=encode), None, cull))
             else:
-                stick = stick_of(mi, part) if stick_of is not None else None
+                tint = tint_of(mi, part) if tint_of is not None else None
+                stick = stick_of(mi, part) if stick_of is not None and tint is None else None
                 variant = Variant(perspective=perspective, flat=bool(mesh.flat), encode=encode,
-                                  stick=stick is not None)
-                draws.append(Draw(mi, pi, variant, sphere, cull, stick))
+                                  stick=stick is not None, tint=tint is not None)
+                draws.append(Draw(mi, pi, variant, sphere, cull, stick, tint))
     return ScenePlan(draws=tuple(draws), msaa=1 if pick else int(msaa), pick=pick,
                      reshade=bool(reshade) and not pick, geometry=bool(geometry) or not reshade)

@@ -47,6 +47,8 @@ class PartTable:
         self.spheres: dict[PartKey, str] = {}
         #: Sticky parts: the world-to-view rotation they were glued at, as 9 floats.
         self.sticks: dict[PartKey, tuple[float, ...]] = {}
+        #: Tinted parts: their colour, 3 linear floats (render/tint.py).
+        self.tints: dict[PartKey, tuple[float, float, float]] = {}
 
     def assign(self, mesh_index: int | None, part_name: str, sphere_name: str | None) -> None:
         """Give the part the lit sphere ``sphere_name`` (None: take it away)."""
@@ -67,6 +69,21 @@ class PartTable:
         if rot.shape != (3, 3) or not np.all(np.isfinite(rot)):
             raise ValueError(f"reference must be a finite (3, 3) rotation, got {rot.shape}")
         self.sticks[key] = tuple(float(v) for v in rot.ravel())
+
+    def tint(self, mesh_index: int | None, part_name: str, colour) -> None:
+        """Tint the part with ``colour`` (3 linear floats >= 0), or not (None)."""
+        from litsphere.render.tint import check_colour
+
+        key = (mesh_index, str(part_name))
+        if colour is None:
+            self.tints.pop(key, None)
+        else:
+            self.tints[key] = check_colour(colour)
+
+    def tint_of(self, mesh_index: int, part) -> tuple[float, float, float] | None:
+        """The colour of a tinted part, or None."""
+        return next((self.tints[k] for k in lookup_keys(mesh_index, part) if k in self.tints),
+                    None)
 
     def sphere_of(self, mesh_index: int, part, loaded: Container[str]) -> str | None:
         """The first sphere assigned to the part that is among ``loaded``, or None."""

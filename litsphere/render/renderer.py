@@ -21,6 +21,7 @@ from litsphere.render.parts import PartTable, part_id, part_of_id
 from litsphere.render.reshade import MAX_IDS, MAX_SPHERES, LookupBuffer, geometry_key
 from litsphere.render.shaders import build_program
 from litsphere.render.stick import SplitTextures, view_to_ref
+from litsphere.render.tint import PassTextures
 from litsphere.render.targets import GL_LINEAR, GL_SRGB8_ALPHA8, PickTarget, Target, TargetCache
 
 GL_FRAMEBUFFER_SRGB = 0x8DB9
@@ -85,6 +86,7 @@ class SceneRenderer:
         self._lookup: LookupBuffer | None = None  # made by the first reuse_geometry frame
         self._generation = 0  # set_meshes count (part of the lookup buffer's key)
         self.splits = SplitTextures(ctx)  # lighting/detail of spheres worn by sticky parts
+        self.passes = PassTextures(ctx)  # diffuse/specular of spheres worn by tinted parts
         self._drafts: set[str] = set()  # spheres uploaded without mipmaps (set_sphere's draft)
 
     # -- scene content ------------------------------------------------------------------------------
@@ -162,6 +164,17 @@ class SceneRenderer:
             _mipmapped(tex)
             self._drafts.discard(name)
         self.splits.sphere_set(name, rgb, draft)
+        self.passes.sphere_set(name, rgb)
+
+    def set_passes(self, name: str, diffuse: np.ndarray, specular: np.ndarray) -> None:
+        """The diffuse and specular passes tinted parts wearing sphere ``name`` use (set after
+        :meth:`set_sphere`; else the sphere is split when a tinted part first draws it)."""
+        self.passes.set_passes(name, diffuse, specular)
+
+    def tint(self, mesh_index: int | None, part_name: str, colour) -> None:
+        """Shade a part as ``diffuse · colour + specular`` (colour: 3 linear floats; None:
+        untinted). Parts resolve as in :meth:`assign`."""
+        self.parts.tint(mesh_index, part_name, colour)
 
     def assign(self, mesh_index: int | None, part_name: str, sphere_name: str | None) -> None:
         """Give part ``part_name`` of mesh ``mesh_index`` the lit sphere ``sphere_name``.
@@ -205,6 +218,7 @@ class SceneRenderer:
         return plan_scene(
             self.meshes, self.sphere_of, lookup=lookup, ortho=camera.ortho, msaa=msaa, pick=pick,
             stick_of=self.stick_of if self.parts.sticks else None,
+            tint_of=self.parts.tint_of if self.parts.tints else None,
         )
 
     def _vao(self, mi: int, pi: int, variant: Variant, program):
@@ -235,6 +249,13 @@ class SceneRenderer:
                 program["u_part"].value = part_id(self.meshes, d.mesh, d.part)
             elif d.variant.solid:
                 program["u_colour"].value = SOLID_GREY
+            elif d.variant.tint:
+                diffuse, specular = self.passes.textures(d.sphere)
+                diffuse.use(location=0)
+                specular.use(location=1)
+                program["u_sphere"].value = 0
+                program["u_specular"].value = 1
+                program["u_tint"].value = d.tint
             elif d.variant.stick:
                 lighting, detail = self.splits.textures(d.sphere)
                 lighting.use(location=0)
@@ -304,8 +325,8 @@ class SceneRenderer:
         plan = self.plan(camera, lookup, samples)
         view, proj = camera.view(), camera.projection(w / h)
         target = self._targets.get((w, h), samples)
-        if reuse_geometry and not any(d.variant.stick for d in plan.draws):
-            # (a sticky part needs two lookups a pixel: such frames are drawn the normal way)
+        if reuse_geometry and not any(d.variant.stick or d.variant.tint for d in plan.draws):
+            # (a sticky or tinted part needs two lookups: such frames are drawn the normal way)
             key = geometry_key(view, proj, (w, h), samples, lookup, camera.ortho,
                                self._generation, self.meshes)
             done = self._reshade_frame(plan, key, (lookup, camera.ortho), view, proj, (w, h),
@@ -416,6 +437,7 @@ class SceneRenderer:
             tex.release()
         self._spheres.clear()
         self.splits.release()
+        self.passes.release()
         self._targets.release()
         if self._pick_target is not None:
             self._pick_target.release()

@@ -1,0 +1,101 @@
+"""GPU side of tints (issue 23): a tinted part's diffuse and specular textures.
+
+A part given a colour (``SceneRenderer.tint``) is shaded as Blender's Workbench shades a
+two-pass MatCap: ``diffuse · colour + specular`` (``shaders/matcap.glsl`` ``TINT``), sampling
+its sphere's two passes instead of the sphere. The passes are the ones set with the sphere
+(``SceneRenderer.set_passes``: an EXR MatCap's, or a split already made), or else the sphere's
+split (:func:`litsphere.core.specular.split_specular`), made lazily the first time a tinted part
+draws it after it was set. A scene with no tinted part never splits, uploads or binds anything
+here. Both are ``SRGB8_ALPHA8`` textures, values in [0, 1], like any lit sphere.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from litsphere.core.colour import linear_to_srgb8_rgba
+from litsphere.core.specular import split_specular
+
+GL_SRGB8_ALPHA8 = 0x8C43
+GL_LINEAR_MIPMAP_LINEAR = 0x2703
+GL_LINEAR = 0x2601
+
+
+def _texture(ctx, rgb: np.ndarray):
+    r = rgb.shape[0]
+    data = linear_to_srgb8_rgba(np.clip(rgb[..., :3], 0.0, 1.0).astype(np.float32))
+    tex = ctx.texture((r, r), 4, data, internal_format=GL_SRGB8_ALPHA8)
+    tex.repeat_x = tex.repeat_y = False
+    tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
+    tex.build_mipmaps()
+    return tex
+
+
+def check_colour(colour) -> tuple[float, float, float]:
+    """A tint: 3 finite linear values >= 0 (ValueError naming ``colour`` otherwise)."""
+    try:
+        c = np.asarray(colour, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        c = np.zeros(0)
+    if c.shape != (3,) or not np.all(np.isfinite(c)) or np.any(c < 0.0):
+        raise ValueError(f"colour must be 3 finite linear values >= 0, got {colour!r}")
+    return tuple(float(v) for v in c)
+
+
+class PassTextures:
+    """Diffuse and specular textures per lit sphere, made on first use after each set."""
+
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self._rgb: dict[str, np.ndarray] = {}
+        self._given: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._tex: dict[str, tuple[object, object]] = {}
+        #: How many splits were made (tests read it: a scene with no tint makes none).
+        self.splits = 0
+
+    def sphere_set(self, name: str, rgb: np.ndarray) -> None:
+        """Sphere ``name`` now holds ``rgb (R, R, 3)``: its passes are split again when a tinted
+        part next draws it (passes given with :meth:`set_passes` are forgotten)."""
+        self._rgb[name] = rgb
+        self._given.pop(name, None)
+        self._drop(name)
+
+    def set_passes(self, name: str, diffuse: np.ndarray, specular: np.ndarray) -> None:
+        """Use these passes (each ``(R, R, 3)`` linear) for sphere ``name``'s tinted parts."""
+        d, s = np.asarray(diffuse), np.asarray(specular)
+        if d.shape != s.shape or d.ndim != 3 or d.shape[0] != d.shape[1] or d.shape[2] < 3:
+            raise ValueError(f"diffuse and specular must both be (R, R, 3), got {d.shape} and "
+                             f"{s.shape}")
+        if not (np.all(np.isfinite(d)) and np.all(np.isfinite(s))):
+            raise ValueError(f"the passes of sphere {name!r} hold NaN or infinite values")
+        self._drop(name)
+        self._given[name] = (d, s)
+
+    def _drop(self, name: str) -> None:
+        for tex in self._tex.pop(name, ()):
+            tex.release()
+
+    def textures(self, name: str) -> tuple[object, object]:
+        """(diffuse, specular) textures of sphere ``name``, splitting it now if needed."""
+        have = self._tex.get(name)
+        if have is not None:
+            return have
+        passes = self._given.get(name)
+        if passes is None:
+            split = split_specular(self._rgb[name][..., :3])
+            passes = (split.diffuse, split.specular)
+            self.splits += 1
+        have = (_texture(self.ctx, passes[0]), _texture(self.ctx, passes[1]))
+        self._tex[name] = have
+        return have
+
+    @property
+    def uploaded(self) -> tuple[str, ...]:
+        """Spheres whose pass textures exist now."""
+        return tuple(self._tex)
+
+    def release(self) -> None:
+        for name in list(self._tex):
+            self._drop(name)
+        self._rgb.clear()
+        self._given.clear()
