@@ -65,6 +65,10 @@ class Tolerances:
     light_rms_0: float = 2.0
     light_rms_30: float = 10.0
     light_rms_60: float = 18.0
+    #: Blender (Workbench) against litsphere render --ortho of the same MatCap on a sphere, in
+    #: 8-bit levels inside the disk: mean and 99th percentile (issue 23: within 2 levels).
+    blender_mean_levels: float = 2.0
+    blender_p99_levels: float = 8.0
     #: Half-float EXR round trip (core/exr.py), relative.
     exr_half: float = 1.0 / 1024.0
 

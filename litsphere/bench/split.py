@@ -18,12 +18,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from litsphere.bench.metrics import RIM_RADIUS
 from litsphere.bench.report import Row
 from litsphere.core.bake import BakeSettings, bake_sphere
 from litsphere.core.circle import circle_sphere, find_circle
 from litsphere.core.colour import linear_to_srgb
 from litsphere.core.light import light_rotation, turn_light
-from litsphere.core.specular import split_specular
+from litsphere.core.specular import DEFAULT_ITERATIONS, DEFAULT_ORDER, split_specular
 from litsphere.core.spheremap import texel_centres, texel_normals
 from litsphere.core.synthetic import painted_sphere
 
@@ -78,10 +79,11 @@ CASES = (
 )
 
 
-def disk_select(r: int, inner: float = INNER) -> np.ndarray:
-    """(R, R) bool: texels of the disk with |xy| <= inner."""
+def disk_select(r: int, inner: float = INNER, outer_of: float = 0.0) -> np.ndarray:
+    """(R, R) bool: texels of the disk with outer_of <= |xy| <= inner."""
     xy = texel_centres(r)
-    return np.hypot(xy[..., 0], xy[..., 1]) <= inner
+    rho = np.hypot(xy[..., 0], xy[..., 1])
+    return (rho <= inner) & (rho >= outer_of)
 
 
 def capture_case(case: LobeCase, resolution: int = 256, art: int = 512) -> np.ndarray:
@@ -96,18 +98,22 @@ def pass_rms(got: np.ndarray, truth: np.ndarray, sel: np.ndarray) -> float:
     return float(np.sqrt(np.mean(((got - truth)[sel] * 255.0) ** 2)))
 
 
-def code_rms(got: np.ndarray, truth: np.ndarray, sel: np.ndarray) -> float:
-    """RMS of 8-bit sRGB codes (both rounded) over ``sel``."""
+def code_rms(got: np.ndarray, truth: np.ndarray, sel: np.ndarray, stat: str = "rms") -> float:
+    """RMS (or ``stat="max"``: largest) difference of 8-bit sRGB codes (both rounded) over
+    ``sel``."""
     a = np.round(linear_to_srgb(np.clip(got, 0, 1)) * 255.0)
     b = np.round(linear_to_srgb(np.clip(truth, 0, 1)) * 255.0)
-    return float(np.sqrt(np.mean((a - b)[sel] ** 2)))
+    d = (a - b)[sel]
+    return float(np.abs(d).max()) if stat == "max" else float(np.sqrt(np.mean(d**2)))
 
 
-def split_errors(case: LobeCase, baked: np.ndarray, order: int, iterations: int):
-    """(diffuse RMS, specular RMS, ms) of one split of ``baked`` against the case's terms."""
+def split_errors(case: LobeCase, baked: np.ndarray, order: int, iterations: int,
+                 outer_of: float = 0.0):
+    """(diffuse RMS, specular RMS, ms) of one split of ``baked`` against the case's terms, over
+    the disk (``outer_of``: its ring from that radius out)."""
     r = baked.shape[0]
     n, inside = texel_normals(r)
-    sel = inside & disk_select(r)
+    sel = inside & disk_select(r, outer_of=outer_of)
     t0 = time.perf_counter()
     split = split_specular(baked, order, iterations)
     ms = 1000.0 * (time.perf_counter() - t0)
@@ -117,9 +123,8 @@ def split_errors(case: LobeCase, baked: np.ndarray, order: int, iterations: int)
 
 def split_rows(quick: bool = False, resolution: int | None = None) -> list[Row]:
     """One row per (case, order) at the default iterations, and per iterations at the default
-    order: ``rms`` is the diffuse error, ``max`` the specular error (both linear x 255)."""
-    from litsphere.core.specular import DEFAULT_ITERATIONS, DEFAULT_ORDER
-
+    order: ``rms`` is the diffuse error, ``max`` the specular error (both linear x 255), and
+    ``rim_rms`` / ``rim_max`` the same on the disk's outer ring (radius RIM_RADIUS out)."""
     res = resolution or (128 if quick else 256)
     rows = []
     for case in CASES[:1] if quick else CASES:
@@ -128,23 +133,24 @@ def split_rows(quick: bool = False, resolution: int | None = None) -> list[Row]:
         knobs += [(DEFAULT_ORDER, i) for i in ITERATIONS if i != DEFAULT_ITERATIONS]
         for order, its in knobs:
             d, s, ms = split_errors(case, baked, order, its)
+            rd, rs, _ = split_errors(case, baked, order, its, RIM_RADIUS)
             default = order == DEFAULT_ORDER and its == DEFAULT_ITERATIONS
             rows.append(Row(f"split: {case.name}", f"order {order}, {its} iterations", default,
-                            d, s, float("nan"), float("nan"), ms,
-                            measure="diffuse | specular RMS, linear x 255"))
+                            d, s, rd, rs, ms,
+                            measure="RMS: diffuse, max: specular (linear x 255)"))
     return rows
 
 
 def light_errors(case: LobeCase, baked: np.ndarray, angles=ANGLES, axis: str = "yaw",
-                 order: int | None = None) -> list[tuple[float, float, float]]:
+                 order: int | None = None, full: bool = False) -> list[tuple]:
     """(angle, 8-bit RMS of the turned lit sphere against the case painted under the turned
-    light, ms) per angle. The turned lit sphere is what an orthographic render of a sphere
-    shows (one texel per normal), so this is the render's error without its rasterisation."""
-    from litsphere.core.specular import DEFAULT_ORDER
-
+    light, ms) per angle (``full``: then max, rim RMS and rim max too, before ms). The turned
+    lit sphere is what an orthographic render of a sphere shows (one texel per normal), so
+    this is the render's error without its rasterisation."""
     r = baked.shape[0]
     n, inside = texel_normals(r)
     sel = inside & disk_select(r)
+    rim = inside & disk_select(r, outer_of=RIM_RADIUS)
     split = split_specular(baked, order or DEFAULT_ORDER)
     out = []
     for a in angles:
@@ -152,7 +158,10 @@ def light_errors(case: LobeCase, baked: np.ndarray, angles=ANGLES, axis: str = "
         t0 = time.perf_counter()
         got = turn_light(split, yaw, pitch).combined()
         ms = 1000.0 * (time.perf_counter() - t0)
-        out.append((float(a), code_rms(got, case.turned(yaw, pitch).shading(n), sel), ms))
+        truth = case.turned(yaw, pitch).shading(n)
+        more = (code_rms(got, truth, sel, "max"), code_rms(got, truth, rim),
+                code_rms(got, truth, rim, "max")) if full else ()
+        out.append((float(a), code_rms(got, truth, sel), *more, ms))
     return out
 
 
@@ -163,8 +172,9 @@ def light_rows(quick: bool = False, resolution: int | None = None) -> list[Row]:
     for case in CASES[:1] if quick else CASES:
         baked = capture_case(case, res, 2 * res)
         for axis in ("yaw",) if quick else ("yaw", "pitch"):
-            for a, rms, ms in light_errors(case, baked, axis=axis):
-                rows.append(Row(f"light: {case.name}", f"{axis} {a:g}°", a == 0, rms,
-                                float("nan"), float("nan"), float("nan"), ms,
-                                measure="render vs painted truth, 8-bit RMS"))
+            for a, rms, mx, rim_rms, rim_max, ms in light_errors(case, baked, axis=axis,
+                                                                 full=True):
+                rows.append(Row(f"light {axis}: {case.name}", f"{axis} {a:g}°", a == 0, rms,
+                                mx, rim_rms, rim_max, max(ms, 1e-3),
+                                measure="turned lit sphere vs painted truth"))
     return rows

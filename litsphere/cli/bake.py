@@ -4,7 +4,9 @@ One sphere -> one file (``-o sphere.png``, default ``<project>_<sphere>.png`` ne
 project); several -> a folder (``-o DIR``, default the project's folder), one ``<sphere>.png``
 each. ``--blender`` also installs each as ``<project>_<sphere>.png`` into the newest Blender's
 user MatCap folder (``core.blender``) and prints where; a size that is not a power of two gets a
-note (MatCap tools expect 256, 512, 1024...).
+note (MatCap tools expect 256, 512, 1024...). ``--exr`` also writes ``<out>.exr`` beside each PNG:
+Blender's two-pass MatCap (passes ``diffuse`` and ``specular``, half float; ``core.exr``), which
+``--blender`` then installs too.
 """
 
 from __future__ import annotations
@@ -53,10 +55,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--split", action="store_true",
                    help="also write each sphere's lighting and detail (<out>_lighting.png, "
                         "8-bit; <out>_detail.png, 16-bit: 0.5 + 0.5 x detail; docs/detail.md)")
+    p.add_argument("--exr", action="store_true",
+                   help="also write <out>.exr: a multilayer half-float OpenEXR with passes "
+                        "diffuse and specular, as Blender's Workbench reads them (an object's "
+                        "colour tints the diffuse; docs/export.md)")
     p.add_argument(
         "--blender",
         action="store_true",
-        help="also install each PNG into the newest Blender's user MatCap folder",
+        help="also install each PNG (and with --exr, each EXR) into the newest Blender's user "
+             "MatCap folder",
     )
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     return p
@@ -220,6 +227,13 @@ def run(args: argparse.Namespace) -> int:
             written = save_split(targets[n], split_sphere(result.rgb), split_paths[n])
             if not args.quiet:
                 print(f"{label}: lighting -> {written[0]}, detail -> {written[1]}")
+        if args.exr:
+            from litsphere.core import exr  # lazy: OpenEXR, +30 ms to every command
+
+            passes = exr.split_for_export(result.rgb)
+            exr_path = exr.save_matcap_exr(targets[n].with_suffix(".exr"), passes)
+            if not args.quiet:
+                bar.print(f"{label}: diffuse + specular -> {exr_path}")
         if config is not None:
             try:
                 _, installed = blender.install_matcap(rgb, targets[n].stem, bits=args.bits)
@@ -229,6 +243,10 @@ def run(args: argparse.Namespace) -> int:
                                  exc.path) from None
             if not args.quiet:
                 bar.print(f"{label}: installed into {config.label}'s MatCaps -> {installed}")
+            if args.exr:
+                _, installed = exr.install_matcap_exr(passes, targets[n].stem)
+                if not args.quiet:
+                    bar.print(f"{label}: installed into {config.label}'s MatCaps -> {installed}")
         if res & (res - 1) and not args.quiet:
             bar.print(
                 f"note: {label}: {res}x{res} is not a power of two; MatCap tools (Blender, ZBrush, "

@@ -10,9 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
+from litsphere.cli.looks import Looks, linear_colour, load_matcap, parse_light, parse_part_colours
 from litsphere.cli.numbers import integer, number
 from litsphere.core.atomic import atomic_write_bytes, check_output_path
-from litsphere.core.images import load_sphere_png, save_pixels
+from litsphere.core.images import save_pixels
 from litsphere.core.options import LOOKUPS
 from litsphere.core.stick import StickView, read_stick
 from litsphere.errors import InputError, one_line, require_file, short, shown
@@ -51,10 +52,19 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("input", metavar="PROJECT|MESH", help="a .json project, or a mesh file "
                    "(.obj .ply .stl .off .gltf .glb)")
     p.add_argument("--sphere", metavar="PNG", help="lit sphere for every part not given by --part "
-                   "(with a PROJECT: for parts the project leaves without one)")
+                   "(with a PROJECT: for parts the project leaves without one); .png or .exr "
+                   "(single-layer, or Blender's two-pass diffuse + specular)")
     p.add_argument("--part", metavar="NAME=PNG", action="append", default=[],
                    help="lit sphere of one part (OBJ group or material, glTF node); repeatable; "
-                        "overrides the project's choice")
+                        "overrides the project's choice; .png or .exr")
+    p.add_argument("--colour", metavar="COLOUR",
+                   help="tint every part as Blender's Workbench does: diffuse x colour + "
+                        "specular, in linear light (R,G,B in 0-255 or #RRGGBB)")
+    p.add_argument("--part-colour", metavar="NAME=COLOUR", action="append", default=[],
+                   help="tint one part (overrides --colour); repeatable")
+    p.add_argument("--light", metavar="YAW,PITCH",
+                   help="turn the lighting relative to the camera, in degrees (0,0: as "
+                        "captured; yaw + to the right, pitch + upwards; docs/export.md)")
     p.add_argument("-o", "--output", required=True, metavar="PNG",
                    help="output .png (or .gif / .png animation with --turntable)")
     p.add_argument("--size", default=f"{DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}", metavar="WxH",
@@ -119,8 +129,9 @@ def check_flags(args: argparse.Namespace, size: tuple[int, int]) -> None:
         )
 
 
-def parse_colour(text: str) -> tuple[float, float, float]:
-    """``R,G,B`` (0-255) or ``#RRGGBB`` -> sRGB-encoded floats in [0, 1]."""
+def parse_colour(text: str, flag: str = "--background") -> tuple[float, float, float]:
+    """``R,G,B`` (0-255) or ``#RRGGBB`` -> sRGB-encoded floats in [0, 1] (``flag`` names the
+    option in the message)."""
     s = text.strip()
     m = re.fullmatch(r"#?([0-9a-fA-F]{6})", s) if s.startswith("#") else None
     if m:
@@ -132,7 +143,7 @@ def parse_colour(text: str) -> tuple[float, float, float]:
         except ValueError:
             v = []
         if len(v) != 3 or any(not 0 <= c <= 255 for c in v):
-            raise InputError(f"--background must be R,G,B in 0-255 or #RRGGBB, got {short(text)}")
+            raise InputError(f"{flag} must be R,G,B in 0-255 or #RRGGBB, got {short(text)}")
     return (v[0] / 255.0, v[1] / 255.0, v[2] / 255.0)
 
 
@@ -146,16 +157,14 @@ def parse_parts(items: list[str]) -> list[tuple[str, str]]:
     return out
 
 
-def load_sphere(path: str | Path) -> np.ndarray:
-    """A MatCap PNG as ``(R, R, 3) float32`` linear (via the core)."""
-    return load_sphere_png(path)
-
-
 # -- scene set-up ----------------------------------------------------------------------------------
 def build_scene(args: argparse.Namespace, renderer) -> None:
-    """Load meshes and spheres into ``renderer`` from a project or from MESH + --sphere/--part."""
+    """Load meshes and spheres into ``renderer`` from a project or from MESH + --sphere/--part,
+    with the tints and light asked for (cli/looks.py)."""
     from litsphere.render.meshes import load_mesh  # lazy: +10 ms to every command
 
+    looks = Looks(parse_light(args.light))
+    colours = parse_part_colours(args.part_colour, parse_colour)
     src = Path(args.input)
     parts = parse_parts(args.part)
     if src.suffix.lower() in PROJECT_SUFFIXES:
@@ -174,7 +183,7 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
         for name in dict.fromkeys(needed):
             if name not in project.spheres:
                 raise InputError(f"a mesh part refers to sphere {name!r}, which the project lacks", src)
-            renderer.set_sphere(name, project.bake(name))
+            looks.put(renderer, name, project.bake(name))
         every = set().union(*({p.name for p in m.parts} | {p.material for p in m.parts if p.material}
                               for m in meshes))
         for name, _ in parts:  # as with a mesh: an unknown --part is refused, not ignored
@@ -203,13 +212,22 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
                     f"--part {name}: no such part (parts: {', '.join(sorted(known))})", src
                 )
     if args.sphere is not None:
-        renderer.set_sphere("--sphere", load_sphere(args.sphere))
+        looks.put(renderer, "--sphere", *load_matcap(args.sphere))
         renderer.assign(None, "*", "--sphere")
     for name, png in parts:
         key = f"--part {name}"
-        renderer.set_sphere(key, load_sphere(png))
+        looks.put(renderer, key, *load_matcap(png))
         for mi in range(len(renderer.meshes)):  # per mesh: wins over a project's assignment
             renderer.assign(mi, name, key)
+    if args.colour is not None:
+        renderer.tint(None, "*", linear_colour(parse_colour(args.colour, "--colour")))
+    known = {n for m in renderer.meshes for p in m.parts for n in (p.name, p.material) if n}
+    for name, colour in colours:
+        if name not in known:
+            raise InputError(f"--part-colour {name}: no such part (parts: "
+                             f"{', '.join(sorted(known))})", src)
+        for mi in range(len(renderer.meshes)):  # per mesh: wins over a project's colour
+            renderer.tint(mi, name, colour)
 
 
 def save_animation(path: Path, frames: list[np.ndarray], frame_ms: int) -> None:

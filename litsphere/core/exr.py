@@ -21,9 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.core.atomic import atomic_write_bytes
+from litsphere.core.atomic import atomic_write_bytes, ensure_folder
+from litsphere.core.blender import newest_config
+from litsphere.core.filenames import safe_stem
 from litsphere.core.images import MAX_SPHERE_SIDE, check_size
-from litsphere.core.specular import DiffuseSpecular
+from litsphere.core.specular import DiffuseSpecular, split_specular
 from litsphere.errors import InputError, require_file
 
 PASSES = ("diffuse", "specular")
@@ -72,6 +74,21 @@ def save_matcap_exr(path: str | Path, split: DiffuseSpecular) -> Path:
     data = exr_bytes({"diffuse": split.diffuse, "specular": split.specular})
     atomic_write_bytes(path, data)
     return Path(path)
+
+
+def split_for_export(rgb: np.ndarray) -> DiffuseSpecular:
+    """A baked lit sphere's passes as they are exported: the split (core/specular.py) of
+    ``rgb (R, R, 3)`` linear, clipped to [0, 1] first (what its PNG holds)."""
+    return split_specular(np.clip(rgb, 0.0, 1.0))
+
+
+def install_matcap_exr(split: DiffuseSpecular, name: str, **where):
+    """Write ``split`` into the newest Blender's user MatCap folder as ``<name>.exr`` (name made
+    safe, core/filenames.py), atomically. ``where``: ``system``, ``home``, ``env`` as in
+    :func:`litsphere.core.blender.newest_config`. Returns (the config, the file written)."""
+    config = newest_config(**where)
+    target = ensure_folder(config.matcap_folder) / f"{safe_stem(name)}.exr"
+    return config, save_matcap_exr(target, split)
 
 
 def _open(path: Path, **kw):

@@ -31,6 +31,17 @@ def part_of_id(meshes, pid: int) -> tuple[int, str] | None:
     return None
 
 
+def check_colour(colour) -> tuple[float, float, float]:
+    """A tint: 3 finite linear values >= 0 (ValueError naming ``colour`` otherwise)."""
+    try:
+        c = np.asarray(colour, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        c = np.zeros(0)
+    if c.shape != (3,) or not np.all(np.isfinite(c)) or np.any(c < 0.0):
+        raise ValueError(f"colour must be 3 finite linear values >= 0, got {colour!r}")
+    return tuple(float(v) for v in c)
+
+
 def lookup_keys(mesh_index: int, part) -> Iterator[PartKey]:
     """The keys a part (a ``render.meshes`` part: ``name``, ``material``) resolves through, in
     order: name, material, for its mesh then for every mesh, then the mesh's and every ``*``."""
@@ -72,8 +83,6 @@ class PartTable:
 
     def tint(self, mesh_index: int | None, part_name: str, colour) -> None:
         """Tint the part with ``colour`` (3 linear floats >= 0), or not (None)."""
-        from litsphere.render.tint import check_colour
-
         key = (mesh_index, str(part_name))
         if colour is None:
             self.tints.pop(key, None)

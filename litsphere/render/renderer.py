@@ -21,8 +21,8 @@ from litsphere.render.parts import PartTable, part_id, part_of_id
 from litsphere.render.reshade import MAX_IDS, MAX_SPHERES, LookupBuffer, geometry_key
 from litsphere.render.shaders import build_program
 from litsphere.render.stick import SplitTextures, view_to_ref
-from litsphere.render.tint import PassTextures
 from litsphere.render.targets import GL_LINEAR, GL_SRGB8_ALPHA8, PickTarget, Target, TargetCache
+from litsphere.render.tint import PassTextures
 
 GL_FRAMEBUFFER_SRGB = 0x8DB9
 GL_LINEAR_MIPMAP_LINEAR = 0x2703

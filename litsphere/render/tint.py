@@ -15,6 +15,7 @@ import numpy as np
 
 from litsphere.core.colour import linear_to_srgb8_rgba
 from litsphere.core.specular import split_specular
+from litsphere.render.parts import check_colour  # noqa: F401 (re-exported)
 
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_LINEAR_MIPMAP_LINEAR = 0x2703
@@ -29,17 +30,6 @@ def _texture(ctx, rgb: np.ndarray):
     tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
     tex.build_mipmaps()
     return tex
-
-
-def check_colour(colour) -> tuple[float, float, float]:
-    """A tint: 3 finite linear values >= 0 (ValueError naming ``colour`` otherwise)."""
-    try:
-        c = np.asarray(colour, dtype=np.float64).ravel()
-    except (TypeError, ValueError):
-        c = np.zeros(0)
-    if c.shape != (3,) or not np.all(np.isfinite(c)) or np.any(c < 0.0):
-        raise ValueError(f"colour must be 3 finite linear values >= 0, got {colour!r}")
-    return tuple(float(v) for v in c)
 
 
 class PassTextures:
