@@ -112,3 +112,19 @@ def test_install_into_blenders_matcap_folder(tmp_path):
     assert path.parent == config.matcap_folder and path.suffix == ".exr"
     assert path.parent.is_relative_to(home)
     assert load_matcap_exr(path)[1] is not None
+
+
+def test_an_exr_is_a_source_image_and_imports_as_a_matcap(tmp_path):
+    from litsphere.core.bake import bake_sphere
+    from litsphere.core.images import load_image
+    from litsphere.core.matcap import import_matcap
+
+    p = passes(64)
+    path = save_matcap_exr(tmp_path / "m.exr", p)
+    src = load_image(path, "m")
+    assert src.size == (64, 64) and src.opaque
+    assert np.allclose(src.rgb, np.clip(p.diffuse + p.specular, 0, 1), atol=2e-3)
+    imp = import_matcap(path)
+    assert imp.sphere.resolution == 64 and imp.image.path == path.resolve()
+    baked = bake_sphere(imp.sphere, {imp.key: imp.source}).rgb
+    assert baked.shape == (64, 64, 3) and np.isfinite(baked).all()

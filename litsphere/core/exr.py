@@ -25,6 +25,7 @@ from litsphere.core.atomic import atomic_write_bytes, ensure_folder
 from litsphere.core.blender import newest_config
 from litsphere.core.filenames import safe_stem
 from litsphere.core.images import MAX_SPHERE_SIDE, check_size
+from litsphere.core.sourceimage import SourceImage
 from litsphere.core.specular import DiffuseSpecular, split_specular
 from litsphere.errors import InputError, require_file
 
@@ -99,15 +100,16 @@ def _open(path: Path, **kw):
         raise InputError("is not a readable OpenEXR file (damaged or not an EXR)", path) from exc
 
 
-def load_exr_passes(path: str | Path) -> dict[str, np.ndarray]:
+def load_exr_passes(path: str | Path, max_pixels: int = MAX_SPHERE_SIDE**2,
+                    square: bool = True) -> dict[str, np.ndarray]:
     """Every RGB layer of an EXR's first part: ``{layer name ("" for plain R, G, B): (H, W, 3)
-    float32 linear}``, bounded by :data:`MAX_SPHERE_SIDE` from the header."""
+    float32 linear}``, bounded by ``max_pixels`` from the header (``square``: a lit sphere's)."""
     path = require_file(path, "an EXR image", "no such file")
     with _open(path, header_only=True) as f:
         lo, hi = f.header()["dataWindow"]
     w, h = int(hi[0]) - int(lo[0]) + 1, int(hi[1]) - int(lo[1]) + 1
-    check_size(w, h, path, max_pixels=MAX_SPHERE_SIDE**2)
-    if w != h:
+    check_size(w, h, path, max_pixels=max_pixels)
+    if square and w != h:
         raise InputError(f"a lit sphere image must be square, got {w}x{h}", path)
     with _open(path, separate_channels=True) as f:
         try:
@@ -137,10 +139,11 @@ def load_exr_passes(path: str | Path) -> dict[str, np.ndarray]:
     return out
 
 
-def load_matcap_exr(path: str | Path) -> tuple[np.ndarray, np.ndarray | None]:
+def load_matcap_exr(path: str | Path, max_pixels: int = MAX_SPHERE_SIDE**2,
+                    square: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """(diffuse (R, R, 3), specular (R, R, 3) or None) float32 linear, negatives clipped to 0
     (module doc: which layers are read)."""
-    layers = load_exr_passes(path)
+    layers = load_exr_passes(path, max_pixels, square)
     if "diffuse" in layers:
         diffuse, specular = layers["diffuse"], layers.get("specular")
     else:
@@ -155,6 +158,15 @@ def load_exr_sphere(path: str | Path) -> np.ndarray:
     diffuse, specular = load_matcap_exr(path)
     rgb = diffuse if specular is None else diffuse + specular
     return np.clip(rgb, 0.0, 1.0).astype(np.float32)
+
+
+def load_exr_source(path: Path, name: str, max_pixels: int):
+    """An EXR as a source image (``core.images.load_image``; File > Import MatCap…): diffuse +
+    specular clipped to [0, 1], opaque: a ``SourceImage``."""
+    diffuse, specular = load_matcap_exr(path, max_pixels, square=False)
+    rgb = diffuse if specular is None else diffuse + specular
+    rgb = np.clip(rgb, 0.0, 1.0).astype(np.float32)
+    return SourceImage(rgb, np.ones(rgb.shape[:2], np.float32), path=path, name=name)
 
 
 def is_exr(path: str | Path) -> bool:

@@ -155,6 +155,10 @@ def load_image(
     chunk) is applied, so width and height are the shown ones (conventions §3).
     """
     path = require_file(arguments.file_path(path), "an image file", "image file not found")
+    if path.suffix.lower() == ".exr":  # a MatCap from Blender (issue 23): diffuse + specular
+        from litsphere.core.exr import load_exr_source  # lazy: circular (exr checks sizes here)
+
+        return load_exr_source(path, name, max_pixels)
     try:
         deep = read_png16(path, lambda w, h: check_size(w, h, path, max_pixels))
     except OSError as exc:
