@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+from litsphere.demo import demo_path
 from PIL import Image
 
 from litsphere.bench.split import LobeCase, capture_case
@@ -25,7 +26,6 @@ from litsphere.core.colour import linear_to_srgb8, srgb_to_linear
 from litsphere.core.exr import save_matcap_exr, split_for_export
 from litsphere.core.images import save_png
 from litsphere.core.project import Project
-from litsphere.demo import demo_path
 
 REPO = Path(__file__).resolve().parents[1]
 SIZE = 256

@@ -12,9 +12,11 @@ import numpy as np
 
 from litsphere.cli.looks import Looks, linear_colour, load_matcap, parse_light, parse_part_colours
 from litsphere.cli.numbers import integer, number
+from litsphere.core import part_colour
 from litsphere.core.atomic import atomic_write_bytes, check_output_path
 from litsphere.core.images import save_pixels
 from litsphere.core.options import LOOKUPS
+from litsphere.core.part_colour import read_colours
 from litsphere.core.stick import StickView, read_stick
 from litsphere.errors import InputError, one_line, require_file, short, shown
 from litsphere.progress import Steps
@@ -194,6 +196,9 @@ def build_scene(args: argparse.Namespace, renderer) -> None:
             names = {p.name for p in meshes[mi].parts} | {p.material for p in meshes[mi].parts}
             for part, view in read_stick(ref.extra).items():  # checked when loaded
                 renderer.stick_detail(mi, part, view.rotation())
+            if args.colour is None:  # --colour replaces the project's colours
+                for part, colour in read_colours(ref.extra).items():
+                    renderer.tint(mi, part, part_colour.linear(colour))
             for part, sphere in ref.parts.items():
                 renderer.assign(mi, part, sphere)
                 if part != "*" and part not in names:

@@ -25,6 +25,7 @@ from litsphere.core.file_check import Checker, check_json, known
 from litsphere.core.model import ImageRef, MeshRef, Sphere
 from litsphere.core.schema import MAX_INT_DIGITS, range_text
 from litsphere.core.sphere_read import read_sphere
+from litsphere.core.part_colour import read_colours
 from litsphere.core.stick import read_stick
 from litsphere.core.swatches import validate_swatch
 from litsphere.errors import DegenerateWarning, InputError, link_problem, short
@@ -172,6 +173,7 @@ def read_meshes(ck: Checker, value: Any, spheres: dict[str, Sphere]) -> list[Mes
         extra = known(md, schema.model_keys("mesh"), ck.source, where)
         meshes.append(MeshRef(mpath, dict(parts), extra))
         read_stick(extra, f"{where} ({mpath.as_posix()})", ck.source)  # optional key
+        read_colours(extra, f"{where} ({mpath.as_posix()})", ck.source)  # optional key
     return meshes
 
 
