@@ -99,3 +99,34 @@ def test_the_thumbnails_are_split_off_the_gui_thread_and_shown_once_made():
     thumbs.update(ctx, "s", rgb * 0.5, 3)
     assert thumbs.textures[0] is first and thumbs.key == ("s", 3, rgb.shape)  # rewritten in place
     assert first.data == np.ascontiguousarray(thumbnails(rgb * 0.5)[0]).tobytes()
+
+
+class FakeTintRenderer:
+    def __init__(self):
+        self.calls = []
+
+    def tint(self, mi, part, colour):
+        self.calls.append((mi, part, None if colour is None else tuple(round(c, 4) for c in colour)))
+
+
+def test_part_colours_reach_the_renderer_as_linear_tints_and_only_when_changed(tmp_path):
+    from litsphere.core.part_colour import read_colours
+    from litsphere.editor import part_colours
+    from litsphere.editor.state import EditorState
+
+    (tmp_path / "p.json").write_text(json.dumps(GOOD))
+    state = EditorState(Project.load(tmp_path / "p.json"))
+    r = FakeTintRenderer()
+    app = SimpleNamespace(state=state, gpu=SimpleNamespace(renderer=r), tinted={})
+    assert part_colours.sync(app, [0]) == () and r.calls == []
+    assert state.set_part_colour(0, "face", (255, 0, 128), commit=False)  # a picker moving
+    assert state.set_part_colour(0, "face", (255, 0, 128)) is False  # unchanged: nothing to do
+    assert state.commit("Colour face")  # the picker let go: one undo step
+    assert read_colours(state.project.meshes[0].extra) == {"face": (255, 0, 128)}
+    key = part_colours.sync(app, [0])
+    assert key == (((0, "face"), (255, 0, 128)),)
+    assert r.calls == [(0, "face", (1.0, 0.0, 0.2159))]
+    assert part_colours.sync(app, [0]) == key and len(r.calls) == 1
+    assert state.set_part_colour(0, "face", None)
+    assert part_colours.sync(app, [0]) == () and r.calls[-1] == (0, "face", None)
+    assert state.set_part_colour(5, "face", (1, 2, 3)) is False  # no such mesh

@@ -23,9 +23,9 @@ from typing import Any
 from litsphere.core import limits, schema
 from litsphere.core.file_check import Checker, check_json, known
 from litsphere.core.model import ImageRef, MeshRef, Sphere
+from litsphere.core.part_colour import read_colours
 from litsphere.core.schema import MAX_INT_DIGITS, range_text
 from litsphere.core.sphere_read import read_sphere
-from litsphere.core.part_colour import read_colours
 from litsphere.core.stick import read_stick
 from litsphere.core.swatches import validate_swatch
 from litsphere.errors import DegenerateWarning, InputError, link_problem, short

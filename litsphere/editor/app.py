@@ -20,6 +20,7 @@ from litsphere.editor import (
     hemisphere,
     layout,
     menus,
+    part_colours,
     preview,
     runner,
     shapes,
@@ -76,6 +77,9 @@ class App:
         self._assigned: dict = {}
         self._resolved: dict[tuple, Path] = {}  # (base folder, mesh path) -> resolved (mesh_paths)
         self._stick_key: tuple = ()
+        self._tint_key: tuple = ()
+        #: The tinted parts given to the renderer: {(mesh index, part): (R, G, B)} (part_colours).
+        self.tinted: dict = {}
         #: The sticky parts given to the renderer: {(mesh index, part): StickView} (detail_panel).
         self.stuck: dict = {}
         self._problems: dict = {}
@@ -275,6 +279,7 @@ class App:
         self._assigned = wanted
         # issue 13; the project's meshes only (not the default shape shown without one)
         self._stick_key = detail_panel.sync(self, gpu.loaded_index(self.mesh_paths()))
+        self._tint_key = part_colours.sync(self, gpu.loaded_index(self.mesh_paths()))  # issue 23
 
     def render_preview(self, w: int, h: int, *, cached: bool = False):
         """Render the scene at w x h; with ``cached``, reuse the last frame when nothing changed.
@@ -299,7 +304,7 @@ class App:
         key = (w, h, v.yaw, v.pitch, v.ortho, v.distance_scale, v.pan, v.lookup, v.background,
                msaa, draft, gpu.uploads,
                tuple(id(m) for m in gpu.renderer.meshes),
-               tuple(sorted(self._assigned.items())), self._stick_key)
+               tuple(sorted(self._assigned.items())), self._stick_key, self._tint_key)
         if cached and key == self._preview_key and self._preview_tex is not None:
             return self._preview_tex
         t0 = time.perf_counter()

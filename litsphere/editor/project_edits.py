@@ -16,6 +16,7 @@ from litsphere.core import schema
 from litsphere.core.limits import blur_in_bounds
 from litsphere.core.model import Sphere
 from litsphere.core.options import DEFAULT_FILL, DEFAULT_RESOLUTION, FILE_FILLS
+from litsphere.core.part_colour import read_colours, set_colour
 from litsphere.core.stick import StickView, read_stick, set_stick
 
 #: The fields :meth:`ProjectEdits.set_sphere_field` sets, and their undo labels.
@@ -159,6 +160,21 @@ class ProjectEdits:
             return False
         set_stick(extra, part, view)
         return self.commit(f"{'Stick' if view is not None else 'Unstick'} detail of {part}")
+
+    def set_part_colour(self, mesh_index: int, part: str, colour, *, commit: bool = True) -> bool:
+        """Tint ``part`` of mesh ``mesh_index`` with ``colour`` ((R, G, B) sRGB 0-255; the
+        project key ``colour``, core/part_colour.py), or take its tint away (None)."""
+        if not 0 <= mesh_index < len(self.project.meshes):
+            return False
+        extra = self.project.meshes[mesh_index].extra
+        c = None if colour is None else tuple(min(max(int(v), 0), 255) for v in colour)
+        if read_colours(extra).get(part) == c:
+            return False
+        set_colour(extra, part, c)
+        if not commit:
+            self.changed()
+            return True
+        return self.commit(f"{'Colour' if c is not None else 'Untint'} {part}")
 
     def glue_detail(self, parts: list[tuple[int, str]], view: StickView) -> bool:
         """Glue again at ``view`` those of ``parts`` ((mesh index, part) pairs) whose detail

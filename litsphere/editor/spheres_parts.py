@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from litsphere.editor import files, toolbar
+from litsphere.editor import files, part_colours, toolbar
 
 TITLE = "Spheres and parts"
 
@@ -70,7 +70,9 @@ def gui(app) -> None:
             changed, idx = imgui.combo(label, idx, names)
             if changed and names:
                 state.assign_part(mi, part, names[idx])
+            part_colours.picker(app, mi, part)
         imgui.pop_id()
     if imgui.button("Load mesh..."):
         files.ask_path(app, "Load mesh", lambda p: files.load_mesh(app, p), files.MESH_EXT)
-    imgui.text_disabled("Click a part in the Preview to give it the edited sphere.")
+    imgui.text_disabled("Click a part in the Preview to give it the edited sphere; tick a part's "
+                        "box to tint it (diffuse x colour + specular).")
