@@ -20,6 +20,10 @@
 //                       holds the diffuse pass, a second one the specular; the colour is the
 //                       diffuse times the tint plus the specular, in linear light
 //                       (litsphere.render.tint)
+//   TURN_LIGHT          the light turned (litsphere.core.light): the two passes as with TINT,
+//                       the diffuse read at the turned normal u_turn * n (past the rim: its
+//                       order-4 spherical-harmonic fit u_sh, blended over 0 <= m.z < 0.1), the
+//                       specular at the normal moved with the half vector, u_lobe * n
 //   LOOKUP_BUFFER       the geometry pass of a re-shadable frame: instead of a colour, writes
 //                       the sample's lookup (uv after the lookup, its screen footprint, the
 //                       part id) into an RG32UI target; reshade.glsl shades from it later
@@ -109,9 +113,44 @@ void main() {
 #if !defined(LOOKUP_BUFFER)
 uniform sampler2D u_sphere;  // sRGB texture: texture() returns linear light
 #endif
-#if defined(TINT)
+#if defined(TINT) || defined(TURN_LIGHT)
 uniform sampler2D u_specular;  // sRGB texture, like u_sphere
+#endif
+#if defined(TINT)
 uniform vec3 u_tint;           // linear light
+#endif
+#if defined(TURN_LIGHT)
+uniform mat3 u_turn;           // view normal -> the normal the captured lighting saw (Lᵀ)
+uniform mat3 u_lobe;           // view normal -> the normal the captured lobe saw (Q)
+uniform vec3 u_sh[25];         // the diffuse's fit, core.detail.basis order 4
+
+// core.detail.basis(m, 4) · u_sh: P_a(x) P_b(y), a + b <= 4, then z P_a(x) P_b(y), a + b < 4.
+vec3 sh_fit(vec3 m) {
+    float px[5];
+    float py[5];
+    px[0] = 1.0; px[1] = m.x; py[0] = 1.0; py[1] = m.y;
+    for (int k = 1; k < 4; ++k) {
+        px[k + 1] = (float(2 * k + 1) * m.x * px[k] - float(k) * px[k - 1]) / float(k + 1);
+        py[k + 1] = (float(2 * k + 1) * m.y * py[k] - float(k) * py[k - 1]) / float(k + 1);
+    }
+    vec3 sum = vec3(0.0);
+    int i = 0;
+    for (int a = 0; a <= 4; ++a) {
+        for (int b = 0; b <= 4 - a; ++b) {
+            sum += u_sh[i++] * (px[a] * py[b]);
+        }
+    }
+    for (int a = 0; a < 4; ++a) {
+        for (int b = 0; b < 4 - a; ++b) {
+            sum += u_sh[i++] * (m.z * px[a] * py[b]);
+        }
+    }
+    return sum;
+}
+
+vec2 disk_uv(vec3 m) {
+    return vec2(0.5 + 0.5 * m.x, 0.5 - 0.5 * m.y);
+}
 #endif
 #if defined(STICK_DETAIL)
 uniform sampler2D u_detail;   // lighting + detail = the lit sphere (linear, signed)
@@ -161,7 +200,17 @@ void main() {
 #if defined(LOOKUP_BUFFER)
     write_lookup(uv);
 #else
+#if defined(TURN_LIGHT)
+    vec3 m = u_turn * n;
+    float w = clamp(m.z / 0.1, 0.0, 1.0);
+    vec3 diffuse = max(mix(sh_fit(m), texture(u_sphere, disk_uv(m)).rgb, w), vec3(0.0));
+    vec3 q = u_lobe * n;
+    vec3 spec = q.z >= 0.0 ? texture(u_specular, disk_uv(q)).rgb : vec3(0.0);
 #if defined(TINT)
+    diffuse *= u_tint;
+#endif
+    write_colour(diffuse + spec);
+#elif defined(TINT)
     write_colour(texture(u_sphere, uv).rgb * u_tint + texture(u_specular, uv).rgb);
 #elif defined(STICK_DETAIL)
     // The detail's normal as the reference view saw it. Normals facing away from that view

@@ -134,3 +134,41 @@ def test_no_tinted_part_never_splits_or_uploads_and_a_tinted_one_splits_once(ren
         renderer.render(OrbitCamera(yaw=20), (64, 64), msaa=1, reuse_geometry=reuse)
     assert renderer.passes.splits == 1 and renderer.passes.uploaded == ("s",)
     assert renderer.last_plan.textures == ("s" + DIFFUSE, "s" + SPECULAR)
+
+
+# -- the light turned on the GPU (the Preview's light control) -------------------------------------
+LIGHT_CODE = ("uniform mat3 u_turn", "uniform vec3 u_sh[25]", "vec3 sh_fit(")
+
+
+def test_a_scene_without_a_turned_light_has_no_light_code():
+    plan = plan_scene([FakeMesh()], lambda mi, p: "clay", msaa=1)
+    assert not any(m in all_code(plan) for m in LIGHT_CODE)
+    lit = plan_scene([FakeMesh()], lambda mi, p: "clay", msaa=1, light=True)
+    assert all(m in all_code(lit) for m in LIGHT_CODE)
+    assert lit.textures == ("clay" + DIFFUSE, "clay" + SPECULAR) and lit.passes == ("colour",)
+    assert not any(m in all_code(plan_scene([FakeMesh()], lambda mi, p: None, light=True))
+                   for m in LIGHT_CODE)  # a solid part: nothing to turn
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("yaw, pitch", [(30.0, 10.0), (-50.0, 0.0)])
+def test_the_gpu_turns_the_light_as_the_cpu_does(renderer, yaw, pitch):
+    from litsphere.bench.split import CASES, capture_case
+    from litsphere.core.light import turn_light
+    from litsphere.core.specular import split_specular
+
+    rgb = capture_case(CASES[0], 128, 256)
+    renderer.set_meshes([icosphere_mesh(5)])
+    renderer.set_sphere("s", rgb)
+    renderer.assign(None, "*", "s")
+    renderer.set_light((yaw, pitch))
+    gpu, _, inner = ortho_sphere(renderer)
+    assert renderer.last_plan.variants[0].light
+    renderer.set_light(None)
+    renderer.set_sphere("s", np.clip(turn_light(split_specular(rgb), yaw, pitch).combined(), 0, 1))
+    cpu, _, _ = ortho_sphere(renderer)
+    assert renderer.last_plan.textures == ("s",)
+    d = np.abs(gpu - cpu)[..., :3][inner]
+    assert np.median(d) <= 1.0 and np.percentile(d, 99) <= 8.0, (np.median(d), np.percentile(d, 99))
+    with pytest.raises(ValueError, match="yaw"):
+        renderer.set_light((float("nan"), 0.0))

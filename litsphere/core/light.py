@@ -87,6 +87,19 @@ def _sample(plane: np.ndarray, normals: np.ndarray) -> np.ndarray:
     return np.where(normals[..., 2] >= 0.0, out.reshape(normals.shape[:-1]), 0.0)
 
 
+def lobe_rotation(h0: np.ndarray | None, rot: np.ndarray) -> np.ndarray | None:
+    """Q of the module doc: (3, 3), the shortest rotation taking the turned half vector to the
+    captured peak ``h0`` (None: no highlight; or the light turned to straight behind)."""
+    if h0 is None:
+        return None
+    l0 = 2.0 * float(h0 @ VIEW) * h0 - VIEW
+    h = rot @ l0 + VIEW
+    norm = np.linalg.norm(h)
+    if norm < 1e-9:  # the light turned to straight behind: no highlight can be seen
+        return None
+    return shortest_rotation(h / norm, h0)
+
+
 def turn_light(split: DiffuseSpecular, yaw: float, pitch: float) -> DiffuseSpecular:
     """Both passes with the light turned (module doc): (R, R, 3) float32 each, diffuse >= 0."""
     rot = light_rotation(yaw, pitch)
@@ -104,12 +117,9 @@ def turn_light(split: DiffuseSpecular, yaw: float, pitch: float) -> DiffuseSpecu
     h0 = highlight_normal(split.specular)
     if h0 is None:
         return DiffuseSpecular(diffuse, split.specular, split.coef, split.order)
-    l0 = 2.0 * float(h0 @ VIEW) * h0 - VIEW
-    h = rot @ l0 + VIEW
-    norm = np.linalg.norm(h)
-    if norm < 1e-9:  # the light turned to straight behind: no highlight can be seen
+    q = lobe_rotation(h0, rot)
+    if q is None:
         return DiffuseSpecular(diffuse, np.zeros_like(split.specular), split.coef, split.order)
-    q = shortest_rotation(h / norm, h0)
     spec = _sample(split.specular[..., 0].astype(np.float64), n @ q.T)
     specular = np.repeat(spec[..., None], 3, axis=2).astype(np.float32)
     return DiffuseSpecular(diffuse, specular, split.coef, split.order)

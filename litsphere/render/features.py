@@ -26,6 +26,11 @@ Features:
   Workbench shades a two-pass MatCap, ``diffuse · colour + specular``; its two textures
   (``NAME#diffuse``, ``NAME#specular``, :mod:`litsphere.render.tint`) replace the sphere's.
   A tinted part's detail does not stick (the two are not combined);
+- ``light``: the light turned (issue 23, ``SceneRenderer.set_light``; the editor's Preview):
+  every textured part samples its sphere's two passes as ``tint`` does, the diffuse at the
+  turned normal (and past the rim its spherical-harmonic fit, ``u_sh``), the specular at the
+  normal moved with the half vector (:mod:`litsphere.core.light`, the same maths on the
+  CPU). No light set: no code, no uniform, no second texture;
 - MSAA: only when ``msaa > 1``: a multisample sRGB target the shader writes linear colour to
   (``encode`` off), a resolve pass that averages in linear light, and a copy of the encoded
   bytes into the plain RGBA8 texture; single-sample frames encode in the shader instead.
@@ -64,6 +69,7 @@ class Variant:
     lookup_buffer: bool = False
     stick: bool = False
     tint: bool = False
+    light: bool = False
 
     def defines(self) -> dict[str, object]:
         """The feature defines of this variant (absent features are not defined at all)."""
@@ -82,6 +88,7 @@ class Variant:
             "ENCODE_SRGB": self.encode and not self.pick,
             "STICK_DETAIL": self.stick and not (self.solid or self.pick or self.tint),
             "TINT": self.tint and not (self.solid or self.pick),
+            "TURN_LIGHT": self.light and not (self.solid or self.pick),
         }
         return {k: True for k, on in names.items() if on}
 
@@ -140,7 +147,7 @@ class ScenePlan:
         for d in self.draws:
             if d.sphere is None:
                 continue
-            if d.variant.tint:
+            if d.variant.tint or d.variant.light:
                 names.extend((d.sphere + DIFFUSE, d.sphere + SPECULAR))
             elif d.variant.stick:
                 names.extend((d.sphere + LIGHTING, d.sphere + DETAIL))
@@ -189,6 +196,7 @@ def plan_scene(
     geometry: bool = True,
     stick_of: Callable[[int, object], tuple[float, ...] | None] | None = None,
     tint_of: Callable[[int, object], tuple[float, float, float] | None] | None = None,
+    light: bool = False,
 ) -> ScenePlan:
     """The plan of a frame.
 
@@ -212,6 +220,8 @@ def plan_scene(
     tint_of : callable (mesh index, part) -> 3 linear floats or None, optional
         The colour of a tinted part (None, or no callable: untinted). Likewise not in
         re-shadable frames.
+    light : bool
+        The light is turned (every textured part; not in re-shadable frames either).
     """
     check_lookup(lookup)
     if int(msaa) < 1:
@@ -234,9 +244,11 @@ def plan_scene(
                 draws.append(Draw(mi, pi, Variant(solid=True, encode=encode), None, cull))
             else:
                 tint = tint_of(mi, part) if tint_of is not None else None
-                stick = stick_of(mi, part) if stick_of is not None and tint is None else None
+                plain = tint is None and not light
+                stick = stick_of(mi, part) if stick_of is not None and plain else None
                 variant = Variant(perspective=perspective, flat=bool(mesh.flat), encode=encode,
-                                  stick=stick is not None, tint=tint is not None)
+                                  stick=stick is not None, tint=tint is not None,
+                                  light=bool(light))
                 draws.append(Draw(mi, pi, variant, sphere, cull, stick, tint))
     return ScenePlan(draws=tuple(draws), msaa=1 if pick else int(msaa), pick=pick,
                      reshade=bool(reshade) and not pick, geometry=bool(geometry) or not reshade)

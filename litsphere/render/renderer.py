@@ -22,7 +22,7 @@ from litsphere.render.reshade import MAX_IDS, MAX_SPHERES, LookupBuffer, geometr
 from litsphere.render.shaders import build_program
 from litsphere.render.stick import SplitTextures, view_to_ref
 from litsphere.render.targets import GL_LINEAR, GL_SRGB8_ALPHA8, PickTarget, Target, TargetCache
-from litsphere.render.tint import PassTextures
+from litsphere.render.tint import PassTextures, check_light
 
 GL_FRAMEBUFFER_SRGB = 0x8DB9
 GL_LINEAR_MIPMAP_LINEAR = 0x2703
@@ -87,6 +87,7 @@ class SceneRenderer:
         self._generation = 0  # set_meshes count (part of the lookup buffer's key)
         self.splits = SplitTextures(ctx)  # lighting/detail of spheres worn by sticky parts
         self.passes = PassTextures(ctx)  # diffuse/specular of spheres worn by tinted parts
+        self.light: tuple[float, float] | None = None  # set_light
         self._drafts: set[str] = set()  # spheres uploaded without mipmaps (set_sphere's draft)
 
     # -- scene content ------------------------------------------------------------------------------
@@ -171,6 +172,11 @@ class SceneRenderer:
         :meth:`set_sphere`; else the sphere is split when a tinted part first draws it)."""
         self.passes.set_passes(name, diffuse, specular)
 
+    def set_light(self, light: tuple[float, float] | None) -> None:
+        """Turn the light by (yaw, pitch) degrees relative to the camera (core/light.py), on the
+        GPU for every textured part; None: the lit spheres as captured (no code for it)."""
+        self.light = check_light(light)
+
     def tint(self, mesh_index: int | None, part_name: str, colour) -> None:
         """Shade a part as ``diffuse · colour + specular`` (colour: 3 linear floats; None:
         untinted). Parts resolve as in :meth:`assign`."""
@@ -218,7 +224,7 @@ class SceneRenderer:
         return plan_scene(
             self.meshes, self.sphere_of, lookup=lookup, ortho=camera.ortho, msaa=msaa, pick=pick,
             stick_of=self.stick_of if self.parts.sticks else None,
-            tint_of=self.parts.tint_of if self.parts.tints else None,
+            tint_of=self.parts.tint_of if self.parts.tints else None, light=self.light is not None,
         )
 
     def _vao(self, mi: int, pi: int, variant: Variant, program):
@@ -249,13 +255,8 @@ class SceneRenderer:
                 program["u_part"].value = part_id(self.meshes, d.mesh, d.part)
             elif d.variant.solid:
                 program["u_colour"].value = SOLID_GREY
-            elif d.variant.tint:
-                diffuse, specular = self.passes.textures(d.sphere)
-                diffuse.use(location=0)
-                specular.use(location=1)
-                program["u_sphere"].value = 0
-                program["u_specular"].value = 1
-                program["u_tint"].value = d.tint
+            elif d.variant.tint or d.variant.light:
+                self.passes.bind(program, d, self.light)
             elif d.variant.stick:
                 lighting, detail = self.splits.textures(d.sphere)
                 lighting.use(location=0)
@@ -325,7 +326,8 @@ class SceneRenderer:
         plan = self.plan(camera, lookup, samples)
         view, proj = camera.view(), camera.projection(w / h)
         target = self._targets.get((w, h), samples)
-        if reuse_geometry and not any(d.variant.stick or d.variant.tint for d in plan.draws):
+        if reuse_geometry and not any(d.variant.stick or d.variant.tint or d.variant.light
+                                      for d in plan.draws):
             # (a sticky or tinted part needs two lookups: such frames are drawn the normal way)
             key = geometry_key(view, proj, (w, h), samples, lookup, camera.ortho,
                                self._generation, self.meshes)

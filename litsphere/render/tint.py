@@ -14,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from litsphere.core.colour import linear_to_srgb8_rgba
-from litsphere.core.specular import split_specular
+from litsphere.core.light import highlight_normal, light_rotation, lobe_rotation
+from litsphere.core.specular import DEFAULT_ORDER, fit_sphere, split_specular
 from litsphere.render.parts import check_colour  # noqa: F401 (re-exported)
 
 GL_SRGB8_ALPHA8 = 0x8C43
@@ -40,6 +41,9 @@ class PassTextures:
         self._rgb: dict[str, np.ndarray] = {}
         self._given: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._tex: dict[str, tuple[object, object]] = {}
+        #: Per sphere whose textures exist: its diffuse fit (25, 3) and highlight normal (3,)
+        #: or None, what a turned light needs (made with the textures, for every sphere).
+        self.fits: dict[str, tuple[np.ndarray, np.ndarray | None]] = {}
         #: How many splits were made (tests read it: a scene with no tint makes none).
         self.splits = 0
 
@@ -62,6 +66,7 @@ class PassTextures:
         self._given[name] = (d, s)
 
     def _drop(self, name: str) -> None:
+        self.fits.pop(name, None)
         for tex in self._tex.pop(name, ()):
             tex.release()
 
@@ -73,11 +78,26 @@ class PassTextures:
         passes = self._given.get(name)
         if passes is None:
             split = split_specular(self._rgb[name][..., :3])
-            passes = (split.diffuse, split.specular)
+            passes, coef = (split.diffuse, split.specular), split.coef
             self.splits += 1
+        else:
+            coef = fit_sphere(passes[0], DEFAULT_ORDER)
+        self.fits[name] = (coef, highlight_normal(passes[1]))
         have = (_texture(self.ctx, passes[0]), _texture(self.ctx, passes[1]))
         self._tex[name] = have
         return have
+
+    def bind(self, program, draw, light: tuple[float, float] | None) -> None:
+        """Bind a tinted or light-turned draw's two textures and set its uniforms."""
+        diffuse, specular = self.textures(draw.sphere)
+        diffuse.use(location=0)
+        specular.use(location=1)
+        program["u_sphere"].value = 0
+        program["u_specular"].value = 1
+        if draw.variant.tint:
+            program["u_tint"].value = draw.tint
+        if draw.variant.light:
+            light_uniforms(program, light, *self.fits[draw.sphere])
 
     @property
     def uploaded(self) -> tuple[str, ...]:
@@ -89,3 +109,26 @@ class PassTextures:
             self._drop(name)
         self._rgb.clear()
         self._given.clear()
+        self.fits.clear()
+
+
+def check_light(light) -> tuple[float, float] | None:
+    """(yaw, pitch) degrees as floats, or None (ValueError naming yaw or pitch when bad)."""
+    if light is None:
+        return None
+    yaw, pitch = light
+    light_rotation(yaw, pitch)
+    return float(yaw), float(pitch)
+
+
+def light_uniforms(program, light: tuple[float, float], coef: np.ndarray,
+                   h0: np.ndarray | None) -> None:
+    """Set ``TURN_LIGHT``'s uniforms: u_turn (Lᵀ), u_lobe (Q; identity without a highlight,
+    whose specular is 0 anyway) and u_sh (the order-4 fit, 25 x vec3)."""
+    rot = light_rotation(*light)
+    q = lobe_rotation(h0, rot)
+    if q is None:  # no highlight, or none can be seen: read the specular off the map's back
+        q = np.diag([1.0, 1.0, -1.0])
+    program["u_turn"].write(rot.T.astype("f4").T.tobytes())
+    program["u_lobe"].write(q.astype("f4").T.tobytes())
+    program["u_sh"].write(np.asarray(coef, dtype="f4").tobytes())
