@@ -80,6 +80,8 @@ class App:
         self._tint_key: tuple = ()
         #: The tinted parts given to the renderer: {(mesh index, part): (R, G, B)} (part_colours).
         self.tinted: dict = {}
+        #: The Preview's light control: (yaw, pitch) degrees, or None (as captured; issue 23).
+        self.light: tuple[float, float] | None = None
         #: The sticky parts given to the renderer: {(mesh index, part): StickView} (detail_panel).
         self.stuck: dict = {}
         self._problems: dict = {}
@@ -304,7 +306,9 @@ class App:
         key = (w, h, v.yaw, v.pitch, v.ortho, v.distance_scale, v.pan, v.lookup, v.background,
                msaa, draft, gpu.uploads,
                tuple(id(m) for m in gpu.renderer.meshes),
-               tuple(sorted(self._assigned.items())), self._stick_key, self._tint_key)
+               tuple(sorted(self._assigned.items())), self._stick_key, self._tint_key,
+               self.light)
+        gpu.renderer.set_light(self.light)
         if cached and key == self._preview_key and self._preview_tex is not None:
             return self._preview_tex
         t0 = time.perf_counter()

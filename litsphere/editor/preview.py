@@ -42,6 +42,24 @@ def busy_text(loading: list[tuple[str, float]]) -> str:
     return "\n".join(f"{spin} Loading {name}... {t:.0f} s" for name, t in loading)
 
 
+def light_control(app) -> None:
+    """The light that moves (issue 23): a checkbox, and yaw and pitch (degrees, relative to the
+    camera) while it is on; the renderer turns both passes of every lit sphere on the GPU."""
+    changed, on = imgui.checkbox("Light", app.light is not None)
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("Turn the lighting relative to the camera (the lit spheres as captured "
+                          "when off)")
+    if changed:
+        app.light = (0.0, 0.0) if on else None
+    if app.light is None:
+        return
+    imgui.same_line()
+    imgui.set_next_item_width(imgui.get_font_size() * 9)
+    moved, angles = imgui.drag_float2("##light", list(app.light), 0.5, -180.0, 180.0, "%.0f°")
+    if moved:
+        app.light = tuple(float(min(max(a, -180.0), 180.0)) for a in angles)
+
+
 def gui(app) -> None:
     state = app.state
     v = state.view
@@ -67,6 +85,8 @@ def gui(app) -> None:
     flow.place(toolbar.button_width("Reset view"))
     if imgui.button("Reset view"):
         v.yaw, v.pitch, v.distance_scale, v.pan = 25.0, 10.0, 1.0, (0.0, 0.0)
+    imgui.same_line()
+    light_control(app)
     avail = imgui.get_content_region_avail()
     w, h = int(max(avail.x, 32)), int(max(avail.y, 32))
     pos = imgui.get_cursor_screen_pos()
