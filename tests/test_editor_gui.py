@@ -553,3 +553,47 @@ def imgui_key(letter: str):
 def _disk(r: int) -> np.ndarray:
     c = (np.arange(r) + 0.5) / r * 2 - 1
     return c[None, :] ** 2 + c[:, None] ** 2 < 0.95
+
+
+def test_tint_a_part_and_turn_the_light_in_the_preview(display, tmp_path):
+    """Issue 23: a part's tint checkbox colours it in the preview (one undo step), and the
+    Preview's Light checkbox turns the lighting there."""
+    out = {}
+    shown = {}
+
+    def frame_end(app):  # on the GUI thread: what the preview last drew
+        plan, tex = app.gpu.renderer.last_plan, app._preview_tex
+        if plan is not None and tex is not None:
+            shown["plan"] = plan
+            shown["pixels"] = np.frombuffer(tex.read(), np.uint8).copy()
+
+    def body(ctx, app):
+        app.on_frame_end = frame_end
+        frames(ctx, 4)
+        st = app.state
+        before = shown["pixels"]
+        assert not any(v.tint or v.light for v in shown["plan"].variants)
+        ctx.set_ref("Spheres and parts")
+        ctx.item_click("**/part apple/##tint")
+        frames(ctx, 4)
+        out["colour"] = dict(st.project.meshes[0].extra.get("colour", {}))
+        out["undo"] = st.history.undo_label
+        out["tinted_draws"] = sum(d.variant.tint for d in shown["plan"].draws)
+        tinted = shown["pixels"]
+        ctx.set_ref("Preview")
+        ctx.item_click("**/Light")
+        frames(ctx, 3)
+        out["light"] = app.light
+        app.light = (60.0, 0.0)
+        frames(ctx, 4)
+        out["light_draws"] = all(d.variant.light for d in shown["plan"].draws if d.sphere)
+        lit = shown["pixels"]
+        app.on_frame_end = None
+        out["tint_changed"] = int((before != tinted).sum()) if before.shape == tinted.shape else -1
+        out["light_changed"] = int((tinted != lit).sum()) if lit.shape == tinted.shape else -1
+
+    run_editor(Project.load(copy_demo(tmp_path)), body)
+    assert out["colour"] == {"apple": [200, 200, 200]}, out
+    assert out["undo"] == "Colour apple" and out["tinted_draws"] >= 1
+    assert out["light"] == (0.0, 0.0) and out["light_draws"]
+    assert out["tint_changed"] > 100 and out["light_changed"] > 1000, out

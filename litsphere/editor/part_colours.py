@@ -17,12 +17,20 @@ DEFAULT = (200, 200, 200)
 
 
 def picker(app, mi: int, part: str) -> None:
-    """A checkbox (tinted or not) and, when tinted, a colour picker for one part."""
+    """A checkbox (tinted or not) and, when tinted, a colour picker for one part (ids
+    ``part NAME/##tint`` and ``part NAME/##colour``)."""
     state = app.state
-    colours = read_colours(state.project.meshes[mi].extra)
-    colour = colours.get(part)
+    colour = read_colours(state.project.meshes[mi].extra).get(part)
     imgui.same_line()
-    changed, on = imgui.checkbox(f"##tint{mi}/{part}", colour is not None)
+    imgui.push_id(f"part {part}")  # (inside the window's push_id of the mesh)
+    try:
+        _tint_widgets(state, mi, part, colour)
+    finally:
+        imgui.pop_id()
+
+
+def _tint_widgets(state, mi: int, part: str, colour) -> None:
+    changed, on = imgui.checkbox("##tint", colour is not None)
     if imgui.is_item_hovered():
         imgui.set_tooltip("Tint: diffuse x colour + specular, as Blender's Workbench")
     if changed:
@@ -32,7 +40,7 @@ def picker(app, mi: int, part: str) -> None:
         return
     imgui.same_line()
     flags = imgui.ColorEditFlags_.no_inputs | imgui.ColorEditFlags_.no_label
-    moved, rgb = imgui.color_edit3(f"##colour{mi}/{part}", [c / 255.0 for c in colour], flags)
+    moved, rgb = imgui.color_edit3("##colour", [c / 255.0 for c in colour], flags)
     if moved:
         new = tuple(int(round(min(max(v, 0.0), 1.0) * 255)) for v in rgb[:3])
         state.set_part_colour(mi, part, new, commit=False)
