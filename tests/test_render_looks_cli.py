@@ -76,7 +76,8 @@ def test_light_zero_is_the_lit_sphere_as_captured(files):
     assert b[LEFT].mean() > a[LEFT].mean() + 30 and abs(c[LEFT].mean() - a[LEFT].mean()) <= 4
 
 
-def test_bake_exr_writes_blenders_two_pass_matcap(tmp_path, capsys):
+def test_bake_exr_writes_blenders_two_pass_matcap(tmp_path, capsys, monkeypatch):
+    from litsphere.core import blender
     from tests.test_core_project import GOOD
 
     Image.fromarray(np.full((16, 16, 4), [200, 100, 50, 255], np.uint8), "RGBA").save(
@@ -91,6 +92,15 @@ def test_bake_exr_writes_blenders_two_pass_matcap(tmp_path, capsys):
     both = linear_to_srgb8(np.clip(d + s, 0, 1)).astype(float)
     assert np.abs(both - png).max() <= 1.0  # diffuse + specular is the PNG
     assert s.min() >= 0.0
+    # --blender installs the EXR beside the PNG
+    xdg = tmp_path / "xdg"
+    (xdg / "blender" / "4.5").mkdir(parents=True)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(xdg))
+    monkeypatch.setattr(blender.platform, "system", lambda: "Linux")
+    assert main(["bake", str(proj), "--sphere", "skin", "-o", str(out), "--exr", "--blender"]) == 0
+    folder = xdg / "blender" / "4.5" / "datafiles" / "studiolights" / "matcap"
+    assert sorted(p.name for p in folder.iterdir()) == ["skin.exr", "skin.png"]
+    assert np.allclose(load_matcap_exr(folder / "skin.exr")[0], d)
 
 
 @pytest.mark.parametrize("args, words", [
