@@ -121,3 +121,22 @@ def test_turned_light_against_the_painted_truth(case, baked):
     got = t.specular[..., 0] * sel
     assert np.unravel_index(np.argmax(got), got.shape) == pytest.approx(
         np.unravel_index(np.argmax(truth), truth.shape), abs=3)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_other_painted_spheres_colours_and_angles(seed):
+    """Seeded random cases: light anywhere in front, albedo and ambient of any colour, exponent
+    8-300, the light turned by up to 45 deg in yaw and pitch at once."""
+    rng = np.random.default_rng(100 + seed)
+    light = rng.normal(size=3)
+    light[2] = abs(light[2]) + 0.3
+    case = LobeCase(f"random {seed}", tuple(light / np.linalg.norm(light)),
+                    tuple(rng.uniform(0.1, 0.6, 3)), tuple(rng.uniform(0.0, 0.08, 3)),
+                    float(rng.uniform(0.1, 0.35)), float(np.exp(rng.uniform(np.log(8), np.log(300)))))
+    split = split_specular(capture_case(case, RES, 2 * RES))
+    n, sel = _sel()
+    assert pass_rms(split.diffuse, case.diffuse(n), sel) < TOL.split_diffuse_rms
+    assert pass_rms(split.specular, case.specular(n), sel) < TOL.split_specular_rms
+    yaw, pitch = rng.uniform(-45, 45, 2)
+    got = turn_light(split, yaw, pitch).combined()
+    assert code_rms(got, case.turned(yaw, pitch).shading(n), sel) < TOL.light_rms_60
