@@ -1,18 +1,25 @@
 """Split a lit sphere into a diffuse and a specular pass (issue 23; Blender Workbench's two-pass
 MatCaps, after Zubiaga et al. 2015's low/high-frequency decomposition).
 
-All in linear light, ``(R, R, 3) float32``:
+All in linear light, ``(R, R, 3) float32``. The diffuse is *predicted* one of two ways, each a
+fit re-weighted ``iterations`` times by asymmetric least squares (texels more than ``CAUCHY``
+robust scales above it weigh ``ABOVE``: the fit settles on the lower envelope, under the
+highlights):
 
-- **diffuse**: smooth: a robust fit of the spherical-harmonic functions of order <= ``order``
+- **dichromatic** (:func:`fit_chroma`): a white highlight leaves the chroma as it is, so the
+  diffuse's brightness is fitted as an affine function of the chroma (exact for an ambient and
+  one or two coloured Lambert lights);
+- **spherical harmonics** (:func:`fit_diffuse`): the functions of order <= ``order``
   (:func:`litsphere.core.detail.basis`, the (order + 1)² functions that span the real SH of
-  degree <= order on the hemisphere) to the disk's texels, re-weighted ``iterations`` times so
-  that texels far *above* the fit (highlights) count less (Cauchy weights on the positive
-  residual over a robust scale). The fit is kept (``coef``) so a renderer can turn it
-  (:mod:`litsphere.core.light`): a polynomial in x, y, z has a value at every normal.
-- **specular**: grey (a white lobe, as Workbench adds it to any tint): the smallest channel of
-  ``sphere - fit`` less a soft threshold of ``threshold`` robust scales, never negative.
-- ``diffuse = sphere - specular``, so ``diffuse + specular`` is the lit sphere (to float32
-  rounding).
+  degree <= order on the hemisphere), for grey art, where the chroma says nothing;
+
+``method="auto"`` takes the dichromatic one unless its residual is much the larger. Then:
+
+- **specular**: grey (a white lobe, as Workbench adds it to any tint): the excess over the
+  prediction less ``threshold`` robust scales, never negative;
+- **diffuse** ``= sphere - specular``, so ``diffuse + specular`` is the lit sphere (to float32
+  rounding); its own SH fit over the whole sphere is kept (``coef``, :func:`fit_sphere`) so a
+  renderer can turn it (:mod:`litsphere.core.light`).
 
 Measured in ``litsphere bench`` (section *split*, :mod:`litsphere.bench.split`) against spheres
 painted as Lambert + ambient + a white Blinn-Phong lobe and captured like any art.
@@ -33,8 +40,7 @@ DEFAULT_ORDER = 4
 DEFAULT_ITERATIONS = 20
 MAX_ORDER = 16
 MAX_ITERATIONS = 50
-#: Residuals above this many robust scales are down-weighted (Cauchy), and the specular pass
-#: starts this many scales above the fit.
+#: Residuals above this many robust scales weigh ABOVE in the next iteration.
 CAUCHY = 2.0
 ABOVE = 0.01
 #: "auto" takes the dichromatic fit unless its robust residual is this many times the SH fit's
@@ -42,9 +48,11 @@ ABOVE = 0.01
 CHROMA_SLACK = 3.0
 #: The back of the sphere, which no lit sphere shows, is fitted to the diffuse's shadow (its
 #: 1st percentile per channel) with this weight, so a turned light finds shade there rather
-#: than a polynomial's extrapolation (without it the turned diffuse at 60 deg was off by RMS 168 linear x 255 on a front-lit case).
+#: than a polynomial's extrapolation (without it the turned diffuse at 60 deg was off by RMS
+#: 168 linear x 255 on a front-lit case).
 BACK_WEIGHT = 0.03
 SHADOW_PERCENTILE = 1.0
+#: The specular starts this many robust scales above the prediction.
 DEFAULT_THRESHOLD = 1.0
 
 
