@@ -2,7 +2,7 @@
 MatCaps, after Zubiaga et al. 2015's low/high-frequency decomposition).
 
 All in linear light, ``(R, R, 3) float32``. The diffuse is *predicted* one of two ways, each a
-fit re-weighted ``iterations`` times by asymmetric least squares (texels more than ``CAUCHY``
+fit re-weighted ``iterations`` times by asymmetric least squares (texels more than ``OUTLIER``
 robust scales above it weigh ``ABOVE``: the fit settles on the lower envelope, under the
 highlights):
 
@@ -41,7 +41,7 @@ DEFAULT_ITERATIONS = 20
 MAX_ORDER = 16
 MAX_ITERATIONS = 50
 #: Residuals above this many robust scales weigh ABOVE in the next iteration.
-CAUCHY = 2.0
+OUTLIER = 2.0
 ABOVE = 0.01
 #: "auto" takes the dichromatic fit unless its robust residual is this many times the SH fit's
 #: (its prediction multiplies the noise by about |β|; grey art's residual is the shading itself).
@@ -98,9 +98,9 @@ def _scale(res: np.ndarray) -> float:
 
 
 def _weights(res: np.ndarray, s: float) -> np.ndarray:
-    """Asymmetric least squares (Eilers' baseline): texels more than ``CAUCHY`` scales above
+    """Asymmetric least squares (Eilers' baseline): texels more than ``OUTLIER`` scales above
     the fit weigh ``ABOVE``, the rest 1, so the fit settles on the lower envelope."""
-    return np.where(res > CAUCHY * s, ABOVE, 1.0)
+    return np.where(res > OUTLIER * s, ABOVE, 1.0)
 
 
 def fit_diffuse(rgb: np.ndarray, order: int = DEFAULT_ORDER,
