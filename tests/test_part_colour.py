@@ -82,3 +82,16 @@ def test_render_tints_the_projects_coloured_parts(tmp_path):
                  "--msaa", "1", "--colour", "255,255,255"]) == 0
     img = np.asarray(Image.open(out).convert("RGB")).astype(int)
     assert np.abs(img[20, 26] - img[20, 54]).max() <= 2
+
+
+def test_the_schema_owns_the_key_and_the_bake_does_not_read_it(tmp_path):
+    from litsphere.core import bake_key, schema
+
+    f = schema.field("mesh", "colour")
+    assert f.optional_key and not f.bake and f.default == {}
+    assert all(g.key != "colour" for fields in bake_key.BAKE_FIELDS.values() for g in fields)
+    # a tint changes no bake: the sphere's key is the same with and without colours
+    p = Project.load(project_file(tmp_path, {"left": [1, 2, 3]}))
+    key = bake_key.sphere_key(p.spheres["grey"])
+    set_colour(p.meshes[0].extra, "left", (9, 9, 9))
+    assert bake_key.sphere_key(p.spheres["grey"]) == key

@@ -126,6 +126,8 @@ FIELDS: tuple[Field, ...] = (
     Field("mesh", "path", "path", attr="path", doc="a mesh file"),
     Field("mesh", "parts", "object", {}, attr="parts", doc="part name -> sphere name"),
     Field("mesh", "stick_detail", "object", {}, doc="part -> {yaw, pitch} (core.stick)"),
+    Field("mesh", "colour", "object", {}, doc="part -> [R, G, B] 0-255 or \"#RRGGBB\", sRGB: the "
+          "part's tint, diffuse x colour + specular (core.part_colour); not read by a bake"),
     Field("stick", "yaw", "number", 0.0, -MAX_YAW, MAX_YAW, attr="yaw", unit="degrees"),
     Field("stick", "pitch", "number", 0.0, -90.0, 90.0, attr="pitch", unit="degrees"),
     Field("capture", "image", "ref", attr=None, doc="the image the circle is in"),
