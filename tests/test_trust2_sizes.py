@@ -175,10 +175,11 @@ def test_gltf_buffer_in_a_huge_file_reads_its_length_only(tmp_path):
     """A 36-byte buffer at the start of a 1.5 GB (sparse) file: read in a child whose peak
     memory shows the file was not read whole."""
     path = _gltf(tmp_path, 36, int(1.5 * 2**30))
-    code = ("import resource, sys; from litsphere.render.meshes import load_mesh; "
+    # VmHWM, the child's peak since its exec (its ru_maxrss starts at the forking pytest's size)
+    code = ("import re, sys; from litsphere.render.meshes import load_mesh; "
             "m = load_mesh(sys.argv[1]); "
-            "print(len(m.parts), m.parts[0].positions.shape[0], "
-            "resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)")
+            "hwm = re.search(r'VmHWM:\\s+(\\d+) kB', open('/proc/self/status').read()); "
+            "print(len(m.parts), m.parts[0].positions.shape[0], int(hwm.group(1)) // 1024)")
     r = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True,
                        cwd=REPO, timeout=120)
     assert r.returncode == 0, r.stderr
