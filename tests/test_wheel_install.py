@@ -76,7 +76,8 @@ def test_the_wheel_is_installed_not_editable_and_says_compiled(wheel, home):
     probe = "import litsphere; print(litsphere.__file__)"
     out = subprocess.run([wheel, "-c", probe], capture_output=True, text=True, cwd=home,
                          env=env_for(home, wheel), check=True).stdout.strip()
-    assert not Path(out).resolve().is_relative_to(REPO), out  # site-packages, not this checkout
+    where = Path(out).resolve()  # the wheel's site-packages, not this checkout's litsphere/
+    assert "site-packages" in where.parts and not where.is_relative_to(REPO / "litsphere"), out
     r = run(wheel, home, "--version")
     assert r.returncode == 0, r.stderr
     assert r.stdout.splitlines()[1].startswith("bake code: compiled kernels"), r.stdout

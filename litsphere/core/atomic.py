@@ -18,8 +18,12 @@ import errno
 import os
 import re
 import secrets
+import shutil
 import stat
+import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from litsphere.errors import InputError, link_problem
@@ -289,3 +293,15 @@ def check_writable(folder: str | Path) -> None:
         os.unlink(probe)
     except OSError:
         pass
+
+
+@contextmanager
+def scratch_file(name: str) -> Iterator[Path]:
+    """A path ``name`` in a private folder of ours (mode 700, in the system's temp folder) for a
+    library that can only write to a file name (OpenEXR): read it back, then hand the bytes to
+    :func:`atomic_write_bytes`. The folder and what it holds are removed on leaving."""
+    folder = Path(tempfile.mkdtemp(prefix="litsphere-scratch-"))
+    try:
+        yield folder / Path(name).name
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)

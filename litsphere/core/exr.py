@@ -16,12 +16,11 @@ Pixels are linear light, half float, ZIP-compressed, scanlines, row 0 at the top
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from litsphere.core.atomic import atomic_write_bytes, ensure_folder
+from litsphere.core.atomic import atomic_write_bytes, ensure_folder, scratch_file
 from litsphere.core.blender import newest_config
 from litsphere.core.filenames import safe_stem
 from litsphere.core.images import MAX_SPHERE_SIDE, check_size
@@ -63,8 +62,7 @@ def exr_bytes(passes: dict[str, np.ndarray]) -> bytes:
         for c, ch in enumerate(RGB):
             channels[f"{name}.{ch}" if name else ch] = np.ascontiguousarray(a[..., c], np.float16)
     header = {"compression": exr.ZIP_COMPRESSION, "type": exr.scanlineimage}
-    with tempfile.TemporaryDirectory(prefix="litsphere-exr-") as tmp:
-        path = Path(tmp) / "out.exr"
+    with scratch_file("out.exr") as path:  # OpenEXR writes to a file name only
         with exr.File(header, channels) as f:
             f.write(str(path))
         return path.read_bytes()

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from imgui_bundle import hello_imgui, imgui
 
+from litsphere.core.atomic import ensure_folder
 from litsphere.editor import layout, menus, status_bar, userdirs
+from litsphere.errors import InputError
 
 WINDOW_TITLE = "litsphere"
 
@@ -42,8 +44,8 @@ def runner_params(app, *, size=(1440, 900), ini: bool = True,
         rp.ini_folder_type = hello_imgui.IniFolderType.absolute_path
         rp.ini_filename = str(userdirs.layout_path())
         try:
-            userdirs.layout_path().parent.mkdir(parents=True, exist_ok=True)
-        except OSError:  # then the layout is not kept, which is all
+            ensure_folder(userdirs.layout_path().parent)
+        except InputError:  # then the layout is not kept, which is all
             pass
     else:
         rp.ini_disable = True
