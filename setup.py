@@ -1,16 +1,16 @@
-"""Builds the compiled kernels (litsphere/core/kernel.c) when litsphere is installed.
+"""Builds the compiled kernels (litsphere/core/native/kernel.c) when litsphere is installed.
 
 Everything else is in pyproject.toml. kernel.c becomes one cffi (API mode) extension module per
-instruction set: ``litsphere.core._kernel_portable`` (the architecture's baseline: any CPU of
+instruction set: ``litsphere.core.native._kernel_portable`` (the architecture's baseline: any CPU of
 it) and, for x86-64 targets, ``_kernel_avx2`` (x86-64-v3) and ``_kernel_avx512`` (x86-64-v4),
-of which litsphere/core/kernels.py loads the best the CPU runs. cffi generates each module's
+of which litsphere/core/native/kernels.py loads the best the CPU runs. cffi generates each module's
 wrappers from kernel.h, which kernel.c includes, so the C compiler checks every declaration
 against its definition and Python calls go through the declared types.
 
 Both modules are optional: with no working C compiler the install still succeeds and the numpy
 code bakes. Each built module must pass a self-test in a fresh interpreter (a known answer;
 skipped when cross-compiling) or it is deleted; what was built (size and SHA-256, checked again
-before every load) and why anything was not go into ``litsphere/core/_kernels.json``. A compiler
+before every load) and why anything was not go into ``litsphere/core/native/_kernels.json``. A compiler
 that does not finish in ``LITSPHERE_BUILD_TIMEOUT`` seconds (180) is given up.
 """
 
@@ -31,7 +31,7 @@ from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 from setuptools.errors import ExecError, SetupError  # what an optional extension may raise
 
-CORE = Path("litsphere") / "core"
+CORE = Path("litsphere") / "core" / "native"
 NOTE = "_kernels.json"
 #: No fused multiply-add and no fast-math: the numpy code's bits (docs/core.md).
 COMMON = ["-O3", "-g0", "-std=c99", "-ffp-contract=off", "-fno-math-errno", "-fno-trapping-math",
@@ -97,7 +97,7 @@ def _cffi_source(isa: str, folder: Path) -> str:
     decls = header.split("/* BEGIN DECLARATIONS */")[1].split("/* END DECLARATIONS */")[0]
     ffi = cffi.FFI()
     ffi.cdef("typedef int64_t i64;\n" + decls)
-    ffi.set_source(f"litsphere.core._kernel_{isa}", '#include "kernel.c"')
+    ffi.set_source(f"litsphere.core.native._kernel_{isa}", '#include "kernel.c"')
     folder.mkdir(parents=True, exist_ok=True)
     out = folder / f"_kernel_{isa}.c"
     ffi.emit_c_code(str(out))
@@ -189,18 +189,18 @@ class BuildKernels(build_ext):
                                       "sha256": hashlib.sha256(data).hexdigest(), "cpu": cpu}
 
     def _write_note(self) -> None:
-        folder = Path(self.get_ext_fullpath("litsphere.core._kernel_portable")).parent
+        folder = Path(self.get_ext_fullpath("litsphere.core.native._kernel_portable")).parent
         folder.mkdir(parents=True, exist_ok=True)
         (folder / NOTE).write_text(json.dumps(self._note, indent=1) + "\n")
 
     def get_outputs(self) -> list[str]:
-        folder = Path(self.get_ext_fullpath("litsphere.core._kernel_portable")).parent
+        folder = Path(self.get_ext_fullpath("litsphere.core.native._kernel_portable")).parent
         return [*super().get_outputs(), str(folder / NOTE)]
 
 
 setup(
     ext_modules=[
-        Extension(f"litsphere.core._kernel_{isa}", sources=[str(CORE / "kernel.c")],
+        Extension(f"litsphere.core.native._kernel_{isa}", sources=[str(CORE / "kernel.c")],
                   depends=[str(CORE / "kernel.c"), str(CORE / "kernel.h")], optional=True)
         for isa in _isas()
     ],

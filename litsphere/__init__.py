@@ -12,7 +12,7 @@ __all__ = ["Project", "__version__"]
 
 def __getattr__(name: str):
     if name == "Project":
-        from litsphere.core.project import Project  # lazy: numpy, scipy: +350 ms
+        from litsphere.core.projectfile.project import Project  # lazy: numpy, scipy: +350 ms
 
         return Project
     raise AttributeError(f"module 'litsphere' has no attribute {name!r}")

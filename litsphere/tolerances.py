@@ -54,13 +54,13 @@ class Tolerances:
     #: Lighting + detail against the original lit sphere, read back from their PNGs: largest
     #: difference in 8-bit sRGB codes.
     detail_reconstruction_codes: int = 1
-    #: Diffuse/specular split (core/specular.py): the smallest robust scale of the fit's residual
+    #: Diffuse/specular split (core/shading/specular.py): the smallest robust scale of the fit's residual
     #: (linear light; about the 8-bit quantum of a mid-grey), and the split against painted
     #: Lambert + Blinn-Phong spheres: largest RMS of each pass, linear light x 255.
     split_floor: float = 1.0 / 1024.0
     split_diffuse_rms: float = 6.0
     split_specular_rms: float = 6.0
-    #: The turned light (core/light.py) against painted spheres, 8-bit sRGB RMS at 0 deg (the
+    #: The turned light (core/shading/light.py) against painted spheres, 8-bit sRGB RMS at 0 deg (the
     #: capture's own error bound) and at 30 / 60 deg.
     light_rms_0: float = 2.0
     light_rms_30: float = 10.0
@@ -69,7 +69,7 @@ class Tolerances:
     #: 8-bit levels inside the disk: mean and 99th percentile (issue 23: within 2 levels).
     blender_mean_levels: float = 2.0
     blender_p99_levels: float = 8.0
-    #: Half-float EXR round trip (core/exr.py), relative.
+    #: Half-float EXR round trip (core/files/exr.py), relative.
     exr_half: float = 1.0 / 1024.0
 
 

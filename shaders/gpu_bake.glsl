@@ -10,13 +10,13 @@
 // piece's homography -- the exact gnomonic barycentrics w ∝ (n·(b×c), n·(c×a), n·(a×b)) applied
 // to the planar piece -- and samples the premultiplied source bilinearly (4 taps, texelFetch).
 // Blending composites "over" in list order per sub-sample; the texel means are taken after
-// read-back, as litsphere.core.bake does (composite per sub-sample, then average).
+// read-back, as litsphere.core.baking.bake does (composite per sub-sample, then average).
 //
 // Everything up to the source taps follows the core's arithmetic -- double precision, except the
 // edge tests, which the core runs in float32 -- so that sub-samples on the silhouette, on a
 // triangle's edge or on the image border are in or out exactly as in the numpy bake.
 //
-// Per-triangle data (std430 SSBO of dvec4, 19 per triangle), from litsphere.core.capture:
+// Per-triangle data (std430 SSBO of dvec4, 19 per triangle), from litsphere.core.geometry.capture:
 //   [0..2]        unit edge planes e0..e2: inside when n·ek >= -slack for all k (float32-rounded
 //                 and tested in float32, or for small triangles in float64, as the core does)
 //   [3..5]        piece planes g0..g2
@@ -56,7 +56,7 @@ vec4 tap(ivec2 p) {
 }
 
 // Premultiplied sample at a point in source pixels (pixel (0,0) centre at (0.5, 0.5)), as
-// litsphere.core.sampling: a point outside [0, W] x [0, H] samples nothing (a hole).
+// litsphere.core.baking.sampling: a point outside [0, W] x [0, H] samples nothing (a hole).
 vec4 sample_source(dvec2 p) {
     if (!(p.x >= 0.0LF && p.y >= 0.0LF && p.x <= double(u_source_size.x) && p.y <= double(u_source_size.y))) {
         return vec4(0.0);

@@ -15,12 +15,12 @@
 //   STICK_DETAIL        texture that sticks: u_sphere holds the lighting layer, looked up by the
 //                       view-space normal; u_detail the signed detail layer (linear, RGBA16F),
 //                       looked up by the normal as seen from the part's reference view
-//                       (u_view_to_ref), and added (litsphere.core.detail)
+//                       (u_view_to_ref), and added (litsphere.core.shading.detail)
 //   TINT                a tinted part (Blender Workbench's two-pass MatCap): the sphere texture
 //                       holds the diffuse pass, a second one the specular; the colour is the
 //                       diffuse times the tint plus the specular, in linear light
 //                       (litsphere.render.tint)
-//   TURN_LIGHT          the light turned (litsphere.core.light): the two passes as with TINT,
+//   TURN_LIGHT          the light turned (litsphere.core.shading.light): the two passes as with TINT,
 //                       the diffuse read at the turned normal u_turn * n (past the rim: its
 //                       order-4 spherical-harmonic fit u_sh, blended over 0 <= m.z < 0.1), the
 //                       specular at the normal moved with the half vector, u_lobe * n

@@ -37,7 +37,7 @@ def rgba_image(h: int, w: int, seed: int = 0, alpha: bool = False) -> np.ndarray
 
 def const_image(h: int, w: int, colour):
     """A SourceImage of one colour (alpha 1)."""
-    from litsphere.core.images import SourceImage
+    from litsphere.core.files.images import SourceImage
 
     rgb = np.empty((h, w, 3), np.float32)
     rgb[...] = np.asarray(colour, np.float32)
@@ -59,7 +59,7 @@ def textured_rgb(h: int, w: int, seed: int = 0, dtype=np.float32) -> np.ndarray:
 
 def textured_image(h: int, w: int, seed: int = 0):
     """A SourceImage of :func:`textured_rgb` (alpha 1)."""
-    from litsphere.core.images import SourceImage
+    from litsphere.core.files.images import SourceImage
 
     return SourceImage(textured_rgb(h, w, seed), np.ones((h, w), np.float32), None, "a")
 
@@ -67,8 +67,8 @@ def textured_image(h: int, w: int, seed: int = 0):
 def sphere_of(items, resolution: int = 32, image: str = "a"):
     """A Sphere with one planar + spherical triangle per (normals (3, 3), points (3, 2),
     midpoints (3,) or None) item, all on ``image``."""
-    from litsphere.core.capture import PlanarTriangle, SphericalTriangle
-    from litsphere.core.model import Sphere
+    from litsphere.core.geometry.capture import PlanarTriangle, SphericalTriangle
+    from litsphere.core.projectfile.model import Sphere
 
     planar, spherical = [], []
     for k, (normals, points, mids) in enumerate(items):

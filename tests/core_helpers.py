@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from litsphere.core.capture import PlanarTriangle, SphericalTriangle
-from litsphere.core.images import SourceImage
-from litsphere.core.model import Sphere
+from litsphere.core.files.images import SourceImage
+from litsphere.core.geometry.capture import PlanarTriangle, SphericalTriangle
+from litsphere.core.projectfile.model import Sphere
 
 
 def flat_image(colour=(0.2, 0.5, 0.8), size=(64, 64), alpha=1.0, name="art") -> SourceImage:

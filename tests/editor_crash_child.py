@@ -17,8 +17,8 @@ from pathlib import Path
 
 from editor_helpers import frames, run_editor
 
-from litsphere.core.project import Project
-from litsphere.editor import files
+from litsphere.core.projectfile.project import Project
+from litsphere.editor.state import files
 
 #: Longest the child waits to be killed before it exits on its own (a test that died).
 LIFETIME_S = 120.0

@@ -1,5 +1,5 @@
 """Run by tests/test_kernel_boundary.py in a child process: hostile calls through the compiled
-kernels' wrappers (core/compiled.py), one line per case on stdout, flushed before the next
+kernels' wrappers (core/native/compiled.py), one line per case on stdout, flushed before the next
 (``name<TAB>OK`` or ``name<TAB>ExceptionType<TAB>message``): a segfault ends the child, and the
 cases after it are missing, so it fails the test instead of killing pytest."""
 
@@ -12,9 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.core import boundary, compiled, kernels, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.sourceimage import SourceImage
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.files.sourceimage import SourceImage
+from litsphere.core.geometry import synthetic
+from litsphere.core.native import boundary, compiled, kernels
 
 LIB = kernels.ensure()
 F = np.float32

@@ -7,7 +7,7 @@ import zlib
 
 import numpy as np
 
-from litsphere.core.png16 import CHANNELS, SIGNATURE
+from litsphere.core.files.png16 import CHANNELS, SIGNATURE
 
 
 def chunk(kind: bytes, body: bytes) -> bytes:

@@ -14,7 +14,7 @@ import numpy as np
 from PIL import Image
 
 from litsphere.bench.figures import pixel_rays, silhouette_pixels, sphere_view_normals  # noqa: F401 (re-exported)
-from litsphere.render.meshes import Mesh, build_mesh
+from litsphere.render.meshio.meshes import Mesh, build_mesh
 
 TESTS = Path(__file__).resolve().parent
 GOLDEN = TESTS / "golden"

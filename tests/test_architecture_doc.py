@@ -15,7 +15,7 @@ ENTRY = re.compile(r"^(?P<indent> *)(?P<name>[A-Za-z_][A-Za-z0-9_]*(?:\.py|\.c|/
 
 
 def listed_modules(text: str) -> dict[str, str]:
-    """Path under the repository ('litsphere/core/bake.py') -> its job, from the first fenced
+    """Path under the repository ('litsphere/core/baking/bake.py') -> its job, from the first fenced
     block of ``text`` whose first line is ``litsphere/``. Two spaces of indent per level."""
     block = re.search(r"```\n(litsphere/\n.*?)```", text, re.S)
     assert block, f"{DOC.name}: no ``` block starting with 'litsphere/'"

@@ -14,13 +14,15 @@ import pytest
 from editor_helpers import DEMO
 
 from litsphere.cli import bake as cli_bake
-from litsphere.core import backend as backends
-from litsphere.core import bake_policy, kernels, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.project import Project
+from litsphere.core.baking import backend as backends
+from litsphere.core.baking import bake_policy
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.geometry import synthetic
+from litsphere.core.native import kernels
+from litsphere.core.projectfile.project import Project
 from litsphere.editor.baking import Baking
-from litsphere.editor.imagecache import ImageCache
-from litsphere.editor.state import EditorState
+from litsphere.editor.state.imagecache import ImageCache
+from litsphere.editor.state.state import EditorState
 
 
 @pytest.fixture

@@ -11,7 +11,9 @@ import threading
 
 import pytest
 
-from litsphere.core import bake_policy, cache_files, kernels
+from litsphere.core.baking import bake_policy
+from litsphere.core.files import cache_files
+from litsphere.core.native import kernels
 
 
 class FakeGpu:

@@ -15,9 +15,9 @@ from litsphere.bench.footprint import (
     sample_footprint,
 )
 from litsphere.bench.metrics import map_error
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.images import SourceImage
-from litsphere.core.sampling import sample
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.sampling import sample
+from litsphere.core.files.images import SourceImage
 
 
 @pytest.mark.parametrize("shape", [(64, 64), (37, 50), (1, 9)])

@@ -9,15 +9,15 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from strategies import near_degenerate_spherical_triangles, spherical_triangles
 
-from litsphere.core.capture import (
+from litsphere.core.baking.sampling import sample
+from litsphere.core.files.images import SourceImage
+from litsphere.core.geometry.capture import (
     classify_planes,
     piece_homographies,
     planar_pieces,
     spherical_pieces,
 )
-from litsphere.core.images import SourceImage
-from litsphere.core.sampling import sample
-from litsphere.core.spheremap import texel_normals
+from litsphere.core.geometry.spheremap import texel_normals
 from litsphere.render.gpu_bake import RasterJob, convex_hull, covering_fan
 
 
@@ -32,7 +32,7 @@ def test_convex_hull_square_with_interior_points():
 @settings(max_examples=60, deadline=None)
 @given(st.one_of(spherical_triangles(), near_degenerate_spherical_triangles()))
 def test_covering_fan_covers_every_inside_texel(tri):
-    from litsphere.core.capture import spherical_problem
+    from litsphere.core.geometry.capture import spherical_problem
 
     assume(spherical_problem(tri) is None)
     r = 96
@@ -88,8 +88,8 @@ GPU_SETTINGS = [
 @pytest.fixture(scope="module")
 def overlapping_case():
     """A synthetic capture plus overlapping, half-transparent and off-image triangles."""
-    from litsphere.core.capture import PlanarTriangle, SphericalTriangle
-    from litsphere.core.synthetic import synthetic_sphere
+    from litsphere.core.geometry.capture import PlanarTriangle, SphericalTriangle
+    from litsphere.core.geometry.synthetic import synthetic_sphere
 
     sphere, images = synthetic_sphere(4, 8, resolution=96, art_size=160)
     img = rgba_image(40, 60, seed=5, alpha=True)
@@ -104,7 +104,7 @@ def overlapping_case():
 @pytest.mark.gl
 @pytest.mark.parametrize("knobs", GPU_SETTINGS, ids=lambda k: ",".join(f"{a}={b}" for a, b in k.items()) or "default")
 def test_gpu_bake_agrees_with_numpy_bake(gl_ctx, overlapping_case, knobs):
-    from litsphere.core.bake import BakeSettings, bake_sphere
+    from litsphere.core.baking.bake import BakeSettings, bake_sphere
     from litsphere.render.gpu_bake import gpu_bake
     from litsphere.tolerances import TOL
 
@@ -120,9 +120,9 @@ def test_gpu_bake_agrees_with_numpy_bake(gl_ctx, overlapping_case, knobs):
 
 @pytest.mark.gl
 def test_gpu_bake_skips_like_numpy(gl_ctx):
-    from litsphere.core.bake import bake_sphere
-    from litsphere.core.capture import PlanarTriangle, SphericalTriangle
-    from litsphere.core.model import Sphere
+    from litsphere.core.baking.bake import bake_sphere
+    from litsphere.core.geometry.capture import PlanarTriangle, SphericalTriangle
+    from litsphere.core.projectfile.model import Sphere
     from litsphere.errors import DegenerateWarning
     from litsphere.render.gpu_bake import gpu_bake
 
@@ -145,8 +145,8 @@ def test_gpu_bake_skips_like_numpy(gl_ctx):
 
 @pytest.mark.gl
 def test_gpu_bake_all_hole_sphere(gl_ctx):
-    from litsphere.core.bake import bake_sphere
-    from litsphere.core.model import Sphere
+    from litsphere.core.baking.bake import bake_sphere
+    from litsphere.core.projectfile.model import Sphere
     from litsphere.render.gpu_bake import gpu_bake
 
     sphere = Sphere(resolution=16, name="empty")

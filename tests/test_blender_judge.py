@@ -22,10 +22,10 @@ from PIL import Image
 
 from litsphere.bench.split import CASES, capture_case
 from litsphere.cli import main
-from litsphere.core.colour import srgb_to_linear
-from litsphere.core.exr import load_exr_passes, load_matcap_exr, save_matcap_exr
-from litsphere.core.images import save_png
-from litsphere.core.specular import split_specular
+from litsphere.core.files.colour import srgb_to_linear
+from litsphere.core.files.exr import load_exr_passes, load_matcap_exr, save_matcap_exr
+from litsphere.core.files.images import save_png
+from litsphere.core.shading.specular import split_specular
 from litsphere.tolerances import TOL
 
 pytestmark = [pytest.mark.gl, pytest.mark.slow]

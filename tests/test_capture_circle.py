@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from litsphere.bench.capture import convergence
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.capture import orientation, spherical_problem
-from litsphere.core.circle import (
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.geometry.capture import orientation, spherical_problem
+from litsphere.core.geometry.circle import (
     Circle,
     arc_midpoints,
     circle_capture,
@@ -19,7 +19,7 @@ from litsphere.core.circle import (
     disk_triangles,
     matcap_circle,
 )
-from litsphere.core.synthetic import painted_sphere
+from litsphere.core.geometry.synthetic import painted_sphere
 
 
 def test_landmarks_map_as_the_conventions_say():

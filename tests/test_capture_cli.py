@@ -11,10 +11,10 @@ import pytest
 from PIL import Image
 
 from litsphere.cli import main
-from litsphere.core.colour import linear_to_srgb
-from litsphere.core.images import encode, load_image
-from litsphere.core.project import Project
-from litsphere.core.synthetic import analytic_sphere, painted_sphere
+from litsphere.core.files.colour import linear_to_srgb
+from litsphere.core.files.images import encode, load_image
+from litsphere.core.geometry.synthetic import analytic_sphere, painted_sphere
+from litsphere.core.projectfile.project import Project
 
 
 @pytest.fixture
@@ -170,7 +170,7 @@ def test_bad_arguments(ball, tmp_path, capsys, extra, message):
 def test_small_circles_that_still_capture(ball, tmp_path, capsys):
     """The smallest circles whose triangles are all real ones are kept: r = 2 px at the default
     density, 12 px at the densest."""
-    from litsphere.core.circle import Circle, collinear_count
+    from litsphere.core.geometry.circle import Circle, collinear_count
 
     assert collinear_count(Circle(70, 60, 2.0), 6, 24) == 0
     assert collinear_count(Circle(70, 60, 12.0), 64, 256) == 0

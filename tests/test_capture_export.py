@@ -9,11 +9,11 @@ import pytest
 from PIL import Image
 
 from litsphere.cli import main
-from litsphere.core import blender
-from litsphere.core.circle import Circle, circle_sphere
-from litsphere.core.images import encode
-from litsphere.core.project import ImageRef, Project
-from litsphere.core.synthetic import painted_sphere
+from litsphere.core.files import blender
+from litsphere.core.files.images import encode
+from litsphere.core.geometry.circle import Circle, circle_sphere
+from litsphere.core.geometry.synthetic import painted_sphere
+from litsphere.core.projectfile.project import ImageRef, Project
 
 
 def _versions(root, *names):

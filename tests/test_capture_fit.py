@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from litsphere.bench.capture import circle_trials
-from litsphere.core.circle import Circle, find_circle
-from litsphere.core.circle_fit import NoCircle, fit_circle, robust_fit
-from litsphere.core.images import SourceImage, load_image
-from litsphere.core.synthetic import painted_sphere
+from litsphere.core.files.images import SourceImage, load_image
+from litsphere.core.geometry.circle import Circle, find_circle
+from litsphere.core.geometry.circle_fit import NoCircle, fit_circle, robust_fit
+from litsphere.core.geometry.synthetic import painted_sphere
 
 
 @pytest.fixture(scope="module")

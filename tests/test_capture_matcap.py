@@ -10,9 +10,9 @@ import pytest
 from PIL import Image
 
 from litsphere.bench.capture import matcap_round_trip
-from litsphere.core.circle import Circle
-from litsphere.core.matcap import import_matcap
-from litsphere.core.project import Project
+from litsphere.core.geometry.circle import Circle
+from litsphere.core.geometry.matcap import import_matcap
+from litsphere.core.projectfile.project import Project
 from litsphere.errors import InputError
 
 

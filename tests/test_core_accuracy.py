@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from litsphere.bench import figures
-from litsphere.core import synthetic
-from litsphere.core.bake import bake_sphere
-from litsphere.core.images import load_sphere_png
+from litsphere.core.baking.bake import bake_sphere
+from litsphere.core.files.images import load_sphere_png
+from litsphere.core.geometry import synthetic
 
 DENSITIES = [(2, 6), (3, 9), (4, 12), (6, 18), (8, 24), (12, 36)]
 

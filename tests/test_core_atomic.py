@@ -1,4 +1,4 @@
-"""The one atomic writer (core/atomic.py) and every writer on top of it (issue 9, item 8).
+"""The one atomic writer (core/files/atomic.py) and every writer on top of it (issue 9, item 8).
 
 Each writer (project, autosave, PNG export, screenshot, turntable GIF/APNG, bench outputs) meets
 each fault (disk full on write, on fsync or after a partial write, permission denied, read-only,
@@ -20,8 +20,8 @@ from pathlib import Path
 import pytest
 from write_helpers import FAULTS, WRITERS, Faults, always, temps
 
-from litsphere.core import atomic
-from litsphere.core.atomic import (
+from litsphere.core.files import atomic
+from litsphere.core.files.atomic import (
     TEMP_MARK,
     WriteError,
     atomic_write_bytes,
@@ -212,7 +212,7 @@ def test_temp_names_are_recognisable():
 
 
 def test_every_writer_in_the_package_goes_through_the_atomic_writer():
-    """No module but core/atomic.py opens a file for writing, makes a folder or a temp file (a
+    """No module but core/files/atomic.py opens a file for writing, makes a folder or a temp file (a
     new writer must use atomic_write_bytes / ensure_folder, so that it gets this file's tests)."""
     import re
 
@@ -222,7 +222,7 @@ def test_every_writer_in_the_package_goes_through_the_atomic_writer():
                         r"\bos\.open\((?!os\.devnull)(?![^)]*O_RDONLY)|\.mkdir\(|\btempfile\b|\.savefig\((?!png\b)|(\)|\bim\w*(\[\d+\])?)\.save\((?!buf\b)")
     root = Path(litsphere.__file__).parent
     found = [f"{p.relative_to(root)}:{i}: {line.strip()}"
-             for p in sorted(root.rglob("*.py")) if p.name != "atomic.py" or p.parent.name != "core"
+             for p in sorted(root.rglob("*.py")) if p.name != "atomic.py" or p.parent.name != "files"
              for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
              if direct.search(line)]
     assert found == []

@@ -1,4 +1,4 @@
-"""The bake's backend is an object chosen once and passed in (core/backend.py): whatever backend
+"""The bake's backend is an object chosen once and passed in (core/baking/backend.py): whatever backend
 is passed is what computes every step, whatever the kernel mode says; the compiled backend
 equals the numpy reference bit for bit through the one pipeline, the incremental baker included;
 the step modules never choose one themselves; the core loads no GL."""
@@ -15,10 +15,11 @@ import numpy as np
 import pytest
 from test_core_incremental import holey_sphere
 
-from litsphere.core import backend as backends
-from litsphere.core import kernels, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.incremental import IncrementalBaker
+from litsphere.core.baking import backend as backends
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.geometry import synthetic
+from litsphere.core.native import kernels
 
 REPO = Path(__file__).resolve().parents[1]
 STEPS = ["bake", "blur", "colour", "fill", "raster", "incremental"]
@@ -101,22 +102,22 @@ def test_cpu_is_the_one_choice_and_follows_the_mode():
 
 @pytest.mark.parametrize("module", STEPS)
 def test_no_step_module_chooses_a_backend(module):
-    """The numpy-or-compiled decision is made in core/backend.py only: the steps import neither
+    """The numpy-or-compiled decision is made in core/baking/backend.py only: the steps import neither
     the kernel loader nor the compiled wrappers' library getter."""
-    tree = ast.parse((REPO / "litsphere" / "core" / f"{module}.py").read_text())
+    tree = ast.parse(next((REPO / "litsphere" / "core").rglob(f"{module}.py")).read_text())
     names = {alias.name for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)
              for alias in node.names} | {
         alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names}
-    assert "kernels" not in names and "litsphere.core.kernels" not in names
+    assert "kernels" not in names and "litsphere.core.native.kernels" not in names
     calls = [n for n in ast.walk(tree) if isinstance(n, ast.Compare)
              and isinstance(n.left, ast.Name) and n.left.id == "lib"]
     assert not calls, f"{module}.py compares 'lib' at lines {[c.lineno for c in calls]}"
 
 
 def test_the_core_pipeline_loads_no_gl():
-    code = ("import sys; import litsphere.core.backend, litsphere.core.bake_policy, "
-            "litsphere.core.project, litsphere.core.incremental; "
-            "from litsphere.core import bake_policy; bake_policy.choose(); "
+    code = ("import sys; import litsphere.core.baking.backend, litsphere.core.baking.bake_policy, "
+            "litsphere.core.projectfile.project, litsphere.core.baking.incremental; "
+            "from litsphere.core.baking import bake_policy; bake_policy.choose(); "
             "bad = [m for m in ('moderngl', 'glcontext', 'litsphere.render') if m in sys.modules]; "
             "print(bad); sys.exit(1 if bad else 0)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)

@@ -7,13 +7,13 @@ import warnings
 import numpy as np
 import pytest
 
-from litsphere.core import capture, spheremap, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.capture import PlanarTriangle, SphericalTriangle
-from litsphere.core.images import SourceImage
-from litsphere.core.incremental import IncrementalBaker
-from litsphere.core.model import Sphere
-from litsphere.core.raster_setup import projected_bounds
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.baking.raster_setup import projected_bounds
+from litsphere.core.files.images import SourceImage
+from litsphere.core.geometry import capture, spheremap, synthetic
+from litsphere.core.geometry.capture import PlanarTriangle, SphericalTriangle
+from litsphere.core.projectfile.model import Sphere
 from tests.core_helpers import OCTANT, flat_image, ramp_image, sphere_of
 
 
@@ -278,7 +278,7 @@ def test_source_image_premultiplied_cache():
 
 
 def test_large_grids_bake_the_same_without_the_cached_z_plane(monkeypatch):
-    from litsphere.core import raster
+    from litsphere.core.baking import raster
 
     sph, images = synthetic.synthetic_sphere(3, 8, resolution=64, art_size=128)
     cached = bake_sphere(sph, images, BakeSettings(64, supersample=2)).rgb
@@ -337,7 +337,7 @@ def test_naive_srgb_bakes_encode_each_source_image_once(monkeypatch):
     baker (one-shot bake_sphere calls included), and dropped with the image."""
     import gc
 
-    from litsphere.core import bake as bake_module
+    from litsphere.core.baking import bake as bake_module
 
     calls = []
     real = bake_module.linear_to_srgb
@@ -365,8 +365,8 @@ def test_the_opaque_shortcut_of_the_transparency_probe_gives_the_sampled_answer(
     """degenerate.sampling_problem on an opaque image tests the probe points against the image's
     rectangle instead of sampling them: the same answer as sampling, also for triangles that
     straddle an edge or a corner, lie outside, or hold a NaN."""
-    from litsphere.core import degenerate
-    from litsphere.core.sampling import sample
+    from litsphere.core.baking.sampling import sample
+    from litsphere.core.geometry import degenerate
 
     image = SourceImage(np.full((40, 64, 3), 0.3, np.float32), np.ones((40, 64), np.float32), None, "o")
     assert image.opaque

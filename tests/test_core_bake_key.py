@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from editor_helpers import DEMO
 
-from litsphere.core import bake_key, schema
-from litsphere.core.incremental import IncrementalBaker
-from litsphere.core.project import Project
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.projectfile import bake_key, schema
+from litsphere.core.projectfile.project import Project
 from litsphere.editor.baking import Baking
-from litsphere.editor.imagecache import ImageCache
-from litsphere.editor.state import EditorState
+from litsphere.editor.state.imagecache import ImageCache
+from litsphere.editor.state.state import EditorState
 
 
 def _other(f: schema.Field, value, sphere):

@@ -4,7 +4,7 @@ all triangles at once)."""
 import numpy as np
 import pytest
 
-from litsphere.core import capture
+from litsphere.core.geometry import capture
 
 
 def _cases(seed: int, count: int) -> list[np.ndarray]:

@@ -10,9 +10,10 @@ import pytest
 from scipy import ndimage
 from test_core_incremental import assert_same, holey_sphere
 
-from litsphere.core import blur, blur_fft, compiled, kernels
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.incremental import IncrementalBaker
+from litsphere.core.baking import blur, blur_fft
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.native import compiled, kernels
 from litsphere.tolerances import TOL
 
 

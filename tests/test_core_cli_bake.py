@@ -60,7 +60,7 @@ def test_several_spheres_to_a_folder_16_bit_and_resolution(proj, tmp_path):
         == 0
     )
     assert sorted(p.name for p in out.iterdir()) == ["other.png", "skin.png"]
-    from litsphere.core.images import load_sphere_png
+    from litsphere.core.files.images import load_sphere_png
 
     assert load_sphere_png(out / "skin.png").shape == (24, 24, 3)
     with open(out / "skin.png", "rb") as fh:
@@ -119,8 +119,8 @@ def test_degenerate_triangle_warns_on_stderr(proj, tmp_path, capsys):
 
 def test_importing_the_core_loads_no_gl_or_ui():
     code = (
-        "import sys, litsphere, litsphere.core, litsphere.core.project, litsphere.core.bake, "
-        "litsphere.core.synthetic, litsphere.core.swatches\n"
+        "import sys, litsphere, litsphere.core, litsphere.core.projectfile.project, litsphere.core.baking.bake, "
+        "litsphere.core.geometry.synthetic, litsphere.core.projectfile.swatches\n"
         "p = litsphere.Project\n"
         "bad = [m for m in sys.modules if m.split('.')[0] in ('moderngl', 'glfw', 'imgui_bundle', 'glcontext', 'OpenGL')]\n"
         "print(repr(bad))\n"

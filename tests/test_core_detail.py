@@ -5,9 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from litsphere.core.bake import bake_sphere
-from litsphere.core.colour import linear_to_srgb8
-from litsphere.core.detail import (
+from litsphere.core.baking.bake import bake_sphere
+from litsphere.core.files.colour import linear_to_srgb8
+from litsphere.core.files.images import load_sphere_png
+from litsphere.core.geometry.spheremap import texel_normals
+from litsphere.core.geometry.synthetic import synthetic_sphere, textured_sphere
+from litsphere.core.shading.detail import (
     DEFAULT_ORDER,
     basis,
     detail_paths,
@@ -16,9 +19,6 @@ from litsphere.core.detail import (
     save_split,
     split_sphere,
 )
-from litsphere.core.images import load_sphere_png
-from litsphere.core.spheremap import texel_normals
-from litsphere.core.synthetic import synthetic_sphere, textured_sphere
 from litsphere.tolerances import TOL
 
 
@@ -52,7 +52,7 @@ def test_a_baked_sphere_comes_back_from_the_two_pngs(tmp_path):
 def test_lighting_is_8bit_exact_and_bounded():
     sphere, images = synthetic_sphere(2, 4, resolution=64)
     s = split_sphere(bake_sphere(sphere, images).rgb)
-    from litsphere.core.colour import srgb8_to_linear
+    from litsphere.core.files.colour import srgb8_to_linear
 
     assert np.array_equal(srgb8_to_linear(linear_to_srgb8(s.lighting)), s.lighting)
     assert s.lighting.min() >= 0 and s.lighting.max() <= 1
@@ -106,7 +106,7 @@ def test_bad_order_is_refused():
 
 
 def test_mismatched_pngs_are_an_input_error(tmp_path):
-    from litsphere.core.images import save_png
+    from litsphere.core.files.images import save_png
     from litsphere.errors import InputError
 
     save_png(tmp_path / "a.png", np.zeros((16, 16, 3), np.float32))

@@ -1,4 +1,4 @@
-"""Output names from sphere names (core/filenames.py, issue 9 item 3): any string gives one plain
+"""Output names from sphere names (core/files/filenames.py, issue 9 item 3): any string gives one plain
 name inside the chosen folder; names that collide after sanitizing get distinct, stable names."""
 
 from __future__ import annotations
@@ -11,7 +11,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from litsphere.core.filenames import MAX_STEM_BYTES, RESERVED, output_paths, output_stems, safe_stem
+from litsphere.core.files.filenames import (
+    MAX_STEM_BYTES,
+    RESERVED,
+    output_paths,
+    output_stems,
+    safe_stem,
+)
 from litsphere.errors import InputError
 
 # Any code point, lone surrogates included (JSON can spell them: "\ud800").

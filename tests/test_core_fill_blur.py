@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from litsphere.core.blur import angular_blur, disk_blur
-from litsphere.core.fill import nearest_fill, pull_push
-from litsphere.core.spheremap import disk_mask
+from litsphere.core.baking.blur import angular_blur, disk_blur
+from litsphere.core.baking.fill import nearest_fill, pull_push
+from litsphere.core.geometry.spheremap import disk_mask
 
 
 @pytest.mark.parametrize("shape", [(64, 64), (37, 21), (1, 1), (1, 9), (512, 512)])
@@ -94,7 +94,7 @@ def test_angular_blur_of_constant_is_constant():
 
 @pytest.mark.parametrize("shape", [(64, 64), (37, 50), (2, 9), (33, 2)])
 def test_pull_push_cache_with_dirty_rectangles_is_bit_exact(shape):
-    from litsphere.core.fill import PullPushCache, pull_push_planes
+    from litsphere.core.baking.fill import PullPushCache, pull_push_planes
 
     rng = np.random.default_rng(4)
     w = (rng.random(shape) > 0.5).astype(np.float32)

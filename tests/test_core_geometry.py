@@ -7,9 +7,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from litsphere.core import capture, spheremap
-from litsphere.core.colour import linear_to_srgb, srgb8_to_linear, srgb_to_linear
-from litsphere.core.images import load_image
+from litsphere.core.files.colour import linear_to_srgb, srgb8_to_linear, srgb_to_linear
+from litsphere.core.files.images import load_image
+from litsphere.core.geometry import capture, spheremap
 from litsphere.tolerances import TOL
 from tests.strategies import front_normals, spherical_triangles
 
@@ -161,7 +161,7 @@ def test_piece_homographies_match_gnomonic_weights():
 
 
 def test_planar_problem_flags_collinear_and_coincident_points_only():
-    from litsphere.core.capture import planar_problem
+    from litsphere.core.geometry.capture import planar_problem
     from litsphere.tolerances import TOL
 
     assert planar_problem([[0, 0], [10, 0], [0, 10]]) is None
@@ -176,7 +176,7 @@ def test_planar_problem_flags_collinear_and_coincident_points_only():
 @pytest.mark.parametrize("r, k", [(1, 1), (4, 1), (5, 3), (64, 2)])
 def test_texel_axes_own_the_grid(r, k):
     """Known answers of the texel grid (conventions §1), its sub-samples and its sub-ranges."""
-    from litsphere.core.spheremap import texel_axes, texel_centres
+    from litsphere.core.geometry.spheremap import texel_axes, texel_centres
 
     x, y = texel_axes(r, k)
     assert x.shape == y.shape == (r * k,)

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from litsphere.core import capture, spheremap, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.geometry import capture, spheremap, synthetic
 from litsphere.errors import DegenerateWarning
 from litsphere.tolerances import TOL
 from tests.core_helpers import OCTANT, flat_image, ramp_image, sphere_of
@@ -141,7 +141,7 @@ def test_float32_and_float64_inputs_agree_within_one_step():
         t.normals = t.normals.astype(np.float32)
     a = bake_sphere(sph64, images).rgb
     b = bake_sphere(sph32, images).rgb
-    from litsphere.core.images import encode
+    from litsphere.core.files.images import encode
 
     diff = np.abs(encode(a).astype(int) - encode(b).astype(int))
     assert diff.max() <= 1 and (diff > 0).mean() < 0.01

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from litsphere.core.images import load_image, load_sphere_png, save_png
-from litsphere.core.sampling import sample
+from litsphere.core.baking.sampling import sample
+from litsphere.core.files.images import load_image, load_sphere_png, save_png
 from litsphere.errors import InputError
 from tests.core_helpers import ramp_image
 
@@ -19,7 +19,7 @@ def test_png_roundtrip(tmp_path, bits, tol):
     path = tmp_path / "x.png"
     save_png(path, rgb, bits=bits)
     back = load_sphere_png(path)
-    from litsphere.core.colour import linear_to_srgb
+    from litsphere.core.files.colour import linear_to_srgb
 
     assert np.abs(linear_to_srgb(back) - linear_to_srgb(rgb)).max() < tol
     assert [p.name for p in tmp_path.iterdir()] == ["x.png"]  # no temp file left behind
@@ -86,7 +86,7 @@ def test_atomic_write_gives_the_permissions_of_a_plain_open(tmp_path):
     """Not the owner-only 0600 of the temporary file: saved projects and PNGs are shareable."""
     import os
 
-    from litsphere.core.images import atomic_write_bytes
+    from litsphere.core.files.images import atomic_write_bytes
 
     plain = tmp_path / "plain.bin"
     plain.write_bytes(b"x")

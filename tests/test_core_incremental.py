@@ -12,18 +12,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from litsphere.demo import demo_path
 
-from litsphere.core import incremental, spheremap, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.blur import (
+from litsphere.core.baking import incremental
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.blur import (
     BlurCache,
     changed_box,
     disk_blur_planes,
     gaussian_planes,
     gaussian_radius,
 )
-from litsphere.core.fill import nearest_fill_planes, pull_push_planes
-from litsphere.core.incremental import IncrementalBaker
-from litsphere.core.project import Project
+from litsphere.core.baking.fill import nearest_fill_planes, pull_push_planes
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.geometry import spheremap, synthetic
+from litsphere.core.projectfile.project import Project
 
 DEMO = demo_path()  # the bundled demo project
 

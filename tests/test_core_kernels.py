@@ -1,4 +1,4 @@
-"""The compiled kernels (core/kernel.c) against the numpy code they replace: the same bits for full
+"""The compiled kernels (core/native/kernel.c) against the numpy code they replace: the same bits for full
 bakes, per-triangle layers, incremental drags (frames and dirty rectangles), the pull-push and
 the Gaussian; on both installed builds (the CPU's pick and the portable one).
 """
@@ -16,14 +16,16 @@ from hypothesis import strategies as st
 from scipy import ndimage
 from test_core_incremental import apply_edit, assert_same, demo_skin, edits, holey_sphere
 
-from litsphere.core import blur, compiled, kernels, parallel, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.blur import BlurCache, _gaussian, disk_blur_planes, gaussian_planes
-from litsphere.core.capture import PlanarTriangle, SphericalTriangle
-from litsphere.core.fill import PullPushCache, pull_push_planes
-from litsphere.core.incremental import IncrementalBaker
-from litsphere.core.raster import rasterize_many
-from litsphere.core.raster_setup import prepare
+from litsphere.core.baking import blur, parallel
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.blur import BlurCache, _gaussian, disk_blur_planes, gaussian_planes
+from litsphere.core.baking.fill import PullPushCache, pull_push_planes
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.baking.raster import rasterize_many
+from litsphere.core.baking.raster_setup import prepare
+from litsphere.core.geometry import synthetic
+from litsphere.core.geometry.capture import PlanarTriangle, SphericalTriangle
+from litsphere.core.native import compiled, kernels
 
 
 @pytest.fixture(scope="module", autouse=True, params=["auto", "avx2", "portable"])
@@ -87,7 +89,7 @@ def small_and_rim_sphere(resolution: int):
     ]
     planar = [PlanarTriangle("p", "ramp", np.array([[4.0, 4.0], [60.0, 6.0], [30.0, 58.0]]),
                              np.array([0.5, 0.4, 0.6]))]
-    from litsphere.core.project import Sphere
+    from litsphere.core.projectfile.project import Sphere
 
     spherical = [SphericalTriangle("p", np.array(t, float)) for t in tris]
     return Sphere(resolution, 0.0, "pull-push", planar, spherical, name="s"), {
@@ -297,8 +299,8 @@ def test_pull_push_is_bit_identical(shape):
 @pytest.mark.parametrize("shape", [(64, 64), (65, 33), (1, 40), (40, 1), (3, 2), (1, 1)])
 def test_the_small_levels_in_one_call_equal_the_steps(built, shape):
     """compiled.pull_levels / push_levels: the same bits as the level-by-level calls."""
-    from litsphere.core import compiled
-    from litsphere.core.fill import clamp_numpy, down2_numpy
+    from litsphere.core.baking.fill import clamp_numpy, down2_numpy
+    from litsphere.core.native import compiled
 
     rng = np.random.default_rng(7 + sum(shape))
     q = rng.random((4, *shape), dtype=np.float32) * 1.5
@@ -338,7 +340,7 @@ def test_the_numpy_mode_turns_the_kernels_off(monkeypatch):
 def test_srgb8_rgba_codes_are_those_of_the_table():
     """The upload's RGBA encode (one kernel pass) gives linear_to_srgb8_fast's codes, alpha 255,
     out-of-range and non-finite values included."""
-    from litsphere.core.colour import linear_to_srgb8_fast, linear_to_srgb8_rgba
+    from litsphere.core.files.colour import linear_to_srgb8_fast, linear_to_srgb8_rgba
 
     rng = np.random.default_rng(7)
     v = np.concatenate([rng.random(30000), rng.normal(size=3000) * 2,

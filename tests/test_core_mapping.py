@@ -1,4 +1,4 @@
-"""core/mapping.py is the mapping the bake runs: raster_setup.prepare's planes and homographies
+"""core/geometry/mapping.py is the mapping the bake runs: raster_setup.prepare's planes and homographies
 are mapping's functions of the triangles (bit for bit the per-triangle capture helpers the
 geometry tests test), and a change in mapping changes the bake."""
 
@@ -6,8 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from litsphere.core import capture, kernels, mapping, raster_setup, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core.baking import raster_setup
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.geometry import capture, mapping, synthetic
+from litsphere.core.native import kernels
 
 
 def triangles(n: int, seed: int = 0):

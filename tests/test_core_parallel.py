@@ -1,4 +1,4 @@
-"""The bake on threads (litsphere.core.parallel): every split step gives the serial result bit for
+"""The bake on threads (litsphere.core.baking.parallel): every split step gives the serial result bit for
 bit -- full bakes, incremental drags, the Gaussian bands, the fill -- and the pool neither nests
 nor deadlocks when bakes run on several threads at once."""
 
@@ -15,11 +15,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
-from litsphere.core import parallel, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.blur import _gaussian
-from litsphere.core.fill import PullPushCache, pull_push_planes
-from litsphere.core.incremental import IncrementalBaker
+from litsphere.core.baking import parallel
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.blur import _gaussian
+from litsphere.core.baking.fill import PullPushCache, pull_push_planes
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.geometry import synthetic
 from tests.test_core_incremental import apply_edit, assert_same, demo_skin, edits, holey_sphere
 
 

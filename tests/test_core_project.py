@@ -10,8 +10,8 @@ import pytest
 from core_helpers import set_at
 
 from litsphere import Project
-from litsphere.core.project import dumps
-from litsphere.core.swatches import make_swatch
+from litsphere.core.projectfile.project import dumps
+from litsphere.core.projectfile.swatches import make_swatch
 from litsphere.errors import InputError
 
 GOOD = {
@@ -63,7 +63,7 @@ def test_load_bake_and_api(project_dir):
     assert list(p.spheres) == ["skin", "other"]
     img = p.bake("skin")
     assert img.shape == (32, 32, 3) and img.dtype == np.float32
-    from litsphere.core.colour import srgb_to_linear
+    from litsphere.core.files.colour import srgb_to_linear
 
     assert p.bake_result("skin").coverage[14, 17] == 1.0
     assert np.allclose(img[14, 17], srgb_to_linear(np.array([200, 100, 50]) / 255.0), atol=1e-5)

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from test_core_kernels import two_images_sphere
 
-from litsphere.core import synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.raster_sample import Samples
-from litsphere.core.sampling import sample_planes
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.raster_sample import Samples
+from litsphere.core.baking.sampling import sample_planes
+from litsphere.core.geometry import synthetic
 
 
 def core_sample(filter: str, seen: list[Samples]):

@@ -12,10 +12,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from litsphere.core import limits, schema
-from litsphere.core.bake import BakeSettings
-from litsphere.core.model import ImageRef, MeshRef, PlanarTriangle, Sphere, SphericalTriangle
-from litsphere.core.project import Project
+from litsphere.core.baking.bake import BakeSettings
+from litsphere.core.projectfile import limits, schema
+from litsphere.core.projectfile.model import (
+    ImageRef,
+    MeshRef,
+    PlanarTriangle,
+    Sphere,
+    SphericalTriangle,
+)
+from litsphere.core.projectfile.project import Project
 from litsphere.errors import InputError
 
 HUGE = 10**398  # 399 digits: the JSON reader takes it, float() overflows
@@ -160,7 +166,7 @@ def test_the_resolution_range_is_the_schemas_everywhere():
             BakeSettings(resolution=bad)  # accepted 1..8192, against its docstring's 16..8192
     assert BakeSettings(resolution=lo).resolution == lo
     assert schema.check_resolution(np.int64(hi)) == hi
-    from litsphere.core import images
+    from litsphere.core.files import images
     assert images.MAX_SPHERE_SIDE == hi
 
 
@@ -267,7 +273,7 @@ def test_constructing_a_sphere_goes_through_the_schema(kwargs, words):
 def test_the_editor_reads_unusable_capture_numbers_set_in_place_without_overflow(tmp_path):
     """'Inspector: OverflowError' every frame: int(inf) of rings, float() of a 399-digit circle
     value. Set in place (the reader refuses them in a file), they now clamp or drop the entry."""
-    from litsphere.editor import captures
+    from litsphere.editor.state import captures
 
     project, _ = loaded(tmp_path)
     sphere = project.spheres["skin"]

@@ -8,13 +8,13 @@ import json
 import numpy as np
 import pytest
 
-from litsphere.core.bake import bake_sphere
-from litsphere.core.blur import disk_blur
-from litsphere.core.images import load_image
-from litsphere.core.incremental import IncrementalBaker
-from litsphere.core.project import Project, Sphere
-from litsphere.core.seams import KEY, figures, geometry, owner_map
-from litsphere.core.synthetic import exact_capture, rings_sectors
+from litsphere.core.baking.bake import bake_sphere
+from litsphere.core.baking.blur import disk_blur
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.baking.seams import KEY, figures, geometry, owner_map
+from litsphere.core.files.images import load_image
+from litsphere.core.geometry.synthetic import exact_capture, rings_sectors
+from litsphere.core.projectfile.project import Project, Sphere
 from litsphere.errors import InputError
 from tests.test_core_project import GOOD
 
@@ -36,8 +36,8 @@ def test_owner_map_known_answer():
 
 def _owner_map_everywhere(triangles, r):
     """The owner map by its definition: every triangle tested at every texel of the disk."""
-    from litsphere.core.capture import gnomonic_weights, normalize_normals
-    from litsphere.core.spheremap import texel_normals
+    from litsphere.core.geometry.capture import gnomonic_weights, normalize_normals
+    from litsphere.core.geometry.spheremap import texel_normals
     from litsphere.tolerances import TOL
 
     n, inside = texel_normals(r)
@@ -54,8 +54,8 @@ def test_owner_map_tests_each_triangle_over_its_box_only(monkeypatch):
     texel), so the texels tested are about the triangles' area, not n·R² (2000 triangles at
     512² took 46 s: a project file could stall a bake for hours), with the same owners as
     testing every texel, small, large, rim and random triangles alike."""
-    from litsphere.core import seams
-    from litsphere.core.circle import disk_triangles
+    from litsphere.core.baking import seams
+    from litsphere.core.geometry.circle import disk_triangles
 
     rng = np.random.default_rng(5)
     small = []
@@ -139,7 +139,7 @@ def test_the_key_round_trips_and_is_absent_when_unused(tmp_path):
 
 
 def test_without_the_key_the_bake_runs_no_seam_step(wood, monkeypatch):
-    import litsphere.core.bake as bake
+    import litsphere.core.baking.bake as bake
 
     def boom(*a, **k):
         raise AssertionError("seam step ran")

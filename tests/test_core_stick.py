@@ -10,11 +10,11 @@ import pytest
 from PIL import Image
 
 from litsphere.cli import main
-from litsphere.core.colour import linear_to_srgb8
-from litsphere.core.detail import load_split
-from litsphere.core.images import load_sphere_png
-from litsphere.core.project import Project
-from litsphere.core.stick import KEY, StickView, read_stick, set_stick
+from litsphere.core.files.colour import linear_to_srgb8
+from litsphere.core.files.images import load_sphere_png
+from litsphere.core.projectfile.project import Project
+from litsphere.core.projectfile.stick import KEY, StickView, read_stick, set_stick
+from litsphere.core.shading.detail import load_split
 from litsphere.errors import InputError
 from litsphere.render.camera import OrbitCamera
 from litsphere.tolerances import TOL

@@ -6,7 +6,7 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from litsphere.core.project import Project
+from litsphere.core.projectfile.project import Project
 
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo" / "demo.litsphere.json"
 

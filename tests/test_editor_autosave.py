@@ -10,9 +10,9 @@ import pytest
 from editor_helpers import copy_demo
 from test_editor_saves import FakeApp, edit
 
-from litsphere.core.project import Project
-from litsphere.editor import files, userdirs
-from litsphere.editor.state import EditorState
+from litsphere.core.projectfile.project import Project
+from litsphere.editor.state import files, userdirs
+from litsphere.editor.state.state import EditorState
 
 
 @pytest.fixture

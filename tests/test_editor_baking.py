@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from editor_helpers import DEMO
 
-from litsphere.core.bake import BakeSettings
-from litsphere.core.incremental import IncrementalBaker
-from litsphere.core.project import Project
+from litsphere.core.baking.bake import BakeSettings
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.projectfile.project import Project
 from litsphere.editor.baking import Baking
-from litsphere.editor.imagecache import ImageCache
-from litsphere.editor.state import Drag, EditorState
+from litsphere.editor.state.imagecache import ImageCache
+from litsphere.editor.state.state import Drag, EditorState
 
 RES, LOD = 128, 64
 

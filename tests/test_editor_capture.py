@@ -10,10 +10,11 @@ import pytest
 from editor_helpers import answer_path, drag, frames, menu, run_editor, vec
 from imgui_bundle import imgui
 
-from litsphere.core.colour import linear_to_srgb
-from litsphere.core.images import load_image
-from litsphere.core.project import ImageRef, Project
-from litsphere.editor import captures, files, inspector, source_art
+from litsphere.core.files.colour import linear_to_srgb
+from litsphere.core.files.images import load_image
+from litsphere.core.projectfile.project import ImageRef, Project
+from litsphere.editor.state import captures, files
+from litsphere.editor.windows import inspector, source_art
 
 pytestmark = pytest.mark.gui
 

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from litsphere.core.circle import RINGS_RANGE, Circle
-from litsphere.core.project import ImageRef
-from litsphere.editor import captures, files
-from litsphere.editor.state import EditorState
+from litsphere.core.geometry.circle import RINGS_RANGE, Circle
+from litsphere.core.projectfile.project import ImageRef
+from litsphere.editor.state import captures, files
+from litsphere.editor.state.state import EditorState
 
 
 @pytest.fixture

@@ -7,11 +7,11 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from litsphere.core.colour import srgb8_to_linear
-from litsphere.core.project import Project
-from litsphere.core.stick import StickView, set_stick
-from litsphere.core.synthetic import textured_sphere
-from litsphere.editor.detail_panel import GAIN, THUMB, sync, thumbnails
+from litsphere.core.files.colour import srgb8_to_linear
+from litsphere.core.geometry.synthetic import textured_sphere
+from litsphere.core.projectfile.project import Project
+from litsphere.core.projectfile.stick import StickView, set_stick
+from litsphere.editor.windows.detail_panel import GAIN, THUMB, sync, thumbnails
 from tests.test_core_project import GOOD
 
 
@@ -69,7 +69,7 @@ def test_the_thumbnails_are_split_off_the_gui_thread_and_shown_once_made():
     and an update without ``start`` (a drag frame) only takes in what is made."""
     import time
 
-    from litsphere.editor.detail_panel import Thumbs
+    from litsphere.editor.windows.detail_panel import Thumbs
 
     lighting, detail, _ = textured_sphere(256)
     rgb = np.clip(lighting + detail, 0, 1).astype(np.float32)
@@ -110,9 +110,9 @@ class FakeTintRenderer:
 
 
 def test_part_colours_reach_the_renderer_as_linear_tints_and_only_when_changed(tmp_path):
-    from litsphere.core.part_colour import read_colours
-    from litsphere.editor import part_colours
-    from litsphere.editor.state import EditorState
+    from litsphere.core.projectfile.part_colour import read_colours
+    from litsphere.editor.state.state import EditorState
+    from litsphere.editor.windows import part_colours
 
     (tmp_path / "p.json").write_text(json.dumps(GOOD))
     state = EditorState(Project.load(tmp_path / "p.json"))

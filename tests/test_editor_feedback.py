@@ -8,11 +8,12 @@ import time
 
 from editor_helpers import copy_demo
 
-from litsphere.core.circle import Circle
-from litsphere.core.project import Project
-from litsphere.editor import captures, status_bar
-from litsphere.editor.actions import Actions
-from litsphere.editor.state import EditorState
+from litsphere.core.geometry.circle import Circle
+from litsphere.core.projectfile.project import Project
+from litsphere.editor.state import captures
+from litsphere.editor.state.actions import Actions
+from litsphere.editor.state.state import EditorState
+from litsphere.editor.windows import status_bar
 
 
 class _App:

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from editor_helpers import copy_demo, drag, frames, run_editor
 
-from litsphere.core.project import Project
-from litsphere.editor import hemisphere
+from litsphere.core.projectfile.project import Project
 from litsphere.editor.frame_stats import FrameRecord, FrameStats, FrameWork
+from litsphere.editor.windows import hemisphere
 
 
 def test_the_recorder_logs_each_frame_after_the_first_and_keeps_a_bounded_log():

@@ -17,8 +17,8 @@ from editor_helpers import (
 )
 from imgui_bundle import imgui
 
-from litsphere.core.images import load_sphere_png
-from litsphere.core.project import Project
+from litsphere.core.files.images import load_sphere_png
+from litsphere.core.projectfile.project import Project
 
 pytestmark = pytest.mark.gui
 
@@ -34,7 +34,7 @@ def _rgb(app):
 
 
 def test_add_triangle_drag_vertex_and_midpoint_instance_undo_redo(display, tmp_path):
-    from litsphere.editor import hemisphere, source_art
+    from litsphere.editor.windows import hemisphere, source_art
 
     out = {}
 
@@ -120,8 +120,8 @@ def test_add_triangle_drag_vertex_and_midpoint_instance_undo_redo(display, tmp_p
 def test_every_drag_frame_shows_the_sphere_and_preview_of_that_frames_mouse(display, tmp_path):
     """Item 2: the frame that moves a handle shows the re-baked sphere (at the drag resolution)
     and a preview rendered from it; the release brings the exact bake in a few frames later."""
-    from litsphere.editor import hemisphere
     from litsphere.editor.baking import sphere_key
+    from litsphere.editor.windows import hemisphere
 
     seen = []  # per frame, once its GUI is built: what the frame is about to show
 
@@ -178,7 +178,7 @@ def test_every_drag_frame_shows_the_sphere_and_preview_of_that_frames_mouse(disp
 
 
 def test_holding_a_slider_bakes_like_a_drag_and_is_one_undo_step(display, tmp_path):
-    from litsphere.editor import inspector
+    from litsphere.editor.windows import inspector
 
     out = {}
 
@@ -295,7 +295,7 @@ def test_corrupt_files_show_an_error_and_the_editor_goes_on(display, tmp_path):
         out["intact"] = st.project.to_dict() == before
         # a degenerate spherical triangle: its two rim vertices and the third dragged past the
         # rim (it stays on the rim) lie on one great circle
-        from litsphere.editor import hemisphere
+        from litsphere.editor.windows import hemisphere
 
         st.select_sphere("skin")  # one planar triangle instanced onto four quadrants
         st.select_spherical(0)
@@ -354,7 +354,7 @@ def test_unsaved_changes_prompt_on_quit_can_be_cancelled(display, tmp_path):
 
 
 def test_autosave_and_recovery_after_a_crash(display, tmp_path, monkeypatch):
-    from litsphere.editor import files, userdirs
+    from litsphere.editor.state import files, userdirs
 
     monkeypatch.setattr(files, "AUTOSAVE_SECONDS", 0.0)
     project_file = copy_demo(tmp_path)
@@ -488,7 +488,8 @@ def test_figure5_walkthrough_from_an_empty_project(display, tmp_path):
     spherical ones covering the hemisphere, a midpoint slid, blur, a mesh, saved."""
     from editor_helpers import DEMO
 
-    from litsphere.editor import files, hemisphere, source_art
+    from litsphere.editor.state import files
+    from litsphere.editor.windows import hemisphere, source_art
 
     out = {}
     saved = tmp_path / "fig5.litsphere.json"

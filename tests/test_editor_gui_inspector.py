@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from editor_helpers import copy_demo, frames, run_editor
 
-from litsphere.core import bake_key, schema
-from litsphere.core.project import Project
-from litsphere.editor import inspector
+from litsphere.core.projectfile import bake_key, schema
+from litsphere.core.projectfile.project import Project
+from litsphere.editor.windows import inspector
 
 pytestmark = pytest.mark.gui
 

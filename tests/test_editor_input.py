@@ -7,7 +7,7 @@ import pytest
 from editor_helpers import copy_demo, frames, run_editor
 from imgui_bundle import imgui
 
-from litsphere.core.project import Project
+from litsphere.core.projectfile.project import Project
 
 pytestmark = pytest.mark.gui
 K = imgui.Key

@@ -8,7 +8,7 @@ import pytest
 from editor_helpers import copy_demo, frames, run_editor
 from imgui_bundle import imgui
 
-from litsphere.core.project import Project
+from litsphere.core.projectfile.project import Project
 
 pytestmark = pytest.mark.gui
 
@@ -25,7 +25,7 @@ def _inside(inner, outer) -> bool:
 
 @pytest.mark.parametrize("size", [(1024, 700), (1366, 768)])
 def test_small_screens_keep_source_art_usable_and_every_button_whole(display, tmp_path, size):
-    from litsphere.editor import preview, source_art
+    from litsphere.editor.windows import preview, source_art
 
     out = {}
 
@@ -55,8 +55,8 @@ def test_a_resized_window_keeps_the_windows_shares(display, tmp_path):
     import glfw
     from imgui_bundle import hello_imgui, immapp
 
-    from litsphere.editor import layout
     from litsphere.editor.app import App
+    from litsphere.editor.windows import layout
 
     app = App(Project.load(copy_demo(tmp_path, resolution=64)), recover=False, autosave=False)
     shares = {}
@@ -82,6 +82,6 @@ def test_a_resized_window_keeps_the_windows_shares(display, tmp_path):
 
 
 def test_the_layout_file_follows_the_config_folder(tmp_path):
-    from litsphere.editor import userdirs
+    from litsphere.editor.state import userdirs
 
     assert userdirs.layout_path() == tmp_path / "config" / "editor_layout.ini"

@@ -9,9 +9,9 @@ import time
 import pytest
 from editor_helpers import copy_demo, frames, run_editor
 
-from litsphere.core.project import Project
+from litsphere.core.projectfile.project import Project
 from litsphere.editor import gpu as gpu_mod
-from litsphere.editor.preview import busy_text
+from litsphere.editor.windows.preview import busy_text
 
 pytestmark = pytest.mark.gui
 

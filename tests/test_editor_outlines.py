@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from editor_helpers import copy_demo, frames, run_editor
 
-from litsphere.core.circle import Circle
-from litsphere.core.project import Project
-from litsphere.editor import captures
-from litsphere.editor.outlines import raster
+from litsphere.core.geometry.circle import Circle
+from litsphere.core.projectfile.project import Project
+from litsphere.editor.state import captures
+from litsphere.editor.windows.outlines import raster
 
 
 def test_raster_draws_antialiased_lines_where_they_are():

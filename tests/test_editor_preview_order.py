@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from litsphere.render.camera import OrbitCamera
-from litsphere.render.meshes import load_mesh
+from litsphere.render.meshio.meshes import load_mesh
 from litsphere.render.renderer import SceneRenderer, cache_friendly
 
 

@@ -20,8 +20,8 @@ import xinput_helpers as xi
 from conftest import unavailable
 from editor_helpers import copy_demo
 
-from litsphere.core.project import Project
-from litsphere.editor.captures import KEY
+from litsphere.core.projectfile.project import Project
+from litsphere.editor.state.captures import KEY
 
 pytestmark = pytest.mark.gui
 

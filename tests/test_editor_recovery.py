@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 from editor_helpers import click_dialog, copy_demo, frames, run_editor
 
-from litsphere.core.project import Project
-from litsphere.editor import userdirs
+from litsphere.core.projectfile.project import Project
+from litsphere.editor.state import userdirs
 
 pytestmark = [pytest.mark.gui, pytest.mark.slow]
 

@@ -12,11 +12,11 @@ import pytest
 from editor_helpers import copy_demo
 from write_helpers import FAULTS, Faults, always, fail_on_temp_open, temps
 
-from litsphere.core import atomic
-from litsphere.core.project import Project
-from litsphere.editor import files, userdirs
+from litsphere.core.files import atomic
+from litsphere.core.projectfile.project import Project
 from litsphere.editor.baking import Baking
-from litsphere.editor.state import EditorState
+from litsphere.editor.state import files, userdirs
+from litsphere.editor.state.state import EditorState
 
 
 class FakeApp:

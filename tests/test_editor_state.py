@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from editor_helpers import DEMO
 
-from litsphere.core.project import Project
-from litsphere.editor import geometry
-from litsphere.editor.history import History
-from litsphere.editor.state import Drag, EditorState
+from litsphere.core.projectfile.project import Project
+from litsphere.editor.state import geometry
+from litsphere.editor.state.history import History
+from litsphere.editor.state.state import Drag, EditorState
 
 
 @pytest.fixture()
@@ -136,7 +136,7 @@ def test_segment_parameter_and_hit_tests():
 def test_undo_after_save_as_into_another_folder_keeps_images(tmp_path, monkeypatch):
     from editor_helpers import copy_demo
 
-    from litsphere.editor import files
+    from litsphere.editor.state import files
 
     class FakeApp:  # files.save needs only .state, .recent and .fail
         recent: list = []

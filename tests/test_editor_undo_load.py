@@ -11,9 +11,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from litsphere.core.project import Project
-from litsphere.editor.history import BY_JSON, BY_ORJSON, DEPTH_LIMIT, History, pack, unpack
-from litsphere.editor.state import EditorState
+from litsphere.core.projectfile.project import Project
+from litsphere.editor.state.history import BY_JSON, BY_ORJSON, DEPTH_LIMIT, History, pack, unpack
+from litsphere.editor.state.state import EditorState
 
 EDITS = 10_000
 #: Edits measured at the end, once the history is full (the steady state).

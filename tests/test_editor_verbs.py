@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 from editor_helpers import DEMO
 
-from litsphere.core.project import Project
-from litsphere.core.seams import KEY as SEAM_KEY
-from litsphere.core.stick import StickView, read_stick
-from litsphere.editor import geometry
+from litsphere.core.baking.seams import KEY as SEAM_KEY
+from litsphere.core.projectfile.project import Project
+from litsphere.core.projectfile.stick import StickView, read_stick
 from litsphere.editor.baking import Baking
-from litsphere.editor.imagecache import ImageCache
-from litsphere.editor.state import EditorState
+from litsphere.editor.state import geometry
+from litsphere.editor.state.imagecache import ImageCache
+from litsphere.editor.state.state import EditorState
 
 EDITOR = Path(__file__).resolve().parents[1] / "litsphere" / "editor"
 
@@ -307,13 +307,13 @@ def gui(app, planar, sph, sphere, ref):
 
 @pytest.mark.parametrize("module", WINDOWS)
 def test_no_window_writes_the_project_itself(module):
-    path = EDITOR / f"{module}.py"
+    path = next(EDITOR.rglob(f"{module}.py"))
     assert path.exists()
     assert model_writes(path.read_text()) == [], f"{path.name}: edit through EditorState's verbs"
 
 
 def test_every_module_that_draws_a_window_is_scanned():
-    drawing = {p.stem for p in EDITOR.glob("*.py")
+    drawing = {p.stem for p in EDITOR.rglob("*.py")
                if any(isinstance(n, ast.FunctionDef) and n.name == "gui"
                       for n in ast.parse(p.read_text()).body)}
     assert drawing and drawing <= set(WINDOWS), sorted(drawing - set(WINDOWS))

@@ -1,4 +1,4 @@
-"""EXR MatCaps (core/exr.py): Blender's two-pass layout written and read back, single-layer
+"""EXR MatCaps (core/files/exr.py): Blender's two-pass layout written and read back, single-layer
 files, and bad files refused with a message naming them."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import numpy as np
 import OpenEXR
 import pytest
 
-from litsphere.core.exr import (
+from litsphere.core.files.exr import (
     exr_bytes,
     install_matcap_exr,
     load_exr_passes,
@@ -15,7 +15,7 @@ from litsphere.core.exr import (
     load_matcap_exr,
     save_matcap_exr,
 )
-from litsphere.core.specular import DiffuseSpecular
+from litsphere.core.shading.specular import DiffuseSpecular
 from litsphere.errors import InputError
 from litsphere.tolerances import TOL
 
@@ -115,9 +115,9 @@ def test_install_into_blenders_matcap_folder(tmp_path):
 
 
 def test_an_exr_is_a_source_image_and_imports_as_a_matcap(tmp_path):
-    from litsphere.core.bake import bake_sphere
-    from litsphere.core.images import load_image
-    from litsphere.core.matcap import import_matcap
+    from litsphere.core.baking.bake import bake_sphere
+    from litsphere.core.files.images import load_image
+    from litsphere.core.geometry.matcap import import_matcap
 
     p = passes(64)
     path = save_matcap_exr(tmp_path / "m.exr", p)

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 from conftest import unavailable
 
-from litsphere.core import kernels
+from litsphere.core.native import kernels
 
 HERE = Path(__file__).resolve().parent
 

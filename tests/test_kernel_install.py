@@ -1,4 +1,4 @@
-"""The compiled kernels as installed (setup.py, core/kernels.py): loaded from the package, never
+"""The compiled kernels as installed (setup.py, core/native/kernels.py): loaded from the package, never
 from a cache; a damaged module or note is refused (numpy bakes, the status line says why) instead
 of crashing the process; the build gives up a broken or hanging compiler and still installs.
 
@@ -20,15 +20,16 @@ from pathlib import Path
 import pytest
 from conftest import unavailable
 
-from litsphere.core import kernels
+from litsphere.core.native import kernels
 
 REPO = Path(__file__).resolve().parents[1]
 
 CHILD = """
 import sys, warnings
 import numpy as np
-from litsphere.core import kernels, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core.native import kernels
+from litsphere.core.geometry import synthetic
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
 sph, images = synthetic.synthetic_sphere(4, 12, 64, 128)
 st = BakeSettings(resolution=64, blur=1.0)
 warnings.simplefilter("ignore")
@@ -41,7 +42,7 @@ print(kernels.status())
 
 
 def note_of(pkg: Path) -> dict:
-    return json.loads((pkg / "litsphere" / "core" / kernels.NOTE.name).read_text())
+    return json.loads((pkg / "litsphere" / "core" / "native" / kernels.NOTE.name).read_text())
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +73,7 @@ def run_child(pkg: Path, tmp_path: Path, *args: str, code: str = CHILD, **env: s
 
 
 def module_path(pkg: Path, isa: str) -> Path:
-    return pkg / "litsphere" / "core" / note_of(pkg)["modules"][isa]["file"]
+    return pkg / "litsphere" / "core" / "native" / note_of(pkg)["modules"][isa]["file"]
 
 
 def text_section(data: bytes) -> tuple[int, int]:
@@ -143,7 +144,7 @@ def test_a_damaged_module_is_refused_not_loaded(copy, tmp_path, damage, which):
 @pytest.mark.parametrize("note", ["absent", "not-json", "deep", "fifo", "dev-zero", "huge",
                                   "escape", "list"])
 def test_a_damaged_note_is_refused(copy, tmp_path, note):
-    path = copy / "litsphere" / "core" / kernels.NOTE.name
+    path = copy / "litsphere" / "core" / "native" / kernels.NOTE.name
     good = note_of(copy)
     path.unlink()
     if note == "not-json":
@@ -169,7 +170,7 @@ def test_a_damaged_note_is_refused(copy, tmp_path, note):
 
 
 def test_a_failed_build_is_named_in_the_version_line(copy, tmp_path):
-    path = copy / "litsphere" / "core" / kernels.NOTE.name
+    path = copy / "litsphere" / "core" / "native" / kernels.NOTE.name
     path.write_text(json.dumps({"modules": {}, "failed": {"portable": "cc: not found"}}))
     run = run_child(copy, tmp_path, code="from litsphere.cli import main; raise SystemExit("
                     "main(['--version']))")
@@ -194,7 +195,7 @@ def build(tmp_path: Path, cc: str, **env: str) -> tuple[subprocess.CompletedProc
     run = subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--build-lib", str(lib),
                           "--build-temp", str(tmp_path / "temp")], cwd=REPO, env=full,
                          capture_output=True, text=True, timeout=300)
-    return run, lib / "litsphere" / "core"
+    return run, lib / "litsphere" / "core" / "native"
 
 
 def fake_cc(tmp_path: Path, body: str) -> str:
@@ -261,7 +262,7 @@ def test_no_compiler_still_installs(tmp_path, compiler):
 def test_the_compiler_checks_the_declarations(tmp_path, compiler):
     """kernel.c includes kernel.h, so a declaration that does not match its definition (a
     pointer's type, here) does not compile: the table cffi builds from cannot drift."""
-    core = REPO / "litsphere" / "core"
+    core = REPO / "litsphere" / "core" / "native"
     shutil.copy(core / "kernel.c", tmp_path / "kernel.c")
     header = (core / "kernel.h").read_text()
     wrong = header.replace("void ls_clamp(float *q,", "void ls_clamp(double *q,")

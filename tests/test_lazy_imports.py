@@ -43,13 +43,13 @@ def _write(tmp_path: Path, rel: str, text: str) -> Path:
 @pytest.mark.parametrize(
     ("body", "flagged"),
     [
-        ("    from litsphere.core import bake\n", True),
-        ("    import litsphere.core.bake\n", True),
+        ("    from litsphere.core.baking import bake\n", True),
+        ("    import litsphere.core.baking.bake\n", True),
         ("    from . import sibling\n", True),
         ("    from ..core.bake import bake_sphere\n", True),
         ("    import numpy\n", False),  # not one of ours
-        ("    from litsphere.core import bake  # lazy: scipy, +200 ms to every command\n", False),
-        ("    from litsphere.core import bake  # lazy:\n", True),  # a reason must say something
+        ("    from litsphere.core.baking import bake  # lazy: scipy, +200 ms to every command\n", False),
+        ("    from litsphere.core.baking import bake  # lazy:\n", True),  # a reason must say something
         ("    from litsphere.core import (  # lazy: scipy, +200 ms to all\n        bake,\n    )\n",
          False),
         ("    def inner():\n        from litsphere import errors\n", True),
@@ -64,7 +64,7 @@ def test_the_walker_finds_what_the_rule_means(tmp_path, body, flagged):
 
 
 def test_module_level_and_relative_names(tmp_path):
-    text = ("from litsphere.core import bake\n\n\nclass A:\n    def m(self):\n"
+    text = ("from litsphere.core.baking import bake\n\n\nclass A:\n    def m(self):\n"
             "        from .. import errors\n        from .meshes import load_mesh\n")
     path = _write(tmp_path, "litsphere/render/mod.py", text)
     found = lazy_imports.file_imports(path, tmp_path)  # the top-level import is fine

@@ -43,11 +43,11 @@ def test_wheel_contains_shaders_and_demo(tmp_path):
         assert needed in names, needed
     zf = zipfile.ZipFile(wheel)
     assert not wheel.name.endswith("-none-any.whl")  # a platform wheel: compiled code inside
-    note = json.loads(zf.read("litsphere/core/_kernels.json"))
+    note = json.loads(zf.read("litsphere/core/native/_kernels.json"))
     want = {"portable", "avx2", "avx512"} if platform.machine().lower() in ("x86_64",
                                                                           "amd64") else {"portable"}
     assert set(note["modules"]) == want, note
     for entry in note["modules"].values():
-        data = zf.read(f"litsphere/core/{entry['file']}")
+        data = zf.read(f"litsphere/core/native/{entry['file']}")
         assert len(data) == entry["size"] and hashlib.sha256(data).hexdigest() == entry["sha256"]
-    assert "litsphere/core/kernel.c" not in names  # compiled at install: the sdist carries it
+    assert "litsphere/core/native/kernel.c" not in names  # compiled at install: the sdist carries it

@@ -1,4 +1,4 @@
-"""The optional part key `colour` of mesh entries (core/part_colour.py): read and checked at
+"""The optional part key `colour` of mesh entries (core/projectfile/part_colour.py): read and checked at
 load, kept through save, used by `litsphere render`."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from litsphere.core.part_colour import linear, read_colours, set_colour
-from litsphere.core.project import Project
+from litsphere.core.projectfile.part_colour import linear, read_colours, set_colour
+from litsphere.core.projectfile.project import Project
 from litsphere.errors import InputError
 
 
@@ -85,7 +85,7 @@ def test_render_tints_the_projects_coloured_parts(tmp_path):
 
 
 def test_the_schema_owns_the_key_and_the_bake_does_not_read_it(tmp_path):
-    from litsphere.core import bake_key, schema
+    from litsphere.core.projectfile import bake_key, schema
 
     f = schema.field("mesh", "colour")
     assert f.optional_key and not f.bake and f.default == {}

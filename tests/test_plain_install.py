@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from litsphere.core.images import load_sphere_png
+from litsphere.core.files.images import load_sphere_png
 
 pytestmark = pytest.mark.slow
 

@@ -10,8 +10,8 @@ from PIL import Image
 from render_helpers import uniform_matcap
 
 from litsphere.cli import main
-from litsphere.core.colour import linear_to_srgb8 as encode_srgb8
-from litsphere.core.images import save_png
+from litsphere.core.files.colour import linear_to_srgb8 as encode_srgb8
+from litsphere.core.files.images import save_png
 
 pytestmark = pytest.mark.gl
 
@@ -70,7 +70,7 @@ def test_part_named_by_material(files):
 
 
 def test_project(files, capsys):
-    from litsphere.core.images import save_png as save
+    from litsphere.core.files.images import save_png as save
 
     save(files / "art.png", np.full((40, 40, 3), 0.5, np.float32))
     project = {

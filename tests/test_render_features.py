@@ -114,7 +114,7 @@ def test_every_variant_compiles(gl_ctx, variant):
 def test_unused_sphere_is_never_bound(gl_ctx):
     """A sphere that no part uses is uploaded by set_sphere but not part of the frame's plan."""
     from litsphere.render.camera import OrbitCamera
-    from litsphere.render.meshes import build_mesh
+    from litsphere.render.meshio.meshes import build_mesh
     from litsphere.render.renderer import SceneRenderer
 
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)

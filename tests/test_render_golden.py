@@ -9,9 +9,9 @@ from __future__ import annotations
 import pytest
 from render_helpers import compare_golden
 
-from litsphere.core.images import load_sphere_png
+from litsphere.core.files.images import load_sphere_png
 from litsphere.render.camera import OrbitCamera
-from litsphere.render.meshes import load_mesh
+from litsphere.render.meshio.meshes import load_mesh
 from litsphere.render.renderer import SceneRenderer
 
 pytestmark = pytest.mark.gl

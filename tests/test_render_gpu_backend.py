@@ -7,9 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from litsphere.core import backend as backends
-from litsphere.core import kernels, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core.baking import backend as backends
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.geometry import synthetic
+from litsphere.core.native import kernels
 from litsphere.tolerances import TOL
 
 

@@ -14,10 +14,10 @@ from render_helpers import (
 )
 
 from litsphere.bench import figures
-from litsphere.core.colour import srgb8_to_linear
-from litsphere.core.images import load_sphere_png
+from litsphere.core.files.colour import srgb8_to_linear
+from litsphere.core.files.images import load_sphere_png
 from litsphere.render.camera import OrbitCamera
-from litsphere.render.meshes import build_mesh
+from litsphere.render.meshio.meshes import build_mesh
 from litsphere.render.renderer import SceneRenderer
 
 pytestmark = pytest.mark.gl
@@ -163,8 +163,8 @@ def test_bad_sphere_arrays_are_rejected(renderer):
 
 
 def test_fast_encoding_matches_the_exact_curve():
-    from litsphere.core.colour import linear_to_srgb8 as encode_srgb8
-    from litsphere.core.colour import linear_to_srgb8_fast as encode_srgb8_fast
+    from litsphere.core.files.colour import linear_to_srgb8 as encode_srgb8
+    from litsphere.core.files.colour import linear_to_srgb8_fast as encode_srgb8_fast
 
     codes = np.arange(256)
     linear = srgb8_to_linear(codes.astype(np.uint8))

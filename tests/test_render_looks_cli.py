@@ -12,10 +12,10 @@ from render_helpers import uniform_matcap
 from test_render_cli import LEFT, OBJ, RIGHT
 
 from litsphere.cli import main
-from litsphere.core.colour import linear_to_srgb8, srgb_to_linear
-from litsphere.core.exr import load_matcap_exr, save_matcap_exr
-from litsphere.core.images import save_png
-from litsphere.core.specular import DiffuseSpecular
+from litsphere.core.files.colour import linear_to_srgb8, srgb_to_linear
+from litsphere.core.files.exr import load_matcap_exr, save_matcap_exr
+from litsphere.core.files.images import save_png
+from litsphere.core.shading.specular import DiffuseSpecular
 
 pytestmark = pytest.mark.gl
 DIFF = (0.5, 0.4, 0.3)
@@ -77,7 +77,7 @@ def test_light_zero_is_the_lit_sphere_as_captured(files):
 
 
 def test_bake_exr_writes_blenders_two_pass_matcap(tmp_path, capsys, monkeypatch):
-    from litsphere.core import blender
+    from litsphere.core.files import blender
     from tests.test_core_project import GOOD
 
     Image.fromarray(np.full((16, 16, 4), [200, 100, 50, 255], np.uint8), "RGBA").save(

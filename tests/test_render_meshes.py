@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from litsphere.errors import DegenerateWarning, InputError
-from litsphere.render.meshes import build_mesh, face_normals, load_mesh, smooth_normals
+from litsphere.render.meshio.meshes import build_mesh, face_normals, load_mesh, smooth_normals
 
 TWO_PART_OBJ = """# two quads, two groups, two materials
 v 0 0 0

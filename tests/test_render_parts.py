@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from render_helpers import uniform_matcap
 
-from litsphere.core.colour import linear_to_srgb8 as encode_srgb8
+from litsphere.core.files.colour import linear_to_srgb8 as encode_srgb8
 from litsphere.render.camera import OrbitCamera
-from litsphere.render.meshes import load_mesh
+from litsphere.render.meshio.meshes import load_mesh
 from litsphere.render.renderer import SceneRenderer
 
 pytestmark = pytest.mark.gl

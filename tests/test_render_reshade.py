@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from render_helpers import icosphere_mesh, normal_matcap, uniform_matcap
 
-from litsphere.core.images import load_sphere_png
+from litsphere.core.files.images import load_sphere_png
 from litsphere.render.camera import OrbitCamera
 from litsphere.render.features import Variant, plan_scene, program_sources
-from litsphere.render.meshes import build_mesh, load_mesh
+from litsphere.render.meshio.meshes import build_mesh, load_mesh
 from litsphere.render.renderer import SceneRenderer
 from litsphere.tolerances import TOL
 

@@ -8,14 +8,14 @@ import pytest
 from render_helpers import icosphere_mesh
 from test_render_features import FakeMesh, FakePart, all_code
 
-from litsphere.core.bake import bake_sphere
-from litsphere.core.images import load_image, load_sphere_png
-from litsphere.core.project import Sphere
-from litsphere.core.stick import StickView
-from litsphere.core.synthetic import exact_capture, rings_sectors
+from litsphere.core.baking.bake import bake_sphere
+from litsphere.core.files.images import load_image, load_sphere_png
+from litsphere.core.geometry.synthetic import exact_capture, rings_sectors
+from litsphere.core.projectfile.project import Sphere
+from litsphere.core.projectfile.stick import StickView
 from litsphere.render.camera import OrbitCamera
 from litsphere.render.features import DETAIL, LIGHTING, plan_scene
-from litsphere.render.meshes import load_mesh
+from litsphere.render.meshio.meshes import load_mesh
 from litsphere.render.renderer import SceneRenderer
 from litsphere.render.stick_probe import measure
 
@@ -131,7 +131,7 @@ def _frames(path) -> list[np.ndarray]:
 @pytest.mark.gl
 def test_cli_stick_detail_glues_at_the_first_frame(tmp_path, test_data, capsys):
     from litsphere.cli import main
-    from litsphere.core.images import save_png
+    from litsphere.core.files.images import save_png
 
     save_png(tmp_path / "wood.png", wood(test_data))
     common = ["render", str(test_data / "meshes" / "head.off"), "--sphere",
@@ -148,13 +148,13 @@ def test_cli_stick_detail_glues_at_the_first_frame(tmp_path, test_data, capsys):
 @pytest.mark.gl
 def test_a_projects_sticky_part_renders_sticky(tmp_path, test_data):
     from litsphere.cli import main
-    from litsphere.core.project import MeshRef, Project
-    from litsphere.core.project import Sphere as S
-    from litsphere.core.stick import set_stick
+    from litsphere.core.projectfile.project import MeshRef, Project
+    from litsphere.core.projectfile.project import Sphere as S
+    from litsphere.core.projectfile.stick import set_stick
 
     def project(stuck: bool):
         planar, spherical = exact_capture(rings_sectors(2, 6), 62.0, (535.0, 235.0), "art")
-        from litsphere.core.project import ImageRef
+        from litsphere.core.projectfile.project import ImageRef
 
         p = Project(images={"art": ImageRef(path=test_data / "art" / "coffee.png")},
                     spheres={"wood": S(64, 0.0, "pull-push", planar, spherical, name="wood")},

@@ -8,8 +8,8 @@ import pytest
 from render_helpers import icosphere_mesh, silhouette_pixels, sphere_view_normals
 from test_render_features import FakeMesh, FakePart, all_code
 
-from litsphere.core.colour import linear_to_srgb, srgb_to_linear
-from litsphere.core.specular import DiffuseSpecular
+from litsphere.core.files.colour import linear_to_srgb, srgb_to_linear
+from litsphere.core.shading.specular import DiffuseSpecular
 from litsphere.render.camera import OrbitCamera
 from litsphere.render.features import DIFFUSE, SPECULAR, Variant, plan_scene
 from litsphere.render.renderer import SceneRenderer
@@ -154,8 +154,8 @@ def test_a_scene_without_a_turned_light_has_no_light_code():
 @pytest.mark.parametrize("yaw, pitch", [(30.0, 10.0), (-50.0, 0.0)])
 def test_the_gpu_turns_the_light_as_the_cpu_does(renderer, yaw, pitch):
     from litsphere.bench.split import CASES, capture_case
-    from litsphere.core.light import turn_light
-    from litsphere.core.specular import split_specular
+    from litsphere.core.shading.light import turn_light
+    from litsphere.core.shading.specular import split_specular
 
     rgb = capture_case(CASES[0], 128, 256)
     renderer.set_meshes([icosphere_mesh(5)])

@@ -1,13 +1,13 @@
-"""The diffuse/specular split (core/specular.py) and the turned light (core/light.py), against
+"""The diffuse/specular split (core/shading/specular.py) and the turned light (core/shading/light.py), against
 spheres painted as Lambert + ambient + a white Blinn-Phong lobe and captured like any art."""
 
 import numpy as np
 import pytest
 
 from litsphere.bench.split import CASES, LobeCase, capture_case, code_rms, disk_select, pass_rms
-from litsphere.core.light import light_rotation, shortest_rotation, turn_light
-from litsphere.core.specular import evaluate, split_specular
-from litsphere.core.spheremap import texel_normals
+from litsphere.core.geometry.spheremap import texel_normals
+from litsphere.core.shading.light import light_rotation, shortest_rotation, turn_light
+from litsphere.core.shading.specular import evaluate, split_specular
 from litsphere.tolerances import TOL
 
 RES = 128

@@ -17,12 +17,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from strategies import near_degenerate_spherical_triangles, planar_triangles
 
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.colour import linear_to_srgb
-from litsphere.core.images import SourceImage
-from litsphere.core.model import Sphere
-from litsphere.core.project import Project
-from litsphere.core.synthetic import exact_capture, rings_sectors
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.files.colour import linear_to_srgb
+from litsphere.core.files.images import SourceImage
+from litsphere.core.geometry.synthetic import exact_capture, rings_sectors
+from litsphere.core.projectfile.model import Sphere
+from litsphere.core.projectfile.project import Project
 from litsphere.errors import DegenerateWarning, InputError
 from litsphere.tolerances import TOL
 
@@ -116,7 +116,7 @@ def test_rim_capture_renders_without_black_at_the_silhouette(gl_ctx, lookup):
 def test_back_facing_interpolated_normals_give_rim_colours(gl_ctx, lookup):
     """Normals that face away from the viewer after interpolation (here: a quad whose vertex
     normals point backwards) look up the rim, never NaN or black."""
-    from litsphere.render.meshes import Mesh, MeshPart
+    from litsphere.render.meshio.meshes import Mesh, MeshPart
 
     ramp = np.zeros((32, 32, 3), np.float32)
     ramp[..., 0] = np.linspace(0.2, 1.0, 32)[None, :]
@@ -136,7 +136,7 @@ def test_back_facing_interpolated_normals_give_rim_colours(gl_ctx, lookup):
 def test_zero_length_normals_in_a_mesh_render_finite_colours(gl_ctx):
     """Opposite faces that cancel give a zero smooth normal: the mesh stores a unit normal and
     the render shows colours of the lit sphere (no NaN, no black)."""
-    from litsphere.render.meshes import build_mesh
+    from litsphere.render.meshio.meshes import build_mesh
 
     v = np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0], [0, 0, -0.5]], float)
     f = np.array([[0, 1, 2], [0, 2, 1], [0, 1, 3]])  # two faces that cancel: zero smooth normals
@@ -157,7 +157,7 @@ def test_zero_length_normals_in_a_mesh_render_finite_colours(gl_ctx):
 def test_mesh_offset_by_1e6_renders_like_the_original(gl_ctx):
     import trimesh
 
-    from litsphere.render.meshes import build_mesh
+    from litsphere.render.meshio.meshes import build_mesh
 
     ico = trimesh.creation.icosphere(subdivisions=3)
     near = build_mesh([("s", ico.vertices, ico.faces, None)])
@@ -286,7 +286,7 @@ def test_nan_in_project_file_names_the_file(tmp_path):
 
 
 def test_nan_in_a_mesh_file_names_the_file(tmp_path):
-    from litsphere.render.meshes import load_mesh
+    from litsphere.render.meshio.meshes import load_mesh
 
     path = tmp_path / "bad.obj"
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n")
@@ -297,7 +297,7 @@ def test_nan_in_a_mesh_file_names_the_file(tmp_path):
 
 @pytest.mark.gl
 def test_nan_in_render_inputs_is_refused(gl_ctx):
-    from litsphere.render.meshes import build_mesh
+    from litsphere.render.meshio.meshes import build_mesh
     from litsphere.render.renderer import SceneRenderer
 
     with pytest.raises(InputError, match="NaN"):
@@ -355,7 +355,7 @@ def test_float32_and_float64_inputs_agree_through_both_bakes(gl_ctx, seed):
 def test_supersampled_bake_of_a_seamless_capture_has_no_seams(gl_ctx, k):
     """Triangles that share an edge inside a texel add up to full coverage (composite per
     sub-sample, then average), in both bakes: no dark seams even without a fill."""
-    from litsphere.core.spheremap import texel_centres
+    from litsphere.core.geometry.spheremap import texel_centres
 
     planar, spherical = exact_capture(rings_sectors(4, 8), 64.0, (64.0, 64.0), "a")
     sphere = Sphere(resolution=128, planar=planar, spherical=spherical, name="seams")

@@ -10,10 +10,10 @@ import pytest
 from trust2_helpers import tiny_project
 
 from litsphere import Project
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.images import load_image, load_sphere_png, save_pixels, save_png
-from litsphere.core.spheremap import disk_mask, texel_centres, texel_normals
-from litsphere.render.meshes import load_mesh
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.files.images import load_image, load_sphere_png, save_pixels, save_png
+from litsphere.core.geometry.spheremap import disk_mask, texel_centres, texel_normals
+from litsphere.render.meshio.meshes import load_mesh
 
 
 @pytest.fixture(scope="module")

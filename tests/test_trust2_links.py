@@ -14,9 +14,9 @@ import pytest
 from trust2_helpers import assert_one_error, disk_png, tiny_project
 
 from litsphere.cli import main
-from litsphere.core import blender
-from litsphere.core.atomic import WriteError, atomic_write_bytes
-from litsphere.core.images import load_sphere_png
+from litsphere.core.files import blender
+from litsphere.core.files.atomic import WriteError, atomic_write_bytes
+from litsphere.core.files.images import load_sphere_png
 
 
 @pytest.fixture(scope="module")
@@ -232,7 +232,7 @@ def test_bake_split_never_writes_one_file_twice(tmp_path, capsys, names):
     (["Q", "q_Lighting"], 1), (["é", "é_lighting"], 1),
 ])
 def test_derived_paths_distinct(tmp_path, names, renamed):
-    from litsphere.core.filenames import derived_paths
+    from litsphere.core.files.filenames import derived_paths
 
     primary = {n: tmp_path / f"{n}.png" for n in names}
     paths, ren = derived_paths(primary, ("_lighting", "_detail"))

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from trust2_helpers import assert_one_error, tiny_project
 
-from litsphere.core import headroom
+from litsphere.core.baking import headroom
 
 GB = 10**9
 

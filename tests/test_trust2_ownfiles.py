@@ -14,8 +14,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from litsphere.core.cache_files import nesting, read_json
-from litsphere.editor import userdirs
+from litsphere.core.files.cache_files import nesting, read_json
+from litsphere.editor.state import userdirs
 
 
 @pytest.fixture(autouse=True)

@@ -17,12 +17,12 @@ from png_helpers import SIGNATURE, chunk, png16_bytes
 from trust2_helpers import REPO, assert_one_error, exif_bytes, thin_png16
 
 from litsphere.cli import main
-from litsphere.core import png16
-from litsphere.core.circle import find_circle
-from litsphere.core.circle_fit import NoCircle
-from litsphere.core.images import load_image
+from litsphere.core.files import png16
+from litsphere.core.files.images import load_image
+from litsphere.core.geometry.circle import find_circle
+from litsphere.core.geometry.circle_fit import NoCircle
 from litsphere.errors import InputError
-from litsphere.render.meshes import load_mesh
+from litsphere.render.meshio.meshes import load_mesh
 
 RNG = np.random.default_rng(22)
 
@@ -176,7 +176,7 @@ def test_gltf_buffer_in_a_huge_file_reads_its_length_only(tmp_path):
     memory shows the file was not read whole."""
     path = _gltf(tmp_path, 36, int(1.5 * 2**30))
     # VmHWM, the child's peak since its exec (its ru_maxrss starts at the forking pytest's size)
-    code = ("import re, sys; from litsphere.render.meshes import load_mesh; "
+    code = ("import re, sys; from litsphere.render.meshio.meshes import load_mesh; "
             "m = load_mesh(sys.argv[1]); "
             "hwm = re.search(r'VmHWM:\\s+(\\d+) kB', open('/proc/self/status').read()); "
             "print(len(m.parts), m.parts[0].positions.shape[0], int(hwm.group(1)) // 1024)")

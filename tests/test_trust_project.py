@@ -21,9 +21,9 @@ from PIL import Image
 
 from litsphere import Project
 from litsphere.cli import main
-from litsphere.core import limits
-from litsphere.core.bake import BakeSettings
-from litsphere.core.options import FILE_FILLS
+from litsphere.core.baking.bake import BakeSettings
+from litsphere.core.projectfile import limits
+from litsphere.core.projectfile.options import FILE_FILLS
 from litsphere.errors import DegenerateWarning, InputError
 
 REPO = Path(__file__).resolve().parents[1]
@@ -184,7 +184,7 @@ def test_bad_project_api(tmp_path, case_id, content, words):
 def test_unknown_part_with_a_project_is_refused_like_with_a_mesh(tmp_path, capsys):
     """`render PROJECT --part NAME=PNG` with a NAME no mesh of the project has: exit 2 and one
     line, as `render MESH --part` does (it was ignored in silence)."""
-    from litsphere.core.images import save_png
+    from litsphere.core.files.images import save_png
 
     (tmp_path / "two.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\ng left\nf 1 2 3\n")
     save_png(tmp_path / "red.png", np.full((16, 16, 3), 0.5, np.float32))
@@ -243,7 +243,7 @@ def test_names_from_a_file_cannot_split_or_forge_a_message_line(tmp_path, capsys
 def test_unusable_file_names_through_the_api(tmp_path):
     """A path no file system can hold (a NUL, a lone surrogate), set in place or given to save:
     InputError naming it, not a UnicodeEncodeError or ValueError from the OS layer."""
-    from litsphere.core.model import ImageRef
+    from litsphere.core.projectfile.model import ImageRef
 
     project = Project.load(write_case(tmp_path, json.dumps(good())))
     project.images["art"] = ImageRef(path=Path("\ud800.png"))
@@ -326,8 +326,9 @@ def test_bake_memory_estimate_covers_a_real_bake(knobs, mode):
     fit)."""
     import tracemalloc
 
-    from litsphere.core import kernels, synthetic
-    from litsphere.core.bake import bake_sphere
+    from litsphere.core.baking.bake import bake_sphere
+    from litsphere.core.geometry import synthetic
+    from litsphere.core.native import kernels
 
     sph, images = synthetic.synthetic_sphere(4, 12, resolution=1024, art_size=64)
     st = BakeSettings(resolution=1024, **knobs)
@@ -349,8 +350,10 @@ def test_a_wide_blur_is_in_the_memory_estimate(monkeypatch):
     (~86 GB of scratch by the direct sum) needs no more than the bake itself."""
     import tracemalloc
 
-    from litsphere.core import blur_fft, kernels, synthetic
-    from litsphere.core.bake import bake_sphere
+    from litsphere.core.baking import blur_fft
+    from litsphere.core.baking.bake import bake_sphere
+    from litsphere.core.geometry import synthetic
+    from litsphere.core.native import kernels
 
     sph, images = synthetic.synthetic_sphere(4, 12, resolution=256, art_size=64)
     for sigma in (blur_fft.WIDE_RADIUS / 4.0, 256.0):  # the direct sum's widest, and by FFT
@@ -377,9 +380,9 @@ def test_resolution_override_scales_the_blur(tmp_path):
     is blur 16 at 16², and a 64² bake of a 512² sphere with blur 8 equals a plain bake at blur 1."""
     from trust_cases import cli
 
-    from litsphere.core.bake import bake_sphere
-    from litsphere.core.colour import linear_to_srgb8_rgba
-    from litsphere.core.project import Project
+    from litsphere.core.baking.bake import bake_sphere
+    from litsphere.core.files.colour import linear_to_srgb8_rgba
+    from litsphere.core.projectfile.project import Project
 
     data = good()
     data["spheres"]["skin"].update(resolution=512, blur=512.0)
@@ -413,7 +416,7 @@ def test_duplicate_keys_warn_naming_key_and_file(tmp_path):
 
 
 def test_human_range_messages():
-    from litsphere.core.project_read import range_text
+    from litsphere.core.projectfile.project_read import range_text
 
     assert range_text(0.0, None, "texels") == "at least 0 texels"
     assert range_text(0.0, 1.0) == "from 0 to 1"
@@ -448,7 +451,7 @@ def test_degenerate_planar_triangles_warn_and_bake(tmp_path, capsys, points, wor
 def test_one_pixel_source_warns(tmp_path):
     path = write_case(tmp_path, json.dumps(good()))
     Image.fromarray(np.full((1, 1, 3), 90, np.uint8)).save(tmp_path / "art.png")
-    # One warning, where the image is read, naming its file (core/images.py owns it).
+    # One warning, where the image is read, naming its file (core/files/images.py owns it).
     with pytest.warns(DegenerateWarning, match=r"art\.png: the image is 1x1 pixel"):
         rgb = Project.load(path).bake("skin")
     assert np.ptp(rgb) < 1e-6  # one colour everywhere
@@ -465,8 +468,8 @@ def test_every_value_the_editor_offers_saves_loads_and_bakes(tmp_path):
     """The Inspector's fills and the CLI's --lookup choices come from core.options; every fill
     survives save -> load -> bake, with the look the fill promises (holes black with 'none')."""
     from litsphere.cli import build_parser
-    from litsphere.editor import inspector
-    from litsphere.editor.state import EditorState
+    from litsphere.editor.state.state import EditorState
+    from litsphere.editor.windows import inspector
 
     assert tuple(inspector.FILLS) == FILE_FILLS
     lookup = next(a for a in build_parser()._subparsers._group_actions[0].choices["render"]._actions
@@ -600,8 +603,8 @@ def test_fuzz_mutated_example_bytes(tmp_path, example, data):
 def test_editor_open_shows_a_message_and_keeps_the_project(tmp_path, content, words):
     """The editor's File > Open on a bad file: one message naming the file and the problem,
     the open project intact (the same object, unchanged)."""
-    from litsphere.editor import files
-    from litsphere.editor.state import EditorState
+    from litsphere.editor.state import files
+    from litsphere.editor.state.state import EditorState
 
     class FakeApp:  # files.open_path needs .state, .recent, .fail and .reset_views
         recent: list = []
@@ -628,7 +631,7 @@ def test_a_bake_the_machine_cannot_hold_names_the_file_and_sphere(tmp_path, monk
     """The memory refusal comes from below the layer that knows the file: bake, render and the
     API still say which project and which sphere (one error line, exit 2)."""
     from litsphere.cli import main
-    from litsphere.core.project import Project
+    from litsphere.core.projectfile.project import Project
 
     data = good()
     data["spheres"]["skin"]["resolution"] = 4096

@@ -29,9 +29,9 @@ from trust_cases import (
 )
 
 from litsphere.cli import main
-from litsphere.core.images import SourceImage, load_image
+from litsphere.core.files.images import SourceImage, load_image
 from litsphere.errors import DegenerateWarning, InputError
-from litsphere.render.meshes import load_mesh
+from litsphere.render.meshio.meshes import load_mesh
 
 
 @pytest.fixture(scope="module")
@@ -107,7 +107,7 @@ def test_one_pixel_source_bakes_with_one_warning_line(tmp_path):
 
 
 def test_sixteen_bit_reader_is_exact_for_every_filter(tmp_path):
-    from litsphere.core.png16 import read_png16
+    from litsphere.core.files.png16 import read_png16
 
     for ch in (1, 2, 3, 4):
         s = RNG.integers(0, 65536, size=(19, 23, ch), dtype=np.uint16)
@@ -121,7 +121,7 @@ def test_sixteen_bit_reader_is_exact_for_every_filter(tmp_path):
 
 def test_source_image_from_codes_matches_the_float_image():
     """Kept as 8-bit codes, sampled the same as the float image it stands for."""
-    from litsphere.core.colour import srgb8_to_linear
+    from litsphere.core.files.colour import srgb8_to_linear
 
     codes = RNG.integers(0, 256, size=(7, 5, 4), dtype=np.uint8)
     lean = SourceImage.from_codes(codes)
@@ -137,7 +137,7 @@ def test_source_image_from_codes_matches_the_float_image():
 # of the pytest process it was forked from.
 MEASURE = """
 import re, sys
-from litsphere.core.images import load_image
+from litsphere.core.files.images import load_image
 img = load_image(sys.argv[1])
 img.premultiplied_planes()
 status = open("/proc/self/status").read()
@@ -257,8 +257,8 @@ def test_rendered_project_with_good_art(tmp_path, capsys):
 
 
 def test_editor_image_cache_reports_a_bomb_and_keeps_the_rest(tmp_path, bomb):
-    from litsphere.core.project import Project
-    from litsphere.editor.imagecache import ImageCache
+    from litsphere.core.projectfile.project import Project
+    from litsphere.editor.state.imagecache import ImageCache
 
     good = write_image(tmp_path, "rgb")
     data = json.loads(project_file(tmp_path, good).read_text())

@@ -21,9 +21,9 @@ from hypothesis import strategies as st
 from PIL import Image
 from png_helpers import png16_bytes
 
-from litsphere.core.images import load_image
+from litsphere.core.files.images import load_image
 from litsphere.errors import InputError
-from litsphere.render.meshes import load_mesh
+from litsphere.render.meshio.meshes import load_mesh
 
 DATA = Path(__file__).resolve().parent / "data"
 FUZZ = settings(max_examples=60, deadline=timedelta(seconds=20),

@@ -15,7 +15,7 @@ from trust_cases import GOOD, MESHES, assert_one_error, cli, icosphere, scaled_o
 
 from litsphere.cli import main
 from litsphere.errors import InputError
-from litsphere.render.meshes import load_mesh
+from litsphere.render.meshio.meshes import load_mesh
 
 
 @pytest.mark.parametrize("case", list(MESHES))
@@ -103,7 +103,7 @@ PLY_TEXTURE = (b"ply\nformat ascii 1.0\ncomment TextureFile side.bin\nelement ve
 LOAD = """
 import sys
 from litsphere.errors import InputError
-from litsphere.render.meshes import load_mesh
+from litsphere.render.meshio.meshes import load_mesh
 try:
     print("faces", load_mesh(sys.argv[1]).face_count)
 except InputError as exc:

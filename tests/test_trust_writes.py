@@ -4,7 +4,7 @@ sphere name that could make a write escape its folder, through the real CLI.
 Each case has its expected outcome: an error exits 2 with one ``error:`` line naming the file and
 the problem (never ``internal error``, never a traceback), the files that were there untouched;
 a success writes only inside the folder the user chose. Faults are injected into the ``os`` that
-core/atomic.py sees (tests/write_helpers.py), except where a real one is cheap (a file where a
+core/files/atomic.py sees (tests/write_helpers.py), except where a real one is cheap (a file where a
 folder should be, a folder where a file should be, ``ulimit -f``, a name too long).
 """
 
@@ -25,8 +25,8 @@ from PIL import Image
 from write_helpers import FAULTS, Faults, always, fail_on_temp_open, project_dict, temps
 
 from litsphere.cli import main
-from litsphere.core import atomic
-from litsphere.core.images import save_png
+from litsphere.core.files import atomic
+from litsphere.core.files.images import save_png
 
 OBJ = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\n"
 NOISE = {"swatch": "noise", "colors": [[0.9, 0.8, 0.7], [0.1, 0.2, 0.3]], "size": [64, 64],

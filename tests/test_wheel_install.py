@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from litsphere.core.images import load_sphere_png
+from litsphere.core.files.images import load_sphere_png
 
 pytestmark = pytest.mark.slow
 
@@ -87,7 +87,7 @@ def test_the_wheel_is_installed_not_editable_and_says_compiled(wheel, home):
 def test_the_api_bakes_compiled_in_the_first_process(wheel, home):
     script = (
         "from litsphere import Project\n"
-        "from litsphere.core import kernels\n"
+        "from litsphere.core.native import kernels\n"
         f"rgb = Project.load({str(APPLE)!r}).bake('skin')\n"
         "print(rgb.shape, kernels.status(), kernels.label())\n"
     )

@@ -5,7 +5,7 @@ content that depends on ``version``, through the real code path (project save, a
 export, screenshot, turntable, bench outputs). Child processes import this module too, to be
 killed between write and rename (``python -m write_helpers NAME FOLDER VERSION``).
 
-:class:`Faults` replaces functions of the ``os`` module *as core/atomic.py sees it* (and only
+:class:`Faults` replaces functions of the ``os`` module *as core/files/atomic.py sees it* (and only
 there), to make a write fail with a given errno without touching the rest of the process.
 """
 
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.core.atomic import TEMP_MARK
+from litsphere.core.files.atomic import TEMP_MARK
 
 SWATCH = {"swatch": "gradient", "colors": [[1, 0, 0], [0, 0, 1]], "size": [32, 16]}
 
@@ -47,13 +47,13 @@ def pixels(version: int) -> np.ndarray:
 
 
 def _project(folder: Path, version: int) -> None:
-    from litsphere.core.project import Project
+    from litsphere.core.projectfile.project import Project
 
     Project.from_dict(project_dict(version), folder).save(folder / "p.litsphere.json")
 
 
 def _autosave(folder: Path, version: int) -> None:
-    from litsphere.editor import userdirs
+    from litsphere.editor.state import userdirs
 
     old = os.environ.get("LITSPHERE_CONFIG_DIR")
     os.environ["LITSPHERE_CONFIG_DIR"] = str(folder)  # the recovery file goes to folder
@@ -67,7 +67,7 @@ def _autosave(folder: Path, version: int) -> None:
 
 
 def _png(folder: Path, version: int) -> None:
-    from litsphere.core.images import save_png
+    from litsphere.core.files.images import save_png
 
     save_png(folder / "skin.png", rgb(version))
 
@@ -135,8 +135,8 @@ def oserror(code: int) -> OSError:
 
 
 class Faults:
-    """``os`` as core/atomic.py sees it, with some functions replaced (install with monkeypatch:
-    ``monkeypatch.setattr(litsphere.core.atomic, "os", Faults(write=...))``)."""
+    """``os`` as core/files/atomic.py sees it, with some functions replaced (install with monkeypatch:
+    ``monkeypatch.setattr(litsphere.core.files.atomic, "os", Faults(write=...))``)."""
 
     def __init__(self, **replaced: Callable):
         self._replaced = replaced

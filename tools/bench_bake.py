@@ -11,7 +11,7 @@ of the same sphere (no fill, no blur, 1 sample per texel) measured in the same r
 says what each feature costs on whatever machine runs it. With ``--gpu`` a row for
 ``litsphere.render.gpu_bake`` (moderngl, headless EGL) is added: what would reach the targets.
 Those tables run serially; the last table times the editor's drags and full bakes on threads
-(``litsphere.core.parallel``) against serial, frame by frame alternately, with a probe of how
+(``litsphere.core.baking.parallel``) against serial, frame by frame alternately, with a probe of how
 free the second core was before and after it.
 """
 
@@ -25,9 +25,10 @@ import warnings
 
 import numpy as np
 
-from litsphere.core import heap, parallel, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.incremental import IncrementalBaker
+from litsphere.core.baking import heap, parallel
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.geometry import synthetic
 
 # sectors x (2 rings - 1) triangles: 16, 84, 456
 DENSITIES = {16: (1, 16), 84: (4, 12), 456: (10, 24)}
@@ -144,7 +145,7 @@ def drag_spheres(res: int) -> list[tuple[str, object, dict]]:
 
     from litsphere.demo import demo_path
 
-    from litsphere.core.project import Project
+    from litsphere.core.projectfile.project import Project
 
     project = Project.load(demo_path())
     skin = project.spheres["skin"]
@@ -304,7 +305,7 @@ def headroom(repeats: int = 5) -> float:
 
 def print_thread_rows(rows: list[tuple], before: float, after: float) -> None:
     print(
-        f"\nBake on threads (litsphere.core.parallel, {parallel.threads()} threads) against serial "
+        f"\nBake on threads (litsphere.core.baking.parallel, {parallel.threads()} threads) against serial "
         "(LITSPHERE_THREADS=1), fill pull-push + blur σ=2; frames alternate serial / threaded; "
         "ms wall; results bit-identical. Second-core headroom (2 threads on plain numpy work, "
         f"× over 1 thread): {before:.2f} before, {after:.2f} after the table\n"

@@ -22,9 +22,10 @@ from pathlib import Path
 import numpy as np
 from bench_bake import drag_spheres  # tools/ is on the path of a script run from it
 
-from litsphere.core import blur, blur_fft, compiled, heap, incremental, kernels
-from litsphere.core.bake import BakeSettings
-from litsphere.core.incremental import IncrementalBaker
+from litsphere.core.baking import blur, blur_fft, heap, incremental
+from litsphere.core.baking.bake import BakeSettings
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.native import compiled, kernels
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -59,7 +60,7 @@ def drag(baker, threshold: float, sph, tri, poses, st, share: list[float]):
 
 
 def reblur_rows(repeats: int) -> None:
-    from litsphere.core.project import Project
+    from litsphere.core.projectfile.project import Project
 
     print("| sphere | triangle | re-blurred share of the grid | re-blur ms | from scratch ms | "
           "re-blur / from scratch |")

@@ -27,7 +27,7 @@ REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "tests" / "data"  # real art, meshes and MatCaps (tests/data/LICENSES.md)
 
 from litsphere.bench import capture as cap  # noqa: E402
-from litsphere.core.circle import DEFAULT_RINGS, DEFAULT_SECTORS  # noqa: E402
+from litsphere.core.geometry.circle import DEFAULT_RINGS, DEFAULT_SECTORS  # noqa: E402
 
 
 def convergence_table(repeats: int, quick: bool) -> str:

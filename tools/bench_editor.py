@@ -29,7 +29,7 @@ HEADER = ("phase", "frames", "p50 ms", "p90 ms", "p99 ms", "max ms", "bake p90",
 
 
 def build_project(resolution: int):
-    from litsphere.core.project import Project
+    from litsphere.core.projectfile.project import Project
 
     demo = REPO / "examples" / "demo"
     data = Project.load(demo / "demo.litsphere.json").to_dict()
@@ -55,11 +55,11 @@ def main(argv=None) -> int:
         return 2
     if args.dense:
         return dense(args)
-    from litsphere.core import heap
-    from litsphere.editor import hemisphere, source_art
+    from litsphere.core.baking import heap
     from litsphere.editor.app import App
     from litsphere.editor.baking import sphere_key
     from litsphere.editor.frame_stats import FrameStats
+    from litsphere.editor.windows import hemisphere, source_art
 
     os.environ.setdefault("LITSPHERE_CONFIG_DIR", "/tmp/litsphere-bench-config")
     heap.keep_freed_memory()  # as the litsphere command does
@@ -192,10 +192,10 @@ def main(argv=None) -> int:
 def dense_project(resolution: int):
     """The demo (its meshes) with two more lit spheres on the apple: 'sparse', 4 planar
     triangles, and 'dense', a 13 rings x 16 sectors circle capture (400 triangles)."""
-    from litsphere.core.circle import Circle
-    from litsphere.core.project import Project
-    from litsphere.editor import captures
-    from litsphere.editor.state import EditorState
+    from litsphere.core.geometry.circle import Circle
+    from litsphere.core.projectfile.project import Project
+    from litsphere.editor.state import captures
+    from litsphere.editor.state.state import EditorState
 
     demo = REPO / "examples" / "demo"
     state = EditorState(Project.load(demo / "demo.litsphere.json"))
@@ -216,9 +216,9 @@ def dense_project(resolution: int):
 def dense(args) -> int:
     """Idle frames with the 4-triangle sphere selected, then with the 400-triangle one, then a
     drag of one of the dense sphere's spherical vertices, all in one run (the load alike)."""
-    from litsphere.editor import hemisphere
     from litsphere.editor.app import App
     from litsphere.editor.frame_stats import FrameStats
+    from litsphere.editor.windows import hemisphere
 
     os.environ.setdefault("LITSPHERE_CONFIG_DIR", "/tmp/litsphere-bench-config")
     app = App(dense_project(args.resolution), recover=False, autosave=False)

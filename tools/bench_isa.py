@@ -24,9 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.core import heap, kernels, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.blur import disk_blur_planes
+from litsphere.core.baking import heap
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.blur import disk_blur_planes
+from litsphere.core.geometry import synthetic
+from litsphere.core.native import kernels
 
 CORE = Path(kernels.__file__).parent
 NATIVE_FLAGS = ["-O3", "-march=native", "-mprefer-vector-width=512", "-ffp-contract=off",

@@ -33,10 +33,12 @@ from pathlib import Path
 import numpy as np
 from bench_bake import drag_step  # tools/ is on the path of a script run from it
 
-from litsphere.core import heap, kernels, parallel, synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.blur import disk_blur_planes
-from litsphere.core.incremental import IncrementalBaker
+from litsphere.core.baking import heap, parallel
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.blur import disk_blur_planes
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.geometry import synthetic
+from litsphere.core.native import kernels
 
 REPO = Path(__file__).resolve().parents[1]
 DENSITIES = {84: (4, 12), 456: (10, 24)}
@@ -77,7 +79,7 @@ def drag(sph, images, st: BakeSettings, edit: str):
 
 def cases(quick: bool) -> list[tuple[str, object]]:
     """(label, factory) pairs: factory() -> a function that does the work once."""
-    from litsphere.core.project import Project
+    from litsphere.core.projectfile.project import Project
 
     out = []
     for res, n in [(512, 84), (1024, 456)]:
@@ -169,9 +171,9 @@ def cli_rows(repeats: int, before: str | None = None) -> None:
 FIRST = """
 import os, sys, time, warnings
 t0 = time.perf_counter()
-from litsphere.core import synthetic
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core import kernels
+from litsphere.core.geometry import synthetic
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.native import kernels
 warnings.simplefilter("ignore")
 sph, images = synthetic.synthetic_sphere(4, 12, 512, 256)
 t = time.perf_counter()

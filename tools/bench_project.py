@@ -46,7 +46,7 @@ def build_data(n: int) -> dict:
 def measure(n: int, repeats: int) -> tuple[float, float]:
     """(best load s, best save s) of a project of ``n`` triangles, with the litsphere that
     ``import litsphere`` finds."""
-    from litsphere.core.project import Project
+    from litsphere.core.projectfile.project import Project
 
     data = build_data(n)
     with tempfile.TemporaryDirectory() as tmp:

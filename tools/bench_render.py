@@ -28,10 +28,10 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "tests" / "data"  # real art, meshes and MatCaps (tests/data/LICENSES.md)
 
-from litsphere.core.images import load_sphere_png  # noqa: E402
+from litsphere.core.files.images import load_sphere_png  # noqa: E402
 from litsphere.render.camera import OrbitCamera  # noqa: E402
 from litsphere.render.context import create_headless_context  # noqa: E402
-from litsphere.render.meshes import build_mesh, load_mesh, smooth_normals  # noqa: E402
+from litsphere.render.meshio.meshes import build_mesh, load_mesh, smooth_normals  # noqa: E402
 from litsphere.render.renderer import SceneRenderer  # noqa: E402
 
 
@@ -230,8 +230,8 @@ def bench_reshade(ctx, size, frames) -> None:
 def bench_stick(ctx, size, frames) -> None:
     """Texture that sticks (issue 13): a frame with every part sticky vs none, in turns, and
     the one-off split a sticky part's sphere costs whenever it changes."""
-    from litsphere.core.detail import split_sphere
-    from litsphere.core.stick import StickView
+    from litsphere.core.projectfile.stick import StickView
+    from litsphere.core.shading.detail import split_sphere
 
     mesh = load_mesh(DATA / "meshes" / "bunny00.off")
     sphere = load_sphere_png(DATA / "matcaps" / "clay_studio.png")

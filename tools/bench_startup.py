@@ -173,7 +173,7 @@ EDITOR = (
     "root, t0 = sys.argv[1], float(sys.argv[2])\n"
     "sys.path.insert(0, root)\n"
     "from imgui_bundle import hello_imgui, immapp\n"
-    "from litsphere.core.project import Project\n"
+    "from litsphere.core.projectfile.project import Project\n"
     "from litsphere.editor.app import App\n"
     "app = App(Project.load(sys.argv[3]), recover=False, autosave=False)\n"
     "marks = {}\n"

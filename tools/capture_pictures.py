@@ -22,7 +22,7 @@ ART = ("apple", "orange", "green_pear_01", "astronaut", "coffee")
 TILE = 256
 
 from litsphere.cli import main as cli  # noqa: E402
-from litsphere.core.project import Project  # noqa: E402
+from litsphere.core.projectfile.project import Project  # noqa: E402
 
 
 def tile(name: str, work: Path) -> Image.Image:

@@ -17,9 +17,9 @@ import time
 
 import numpy as np
 
-from litsphere.core.blur import angular_blur
-from litsphere.core.detail import fit_lighting
-from litsphere.core.synthetic import textured_sphere
+from litsphere.core.baking.blur import angular_blur
+from litsphere.core.geometry.synthetic import textured_sphere
+from litsphere.core.shading.detail import fit_lighting
 
 
 def score(est_light: np.ndarray, lighting: np.ndarray, detail: np.ndarray, original: np.ndarray,

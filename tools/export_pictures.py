@@ -22,10 +22,10 @@ from PIL import Image
 
 from litsphere.bench.split import LobeCase, capture_case
 from litsphere.cli import main as cli
-from litsphere.core.colour import linear_to_srgb8, srgb_to_linear
-from litsphere.core.exr import save_matcap_exr, split_for_export
-from litsphere.core.images import save_png
-from litsphere.core.project import Project
+from litsphere.core.files.colour import linear_to_srgb8, srgb_to_linear
+from litsphere.core.files.exr import save_matcap_exr, split_for_export
+from litsphere.core.files.images import save_png
+from litsphere.core.projectfile.project import Project
 
 REPO = Path(__file__).resolve().parents[1]
 SIZE = 256

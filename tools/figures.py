@@ -11,8 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from litsphere.bench import figures
-from litsphere.core import synthetic
-from litsphere.core.images import load_sphere_png
+from litsphere.core.files.images import load_sphere_png
+from litsphere.core.geometry import synthetic
 from litsphere.render.context import create_headless_context
 from litsphere.render.renderer import SceneRenderer
 

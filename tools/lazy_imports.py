@@ -32,8 +32,8 @@ class FunctionImport:
     path: Path  # the file, absolute
     line: int  # 1-based line of the statement
     function: str  # the innermost enclosing function's name
-    modules: tuple[str, ...]  # the modules it imports from, absolute ("litsphere.core.bake")
-    statement: str  # the statement on one line, e.g. "from litsphere.core import kernels"
+    modules: tuple[str, ...]  # the modules it imports from, absolute ("litsphere.core.baking.bake")
+    statement: str  # the statement on one line, e.g. "from litsphere.core.native import kernels"
     reason: str | None  # the text after "# lazy:", None when there is none
 
     def where(self, root: Path = REPO) -> str:

@@ -4,7 +4,7 @@ A still life after the paper's Cézanne (Figures 9-10): the Stanford bunny as a 
 among fruit, a cup of coffee and a wooden tray (tools/make_demo_still_life.py), every element
 wearing a lit sphere captured from a real painting or photo (examples/demo/art, LICENSES.md):
 
-- circle captures (the editor's C tool, `litsphere.core.circle`) of the painted apple, orange,
+- circle captures (the editor's C tool, `litsphere.core.geometry.circle`) of the painted apple, orange,
   pear, cherry and lemon (an ellipse), each circle set just inside the painting's black outline;
 - circle captures of photos: the coffee's crema (an ellipse), the red glaze of the saucer and
   the wood of the table (coffee.jpg), the glossy black visor of a space helmet for the bunny;
@@ -27,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.core.circle import Circle
-from litsphere.core.project import Project
-from litsphere.editor import captures
-from litsphere.editor.state import EditorState
+from litsphere.core.geometry.circle import Circle
+from litsphere.core.projectfile.project import Project
+from litsphere.editor.state import captures
+from litsphere.editor.state.state import EditorState
 
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo"
 OUT = DEMO / "demo.litsphere.json"
@@ -122,7 +122,7 @@ def _rounded(sphere: dict) -> dict:
 
 
 if __name__ == "__main__":
-    from litsphere.core.project import dumps
+    from litsphere.core.projectfile.project import dumps
 
     OUT.write_text(dumps(build()) + "\n")
     print(f"wrote {OUT}")

@@ -18,10 +18,10 @@ BACKGROUND = (48 / 255, 48 / 255, 54 / 255)
 
 from litsphere.bench.render_knobs import sphere_mesh  # noqa: E402
 from litsphere.cli import main as cli  # noqa: E402
-from litsphere.core.images import load_sphere_png  # noqa: E402
+from litsphere.core.files.images import load_sphere_png  # noqa: E402
 from litsphere.render.camera import FIT_MARGIN, OrbitCamera  # noqa: E402
 from litsphere.render.context import create_headless_context  # noqa: E402
-from litsphere.render.meshes import load_mesh  # noqa: E402
+from litsphere.render.meshio.meshes import load_mesh  # noqa: E402
 from litsphere.render.renderer import SceneRenderer  # noqa: E402
 
 

@@ -46,8 +46,8 @@ def sph(planar: str, a, b) -> dict:
 UL, UR, LL, LR = [-C, C, 0.0], [C, C, 0.0], [-C, -C, 0.0], [C, -C, 0.0]
 def auto_placed() -> dict:
     """Figure 5 (a) as the editor makes it: add the planar triangle, the spherical one follows."""
-    from litsphere.core.project import Project
-    from litsphere.editor.state import EditorState
+    from litsphere.core.projectfile.project import Project
+    from litsphere.editor.state.state import EditorState
 
     state = EditorState(Project.from_dict(project([], []), DEMO))
     state.image_name = "apple"
@@ -68,10 +68,10 @@ def absolute(data: dict) -> dict:
 
 def circle_captured() -> dict:
     """A circle capture of the apple (the C tool), no mesh: the preview shows the default sphere."""
-    from litsphere.core.circle import Circle
-    from litsphere.core.project import Project
-    from litsphere.editor import captures
-    from litsphere.editor.state import EditorState
+    from litsphere.core.geometry.circle import Circle
+    from litsphere.core.projectfile.project import Project
+    from litsphere.editor.state import captures
+    from litsphere.editor.state.state import EditorState
 
     data = project([], [])
     data["meshes"] = []
@@ -83,9 +83,9 @@ def circle_captured() -> dict:
 
 def matcap_imported() -> dict:
     """File > Import MatCap... of a MatCap of the test data, no mesh (the default sphere)."""
-    from litsphere.core.matcap import import_matcap
-    from litsphere.editor import captures, files
-    from litsphere.editor.state import EditorState
+    from litsphere.core.geometry.matcap import import_matcap
+    from litsphere.editor.state import captures, files
+    from litsphere.editor.state.state import EditorState
 
     state = EditorState(files.empty_project())
     del state.project.spheres["sphere"]

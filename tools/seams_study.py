@@ -20,12 +20,12 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "tests" / "data"
 
-from litsphere.core.bake import bake_sphere  # noqa: E402
-from litsphere.core.blur import disk_blur  # noqa: E402
-from litsphere.core.images import load_image  # noqa: E402
-from litsphere.core.project import Sphere  # noqa: E402
-from litsphere.core.seams import _CACHE, figures, geometry, soften  # noqa: E402
-from litsphere.core.synthetic import exact_capture, rings_sectors  # noqa: E402
+from litsphere.core.baking.bake import bake_sphere  # noqa: E402
+from litsphere.core.baking.blur import disk_blur  # noqa: E402
+from litsphere.core.baking.seams import _CACHE, figures, geometry, soften  # noqa: E402
+from litsphere.core.files.images import load_image  # noqa: E402
+from litsphere.core.geometry.synthetic import exact_capture, rings_sectors  # noqa: E402
+from litsphere.core.projectfile.project import Sphere  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -77,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.picture:
         from PIL import Image
 
-        from litsphere.core.colour import linear_to_srgb8
+        from litsphere.core.files.colour import linear_to_srgb8
 
         geo = geometry(tris, r, 3.0)
         tiles = [rgb, soften(rgb, geo), disk_blur(rgb, 3.35)]

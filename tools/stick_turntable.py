@@ -25,16 +25,16 @@ MESHES = ("bunny00.off", "cow.off", "head.off", "nefertiti.off", "mannequin-devi
 BACKGROUND = (48 / 255, 48 / 255, 54 / 255)
 
 from litsphere.cli.render import save_animation  # noqa: E402
-from litsphere.core.bake import bake_sphere  # noqa: E402
-from litsphere.core.colour import linear_to_srgb8  # noqa: E402
-from litsphere.core.detail import split_sphere  # noqa: E402
-from litsphere.core.images import load_image  # noqa: E402
-from litsphere.core.project import Sphere  # noqa: E402
-from litsphere.core.stick import StickView  # noqa: E402
-from litsphere.core.synthetic import exact_capture, rings_sectors  # noqa: E402
+from litsphere.core.baking.bake import bake_sphere  # noqa: E402
+from litsphere.core.files.colour import linear_to_srgb8  # noqa: E402
+from litsphere.core.files.images import load_image  # noqa: E402
+from litsphere.core.geometry.synthetic import exact_capture, rings_sectors  # noqa: E402
+from litsphere.core.projectfile.project import Sphere  # noqa: E402
+from litsphere.core.projectfile.stick import StickView  # noqa: E402
+from litsphere.core.shading.detail import split_sphere  # noqa: E402
 from litsphere.render.camera import OrbitCamera  # noqa: E402
 from litsphere.render.context import create_headless_context  # noqa: E402
-from litsphere.render.meshes import load_mesh  # noqa: E402
+from litsphere.render.meshio.meshes import load_mesh  # noqa: E402
 from litsphere.render.renderer import SceneRenderer  # noqa: E402
 from litsphere.render.stick_probe import measure  # noqa: E402
 

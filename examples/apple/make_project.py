@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from litsphere.core import synthetic
-from litsphere.core.model import ImageRef, Sphere
-from litsphere.core.project import Project
+from litsphere.core.geometry import synthetic
+from litsphere.core.projectfile.model import ImageRef, Sphere
+from litsphere.core.projectfile.project import Project
 
 HERE = Path(__file__).resolve().parent
 CENTRE, RADIUS = (245.0, 298.0), 168.0

@@ -11,9 +11,10 @@ from litsphere.bench.cases import Case, exact_painting, grid_capture, painting, 
 from litsphere.bench.footprint import footprint_bake
 from litsphere.bench.metrics import Error, disk_radius, interleaved_ms, map_error
 from litsphere.bench.report import Row
-from litsphere.core import kernels, parallel
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.blur import angular_blur, disk_blur
+from litsphere.core.baking import parallel
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.blur import angular_blur, disk_blur
+from litsphere.core.native import kernels
 from litsphere.render.gpu_bake import baker_for, gpu_bake
 
 

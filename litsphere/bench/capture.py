@@ -16,19 +16,19 @@ import numpy as np
 
 from litsphere.bench.metrics import RIM_RADIUS, interleaved_ms
 from litsphere.bench.report import Row
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.circle import (
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.files.colour import linear_to_srgb
+from litsphere.core.files.images import SourceImage, encode, load_image
+from litsphere.core.geometry.circle import (
     DEFAULT_RINGS,
     DEFAULT_SECTORS,
     Circle,
     circle_sphere,
     find_circle,
 )
-from litsphere.core.colour import linear_to_srgb
-from litsphere.core.images import SourceImage, encode, load_image
-from litsphere.core.matcap import import_matcap
-from litsphere.core.spheremap import texel_centres
-from litsphere.core.synthetic import analytic_sphere, painted_sphere
+from litsphere.core.geometry.matcap import import_matcap
+from litsphere.core.geometry.spheremap import texel_centres
+from litsphere.core.geometry.synthetic import analytic_sphere, painted_sphere
 
 #: The issue's range of densities, rings x sectors, 2 x 8 to 16 x 64.
 DENSITIES = ((2, 8), (4, 16), (8, 32), (16, 64))

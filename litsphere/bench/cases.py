@@ -1,6 +1,6 @@
 """Bench inputs with known answers: an analytic lit sphere, its painting, and grid captures of it.
 
-Built on ``litsphere.core.synthetic`` (the painted sphere, the rings x sectors grid, the exact
+Built on ``litsphere.core.geometry.synthetic`` (the painted sphere, the rings x sectors grid, the exact
 capture whose planar vertices are the projections of the normals), with a shading that has fine
 bands (so filters and supersampling have something to do) and two additions of the bench:
 
@@ -16,11 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from litsphere.core.capture import piece_homographies, planar_pieces, spherical_pieces
-from litsphere.core.images import SourceImage
-from litsphere.core.model import Sphere
-from litsphere.core.spheremap import texel_axes, texel_centres, xy_to_normal
-from litsphere.core.synthetic import exact_capture, painted_sphere, rings_sectors
+from litsphere.core.files.images import SourceImage
+from litsphere.core.geometry.capture import piece_homographies, planar_pieces, spherical_pieces
+from litsphere.core.geometry.spheremap import texel_axes, texel_centres, xy_to_normal
+from litsphere.core.geometry.synthetic import exact_capture, painted_sphere, rings_sectors
+from litsphere.core.projectfile.model import Sphere
 
 _LIGHT = np.array([-0.45, 0.6, 0.66]) / np.linalg.norm([-0.45, 0.6, 0.66])
 _STRIPE_AXIS = np.array([0.6, 0.8, 0.0])

@@ -2,7 +2,7 @@
 
 ``tools/figures.py`` prints them; the tests assert bounds just above them, so a drift shows.
 Each takes the lit sphere under test as linear-light float32 (R, R, 3) (load PNGs with
-``litsphere.core.images.load_sphere_png``).
+``litsphere.core.files.images.load_sphere_png``).
 """
 
 from __future__ import annotations
@@ -13,11 +13,11 @@ import numpy as np
 
 from litsphere.bench.metrics import disk_radius
 from litsphere.bench.render_knobs import sphere_mesh
-from litsphere.core import synthetic
-from litsphere.core.bake import bake_sphere
-from litsphere.core.colour import linear_to_srgb8
-from litsphere.core.images import SourceImage
-from litsphere.core.model import Sphere
+from litsphere.core.baking.bake import bake_sphere
+from litsphere.core.files.colour import linear_to_srgb8
+from litsphere.core.files.images import SourceImage
+from litsphere.core.geometry import synthetic
+from litsphere.core.projectfile.model import Sphere
 from litsphere.render.camera import FIT_MARGIN, OrbitCamera
 
 #: Figures are taken inside this disk radius (the outermost texels are half outside the disk).

@@ -18,9 +18,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from litsphere.core.bake import BakeResult, BakeSettings, bake_sphere
-from litsphere.core.images import SourceImage
-from litsphere.core.raster_sample import Samples
+from litsphere.core.baking.bake import BakeResult, BakeSettings, bake_sphere
+from litsphere.core.baking.raster_sample import Samples
+from litsphere.core.files.images import SourceImage
 
 #: Added to log2(footprint) when picking the mip level. A box level of side 2^λ blended with the
 #: next (trilinear) is about twice as wide as the footprint; -1 gives the best texel averages on the

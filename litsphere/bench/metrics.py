@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from litsphere.core.colour import linear_to_srgb
-from litsphere.core.spheremap import texel_axes
+from litsphere.core.files.colour import linear_to_srgb
+from litsphere.core.geometry.spheremap import texel_axes
 
 #: Texels whose centre lies at disk radius >= this form the "outer ring" (rim) of the disk.
 #: 0.9 is the last ~26 degrees before the silhouette, where the sphere map is most compressed.

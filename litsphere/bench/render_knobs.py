@@ -13,9 +13,9 @@ import numpy as np
 
 from litsphere.bench.metrics import image_error, interleaved_ms
 from litsphere.bench.report import Row
-from litsphere.core.colour import linear_to_srgb, srgb8_to_linear
+from litsphere.core.files.colour import linear_to_srgb, srgb8_to_linear
 from litsphere.render.camera import OrbitCamera
-from litsphere.render.meshes import build_mesh
+from litsphere.render.meshio.meshes import build_mesh
 from litsphere.render.renderer import SceneRenderer
 
 #: Background of the bench renders: a colour no lit sphere here produces, to find the object.

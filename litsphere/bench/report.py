@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.core.atomic import atomic_write_bytes
+from litsphere.core.files.atomic import atomic_write_bytes
 
 
 @dataclass

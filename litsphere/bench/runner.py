@@ -15,13 +15,13 @@ import numpy as np
 
 from litsphere.bench import bake_knobs, capture, render_knobs, split
 from litsphere.bench.report import Row, markdown, plot, relate, write_csv
-from litsphere.core.atomic import atomic_write_bytes
-from litsphere.core.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.files.atomic import atomic_write_bytes
 from litsphere.demo import bunny_path
 from litsphere.errors import LitsphereError
 from litsphere.progress import Steps
 from litsphere.render.context import create_headless_context
-from litsphere.render.meshes import load_mesh
+from litsphere.render.meshio.meshes import load_mesh
 
 
 @dataclass

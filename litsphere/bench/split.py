@@ -20,13 +20,13 @@ import numpy as np
 
 from litsphere.bench.metrics import RIM_RADIUS
 from litsphere.bench.report import Row
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.circle import circle_sphere, find_circle
-from litsphere.core.colour import linear_to_srgb
-from litsphere.core.light import light_rotation, turn_light
-from litsphere.core.specular import DEFAULT_ITERATIONS, DEFAULT_ORDER, split_specular
-from litsphere.core.spheremap import texel_centres, texel_normals
-from litsphere.core.synthetic import painted_sphere
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.files.colour import linear_to_srgb
+from litsphere.core.geometry.circle import circle_sphere, find_circle
+from litsphere.core.geometry.spheremap import texel_centres, texel_normals
+from litsphere.core.geometry.synthetic import painted_sphere
+from litsphere.core.shading.light import light_rotation, turn_light
+from litsphere.core.shading.specular import DEFAULT_ITERATIONS, DEFAULT_ORDER, split_specular
 
 INNER = 0.97
 ORDERS = (2, 3, 4, 6, 8)

@@ -22,7 +22,7 @@ import warnings
 
 from litsphere import __version__, progress
 from litsphere.cli import streams
-from litsphere.core import heap
+from litsphere.core.baking import heap
 from litsphere.errors import InputError, SetupError, one_line
 
 SUBCOMMANDS = ("edit", "bake", "render", "bench", "capture")
@@ -63,7 +63,7 @@ class _Version(argparse.Action):
                          help="show the version and which code bakes, then exit")
 
     def __call__(self, parser, namespace, values, option_string=None) -> None:
-        from litsphere.core import kernels  # lazy: only --version asks (loads the kernels)
+        from litsphere.core.native import kernels  # lazy: only --version asks (loads the kernels)
 
         print(f"litsphere {__version__}\nbake code: {kernels.status()}")
         parser.exit()

@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from litsphere.cli.numbers import integer
-from litsphere.core.atomic import check_output_path, ensure_folder, is_folder
-from litsphere.core.filenames import derived_paths, output_paths, safe_stem
-from litsphere.core.images import save_png
+from litsphere.core.files.atomic import check_output_path, ensure_folder, is_folder
+from litsphere.core.files.filenames import derived_paths, output_paths, safe_stem
+from litsphere.core.files.images import save_png
 from litsphere.errors import DegenerateWarning, InputError, link_problem, shown
 from litsphere.progress import Steps
 
@@ -82,8 +82,8 @@ def choose_bake(predicted_ms: float):
     ``core.bake_policy.choose`` gives, the GPU offered (``render.gpu_bake.GPU``): a one-shot
     bake of a small project loads a built library (about 1 ms), reads one file and opens no GL
     context."""
-    from litsphere.core import bake_policy  # lazy: scipy, +200 ms to every command
-    from litsphere.core.bake import bake_sphere  # lazy: scipy, +200 ms to every command
+    from litsphere.core.baking import bake_policy  # lazy: scipy, +200 ms to every command
+    from litsphere.core.baking.bake import bake_sphere  # lazy: scipy, +200 ms to every command
 
     choice = bake_policy.choose(predicted_ms, gpu=_gpu)
     return functools.partial(bake_sphere, backend=choice.backend), choice.label
@@ -101,7 +101,7 @@ def _targets(
 ) -> dict[str, Path]:
     """Sphere name -> PNG path: ``-o FILE`` for one sphere, else one safe name per sphere in the
     folder (``-o DIR`` or the project's), made from the project's sphere names
-    (core/filenames.py: nothing a name says can leave the folder)."""
+    (core/files/filenames.py: nothing a name says can leave the folder)."""
     if output is None:
         prefix = f"{_stem(project_path)}_" if single else ""
         paths = output_paths(project_path.parent, every, prefix=prefix)
@@ -149,9 +149,11 @@ def _split_paths(project_path: Path, targets: dict[str, Path], every: list[str],
 
 
 def run(args: argparse.Namespace) -> int:
-    from litsphere.core import bake_policy, blender, schema  # lazy: bake_policy: scipy, +200 ms
-    from litsphere.core.bake import MAX_SUBSAMPLE_GRID, BakeSettings  # lazy: scipy: +200 ms
-    from litsphere.core.project import Project  # lazy: scipy, +200 ms to every command
+    from litsphere.core.baking import bake_policy  # lazy: bake_policy: scipy, +200 ms
+    from litsphere.core.baking.bake import MAX_SUBSAMPLE_GRID, BakeSettings  # lazy: scipy: +200 ms
+    from litsphere.core.files import blender  # lazy: bake_policy: scipy, +200 ms
+    from litsphere.core.projectfile import schema  # lazy: bake_policy: scipy, +200 ms
+    from litsphere.core.projectfile.project import Project  # lazy: scipy, +200 ms to every command
 
     if not 1 <= args.supersample <= 16:
         raise InputError(f"--supersample must be from 1 to 16, got {args.supersample}")
@@ -222,13 +224,16 @@ def run(args: argparse.Namespace) -> int:
             rgb = rgb / np.where(alpha > 0, alpha, 1.0)[..., None]
         save_png(targets[n], rgb, bits=args.bits, alpha=alpha)
         if args.split:
-            from litsphere.core.detail import save_split, split_sphere  # lazy: +10 ms to all
+            from litsphere.core.shading.detail import (  # lazy: +10 ms to all
+                save_split,
+                split_sphere,
+            )
 
             written = save_split(targets[n], split_sphere(result.rgb), split_paths[n])
             if not args.quiet:
                 print(f"{label}: lighting -> {written[0]}, detail -> {written[1]}")
         if args.exr:
-            from litsphere.core import exr  # lazy: OpenEXR, +30 ms to every command
+            from litsphere.core.files import exr  # lazy: OpenEXR, +30 ms to every command
 
             passes = exr.split_for_export(result.rgb)
             exr_path = exr.save_matcap_exr(targets[n].with_suffix(".exr"), passes)

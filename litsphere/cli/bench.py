@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from litsphere.cli.numbers import integer
-from litsphere.core.atomic import check_writable, ensure_folder
+from litsphere.core.files.atomic import check_writable, ensure_folder
 from litsphere.errors import InputError
 
 #: Timed runs per row at most: a median of 100 is steady, and 10^9 would run for ever.

@@ -16,15 +16,15 @@ import re
 from pathlib import Path
 
 from litsphere.cli.numbers import integer
-from litsphere.core.atomic import check_output_path
-from litsphere.core.circle_density import (
+from litsphere.core.files.atomic import check_output_path
+from litsphere.core.files.images import load_image
+from litsphere.core.geometry.circle_density import (
     DEFAULT_RINGS,
     DEFAULT_SECTORS,
     RESOLUTION_RANGE,
     RINGS_RANGE,
     SECTORS_RANGE,
 )
-from litsphere.core.images import load_image
 from litsphere.errors import InputError, short
 from litsphere.progress import Steps
 
@@ -89,7 +89,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-#: A project file starts with its format key (core/project.py writes it first).
+#: A project file starts with its format key (core/projectfile/project.py writes it first).
 _PROJECT_START = re.compile(rb'\s*\{\s*"litsphere"\s*:')
 #: Bytes read to tell (the format key is the first of a file we wrote).
 PROBE_BYTES = 4096
@@ -155,16 +155,16 @@ def _check_args(args: argparse.Namespace, output: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from litsphere.core.circle import (  # lazy: scipy, +200 ms to every command
+    from litsphere.core.geometry.circle import (  # lazy: scipy, +200 ms to every command
         Circle,
         circle_sphere,
         collinear_count,
         find_circle,
         matcap_circle,
     )
-    from litsphere.core.circle_fit import NoCircle  # lazy: scipy, +200 ms to every command
-    from litsphere.core.model import ImageRef  # lazy: +10 ms to every command
-    from litsphere.core.project import Project  # lazy: scipy, +200 ms to every command
+    from litsphere.core.geometry.circle_fit import NoCircle  # lazy: scipy, +200 ms to every command
+    from litsphere.core.projectfile.model import ImageRef  # lazy: +10 ms to every command
+    from litsphere.core.projectfile.project import Project  # lazy: scipy, +200 ms to every command
 
     image_path = Path(args.image)
     output = Path(args.output)

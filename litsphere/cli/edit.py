@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 from litsphere.cli.numbers import integer
-from litsphere.core.atomic import ensure_folder
-from litsphere.core.images import image_format
+from litsphere.core.files.atomic import ensure_folder
+from litsphere.core.files.images import image_format
 from litsphere.demo import demo_path
 from litsphere.errors import InputError, short
 
@@ -67,7 +67,7 @@ def has_display() -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    from litsphere.core.project import Project  # lazy: scipy, +200 ms to every command
+    from litsphere.core.projectfile.project import Project  # lazy: scipy, +200 ms to every command
 
     size = _size(args.size)
     if not 1 <= args.frames <= MAX_FRAMES:

@@ -1,10 +1,10 @@
 """`litsphere render`'s looks (issue 23): EXR MatCaps, tints and the turned light.
 
 - A lit sphere file may be a PNG or an EXR (single-layer, or Blender's two-pass multilayer:
-  :mod:`litsphere.core.exr`); an EXR's passes are what a tinted part uses.
+  :mod:`litsphere.core.files.exr`); an EXR's passes are what a tinted part uses.
 - ``--colour COLOUR`` tints every part, ``--part-colour NAME=COLOUR`` one (COLOUR as
   ``--background``: R,G,B in 0-255 or #RRGGBB, sRGB; multiplied in linear light).
-- ``--light YAW,PITCH`` turns the lighting relative to the camera (:mod:`litsphere.core.light`):
+- ``--light YAW,PITCH`` turns the lighting relative to the camera (:mod:`litsphere.core.shading.light`):
   each sphere is split and turned once, before the render; the renderer draws the result as any
   lit sphere, so a render without ``--light`` runs none of this.
 """
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from litsphere.core.colour import srgb_to_linear
+from litsphere.core.files.colour import srgb_to_linear
 from litsphere.errors import InputError
 
 
@@ -36,8 +36,8 @@ class Looks:
             if passes is not None:
                 renderer.set_passes(key, *passes)
             return
-        from litsphere.core.light import turn_light  # lazy: scipy, +200 ms to every command
-        from litsphere.core.specular import (  # lazy: +10 ms to every command
+        from litsphere.core.shading.light import turn_light  # lazy: scipy, +200 ms to every command
+        from litsphere.core.shading.specular import (  # lazy: +10 ms to every command
             DEFAULT_ORDER,
             DiffuseSpecular,
             fit_sphere,
@@ -57,7 +57,7 @@ class Looks:
 def load_matcap(path: str | Path) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
     """A lit sphere file: (rgb (R, R, 3) linear, (diffuse, specular) or None). A PNG has no
     passes; an EXR's are its diffuse and specular (a single-layer EXR: all diffuse)."""
-    from litsphere.core import exr  # lazy: OpenEXR, +30 ms to every command
+    from litsphere.core.files import exr  # lazy: OpenEXR, +30 ms to every command
 
     if exr.is_exr(path):
         diffuse, specular = exr.load_matcap_exr(path)
@@ -65,7 +65,7 @@ def load_matcap(path: str | Path) -> tuple[np.ndarray, tuple[np.ndarray, np.ndar
             specular = np.zeros_like(diffuse)
         rgb = np.clip(diffuse + specular, 0.0, 1.0).astype(np.float32)
         return rgb, (diffuse, specular)
-    from litsphere.core.images import load_sphere_png  # lazy: Pillow, +20 ms to every command
+    from litsphere.core.files.images import load_sphere_png  # lazy: Pillow, +20 ms to every command
 
     return load_sphere_png(path), None
 

@@ -12,12 +12,12 @@ import numpy as np
 
 from litsphere.cli.looks import Looks, linear_colour, load_matcap, parse_light, parse_part_colours
 from litsphere.cli.numbers import integer, number
-from litsphere.core import part_colour
-from litsphere.core.atomic import atomic_write_bytes, check_output_path
-from litsphere.core.images import save_pixels
-from litsphere.core.options import LOOKUPS
-from litsphere.core.part_colour import read_colours
-from litsphere.core.stick import StickView, read_stick
+from litsphere.core.files.atomic import atomic_write_bytes, check_output_path
+from litsphere.core.files.images import save_pixels
+from litsphere.core.projectfile import part_colour
+from litsphere.core.projectfile.options import LOOKUPS
+from litsphere.core.projectfile.part_colour import read_colours
+from litsphere.core.projectfile.stick import StickView, read_stick
 from litsphere.errors import InputError, one_line, require_file, short, shown
 from litsphere.progress import Steps
 from litsphere.render import context
@@ -163,14 +163,16 @@ def parse_parts(items: list[str]) -> list[tuple[str, str]]:
 def build_scene(args: argparse.Namespace, renderer) -> None:
     """Load meshes and spheres into ``renderer`` from a project or from MESH + --sphere/--part,
     with the tints and light asked for (cli/looks.py)."""
-    from litsphere.render.meshes import load_mesh  # lazy: +10 ms to every command
+    from litsphere.render.meshio.meshes import load_mesh  # lazy: +10 ms to every command
 
     looks = Looks(parse_light(args.light))
     colours = parse_part_colours(args.part_colour, parse_colour)
     src = Path(args.input)
     parts = parse_parts(args.part)
     if src.suffix.lower() in PROJECT_SUFFIXES:
-        from litsphere.core.project import Project  # lazy: scipy, +200 ms to every command
+        from litsphere.core.projectfile.project import (
+            Project,  # lazy: scipy, +200 ms to every command
+        )
 
         project = Project.load(src)
         if not project.meshes:

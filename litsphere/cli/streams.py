@@ -22,7 +22,7 @@ from __future__ import annotations
 import os
 import sys
 
-from litsphere.core.atomic import PROBLEMS
+from litsphere.core.files.atomic import PROBLEMS
 
 
 class Guarded:

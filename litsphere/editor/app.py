@@ -11,29 +11,27 @@ from pathlib import Path
 import numpy as np
 from imgui_bundle import hello_imgui, imgui  # imported before glfw (stack notes)
 
-from litsphere.core.capture import planar_problem, spherical_problem
-from litsphere.editor import (
+from litsphere.core.geometry.capture import planar_problem, spherical_problem
+from litsphere.editor import runner
+from litsphere.editor.baking import Baking
+from litsphere.editor.frame_stats import FrameStats, FrameWork
+from litsphere.editor.gpu import Gpu
+from litsphere.editor.state import files, geometry, userdirs
+from litsphere.editor.state.actions import Actions
+from litsphere.editor.state.imagecache import ImageCache
+from litsphere.editor.state.state import EditorState
+from litsphere.editor.windows import (
     detail_panel,
     dialogs,
-    files,
-    geometry,
     hemisphere,
     layout,
     menus,
     part_colours,
     preview,
-    runner,
     shapes,
     source_art,
-    userdirs,
 )
-from litsphere.editor.actions import Actions
-from litsphere.editor.baking import Baking
-from litsphere.editor.frame_stats import FrameStats, FrameWork
-from litsphere.editor.gpu import Gpu
-from litsphere.editor.imagecache import ImageCache
-from litsphere.editor.outlines import OutlineLayer
-from litsphere.editor.state import EditorState
+from litsphere.editor.windows.outlines import OutlineLayer
 
 
 class App:

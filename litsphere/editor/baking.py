@@ -10,10 +10,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from litsphere.core import bake_policy, kernels, schema
-from litsphere.core.bake import BakeSettings, bake_sphere
-from litsphere.core.bake_key import sphere_key  # what a bake reads, from the schema
-from litsphere.core.incremental import IncrementalBaker
+from litsphere.core.baking import bake_policy
+from litsphere.core.baking.bake import BakeSettings, bake_sphere
+from litsphere.core.baking.incremental import IncrementalBaker
+from litsphere.core.native import kernels
+from litsphere.core.projectfile import schema
+from litsphere.core.projectfile.bake_key import sphere_key  # what a bake reads, from the schema
 from litsphere.render import gpu_bake as gpu_module  # looked up per call (tests replace it)
 
 

@@ -15,9 +15,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from litsphere.core.colour import linear_to_srgb8_rgba
+from litsphere.core.files.colour import linear_to_srgb8_rgba
 from litsphere.errors import LitsphereError
-from litsphere.render.meshes import load_mesh
+from litsphere.render.meshio.meshes import load_mesh
 from litsphere.render.renderer import SceneRenderer
 
 #: Mesh files larger than this (bytes) load on a background thread, the editor drawing on and

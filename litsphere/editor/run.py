@@ -6,10 +6,10 @@ from pathlib import Path
 
 from imgui_bundle import hello_imgui, immapp
 
-from litsphere.core.atomic import ensure_folder
-from litsphere.core.images import save_pixels
-from litsphere.editor import files, userdirs
+from litsphere.core.files.atomic import ensure_folder
+from litsphere.core.files.images import save_pixels
 from litsphere.editor.app import App
+from litsphere.editor.state import files, userdirs
 
 
 def write_screenshot(path: Path, pixels) -> None:

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 from imgui_bundle import hello_imgui, imgui
 
-from litsphere.core.atomic import ensure_folder
-from litsphere.editor import layout, menus, status_bar, userdirs
+from litsphere.core.files.atomic import ensure_folder
+from litsphere.editor.state import userdirs
+from litsphere.editor.windows import layout, menus, status_bar
 from litsphere.errors import InputError
 
 WINDOW_TITLE = "litsphere"

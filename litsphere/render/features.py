@@ -17,7 +17,7 @@ Features:
   colour, and a full-screen ``reshade`` pass shades it (:mod:`litsphere.render.reshade`); a
   later frame with the same geometry runs the ``reshade`` pass alone. Without
   ``reuse_geometry`` there is no such pass and no lookup target;
-- ``stick``: texture that sticks (issue 13, :mod:`litsphere.core.detail`): the part's lit
+- ``stick``: texture that sticks (issue 13, :mod:`litsphere.core.shading.detail`): the part's lit
   sphere is split into lighting and detail; the lighting is looked up by the view-space normal,
   the detail by the normal in the part's reference view (``u_view_to_ref``), and added. Only a
   part given a reference view (``SceneRenderer.stick_detail``) gets it: its two textures
@@ -29,7 +29,7 @@ Features:
 - ``light``: the light turned (issue 23, ``SceneRenderer.set_light``; the editor's Preview):
   every textured part samples its sphere's two passes as ``tint`` does, the diffuse at the
   turned normal (and past the rim its spherical-harmonic fit, ``u_sh``), the specular at the
-  normal moved with the half vector (:mod:`litsphere.core.light`, the same maths on the
+  normal moved with the half vector (:mod:`litsphere.core.shading.light`, the same maths on the
   CPU). No light set: no code, no uniform, no second texture;
 - MSAA: only when ``msaa > 1``: a multisample sRGB target the shader writes linear colour to
   (``encode`` off), a resolve pass that averages in linear light, and a copy of the encoded
@@ -45,7 +45,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from litsphere.core.options import LOOKUPS
+from litsphere.core.projectfile.options import LOOKUPS
 from litsphere.render.shaders import preprocess
 
 PROGRAM = "matcap.glsl"

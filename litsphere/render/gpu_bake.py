@@ -1,6 +1,6 @@
 """GPU bake of a Sphere (issue 5): moderngl rasterizes the spherical 4-1 pieces into the sphere map.
 
-The result matches ``litsphere.core.bake.bake_sphere`` within ``TOL.gpu_bake_agreement``: the
+The result matches ``litsphere.core.baking.bake.bake_sphere`` within ``TOL.gpu_bake_agreement``: the
 GPU does the per-sub-sample work on the (R k)² grid (normal from disk position, inside test,
 which piece, exact gnomonic map by the piece's homography, bilinear sample of the premultiplied
 source, compositing "over" in list order by blending), in double precision up to the source
@@ -22,10 +22,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from litsphere.core import backend as backends
-from litsphere.core import bake_policy, limits, raster, raster_setup, synthetic
-from litsphere.core.backend import Backend
-from litsphere.core.bake import BakeSettings, LayerInput, bake_sphere, box_average
+from litsphere.core.baking import backend as backends
+from litsphere.core.baking import bake_policy, raster, raster_setup
+from litsphere.core.baking.backend import Backend
+from litsphere.core.baking.bake import BakeSettings, LayerInput, bake_sphere, box_average
+from litsphere.core.geometry import synthetic
+from litsphere.core.projectfile import limits
 from litsphere.errors import LitsphereError
 from litsphere.render import context
 from litsphere.render.context import create_headless_context, with_current_context

@@ -12,11 +12,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from litsphere.core.colour import linear_to_srgb8_rgba, srgb_to_linear
+from litsphere.core.files.colour import linear_to_srgb8_rgba, srgb_to_linear
 from litsphere.render.camera import OrbitCamera
 from litsphere.render.context import with_current_context
 from litsphere.render.features import PROGRAM, ScenePlan, Variant, check_lookup, plan_scene
-from litsphere.render.meshes import Mesh
+from litsphere.render.meshio.meshes import Mesh
 from litsphere.render.parts import PartTable, part_id, part_of_id
 from litsphere.render.reshade import MAX_IDS, MAX_SPHERES, LookupBuffer, geometry_key
 from litsphere.render.shaders import build_program
@@ -173,7 +173,7 @@ class SceneRenderer:
         self.passes.set_passes(name, diffuse, specular)
 
     def set_light(self, light: tuple[float, float] | None) -> None:
-        """Turn the light by (yaw, pitch) degrees relative to the camera (core/light.py), on the
+        """Turn the light by (yaw, pitch) degrees relative to the camera (core/shading/light.py), on the
         GPU for every textured part; None: the lit spheres as captured (no code for it)."""
         self.light = check_light(light)
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from litsphere.core.colour import srgb_to_linear
+from litsphere.core.files.colour import srgb_to_linear
 from litsphere.render.shaders import build_program
 
 PROGRAM = "reshade.glsl"

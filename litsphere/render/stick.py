@@ -3,7 +3,7 @@
 A part whose detail sticks (``SceneRenderer.stick_detail``) samples, instead of its lit
 sphere, the sphere's lighting layer (``SRGB8_ALPHA8``, as any sphere) by the view-space normal
 and its signed detail layer (``RGBA16F``, linear) by the normal as seen from the part's
-reference view (:mod:`litsphere.core.detail`, ``shaders/matcap.glsl`` ``STICK_DETAIL``). The
+reference view (:mod:`litsphere.core.shading.detail`, ``shaders/matcap.glsl`` ``STICK_DETAIL``). The
 split is made lazily, the first time a sticky part is drawn after the sphere was set, and only
 for spheres that a sticky part wears: a scene with no sticky part never splits, uploads or
 binds anything here. A *draft* set (the editor's drag frames) keeps the last lighting fit and
@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from litsphere.core.colour import linear_to_srgb8
-from litsphere.core.detail import DEFAULT_ORDER, SplitSphere, split_sphere
+from litsphere.core.files.colour import linear_to_srgb8
+from litsphere.core.shading.detail import DEFAULT_ORDER, SplitSphere, split_sphere
 
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_LINEAR_MIPMAP_LINEAR = 0x2703

@@ -1,6 +1,6 @@
 """Measure texture that sticks: colour at fixed surface points across a rendered turntable.
 
-For a mesh, a lit sphere S = lighting + detail (:mod:`litsphere.core.detail`) and a turntable
+For a mesh, a lit sphere S = lighting + detail (:mod:`litsphere.core.shading.detail`) and a turntable
 of frames, three renders per frame: today's lookup of S, the sticky one (detail glued at the
 first frame's view) and the lighting layer alone by today's lookup. At mesh vertices visible in
 a frame (a vertex depth buffer, facing the camera) the *detail* a render shows is its linear
@@ -20,11 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from litsphere.core.colour import srgb8_to_linear
-from litsphere.core.detail import split_sphere
-from litsphere.core.images import SourceImage
-from litsphere.core.sampling import sample
-from litsphere.core.stick import StickView
+from litsphere.core.baking.sampling import sample
+from litsphere.core.files.colour import srgb8_to_linear
+from litsphere.core.files.images import SourceImage
+from litsphere.core.projectfile.stick import StickView
+from litsphere.core.shading.detail import split_sphere
 from litsphere.render.camera import OrbitCamera
 
 #: A vertex counts as visible when it faces the camera this much (view-space normal z) ...

@@ -4,7 +4,7 @@ A part given a colour (``SceneRenderer.tint``) is shaded as Blender's Workbench 
 two-pass MatCap: ``diffuse · colour + specular`` (``shaders/matcap.glsl`` ``TINT``), sampling
 its sphere's two passes instead of the sphere. The passes are the ones set with the sphere
 (``SceneRenderer.set_passes``: an EXR MatCap's, or a split already made), or else the sphere's
-split (:func:`litsphere.core.specular.split_specular`), made lazily the first time a tinted part
+split (:func:`litsphere.core.shading.specular.split_specular`), made lazily the first time a tinted part
 draws it after it was set. A scene with no tinted part never splits, uploads or binds anything
 here. Both are ``SRGB8_ALPHA8`` textures, values in [0, 1], like any lit sphere.
 """
@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from litsphere.core.colour import linear_to_srgb8_rgba
-from litsphere.core.light import highlight_normal, light_rotation, lobe_rotation
-from litsphere.core.specular import DEFAULT_ORDER, fit_sphere, split_specular
+from litsphere.core.files.colour import linear_to_srgb8_rgba
+from litsphere.core.shading.light import highlight_normal, light_rotation, lobe_rotation
+from litsphere.core.shading.specular import DEFAULT_ORDER, fit_sphere, split_specular
 from litsphere.render.parts import check_colour  # noqa: F401 (re-exported)
 
 GL_SRGB8_ALPHA8 = 0x8C43

@@ -1,0 +1,1 @@
+"""The bake pipeline: backends and the policy choosing one, raster, fill, blur, soft seams, the incremental baker."""

@@ -1,0 +1,16 @@
+"""The backend a bake step uses when its caller passed none: the CPU backend chosen now.
+
+``core.backend`` imports the step modules (its numpy reference runs their numpy code), so the
+steps reach it through this one call instead of importing it.
+"""
+
+from __future__ import annotations
+
+
+def current(backend=None):
+    """``backend``, or for None ``core.backend.cpu()``: the kernels when loaded, else numpy."""
+    from litsphere.core.baking import (
+        backend as backends,  # lazy: core.backend imports the bake steps
+    )
+
+    return backends.resolve(backend)

@@ -1,0 +1,1 @@
+"""The compiled texel kernels: kernel.c, its checked boundary, loading the builds."""

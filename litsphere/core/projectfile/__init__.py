@@ -1,0 +1,1 @@
+"""The project file: its schema, the model, reading, writing, the bake key."""

@@ -1,0 +1,1 @@
+"""The editor's state and its verbs: project, selection, undo, files, captures."""

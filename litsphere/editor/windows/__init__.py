@@ -1,0 +1,1 @@
+"""The editor's docked windows: each draws, reads the state and asks its verbs."""

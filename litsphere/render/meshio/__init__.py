@@ -1,0 +1,1 @@
+"""Mesh files in: OBJ, STL, OFF, PLY and glTF, read with bounds."""
