@@ -15,7 +15,7 @@ from litsphere.core.geometry.capture import planar_problem, spherical_problem
 from litsphere.editor import runner
 from litsphere.editor.baking import Baking
 from litsphere.editor.frame_stats import FrameStats, FrameWork
-from litsphere.editor.gpu import Gpu
+from litsphere.editor.gpu import Gpu, prefetch_meshes
 from litsphere.editor.state import files, geometry, userdirs
 from litsphere.editor.state.actions import Actions
 from litsphere.editor.state.imagecache import ImageCache
@@ -204,9 +204,11 @@ class App:
         if self.on_frame is not None:
             self.guard(self.on_frame, self)
         if self.gpu is None:
+            prefetch_meshes(self.mesh_paths())  # parsed while the first spheres bake
             self.gpu = Gpu()
             self._install_glfw_callbacks()
-        self.guard(self.baking.choose_bake, self.gpu.ctx)  # once: CPU or GPU bake
+        if self.frame_count > 1 and not self.baking.drafts():  # once the spheres are shown
+            self.guard(self.baking.choose_bake, self.gpu.ctx)  # once: CPU or GPU bake
         while self.drops:
             self.guard(files.handle_drop, self, self.drops.pop(0))
         while self.matcap_drops:

@@ -31,6 +31,24 @@ class _Job(NamedTuple):
     started: float
 
 
+#: Mesh files whose parse began before the GL context existed (:func:`prefetch_meshes`).
+_prefetched: dict[Path, _Job] = {}
+_prefetch_pool: ThreadPoolExecutor | None = None
+
+
+def prefetch_meshes(paths: list[Path]) -> None:
+    """Start parsing ``paths`` on a background thread now (the editor's first frame): the parse
+    overlaps the first bakes (the demo's meshes were loaded ~0.5 s after its spheres showed;
+    started before the window, the parse delayed the first frame by 0.15 s). :meth:`Gpu.sync_meshes`
+    takes each job over; an error shows there, as for any mesh load."""
+    global _prefetch_pool
+    for p in paths:
+        if p not in _prefetched:
+            if _prefetch_pool is None:
+                _prefetch_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mesh-prefetch")
+            _prefetched[p] = _Job(_prefetch_pool.submit(load_mesh, p), time.monotonic())
+
+
 def _file_size(path: Path) -> int:
     try:
         return path.stat().st_size
@@ -118,6 +136,8 @@ class Gpu:
         for p in paths:
             if p in self.meshes or p in self.mesh_errors:
                 continue
+            if p not in self._loading and p in _prefetched:
+                self._loading[p] = _prefetched.pop(p)
             if p in self._loading:
                 job = self._loading[p]
                 if job.future.done():
