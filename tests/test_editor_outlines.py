@@ -57,3 +57,17 @@ def test_idle_frames_with_a_dense_capture_selected_do_not_redraw_its_outlines(di
     assert out["triangles"] >= 400
     assert out["idle"] == {"hemisphere": 0, "art": 0}
     assert out["reselect"] == {"hemisphere": 1, "art": 1}
+
+
+def test_the_outline_texture_covers_the_lines_bounds_only():
+    """Software GL blends every pixel of the image each frame: the layer is as big as what it
+    shows (a pixel of margin), clipped to the canvas; nothing drawn, no image."""
+    from litsphere.editor.windows.outlines import bounds
+
+    canvas = (100, 50, 400, 300)
+    lines = [np.array([[150.2, 80.0], [180.0, 90.7]]), np.array([[160.0, 120.4], [170.0, 60.0]])]
+    assert bounds(lines, canvas) == (149, 59, 33, 64)
+    assert bounds([np.array([[0.0, 0.0], [1000.0, 1000.0]])], canvas) == canvas  # clipped
+    assert bounds([np.array([[10.0, 10.0], [20.0, 20.0]])], canvas) is None  # outside it
+    assert bounds([np.array([[150.0, 80.0]]), np.array([[np.nan, 1.0], [2.0, 3.0]])],
+                  canvas) is None  # a single point, a line with a NaN: nothing drawn

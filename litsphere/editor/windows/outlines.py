@@ -24,20 +24,44 @@ class OutlineLayer:
         self.key = None
         self.tex = None
         self.made = 0  # how many times the layer was rasterised (tests, the bench)
+        self.box: tuple[int, int, int, int] | None = None  # where the texture is drawn
 
     def draw(self, gpu, dl, key, origin, size, lines, rgba: tuple[int, int, int, int]) -> None:
         """Draw ``lines`` (a callable returning polylines: arrays or lists (k, 2) of screen
         pixels) as 1-pixel lines of colour ``rgba`` over the canvas at ``origin`` (x, y) of
-        ``size`` (w, h); rasterised again only when ``key`` (anything comparable) changes."""
+        ``size`` (w, h); rasterised again only when ``key`` (anything comparable) changes. The
+        texture covers the lines' bounds within the canvas only: software GL blends every pixel
+        of the image each frame (a full 1280x800 editor's two canvases: ~2 ms on llvmpipe)."""
         x0, y0 = int(round(origin[0])), int(round(origin[1]))
         w, h = max(int(size[0]), 1), max(int(size[1]), 1)
         full = (key, x0, y0, w, h, rgba)
         if full != self.key or self.tex is None:
-            self.tex = gpu._texture(self.tex, raster(lines(), (x0, y0), (w, h), rgba), 4)
+            polylines = [np.asarray(line, dtype=np.float64).reshape(-1, 2) for line in lines()]
+            self.box = bounds(polylines, (x0, y0, w, h))
+            if self.box is not None:
+                bx, by, bw, bh = self.box
+                self.tex = gpu._texture(self.tex, raster(polylines, (bx, by), (bw, bh), rgba), 4)
             self.key = full
             self.made += 1
-        dl.add_image(imgui.ImTextureRef(self.tex.glo), imgui.ImVec2(x0, y0),
-                     imgui.ImVec2(x0 + w, y0 + h))
+        if self.box is not None and self.tex is not None:
+            bx, by, bw, bh = self.box
+            dl.add_image(imgui.ImTextureRef(self.tex.glo), imgui.ImVec2(bx, by),
+                         imgui.ImVec2(bx + bw, by + bh))
+
+
+def bounds(polylines: list[np.ndarray], canvas: tuple[int, int, int, int]):
+    """(x, y, w, h) of the integer pixels the polylines (k, 2) touch, a pixel of margin, within
+    ``canvas`` (x, y, w, h); None when nothing is drawn there."""
+    pts = [p for p in polylines if len(p) >= 2 and np.isfinite(p).all()]
+    if not pts:
+        return None
+    allp = np.concatenate(pts)
+    cx, cy, cw, ch = canvas
+    lo = np.maximum(np.floor(allp.min(axis=0)).astype(np.int64) - 1, (cx, cy))
+    hi = np.minimum(np.ceil(allp.max(axis=0)).astype(np.int64) + 2, (cx + cw, cy + ch))
+    if (hi <= lo).any():
+        return None
+    return int(lo[0]), int(lo[1]), int(hi[0] - lo[0]), int(hi[1] - lo[1])
 
 
 def raster(polylines, origin, size, rgba) -> np.ndarray:
