@@ -8,8 +8,8 @@ installed, and fail instead in CI (``.ci/run`` sets LITSPHERE_REQUIRE_BLENDER=1)
 
 from __future__ import annotations
 
-import importlib.util
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -34,11 +34,26 @@ SIZE = 256
 COLOUR = (90, 160, 230)  # sRGB codes, as --colour takes them
 
 
+#: A Python that has bpy (.ci/run's .venv-blender: bpy pins numpy < 2, so it lives apart).
+BLENDER_PYTHON = os.environ.get("LITSPHERE_BLENDER_PYTHON", sys.executable)
+
+
 @pytest.fixture(scope="module")
-def bpy_ready():
-    if importlib.util.find_spec("bpy") is None:
+def bpy_ready() -> Path:
+    """The folder of the bpy package (Blender's own files), asked of BLENDER_PYTHON."""
+    probe = ("import importlib.util, os; "  # the wheel's folder (bpy.__file__, once imported, is
+             "print(os.path.dirname(importlib.util.find_spec('bpy').origin))")  # inside it)
+    try:
+        run = subprocess.run([BLENDER_PYTHON, "-c", probe], capture_output=True, text=True,
+                             timeout=300)
+        why = None if run.returncode == 0 else (run.stderr.strip().splitlines() or ["?"])[-1]
+    except OSError as exc:
+        why = str(exc)
+    if why is not None:
         unavailable("Blender (bpy)", "LITSPHERE_REQUIRE_BLENDER",
-                    "bpy is not installed (pip install 'bpy==4.5.*' on Python 3.11)")
+                    f"{BLENDER_PYTHON} cannot import bpy ({why}): pip install 'bpy==4.5.*' on "
+                    "Python 3.11 and set LITSPHERE_BLENDER_PYTHON to that Python")
+    return Path(run.stdout.strip().splitlines()[-1])
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +69,7 @@ def files(tmp_path_factory, bpy_ready):
 
 def blender(matcap: Path, out: Path, colour_linear) -> dict:
     run = subprocess.run(
-        [sys.executable, str(CHILD), str(matcap), str(out), ",".join(f"{c:.6f}" for c in colour_linear),
+        [BLENDER_PYTHON, str(CHILD), str(matcap), str(out), ",".join(f"{c:.6f}" for c in colour_linear),
          str(SIZE)], capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
     return json.loads(run.stdout.strip().splitlines()[-1])
@@ -104,10 +119,7 @@ def test_blender_renders_our_png_as_its_own_disk(files):
 
 
 def test_blenders_own_matcaps_are_read(bpy_ready):
-    import bpy  # noqa: F401 (only to find its files)
-
-    spec = importlib.util.find_spec("bpy")
-    root = Path(spec.origin).parent
+    root = bpy_ready
     exrs = sorted(root.rglob("studiolights/matcap/*.exr"))
     assert len(exrs) >= 10, root
     for path in exrs:
