@@ -136,3 +136,22 @@ def test_project_bake_of_a_sphere_replaced(project, replace):
 def test_readers_name_a_path_of_the_wrong_kind(fn, path):
     with pytest.raises(TypeError, match="path|expected str"):
         fn(path)
+
+
+APPLE = Path(__file__).resolve().parents[1] / "examples" / "apple" / "apple.litsphere.json"
+
+
+@pytest.mark.parametrize("path", [3, None, b"apple.litsphere.json", 2.5, ["a.json"]])
+def test_project_load_and_save_name_a_path_that_is_no_path(tmp_path, path):
+    """Project.load(3) / save(b'x') / from_dict(base_dir=3): a TypeError naming the argument,
+    not Python's 'expected str, bytes or os.PathLike object' from deep inside."""
+    with pytest.raises(TypeError, match=r"^path must be a file path .* got "):
+        Project.load(path)
+    project = Project.load(APPLE)
+    if path is not None:  # save(None) saves to the project's own path
+        with pytest.raises(TypeError, match=r"^path must be a file path"):
+            project.save(path)
+        with pytest.raises(TypeError, match=r"^base_dir must be a file path"):
+            Project.from_dict(project.to_dict(), base_dir=path)
+        with pytest.raises(TypeError, match=r"^source must be a file path"):
+            Project.from_dict(project.to_dict(), source=path)

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from litsphere.core import arguments
 from litsphere.core.baking import bake_policy
 from litsphere.core.baking.bake import BakeSettings, bake_sphere, check_bake_arguments
 from litsphere.core.files.atomic import WriteError, atomic_write_bytes
@@ -59,7 +60,7 @@ class Project:
         self.meshes = meshes if meshes is not None else []
         self.path = None if path is None else Path(path)
         self.extra = extra if extra is not None else {}
-        self._base_dir = None if base_dir is None else Path(base_dir)
+        self._base_dir = None if base_dir is None else arguments.file_path(base_dir, "base_dir")
         self._base_dir_memo: tuple[tuple, Path] | None = None
         self._image_cache: dict[str, tuple[Any, SourceImage]] = {}
 
@@ -86,7 +87,7 @@ class Project:
     @classmethod
     def load(cls, path: str | Path) -> Project:
         """Read and validate a project file; raises InputError naming the file and the problem."""
-        path = Path(path)
+        path = arguments.file_path(path)
         with paused_gc():
             data = parse_json(read_bytes(path), path)
             project = cls.from_dict(data, path.resolve().parent, source=path)
@@ -100,10 +101,10 @@ class Project:
         """Build a project from parsed JSON; ``source`` names the file in error messages."""
         with paused_gc():
             images, spheres, meshes, extra = read_project_dict(
-                data, None if source is None else Path(source)
+                data, None if source is None else arguments.file_path(source, "source")
             )
         return cls(images, spheres, meshes, None, extra,
-                   base_dir=None if base_dir is None else Path(base_dir))
+                   base_dir=None if base_dir is None else arguments.file_path(base_dir, "base_dir"))
 
     # -- writing --------------------------------------------------------------------------------
     def _rel(self, path: Path, target: Path) -> str:
@@ -121,12 +122,12 @@ class Project:
             return self._to_dict(base_dir)
 
     def _to_dict(self, base_dir: str | Path | None) -> dict[str, Any]:
-        target = self.base_dir if base_dir is None else Path(base_dir).resolve()
+        target = self.base_dir if base_dir is None else arguments.file_path(base_dir, "base_dir").resolve()
         return project_write.to_dict(self, self._rel, target)
 
     def save(self, path: str | Path | None = None) -> Path:
         """Write the project atomically (temp file in the same folder, fsync, rename)."""
-        target = Path(path) if path is not None else self.path
+        target = arguments.file_path(path) if path is not None else self.path
         if target is None:
             raise ValueError("save() needs a path: this project has never been saved")
         try:
