@@ -122,3 +122,29 @@ def test_the_core_pipeline_loads_no_gl():
             "print(bad); sys.exit(1 if bad else 0)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_the_backend_module_decides_numpy_or_compiled_in_three_places_at_most():
+    """Issue 19: the per-step branches are gone; what is left lives in core/baking/backend.py:
+    cpu() (kernels loaded or not), resolve() (a Python sampler: the numpy raster) and
+    Compiled.extend_disk (the kernel needs a disk over 2 texels). No other Compiled method
+    hands a step back to the numpy reference."""
+    path = REPO / "litsphere" / "core" / "baking" / "backend.py"
+    tree = ast.parse(path.read_text())
+    compiled_cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Compiled")
+    falls_back = sorted(
+        f.name for f in compiled_cls.body if isinstance(f, ast.FunctionDef)
+        for n in ast.walk(f) if isinstance(n, ast.Call) and isinstance(n.func, ast.Attribute)
+        and isinstance(n.func.value, ast.Call) and getattr(n.func.value.func, "id", "") == "super")
+    assert falls_back == ["extend_disk"], falls_back
+    chooses = sorted(f.name for f in tree.body if isinstance(f, ast.FunctionDef)
+                     and any(isinstance(n, ast.Name) and n.id == "NUMPY" for n in ast.walk(f)))
+    assert chooses == ["cpu", "resolve"], chooses
+
+
+def test_a_sampler_bakes_on_the_numpy_reference_whatever_the_backend_passed():
+    sampler = object()
+    assert backends.resolve(backends.Compiled(None), sampler) is backends.NUMPY
+    assert backends.resolve(None, sampler) is backends.NUMPY
+    explicit = backends.Compiled(None)
+    assert backends.resolve(explicit) is explicit

@@ -310,9 +310,7 @@ class GpuBackend:
 
     def composite(self, items: Sequence[LayerInput], settings, sampler=None) -> np.ndarray:
         """``core.backend.Backend.composite`` on the GPU -> (R, R, 4) premultiplied, clamped to
-        [0, 1]; a sampler (a Python callable per sample) runs on the CPU backend."""
-        if sampler is not None:
-            return self.cpu.composite(items, settings, sampler)
+        [0, 1] (a bake with a sampler runs on the numpy reference: ``core.backend.resolve``)."""
         baker = baker_for(self.ctx)
         sources: dict[str, np.ndarray] = {}
         jobs = []

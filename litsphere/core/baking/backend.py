@@ -124,7 +124,8 @@ class Backend:
             plane[holes] = plane.take(holes) + keep * up[k]
 
     def push_into(self, levels, p0, w0, where, out, clip):
-        """The whole push fused into ``out`` when this backend has such a thing, else None."""
+        """The whole push fused into ``out`` (not None) when this backend has such a thing, else
+        None (then the push runs level by level)."""
         return None
 
     # -- colour (core.colour) ----------------------------------------------------------------
@@ -145,20 +146,13 @@ class Compiled(Backend):
         self.lib = lib
 
     def rasterize(self, prep, items, resolution, supersample, filter, sampler):
-        if sampler is not None:  # a sampler is a Python callable: the numpy raster calls it
-            return super().rasterize(prep, items, resolution, supersample, filter, sampler)
         return raster.rasterize_compiled(self.lib, prep, items, resolution, supersample, filter)
 
     def composite(self, items, settings, sampler=None):
-        if sampler is not None or not items:
-            return super().composite(items, settings, sampler)
         return bake.composite_straight(self.lib, items, settings)
 
     def over_all(self, pairs) -> None:
-        if all(d.dtype == s.dtype == np.float32 for d, s in pairs):
-            compiled.over(self.lib, pairs)
-        else:
-            super().over_all(pairs)
+        compiled.over(self.lib, pairs)  # layers and composites are float32 (its boundary checks)
 
     def gaussian(self, img, sigma, radius, mult=None, scale=None, rows=None, spans=None):
         return compiled.gaussian(self.lib, img, sigma, radius, mult, scale, rows=rows, spans=spans)
@@ -208,8 +202,6 @@ class Compiled(Backend):
         compiled.push_holes(self.lib, x, holes, w0, target)
 
     def push_into(self, levels, p0, w0, where, out, clip):
-        if out is None:
-            return None
         return fill.push_compiled(self.lib, levels, p0, w0, where, out, clip)
 
     def srgb8_rgba(self, rgb, table):
@@ -233,6 +225,7 @@ def cpu() -> Backend:
     return NUMPY if lib is None else _compiled(lib)
 
 
-def resolve(backend: Backend | None) -> Backend:
-    """``backend``, or the CPU one chosen now (:func:`cpu`) for None."""
-    return backend or cpu()
+def resolve(backend: Backend | None, sampler=None) -> Backend:
+    """``backend``, or the CPU one chosen now (:func:`cpu`) for None; the numpy reference when a
+    ``sampler`` is given (a Python callable per sample: only the numpy raster calls it)."""
+    return NUMPY if sampler is not None else backend or cpu()

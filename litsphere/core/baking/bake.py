@@ -294,12 +294,14 @@ def bake_composite(
     """``composite(bake_layers(items, settings, sampler), ...)`` -> (R, R, 4) premultiplied, on
     the ``backend`` (None: the CPU one chosen now; the kernels composite straight into the
     grid, without the layers a one-shot bake does not keep)."""
-    return current(backend).composite(items, settings, sampler)
+    return current(backend, sampler).composite(items, settings, sampler)
 
 
 def composite_straight(lib, items: Sequence[LayerInput], settings: BakeSettings) -> np.ndarray:
     """:func:`bake_composite` on the compiled kernels (``raster.composite_compiled``)."""
     r, k = settings.resolution, settings.supersample
+    if not items:  # nothing to raster: the empty composite, as bake_composite's
+        return np.zeros((4, r, r), dtype=np.float32).transpose(1, 2, 0)
     total = composite_compiled(
         lib, _prepare_items(items), [(i, item.source) for i, item in enumerate(items)], r, k,
         settings.filter,
@@ -378,7 +380,7 @@ def bake_sphere(
     """
     check_bake_arguments(sphere, images, settings)
     st = settings or BakeSettings.for_sphere(sphere)
-    backend = current(backend)
+    backend = current(backend, sampler)
     limits.check_bake_memory(st)  # InputError before allocating what the machine lacks
     usable, msgs, skipped = usable_triangles(sphere, images)
     items = [

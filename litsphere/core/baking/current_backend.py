@@ -7,10 +7,11 @@ steps reach it through this one call instead of importing it.
 from __future__ import annotations
 
 
-def current(backend=None):
-    """``backend``, or for None ``core.backend.cpu()``: the kernels when loaded, else numpy."""
+def current(backend=None, sampler=None):
+    """``backend``, or for None ``core.backend.cpu()``: the kernels when loaded, else numpy (and
+    numpy with a ``sampler``: ``core.backend.resolve``)."""
     from litsphere.core.baking import (
         backend as backends,  # lazy: core.backend imports the bake steps
     )
 
-    return backends.resolve(backend)
+    return backends.resolve(backend, sampler)

@@ -251,7 +251,7 @@ def pull_push_planes(
         return deliver(p0.copy(), out, clip)
     # Pull: a pyramid of (premultiplied colour, clamped weight); level 0 is the input itself.
     levels = (cache or PullPushCache()).pull(p0, w0, dirty, backend)
-    fused = backend.push_into(levels, p0, w0, where, out, clip)
+    fused = None if out is None else backend.push_into(levels, p0, w0, where, out, clip)
     if fused is not None:
         return fused
     holes = np.flatnonzero(need)

@@ -221,7 +221,8 @@ def rasterize_many(
         only), e.g. the bench's footprint filter (``bench.footprint``).
     backend : the ``core.backend`` that computes it (None: the CPU one chosen now).
     """
-    return current(backend).rasterize(prep, items, resolution, supersample, filter, sampler)
+    return current(backend, sampler).rasterize(prep, items, resolution, supersample, filter,
+                                               sampler)
 
 
 def rasterize_numpy(
