@@ -147,9 +147,13 @@ class BuildKernels(build_ext):
     def build_extension(self, ext: Extension) -> None:
         isa = ext.name.rsplit("_", 1)[1]
         unix = self.compiler.compiler_type == "unix"
+        if not unix and isa != "portable":  # MSVC: no -march; its portable build is the one
+            self._note["failed"][isa] = "the AVX builds need GCC or Clang (-march)"
+            raise SetupError(self._note["failed"][isa])
         ext.sources = [_cffi_source(isa, Path(self.build_temp))]
         ext.include_dirs = [str(CORE)]
-        ext.extra_compile_args = [*COMMON, *ISA_FLAGS[isa]] if unix else ["/O2", "/fp:precise"]
+        msvc = ["/O2", "/fp:precise", "/std:c11"]  # /fp:precise: no contraction into FMA
+        ext.extra_compile_args = [*COMMON, *ISA_FLAGS[isa]] if unix else msvc
         ext.libraries = ["m"] if unix and sys.platform != "darwin" else []
         try:
             super().build_extension(ext)

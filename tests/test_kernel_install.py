@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import unavailable
 
@@ -275,3 +276,37 @@ def test_the_compiler_checks_the_declarations(tmp_path, compiler):
     run = subprocess.run([compiler, "-std=c99", "-fsyntax-only", str(tmp_path / "kernel.c")],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
+
+
+def test_the_gaussian_without_vector_extensions_gives_the_same_bits(tmp_path, compiler):
+    """MSVC has no GNU vector extensions: kernel.c's Gaussian blocks then run lane by lane
+    (``LS_SCALAR_BLOCKS`` forces that path here). Built as a cffi module like setup.py builds
+    the portable one, it blurs to the installed build's bits (sigma 0.7 to 6, odd widths)."""
+    import importlib.util
+
+    import cffi
+
+    from litsphere.core.native import compiled, kernels
+
+    core = REPO / "litsphere" / "core" / "native"
+    header = (core / "kernel.h").read_text()
+    decls = header.split("/* BEGIN DECLARATIONS */")[1].split("/* END DECLARATIONS */")[0]
+    ffi = cffi.FFI()
+    ffi.cdef("typedef int64_t i64;\n" + decls)
+    ffi.set_source("_kernel_scalar_blocks", '#include "kernel.c"', include_dirs=[str(core)],
+                   extra_compile_args=["-O1", "-std=c99", "-ffp-contract=off",
+                                       "-DLS_SCALAR_BLOCKS"])
+    built = ffi.compile(tmpdir=str(tmp_path), verbose=False)
+    spec = importlib.util.spec_from_file_location("_kernel_scalar_blocks", built)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    scalar = kernels.Library(module.lib, module.ffi, "portable")
+    installed = kernels.ensure()  # the CPU's pick of the installed builds
+    assert installed is not None, kernels.status()
+    rng = np.random.default_rng(7)
+    for sigma, (h, w) in [(0.7, (33, 47)), (2.0, (64, 64)), (3.3, (50, 129)), (6.0, (96, 71))]:
+        img = rng.random((3, h, w), dtype=np.float32)
+        radius = int(4.0 * sigma + 0.5)
+        want = compiled.gaussian(installed, img, sigma, radius)
+        got = compiled.gaussian(scalar, img, sigma, radius)
+        assert got.tobytes() == want.tobytes(), sigma

@@ -649,12 +649,14 @@ void ls_push_final(const float *x, i64 ch, i64 hc, i64 wc, const float *p, i64 p
 
 /* ------------------------------------------------------------------ Gaussian (blur.py) */
 
+#define GB 32
+
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(LS_SCALAR_BLOCKS)
 /* Blocks of GB = 32 lanes, 4 vectors of 8 doubles (GNU vector extensions: AVX-512 ops, or two
  * AVX ones each, or scalar code where there is no SIMD): four independent sums in flight hide
  * the latency of the adds. Each lane does the scalar code's operations in the scalar order. */
 typedef double v8d __attribute__((vector_size(64)));
 typedef float v8f __attribute__((vector_size(32)));
-#define GB 32
 
 static inline v8d ld8(const double *p) {
     v8d v;
@@ -693,6 +695,25 @@ static inline void hblock(const double *l, i64 x, const double *fw, i64 r, float
         memcpy(o + x + 8 * k, &v, sizeof v);
     }
 }
+#else
+/* No GNU vector extensions (MSVC; or -DLS_SCALAR_BLOCKS, which the tests build to compare): the
+ * same operations lane by lane, in the same order, so the same bits. */
+static inline void vblock(const double *const *rp, i64 x, const double *fw, i64 r, double *o) {
+    for (int j = 0; j < GB; j++) {
+        double acc = rp[0][x + j] * fw[0];
+        for (i64 d = r; d >= 1; d--) acc += (rp[-d][x + j] + rp[d][x + j]) * fw[d];
+        o[x + j] = (double)(float)acc;
+    }
+}
+
+static inline void hblock(const double *l, i64 x, const double *fw, i64 r, float *o) {
+    for (int j = 0; j < GB; j++) {
+        double acc = l[x + j] * fw[0];
+        for (i64 d = r; d >= 1; d--) acc += (l[x + j - d] + l[x + j + d]) * fw[d];
+        o[x + j] = (float)acc;
+    }
+}
+#endif
 
 /* scipy.ndimage.gaussian_filter(img, (0, σ, σ), mode="constant") for output rows [lo, hi):
  * the vertical pass then the horizontal one, each as scipy's correlate1d with a symmetric
