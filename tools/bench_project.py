@@ -46,7 +46,10 @@ def build_data(n: int) -> dict:
 def measure(n: int, repeats: int) -> tuple[float, float]:
     """(best load s, best save s) of a project of ``n`` triangles, with the litsphere that
     ``import litsphere`` finds."""
-    from litsphere.core.projectfile.project import Project
+    try:
+        from litsphere.core.projectfile.project import Project
+    except ImportError:  # a baseline before the layout of packages (issue 19)
+        from litsphere.core.project import Project
 
     data = build_data(n)
     with tempfile.TemporaryDirectory() as tmp:
