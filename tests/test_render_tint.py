@@ -172,3 +172,59 @@ def test_the_gpu_turns_the_light_as_the_cpu_does(renderer, yaw, pitch):
     assert np.median(d) <= 1.0 and np.percentile(d, 99) <= 8.0, (np.median(d), np.percentile(d, 99))
     with pytest.raises(ValueError, match="yaw"):
         renderer.set_light((float("nan"), 0.0))
+
+
+@pytest.mark.gl
+def test_in_the_background_a_split_never_stalls_a_frame_and_the_last_passes_show_meanwhile(
+        renderer, monkeypatch):
+    """The editor's renderer (``passes.background``): the first tinted frame draws at once from
+    the sphere itself (no specular), the split arrives later through poll(); a new sphere keeps
+    the last passes on screen until its own split is done; an outdated split is dropped."""
+    import threading
+
+    from litsphere.render import tint as tint_module
+
+    gate = threading.Event()
+    real = tint_module.split_specular
+
+    def held(rgb):  # a split that takes as long as the test says
+        assert gate.wait(30)
+        return real(rgb)
+
+    monkeypatch.setattr(tint_module, "split_specular", held)
+    renderer.passes.background = True
+    p = passes()
+    renderer.set_meshes([icosphere_mesh(5)])
+    renderer.set_sphere("s", p.combined())
+    renderer.assign(None, "*", "s")
+    renderer.tint(None, "*", (1.0, 1.0, 1.0))
+    first, normals, inner = ortho_sphere(renderer)  # returns with the split still held
+    assert renderer.passes.pending() and renderer.passes.uploaded == ()
+    renderer.tint(None, "*", None)
+    plain, _, _ = ortho_sphere(renderer)
+    assert np.abs(first - plain)[inner].max() <= 2.0  # white over the sphere itself: the same
+    renderer.tint(None, "*", (1.0, 1.0, 1.0))
+    gate.set()
+    for _ in range(300):
+        renderer.passes.poll()
+        if not renderer.passes.pending():
+            break
+        threading.Event().wait(0.02)
+    assert renderer.passes.uploaded == ("s",) and renderer.passes.generation == 1
+    gate.clear()
+    renderer.set_sphere("s", 0.5 * p.combined())  # re-baked: the old passes stay meanwhile
+    ortho_sphere(renderer)
+    assert renderer.passes.uploaded == ("s",) and renderer.passes.pending()
+    renderer.set_sphere("s", 0.25 * p.combined())  # and again before that split was done
+    ortho_sphere(renderer)
+    gate.set()
+    for _ in range(300):
+        renderer.passes.poll()
+        if not renderer.passes.pending():
+            break
+        threading.Event().wait(0.02)
+    assert renderer.passes.generation == 2  # the outdated split was dropped, the last one shown
+    quarter, _, _ = ortho_sphere(renderer)
+    renderer.tint(None, "*", None)
+    want, _, _ = ortho_sphere(renderer)
+    assert np.abs(quarter - want)[inner].mean() <= 1.5

@@ -303,8 +303,9 @@ class App:
             w = max(16, int(w * self.interactive_scale))
             h = max(16, int(h * self.interactive_scale))
         draft = self.state.drag is not None  # one sample a pixel while a handle is held
+        gpu.renderer.passes.poll()  # tints' and the light's splits done in the background
         key = (w, h, v.yaw, v.pitch, v.ortho, v.distance_scale, v.pan, v.lookup, v.background,
-               msaa, draft, gpu.uploads,
+               msaa, draft, gpu.uploads, gpu.renderer.passes.generation,
                tuple(id(m) for m in gpu.renderer.meshes),
                tuple(sorted(self._assigned.items())), self._stick_key, self._tint_key,
                self.light)

@@ -84,6 +84,7 @@ class Gpu:
     def renderer(self):
         if self._renderer is None:
             self._renderer = SceneRenderer(self.ctx)
+            self._renderer.passes.background = True  # tints and the light: split off the GUI thread
         return self._renderer
 
     # ------------------------------------------------------------------ textures

@@ -256,7 +256,7 @@ class SceneRenderer:
             elif d.variant.solid:
                 program["u_colour"].value = SOLID_GREY
             elif d.variant.tint or d.variant.light:
-                self.passes.bind(program, d, self.light)
+                self.passes.bind(program, d, self.light, self._spheres[d.sphere])
             elif d.variant.stick:
                 lighting, detail = self.splits.textures(d.sphere)
                 lighting.use(location=0)
