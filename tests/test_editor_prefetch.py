@@ -1,5 +1,5 @@
 """The editor's start (issue 21, item 5): mesh files parse on a background thread from the first
-frame, and the GPU trial waits until every lit sphere is shown."""
+frame."""
 
 from __future__ import annotations
 
@@ -7,12 +7,7 @@ import threading
 from pathlib import Path
 from types import SimpleNamespace
 
-import pytest
-from editor_helpers import copy_demo, frames, run_editor
-
-from litsphere.core.projectfile.project import Project
 from litsphere.editor import gpu as gpu_module
-from litsphere.editor.baking import Baking
 
 REPO = Path(__file__).resolve().parents[1]
 BUNNY = REPO / "examples" / "demo" / "bunny00.off"
@@ -69,34 +64,3 @@ def test_a_prefetched_missing_mesh_is_an_error_line_once(monkeypatch, tmp_path):
         errors += gpu_module.Gpu.sync_meshes(fake, [missing])
     assert len(errors) == 1 and "gone.obj" in errors[0] and missing in fake.mesh_errors
 
-
-@pytest.mark.gui
-def test_the_gpu_trial_waits_until_every_sphere_is_shown(display, tmp_path, monkeypatch):
-    """A cold start shows the demo first: no CPU/GPU trial runs while a sphere is a draft (or
-    before the second frame), then exactly one runs."""
-    monkeypatch.setenv("LITSPHERE_CONFIG_DIR", str(tmp_path / "config"))
-    monkeypatch.setenv("LITSPHERE_CACHE_DIR", str(tmp_path / "cache"))  # nothing remembered
-    seen = []
-
-    def record(self, ctx, trial=None, gpu=None):
-        if self.choice is not None:  # as the real one: once
-            return
-        seen.append((self._app.frame_count, list(self.drafts())))
-        self.choice = object()  # chosen: the CPU bakes, as after a trial that chose it
-
-    monkeypatch.setattr(Baking, "choose_bake", record)
-    out = {}
-
-    def body(ctx, app):
-        app.baking._app = app
-        for _ in range(200):
-            frames(ctx, 1)
-            if seen:
-                break
-        frames(ctx, 3)
-        out["drafts_before"] = app.baking.drafts()
-
-    run_editor(Project.load(copy_demo(tmp_path, resolution=None)), body)
-    assert len(seen) == 1, seen
-    frame, drafts = seen[0]
-    assert frame >= 2 and drafts == [], seen

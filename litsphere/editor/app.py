@@ -207,8 +207,7 @@ class App:
             prefetch_meshes(self.mesh_paths())  # parsed while the first spheres bake
             self.gpu = Gpu()
             self._install_glfw_callbacks()
-        if self.frame_count > 1 and not self.baking.drafts():  # once the spheres are shown
-            self.guard(self.baking.choose_bake, self.gpu.ctx)  # once: CPU or GPU bake
+        self.guard(self.baking.choose_bake, self.gpu.ctx)  # once: CPU or GPU bake
         while self.drops:
             self.guard(files.handle_drop, self, self.drops.pop(0))
         while self.matcap_drops:
