@@ -49,6 +49,23 @@ def prefetch_meshes(paths: list[Path]) -> None:
             _prefetched[p] = _Job(_prefetch_pool.submit(load_mesh, p), time.monotonic())
 
 
+def per_loaded_part(meshes, loaded_index: list[int | None], read) -> dict:
+    """{(renderer mesh index, part): value} of a per-part table of each project mesh
+    (``read(ref.extra) -> {part: value}``), for the meshes the renderer has (``loaded_index``:
+    each project mesh's index there or None). A table that cannot be read counts as empty: it
+    was checked when loaded, and an edit in the editor cannot make it bad."""
+    out = {}
+    for ref, loaded in zip(meshes, loaded_index, strict=True):
+        if loaded is None:
+            continue
+        try:
+            table = read(ref.extra)
+        except ValueError:
+            table = {}
+        out.update({(loaded, part): value for part, value in table.items()})
+    return out
+
+
 def _file_size(path: Path) -> int:
     try:
         return path.stat().st_size

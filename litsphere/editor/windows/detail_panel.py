@@ -19,6 +19,7 @@ from imgui_bundle import imgui
 from litsphere.core.files.colour import linear_to_srgb8_fast
 from litsphere.core.projectfile.stick import StickView, read_stick
 from litsphere.core.shading.detail import split_sphere
+from litsphere.editor.gpu import per_loaded_part
 
 #: Texels on a side of the split shown in the thumbnails (the split of a 128² sphere: ~50 ms).
 THUMB = 128
@@ -138,15 +139,7 @@ def sync(app, loaded_index: list[int | None]) -> tuple:
     """Give the renderer the project's sticky parts; returns them as a hashable key (for the
     preview's cache). ``loaded_index``: each project mesh's index in the renderer or None."""
     r = app.gpu.renderer
-    wanted = {}
-    for ref, loaded in zip(app.state.project.meshes, loaded_index, strict=True):
-        if loaded is None:
-            continue
-        try:
-            table = read_stick(ref.extra)
-        except ValueError:  # checked when loaded; an edit in the editor cannot make it bad
-            table = {}
-        wanted.update({(loaded, part): view for part, view in table.items()})
+    wanted = per_loaded_part(app.state.project.meshes, loaded_index, read_stick)
     have = app.stuck
     for key in have.keys() - wanted.keys():
         r.stick_detail(key[0], key[1], None)

@@ -11,6 +11,7 @@ from __future__ import annotations
 from imgui_bundle import imgui
 
 from litsphere.core.projectfile.part_colour import linear, read_colours
+from litsphere.editor.gpu import per_loaded_part
 
 #: The colour a part gets when its tint is switched on (a neutral light grey, sRGB).
 DEFAULT = (200, 200, 200)
@@ -53,15 +54,7 @@ def sync(app, loaded_index: list[int | None]) -> tuple:
     (for the preview's cache). ``loaded_index``: each project mesh's index in the renderer or
     None (not loaded)."""
     r = app.gpu.renderer
-    wanted = {}
-    for ref, loaded in zip(app.state.project.meshes, loaded_index, strict=True):
-        if loaded is None:
-            continue
-        try:
-            table = read_colours(ref.extra)
-        except ValueError:  # checked when loaded; an edit in the editor cannot make it bad
-            table = {}
-        wanted.update({(loaded, part): colour for part, colour in table.items()})
+    wanted = per_loaded_part(app.state.project.meshes, loaded_index, read_colours)
     have = app.tinted
     for key in have.keys() - wanted.keys():
         r.tint(key[0], key[1], None)
