@@ -32,7 +32,9 @@ def view_to_ref(reference: tuple[float, ...], view: np.ndarray) -> np.ndarray:
     return ref @ np.asarray(view, dtype=np.float64)[:3, :3].T
 
 
-def _texture(ctx, data: np.ndarray, internal_format=None, dtype: str = "f1"):
+def mipmapped_texture(ctx, data: np.ndarray, internal_format=None, dtype: str = "f1"):
+    """A clamped, mipmapped (R, R, 4) texture of ``data`` (uint8 codes, or float16 with dtype
+    "f2"): the lit-sphere passes of sticky and tinted parts."""
     r = data.shape[0]
     kw = {"internal_format": internal_format} if internal_format is not None else {}
     tex = ctx.texture((r, r), 4, np.ascontiguousarray(data).tobytes(), dtype=dtype, **kw)
@@ -88,7 +90,8 @@ class SplitTextures:
         light[..., :3] = linear_to_srgb8(split.lighting)  # exact: the lighting is 8-bit
         detail = np.zeros((r, r, 4), np.float16)
         detail[..., :3] = split.detail
-        have = (_texture(self.ctx, light, GL_SRGB8_ALPHA8), _texture(self.ctx, detail, None, "f2"))
+        have = (mipmapped_texture(self.ctx, light, GL_SRGB8_ALPHA8),
+                mipmapped_texture(self.ctx, detail, None, "f2"))
         self._tex[name] = have
         self.splits += 1
         return have

@@ -24,10 +24,9 @@ from litsphere.core.files.colour import linear_to_srgb8_rgba
 from litsphere.core.shading.light import highlight_normal, light_rotation, lobe_rotation
 from litsphere.core.shading.specular import DEFAULT_ORDER, fit_sphere, split_specular
 from litsphere.render.parts import check_colour  # noqa: F401 (re-exported)
+from litsphere.render.stick import mipmapped_texture
 
 GL_SRGB8_ALPHA8 = 0x8C43
-GL_LINEAR_MIPMAP_LINEAR = 0x2703
-GL_LINEAR = 0x2601
 
 
 def _codes(rgb: np.ndarray) -> np.ndarray:
@@ -44,13 +43,9 @@ def _prepared(rgb: np.ndarray):
 
 
 def _texture(ctx, rgb: np.ndarray):
-    data = rgb if rgb.dtype == np.uint8 else _codes(rgb)
-    r = data.shape[0]
-    tex = ctx.texture((r, r), 4, data, internal_format=GL_SRGB8_ALPHA8)
-    tex.repeat_x = tex.repeat_y = False
-    tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
-    tex.build_mipmaps()
-    return tex
+    """A mipmapped sRGB texture of a pass: (R, R, 3) linear or (R, R, 4) uint8 codes."""
+    return mipmapped_texture(ctx, rgb if rgb.dtype == np.uint8 else _codes(rgb),
+                             internal_format=GL_SRGB8_ALPHA8)
 
 
 class PassTextures:
